@@ -1,0 +1,33 @@
+"""Build script for the gear_hil ament_python package."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'gear_hil'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+    ],
+    package_data={'gear_hil': ['data/*.yaml']},
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='gear_hil maintainers',
+    maintainer_email='maintainers@gear-hil.invalid',
+    description='Hardware-in-the-loop stack for active aircraft landing gear.',
+    license='Apache-2.0',
+    python_requires='>=3.10',
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': [
+            # Command-line tool: simulate, bench.
+            'gear-hil = gear_hil.cli:main',
+        ],
+    },
+)
