@@ -1,0 +1,30 @@
+"""gear_control: per-gear PID controllers of the active landing gear (pure numpy core).
+
+Never imports rclpy; time enters only as the sample period ``dt_s``.
+"""
+
+from gear_control.errors import ControlError, MeasurementError, ShapeMismatchError
+from gear_control.params import (
+    ANTI_WINDUP_CHOICES,
+    ControllerParams,
+    GEARS,
+    MAIN_GAINS,
+    NOSE_GAINS,
+    PidGains,
+    PidParams,
+)
+from gear_control.pid import DiscretePid
+
+__all__ = [
+    'ANTI_WINDUP_CHOICES',
+    'ControlError',
+    'ControllerParams',
+    'DiscretePid',
+    'GEARS',
+    'MAIN_GAINS',
+    'MeasurementError',
+    'NOSE_GAINS',
+    'PidGains',
+    'PidParams',
+    'ShapeMismatchError',
+]

@@ -1,0 +1,352 @@
+"""Discrete PID controller for one gear, or a vectorised bank of gears (pure numpy).
+
+The control law, per gear, at sample k (period h = ``dt_s``; the plant samples the
+strut deflection s(t_k) and holds the output l_k over [t_k, t_k + h))::
+
+    e_k = r - s_k
+    D_k = a D_(k-1) + c (e_k - e_(k-1)),     a = exp(-h/Tf), c = kd (1 - a) / h
+    u_k = kp e_k + I_k + D_k                  (unsaturated output)
+    l_k = clip(u_k, -L, L)
+    I_(k+1) = I_k + ki h e_k                  (forward Euler, then anti-windup)
+
+*Derivative.* ``D`` is the exact discretisation of the filtered derivative
+kd s / (1 + Tf s) for an input that is linear between samples (the ramp-invariant, or
+triangle-hold, equivalent): the backward difference (e_k - e_(k-1))/h passed through the
+exactly (zero-order-hold) discretised low-pass 1/(1 + Tf s). Its pole is exactly
+exp(-h/Tf), its DC gain on a ramp is exactly kd (a ramp of slope v gives kd v (1 - a^k)),
+and Tf = 0 gives the plain backward difference kd (e_k - e_(k-1))/h. The derivative acts
+on the error; with a constant set point that equals the derivative of -s.
+
+*Integral.* Forward Euler (rectangle rule with e held over each sample): I_k integrates
+e_0 .. e_(k-1) only, so l_k depends on e_k through the proportional and derivative paths
+alone, and the anti-windup decision for step k is taken after l_k is known, without an
+algebraic loop. ``I`` is stored as the integral *term* (metres of spool), ki times the
+integral of e.
+
+*Anti-windup* (see :class:`~gear_control.params.PidParams`): with
+``'conditional_integration'`` the increment ki h e_k is dropped when u_k is beyond a limit
+and e_k would push it further out (u_k > L and e_k > 0, or u_k < -L and e_k < 0), and the
+integral term is clamped to [-L, L]. With ``'none'`` I integrates unconditionally.
+
+*First sample.* The first :meth:`DiscretePid.update` after construction or
+:meth:`DiscretePid.reset` sets e_(-1) = e_0 and D_(-1) = 0, so D_0 = 0: no derivative kick
+from the initial error. I_0 = 0.
+
+Implementation: the filter and the backward difference are carried as the single state
+w_k = a D_(k-1) - c e_(k-1) (so D_k = w_k + c e_k), which makes the code exactly the
+two-state realisation returned by :meth:`DiscretePid.linear_state_space`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from gear_control.errors import MeasurementError, ShapeMismatchError
+from gear_control.params import ControllerParams, PidParams
+from gear_hil.errors import ParameterError
+
+
+def _coefficients(p: PidParams, dt_s: float) -> tuple[float, ...]:
+    """Return (kp + c, ki h, a, c (1 - a), c, r, L, integral limit, anti-windup flag)."""
+    g = p.gains
+    tf = p.derivative_filter_time_constant_s
+    a = math.exp(-dt_s / tf) if tf > 0.0 else 0.0
+    c = g.kd_s * (1.0 - a) / dt_s
+    aw = p.anti_windup == 'conditional_integration'
+    limit = p.output_limit_m
+    return (g.kp + c, g.ki_per_s * dt_s, a, c * (1.0 - a), c, p.reference_m, limit,
+            limit if aw else math.inf, 1.0 if aw else 0.0)
+
+
+class DiscretePid:
+    """Discrete PID with filtered derivative, anti-windup and output clipping.
+
+    ``DiscretePid(params, dt_s)`` is one gear: :meth:`update` takes and returns floats.
+    :meth:`bank` builds several gears (trailing axis, one :class:`PidParams` each) and an
+    optional leading batch shape, stepped with one numpy call per operation.
+
+    Parameters
+    ----------
+    params : PidParams
+        The gear's parameters.
+    dt_s : float
+        Sample period h (s), > 0.
+    check_finite : bool, optional
+        If true (default), :meth:`update` raises :class:`MeasurementError` on a NaN or
+        infinite measurement and leaves the state unchanged.
+
+    """
+
+    def __init__(self, params: PidParams, dt_s: float, *, check_finite: bool = True):
+        if not isinstance(params, PidParams):
+            raise TypeError(f'params must be PidParams, got {type(params).__name__}')
+        self._setup((params,), dt_s, (), check_finite)
+
+    @classmethod
+    def bank(cls, params: Sequence[PidParams] | ControllerParams, dt_s: float,
+             batch: int | tuple[int, ...] | None = None, *,
+             check_finite: bool = True) -> DiscretePid:
+        """Build a bank of controllers, one per entry of ``params``.
+
+        Parameters
+        ----------
+        params : sequence of PidParams or ControllerParams
+            One entry per gear (the trailing state axis); a :class:`ControllerParams`
+            gives the three gears in :data:`~gear_control.params.GEARS` order.
+        dt_s : float
+            Sample period h (s), > 0.
+        batch : int or tuple of int, optional
+            Leading batch shape (e.g. independent seeds); the state shape is
+            ``(*batch, len(params))``. The gains are shared along the batch axes.
+        check_finite : bool, optional
+            As for the constructor.
+
+        Returns
+        -------
+        DiscretePid
+            A bank whose :meth:`update` takes and returns arrays of the state shape.
+
+        """
+        if isinstance(params, ControllerParams):
+            params = params.per_gear()
+        params = tuple(params)
+        if not params or not all(isinstance(p, PidParams) for p in params):
+            raise TypeError('params must be a non-empty sequence of PidParams')
+        if batch is None:
+            lead: tuple[int, ...] = ()
+        elif isinstance(batch, (int, np.integer)):
+            lead = (int(batch),)
+        else:
+            lead = tuple(int(b) for b in batch)
+        if any(b < 1 for b in lead):
+            raise ValueError(f'batch sizes must be >= 1, got {batch!r}')
+        pid = cls.__new__(cls)
+        pid._setup(params, dt_s, lead + (len(params),), check_finite)
+        return pid
+
+    def _setup(self, params: tuple[PidParams, ...], dt_s: float, shape: tuple[int, ...],
+               check_finite: bool) -> None:
+        if isinstance(dt_s, bool) or not isinstance(dt_s, (int, float)) \
+                or not math.isfinite(dt_s) or not dt_s > 0.0:
+            raise ParameterError('dt_s', f'must be a finite number > 0, got {dt_s!r}')
+        self._params = params
+        self._dt_s = float(dt_s)
+        self._shape = shape
+        self._check_finite = bool(check_finite)
+        coef = np.array([_coefficients(p, self._dt_s) for p in params]).T  # (9, n)
+        if shape == ():
+            coef = coef[:, 0]
+
+        def full(row: np.ndarray) -> np.ndarray:
+            # Coefficients materialised at the full state shape: same-shape ufuncs are
+            # the fastest and keep a bank bit-identical to scalar controllers.
+            return np.array(np.broadcast_to(row, shape), dtype=float, order='C')
+
+        (self._kpc, self._kih, self._a, self._g, self._c, self._r, self._hi, self._ihi,
+         aw) = (full(row) for row in coef)
+        self._lo = -self._hi
+        self._ilo = -self._ihi
+        self._aw_all = bool(np.all(aw == 1.0))
+        self._aw_any = bool(np.any(aw == 1.0))
+        self._aw_mask = aw == 1.0
+        z = np.zeros(shape)
+        self._i = z.copy()        # integral term I_k (m)
+        self._w = z.copy()        # derivative state w_k = a D_(k-1) - c e_(k-1) (m)
+        self._u = z.copy()        # last unsaturated output u_k (m)
+        self._l = z.copy()        # last (clipped) output l_k (m)
+        self._e = z.copy()        # scratch: error e_k
+        self._t1 = z.copy()       # scratch
+        self._t2 = z.copy()       # scratch
+        self._sat = np.zeros(shape, dtype=bool)
+        self._freeze = np.zeros(shape, dtype=bool)
+        self._initialised = False
+
+    # ------------------------------------------------------------------ stepping
+
+    def update(self, measurement_m: float | np.ndarray) -> float | np.ndarray:
+        """Advance one sample: take the strut deflection s_k, return the output l_k.
+
+        Parameters
+        ----------
+        measurement_m : float or numpy.ndarray
+            Strut deflection s_k (m): a float for a single controller, an array of the
+            state shape for a bank.
+
+        Returns
+        -------
+        float or numpy.ndarray
+            Spool displacement l_k (m), within [-L, L]; a new array for a bank.
+
+        Raises
+        ------
+        ShapeMismatchError
+            (a ValueError) if the measurement does not have the state shape.
+        MeasurementError
+            (a ValueError) if ``check_finite`` and a measurement is NaN or infinite;
+            the state is then unchanged.
+
+        """
+        s = measurement_m
+        if type(s) is not np.ndarray:
+            s = np.asarray(s, dtype=float)
+        if s.shape != self._shape:
+            raise ShapeMismatchError(f'measurement_m has shape {s.shape}, '
+                                     f'expected {self._shape}')
+        # A sum is finite iff every term is (bar overflow near 1e308): one cheap call.
+        if self._check_finite and not math.isfinite(np.add.reduce(s, None)):
+            raise MeasurementError('measurement_m must be finite, got '
+                                   f'{np.asarray(s).tolist()!r}')
+        e, t1, u, w, i = self._e, self._t1, self._u, self._w, self._i
+        np.subtract(self._r, s, out=e)
+        if not self._initialised:
+            # e_(-1) = e_0, D_(-1) = 0  =>  w_0 = -c e_0, D_0 = 0 (no derivative kick).
+            np.multiply(self._c, e, out=w)
+            np.negative(w, out=w)
+            self._initialised = True
+        # Output: u = (kp + c) e + I + w, clipped.
+        np.multiply(self._kpc, e, out=u)
+        u += i
+        u += w
+        np.maximum(u, self._lo, out=self._l)
+        np.minimum(self._l, self._hi, out=self._l)
+        np.not_equal(u, self._l, out=self._sat)
+        # Derivative state: w_(k+1) = a w_k - c (1 - a) e_k.
+        w *= self._a
+        np.multiply(self._g, e, out=t1)
+        w -= t1
+        # Integral: I_(k+1) = I_k + ki h e_k, with conditional integration.
+        np.multiply(self._kih, e, out=t1)
+        if self._aw_any:
+            t2 = self._t2
+            np.subtract(u, self._l, out=t2)      # excess beyond the limit (0 if not sat)
+            t2 *= e
+            np.greater(t2, 0.0, out=self._freeze)   # saturated and e pushes further out
+            if not self._aw_all:
+                self._freeze &= self._aw_mask
+            np.copyto(t1, 0.0, where=self._freeze)
+            i += t1
+            np.maximum(i, self._ilo, out=i)
+            np.minimum(i, self._ihi, out=i)
+        else:
+            i += t1
+        if self._shape == ():
+            return float(self._l)
+        return self._l.copy()
+
+    def reset(self) -> None:
+        """Clear all state; the next :meth:`update` re-initialises the derivative filter."""
+        for arr in (self._i, self._w, self._u, self._l):
+            arr.fill(0.0)
+        self._sat.fill(False)
+        self._initialised = False
+
+    def reset_integrator(self, where: np.ndarray | None = None) -> None:
+        """Set the integral term to zero (all of it, or where ``where`` is true).
+
+        Parameters
+        ----------
+        where : numpy.ndarray of bool, optional
+            Mask broadcastable to the state shape, e.g. one flag per gear.
+
+        """
+        if where is None:
+            self._i.fill(0.0)
+        else:
+            mask = np.asarray(where, dtype=bool)
+            try:
+                ok = np.broadcast_shapes(mask.shape, self._shape) == self._shape
+            except ValueError:
+                ok = False
+            if not ok:
+                raise ShapeMismatchError(f'where has shape {mask.shape}, not broadcastable '
+                                         f'to {self._shape}')
+            np.copyto(self._i, 0.0, where=mask)
+
+    # ------------------------------------------------------------------ state
+
+    def _out(self, arr: np.ndarray) -> float | bool | np.ndarray:
+        if self._shape == ():
+            return arr.item()
+        return arr.copy()
+
+    @property
+    def integrator_m(self) -> float | np.ndarray:
+        """Integral term I (m of spool, ki times the integral of e) used at the next step."""
+        return self._out(self._i)
+
+    @property
+    def output_m(self) -> float | np.ndarray:
+        """Last output l_k (m), after clipping; 0 before the first update."""
+        return self._out(self._l)
+
+    @property
+    def unsaturated_output_m(self) -> float | np.ndarray:
+        """Last output before clipping, u_k (m)."""
+        return self._out(self._u)
+
+    @property
+    def saturated(self) -> bool | np.ndarray:
+        """Whether the last output was clipped (|u_k| > L), per element."""
+        return self._out(self._sat)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """State shape: () for one controller, ``(*batch, n_gears)`` for a bank."""
+        return self._shape
+
+    @property
+    def dt_s(self) -> float:
+        """Sample period h (s)."""
+        return self._dt_s
+
+    @property
+    def params(self) -> tuple[PidParams, ...]:
+        """Parameters, one per gear (a 1-tuple for a single controller)."""
+        return self._params
+
+    # ------------------------------------------------------------------ analysis
+
+    def linear_state_space(self, gear: int | None = None
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Return the discrete (A, B, C, D) of one unsaturated controller, e_k to l_k.
+
+        The state is x_k = [I_k, w_k] (integral term, derivative state, both m)::
+
+            x_(k+1) = A x_k + B e_k,   l_k = C x_k + D e_k
+
+            A = [[1, 0], [0, a]],  B = [[ki h], [-c (1 - a)]],  C = [[1, 1]],
+            D = [[kp + c]]
+
+        i.e. l(z)/e(z) = kp + ki h / (z - 1) + c (z - 1) / (z - a). After the first
+        update from rest, x_0 = [0, -c e_0]. Sample period: :attr:`dt_s`.
+
+        Parameters
+        ----------
+        gear : int, optional
+            Index along the trailing axis; required for a bank, omitted for a single
+            controller.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            A (2, 2), B (2, 1), C (1, 2), D (1, 1).
+
+        """
+        if self._shape == ():
+            if gear not in (None, 0):
+                raise IndexError(f'a single controller has no gear {gear}')
+            p = self._params[0]
+        else:
+            if gear is None:
+                raise ValueError('gear index required for a bank')
+            p = self._params[gear]
+        kpc, kih, a, g, *_ = _coefficients(p, self._dt_s)
+        return (np.array([[1.0, 0.0], [0.0, a]]), np.array([[kih], [-g]]),
+                np.array([[1.0, 1.0]]), np.array([[kpc]]))
+
+    def __repr__(self) -> str:
+        """Return a short description."""
+        return f'DiscretePid(shape={self._shape}, dt_s={self._dt_s:g})'

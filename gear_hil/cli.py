@@ -1,0 +1,215 @@
+"""The ``gear-hil`` command line: simulate, demo and bench.
+
+Bad input exits with code 2 and one line on stderr that names the problem.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Sequence
+
+from gear_hil import __version__
+from gear_hil.errors import GearHilError, ParameterError
+from gear_hil.params import from_mapping, load_yaml
+from gear_hil.progress import ProgressBar
+from gear_hil.simulate import SimConfig, SimResult, simulate
+from runway_gen.errors import RunwayError
+
+EXIT_BAD_INPUT = 2
+
+#: Config field -> the command-line flag that sets it, for error messages.
+FLAGS = {
+    'runway.grade': '--grade', 'runway.speed_m_per_s': '--speed', 'duration_s': '--duration',
+    'dt_s': '--dt', 'runway.seed': '--seed', 'mode': '--mode', 'runway.tracks': '--tracks',
+    'runway.coherence': '--coherence', 'runway.sigma_m': '--sigma',
+    'runway.alpha_rad_per_m': '--alpha', 'settle_s': '--settle',
+}
+
+ROWS = [  # (JSON key, label, unit)
+    ('bounce_accel', 'bounce acceleration', 'm/s^2'),
+    ('pitch_accel', 'pitch acceleration', 'rad/s^2'),
+    ('roll_accel', 'roll acceleration', 'rad/s^2'),
+    ('bounce_disp', 'bounce displacement', 'm'),
+    ('pitch_disp', 'pitch displacement', 'rad'),
+    ('roll_disp', 'roll displacement', 'rad'),
+    ('strut_travel.nose', 'strut travel, nose', 'm'),
+    ('strut_travel.left_main', 'strut travel, left main', 'm'),
+    ('strut_travel.right_main', 'strut travel, right main', 'm'),
+]
+
+
+class UsageError(Exception):
+    """A command-line usage error (reported in one line, exit 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # noqa: D102 - argparse hook
+        raise UsageError(message)
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument('--grade', default='D', choices=['A', 'B', 'C', 'D', 'E', 'custom'],
+                   help='runway roughness grade of Table 1 (default D); custom needs --sigma')
+    p.add_argument('--sigma', type=float, help='custom roughness sigma, m (with --grade custom)')
+    p.add_argument('--alpha', type=float, help='shaping-filter alpha, rad/m (default 0.127)')
+    p.add_argument('--speed', type=float, default=18.0, help='taxi speed V, m/s (default 18)')
+    p.add_argument('--duration', type=float, default=30.0, help='simulated time, s (default 30)')
+    p.add_argument('--settle', type=float, default=5.0,
+                   help='initial time left out of the statistics, s (default 5)')
+    p.add_argument('--dt', type=float, default=0.001, help='step, s (default 0.001)')
+    p.add_argument('--seed', type=int, default=0, help='runway random seed (default 0)')
+    p.add_argument('--tracks', default='independent', choices=['independent', 'delayed'],
+                   help='three independent tracks, or mains on the nose track (a+b)/V later')
+    p.add_argument('--coherence', type=float, default=0.0,
+                   help='left/right main-track coherence, 0..1 (default 0)')
+    p.add_argument('--params', metavar='FILE',
+                   help='YAML with airframe / actuator / controller sections')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of ``gear-hil``."""
+    parser = _Parser(prog='gear-hil', description='Active landing-gear HIL tools.')
+    parser.add_argument('--version', action='version', version=f'gear-hil {__version__}')
+    sub = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
+    sim = sub.add_parser('simulate', help='offline simulation, prints the RMS table')
+    _add_run_options(sim)
+    sim.add_argument('--mode', default='active', choices=['passive', 'active'])
+    sim.add_argument('--json', action='store_true', help='print one JSON object')
+    demo = sub.add_parser('demo', help='grade D at 18 m/s, passive then active, vs the paper')
+    _add_run_options(demo)
+    bench = sub.add_parser('bench', help='measure plant steps per second')
+    bench.add_argument('--steps', type=int, default=200_000, help='steps per measurement')
+    bench.add_argument('--batch', type=int, default=1000, help='seeds in the batched run')
+    return parser
+
+
+def config_from_args(args: argparse.Namespace, mode: str) -> SimConfig:
+    """Build the validated run configuration from parsed options."""
+    data: dict = {}
+    if args.params:
+        data = load_yaml(args.params)
+        unknown = set(data) - {'airframe', 'actuator', 'controller', 'runway'}
+        if unknown:
+            raise ParameterError(sorted(unknown)[0], f'unknown section in {args.params} '
+                                 '(expected airframe, actuator, controller, runway)')
+    runway = dict(data.get('runway') or {})
+    runway.update(grade=args.grade, speed_m_per_s=args.speed, seed=args.seed,
+                  tracks=args.tracks, coherence=args.coherence)
+    if args.sigma is not None:
+        runway['sigma_m'] = args.sigma
+    if args.alpha is not None:
+        runway['alpha_rad_per_m'] = args.alpha
+    plant = {k: data[k] for k in ('airframe', 'actuator') if k in data}
+    mapping = {'plant': plant, 'runway': runway, 'mode': mode, 'dt_s': args.dt,
+               'duration_s': args.duration, 'settle_s': args.settle}
+    if 'controller' in data:
+        mapping['controller'] = data['controller']
+    return from_mapping(SimConfig, mapping)
+
+
+def _run(config: SimConfig, quiet: bool) -> SimResult:
+    bar = None if quiet else ProgressBar(f'simulate {config.mode}')
+    try:
+        return simulate(config, progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _get(table: dict, key: str) -> float:
+    for part in key.split('.'):
+        table = table[part]
+    return table
+
+
+def summary(config: SimConfig, result: SimResult) -> dict:
+    """The JSON document of one run: RMS table and configuration."""
+    return {'rms': result.rms(), 'units': {k: u for k, _, u in ROWS},
+            'config': {**config.to_dict(), 'n_steps': config.n_steps,
+                       'settle_steps': config.settle_steps}}
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Run one offline simulation and print its RMS table."""
+    config = config_from_args(args, args.mode)
+    result = _run(config, args.quiet)
+    if args.json:
+        print(json.dumps(summary(config, result), indent=2))
+        return 0
+    rms = result.rms()
+    rp = config.runway
+    print(f'grade {rp.grade}, {rp.speed_m_per_s:g} m/s, {config.mode}, seed {rp.seed}: RMS over '
+          f'{config.settle_s:g}-{config.duration_s:g} s, dt {config.dt_s * 1e3:g} ms')
+    for key, label, unit in ROWS:
+        print(f'  {label:<28} {_get(rms, key):12.6g} {unit}')
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """Passive and active on the same runway, side by side with the paper."""
+    from gear_hil import paper
+
+    results = {}
+    for mode in ('passive', 'active'):
+        config = config_from_args(args, mode)
+        results[mode] = _run(config, args.quiet).rms()
+    rp = config.runway
+    print(f'grade {rp.grade} at {rp.speed_m_per_s:g} m/s, seed {rp.seed}, RMS over '
+          f'{config.settle_s:g}-{config.duration_s:g} s (dt {config.dt_s * 1e3:g} ms), same runway')
+    print(f'  {"response":<28} {"passive":>11} {"active":>11} {"reduction":>10}   '
+          f'{"paper: passive":>14} {"active":>8} {"reduction":>9}')
+    show_paper = rp.grade == 'D' and rp.speed_m_per_s == 18.0
+    for key, label, unit in ROWS:
+        pas, act = _get(results['passive'], key), _get(results['active'], key)
+        red = 100.0 * (1.0 - act / pas) if pas else float('nan')
+        line = f'  {label:<28} {pas:11.4g} {act:11.4g} {red:9.1f}%'
+        ref = paper.GRADE_D_18.get(key.split('.')[0]) if show_paper else None
+        if ref:
+            pr = 100.0 * (1.0 - ref[1] / ref[0])
+            line += f'   {ref[0]:14.4g} {ref[1]:8.4g} {pr:8.1f}%'
+        print(line + f'  [{unit}]')
+    print('The paper lists one value of strut travel for all gears; see docs/model.md for '
+          'why absolute values differ and why the ratios are the comparable quantity.')
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Measure offline plant steps per second."""
+    from gear_hil.bench import run_bench
+
+    for line in run_bench(args.steps, args.batch):
+        print(line)
+    return 0
+
+
+COMMANDS = {'simulate': cmd_simulate, 'demo': cmd_demo, 'bench': cmd_bench}
+
+
+def _flag_message(exc: ParameterError) -> str:
+    flag = FLAGS.get(exc.field)
+    text = str(exc)
+    return f'{flag}: {text.split(": ", 1)[-1]}' if flag else text
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``gear-hil``; returns the exit code."""
+    try:
+        args = build_parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except UsageError as exc:
+        print(f'gear-hil: error: {exc}', file=sys.stderr)
+    except ParameterError as exc:
+        print(f'gear-hil: error: {_flag_message(exc)}', file=sys.stderr)
+    except (GearHilError, RunwayError) as exc:
+        print(f'gear-hil: error: {exc}', file=sys.stderr)
+    except KeyboardInterrupt:
+        print('gear-hil: interrupted', file=sys.stderr)
+        return 130
+    return EXIT_BAD_INPUT
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,160 @@
+"""Declarative, validated parameter dataclasses (pure: no rclpy).
+
+Every parameter is declared once with its type, default, range, unit and description,
+in the spirit of generate_parameter_library::
+
+    @dataclass(frozen=True)
+    class Gains(Params):
+        kp: float = param(0.6, 'proportional gain', unit='m/m', min=0.0)
+
+``Params.__post_init__`` validates every field when the object is built, so an invalid
+instance cannot exist. :func:`from_mapping` builds (nested) parameter objects from plain
+dicts, as loaded from YAML, and names the offending field on any error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+import typing
+from typing import Any, Mapping, TypeVar
+
+from gear_hil.errors import ParameterError, ParamsFileError
+
+T = TypeVar('T', bound='Params')
+
+
+def param(default: Any, description: str, *, unit: str = '', min: float | None = None,
+          max: float | None = None, min_exclusive: bool = False,
+          choices: tuple | None = None) -> Any:
+    """Declare a parameter field with its default, description, unit and range."""
+    meta = {'description': description, 'unit': unit, 'min': min, 'max': max,
+            'min_exclusive': min_exclusive, 'choices': choices}
+    if dataclasses.is_dataclass(default):
+        return dataclasses.field(default_factory=lambda: default, metadata=meta)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def _check_value(name: str, value: Any, kind: type, meta: Mapping[str, Any]) -> Any:
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(name, f'expected a number, got {type(value).__name__} {value!r}')
+        value = float(value)
+        if not math.isfinite(value):
+            raise ParameterError(name, f'must be finite, got {value!r}')
+    elif kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParameterError(name, f'expected an integer, got {value!r}')
+    elif kind is bool:
+        if not isinstance(value, bool):
+            raise ParameterError(name, f'expected true or false, got {value!r}')
+    elif kind is str:
+        if not isinstance(value, str):
+            raise ParameterError(name, f'expected a string, got {value!r}')
+    lo, hi = meta.get('min'), meta.get('max')
+    if lo is not None:
+        if meta.get('min_exclusive') and not value > lo:
+            raise ParameterError(name, f'must be > {lo:g}, got {value!r}')
+        if not meta.get('min_exclusive') and not value >= lo:
+            raise ParameterError(name, f'must be >= {lo:g}, got {value!r}')
+    if hi is not None and not value <= hi:
+        raise ParameterError(name, f'must be <= {hi:g}, got {value!r}')
+    choices = meta.get('choices')
+    if choices is not None and value not in choices:
+        raise ParameterError(name, f'must be one of {", ".join(map(str, choices))}, got {value!r}')
+    return value
+
+
+class Params:
+    """Mixin for frozen parameter dataclasses: validates every field on construction."""
+
+    def __post_init__(self) -> None:
+        hints = typing.get_type_hints(type(self))
+        for f in dataclasses.fields(self):
+            kind = hints[f.name]
+            value = getattr(self, f.name)
+            if dataclasses.is_dataclass(kind):
+                if not isinstance(value, kind):
+                    raise ParameterError(f.name, f'expected {kind.__name__}')
+                continue
+            checked = _check_value(f.name, value, kind, f.metadata)
+            object.__setattr__(self, f.name, checked)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the parameters as a plain nested dict (YAML/JSON ready)."""
+        return dataclasses.asdict(self)
+
+    def replace(self: T, **changes: Any) -> T:
+        """Return a copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def describe(cls, prefix: str = '') -> list[dict[str, Any]]:
+        """List every leaf parameter: name, type, default, unit, range, description."""
+        return _describe(cls(), prefix)
+
+
+def _describe(obj: Params, prefix: str) -> list[dict[str, Any]]:
+    rows: list[dict[str, Any]] = []
+    hints = typing.get_type_hints(type(obj))
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if dataclasses.is_dataclass(hints[f.name]):
+            rows.extend(_describe(value, f'{prefix}{f.name}.'))
+        else:
+            rows.append({'name': prefix + f.name, 'type': hints[f.name].__name__,
+                         'default': value, **f.metadata})
+    return rows
+
+
+def from_mapping(cls: type[T], data: Mapping[str, Any] | None, where: str = '',
+                 base: T | None = None) -> T:
+    """Build ``cls`` from a (nested) mapping, over ``base`` or the defaults.
+
+    Unknown keys, wrong types and out-of-range values raise :class:`ParameterError`
+    naming the dotted field.
+    """
+    base = cls() if base is None else base
+    if data is None:
+        return base
+    if not isinstance(data, Mapping):
+        raise ParameterError(where.rstrip('.'), f'expected a mapping, got {data!r}')
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    changes: dict[str, Any] = {}
+    for key, value in data.items():
+        if key not in names:
+            raise ParameterError(f'{where}{key}', 'unknown parameter')
+        kind = hints[key]
+        if dataclasses.is_dataclass(kind):
+            changes[key] = from_mapping(kind, value, f'{where}{key}.', getattr(base, key))
+        else:
+            f = next(f for f in dataclasses.fields(cls) if f.name == key)
+            changes[key] = _check_value(f'{where}{key}', value, kind, f.metadata)
+    try:
+        return dataclasses.replace(base, **changes)
+    except ParameterError as exc:
+        raise ParameterError(f'{where}{exc.field}', str(exc).split(': ', 1)[-1]) from None
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping from ``path``; raise ParamsFileError if unreadable."""
+    import yaml
+
+    try:
+        text = Path(path).read_text(encoding='utf-8')
+    except OSError as exc:
+        raise ParamsFileError(f'cannot read params file {path}: {exc.strerror or exc}') from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        at = f' at line {mark.line + 1}' if mark is not None else ''
+        raise ParamsFileError(f'cannot parse params file {path}{at}: '
+                              f'{getattr(exc, "problem", None) or exc}') from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ParamsFileError(f'params file {path} must hold a mapping at the top level')
+    return data

@@ -1,0 +1,152 @@
+"""The offline simulator: runway, plant and controllers in one process.
+
+The step order is the one the DDS stack uses, for every step k:
+
+1. the runway gives ug_k and ug_dot_k under each gear;
+2. the plant's sensors sample the strut deflection s(t_k);
+3. in active mode each PID computes its valve command l_k from s(t_k)
+   (passive mode: l_k = 0, the valve stays neutral);
+4. the plant holds l_k, ug_k and ug_dot_k over [t_k, t_k + dt) and advances.
+
+Statistics exclude the first ``settle_s`` seconds (the start from static equilibrium);
+see docs/model.md for why the default is 5 s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from gear_control import ControllerParams, DiscretePid
+from gear_hil.errors import ParameterError
+from gear_hil.params import Params, param
+from gear_hil.stats import RunningMoments
+from gear_sim import GEARS, OUTPUTS, ROW, AirframePlant, PlantParams, Signals
+from gear_sim.errors import UnstableError
+from runway_gen import RunwayGenerator, RunwayParams
+
+CHUNK_STEPS = 4096
+
+#: The headline statistics: JSON key -> plant signal (strut travel is per gear).
+RMS_KEYS = {
+    'bounce_accel': 'bounce_accel_m_per_s2',
+    'pitch_accel': 'pitch_accel_rad_per_s2',
+    'roll_accel': 'roll_accel_rad_per_s2',
+    'bounce_disp': 'bounce_m',
+    'pitch_disp': 'pitch_rad',
+    'roll_disp': 'roll_rad',
+}
+RMS_PER_GEAR = {'strut_travel': '{}_strut_m', 'active_force': '{}_active_force_n'}
+
+
+@dataclass(frozen=True)
+class SimConfig(Params):
+    """One offline run: the model, the runway, the mode and the time grid."""
+
+    plant: PlantParams = param(PlantParams(), 'airframe and actuator')
+    controller: ControllerParams = param(ControllerParams(), 'one PID per gear')
+    runway: RunwayParams = param(RunwayParams(), 'runway excitation')
+    mode: str = param('active', 'passive (valves neutral) or active (PID)',
+                      choices=('passive', 'active'))
+    dt_s: float = param(0.001, 'fixed step', unit='s', min=0.0, min_exclusive=True, max=0.1)
+    duration_s: float = param(30.0, 'simulated time', unit='s', min=0.0, min_exclusive=True)
+    settle_s: float = param(5.0, 'initial time excluded from statistics', unit='s', min=0.0)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not self.settle_s < self.duration_s:
+            raise ParameterError('settle_s', f'must be below duration_s ({self.duration_s:g} s), '
+                                 f'got {self.settle_s:g}')
+
+    @property
+    def n_steps(self) -> int:
+        """Number of steps, round(duration / dt)."""
+        return int(round(self.duration_s / self.dt_s))
+
+    @property
+    def settle_steps(self) -> int:
+        """Number of leading steps excluded from statistics."""
+        return int(round(self.settle_s / self.dt_s))
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """Outcome of :func:`simulate`: statistics, and the full record when kept."""
+
+    config: SimConfig
+    moments: RunningMoments
+    rows: np.ndarray | None
+    valve_command_m: np.ndarray | None
+    batch: int | None
+
+    @property
+    def time_s(self) -> np.ndarray:
+        """Sample times t_k = k dt."""
+        return np.arange(self.config.n_steps) * self.config.dt_s
+
+    @property
+    def signals(self) -> Signals:
+        """All named plant signals over the whole run (needs ``keep=True``)."""
+        if self.rows is None:
+            raise ValueError('the run was not kept: call simulate(..., keep=True)')
+        return AirframePlant(self.config.plant, self.config.dt_s).outputs(self.rows)
+
+    def rms_of(self, name: str) -> np.ndarray:
+        """RMS of one named signal after settling (per run for a batch)."""
+        return self.moments.rms[..., OUTPUTS.index(name)]
+
+    def rms(self) -> dict:
+        """The RMS table as a nested dict of floats (batch: mean over the runs)."""
+        def val(name: str) -> float:
+            return float(np.mean(self.rms_of(name)))
+        out = {key: val(sig) for key, sig in RMS_KEYS.items()}
+        for key, pattern in RMS_PER_GEAR.items():
+            out[key] = {g: val(pattern.format(g)) for g in GEARS}
+        return out
+
+
+def simulate(config: SimConfig, batch: int | None = None, keep: bool = False,
+             progress: Callable[[int, int], None] | None = None) -> SimResult:
+    """Run the offline simulation; ``batch`` runs that many seeds vectorised together.
+
+    Batch member i uses the runway generator's batch seeding (see runway_gen).
+    ``progress(done_steps, total_steps)`` is called after every chunk.
+    """
+    dt, n = config.dt_s, config.n_steps
+    af = config.plant.airframe
+    runway = RunwayGenerator(config.runway, dt, af.wheelbase_m, batch=batch)
+    plant = AirframePlant(config.plant, dt, batch=batch)
+    shape = plant.shape
+    pid = None
+    if config.mode == 'active':
+        c = config.controller
+        pid = DiscretePid.bank([c.nose, c.left_main, c.right_main], dt, batch=batch)
+    moments = RunningMoments()
+    rows = np.empty((n,) + shape + (ROW,)) if keep else None
+    cmds = np.zeros((n,) + shape + (3,)) if keep else None
+    chunk_rows = np.empty((CHUNK_STEPS,) + shape + (ROW,))
+    chunk_cmds = np.zeros((CHUNK_STEPS,) + shape + (3,))
+    command = np.zeros(shape + (3,))
+    settle = config.settle_steps
+    for start in range(0, n, CHUNK_STEPS):
+        m = min(CHUNK_STEPS, n - start)
+        block = runway.generate(m)
+        elev, rate = block.elevation_m, block.rate_m_per_s
+        for j in range(m):
+            if pid is not None:
+                command = pid.update(plant.strut()[0])
+                chunk_cmds[j] = command
+            plant.step(command, elev[j], rate[j], record=chunk_rows[j])
+        if keep:
+            rows[start:start + m] = chunk_rows[:m]
+            cmds[start:start + m] = chunk_cmds[:m]
+        first = max(0, settle - start)
+        if first < m:
+            moments.add(plant.outputs(chunk_rows[first:m]).values)
+        if progress is not None:
+            progress(start + m, n)
+    if not np.all(np.isfinite(moments.sumsq)):
+        raise UnstableError('the simulation diverged (non-finite signals)')
+    return SimResult(config, moments, rows, cmds, batch)

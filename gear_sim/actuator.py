@@ -1,0 +1,62 @@
+"""Servo-valve active force (model.md §3): travel limit, optional lag and transport delay.
+
+The valve is sampled at t_k with the controller's command l_k, which is held over
+[t_k, t_k + dt). In order:
+
+1. the command is clipped to the spool travel limit;
+2. a transport delay of ``round(transport_delay_s / dt)`` whole steps is applied
+   (the queue starts at neutral, l = 0);
+3. an optional first-order lag ``tau dl/dt = l_cmd - l`` is integrated exactly over the
+   step, and the force uses the spool's *mean* position over the step, so the lag tends
+   continuously to the ideal valve as tau -> 0;
+4. Q = sign K l |l|, K = ka (Cd w)^2 (p_supply - p_return) / rho (eqs. 15-16).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gear_sim.params import ActuatorParams
+
+
+class ServoValve:
+    """Three (or a batch of three) servo valves with shared constants."""
+
+    def __init__(self, params: ActuatorParams, dt_s: float, shape: tuple[int, ...] = (3,)):
+        if not dt_s > 0.0:
+            raise ValueError(f'dt_s must be > 0, got {dt_s!r}')
+        self.params = params
+        self.gain_n_per_m2 = params.force_sign * params.force_per_spool_squared_n_per_m2
+        self.limit_m = params.spool_limit_m
+        self.delay_steps = int(round(params.transport_delay_s / dt_s))
+        self._queue = np.zeros((self.delay_steps,) + tuple(shape))
+        self._head = 0
+        tau = params.valve_time_constant_s
+        self._lag = math.exp(-dt_s / tau) if tau > 0.0 else None
+        # Weight of the initial offset in the step-mean of the lagged spool position.
+        self._mean_w = tau / dt_s * (1.0 - self._lag) if tau > 0.0 else 0.0
+        self.spool_m = np.zeros(shape)
+
+    def reset(self) -> None:
+        """Return every valve to neutral and empty the delay line."""
+        self._queue[...] = 0.0
+        self.spool_m[...] = 0.0
+
+    def force(self, command_m) -> np.ndarray:
+        """Return the active force Q (N) held over this step; advances the valve state."""
+        cmd = np.clip(command_m, -self.limit_m, self.limit_m)
+        if self.delay_steps:
+            delayed = self._queue[self._head].copy()
+            self._queue[self._head] = cmd
+            self._head = (self._head + 1) % self.delay_steps
+            cmd = delayed
+        if self._lag is None:
+            spool = cmd
+            self.spool_m[...] = cmd
+        else:
+            offset = self.spool_m - cmd
+            spool = cmd + self._mean_w * offset
+            self.spool_m[...] = cmd + self._lag * offset
+        return self.gain_n_per_m2 * spool * np.abs(spool)
