@@ -1,0 +1,104 @@
+"""Tests of the gear-hil command line: JSON output, tables and bad input (exit 2)."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from gear_hil.cli import main
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_simulate_json_has_the_documented_keys(capsys):
+    code, out, err = _run(capsys, 'simulate', '--duration', '3', '--settle', '1', '--json',
+                          '--mode', 'passive', '--seed', '4')
+    assert code == 0 and err == ''
+    doc = json.loads(out)
+    rms = doc['rms']
+    for key in ('bounce_accel', 'pitch_accel', 'roll_accel', 'bounce_disp', 'pitch_disp',
+                'roll_disp'):
+        assert rms[key] > 0.0
+    assert set(rms['strut_travel']) == {'nose', 'left_main', 'right_main'}
+    cfg = doc['config']
+    assert cfg['mode'] == 'passive' and cfg['runway']['seed'] == 4
+    assert cfg['runway']['grade'] == 'D' and cfg['runway']['speed_m_per_s'] == 18.0
+    assert cfg['settle_s'] == 1.0 and cfg['n_steps'] == 3000
+    assert cfg['plant']['airframe']['fuselage_mass_kg'] == 22000.0
+    assert doc['units']['bounce_accel'] == 'm/s^2'
+
+
+def test_simulate_options_reach_the_config(capsys, tmp_path):
+    f = tmp_path / 'p.yaml'
+    f.write_text('airframe:\n  fuselage_mass_kg: 25000.0\nactuator:\n  spool_limit_m: 0.002\n'
+                 'controller:\n  nose:\n    gains:\n      kp: 0.2\n')
+    code, out, _ = _run(capsys, 'simulate', '--duration', '2', '--settle', '0.5', '--json',
+                        '--grade', 'custom', '--sigma', '0.01', '--alpha', '0.2',
+                        '--speed', '5', '--dt', '0.002', '--tracks', 'delayed',
+                        '--coherence', '0.5', '--params', str(f), '--quiet')
+    assert code == 0
+    cfg = json.loads(out)['config']
+    assert cfg['runway'] == {'grade': 'custom', 'sigma_m': 0.01, 'alpha_rad_per_m': 0.2,
+                             'speed_m_per_s': 5.0, 'tracks': 'delayed', 'coherence': 0.5,
+                             'seed': 0}
+    assert cfg['dt_s'] == 0.002 and cfg['n_steps'] == 1000
+    assert cfg['plant']['airframe']['fuselage_mass_kg'] == 25000.0
+    assert cfg['plant']['actuator']['spool_limit_m'] == 0.002
+    assert cfg['controller']['nose']['gains']['kp'] == 0.2
+
+
+def test_simulate_table_and_demo(capsys):
+    code, out, _ = _run(capsys, 'simulate', '--duration', '2', '--settle', '1')
+    assert code == 0 and 'bounce acceleration' in out and 'strut travel, left main' in out
+    code, out, _ = _run(capsys, 'demo', '--duration', '2', '--settle', '1')
+    assert code == 0
+    assert 'passive' in out and 'reduction' in out and '0.8551' in out
+
+
+@pytest.mark.parametrize('argv, needle', [
+    (['simulate', '--grade', 'Z'], "--grade: invalid choice: 'Z'"),
+    (['simulate', '--speed', '-1'], '--speed: must be > 0'),
+    (['simulate', '--duration', '-2'], '--duration: must be > 0'),
+    (['simulate', '--duration', 'abc'], "--duration: invalid float value: 'abc'"),
+    (['simulate', '--dt', '0'], '--dt: must be > 0'),
+    (['simulate', '--coherence', '1.5'], '--coherence: must be <= 1'),
+    (['simulate', '--grade', 'custom'], '--sigma'),
+    (['simulate', '--settle', '40'], '--settle: must be below duration_s'),
+    (['simulate', '--params', '/nonexistent/p.yaml'], 'cannot read params file'),
+    (['frobnicate'], 'invalid choice'),
+])
+def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
+    code, out, err = _run(capsys, *argv)
+    assert code == 2 and out == ''
+    assert err.count('\n') == 1 and err.startswith('gear-hil: error: ')
+    assert needle in err
+
+
+@pytest.mark.parametrize('text, needle', [
+    ('airframe:\n  fuselage_mass_kg: -5.0\n', 'airframe.fuselage_mass_kg: must be > 0'),
+    ('airframe:\n  nose:\n    tyre_stiffness_n_per_m: .nan\n',
+     'airframe.nose.tyre_stiffness_n_per_m: must be finite'),
+    ('actuator:\n  spool_limit_m: big\n', 'actuator.spool_limit_m: expected a number'),
+    ('airframe: [1, 2\n', 'cannot parse params file'),
+    ('- 1\n- 2\n', 'must hold a mapping'),
+    ('engines: 2\n', 'unknown section'),
+])
+def test_bad_params_file_exits_2(capsys, tmp_path, text, needle):
+    f = tmp_path / 'bad.yaml'
+    f.write_text(text)
+    code, _, err = _run(capsys, 'simulate', '--params', str(f))
+    assert code == 2 and err.count('\n') == 1 and needle in err
+
+
+def test_console_script_has_no_traceback():
+    # The real entry point, in a subprocess: exit code 2 and a single line.
+    proc = subprocess.run([sys.executable, '-m', 'gear_hil.cli', 'simulate', '--speed', '-3'],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == ['gear-hil: error: --speed: must be > 0, got -3.0']
+    assert 'Traceback' not in proc.stderr

@@ -1,0 +1,91 @@
+"""Architecture and packaging rules: pure cores, ament_python layout."""
+
+import ast
+from pathlib import Path
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CORES = ['gear_sim', 'gear_control', 'runway_gen']
+FORBIDDEN = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
+             'diagnostic_msgs', 'builtin_interfaces', 'rosidl_runtime_py')
+SHELLS = {'node.py'}  # thin rclpy node shells, where a core package has one
+
+
+def _imports(path):
+    tree = ast.parse(path.read_text(encoding='utf-8'))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            yield from (a.name.split('.')[0] for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            yield node.module.split('.')[0]
+
+
+@pytest.mark.parametrize('core', CORES + ['gear_hil'])
+def test_cores_import_no_ros(core):
+    for path in sorted((ROOT / core).rglob('*.py')):
+        if path.name in SHELLS or path.name.endswith('_node.py') or path.name == 'interfaces.py':
+            continue
+        bad = set(_imports(path)) & set(FORBIDDEN)
+        assert not bad, f'{path.relative_to(ROOT)} imports {sorted(bad)}'
+
+
+def test_importing_the_cores_and_simulator_loads_no_ros():
+    code = ('import sys, gear_sim, gear_control, runway_gen, gear_hil.simulate, gear_hil.cli, '
+            'gear_hil.theory, gear_hil.stability; '
+            f'bad = [m for m in sys.modules if m.split(".")[0] in {FORBIDDEN!r}]; '
+            'print(bad); sys.exit(1 if bad else 0)')
+    proc = subprocess.run([sys.executable, '-c', code], cwd=ROOT, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_cores_read_no_clock():
+    for core in CORES:
+        for path in (ROOT / core).rglob('*.py'):
+            text = path.read_text(encoding='utf-8')
+            for needle in ('time.time(', 'time.monotonic(', 'perf_counter(', 'datetime.now('):
+                assert needle not in text, f'{path.relative_to(ROOT)} reads the clock'
+
+
+def test_package_xml_is_format_3_with_the_ros_dependencies():
+    root = ET.parse(ROOT / 'package.xml').getroot()
+    assert root.tag == 'package' and root.get('format') == '3'
+    assert root.findtext('name') == 'gear_hil'
+    deps = {e.text for e in root if e.tag.endswith('depend')}
+    assert {'rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
+            'diagnostic_msgs'} <= deps
+    assert root.find('export/build_type').text == 'ament_python'
+
+
+def test_ament_python_layout():
+    assert (ROOT / 'resource' / 'gear_hil').is_file()
+    cfg = (ROOT / 'setup.cfg').read_text()
+    assert 'script_dir=$base/lib/gear_hil' in cfg and 'install_scripts=$base/lib/gear_hil' in cfg
+    setup = (ROOT / 'setup.py').read_text()
+    assert "'share/ament_index/resource_index/packages'" in setup
+    assert "'package.xml'" in setup
+    for pkg in CORES + ['gear_hil']:
+        assert (ROOT / pkg / '__init__.py').is_file()
+        assert (ROOT / pkg / 'errors.py').is_file()
+    assert (ROOT / 'bags' / '.gitignore').is_file()
+
+
+def test_tests_mirror_the_source_tree():
+    for pkg in CORES + ['gear_hil']:
+        for mod in (ROOT / pkg).glob('*.py'):
+            if mod.name in ('__init__.py', 'errors.py', 'paper.py', 'bench.py'):
+                continue
+            assert (ROOT / 'test' / pkg / f'test_{mod.name}').is_file(), f'no test for {pkg}/{mod.name}'
+
+
+def test_requirements_are_pinned():
+    lines = [ln.split('#')[0].strip() for ln in (ROOT / 'requirements.txt').read_text().splitlines()]
+    reqs = [ln for ln in lines if ln]
+    assert reqs and all('==' in r for r in reqs)
+    names = {r.split('==')[0].split('[')[0].lower() for r in reqs}
+    assert {'ros-jazzy-rclpy', 'ros-jazzy-common-interfaces', 'numpy', 'scipy', 'mcap',
+            'mcap-ros2-support', 'matplotlib', 'rosbags'} <= names
