@@ -17,7 +17,7 @@ $(STAMP): requirements.txt setup.py setup.cfg
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/gear-hil demo
+	$(VENV)/bin/gear-hil demo --seeds 10
 
 test: $(STAMP)
 	$(PY) -m pytest -q test

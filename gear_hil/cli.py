@@ -80,6 +80,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument('--json', action='store_true', help='print one JSON object')
     demo = sub.add_parser('demo', help='grade D at 18 m/s, passive then active, vs the paper')
     _add_run_options(demo)
+    demo.add_argument('--seeds', type=int, default=1,
+                      help='run this many seeds (seed, seed+1, ...) and show mean +/- sd')
     bench = sub.add_parser('bench', help='measure plant steps per second')
     bench.add_argument('--steps', type=int, default=200_000, help='steps per measurement')
     bench.add_argument('--batch', type=int, default=1000, help='seeds in the batched run')
@@ -149,30 +151,48 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """Passive and active on the same runway, side by side with the paper."""
+    """Passive and active on the same runways, side by side with the paper."""
+    import numpy as np
+
     from gear_hil import paper
 
-    results = {}
+    n = args.seeds
+    if n < 1:
+        raise UsageError(f'--seeds: must be >= 1, got {n}')
+    per_run = {}
     for mode in ('passive', 'active'):
         config = config_from_args(args, mode)
-        results[mode] = _run(config, args.quiet).rms()
+        bar = None if args.quiet else ProgressBar(f'demo {mode}')
+        try:
+            res = simulate(config, batch=None if n == 1 else n, progress=bar)
+        finally:
+            if bar is not None:
+                bar.close()
+        per_run[mode] = res.rms(reduce=None)
     rp = config.runway
-    print(f'grade {rp.grade} at {rp.speed_m_per_s:g} m/s, seed {rp.seed}, RMS over '
-          f'{config.settle_s:g}-{config.duration_s:g} s (dt {config.dt_s * 1e3:g} ms), same runway')
-    print(f'  {"response":<28} {"passive":>11} {"active":>11} {"reduction":>10}   '
-          f'{"paper: passive":>14} {"active":>8} {"reduction":>9}')
+    seeds = f'seed {rp.seed}' if n == 1 else f'seeds {rp.seed}..{rp.seed + n - 1} (mean +/- sd)'
+    print(f'grade {rp.grade} at {rp.speed_m_per_s:g} m/s, {seeds}, RMS over '
+          f'{config.settle_s:g}-{config.duration_s:g} s (dt {config.dt_s * 1e3:g} ms), '
+          'passive and active on the same runway')
+    print(f'  {"response":<26} {"passive":>18} {"active":>18} {"reduction %":>14}   '
+          f'{"paper: passive":>14} {"active":>7} {"red. %":>7}')
     show_paper = rp.grade == 'D' and rp.speed_m_per_s == 18.0
+
+    def fmt(v, spec):
+        v = np.atleast_1d(v)
+        sd = f' +/- {v.std(ddof=1):.2g}' if n > 1 else ''
+        return format(v.mean(), spec) + sd
+
     for key, label, unit in ROWS:
-        pas, act = _get(results['passive'], key), _get(results['active'], key)
-        red = 100.0 * (1.0 - act / pas) if pas else float('nan')
-        line = f'  {label:<28} {pas:11.4g} {act:11.4g} {red:9.1f}%'
+        pas, act = _get(per_run['passive'], key), _get(per_run['active'], key)
+        red = 100.0 * (1.0 - np.atleast_1d(act) / np.atleast_1d(pas))
+        line = f'  {label:<26} {fmt(pas, ".4g"):>18} {fmt(act, ".4g"):>18} {fmt(red, ".1f"):>14}'
         ref = paper.GRADE_D_18.get(key.split('.')[0]) if show_paper else None
         if ref:
-            pr = 100.0 * (1.0 - ref[1] / ref[0])
-            line += f'   {ref[0]:14.4g} {ref[1]:8.4g} {pr:8.1f}%'
+            line += f'   {ref[0]:14.4g} {ref[1]:7.4g} {100.0 * (1.0 - ref[1] / ref[0]):7.1f}'
         print(line + f'  [{unit}]')
-    print('The paper lists one value of strut travel for all gears; see docs/model.md for '
-          'why absolute values differ and why the ratios are the comparable quantity.')
+    print('A negative reduction is an increase. Why our values differ from the paper: '
+          'docs/model.md, "Results against the paper".')
     return 0
 
 

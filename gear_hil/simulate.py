@@ -28,6 +28,7 @@ from gear_sim.errors import UnstableError
 from runway_gen import RunwayGenerator, RunwayParams
 
 CHUNK_STEPS = 4096
+CHUNK_VALUES = 2_000_000  # cap on floats per chunk buffer (16 MB), so batches stay in cache
 
 #: The headline statistics: JSON key -> plant signal (strut travel is per gear).
 RMS_KEYS = {
@@ -97,10 +98,15 @@ class SimResult:
         """RMS of one named signal after settling (per run for a batch)."""
         return self.moments.rms[..., OUTPUTS.index(name)]
 
-    def rms(self) -> dict:
-        """The RMS table as a nested dict of floats (batch: mean over the runs)."""
-        def val(name: str) -> float:
-            return float(np.mean(self.rms_of(name)))
+    def rms(self, reduce=np.mean) -> dict:
+        """The RMS table as a nested dict of floats.
+
+        For a batch, ``reduce`` (default: the mean) combines the per-run values; pass
+        ``reduce=None`` to keep one array per key.
+        """
+        def val(name: str):
+            v = self.rms_of(name)
+            return v if reduce is None else float(reduce(v))
         out = {key: val(sig) for key, sig in RMS_KEYS.items()}
         for key, pattern in RMS_PER_GEAR.items():
             out[key] = {g: val(pattern.format(g)) for g in GEARS}
@@ -126,12 +132,13 @@ def simulate(config: SimConfig, batch: int | None = None, keep: bool = False,
     moments = RunningMoments()
     rows = np.empty((n,) + shape + (ROW,)) if keep else None
     cmds = np.zeros((n,) + shape + (3,)) if keep else None
-    chunk_rows = np.empty((CHUNK_STEPS,) + shape + (ROW,))
-    chunk_cmds = np.zeros((CHUNK_STEPS,) + shape + (3,))
+    chunk = max(16, min(CHUNK_STEPS, CHUNK_VALUES // (ROW * (batch or 1))))
+    chunk_rows = np.empty((chunk,) + shape + (ROW,))
+    chunk_cmds = np.zeros((chunk,) + shape + (3,))
     command = np.zeros(shape + (3,))
     settle = config.settle_steps
-    for start in range(0, n, CHUNK_STEPS):
-        m = min(CHUNK_STEPS, n - start)
+    for start in range(0, n, chunk):
+        m = min(chunk, n - start)
         block = runway.generate(m)
         elev, rate = block.elevation_m, block.rate_m_per_s
         for j in range(m):

@@ -89,3 +89,23 @@ def test_requirements_are_pinned():
     names = {r.split('==')[0].split('[')[0].lower() for r in reqs}
     assert {'ros-jazzy-rclpy', 'ros-jazzy-common-interfaces', 'numpy', 'scipy', 'mcap',
             'mcap-ros2-support', 'matplotlib', 'rosbags'} <= names
+
+
+def test_shipped_config_is_the_defaults_with_float_literals():
+    from gear_control import ControllerParams
+    from gear_hil.params import from_mapping, load_yaml
+    from gear_sim import PlantParams
+
+    data = load_yaml(ROOT / 'config' / 'gear_hil.yaml')
+    assert from_mapping(PlantParams, {k: data[k] for k in ('airframe', 'actuator')}) == PlantParams()
+    assert from_mapping(ControllerParams, data['controller']) == ControllerParams()
+
+    def floats_are_floats(node, spec):
+        for key, value in node.items():
+            if isinstance(value, dict):
+                floats_are_floats(value, getattr(spec, key))
+            elif isinstance(getattr(spec, key), float):
+                assert isinstance(value, float), f'{key}: write {value}.0 for a double'
+
+    floats_are_floats({k: data[k] for k in ('airframe', 'actuator')}, PlantParams())
+    floats_are_floats(data['controller'], ControllerParams())

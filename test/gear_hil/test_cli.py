@@ -58,6 +58,8 @@ def test_simulate_table_and_demo(capsys):
     code, out, _ = _run(capsys, 'demo', '--duration', '2', '--settle', '1')
     assert code == 0
     assert 'passive' in out and 'reduction' in out and '0.8551' in out
+    code, out, _ = _run(capsys, 'demo', '--duration', '2', '--settle', '1', '--seeds', '3')
+    assert code == 0 and 'seeds 0..2 (mean +/- sd)' in out and '+/-' in out
 
 
 @pytest.mark.parametrize('argv, needle', [
@@ -71,6 +73,7 @@ def test_simulate_table_and_demo(capsys):
     (['simulate', '--settle', '40'], '--settle: must be below duration_s'),
     (['simulate', '--params', '/nonexistent/p.yaml'], 'cannot read params file'),
     (['frobnicate'], 'invalid choice'),
+    (['demo', '--seeds', '0'], '--seeds: must be >= 1'),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
     code, out, err = _run(capsys, *argv)

@@ -66,3 +66,11 @@ def test_load_yaml_errors(tmp_path):
     empty = tmp_path / 'empty.yaml'
     empty.write_text('')
     assert load_yaml(empty) == {}
+
+
+def test_yaml_exponents_without_a_dot_or_sign_are_floats(tmp_path):
+    f = tmp_path / 'p.yaml'
+    f.write_text('a: 5.8e9\nb: 1e-3\nc: 2\nd: .inf\ne: 1.0\nf: text\n')
+    data = load_yaml(f)
+    assert data == {'a': 5.8e9, 'b': 1e-3, 'c': 2, 'd': float('inf'), 'e': 1.0, 'f': 'text'}
+    assert isinstance(data['c'], int)
