@@ -50,22 +50,22 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _add_run_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument('--grade', default='D', choices=['A', 'B', 'C', 'D', 'E', 'custom'],
+    p.add_argument('--grade', choices=['A', 'B', 'C', 'D', 'E', 'custom'],
                    help='runway roughness grade of Table 1 (default D); custom needs --sigma')
     p.add_argument('--sigma', type=float, help='custom roughness sigma, m (with --grade custom)')
     p.add_argument('--alpha', type=float, help='shaping-filter alpha, rad/m (default 0.127)')
-    p.add_argument('--speed', type=float, default=18.0, help='taxi speed V, m/s (default 18)')
+    p.add_argument('--speed', type=float, help='taxi speed V, m/s (default 18)')
     p.add_argument('--duration', type=float, default=30.0, help='simulated time, s (default 30)')
     p.add_argument('--settle', type=float, default=5.0,
                    help='initial time left out of the statistics, s (default 5)')
     p.add_argument('--dt', type=float, default=0.001, help='step, s (default 0.001)')
-    p.add_argument('--seed', type=int, default=0, help='runway random seed (default 0)')
-    p.add_argument('--tracks', default='independent', choices=['independent', 'delayed'],
+    p.add_argument('--seed', type=int, help='runway random seed (default 0)')
+    p.add_argument('--tracks', choices=['independent', 'delayed'],
                    help='three independent tracks, or mains on the nose track (a+b)/V later')
-    p.add_argument('--coherence', type=float, default=0.0,
+    p.add_argument('--coherence', type=float,
                    help='left/right main-track coherence, 0..1 (default 0)')
     p.add_argument('--params', metavar='FILE',
-                   help='YAML with airframe / actuator / controller sections')
+                   help='YAML with airframe / actuator / controller / runway sections')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
@@ -98,12 +98,10 @@ def config_from_args(args: argparse.Namespace, mode: str) -> SimConfig:
             raise ParameterError(sorted(unknown)[0], f'unknown section in {args.params} '
                                  '(expected airframe, actuator, controller, runway)')
     runway = dict(data.get('runway') or {})
-    runway.update(grade=args.grade, speed_m_per_s=args.speed, seed=args.seed,
-                  tracks=args.tracks, coherence=args.coherence)
-    if args.sigma is not None:
-        runway['sigma_m'] = args.sigma
-    if args.alpha is not None:
-        runway['alpha_rad_per_m'] = args.alpha
+    flags = {'grade': args.grade, 'speed_m_per_s': args.speed, 'seed': args.seed,
+             'tracks': args.tracks, 'coherence': args.coherence, 'sigma_m': args.sigma,
+             'alpha_rad_per_m': args.alpha}
+    runway.update({k: v for k, v in flags.items() if v is not None})  # flags win over the file
     plant = {k: data[k] for k in ('airframe', 'actuator') if k in data}
     mapping = {'plant': plant, 'runway': runway, 'mode': mode, 'dt_s': args.dt,
                'duration_s': args.duration, 'settle_s': args.settle}
@@ -199,6 +197,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     """Measure offline plant steps per second."""
     from gear_hil.bench import run_bench
+
+    for flag, value in (('--steps', args.steps), ('--batch', args.batch)):
+        if value < 1:
+            raise UsageError(f'{flag}: must be >= 1, got {value}')
 
     for line in run_bench(args.steps, args.batch):
         print(line)

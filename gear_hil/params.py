@@ -167,6 +167,8 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
         text = Path(path).read_text(encoding='utf-8')
     except OSError as exc:
         raise ParamsFileError(f'cannot read params file {path}: {exc.strerror or exc}') from None
+    except UnicodeDecodeError:
+        raise ParamsFileError(f'cannot read params file {path}: not UTF-8 text') from None
     try:
         data = yaml.load(text, Loader=_loader())  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:

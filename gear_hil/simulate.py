@@ -20,6 +20,7 @@ from typing import Callable
 import numpy as np
 
 from gear_control import ControllerParams, DiscretePid
+from gear_control.errors import MeasurementError
 from gear_hil.errors import ParameterError
 from gear_hil.params import Params, param
 from gear_hil.stats import RunningMoments
@@ -51,7 +52,7 @@ class SimConfig(Params):
     runway: RunwayParams = param(RunwayParams(), 'runway excitation')
     mode: str = param('active', 'passive (valves neutral) or active (PID)',
                       choices=('passive', 'active'))
-    dt_s: float = param(0.001, 'fixed step', unit='s', min=0.0, min_exclusive=True, max=0.1)
+    dt_s: float = param(0.001, 'fixed step', unit='s', min=1e-6, max=0.1)
     duration_s: float = param(30.0, 'simulated time', unit='s', min=0.0, min_exclusive=True)
     settle_s: float = param(5.0, 'initial time excluded from statistics', unit='s', min=0.0)
 
@@ -60,6 +61,9 @@ class SimConfig(Params):
         if not self.settle_s < self.duration_s:
             raise ParameterError('settle_s', f'must be below duration_s ({self.duration_s:g} s), '
                                  f'got {self.settle_s:g}')
+        if self.settle_steps >= self.n_steps:
+            raise ParameterError('settle_s', f'leaves no step to analyse at dt_s = {self.dt_s:g} s '
+                                 f'({self.n_steps} steps, {self.settle_steps} settling)')
 
     @property
     def n_steps(self) -> int:
@@ -143,7 +147,11 @@ def simulate(config: SimConfig, batch: int | None = None, keep: bool = False,
         elev, rate = block.elevation_m, block.rate_m_per_s
         for j in range(m):
             if pid is not None:
-                command = pid.update(plant.strut()[0])
+                try:
+                    command = pid.update(plant.strut()[0])
+                except MeasurementError:
+                    raise UnstableError(f'the closed loop diverged at t = {plant.time_s:.3f} s '
+                                        '(non-finite strut deflection)') from None
                 chunk_cmds[j] = command
             plant.step(command, elev[j], rate[j], record=chunk_rows[j])
         if keep:

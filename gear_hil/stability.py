@@ -5,7 +5,8 @@ at neutral to 2 sign K L at full travel L. The closed loop is checked for every 
 range: the discrete plant (ZOH, dt), the three discrete PIDs exactly as stepped, and the
 valve's lag and transport delay are assembled into one matrix, and its spectral radius must
 be below one. Saturation (a bounded force into an open-loop-stable airframe) and anti-windup
-bound the nonlinear loop; this sweep shows that no local linearisation is unstable.
+bound the nonlinear loop; the sweep tells which linearisations, if any, are unstable
+(docs/model.md, "Proof (f)", for what it finds with the paper's gains).
 """
 
 from __future__ import annotations

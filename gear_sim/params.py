@@ -100,10 +100,10 @@ class ActuatorParams(Params):
     spool_limit_m: float = param(
         0.001, 'servo-valve spool travel limit (+/-)', unit='m', min=0.0, min_exclusive=True)
     valve_time_constant_s: float = param(
-        0.0, 'first-order servo-valve lag (0 = ideal valve)', unit='s', min=0.0)
+        0.0, 'first-order servo-valve lag (0 = ideal valve)', unit='s', min=0.0, max=1.0)
     transport_delay_s: float = param(
         0.0, 'pure time delay from command to spool, rounded to whole steps', unit='s',
-        min=0.0)
+        min=0.0, max=1.0)
     force_sign: float = param(
         -1.0, 'valve porting: -1 means a positive spool displacement extends the strut '
         '(negative feedback with e = r - s); +1 reverses the porting', choices=(-1.0, 1.0))

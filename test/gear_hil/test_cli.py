@@ -67,7 +67,7 @@ def test_simulate_table_and_demo(capsys):
     (['simulate', '--speed', '-1'], '--speed: must be > 0'),
     (['simulate', '--duration', '-2'], '--duration: must be > 0'),
     (['simulate', '--duration', 'abc'], "--duration: invalid float value: 'abc'"),
-    (['simulate', '--dt', '0'], '--dt: must be > 0'),
+    (['simulate', '--dt', '0'], '--dt: must be >= 1e-06'),
     (['simulate', '--coherence', '1.5'], '--coherence: must be <= 1'),
     (['simulate', '--grade', 'custom'], '--sigma'),
     (['simulate', '--settle', '40'], '--settle: must be below duration_s'),
@@ -105,3 +105,43 @@ def test_console_script_has_no_traceback():
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == ['gear-hil: error: --speed: must be > 0, got -3.0']
     assert 'Traceback' not in proc.stderr
+
+
+def test_runway_section_of_params_is_used_and_flags_win(capsys, tmp_path):
+    f = tmp_path / 'p.yaml'
+    f.write_text('runway:\n  seed: 7\n  tracks: delayed\n  grade: custom\n  sigma_m: 0.01\n')
+    code, out, _ = _run(capsys, 'simulate', '--duration', '2', '--settle', '1', '--json',
+                        '--params', str(f))
+    assert code == 0
+    rw = json.loads(out)['config']['runway']
+    assert (rw['seed'], rw['tracks'], rw['grade'], rw['sigma_m']) == (7, 'delayed', 'custom', 0.01)
+    code, out, _ = _run(capsys, 'simulate', '--duration', '2', '--settle', '1', '--json',
+                        '--params', str(f), '--seed', '3')
+    assert json.loads(out)['config']['runway']['seed'] == 3
+
+
+@pytest.mark.parametrize('argv, needle', [
+    (['simulate', '--duration', '2', '--settle', '1.9996'], '--settle: leaves no step'),
+    (['simulate', '--duration', '0.0004', '--settle', '0'], '--settle: leaves no step'),
+    (['simulate', '--dt', '1e-300'], '--dt: must be >= 1e-06'),
+    (['bench', '--batch', '0'], '--batch: must be >= 1'),
+    (['bench', '--steps', '0'], '--steps: must be >= 1'),
+])
+def test_more_bad_input(capsys, argv, needle):
+    code, out, err = _run(capsys, *argv)
+    assert code == 2 and err.count('\n') == 1 and needle in err
+
+
+def test_diverging_active_run_and_odd_files_exit_2(capsys, tmp_path):
+    f = tmp_path / 'p.yaml'
+    f.write_text('airframe:\n  nose:\n    strut_stiffness_n_per_m: 1.0e+300\n')
+    code, _, err = _run(capsys, 'simulate', '--duration', '2', '--settle', '1', '--params', str(f))
+    assert code == 2 and err.count('\n') == 1 and 'diverged' in err
+    g = tmp_path / 'latin1.yaml'
+    g.write_bytes(b'airframe:\n  # \xe9\n')
+    code, _, err = _run(capsys, 'simulate', '--params', str(g))
+    assert code == 2 and 'not UTF-8' in err
+    h = tmp_path / 'delay.yaml'
+    h.write_text('actuator:\n  transport_delay_s: 1.0e+12\n')
+    code, _, err = _run(capsys, 'simulate', '--params', str(h))
+    assert code == 2 and 'actuator.transport_delay_s: must be <= 1' in err
