@@ -34,7 +34,10 @@ from the initial error. I_0 = 0.
 
 Implementation: the filter and the backward difference are carried as the single state
 w_k = a D_(k-1) - c e_(k-1) (so D_k = w_k + c e_k), which makes the code exactly the
-two-state realisation returned by :meth:`DiscretePid.linear_state_space`.
+two-state realisation returned by :meth:`DiscretePid.linear_state_space`. A single
+controller runs the law on Python floats (the cheapest form for one gear, as a pid node
+steps it); a bank runs the same IEEE operations in the same order with one numpy call
+each, so a bank element and a single controller agree bit for bit.
 """
 
 from __future__ import annotations
@@ -136,9 +139,16 @@ class DiscretePid:
         self._dt_s = float(dt_s)
         self._shape = shape
         self._check_finite = bool(check_finite)
+        self._scalar = shape == ()
+        self._initialised = False
+        if self._scalar:
+            # One controller: plain Python floats, the cheapest form for one gear (and
+            # bit-identical to a bank: the same IEEE operations in the same order).
+            self._coef = _coefficients(params[0], self._dt_s)
+            self._i = self._w = self._u = self._l = 0.0   # as for a bank, below
+            self._sat = False
+            return
         coef = np.array([_coefficients(p, self._dt_s) for p in params]).T  # (9, n)
-        if shape == ():
-            coef = coef[:, 0]
 
         def full(row: np.ndarray) -> np.ndarray:
             # Coefficients materialised at the full state shape: same-shape ufuncs are
@@ -162,7 +172,6 @@ class DiscretePid:
         self._t2 = z.copy()       # scratch
         self._sat = np.zeros(shape, dtype=bool)
         self._freeze = np.zeros(shape, dtype=bool)
-        self._initialised = False
 
     # ------------------------------------------------------------------ stepping
 
@@ -189,7 +198,43 @@ class DiscretePid:
             the state is then unchanged.
 
         """
-        s = measurement_m
+        if self._scalar:
+            return self._update_one(measurement_m)
+        return self._update_bank(measurement_m)
+
+    def _update_one(self, s: float | np.ndarray) -> float:
+        """:meth:`update` of a single controller, on Python floats."""
+        if type(s) is not float:
+            arr = np.asarray(s, dtype=float)
+            if arr.shape != ():
+                raise ShapeMismatchError(f'measurement_m has shape {arr.shape}, expected ()')
+            s = float(arr)
+        if self._check_finite and not math.isfinite(s):
+            raise MeasurementError(f'measurement_m must be finite, got {s!r}')
+        kpc, kih, a, g, c, r, hi, ihi, aw = self._coef
+        e = r - s
+        if not self._initialised:
+            # e_(-1) = e_0, D_(-1) = 0  =>  w_0 = -c e_0, D_0 = 0 (no derivative kick).
+            self._w = -(c * e)
+            self._initialised = True
+        i, w = self._i, self._w
+        # Output: u = (kp + c) e + I + w, clipped (a NaN passes through, as in a bank).
+        u = kpc * e + i + w
+        out = hi if u > hi else -hi if u < -hi else u
+        # Derivative state: w_(k+1) = a w_k - c (1 - a) e_k.
+        self._w = w * a - g * e
+        # Integral: I_(k+1) = I_k + ki h e_k, with conditional integration.
+        if aw:
+            # Frozen when saturated and e pushes further out; then the increment is 0.
+            i = i + (0.0 if (u - out) * e > 0.0 else kih * e)
+            i = ihi if i > ihi else -ihi if i < -ihi else i
+        else:
+            i = i + kih * e
+        self._i, self._u, self._l, self._sat = i, u, out, u != out
+        return out
+
+    def _update_bank(self, s: float | np.ndarray) -> np.ndarray:
+        """:meth:`update` of a bank, with one numpy call per operation."""
         if type(s) is not np.ndarray:
             s = np.asarray(s, dtype=float)
         if s.shape != self._shape:
@@ -232,16 +277,18 @@ class DiscretePid:
             np.minimum(i, self._ihi, out=i)
         else:
             i += t1
-        if self._shape == ():
-            return float(self._l)
         return self._l.copy()
 
     def reset(self) -> None:
         """Clear all state; the next :meth:`update` re-initialises the derivative filter."""
+        self._initialised = False
+        if self._scalar:
+            self._i = self._w = self._u = self._l = 0.0
+            self._sat = False
+            return
         for arr in (self._i, self._w, self._u, self._l):
             arr.fill(0.0)
         self._sat.fill(False)
-        self._initialised = False
 
     def reset_integrator(self, where: np.ndarray | None = None) -> None:
         """Set the integral term to zero (all of it, or where ``where`` is true).
@@ -253,7 +300,7 @@ class DiscretePid:
 
         """
         if where is None:
-            self._i.fill(0.0)
+            mask = np.True_
         else:
             mask = np.asarray(where, dtype=bool)
             try:
@@ -263,14 +310,17 @@ class DiscretePid:
             if not ok:
                 raise ShapeMismatchError(f'where has shape {mask.shape}, not broadcastable '
                                          f'to {self._shape}')
+        if self._scalar:
+            if mask:
+                self._i = 0.0
+        else:
             np.copyto(self._i, 0.0, where=mask)
 
     # ------------------------------------------------------------------ state
 
-    def _out(self, arr: np.ndarray) -> float | bool | np.ndarray:
-        if self._shape == ():
-            return arr.item()
-        return arr.copy()
+    def _out(self, value: float | bool | np.ndarray) -> float | bool | np.ndarray:
+        # A single controller holds Python scalars; a bank's arrays are copied out.
+        return value if self._scalar else value.copy()
 
     @property
     def integrator_m(self) -> float | np.ndarray:

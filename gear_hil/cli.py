@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 import sys
+import time
 from typing import Sequence
 
 from gear_hil import __version__
@@ -78,6 +80,21 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_options(sim)
     sim.add_argument('--mode', default='active', choices=['passive', 'active'])
     sim.add_argument('--json', action='store_true', help='print one JSON object')
+    sim.add_argument('--out', metavar='FILE.mcap',
+                     help='also write the run as the DDS recorder would (never overwrites)')
+    run = sub.add_parser('run', help='the distributed HIL: six processes over DDS, recorded')
+    _add_run_options(run)
+    run.add_argument('--mode', default='active', choices=['passive', 'active'])
+    run.add_argument('--json', action='store_true', help='print one JSON object')
+    run.add_argument('--realtime', action='store_true',
+                     help='step on the wall clock (default: lockstep, deterministic)')
+    run.add_argument('--rate', type=float,
+                     help='real-time step rate, Hz (sets --dt to 1/rate; default 1/dt)')
+    run.add_argument('--out', metavar='FILE.mcap',
+                     help='recording to create (default bags/run-<time>.mcap; never overwritten)')
+    run.add_argument('--domain-id', type=int,
+                     help='ROS_DOMAIN_ID for the run (default: a random free-standing one)')
+    run.add_argument('--timeout', type=float, help='give up after this many wall seconds')
     demo = sub.add_parser('demo', help='grade D at 18 m/s, passive then active, vs the paper')
     _add_run_options(demo)
     demo.add_argument('--seeds', type=int, default=1,
@@ -125,17 +142,42 @@ def _get(table: dict, key: str) -> float:
     return table
 
 
+def summary_config(config: SimConfig) -> dict:
+    """The configuration as reported in JSON output."""
+    return {**config.to_dict(), 'n_steps': config.n_steps, 'settle_steps': config.settle_steps}
+
+
 def summary(config: SimConfig, result: SimResult) -> dict:
     """The JSON document of one run: RMS table and configuration."""
     return {'rms': result.rms(), 'units': {k: u for k, _, u in ROWS},
-            'config': {**config.to_dict(), 'n_steps': config.n_steps,
-                       'settle_steps': config.settle_steps}}
+            'config': summary_config(config)}
+
+
+def _new_output(path: str | None, stem: str) -> Path:
+    if path is None:
+        path = Path('bags') / f'{stem}-{time.strftime("%Y%m%d-%H%M%S")}.mcap'
+    path = Path(path)
+    if path.exists():
+        raise UsageError(f'--out: {path} exists; recordings are never overwritten')
+    if not path.parent.is_dir():
+        raise UsageError(f'--out: directory {path.parent} does not exist')
+    return path
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Run one offline simulation and print its RMS table."""
     config = config_from_args(args, args.mode)
-    result = _run(config, args.quiet)
+    out = _new_output(args.out, 'simulate') if args.out else None
+    bar = None if args.quiet else ProgressBar(f'simulate {config.mode}')
+    try:
+        result = simulate(config, keep=out is not None, progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    if out is not None:
+        from gear_hil.export import write_offline_mcap
+        write_offline_mcap(out, config, result)
+        print(f'wrote {out}', file=sys.stderr)
     if args.json:
         print(json.dumps(summary(config, result), indent=2))
         return 0
@@ -146,6 +188,46 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     for key, label, unit in ROWS:
         print(f'  {label:<28} {_get(rms, key):12.6g} {unit}')
     return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """The distributed HIL run; prints the RMS table read back from the recording."""
+    from gear_hil.analysis import rms_table
+    from gear_hil.run import run_distributed
+
+    if args.rate is not None:
+        if not args.rate > 0:
+            raise UsageError(f'--rate: must be > 0, got {args.rate:g}')
+        args.dt = 1.0 / args.rate
+    config = config_from_args(args, args.mode)
+    out = _new_output(args.out, 'run')
+    bar = None if args.quiet else ProgressBar(f'run {config.mode}')
+    try:
+        outcome = run_distributed(config, out, realtime=args.realtime, domain_id=args.domain_id,
+                                  timeout_s=args.timeout, progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    failed = {n: c for n, c in outcome.exit_codes.items() if c != 0}
+    for name, code in failed.items():
+        print(f'gear-hil run: {name} exited with code {code} (log: '
+              f'{outcome.log_dir / (name + ".log")})', file=sys.stderr)
+    for topic, n in outcome.lost.items():
+        print(f'gear-hil run: {topic}: {n} of {outcome.expected_steps} messages missing',
+              file=sys.stderr)
+    if outcome.interrupted:
+        print('gear-hil run: interrupted; every process stopped', file=sys.stderr)
+    if outcome.counts and not outcome.lost:
+        rms = rms_table(out, config.settle_s)
+        if args.json:
+            print(json.dumps({'rms': rms, 'units': {k: u for k, _, u in ROWS},
+                              'recording': str(out), 'counts': outcome.counts,
+                              'config': summary_config(config)}, indent=2))
+        else:
+            print(f'recorded {out}: {sum(outcome.counts.values())} messages')
+            for key, label, unit in ROWS:
+                print(f'  {label:<28} {_get(rms, key):12.6g} {unit}')
+    return 0 if outcome.ok else 1
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -207,7 +289,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {'simulate': cmd_simulate, 'demo': cmd_demo, 'bench': cmd_bench}
+COMMANDS = {'simulate': cmd_simulate, 'run': cmd_run, 'demo': cmd_demo, 'bench': cmd_bench}
 
 
 def _flag_message(exc: ParameterError) -> str:

@@ -1,5 +1,7 @@
 """Exceptions shared across gear_hil, derived from the builtins."""
 
+import errno
+
 
 class GearHilError(Exception):
     """Base class of every gear_hil error."""
@@ -24,3 +26,39 @@ class ParameterError(GearHilError, ValueError):
 
 class ParamsFileError(GearHilError, OSError):
     """A parameter file cannot be read or parsed."""
+
+
+class RecordingError(GearHilError):
+    """Base class of the errors of MCAP recording and reading (``gear_hil.recording``)."""
+
+
+class RecordingExistsError(RecordingError, FileExistsError):
+    """A recording would overwrite an existing file; recordings are never overwritten.
+
+    Parameters
+    ----------
+    path : str
+        The file that already exists.
+
+    """
+
+    def __init__(self, path: str):
+        self.message = f'{path}: file exists; recordings are never overwritten, choose a new path'
+        super().__init__(self.message)
+        self.errno = errno.EEXIST
+        self.filename = path
+
+    def __str__(self) -> str:
+        return self.message
+
+
+class RecordingFormatError(RecordingError, ValueError):
+    """A file is not MCAP, or is corrupt (bad magic, CRC mismatch, broken record)."""
+
+
+class RecordingUsageError(RecordingError, ValueError):
+    """A recording writer was used wrongly (unknown topic, bad time stamp, finished writer)."""
+
+
+class MessageDefinitionError(RecordingError, LookupError):
+    """The .msg definition of a message type (or of one of its fields) cannot be found."""

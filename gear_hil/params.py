@@ -93,16 +93,17 @@ class Params:
     @classmethod
     def describe(cls, prefix: str = '') -> list[dict[str, Any]]:
         """List every leaf parameter: name, type, default, unit, range, description."""
-        return _describe(cls(), prefix)
+        return describe_values(cls(), prefix)
 
 
-def _describe(obj: Params, prefix: str) -> list[dict[str, Any]]:
+def describe_values(obj: Params, prefix: str = '') -> list[dict[str, Any]]:
+    """Like :meth:`Params.describe`, with the values of ``obj`` as the defaults."""
     rows: list[dict[str, Any]] = []
     hints = typing.get_type_hints(type(obj))
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
         if dataclasses.is_dataclass(hints[f.name]):
-            rows.extend(_describe(value, f'{prefix}{f.name}.'))
+            rows.extend(describe_values(value, f'{prefix}{f.name}.'))
         else:
             rows.append({'name': prefix + f.name, 'type': hints[f.name].__name__,
                          'default': value, **f.metadata})

@@ -117,6 +117,25 @@ class SimResult:
         return out
 
 
+def _controller(c: ControllerParams, dt: float, batch: int | None
+                ) -> Callable[[np.ndarray], np.ndarray | tuple[float, ...]]:
+    """Return the control law: strut deflections s_k (..., 3) -> valve commands l_k.
+
+    A single run steps one scalar :class:`DiscretePid` per gear (the form a pid node
+    runs; Python floats, the cheapest for three numbers); a batch steps one bank.
+    Both give the same commands bit for bit.
+    """
+    gears = (c.nose, c.left_main, c.right_main)
+    if batch is not None:
+        return DiscretePid.bank(gears, dt, batch=batch).update
+    nose, left, right = (DiscretePid(p, dt) for p in gears)
+
+    def control(s: np.ndarray) -> tuple[float, float, float]:
+        s_nose, s_left, s_right = s.tolist()
+        return nose.update(s_nose), left.update(s_left), right.update(s_right)
+    return control
+
+
 def simulate(config: SimConfig, batch: int | None = None, keep: bool = False,
              progress: Callable[[int, int], None] | None = None) -> SimResult:
     """Run the offline simulation; ``batch`` runs that many seeds vectorised together.
@@ -129,10 +148,7 @@ def simulate(config: SimConfig, batch: int | None = None, keep: bool = False,
     runway = RunwayGenerator(config.runway, dt, af.wheelbase_m, batch=batch)
     plant = AirframePlant(config.plant, dt, batch=batch)
     shape = plant.shape
-    pid = None
-    if config.mode == 'active':
-        c = config.controller
-        pid = DiscretePid.bank([c.nose, c.left_main, c.right_main], dt, batch=batch)
+    control = _controller(config.controller, dt, batch) if config.mode == 'active' else None
     moments = RunningMoments()
     rows = np.empty((n,) + shape + (ROW,)) if keep else None
     cmds = np.zeros((n,) + shape + (3,)) if keep else None
@@ -146,13 +162,13 @@ def simulate(config: SimConfig, batch: int | None = None, keep: bool = False,
         block = runway.generate(m)
         elev, rate = block.elevation_m, block.rate_m_per_s
         for j in range(m):
-            if pid is not None:
+            if control is not None:
+                command = chunk_cmds[j]
                 try:
-                    command = pid.update(plant.strut()[0])
+                    command[...] = control(plant.strut_deflection())
                 except MeasurementError:
                     raise UnstableError(f'the closed loop diverged at t = {plant.time_s:.3f} s '
                                         '(non-finite strut deflection)') from None
-                chunk_cmds[j] = command
             plant.step(command, elev[j], rate[j], record=chunk_rows[j])
         if keep:
             rows[start:start + m] = chunk_rows[:m]

@@ -38,25 +38,47 @@ class ServoValve:
         # Weight of the initial offset in the step-mean of the lagged spool position.
         self._mean_w = tau / dt_s * (1.0 - self._lag) if tau > 0.0 else 0.0
         self.spool_m = np.zeros(shape)
+        # Constants at the full valve shape (same-shape ufuncs are the cheapest) and
+        # scratch, so that a step allocates nothing.
+        self._lo = np.full(shape, -self.limit_m)
+        self._hi = np.full(shape, self.limit_m)
+        self._gain = np.full(shape, self.gain_n_per_m2)
+        self._cmd = np.zeros(shape)
+        self._delayed = np.zeros(shape)
+        self._offset = np.zeros(shape)
+        self._mean = np.zeros(shape)
+        self._abs = np.zeros(shape)
 
     def reset(self) -> None:
         """Return every valve to neutral and empty the delay line."""
         self._queue[...] = 0.0
         self.spool_m[...] = 0.0
 
-    def force(self, command_m) -> np.ndarray:
-        """Return the active force Q (N) held over this step; advances the valve state."""
-        cmd = np.clip(command_m, -self.limit_m, self.limit_m)
-        if self.delay_steps:
-            delayed = self._queue[self._head].copy()
-            self._queue[self._head] = cmd
+    def force(self, command_m, out: np.ndarray | None = None) -> np.ndarray:
+        """Return the active force Q (N) held over this step; advances the valve state.
+
+        ``out``, if given (an array of the valve shape), receives Q and is returned;
+        otherwise Q is a new array.
+        """
+        cmd = np.maximum(command_m, self._lo, out=self._cmd)   # 1. travel limit
+        np.minimum(cmd, self._hi, out=cmd)
+        if self.delay_steps:                                   # 2. transport delay
+            slot = self._queue[self._head]
+            self._delayed[...] = slot
+            slot[...] = cmd
             self._head = (self._head + 1) % self.delay_steps
-            cmd = delayed
-        if self._lag is None:
-            spool = cmd
-            self.spool_m[...] = cmd
+            cmd = self._delayed
+        if self._lag is None:                                  # 3. ideal valve, or lag
+            spool = self.spool_m
+            spool[...] = cmd
         else:
-            offset = self.spool_m - cmd
-            spool = cmd + self._mean_w * offset
-            self.spool_m[...] = cmd + self._lag * offset
-        return self.gain_n_per_m2 * spool * np.abs(spool)
+            offset = np.subtract(self.spool_m, cmd, out=self._offset)
+            spool = np.multiply(offset, self._mean_w, out=self._mean)  # mean over the step
+            spool += cmd
+            np.multiply(offset, self._lag, out=self.spool_m)           # end of the step
+            self.spool_m += cmd
+        if out is None:                                        # 4. Q = sign K l |l|
+            out = np.empty(spool.shape)
+        np.multiply(spool, self._gain, out=out)
+        out *= np.abs(spool, out=self._abs)
+        return out

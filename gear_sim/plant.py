@@ -124,12 +124,19 @@ class AirframePlant:
         self.dt_s = self.model.dt_s
         self.shape = () if batch is None else (int(batch),)
         self.valves = ServoValve(params.actuator, dt_s, self.shape + (3,))
+        # The sample row [x_k, w_k] and views of its parts: x = [q, qdot], w = [ug, ug_dot, Q].
         self._row = np.zeros(self.shape + (ROW,))
         self._x = self._row[..., :N_STATE]
-        self._w = self._row[..., N_STATE:]
+        self._q = self._row[..., :N_DOF]
+        self._qdot = self._row[..., N_DOF:N_STATE]
+        self._ug = self._row[..., N_STATE:N_STATE + 3]
+        self._ug_dot = self._row[..., N_STATE + 3:N_STATE + 6]
+        self._force = self._row[..., N_STATE + 6:]
+        self._valve_force = np.zeros(self.shape + (3,))  # contiguous, for the valve ufuncs
         self._next = np.empty(self.shape + (N_STATE,))
         self._phi = np.vstack([self.model.ad.T, self.model.bd.T])
         self._g = geometry_matrix(params.airframe)
+        self._g_t = self._g.T
         self._y = output_matrix(params)
         self.step_index = 0
 
@@ -153,7 +160,11 @@ class AirframePlant:
 
     def strut(self) -> tuple[np.ndarray, np.ndarray]:
         """Strut deflection s (m) and rate (m/s) at t_k, each (..., 3): the sensor sample."""
-        return self._x[..., :N_DOF] @ self._g.T, self._x[..., N_DOF:] @ self._g.T
+        return self._q @ self._g_t, self._qdot @ self._g_t
+
+    def strut_deflection(self) -> np.ndarray:
+        """Strut deflection s (m) at t_k, (..., 3): ``strut()[0]`` without the rate."""
+        return self._q @ self._g_t
 
     def step(self, valve_command_m, elevation_m, elevation_rate_m_per_s,
              record: np.ndarray | None = None) -> None:
@@ -161,10 +172,9 @@ class AirframePlant:
 
         ``record``, if given, receives the sample row [x_k, w_k] (length :data:`ROW`).
         """
-        w = self._w
-        w[..., 0:3] = elevation_m
-        w[..., 3:6] = elevation_rate_m_per_s
-        w[..., 6:9] = self.valves.force(valve_command_m)
+        self._ug[...] = elevation_m
+        self._ug_dot[...] = elevation_rate_m_per_s
+        self._force[...] = self.valves.force(valve_command_m, out=self._valve_force)
         if record is not None:
             record[...] = self._row
         np.matmul(self._row, self._phi, out=self._next)

@@ -12,7 +12,10 @@ ROOT = Path(__file__).resolve().parents[1]
 CORES = ['gear_sim', 'gear_control', 'runway_gen']
 FORBIDDEN = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
              'diagnostic_msgs', 'builtin_interfaces', 'rosidl_runtime_py')
-SHELLS = {'node.py'}  # thin rclpy node shells, where a core package has one
+#: Thin rclpy shells and the contract module: the only files allowed to import ROS.
+SHELLS = {'gear_sim/node.py', 'gear_control/node.py', 'runway_gen/node.py',
+          'gear_hil/interfaces.py', 'gear_hil/node_util.py', 'gear_hil/ros_params.py',
+          'gear_hil/recorder_node.py', 'gear_hil/export.py'}
 
 
 def _imports(path):
@@ -27,7 +30,7 @@ def _imports(path):
 @pytest.mark.parametrize('core', CORES + ['gear_hil'])
 def test_cores_import_no_ros(core):
     for path in sorted((ROOT / core).rglob('*.py')):
-        if path.name in SHELLS or path.name.endswith('_node.py') or path.name == 'interfaces.py':
+        if str(path.relative_to(ROOT)) in SHELLS:
             continue
         bad = set(_imports(path)) & set(FORBIDDEN)
         assert not bad, f'{path.relative_to(ROOT)} imports {sorted(bad)}'
@@ -46,6 +49,8 @@ def test_importing_the_cores_and_simulator_loads_no_ros():
 def test_cores_read_no_clock():
     for core in CORES:
         for path in (ROOT / core).rglob('*.py'):
+            if str(path.relative_to(ROOT)) in SHELLS:
+                continue  # a node shell may time its own loop
             text = path.read_text(encoding='utf-8')
             for needle in ('time.time(', 'time.monotonic(', 'perf_counter(', 'datetime.now('):
                 assert needle not in text, f'{path.relative_to(ROOT)} reads the clock'

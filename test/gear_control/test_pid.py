@@ -368,3 +368,32 @@ def test_importing_the_core_does_not_import_ros():
             '("rclpy", "std_msgs", "sensor_msgs", "builtin_interfaces")]; '
             'assert not bad, bad')
     subprocess.run([sys.executable, '-c', code], check=True)
+
+
+def test_scalar_controller_takes_numpy_scalars_and_keeps_state_on_bad_input():
+    p = PidParams(gains=MAIN_GAINS)
+    a, b = DiscretePid(p, DT), DiscretePid(p, DT)
+    rng = np.random.default_rng(9)
+    for s in rng.normal(0.0, 2e-3, 50):
+        out = a.update(np.float64(s))
+        assert type(out) is float and out == b.update(float(s)) == b.output_m
+        assert a.update(np.array(s)) == b.update(s)
+    before = (a.integrator_m, a.output_m, a.unsaturated_output_m, a.saturated)
+    with pytest.raises(MeasurementError, match='nan'):
+        a.update(math.nan)
+    with pytest.raises(ShapeMismatchError):
+        a.update([1e-3])
+    assert (a.integrator_m, a.output_m, a.unsaturated_output_m, a.saturated) == before
+    assert a.update(1e-3) == b.update(1e-3)
+
+
+def test_scalar_reset_integrator_with_a_mask():
+    pid = DiscretePid(gains_only(ki=10.0), DT)
+    for _ in range(10):
+        pid.update(-1e-3)
+    pid.reset_integrator(np.False_)
+    assert pid.integrator_m > 0.0
+    pid.reset_integrator(np.True_)
+    assert pid.integrator_m == 0.0
+    with pytest.raises(ShapeMismatchError):
+        pid.reset_integrator(np.ones(3, dtype=bool))

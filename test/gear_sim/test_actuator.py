@@ -67,3 +67,28 @@ def test_reset_returns_to_neutral():
 def test_bad_dt():
     with pytest.raises(ValueError, match='dt_s'):
         ServoValve(ActuatorParams(), 0.0)
+
+
+@pytest.mark.parametrize('tau, delay', [(0.0, 0.0), (0.004, 0.0), (0.0, 0.003), (0.004, 0.003)])
+def test_force_into_out_equals_a_new_array_and_the_documented_steps(tau, delay):
+    p = ActuatorParams(valve_time_constant_s=tau, transport_delay_s=delay)
+    v, twin = ServoValve(p, DT, (2, 3)), ServoValve(p, DT, (2, 3))
+    n_delay = int(round(delay / DT))
+    lag = math.exp(-DT / tau) if tau else 0.0
+    mean_w = tau / DT * (1.0 - lag) if tau else 0.0
+    gain = p.force_sign * p.force_per_spool_squared_n_per_m2
+    rng = np.random.default_rng(9)
+    cmds = rng.normal(0.0, 1e-3, (40, 2, 3))  # often beyond the 1 mm travel limit
+    spool = np.zeros((2, 3))
+    out = np.empty((2, 3))
+    for k, cmd in enumerate(cmds):
+        q = v.force(cmd, out=out)
+        assert q is out
+        # The documented order, written out: limit, delay, lag (step mean), K l |l|.
+        held = np.clip(cmds[k - n_delay], -1e-3, 1e-3) if k >= n_delay else np.zeros((2, 3))
+        offset = spool - held
+        mean = held + mean_w * offset
+        spool = held + lag * offset
+        assert np.array_equal(q, gain * mean * np.abs(mean))
+        assert np.array_equal(twin.force(cmd), q)
+        assert np.array_equal(v.spool_m, spool)

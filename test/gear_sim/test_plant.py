@@ -111,3 +111,24 @@ def test_divergence_is_reported():
 def test_bad_dt(dt):
     with pytest.raises(ValueError, match='dt_s'):
         AirframePlant(P, dt)
+
+
+def test_strut_deflection_is_the_strut_sample():
+    plant = AirframePlant(P, 0.001, batch=3)
+    plant.reset(np.random.default_rng(6).normal(size=(3, 12)))
+    s = plant.strut_deflection()
+    assert np.array_equal(s, plant.strut()[0])
+    s[...] = 99.0  # a new array, not a view of the state
+    assert np.array_equal(plant.strut_deflection(), plant.strut()[0])
+
+
+def test_batch_step_records_the_active_force():
+    rng = np.random.default_rng(7)
+    plant = AirframePlant(P, 0.001, batch=4)
+    rec = np.empty((4, ROW))
+    for _ in range(5):
+        cmd = rng.normal(0, 5e-4, (4, 3))
+        plant.step(cmd, np.zeros((4, 3)), np.zeros((4, 3)), record=rec)
+        k = plant.valves.gain_n_per_m2
+        np.testing.assert_array_equal(rec[:, -3:], k * np.clip(cmd, -1e-3, 1e-3)
+                                      * np.abs(np.clip(cmd, -1e-3, 1e-3)))

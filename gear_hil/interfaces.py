@@ -1,0 +1,191 @@
+"""Interface contract v1: topic names, types, QoS and message <-> array conversion.
+
+This is the one module that knows how the stack talks over DDS (docs/interfaces.md). The
+names (topics and types) live in :mod:`gear_hil.topics` so that analysis can use them
+without rclpy; this module re-exports them and adds QoS and conversions.
+Every node, the recorder and ``gear-hil simulate --out`` build and read messages here.
+Stamps are simulation time, t_k = k dt, in integer nanoseconds.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from gear_sim.model import DOF
+from gear_sim.params import GEARS
+
+from gear_hil.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS,  # noqa: F401
+                             RUNWAY, STEP_TOPICS, TOPICS, VERSION, check_gear, strut_topic,
+                             valve_topic)
+
+MESSAGE_TYPES = {'rosgraph_msgs/msg/Clock': Clock, 'sensor_msgs/msg/JointState': JointState,
+                 'geometry_msgs/msg/AccelStamped': AccelStamped,
+                 'diagnostic_msgs/msg/DiagnosticArray': DiagnosticArray}
+
+#: Lockstep: nothing may be lost, and a late joiner gets what it missed.
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Real time: the latest sample matters; reliable, no history for late joiners.
+REALTIME_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+
+
+def qos(realtime: bool) -> QoSProfile:
+    """QoS of the step topics in the given timing mode."""
+    return REALTIME_QOS if realtime else LOCKSTEP_QOS
+
+
+AIRFRAME_JOINTS = list(DOF)
+
+
+def topic_qos(topic: str, realtime: bool) -> QoSProfile:
+    """The QoS of ``topic``: diagnostics volatile, step topics by timing mode."""
+    return DIAGNOSTICS_QOS if topic == DIAGNOSTICS else qos(realtime)
+
+
+def publisher_factory(node, realtime: bool):
+    """Return ``pub(topic)`` creating a contract publisher with its type and QoS."""
+    def pub(topic: str):
+        return node.create_publisher(MESSAGE_TYPES[TOPICS[topic]], topic,
+                                     topic_qos(topic, realtime))
+    return pub
+
+
+def subscription_factory(node, realtime: bool, raw: bool = False):
+    """Return ``sub(topic, callback)`` creating a contract subscription."""
+    def sub(topic: str, callback):
+        return node.create_subscription(MESSAGE_TYPES[TOPICS[topic]], topic, callback,
+                                        topic_qos(topic, realtime), raw=raw)
+    return sub
+
+
+def to_stamp(t_ns: int) -> Time:
+    """Integer nanoseconds -> builtin_interfaces/Time."""
+    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    return Time(sec=sec, nanosec=nsec)
+
+
+def from_stamp(stamp: Time) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def step_time_ns(k: int, dt_s: float) -> int:
+    """Stamp of step k: round(k dt) in nanoseconds (exact for dt a whole number of ns)."""
+    return int(round(k * dt_s * 1e9))
+
+
+def _joint_state(t_ns: int, names: Sequence[str], position, velocity=(), effort=()) -> JointState:
+    msg = JointState()
+    msg.header.stamp = to_stamp(t_ns)
+    msg.name = list(names)
+    msg.position = [float(v) for v in position]
+    msg.velocity = [float(v) for v in velocity]
+    msg.effort = [float(v) for v in effort]
+    return msg
+
+
+def _check(msg: JointState, names: Sequence[str], fields: Sequence[str], what: str) -> None:
+    if list(msg.name) != list(names):
+        raise ValueError(f'{what}: expected joint names {list(names)}, got {list(msg.name)}')
+    for f in fields:
+        if len(getattr(msg, f)) != len(names):
+            raise ValueError(f'{what}: {f} must have {len(names)} values, '
+                             f'got {len(getattr(msg, f))}')
+
+
+def runway_msg(t_ns: int, elevation_m, rate_m_per_s) -> JointState:
+    """/runway/excitation: position ug (m), velocity ug_dot (m/s) under each gear."""
+    return _joint_state(t_ns, GEARS, elevation_m, rate_m_per_s)
+
+
+def runway_arrays(msg: JointState) -> tuple[np.ndarray, np.ndarray]:
+    """Return (elevation_m, rate_m_per_s), each (3,), from a runway message."""
+    _check(msg, GEARS, ('position', 'velocity'), RUNWAY)
+    return np.array(msg.position), np.array(msg.velocity)
+
+
+def strut_msg(gear: str, t_ns: int, deflection_m: float, rate_m_per_s: float,
+              force_n: float) -> JointState:
+    """/gear/<gear>/strut: position s (m), velocity s_dot (m/s), effort Q (N)."""
+    return _joint_state(t_ns, [check_gear(gear)], [deflection_m], [rate_m_per_s], [force_n])
+
+
+def strut_values(gear: str, msg: JointState) -> tuple[float, float, float]:
+    """Return (s, s_dot, Q) from a strut message of ``gear``."""
+    _check(msg, [gear], ('position', 'velocity', 'effort'), strut_topic(gear))
+    return msg.position[0], msg.velocity[0], msg.effort[0]
+
+
+def valve_msg(gear: str, t_ns: int, spool_m: float) -> JointState:
+    """/gear/<gear>/valve_cmd: position l (m); the stamp is that of the strut sample."""
+    return _joint_state(t_ns, [check_gear(gear)], [spool_m])
+
+
+def valve_value(gear: str, msg: JointState) -> float:
+    """Return the commanded spool displacement l (m)."""
+    _check(msg, [gear], ('position',), valve_topic(gear))
+    return msg.position[0]
+
+
+def airframe_state_msg(t_ns: int, position, velocity) -> JointState:
+    """/airframe/state: the six DOF, position (m or rad) and velocity."""
+    return _joint_state(t_ns, AIRFRAME_JOINTS, position, velocity)
+
+
+def accel_msg(t_ns: int, bounce_m_per_s2: float, pitch_rad_per_s2: float,
+              roll_rad_per_s2: float) -> AccelStamped:
+    """/airframe/accel: linear.z bounce, angular.y pitch, angular.x roll (paper signs)."""
+    msg = AccelStamped()
+    msg.header.stamp = to_stamp(t_ns)
+    msg.header.frame_id = 'fuselage_cg'
+    msg.accel.linear.z = float(bounce_m_per_s2)
+    msg.accel.angular.y = float(pitch_rad_per_s2)
+    msg.accel.angular.x = float(roll_rad_per_s2)
+    return msg
+
+
+def clock_msg(t_ns: int) -> Clock:
+    """/clock at t_ns."""
+    return Clock(clock=to_stamp(t_ns))
+
+
+def diagnostics_msg(t_ns: int, name: str, level: int, message: str,
+                    values: dict[str, object] | None = None) -> DiagnosticArray:
+    """A one-status /diagnostics message (level: DiagnosticStatus.OK/WARN/ERROR)."""
+    status = DiagnosticStatus(level=bytes([level]), name=name, message=message,
+                              hardware_id='gear_hil')
+    status.values = [KeyValue(key=k, value=str(v)) for k, v in (values or {}).items()]
+    msg = DiagnosticArray(status=[status])
+    msg.header.stamp = to_stamp(t_ns)
+    return msg
+
+
+OK, WARN, ERROR = (int.from_bytes(x, 'little') for x in (
+    DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
+
+
+def airframe_messages(t_ns: int, signals: dict[str, float]) -> tuple[JointState, AccelStamped]:
+    """/airframe/state and /airframe/accel of one sample (named signals at t_k)."""
+    pos = [signals[n] for n in ('bounce_m', 'pitch_rad', 'roll_rad', 'nose_unsprung_m',
+                                'left_main_unsprung_m', 'right_main_unsprung_m')]
+    vel = [signals[n] for n in ('bounce_velocity_m_per_s', 'pitch_velocity_rad_per_s',
+                                'roll_velocity_rad_per_s', 'nose_unsprung_velocity_m_per_s',
+                                'left_main_unsprung_velocity_m_per_s',
+                                'right_main_unsprung_velocity_m_per_s')]
+    return (airframe_state_msg(t_ns, pos, vel),
+            accel_msg(t_ns, signals['bounce_accel_m_per_s2'], signals['pitch_accel_rad_per_s2'],
+                      signals['roll_accel_rad_per_s2']))

@@ -1,0 +1,104 @@
+"""recorder_node: every contract topic to one MCAP file, raw CDR, stamps as log time.
+
+Subscriptions are raw (serialized): no message is deserialised. The log time of each message
+is its simulation stamp, read from the CDR bytes (every contract type starts with a
+builtin_interfaces/Time: Clock.clock or Header.stamp). The file is finished on SIGINT,
+SIGTERM, or, in lockstep, once every step topic holds ``expected_steps`` messages.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import json
+from pathlib import Path
+import struct
+
+from rclpy.node import Node
+from rclpy.task import Future
+
+from gear_hil import __version__
+from gear_hil import interfaces as itf
+from gear_hil.errors import ParameterError
+from gear_hil.node_util import run_node
+from gear_hil.params import Params, param
+from gear_hil.recording import McapWriter, qos_profiles_yaml
+from gear_hil.ros_params import declare_params
+
+
+def cdr_stamp_ns(data: bytes) -> int:
+    """The leading builtin_interfaces/Time of a CDR message, in nanoseconds."""
+    endian = '<' if data[1] & 1 else '>'
+    sec, nsec = struct.unpack_from(endian + 'iI', data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+@dataclass(frozen=True)
+class RecorderParams(Params):
+    """recorder_node parameters (all read-only)."""
+
+    output_path: str = param('', 'MCAP file to create (never overwritten)')
+    expected_steps: int = param(0, 'lockstep: finish once every step topic has this many '
+                                'messages (0: record until stopped)', min=0)
+    realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    run_config_json: str = param('{}', 'run configuration, embedded as MCAP metadata')
+    flush_period_s: float = param(0.5, 'close the open chunk at least this often (wall)',
+                                  unit='s', min=0.01, max=10.0)
+
+
+class RecorderNode(Node):
+    """Writes /clock, runway, struts, valve commands, airframe and /diagnostics."""
+
+    NODE_NAME = 'recorder_node'
+
+    def __init__(self, **kwargs):
+        super().__init__(self.NODE_NAME, **kwargs)
+        self.cfg = declare_params(self, RecorderParams)
+        if not self.cfg.output_path:
+            raise ParameterError('output_path', 'must name the MCAP file to write')
+        try:
+            config = json.loads(self.cfg.run_config_json)
+        except json.JSONDecodeError as exc:
+            raise ParameterError('run_config_json', f'not JSON: {exc.msg}') from None
+        Path(self.cfg.output_path).parent.mkdir(parents=True, exist_ok=True)
+        self.writer = McapWriter(self.cfg.output_path, metadata={'gear_hil': {
+            'config': json.dumps(config), 'version': __version__,
+            'interface_version': str(itf.VERSION),
+            'timing': 'realtime' if self.cfg.realtime else 'lockstep'}})
+        self.done = Future()
+        sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
+        for topic, type_name in itf.TOPICS.items():
+            qos = qos_profiles_yaml([itf.topic_qos(topic, self.cfg.realtime)])
+            self.writer.add_channel(topic, type_name, metadata={'offered_qos_profiles': qos})
+            sub(topic, lambda data, t=topic: self._on_message(t, data))
+        self.create_timer(self.cfg.flush_period_s, self.writer.flush)
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        if self.writer.finished:
+            return
+        self.writer.write(topic, data, cdr_stamp_ns(data))
+        n = self.cfg.expected_steps
+        if n and topic != itf.DIAGNOSTICS and not self.done.done():
+            counts = self.writer.counts
+            if all(counts.get(t, 0) >= n for t in itf.STEP_TOPICS):
+                self.done.set_result(True)
+
+    def close(self) -> None:
+        """Record the message counts and finish the file."""
+        if self.writer.finished:
+            return
+        counts = self.writer.counts
+        self.writer.add_metadata('gear_hil.counts', {
+            'expected_steps': str(self.cfg.expected_steps),
+            **{t: str(counts.get(t, 0)) for t in itf.TOPICS}})
+        self.writer.finish()
+        self.get_logger().info(f'wrote {sum(counts.values())} messages to '
+                               f'{self.cfg.output_path}')
+
+
+def main(args=None):
+    """Entry point of recorder_node."""
+    raise SystemExit(run_node(RecorderNode, args))
+
+
+if __name__ == '__main__':
+    main()

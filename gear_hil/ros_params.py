@@ -1,0 +1,63 @@
+"""ROS parameters declared from the parameter dataclasses (rclpy side of gear_hil.params).
+
+Every leaf of a :class:`gear_hil.params.Params` class becomes one ROS parameter with the
+same dotted name, type, default, description (with unit) and range, read-only by default:
+the single declaration serves the offline simulator, YAML files and the nodes alike.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+
+from gear_hil.errors import ParameterError
+from gear_hil.params import Params, describe_values, from_mapping
+
+_INT_LIMIT = 2 ** 31 - 1
+
+
+def _descriptor(row: dict[str, Any], read_only: bool) -> ParameterDescriptor:
+    unit = f' [{row["unit"]}]' if row.get('unit') else ''
+    choices = f' (one of: {", ".join(map(str, row["choices"]))})' if row.get('choices') else ''
+    d = ParameterDescriptor(description=f'{row["description"]}{unit}{choices}',
+                            read_only=read_only)
+    lo, hi = row.get('min'), row.get('max')
+    if row['type'] == 'float' and (lo is not None or hi is not None):
+        d.floating_point_range = [FloatingPointRange(
+            from_value=-math.inf if lo is None else float(lo),
+            to_value=math.inf if hi is None else float(hi), step=0.0)]
+    elif row['type'] == 'int' and (lo is not None or hi is not None):
+        d.integer_range = [IntegerRange(from_value=-_INT_LIMIT if lo is None else int(lo),
+                                        to_value=_INT_LIMIT if hi is None else int(hi), step=1)]
+    return d
+
+
+def declare_params(node: Node, cls: type[Params], prefix: str = '',
+                   defaults: Params | None = None, read_only: bool = True) -> Params:
+    """Declare every leaf of ``cls`` on ``node`` and return the validated values.
+
+    Raises :class:`ParameterError` (one line naming the parameter) on a wrong type or an
+    out-of-range value, from rclpy's own checks or from the dataclass validation.
+    """
+    rows = describe_values(cls() if defaults is None else defaults)
+    mapping: dict[str, Any] = {}
+    for row in rows:
+        name = prefix + row['name']
+        try:
+            value = node.declare_parameter(name, row['default'],
+                                           _descriptor(row, read_only)).value
+        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+            raise ParameterError(name, str(exc).splitlines()[0]) from None
+        target = mapping
+        *parents, leaf = row['name'].split('.')
+        for part in parents:
+            target = target.setdefault(part, {})
+        target[leaf] = value
+    try:
+        return from_mapping(cls, mapping, base=defaults)
+    except ParameterError as exc:
+        raise ParameterError(prefix + exc.field, str(exc).split(': ', 1)[-1]) from None

@@ -1,0 +1,189 @@
+"""``gear-hil run``: the six processes of the distributed HIL, started and stopped cleanly.
+
+runway_node, plant_node, three pid_node (one per gear) and recorder_node run as separate OS
+processes on an isolated ROS domain with discovery on localhost. Each is stopped by its own
+pid (SIGINT, then SIGKILL after a grace period); none is left behind.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import json
+import os
+from pathlib import Path
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Callable
+
+import yaml
+
+from gear_hil import __version__
+from gear_hil.simulate import SimConfig
+from gear_sim import GEARS
+
+MODULES = {'runway_node': 'runway_gen.node', 'plant_node': 'gear_sim.node',
+           'pid_node': 'gear_control.node', 'recorder_node': 'gear_hil.recorder_node'}
+GRACE_S = 10.0
+
+
+@dataclass
+class Child:
+    """One started process and its log."""
+
+    name: str
+    popen: subprocess.Popen
+    log_path: Path
+
+    def stop(self, grace_s: float = GRACE_S) -> int:
+        """SIGINT by pid, wait, SIGKILL if still running; return the exit code."""
+        if self.popen.poll() is None:
+            self.popen.send_signal(signal.SIGINT)
+            try:
+                self.popen.wait(grace_s)
+            except subprocess.TimeoutExpired:
+                self.popen.kill()
+                self.popen.wait()
+        return self.popen.returncode
+
+
+@dataclass
+class RunOutcome:
+    """What happened: exit codes per process, the recording and its message counts."""
+
+    out_path: Path
+    exit_codes: dict[str, int]
+    counts: dict[str, int]
+    expected_steps: int
+    log_dir: Path
+    interrupted: bool = False
+    lost: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """Every process exited 0 and no message was lost."""
+        return not self.interrupted and all(c == 0 for c in self.exit_codes.values()) \
+            and not self.lost
+
+
+def git_commit() -> str:
+    """The commit of the source tree, or '' outside a git checkout."""
+    try:
+        return subprocess.run(['git', 'rev-parse', 'HEAD'], cwd=Path(__file__).parent,
+                              capture_output=True, text=True, timeout=5).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ''
+
+
+def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
+                    run_config: dict) -> dict:
+    """The ROS params file of every node, from one run configuration."""
+    common = {'dt_s': config.dt_s, 'realtime': realtime}
+    params = {
+        'plant_node': {'plant': config.plant.to_dict(), 'duration_s': config.duration_s,
+                       'recorders': 1, **common},
+        'runway_node': {'runway': config.runway.to_dict(), 'duration_s': config.duration_s,
+                        'wheelbase_m': config.plant.airframe.wheelbase_m, **common},
+        'recorder_node': {'output_path': str(out_path), 'realtime': realtime,
+                          'expected_steps': 0 if realtime else config.n_steps,
+                          'run_config_json': json.dumps(run_config)},
+    }
+    for g in GEARS:
+        params[f'pid_{g}'] = {'gear': g, 'pid': getattr(config.controller, g).to_dict(),
+                              'passive': config.mode == 'passive', **common}
+    return {name: {'ros__parameters': p} for name, p in params.items()}
+
+
+def isolated_env(domain_id: int | None) -> dict[str, str]:
+    """The environment of the children: own domain, localhost discovery, unbuffered."""
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 101) if domain_id is None
+                               else domain_id)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False,
+                    domain_id: int | None = None, timeout_s: float | None = None,
+                    progress: Callable[[int, int], None] | None = None) -> RunOutcome:
+    """Start the six processes, run the scenario, stop everything; never raises on a child."""
+    out_path = Path(out_path)
+    run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
+                  'gear_hil_version': __version__, 'git_commit': git_commit()}
+    log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
+    params_file = log_dir / 'params.yaml'
+    params_file.write_text(yaml.safe_dump(node_parameters(config, realtime, out_path,
+                                                          run_config), sort_keys=False))
+    env = isolated_env(domain_id)
+    children: list[Child] = []
+
+    def start(name: str, module: str, *extra: str) -> Child:
+        log = log_dir / f'{name}.log'
+        cmd = [sys.executable, '-m', module, '--ros-args', '--params-file', str(params_file),
+               '-r', f'__node:={name}', *extra]
+        with open(log, 'wb') as fh:
+            p = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT,
+                                 stdin=subprocess.DEVNULL, start_new_session=True)
+        child = Child(name, p, log)
+        children.append(child)
+        return child
+
+    interrupted = False
+    codes: dict[str, int] = {}
+    limit = timeout_s if timeout_s is not None else 60.0 + 0.02 * config.n_steps
+    try:
+        recorder = start('recorder_node', MODULES['recorder_node'])
+        start('runway_node', MODULES['runway_node'])
+        for g in GEARS:
+            start(f'pid_{g}', MODULES['pid_node'])
+        plant = start('plant_node', MODULES['plant_node'])
+        deadline = time.monotonic() + limit
+        while plant.popen.poll() is None and time.monotonic() < deadline:
+            if any(c.popen.poll() not in (None, 0) for c in children):
+                break
+            if progress is not None:
+                progress(_progress_of(plant.log_path), config.n_steps)
+            time.sleep(0.1)
+        if plant.popen.poll() == 0 and not realtime:
+            try:
+                recorder.popen.wait(GRACE_S)
+            except subprocess.TimeoutExpired:
+                pass
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        # Stop the plant first (no new data), the recorder last (it finishes the file).
+        order = sorted(children, key=lambda c: (c.name == 'recorder_node', c.name != 'plant_node'))
+        for c in order:
+            codes[c.name] = c.stop()
+    counts, lost = _check_counts(out_path, config.n_steps, realtime)
+    return RunOutcome(out_path, codes, counts, config.n_steps, log_dir, interrupted, lost)
+
+
+def _progress_of(log_path: Path) -> int:
+    try:
+        lines = log_path.read_text(errors='replace').splitlines()
+    except OSError:
+        return 0
+    for line in reversed(lines):
+        if 'progress ' in line:
+            return int(line.rsplit('progress ', 1)[1].split('/')[0])
+    return 0
+
+
+def _check_counts(out_path: Path, n_steps: int, realtime: bool):
+    from gear_hil.errors import RecordingError
+    from gear_hil.recording import read_run
+    from gear_hil.topics import STEP_TOPICS
+
+    try:
+        counts = read_run(out_path).counts
+    except (RecordingError, OSError):
+        return {}, {t: n_steps for t in STEP_TOPICS}
+    lost = {} if realtime else {t: n_steps - counts.get(t, 0) for t in STEP_TOPICS
+                                if counts.get(t, 0) != n_steps}
+    return dict(counts), lost

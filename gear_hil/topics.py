@@ -1,0 +1,49 @@
+"""Interface contract v1, the names: topics and their ROS types (pure: no rclpy).
+
+:mod:`gear_hil.interfaces` adds QoS and message conversion; docs/interfaces.md documents it.
+"""
+
+from __future__ import annotations
+
+from gear_sim.params import GEARS
+
+__all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'GEARS', 'RUNWAY',
+           'STEP_TOPICS', 'TOPICS', 'VERSION', 'check_gear', 'strut_topic', 'valve_topic']
+
+VERSION = 1
+RUNWAY = '/runway/excitation'
+AIRFRAME_STATE = '/airframe/state'
+AIRFRAME_ACCEL = '/airframe/accel'
+CLOCK = '/clock'
+DIAGNOSTICS = '/diagnostics'
+
+
+def strut_topic(gear: str) -> str:
+    """Return ``/gear/<gear>/strut``."""
+    return f'/gear/{check_gear(gear)}/strut'
+
+
+def valve_topic(gear: str) -> str:
+    """Return ``/gear/<gear>/valve_cmd``."""
+    return f'/gear/{check_gear(gear)}/valve_cmd'
+
+
+def check_gear(gear: str) -> str:
+    """Return ``gear`` if it is one of GEARS, else raise ValueError."""
+    if gear not in GEARS:
+        raise ValueError(f'unknown gear {gear!r} (expected one of {", ".join(GEARS)})')
+    return gear
+
+
+#: topic -> ROS type name, for every contract topic.
+TOPICS: dict[str, str] = {
+    CLOCK: 'rosgraph_msgs/msg/Clock',
+    RUNWAY: 'sensor_msgs/msg/JointState',
+    **{strut_topic(g): 'sensor_msgs/msg/JointState' for g in GEARS},
+    **{valve_topic(g): 'sensor_msgs/msg/JointState' for g in GEARS},
+    AIRFRAME_STATE: 'sensor_msgs/msg/JointState',
+    AIRFRAME_ACCEL: 'geometry_msgs/msg/AccelStamped',
+    DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
+}
+#: Topics with exactly one message per step in lockstep.
+STEP_TOPICS = tuple(t for t in TOPICS if t != DIAGNOSTICS)

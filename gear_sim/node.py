@@ -1,0 +1,171 @@
+"""plant_node: the airframe plant over DDS (a thin shell over gear_sim.AirframePlant).
+
+Lockstep (default): the time master. It publishes /clock and the strut samples of t_k and
+advances only when it holds the runway excitation and all three valve commands for t_k.
+Real time: it steps on the wall clock at 1/dt, applying the latest commands (zero-order
+hold), and reports timing telemetry on /diagnostics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import time
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.task import Future
+
+from gear_hil import interfaces as itf
+from gear_hil.lockstep import StepGate
+from gear_hil.node_util import run_node
+from gear_hil.params import Params, param
+from gear_hil.ros_params import declare_params
+from gear_hil.telemetry import TimingTelemetry
+from gear_sim import GEARS, OUTPUTS, ROW, AirframePlant, PlantParams
+
+
+@dataclass(frozen=True)
+class PlantNodeParams(Params):
+    """plant_node parameters (all read-only)."""
+
+    plant: PlantParams = param(PlantParams(), 'airframe and actuator')
+    realtime: bool = param(False, 'step on the wall clock instead of in lockstep')
+    dt_s: float = param(0.001, 'fixed step', unit='s', min=1e-6, max=0.1)
+    duration_s: float = param(30.0, 'simulated time; the node exits after it', unit='s',
+                              min=0.0, min_exclusive=True)
+    recorders: int = param(0, 'recorders that must be connected before step 0', min=0)
+
+
+class PlantNode(Node):
+    """Publishes strut samples, airframe state and acceleration; consumes valve commands."""
+
+    NODE_NAME = 'plant_node'
+
+    def __init__(self, **kwargs):
+        super().__init__(self.NODE_NAME, **kwargs)
+        self.cfg = declare_params(self, PlantNodeParams)
+        self.core = AirframePlant(self.cfg.plant, self.cfg.dt_s)
+        self.n_steps = int(round(self.cfg.duration_s / self.cfg.dt_s))
+        self.done = Future()
+        self.gate = StepGate(len(GEARS))
+        self.row = np.zeros(ROW)
+        self.latest_cmd = np.zeros(3)
+        self.latest_cmd_step = np.full(3, -1)
+        self.telemetry = TimingTelemetry(self.cfg.dt_s)
+        self.started = False
+        self._last_tick = None
+        self._prev_runway = (np.zeros(3), np.zeros(3))
+        pub = itf.publisher_factory(self, self.cfg.realtime)
+        self.pub_clock = pub(itf.CLOCK)
+        self.pub_strut = [pub(itf.strut_topic(g)) for g in GEARS]
+        self.pub_state = pub(itf.AIRFRAME_STATE)
+        self.pub_accel = pub(itf.AIRFRAME_ACCEL)
+        self.pub_diag = pub(itf.DIAGNOSTICS)
+        sub = itf.subscription_factory(self, self.cfg.realtime)
+        self.sub_runway = sub(itf.RUNWAY, self._on_runway)
+        self.sub_valve = [sub(itf.valve_topic(g), lambda m, i=i: self._on_valve(i, m))
+                          for i, g in enumerate(GEARS)]
+        self.wait_timer = self.create_timer(0.05, self._wait_for_peers)
+
+    def _k(self, stamp) -> int:
+        return int(round(itf.from_stamp(stamp) / (self.cfg.dt_s * 1e9)))
+
+    def _wait_for_peers(self) -> None:
+        need = 1 + self.cfg.recorders
+        ok = (self.sub_runway.get_publisher_count() >= 1
+              and all(s.get_publisher_count() >= 1 for s in self.sub_valve)
+              and all(p.get_subscription_count() >= need for p in self.pub_strut)
+              and self.pub_clock.get_subscription_count() >= need
+              and self.pub_state.get_subscription_count() >= self.cfg.recorders)
+        if not ok:
+            return
+        self.wait_timer.cancel()
+        self.get_logger().info(f'peers connected; running {self.n_steps} steps, '
+                               f'{"real time" if self.cfg.realtime else "lockstep"}')
+        self._t0 = time.perf_counter()
+        self._publish_sample(0)
+        self.started = True
+        if self.cfg.realtime:
+            self.step_timer = self.create_timer(self.cfg.dt_s, self._tick)
+
+    def _publish_sample(self, k: int) -> None:
+        """Publish /clock and the strut samples of t_k (effort: the force held until t_k)."""
+        t_ns = itf.step_time_ns(k, self.cfg.dt_s)
+        self.pub_clock.publish(itf.clock_msg(t_ns))
+        s, sd = self.core.strut()
+        force = self.row[ROW - 3:]
+        for i, g in enumerate(GEARS):
+            self.pub_strut[i].publish(itf.strut_msg(g, t_ns, s[i], sd[i], force[i]))
+
+    def _on_runway(self, msg) -> None:
+        self.gate.add_runway(self._k(msg.header.stamp), *itf.runway_arrays(msg))
+        self._advance()
+
+    def _on_valve(self, i: int, msg) -> None:
+        k = self._k(msg.header.stamp)
+        l_cmd = itf.valve_value(GEARS[i], msg)
+        if self.cfg.realtime:
+            if k > self.latest_cmd_step[i]:
+                self.latest_cmd[i], self.latest_cmd_step[i] = l_cmd, k
+            return
+        self.gate.add_command(i, k, l_cmd)
+        self._advance()
+
+    def _advance(self) -> None:
+        while self.started and not self.cfg.realtime and self.gate.ready() \
+                and not self.done.done():
+            elevation, rate, cmd = self.gate.take()
+            self._step(cmd, elevation, rate)
+
+    def _tick(self) -> None:
+        now = time.perf_counter()
+        if self._last_tick is not None:
+            self.telemetry.add_period(now - self._last_tick)
+        self._last_tick = now
+        k = self.core.step_index
+        self.telemetry.add_command_age(k - int(self.latest_cmd_step.min()))
+        sample = self.gate.pop_runway(k)
+        if sample is None:
+            self.telemetry.stale_runway += 1
+            sample = self._prev_runway
+        self._prev_runway = sample
+        self._step(self.latest_cmd.copy(), *sample)
+
+    def _step(self, cmd, elevation, rate) -> None:
+        k = self.core.step_index
+        self.core.step(cmd, elevation, rate, record=self.row)
+        t_ns = itf.step_time_ns(k, self.cfg.dt_s)
+        state, accel = itf.airframe_messages(
+            t_ns, dict(zip(OUTPUTS, self.core.outputs(self.row).values)))
+        self.pub_state.publish(state)
+        self.pub_accel.publish(accel)
+        k += 1
+        if k % max(1, int(round(1.0 / self.cfg.dt_s))) == 0 or k == self.n_steps:
+            self._diagnose(k)
+        if k >= self.n_steps:
+            wall = time.perf_counter() - self._t0
+            self.get_logger().info(f'finished {k} steps in {wall:.3f} s '
+                                   f'({k / wall:.0f} steps/s)')
+            self.done.set_result(True)
+            return
+        self._publish_sample(k)
+
+    def _diagnose(self, k: int) -> None:
+        self.get_logger().info(f'progress {k}/{self.n_steps}')
+        values = {'step': k, 'steps_total': self.n_steps, 'duplicates': self.gate.duplicates,
+                  'stale': self.gate.stale}
+        if self.cfg.realtime:
+            values.update({key: f'{v:.6g}' for key, v in self.telemetry.summary().items()})
+        level = itf.OK if not (self.cfg.realtime and self.telemetry.summary()['late_steps']) \
+            else itf.WARN
+        self.pub_diag.publish(itf.diagnostics_msg(itf.step_time_ns(k, self.cfg.dt_s),
+                                                  self.NODE_NAME, level, 'running', values))
+
+
+def main(args=None):
+    """Entry point of plant_node."""
+    raise SystemExit(run_node(PlantNode, args))
+
+
+if __name__ == '__main__':
+    main()

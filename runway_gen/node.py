@@ -1,0 +1,69 @@
+"""runway_node: runway excitation over DDS (a thin shell over RunwayGenerator).
+
+Driven by /clock: on t_k it publishes the excitation up to step k + lookahead_steps, so the
+runway is never on the critical path of a lockstep step. The samples are exactly those of
+the offline simulator with the same seed (the generator is chunk-invariant).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rclpy.node import Node
+
+from gear_hil import interfaces as itf
+from gear_hil.node_util import run_node
+from gear_hil.params import Params, param
+from gear_hil.ros_params import declare_params
+from gear_sim.params import AirframeParams
+from runway_gen.generator import RunwayGenerator
+from runway_gen.params import RunwayParams
+
+
+@dataclass(frozen=True)
+class RunwayNodeParams(Params):
+    """runway_node parameters (all read-only)."""
+
+    runway: RunwayParams = param(RunwayParams(), 'grade, speed, tracks, coherence, seed')
+    realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    dt_s: float = param(0.001, 'sample time, equal to the plant step', unit='s',
+                        min=1e-6, max=0.1)
+    duration_s: float = param(30.0, 'samples are published up to this time', unit='s',
+                              min=0.0, min_exclusive=True)
+    wheelbase_m: float = param(AirframeParams().wheelbase_m, 'a + b, nose to main gears',
+                               unit='m', min=0.0, min_exclusive=True)
+    lookahead_steps: int = param(200, 'steps published ahead of /clock', min=1, max=900)
+
+
+class RunwayNode(Node):
+    """Publishes /runway/excitation, stamped t_k, ahead of the clock."""
+
+    NODE_NAME = 'runway_node'
+
+    def __init__(self, **kwargs):
+        super().__init__(self.NODE_NAME, **kwargs)
+        self.cfg = declare_params(self, RunwayNodeParams)
+        self.gen = RunwayGenerator(self.cfg.runway, self.cfg.dt_s, self.cfg.wheelbase_m)
+        self.n_steps = int(round(self.cfg.duration_s / self.cfg.dt_s))
+        self.pub = itf.publisher_factory(self, self.cfg.realtime)(itf.RUNWAY)
+        itf.subscription_factory(self, self.cfg.realtime)(itf.CLOCK, self._on_clock)
+
+    def _on_clock(self, msg) -> None:
+        k = int(round(itf.from_stamp(msg.clock) / (self.cfg.dt_s * 1e9)))
+        start = self.gen.steps_generated
+        end = min(k + self.cfg.lookahead_steps, self.n_steps)
+        if end <= start:
+            return
+        block = self.gen.generate(end - start)
+        for j in range(end - start):
+            t_ns = itf.step_time_ns(start + j, self.cfg.dt_s)
+            self.pub.publish(itf.runway_msg(t_ns, block.elevation_m[j], block.rate_m_per_s[j]))
+
+
+def main(args=None):
+    """Entry point of runway_node."""
+    raise SystemExit(run_node(RunwayNode, args))
+
+
+if __name__ == '__main__':
+    main()
