@@ -26,7 +26,12 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            # Command-line tool: simulate, bench.
+            # Nodes (ros2 run gear_hil <name>)
+            'runway_node = runway_gen.node:main',
+            'plant_node = gear_sim.node:main',
+            'pid_node = gear_control.node:main',
+            'recorder_node = gear_hil.recorder_node:main',
+            # Command-line tool: simulate, run, demo, bench
             'gear-hil = gear_hil.cli:main',
         ],
     },

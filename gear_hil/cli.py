@@ -216,15 +216,18 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f'gear-hil run: {topic}: {n} of {outcome.expected_steps} messages missing',
               file=sys.stderr)
     if outcome.interrupted:
-        print('gear-hil run: interrupted; every process stopped', file=sys.stderr)
+        print(f'gear-hil run: interrupted; every process stopped (logs: {outcome.log_dir})',
+              file=sys.stderr)
     if outcome.counts and not outcome.lost:
         rms = rms_table(out, config.settle_s)
         if args.json:
             print(json.dumps({'rms': rms, 'units': {k: u for k, _, u in ROWS},
                               'recording': str(out), 'counts': outcome.counts,
+                              'log_dir': str(outcome.log_dir),
                               'config': summary_config(config)}, indent=2))
         else:
-            print(f'recorded {out}: {sum(outcome.counts.values())} messages')
+            print(f'recorded {out}: {sum(outcome.counts.values())} messages '
+                  f'(logs: {outcome.log_dir})')
             for key, label, unit in ROWS:
                 print(f'  {label:<28} {_get(rms, key):12.6g} {unit}')
     return 0 if outcome.ok else 1

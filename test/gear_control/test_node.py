@@ -1,0 +1,177 @@
+"""Tests of gear_control.node: pid_node answers each strut sample with one valve command."""
+
+import math
+import time
+
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from gear_control.node import PidNode
+from gear_control.params import MAIN_GAINS, NOSE_GAINS, ControllerParams
+from gear_control.pid import DiscretePid
+from gear_hil import interfaces as itf
+from gear_hil.errors import ParameterError
+
+DT = 0.001
+DEADLINE_S = 10.0
+
+
+class Ros:
+    """One rclpy context with an executor; builds nodes and spins until a condition holds."""
+
+    def __init__(self):
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.nodes = []
+
+    def add(self, node):
+        """Track ``node`` for teardown and add it to the executor."""
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def build(self, cls, **params):
+        """Build ``cls`` with ``params`` as overrides; a node that raises is still destroyed."""
+        built = []
+
+        class Tracked(cls):
+            def __init__(self, **kwargs):
+                built.append(self)
+                super().__init__(**kwargs)
+
+        overrides = [Parameter(k, value=v) for k, v in params.items()]
+        try:
+            return self.add(Tracked(context=self.ctx, parameter_overrides=overrides))
+        except BaseException:
+            self.nodes.extend(built)
+            raise
+
+    def peer(self, name):
+        """A plain test node in this context."""
+        return self.add(Node(name, context=self.ctx))
+
+    def spin_until(self, cond, timeout_s=DEADLINE_S):
+        """Spin until ``cond()`` is true; return its final value."""
+        end = time.monotonic() + timeout_s
+        while not cond() and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+        return cond()
+
+    def close(self):
+        """Destroy every node and shut the context down."""
+        self.executor.shutdown()
+        for node in self.nodes:
+            node.destroy_node()
+        self.ctx.try_shutdown()
+
+
+@pytest.fixture
+def ros():
+    env = Ros()
+    yield env
+    env.close()
+
+
+class StrutPeer:
+    """Publishes strut samples of one gear and collects the valve commands."""
+
+    def __init__(self, ros, gear):
+        self.gear = gear
+        self.node = ros.peer(f'strut_peer_{gear}')
+        self.pub = itf.publisher_factory(self.node, False)(itf.strut_topic(gear))
+        self.answers = []
+        itf.subscription_factory(self.node, False)(
+            itf.valve_topic(gear),
+            lambda m: self.answers.append((itf.from_stamp(m.header.stamp),
+                                           itf.valve_value(gear, m))))
+        assert ros.spin_until(lambda: self.pub.get_subscription_count() >= 1
+                              and self.node.count_publishers(itf.valve_topic(gear)) >= 1)
+
+    def send(self, k, s):
+        """Publish s(t_k)."""
+        self.pub.publish(itf.strut_msg(self.gear, itf.step_time_ns(k, DT), s, 0.0, 0.0))
+
+
+def samples(n):
+    """Strut deflections large enough to saturate the valve now and then."""
+    return [0.004 * math.sin(0.7 * k) + 0.0005 * k / n for k in range(n)]
+
+
+def test_each_sample_gets_one_command_equal_to_the_offline_pid(ros):
+    node = ros.build(PidNode, gear='left_main', dt_s=DT)
+    peer = StrutPeer(ros, 'left_main')
+    s = samples(30)
+    for k, s_k in enumerate(s):
+        peer.send(k, s_k)
+    assert ros.spin_until(lambda: len(peer.answers) >= len(s))
+    ref = DiscretePid(ControllerParams().left_main, DT)
+    expected = [(itf.step_time_ns(k, DT), ref.update(s_k)) for k, s_k in enumerate(s)]
+    assert peer.answers == expected
+    assert any(abs(v) == ControllerParams().left_main.output_limit_m for _, v in expected)
+    assert node.answered == len(s) and node.duplicates == 0
+
+
+def test_a_duplicate_stamp_is_not_answered_and_leaves_the_state_alone(ros):
+    node = ros.build(PidNode, gear='left_main')
+    peer = StrutPeer(ros, 'left_main')
+    for k in range(3):
+        peer.send(k, 0.001 * (k + 1))
+    peer.send(2, 0.5)        # same stamp again, another value
+    peer.send(1, 0.5)        # an older stamp
+    peer.send(3, 0.004)
+    assert ros.spin_until(lambda: len(peer.answers) >= 4)
+    ref = DiscretePid(ControllerParams().left_main, DT)
+    expected = [(itf.step_time_ns(k, DT), ref.update(s)) for k, s in
+                enumerate([0.001, 0.002, 0.003, 0.004])]
+    assert peer.answers == expected   # in order: the stale samples came before t_3
+    assert node.duplicates == 2 and node.answered == 4
+
+
+def test_passive_answers_neutral(ros):
+    ros.build(PidNode, gear='right_main', passive=True)
+    peer = StrutPeer(ros, 'right_main')
+    for k in range(5):
+        peer.send(k, 0.003 * (k + 1))
+    assert ros.spin_until(lambda: len(peer.answers) >= 5)
+    assert peer.answers == [(itf.step_time_ns(k, DT), 0.0) for k in range(5)]
+
+
+def test_gear_defaults_follow_the_gear(ros):
+    nose = ros.build(PidNode, gear='nose')
+    left = ros.build(PidNode, gear='left_main')
+    right = ros.build(PidNode, gear='right_main')
+    assert nose.cfg.pid.gains == NOSE_GAINS != MAIN_GAINS
+    assert left.cfg.pid.gains == right.cfg.pid.gains == MAIN_GAINS
+    assert nose.get_parameter('pid.gains.kp').value == NOSE_GAINS.kp
+    assert (nose.gear, left.gear, right.gear) == ('nose', 'left_main', 'right_main')
+
+
+def test_an_override_changes_only_that_gain(ros):
+    node = ros.build(PidNode, gear='nose', **{'pid.gains.kp': 0.25})
+    assert node.cfg.pid.gains == NOSE_GAINS.replace(kp=0.25)
+    assert node.pid.params[0] == node.cfg.pid
+
+
+def test_invalid_gear_is_a_parameter_error(ros):
+    with pytest.raises(ParameterError) as info:
+        ros.build(PidNode, gear='tail')
+    assert info.value.field == 'gear' and 'tail' in str(info.value)
+
+
+@pytest.mark.parametrize('name, value', [
+    ('pid.gains.kp', 'fast'),
+    ('pid.gains.kp', -0.1),
+    ('dt_s', 0.5),
+    ('pid.output_limit_m', 0.0),
+    ('pid.anti_windup', 'back_calculation'),
+    ('passive', 1),
+])
+def test_bad_parameter_is_a_parameter_error_naming_it(ros, name, value):
+    with pytest.raises(ParameterError) as info:
+        ros.build(PidNode, gear='left_main', **{name: value})
+    assert info.value.field == name
+    assert str(info.value).startswith(f'{name}: ') and '\n' not in str(info.value)

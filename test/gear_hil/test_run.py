@@ -1,0 +1,119 @@
+"""End to end: ``gear-hil run`` (six processes over DDS) against the offline simulator."""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from gear_hil.analysis import load_run
+from gear_hil.recording import read_run
+from gear_hil.topics import STEP_TOPICS
+
+ARGS = ['--duration', '1.5', '--settle', '0.5', '--seed', '5', '--grade', 'C', '--quiet']
+
+
+def _cli(*argv, timeout=240):
+    return subprocess.run([sys.executable, '-m', 'gear_hil.cli', *argv], capture_output=True,
+                          text=True, timeout=timeout, env=os.environ.copy())
+
+
+def _alive_with(marker: str) -> list[int]:
+    """Pids of processes whose command line mentions ``marker`` (a unique run folder)."""
+    pids = []
+    for proc in Path('/proc').iterdir():
+        if proc.name.isdigit():
+            try:
+                if marker in (proc / 'cmdline').read_bytes().decode(errors='replace'):
+                    pids.append(int(proc.name))
+            except OSError:
+                pass
+    return pids
+
+
+@pytest.fixture(scope='module')
+def lockstep_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp('run')
+    out = d / 'run.mcap'
+    proc = _cli('run', *ARGS, '--out', str(out), '--json',
+                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    return proc, out
+
+
+def test_lockstep_run_exits_clean_and_loses_nothing(lockstep_run):
+    proc, out = lockstep_run
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    for topic in STEP_TOPICS:
+        assert doc['counts'][topic] == 1500, topic
+    assert doc['counts']['/diagnostics'] > 0
+    assert _alive_with(doc['log_dir']) == []
+    run = read_run(out)
+    assert run.finished
+    meta = run.metadata['gear_hil']
+    cfg = json.loads(meta['config'])
+    assert cfg['runway']['seed'] == 5 and cfg['n_steps'] == 1500 and meta['timing'] == 'lockstep'
+    assert 'git_commit' in cfg
+    assert run.metadata['gear_hil.counts']['/airframe/accel'] == '1500'
+
+
+def test_lockstep_equals_the_offline_simulator(lockstep_run, tmp_path):
+    proc, out = lockstep_run
+    assert proc.returncode == 0, proc.stderr
+    offline = tmp_path / 'offline.mcap'
+    sim = _cli('simulate', *ARGS, '--out', str(offline), '--json')
+    assert sim.returncode == 0, sim.stderr
+    a, b = load_run(out), load_run(offline)
+    assert set(a) == set(b) == set(STEP_TOPICS)
+    compared = 0
+    for topic in STEP_TOPICS:
+        np.testing.assert_array_equal(a[topic].stamp_ns, b[topic].stamp_ns)
+        for name, x in a[topic].fields.items():
+            y = b[topic][name]
+            assert x.shape == y.shape
+            if y.size:
+                scale = np.abs(y).max()
+                assert np.abs(x - y).max() <= 1e-9 * max(scale, 1e-300), (topic, name)
+                compared += 1
+    assert compared == 19  # every non-empty field of every step topic
+    assert json.loads(proc.stdout)['rms'] == pytest.approx(json.loads(sim.stdout)['rms'],
+                                                           rel=1e-9)
+
+
+def test_an_existing_recording_is_never_overwritten(tmp_path):
+    out = tmp_path / 'keep.mcap'
+    out.write_bytes(b'precious')
+    proc = _cli('run', *ARGS, '--out', str(out))
+    assert proc.returncode == 2 and out.read_bytes() == b'precious'
+    assert proc.stderr.strip().endswith('exists; recordings are never overwritten')
+
+
+def test_ctrl_c_leaves_no_process_and_a_valid_mcap(tmp_path):
+    out = tmp_path / 'interrupted.mcap'
+    p = subprocess.Popen([sys.executable, '-m', 'gear_hil.cli', 'run', '--duration', '600',
+                          '--quiet', '--out', str(out), '--domain-id',
+                          os.environ['ROS_DOMAIN_ID']],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         env=os.environ.copy())
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (out.exists() and out.stat().st_size > 70000):
+            time.sleep(0.2)
+        assert out.exists(), 'the run never started recording'
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode != 0
+    assert 'interrupted; every process stopped' in err
+    run = read_run(out)
+    assert run.finished and run.counts['/airframe/state'] > 0
+    log_dir = err.rsplit('(logs: ', 1)[1].split(')')[0]
+    assert _alive_with(log_dir) == []

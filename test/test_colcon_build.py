@@ -1,0 +1,46 @@
+"""The package builds with colcon as an ament_python package, and its executables run."""
+
+import os
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+
+ROOT = Path(__file__).resolve().parents[1]
+NODES = ('runway_node', 'plant_node', 'pid_node', 'recorder_node')
+
+
+def _tracked_files():
+    out = subprocess.run(['git', 'ls-files', '--cached', '--others', '--exclude-standard'],
+                         cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    return [p for p in out.splitlines() if (ROOT / p).is_file()]
+
+
+def test_colcon_build_installs_an_ament_python_package(tmp_path):
+    src = tmp_path / 'src' / 'gear_hil'
+    for rel in _tracked_files():
+        (src / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / rel, src / rel)
+    bindir = str(Path(sys.executable).parent)
+    env = {'PATH': f'{bindir}:/usr/bin:/bin', 'HOME': str(tmp_path)}
+    proc = subprocess.run([str(Path(bindir) / 'colcon'), '--log-base', 'log', 'build',
+                           '--base-paths', 'src', '--build-base', 'build',
+                           '--install-base', 'install'],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    inst = tmp_path / 'install' / 'gear_hil'
+    assert (inst / 'share/ament_index/resource_index/packages/gear_hil').is_file()
+    assert (inst / 'share/gear_hil/package.xml').is_file()
+    assert (inst / 'share/gear_hil/config/gear_hil.yaml').is_file()
+    for exe in NODES + ('gear-hil',):
+        path = inst / 'lib' / 'gear_hil' / exe
+        assert path.is_file() and path.stat().st_mode & 0o111, exe
+    # The installed pid_node runs (from the install tree) and rejects a bad gear cleanly.
+    site = next((inst / 'lib').glob('python3*/site-packages'))
+    run = subprocess.run([str(inst / 'lib/gear_hil/pid_node'), '--ros-args', '-p', 'gear:=tail'],
+                         env={**env, 'PYTHONPATH': str(site), 'ROS_DOMAIN_ID': os.environ['ROS_DOMAIN_ID'],
+                              'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'},
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2
+    assert "gear: must be one of nose, left_main, right_main, got 'tail'" in run.stderr
+    assert 'Traceback' not in run.stderr
