@@ -81,8 +81,12 @@ def test_lockstep_equals_the_offline_simulator(lockstep_run, tmp_path):
                 assert np.abs(x - y).max() <= 1e-9 * max(scale, 1e-300), (topic, name)
                 compared += 1
     assert compared == 19  # every non-empty field of every step topic
-    assert json.loads(proc.stdout)['rms'] == pytest.approx(json.loads(sim.stdout)['rms'],
-                                                           rel=1e-9)
+    dds, off = json.loads(proc.stdout)['rms'], json.loads(sim.stdout)['rms']
+    for key, value in dds.items():
+        if isinstance(value, dict):
+            assert value == pytest.approx(off[key], rel=1e-9), key
+        else:
+            assert value == pytest.approx(off[key], rel=1e-9), key
 
 
 def test_an_existing_recording_is_never_overwritten(tmp_path):
