@@ -15,7 +15,7 @@ from gear_control.params import GEARS, ControllerParams, PidParams
 from gear_control.pid import DiscretePid
 from gear_hil import interfaces as itf
 from gear_hil.errors import ParameterError
-from gear_hil.node_util import run_node
+from gear_hil.node_util import lean, run_node
 from gear_hil.params import Params, param
 from gear_hil.ros_params import declare_params
 
@@ -37,7 +37,7 @@ class PidNode(Node):
     NODE_NAME = 'pid_node'
 
     def __init__(self, **kwargs):
-        super().__init__(self.NODE_NAME, **kwargs)
+        super().__init__(self.NODE_NAME, **lean(kwargs))
         gear = self.declare_parameter('gear', 'nose', ParameterDescriptor(
             description=f'which gear this controller drives (one of: {", ".join(GEARS)})',
             read_only=True)).value
@@ -48,6 +48,7 @@ class PidNode(Node):
         self.cfg = declare_params(self, PidNodeParams, defaults=defaults)
         self.pid = DiscretePid(self.cfg.pid, self.cfg.dt_s)
         self.last_k = -1
+        self._msg = None  # one message, refilled per answer
         self.duplicates = 0
         self.answered = 0
         self.pub_valve = itf.publisher_factory(self, self.cfg.realtime)(itf.valve_topic(gear))
@@ -64,7 +65,8 @@ class PidNode(Node):
         self.last_k = k
         s, _, _ = itf.strut_values(self.gear, msg)
         spool = 0.0 if self.cfg.passive else self.pid.update(s)
-        self.pub_valve.publish(itf.valve_msg(self.gear, t_ns, spool))
+        self._msg = itf.valve_msg(self.gear, t_ns, spool, out=self._msg)
+        self.pub_valve.publish(self._msg)
         self.answered += 1
         if self.answered % self.every == 0:
             self.pub_diag.publish(itf.diagnostics_msg(

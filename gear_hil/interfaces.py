@@ -9,12 +9,14 @@ Stamps are simulation time, t_k = k dt, in integer nanoseconds.
 
 from __future__ import annotations
 
+from array import array
 from typing import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -30,10 +32,15 @@ MESSAGE_TYPES = {'rosgraph_msgs/msg/Clock': Clock, 'sensor_msgs/msg/JointState':
                  'geometry_msgs/msg/AccelStamped': AccelStamped,
                  'diagnostic_msgs/msg/DiagnosticArray': DiagnosticArray}
 
-#: Lockstep: nothing may be lost, and a late joiner gets what it missed.
+#: Lockstep: nothing may be lost (reliable, deep queues). Volatile: the plant starts only
+#: once every peer is matched (the recorder says so on /diagnostics, RECORDER_READY), and
+#: transient-local history would cost every publish about 30 us more (docs/performance.md).
 LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+                          durability=DurabilityPolicy.VOLATILE)
+#: The /diagnostics status name and message with which the recorder reports that it is
+#: matched to a publisher on every step topic.
+RECORDER_READY = ('recorder_node', 'ready')
 #: Real time: the latest sample matters; reliable, no history for late joiners.
 REALTIME_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                           reliability=ReliabilityPolicy.RELIABLE,
@@ -56,19 +63,35 @@ def topic_qos(topic: str, realtime: bool) -> QoSProfile:
     return DIAGNOSTICS_QOS if topic == DIAGNOSTICS else qos(realtime)
 
 
+def _warn_incompatible(node, topic: str):
+    def warn(status) -> None:
+        node.get_logger().warning(f'{topic}: a peer offers/requests an incompatible QoS '
+                                  f'(policy {status.last_policy_kind}); no data flows with it')
+    return warn
+
+
 def publisher_factory(node, realtime: bool):
-    """Return ``pub(topic)`` creating a contract publisher with its type and QoS."""
+    """Return ``pub(topic)`` creating a contract publisher with its type and QoS.
+
+    Only the incompatible-QoS event is watched (a warning in the log): rclpy's other default
+    event handlers cost the executor time on every wake-up.
+    """
     def pub(topic: str):
+        events = PublisherEventCallbacks(incompatible_qos=_warn_incompatible(node, topic),
+                                         use_default_callbacks=False)
         return node.create_publisher(MESSAGE_TYPES[TOPICS[topic]], topic,
-                                     topic_qos(topic, realtime))
+                                     topic_qos(topic, realtime), event_callbacks=events)
     return pub
 
 
 def subscription_factory(node, realtime: bool, raw: bool = False):
     """Return ``sub(topic, callback)`` creating a contract subscription."""
     def sub(topic: str, callback):
+        events = SubscriptionEventCallbacks(incompatible_qos=_warn_incompatible(node, topic),
+                                            use_default_callbacks=False)
         return node.create_subscription(MESSAGE_TYPES[TOPICS[topic]], topic, callback,
-                                        topic_qos(topic, realtime), raw=raw)
+                                        topic_qos(topic, realtime), raw=raw,
+                                        event_callbacks=events)
     return sub
 
 
@@ -88,14 +111,29 @@ def step_time_ns(k: int, dt_s: float) -> int:
     return int(round(k * dt_s * 1e9))
 
 
-def _joint_state(t_ns: int, names: Sequence[str], position, velocity=(), effort=()) -> JointState:
-    msg = JointState()
-    msg.header.stamp = to_stamp(t_ns)
-    msg.name = list(names)
-    msg.position = [float(v) for v in position]
-    msg.velocity = [float(v) for v in velocity]
-    msg.effort = [float(v) for v in effort]
-    return msg
+def _set_stamp(stamp: Time, t_ns: int) -> None:
+    stamp.sec, stamp.nanosec = divmod(int(t_ns), 1_000_000_000)
+
+
+def _joint_state(t_ns: int, names: Sequence[str], position, velocity=(), effort=(),
+                 out: JointState | None = None) -> JointState:
+    """Build a JointState, or refill ``out`` (a message built here before) in place.
+
+    Refilling skips rosidl's per-field validation on the hot path: publishing copies the
+    message, so one instance per topic can be reused step after step.
+    """
+    if out is None:
+        out = JointState()
+        out.name = list(names)
+        out.position = array('d', position)
+        out.velocity = array('d', velocity)
+        out.effort = array('d', effort)
+    else:
+        out.position[:] = array('d', position)
+        out.velocity[:] = array('d', velocity)
+        out.effort[:] = array('d', effort)
+    _set_stamp(out.header.stamp, t_ns)
+    return out
 
 
 def _check(msg: JointState, names: Sequence[str], fields: Sequence[str], what: str) -> None:
@@ -107,9 +145,10 @@ def _check(msg: JointState, names: Sequence[str], fields: Sequence[str], what: s
                              f'got {len(getattr(msg, f))}')
 
 
-def runway_msg(t_ns: int, elevation_m, rate_m_per_s) -> JointState:
+def runway_msg(t_ns: int, elevation_m, rate_m_per_s, out: JointState | None = None
+               ) -> JointState:
     """/runway/excitation: position ug (m), velocity ug_dot (m/s) under each gear."""
-    return _joint_state(t_ns, GEARS, elevation_m, rate_m_per_s)
+    return _joint_state(t_ns, GEARS, elevation_m, rate_m_per_s, out=out)
 
 
 def runway_arrays(msg: JointState) -> tuple[np.ndarray, np.ndarray]:
@@ -119,9 +158,10 @@ def runway_arrays(msg: JointState) -> tuple[np.ndarray, np.ndarray]:
 
 
 def strut_msg(gear: str, t_ns: int, deflection_m: float, rate_m_per_s: float,
-              force_n: float) -> JointState:
+              force_n: float, out: JointState | None = None) -> JointState:
     """/gear/<gear>/strut: position s (m), velocity s_dot (m/s), effort Q (N)."""
-    return _joint_state(t_ns, [check_gear(gear)], [deflection_m], [rate_m_per_s], [force_n])
+    return _joint_state(t_ns, [check_gear(gear)], [deflection_m], [rate_m_per_s], [force_n],
+                        out=out)
 
 
 def strut_values(gear: str, msg: JointState) -> tuple[float, float, float]:
@@ -130,9 +170,10 @@ def strut_values(gear: str, msg: JointState) -> tuple[float, float, float]:
     return msg.position[0], msg.velocity[0], msg.effort[0]
 
 
-def valve_msg(gear: str, t_ns: int, spool_m: float) -> JointState:
+def valve_msg(gear: str, t_ns: int, spool_m: float, out: JointState | None = None
+              ) -> JointState:
     """/gear/<gear>/valve_cmd: position l (m); the stamp is that of the strut sample."""
-    return _joint_state(t_ns, [check_gear(gear)], [spool_m])
+    return _joint_state(t_ns, [check_gear(gear)], [spool_m], out=out)
 
 
 def valve_value(gear: str, msg: JointState) -> float:
@@ -141,16 +182,17 @@ def valve_value(gear: str, msg: JointState) -> float:
     return msg.position[0]
 
 
-def airframe_state_msg(t_ns: int, position, velocity) -> JointState:
+def airframe_state_msg(t_ns: int, position, velocity, out: JointState | None = None
+                       ) -> JointState:
     """/airframe/state: the six DOF, position (m or rad) and velocity."""
-    return _joint_state(t_ns, AIRFRAME_JOINTS, position, velocity)
+    return _joint_state(t_ns, AIRFRAME_JOINTS, position, velocity, out=out)
 
 
 def accel_msg(t_ns: int, bounce_m_per_s2: float, pitch_rad_per_s2: float,
-              roll_rad_per_s2: float) -> AccelStamped:
+              roll_rad_per_s2: float, out: AccelStamped | None = None) -> AccelStamped:
     """/airframe/accel: linear.z bounce, angular.y pitch, angular.x roll (paper signs)."""
-    msg = AccelStamped()
-    msg.header.stamp = to_stamp(t_ns)
+    msg = AccelStamped() if out is None else out
+    _set_stamp(msg.header.stamp, t_ns)
     msg.header.frame_id = 'fuselage_cg'
     msg.accel.linear.z = float(bounce_m_per_s2)
     msg.accel.angular.y = float(pitch_rad_per_s2)
@@ -158,9 +200,11 @@ def accel_msg(t_ns: int, bounce_m_per_s2: float, pitch_rad_per_s2: float,
     return msg
 
 
-def clock_msg(t_ns: int) -> Clock:
+def clock_msg(t_ns: int, out: Clock | None = None) -> Clock:
     """/clock at t_ns."""
-    return Clock(clock=to_stamp(t_ns))
+    msg = Clock() if out is None else out
+    _set_stamp(msg.clock, t_ns)
+    return msg
 
 
 def diagnostics_msg(t_ns: int, name: str, level: int, message: str,
@@ -178,7 +222,8 @@ OK, WARN, ERROR = (int.from_bytes(x, 'little') for x in (
     DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
 
 
-def airframe_messages(t_ns: int, signals: dict[str, float]) -> tuple[JointState, AccelStamped]:
+def airframe_messages(t_ns: int, signals: dict[str, float], out: tuple | None = None
+                      ) -> tuple[JointState, AccelStamped]:
     """/airframe/state and /airframe/accel of one sample (named signals at t_k)."""
     pos = [signals[n] for n in ('bounce_m', 'pitch_rad', 'roll_rad', 'nose_unsprung_m',
                                 'left_main_unsprung_m', 'right_main_unsprung_m')]
@@ -186,6 +231,7 @@ def airframe_messages(t_ns: int, signals: dict[str, float]) -> tuple[JointState,
                                 'roll_velocity_rad_per_s', 'nose_unsprung_velocity_m_per_s',
                                 'left_main_unsprung_velocity_m_per_s',
                                 'right_main_unsprung_velocity_m_per_s')]
-    return (airframe_state_msg(t_ns, pos, vel),
+    state_out, accel_out = out if out is not None else (None, None)
+    return (airframe_state_msg(t_ns, pos, vel, out=state_out),
             accel_msg(t_ns, signals['bounce_accel_m_per_s2'], signals['pitch_accel_rad_per_s2'],
-                      signals['roll_accel_rad_per_s2']))
+                      signals['roll_accel_rad_per_s2'], out=accel_out))

@@ -6,10 +6,30 @@ import sys
 from typing import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.task import Future
 
 from gear_hil.errors import GearHilError, ParameterError
+
+
+def lean(kwargs: dict) -> dict:
+    """Node options without what a HIL node does not need on its hot path.
+
+    No parameter services (every parameter is read-only and recorded in the MCAP metadata),
+    no /rosout publisher (logs still go to the console) and no type-description service:
+    each of these adds entities the executor walks on every wake-up. Explicit ``kwargs``
+    win.
+    """
+    from rclpy.parameter import Parameter
+
+    out = {'start_parameter_services': False, 'enable_rosout': False, **kwargs}
+    overrides = list(out.get('parameter_overrides') or [])
+    if not any(p.name == 'start_type_description_service' for p in overrides):
+        overrides.append(Parameter('start_type_description_service', value=False))
+    out['parameter_overrides'] = overrides
+    return out
 
 
 def run_node(factory: Callable[[], Node], args=None) -> int:
@@ -23,13 +43,13 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
     code = 0
     try:
         node = factory()
-        executor = SingleThreadedExecutor()
+        # rclpy's C++ EventsExecutor: far less Python per wake-up than the
+        # SingleThreadedExecutor. It is woken for signals only between timed spins.
+        executor = EventsExecutor(context=node.context)
         executor.add_node(node)
-        done = getattr(node, 'done', None)
-        if done is not None:
-            executor.spin_until_future_complete(done)
-        else:
-            executor.spin()
+        done = getattr(node, 'done', None) or Future()
+        while node.context.ok() and not done.done():
+            executor.spin_until_future_complete(done, timeout_sec=0.2)
         code = getattr(node, 'exit_code', 0)
     except ParameterError as exc:
         print(f'[{getattr(factory, "NODE_NAME", "node")}] invalid parameter {exc}',

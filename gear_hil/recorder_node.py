@@ -19,7 +19,7 @@ from rclpy.task import Future
 from gear_hil import __version__
 from gear_hil import interfaces as itf
 from gear_hil.errors import ParameterError
-from gear_hil.node_util import run_node
+from gear_hil.node_util import lean, run_node
 from gear_hil.params import Params, param
 from gear_hil.recording import McapWriter, qos_profiles_yaml
 from gear_hil.ros_params import declare_params
@@ -51,7 +51,7 @@ class RecorderNode(Node):
     NODE_NAME = 'recorder_node'
 
     def __init__(self, **kwargs):
-        super().__init__(self.NODE_NAME, **kwargs)
+        super().__init__(self.NODE_NAME, **lean(kwargs))
         self.cfg = declare_params(self, RecorderParams)
         if not self.cfg.output_path:
             raise ParameterError('output_path', 'must name the MCAP file to write')
@@ -66,11 +66,22 @@ class RecorderNode(Node):
             'timing': 'realtime' if self.cfg.realtime else 'lockstep'}})
         self.done = Future()
         sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
+        self.subs = {}
         for topic, type_name in itf.TOPICS.items():
             qos = qos_profiles_yaml([itf.topic_qos(topic, self.cfg.realtime)])
             self.writer.add_channel(topic, type_name, metadata={'offered_qos_profiles': qos})
-            sub(topic, lambda data, t=topic: self._on_message(t, data))
-        self.create_timer(self.cfg.flush_period_s, self.writer.flush)
+            self.subs[topic] = sub(topic, lambda data, t=topic: self._on_message(t, data))
+        self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
+        self.create_timer(self.cfg.flush_period_s, self._tick)
+
+    def _tick(self) -> None:
+        """Close the open chunk; until data flows, say whether every step topic is matched."""
+        self.writer.flush()
+        if not self.writer.counts.get(itf.CLOCK):
+            ready = all(self.subs[t].get_publisher_count() >= 1 for t in itf.STEP_TOPICS)
+            name, text = itf.RECORDER_READY
+            self.pub_diag.publish(itf.diagnostics_msg(
+                0, name, itf.OK if ready else itf.WARN, text if ready else 'waiting for publishers'))
 
     def _on_message(self, topic: str, data: bytes) -> None:
         if self.writer.finished:

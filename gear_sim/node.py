@@ -17,7 +17,7 @@ from rclpy.task import Future
 
 from gear_hil import interfaces as itf
 from gear_hil.lockstep import StepGate
-from gear_hil.node_util import run_node
+from gear_hil.node_util import lean, run_node
 from gear_hil.params import Params, param
 from gear_hil.ros_params import declare_params
 from gear_hil.telemetry import TimingTelemetry
@@ -42,7 +42,7 @@ class PlantNode(Node):
     NODE_NAME = 'plant_node'
 
     def __init__(self, **kwargs):
-        super().__init__(self.NODE_NAME, **kwargs)
+        super().__init__(self.NODE_NAME, **lean(kwargs))
         self.cfg = declare_params(self, PlantNodeParams)
         self.core = AirframePlant(self.cfg.plant, self.cfg.dt_s)
         self.n_steps = int(round(self.cfg.duration_s / self.cfg.dt_s))
@@ -55,6 +55,7 @@ class PlantNode(Node):
         self.started = False
         self._last_tick = None
         self._prev_runway = (np.zeros(3), np.zeros(3))
+        self._msg: dict = {'clock': itf.clock_msg(0)}  # one message per topic, refilled
         pub = itf.publisher_factory(self, self.cfg.realtime)
         self.pub_clock = pub(itf.CLOCK)
         self.pub_strut = [pub(itf.strut_topic(g)) for g in GEARS]
@@ -65,19 +66,30 @@ class PlantNode(Node):
         self.sub_runway = sub(itf.RUNWAY, self._on_runway)
         self.sub_valve = [sub(itf.valve_topic(g), lambda m, i=i: self._on_valve(i, m))
                           for i, g in enumerate(GEARS)]
+        self.recorder_ready = self.cfg.recorders == 0
+        self._ok_ticks = 0
+        sub(itf.DIAGNOSTICS, self._on_diagnostics)
         self.wait_timer = self.create_timer(0.05, self._wait_for_peers)
+
+    def _on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            if (status.name, status.message) == itf.RECORDER_READY:
+                self.recorder_ready = True
 
     def _k(self, stamp) -> int:
         return int(round(itf.from_stamp(stamp) / (self.cfg.dt_s * 1e9)))
 
     def _wait_for_peers(self) -> None:
         need = 1 + self.cfg.recorders
-        ok = (self.sub_runway.get_publisher_count() >= 1
+        ok = (self.recorder_ready and self.sub_runway.get_publisher_count() >= 1
               and all(s.get_publisher_count() >= 1 for s in self.sub_valve)
               and all(p.get_subscription_count() >= need for p in self.pub_strut)
               and self.pub_clock.get_subscription_count() >= need
               and self.pub_state.get_subscription_count() >= self.cfg.recorders)
-        if not ok:
+        # Matching is seen from each side separately: hold on for 10 more checks (0.5 s)
+        # so that every writer also knows every reader before step 0.
+        self._ok_ticks = self._ok_ticks + 1 if ok else 0
+        if self._ok_ticks < 10:
             return
         self.wait_timer.cancel()
         self.get_logger().info(f'peers connected; running {self.n_steps} steps, '
@@ -91,11 +103,13 @@ class PlantNode(Node):
     def _publish_sample(self, k: int) -> None:
         """Publish /clock and the strut samples of t_k (effort: the force held until t_k)."""
         t_ns = itf.step_time_ns(k, self.cfg.dt_s)
-        self.pub_clock.publish(itf.clock_msg(t_ns))
+        self.pub_clock.publish(itf.clock_msg(t_ns, out=self._msg.get('clock')))
         s, sd = self.core.strut()
         force = self.row[ROW - 3:]
         for i, g in enumerate(GEARS):
-            self.pub_strut[i].publish(itf.strut_msg(g, t_ns, s[i], sd[i], force[i]))
+            msg = itf.strut_msg(g, t_ns, s[i], sd[i], force[i], out=self._msg.get(g))
+            self.pub_strut[i].publish(msg)
+            self._msg[g] = msg
 
     def _on_runway(self, msg) -> None:
         self.gate.add_runway(self._k(msg.header.stamp), *itf.runway_arrays(msg))
@@ -136,7 +150,9 @@ class PlantNode(Node):
         self.core.step(cmd, elevation, rate, record=self.row)
         t_ns = itf.step_time_ns(k, self.cfg.dt_s)
         state, accel = itf.airframe_messages(
-            t_ns, dict(zip(OUTPUTS, self.core.outputs(self.row).values)))
+            t_ns, dict(zip(OUTPUTS, self.core.outputs(self.row).values.tolist())),
+            out=self._msg.get('airframe'))
+        self._msg['airframe'] = (state, accel)
         self.pub_state.publish(state)
         self.pub_accel.publish(accel)
         k += 1

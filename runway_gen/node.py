@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from rclpy.node import Node
 
 from gear_hil import interfaces as itf
-from gear_hil.node_util import run_node
+from gear_hil.node_util import lean, run_node
 from gear_hil.params import Params, param
 from gear_hil.ros_params import declare_params
 from gear_sim.params import AirframeParams
@@ -41,23 +41,27 @@ class RunwayNode(Node):
     NODE_NAME = 'runway_node'
 
     def __init__(self, **kwargs):
-        super().__init__(self.NODE_NAME, **kwargs)
+        super().__init__(self.NODE_NAME, **lean(kwargs))
         self.cfg = declare_params(self, RunwayNodeParams)
         self.gen = RunwayGenerator(self.cfg.runway, self.cfg.dt_s, self.cfg.wheelbase_m)
         self.n_steps = int(round(self.cfg.duration_s / self.cfg.dt_s))
         self.pub = itf.publisher_factory(self, self.cfg.realtime)(itf.RUNWAY)
+        self._msg = None  # one message, refilled per sample
         itf.subscription_factory(self, self.cfg.realtime)(itf.CLOCK, self._on_clock)
 
     def _on_clock(self, msg) -> None:
         k = int(round(itf.from_stamp(msg.clock) / (self.cfg.dt_s * 1e9)))
         start = self.gen.steps_generated
         end = min(k + self.cfg.lookahead_steps, self.n_steps)
-        if end <= start:
+        # Refill in blocks of half the look-ahead: one generator call per block, not per step.
+        if end <= start or (end - start < self.cfg.lookahead_steps // 2 and end < self.n_steps):
             return
         block = self.gen.generate(end - start)
         for j in range(end - start):
             t_ns = itf.step_time_ns(start + j, self.cfg.dt_s)
-            self.pub.publish(itf.runway_msg(t_ns, block.elevation_m[j], block.rate_m_per_s[j]))
+            self._msg = itf.runway_msg(t_ns, block.elevation_m[j], block.rate_m_per_s[j],
+                                       out=self._msg)
+            self.pub.publish(self._msg)
 
 
 def main(args=None):

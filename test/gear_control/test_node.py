@@ -51,7 +51,7 @@ class Ros:
             raise
 
     def peer(self, name):
-        """A plain test node in this context."""
+        """Return a plain test node in this context."""
         return self.add(Node(name, context=self.ctx))
 
     def spin_until(self, cond, timeout_s=DEADLINE_S):
@@ -79,8 +79,8 @@ def ros():
 class StrutPeer:
     """Publishes strut samples of one gear and collects the valve commands."""
 
-    def __init__(self, ros, gear):
-        self.gear = gear
+    def __init__(self, ros, node):
+        gear = self.gear = node.gear
         self.node = ros.peer(f'strut_peer_{gear}')
         self.pub = itf.publisher_factory(self.node, False)(itf.strut_topic(gear))
         self.answers = []
@@ -88,8 +88,9 @@ class StrutPeer:
             itf.valve_topic(gear),
             lambda m: self.answers.append((itf.from_stamp(m.header.stamp),
                                            itf.valve_value(gear, m))))
+        # Matched both ways (each writer knows its reader): nothing sent from now on is lost.
         assert ros.spin_until(lambda: self.pub.get_subscription_count() >= 1
-                              and self.node.count_publishers(itf.valve_topic(gear)) >= 1)
+                              and node.pub_valve.get_subscription_count() >= 1)
 
     def send(self, k, s):
         """Publish s(t_k)."""
@@ -97,13 +98,13 @@ class StrutPeer:
 
 
 def samples(n):
-    """Strut deflections large enough to saturate the valve now and then."""
+    """Return strut deflections large enough to saturate the valve now and then."""
     return [0.004 * math.sin(0.7 * k) + 0.0005 * k / n for k in range(n)]
 
 
 def test_each_sample_gets_one_command_equal_to_the_offline_pid(ros):
     node = ros.build(PidNode, gear='left_main', dt_s=DT)
-    peer = StrutPeer(ros, 'left_main')
+    peer = StrutPeer(ros, node)
     s = samples(30)
     for k, s_k in enumerate(s):
         peer.send(k, s_k)
@@ -117,7 +118,7 @@ def test_each_sample_gets_one_command_equal_to_the_offline_pid(ros):
 
 def test_a_duplicate_stamp_is_not_answered_and_leaves_the_state_alone(ros):
     node = ros.build(PidNode, gear='left_main')
-    peer = StrutPeer(ros, 'left_main')
+    peer = StrutPeer(ros, node)
     for k in range(3):
         peer.send(k, 0.001 * (k + 1))
     peer.send(2, 0.5)        # same stamp again, another value
@@ -132,8 +133,8 @@ def test_a_duplicate_stamp_is_not_answered_and_leaves_the_state_alone(ros):
 
 
 def test_passive_answers_neutral(ros):
-    ros.build(PidNode, gear='right_main', passive=True)
-    peer = StrutPeer(ros, 'right_main')
+    node = ros.build(PidNode, gear='right_main', passive=True)
+    peer = StrutPeer(ros, node)
     for k in range(5):
         peer.send(k, 0.003 * (k + 1))
     assert ros.spin_until(lambda: len(peer.answers) >= 5)

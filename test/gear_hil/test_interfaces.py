@@ -82,9 +82,10 @@ def test_negative_time_keeps_nanosec_in_range():
 
 
 def test_step_time_ns_exact_for_1_ms_up_to_10_million_steps():
-    k = np.arange(10_000_001, dtype=np.int64)
-    # the same IEEE operations as the scalar function, for every k at once
-    assert np.array_equal(np.rint(k * 0.001 * 1e9).astype(np.int64), k * 1_000_000)
+    # the same IEEE operations as the scalar function, for every k, a million at a time
+    for start in range(0, 10_000_001, 1_000_000):
+        k = np.arange(start, min(start + 1_000_000, 10_000_001), dtype=np.int64)
+        assert np.array_equal(np.rint(k * 0.001 * 1e9).astype(np.int64), k * 1_000_000)
     for kk in [*range(0, 5000), *range(0, 10_000_001, 9973), 9_999_999, 10_000_000]:
         t = itf.step_time_ns(kk, 0.001)
         assert t == kk * 1_000_000
@@ -104,10 +105,10 @@ def _policies(q):
     return q.history, q.depth, q.reliability, q.durability
 
 
-def test_lockstep_qos_is_reliable_transient_local_keep_last_1000():
+def test_lockstep_qos_is_reliable_volatile_keep_last_1000():
     assert _policies(itf.LOCKSTEP_QOS) == (HistoryPolicy.KEEP_LAST, 1000,
                                            ReliabilityPolicy.RELIABLE,
-                                           DurabilityPolicy.TRANSIENT_LOCAL)
+                                           DurabilityPolicy.VOLATILE)
     assert itf.qos(False) is itf.LOCKSTEP_QOS
 
 
@@ -136,13 +137,13 @@ def test_topic_qos(realtime):
 # -- factories --------------------------------------------------------------------------------
 
 class FakeNode:
-    """Records create_publisher and create_subscription calls."""
+    """A node stand-in that records its create_publisher and create_subscription calls."""
 
     def __init__(self):
         self.calls = []
 
-    def create_publisher(self, msg_type, topic, qos_profile):
-        self.calls.append(('pub', msg_type, topic, qos_profile, {}))
+    def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
+        self.calls.append(('pub', msg_type, topic, qos_profile, kwargs))
         return ('publisher', topic)
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
@@ -158,10 +159,12 @@ def test_publisher_factory_uses_contract_type_and_qos(realtime):
     for topic in topics.TOPICS:
         assert pub(topic) == ('publisher', topic)
     assert [c[2] for c in node.calls] == list(topics.TOPICS)
-    for kind, msg_type, topic, qos, _ in node.calls:
+    for kind, msg_type, topic, qos, kwargs in node.calls:
         assert kind == 'pub'
         assert msg_type is CLASSES[topic]
         assert qos is itf.topic_qos(topic, realtime)
+        events = kwargs['event_callbacks']
+        assert events.incompatible_qos is not None and not events.use_default_callbacks
 
 
 @pytest.mark.parametrize('realtime, raw', [(False, False), (True, False), (False, True)])
@@ -178,6 +181,7 @@ def test_subscription_factory_uses_contract_type_qos_and_callback(realtime, raw)
         assert qos is itf.topic_qos(topic, realtime)
         assert kwargs['callback'] is callbacks[topic]
         assert kwargs['raw'] is raw
+        assert kwargs['event_callbacks'].incompatible_qos is not None
 
 
 def test_factories_refuse_a_topic_outside_the_contract():

@@ -52,7 +52,7 @@ class Ros:
             raise
 
     def peer(self, name):
-        """A plain test node in this context."""
+        """Return a plain test node in this context."""
         return self.add(Node(name, context=self.ctx))
 
     def spin_until(self, cond, timeout_s=DEADLINE_S):
@@ -78,7 +78,7 @@ def ros():
 
 
 class CountingRunway(RunwayNode):
-    """runway_node that counts the /clock messages it has handled."""
+    """A runway_node that counts the /clock messages it has handled."""
 
     def __init__(self, **kwargs):
         self.clocks = 0
@@ -92,28 +92,28 @@ class CountingRunway(RunwayNode):
 class ClockPeer:
     """Publishes /clock and collects /runway/excitation."""
 
-    def __init__(self, ros):
-        self.ros = ros
+    def __init__(self, ros, runway):
         self.node = ros.peer('clock_peer')
         self.pub = itf.publisher_factory(self.node, False)(itf.CLOCK)
         self.got = []
         itf.subscription_factory(self.node, False)(
             itf.RUNWAY, lambda m: self.got.append((itf.from_stamp(m.header.stamp),
                                                    *itf.runway_arrays(m))))
+        # Matched both ways (each writer knows its reader): nothing sent from now on is lost.
         assert ros.spin_until(lambda: self.pub.get_subscription_count() >= 1
-                              and self.node.count_publishers(itf.RUNWAY) >= 1)
+                              and runway.pub.get_subscription_count() >= 1)
 
     def clock(self, k):
         """Publish /clock at t_k."""
         self.pub.publish(itf.clock_msg(itf.step_time_ns(k, DT)))
 
     def stamps(self):
-        """Stamps received so far, in ns."""
+        """Return the stamps received so far, in ns."""
         return [t for t, _, _ in self.got]
 
 
 def check_against_offline(got, runway):
-    """The received samples equal the offline generator's, bit for bit."""
+    """Check that the received samples equal the offline generator's, bit for bit."""
     block = RunwayGenerator(runway, DT, AirframeParams().wheelbase_m).generate(len(got))
     assert [t for t, _, _ in got] == [itf.step_time_ns(k, DT) for k in range(len(got))]
     np.testing.assert_array_equal(np.array([e for _, e, _ in got]), block.elevation_m)
@@ -123,7 +123,7 @@ def check_against_offline(got, runway):
 def test_clock_releases_lookahead_samples_equal_to_the_offline_generator(ros):
     node = ros.build(CountingRunway, **{'runway.seed': 11, 'lookahead_steps': 5,
                                         'duration_s': 0.012, 'dt_s': DT})
-    peer = ClockPeer(ros)
+    peer = ClockPeer(ros, node)
     stamps = [itf.step_time_ns(k, DT) for k in range(12)]
 
     peer.clock(0)
@@ -148,7 +148,7 @@ def test_runway_parameters_reach_the_generator(ros):
     params = {'runway.seed': 3, 'runway.grade': 'B', 'runway.speed_m_per_s': 5.0,
               'runway.tracks': 'delayed', 'runway.coherence': 0.5, 'lookahead_steps': 20}
     node = ros.build(CountingRunway, **params)
-    peer = ClockPeer(ros)
+    peer = ClockPeer(ros, node)
     peer.clock(0)
     assert ros.spin_until(lambda: len(peer.got) >= 20)
     runway = RunwayParams(seed=3, grade='B', speed_m_per_s=5.0, tracks='delayed',

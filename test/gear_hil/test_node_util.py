@@ -1,0 +1,195 @@
+"""Tests of gear_hil.node_util.run_node: init, spin until done, exit code, clean shutdown."""
+
+import os
+import signal
+
+import pytest
+import rclpy
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.task import Future
+
+from gear_hil.errors import GearHilError, ParameterError
+from gear_hil.node_util import run_node
+
+
+@pytest.fixture(autouse=True)
+def default_context():
+    """Check that the default context (run_node's) is down before and after a test."""
+    assert not rclpy.ok()
+    yield
+    still_up = rclpy.ok()
+    rclpy.try_shutdown()
+    assert not still_up, 'run_node left the default context initialised'
+
+
+class Tiny(Node):
+    """A node whose ``done`` future a timer completes after three ticks."""
+
+    NODE_NAME = 'tiny_node'
+
+    def __init__(self, with_done=True):
+        super().__init__(self.NODE_NAME)
+        self.exit_code = self.declare_parameter('code', 3).value
+        self.ticks = 0
+        self.closed = 0
+        if with_done:
+            self.done = Future()
+        self.create_timer(0.01, self._tick)
+
+    def _tick(self):
+        self.ticks += 1
+        if self.ticks == 3:
+            self.finish()
+
+    def finish(self):
+        """Complete ``done``."""
+        self.done.set_result(True)
+
+    def close(self):
+        """Count the calls."""
+        self.closed += 1
+
+
+def factory_of(cls, built, **kwargs):
+    """Return a factory that builds ``cls`` and remembers the node."""
+    def factory():
+        node = cls(**kwargs)
+        built.append(node)
+        return node
+    factory.NODE_NAME = cls.NODE_NAME
+    return factory
+
+
+def assert_destroyed(node):
+    """Check that the node's handle is gone."""
+    with pytest.raises(_rclpy.InvalidHandle):
+        node.get_name()
+
+
+def test_returns_the_exit_code_once_done_and_shuts_down():
+    built = []
+    assert run_node(factory_of(Tiny, built), args=['tiny']) == 3
+    assert not rclpy.ok()
+    (node,) = built
+    assert node.ticks == 3 and node.done.result() is True
+    assert node.closed == 1
+    assert_destroyed(node)
+
+
+def test_ros_arguments_reach_the_node():
+    built = []
+    code = run_node(factory_of(Tiny, built), args=['tiny', '--ros-args', '-p', 'code:=5'])
+    assert code == 5 and built[0].get_parameter('code').value == 5
+    assert not rclpy.ok()
+
+
+def test_a_node_class_is_a_factory():
+    assert run_node(Tiny, args=['tiny']) == 3
+    assert not rclpy.ok()
+
+
+class Shutdown(Tiny):
+    """No ``done`` future: it shuts the context down from a timer."""
+
+    def finish(self):
+        """Shut rclpy down, as a signal handler would."""
+        rclpy.shutdown()
+
+
+def test_without_done_spins_until_shutdown(capfd):
+    built = []
+    factory = factory_of(Shutdown, built, with_done=False)
+    assert run_node(factory, args=['tiny', '--ros-args', '-p', 'code:=0']) == 0
+    assert not rclpy.ok()
+    assert built[0].ticks == 3 and built[0].closed == 1
+    assert_destroyed(built[0])
+    assert 'Traceback' not in capfd.readouterr().err
+
+
+class Interrupted(Tiny):
+    """Ctrl-C lands while a callback runs."""
+
+    def finish(self):
+        """Raise as Python's SIGINT handler does."""
+        raise KeyboardInterrupt
+
+
+def test_keyboard_interrupt_ends_the_spin_and_cleans_up():
+    built = []
+    assert run_node(factory_of(Interrupted, built), args=['tiny']) == 0
+    assert not rclpy.ok()
+    assert built[0].ticks == 3 and built[0].closed == 1
+    assert_destroyed(built[0])
+
+
+class Terminated(Tiny):
+    """SIGTERM arrives during the spin."""
+
+    def finish(self):
+        """Signal this process; rclpy's handler shuts the context down."""
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
+def test_sigterm_ends_the_spin_quietly(capfd):
+    built = []
+    assert run_node(factory_of(Terminated, built), args=['tiny']) == 0
+    assert not rclpy.ok()
+    assert built[0].closed == 1 and not built[0].done.done()
+    assert_destroyed(built[0])
+    err = capfd.readouterr().err
+    assert 'Traceback' not in err and 'Exception' not in err
+
+
+class BadParameter(Node):
+    """Raises like a node shell given a bad parameter."""
+
+    NODE_NAME = 'bad_node'
+
+    def __init__(self):
+        super().__init__(self.NODE_NAME)
+        raise ParameterError('gear', "must be one of nose, left_main, right_main, got 'tail'")
+
+
+def test_parameter_error_returns_2_and_one_line_on_stderr(capfd):
+    assert run_node(BadParameter, args=['bad']) == 2
+    assert not rclpy.ok()
+    err = capfd.readouterr().err
+    assert err == ("[bad_node] invalid parameter gear: must be one of nose, left_main, "
+                   "right_main, got 'tail'\n")
+
+
+def test_parameter_error_of_a_plain_function_factory(capfd):
+    def factory():
+        raise ParameterError('dt_s', 'must be <= 0.1, got 0.5')
+
+    assert run_node(factory, args=['x']) == 2
+    assert not rclpy.ok()
+    assert capfd.readouterr().err == '[node] invalid parameter dt_s: must be <= 0.1, got 0.5\n'
+
+
+def test_other_gear_hil_error_returns_1_and_one_line(capfd):
+    def factory():
+        raise GearHilError('run.mcap: file exists')
+
+    factory.NODE_NAME = 'recorder_node'
+    assert run_node(factory, args=['x']) == 1
+    assert not rclpy.ok()
+    assert capfd.readouterr().err == '[recorder_node] run.mcap: file exists\n'
+
+
+def test_lean_node_options_keep_explicit_ones():
+    from rclpy.parameter import Parameter
+
+    from gear_hil.node_util import lean
+
+    out = lean({'parameter_overrides': [Parameter('gear', value='nose')]})
+    assert out['start_parameter_services'] is False and out['enable_rosout'] is False
+    assert [(p.name, p.value) for p in out['parameter_overrides']] == [
+        ('gear', 'nose'), ('start_type_description_service', False)]
+    mine = lean({'enable_rosout': True,
+                 'parameter_overrides': [Parameter('start_type_description_service',
+                                                   value=True)]})
+    assert mine['enable_rosout'] is True
+    assert [(p.name, p.value) for p in mine['parameter_overrides']] == [
+        ('start_type_description_service', True)]

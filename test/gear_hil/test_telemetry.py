@@ -1,0 +1,123 @@
+"""Tests of gear_hil.telemetry.TimingTelemetry: jitter, late and missed steps, command age."""
+
+import math
+
+import pytest
+
+from gear_hil.telemetry import TimingTelemetry
+
+DT = 0.001
+BASE_KEYS = {'steps', 'late_steps', 'missed_steps', 'late_fraction', 'command_age_p50_steps',
+             'command_age_p99_steps', 'command_age_max_steps', 'stale_runway_steps'}
+PERIOD_KEYS = {'period_mean_s', 'jitter_p50_s', 'jitter_p99_s', 'jitter_max_s'}
+
+
+def _telemetry(periods=(), ages=(), dt=DT):
+    tel = TimingTelemetry(dt)
+    for p in periods:
+        tel.add_period(p)
+    for a in ages:
+        tel.add_command_age(a)
+    return tel
+
+
+def test_empty_summary_is_safe_and_all_zero():
+    out = TimingTelemetry(DT).summary()
+    assert set(out) == BASE_KEYS
+    assert all(v == 0.0 and isinstance(v, float) for v in out.values())
+
+
+def test_recording_keeps_the_raw_values():
+    tel = _telemetry([0.001, 0.0011], [0, 3])
+    assert tel.dt_s == DT
+    assert tel.periods == [0.001, 0.0011]
+    assert tel.ages == [0, 3]
+    assert tel.stale_runway == 0
+
+
+def test_jitter_percentiles_of_known_jitter():
+    # jitter i us for i = 0..99, early and late alternately; none is a late step
+    periods = [DT + (-1) ** i * i * 1e-6 for i in range(100)]
+    out = _telemetry(periods).summary()
+    assert set(out) == BASE_KEYS | PERIOD_KEYS
+    assert out['steps'] == 101.0  # n periods lie between n + 1 steps
+    # linear-interpolated percentiles of 0, 1, ..., 99 us: 49.5 and 98.01 us
+    assert out['jitter_p50_s'] == pytest.approx(49.5e-6, abs=1e-12)
+    assert out['jitter_p99_s'] == pytest.approx(98.01e-6, abs=1e-12)
+    assert out['jitter_max_s'] == pytest.approx(99e-6, abs=1e-12)
+    assert out['period_mean_s'] == pytest.approx(math.fsum(periods) / 100, rel=1e-12)
+    assert out['period_mean_s'] == pytest.approx(DT - 0.5e-6, abs=1e-12)  # 50 pairs of -1 us
+    assert (out['late_steps'], out['missed_steps'], out['late_fraction']) == (0.0, 0.0, 0.0)
+
+
+def test_constant_period_has_no_jitter():
+    out = _telemetry([DT] * 10).summary()
+    assert out['jitter_p50_s'] == out['jitter_p99_s'] == out['jitter_max_s'] == 0.0
+    assert out['period_mean_s'] == pytest.approx(DT, rel=1e-15)
+    assert out['steps'] == 11.0
+
+
+def test_late_and_missed_steps():
+    factors = [1.0, 0.5, 1.49, 1.51, 2.0, 3.0, 4.2, 10.0]
+    out = _telemetry([f * DT for f in factors]).summary()
+    # late: period > 1.5 dt -> 1.51, 2, 3, 4.2, 10
+    assert out['late_steps'] == 5.0
+    # missed: whole periods beyond the first of each late gap: 0 + 1 + 2 + 3 + 9
+    assert out['missed_steps'] == 15.0
+    assert out['late_fraction'] == pytest.approx(5 / 8)
+    assert out['steps'] == 9.0
+    assert out['jitter_max_s'] == pytest.approx(9 * DT, rel=1e-12)
+    # jitter / dt sorted: 0, 0.49, 0.5, 0.51, 1, 2, 3.2, 9 -> median (0.51 + 1) / 2
+    assert out['jitter_p50_s'] == pytest.approx(0.755 * DT, rel=1e-9)
+
+
+def test_early_steps_are_jitter_but_never_late():
+    out = _telemetry([0.2 * DT, 0.9 * DT]).summary()
+    assert out['late_steps'] == out['missed_steps'] == 0.0
+    assert out['jitter_max_s'] == pytest.approx(0.8 * DT, rel=1e-12)
+
+
+@pytest.mark.parametrize('dt', [0.001, 0.002, 0.0005])
+@pytest.mark.parametrize('gap, missed', [(2, 1), (3, 2), (5, 4), (7, 6), (2.5, 1)])
+def test_one_gap_of_whole_periods(dt, gap, missed):
+    out = _telemetry([dt, gap * dt, dt], dt=dt).summary()
+    assert out['late_steps'] == 1.0
+    assert out['missed_steps'] == float(missed)
+    assert out['late_fraction'] == pytest.approx(1 / 3)
+
+
+def test_command_age_statistics():
+    ages = [0] * 50 + [1] * 45 + [5] * 4 + [9]
+    out = _telemetry([DT], ages).summary()
+    # sorted: index 49 is 0 and 50 is 1 -> p50 0.5; index 98 is 5 and 99 is 9 -> p99 5.04
+    assert out['command_age_p50_steps'] == pytest.approx(0.5)
+    assert out['command_age_p99_steps'] == pytest.approx(5.04)
+    assert out['command_age_max_steps'] == 9.0
+
+
+def test_command_ages_without_periods():
+    out = _telemetry(ages=[3, 1, 2]).summary()
+    assert set(out) == BASE_KEYS
+    assert out['steps'] == 0.0
+    assert out['command_age_p50_steps'] == 2.0
+    assert out['command_age_max_steps'] == 3.0
+
+
+def test_command_ages_are_whole_steps():
+    tel = _telemetry(ages=[2.0, True, 4])
+    assert tel.ages == [2, 1, 4]
+    assert all(type(a) is int for a in tel.ages)
+
+
+def test_stale_runway_passes_through():
+    tel = _telemetry([DT, DT])
+    tel.stale_runway = 7
+    assert tel.summary()['stale_runway_steps'] == 7.0
+
+
+def test_summary_does_not_consume_the_data():
+    tel = _telemetry([DT, 2 * DT], [1, 2])
+    first = tel.summary()
+    assert tel.summary() == first
+    tel.add_period(3 * DT)
+    assert tel.summary()['missed_steps'] == first['missed_steps'] + 2
