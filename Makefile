@@ -1,5 +1,5 @@
 # gear_hil: two commands on a fresh machine (Python 3.11, no ROS needed).
-#   make demo   create .venv, install, run the main job
+#   make demo   create .venv, install, run the main job (offline over seeds, then over DDS)
 #   make test   create .venv if missing, run every test
 
 PYTHON ?= python3.11
@@ -18,6 +18,8 @@ $(STAMP): requirements.txt setup.py setup.cfg
 
 demo: $(STAMP)
 	$(VENV)/bin/gear-hil demo --seeds 10
+	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode passive --duration 10 --settle 2
+	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2
 
 test: $(STAMP)
 	$(PY) -m pytest -q test

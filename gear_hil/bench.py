@@ -3,7 +3,13 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import platform
+import re
+import signal
+import subprocess
+import sys
+import tempfile
 import time
 from typing import Iterator
 
@@ -19,6 +25,88 @@ def _rate(mode: str, steps: int, batch: int | None) -> float:
     simulate(cfg, batch=batch)
     elapsed = time.perf_counter() - start
     return steps * (batch or 1) / elapsed
+
+
+def pingpong(n: int = 3000, executor: str = 'events') -> tuple[float, float, float]:
+    """Round trips/s, p50 and p99 (us) of a bare two-process rclpy ping-pong."""
+    from gear_hil.run import isolated_env
+
+    env = isolated_env(None)
+    cmd = [sys.executable, '-m', 'gear_hil.pingpong']
+    pong = subprocess.Popen(cmd + ['pong', '0', executor], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        out = subprocess.run(cmd + ['ping', str(n), executor], env=env, capture_output=True,
+                             text=True, timeout=120).stdout.split()
+    finally:
+        pong.send_signal(signal.SIGINT)
+        try:
+            pong.wait(10)
+        except subprocess.TimeoutExpired:
+            pong.kill()
+            pong.wait()
+    rate, p50, p99 = (float(v) for v in out)
+    return rate, p50, p99
+
+
+def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0) -> dict:
+    """One ``gear-hil run`` (six processes); lockstep speed or real-time telemetry."""
+    from gear_hil.recording import read_run
+    from gear_hil.run import run_distributed
+
+    cfg = from_mapping(SimConfig, {'dt_s': 1.0 / rate_hz, 'duration_s': duration_s,
+                                   'settle_s': 0.0})
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / 'bench.mcap'
+        outcome = run_distributed(cfg, out, realtime=realtime)
+        log = (outcome.log_dir / 'plant_node.log').read_text()
+        result = {'ok': outcome.ok, 'steps': cfg.n_steps}
+        m = re.search(r'finished (\d+) steps in ([\d.]+) s \((\d+) steps/s; round trip p50 '
+                      r'(\d+) us, p99 (\d+) us\)', log)
+        if m:
+            result.update(wall_s=float(m[2]), steps_per_s=float(m[3]), rt_p50_us=float(m[4]),
+                          rt_p99_us=float(m[5]))
+        if realtime:
+            for msg in reversed(read_run(out).decode('/diagnostics')):
+                plant = [s for s in msg.status if s.name == 'plant_node']
+                if plant:
+                    result.update({kv.key: float(kv.value) for kv in plant[0].values
+                                   if kv.key not in ('step', 'steps_total')})
+                    break
+    return result
+
+
+def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterator[str]:
+    """Yield markdown lines: lockstep speed, real-time lateness, ping-pong baseline."""
+    events = pingpong(3000, 'events')
+    single = pingpong(3000, 'single')
+    lock = dds_run(lockstep_s, realtime=False)
+    yield ''
+    yield f'Distributed (six processes, this machine, {os.cpu_count()} cores):'
+    yield ''
+    yield '| measurement | value |'
+    yield '| --- | ---: |'
+    yield (f'| lockstep, {lock["steps"]} steps, all six processes | '
+           f'{lock.get("steps_per_s", float("nan")):,.0f} steps/s |')
+    yield (f'| lockstep round trip (strut sample out -> all three commands in), p50 / p99 | '
+           f'{lock.get("rt_p50_us", float("nan")):,.0f} / '
+           f'{lock.get("rt_p99_us", float("nan")):,.0f} us |')
+    yield (f'| bare rclpy ping-pong, EventsExecutor (as the nodes) | {events[0]:,.0f} round trips/s '
+           f'(p50 {events[1]:.0f} us, p99 {events[2]:.0f} us) |')
+    yield (f'| bare rclpy ping-pong, SingleThreadedExecutor | {single[0]:,.0f} round trips/s '
+           f'(p50 {single[1]:.0f} us, p99 {single[2]:.0f} us) |')
+    if 'steps_per_s' in lock:
+        yield (f'| lockstep / ping-pong (EventsExecutor) | '
+               f'{lock["steps_per_s"] / events[0]:.2f} |')
+    if realtime_s > 0:
+        rt = dds_run(realtime_s, realtime=True, rate_hz=500.0)
+        yield (f'| real time 500 Hz, {realtime_s:g} s: late steps (> 1.5 periods) | '
+               f'{rt.get("late_steps", float("nan")):.0f} of {rt["steps"]} '
+               f'({100 * rt.get("late_fraction", float("nan")):.2f} %) |')
+        yield (f'| real time 500 Hz: missed steps / period jitter p99 / command age p99 | '
+               f'{rt.get("missed_steps", float("nan")):.0f} / '
+               f'{1e6 * rt.get("jitter_p99_s", float("nan")):.0f} us / '
+               f'{rt.get("command_age_p99_steps", float("nan")):.0f} steps |')
 
 
 def run_bench(steps: int = 200_000, batch: int = 1000) -> Iterator[str]:

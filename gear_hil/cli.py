@@ -102,6 +102,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser('bench', help='measure plant steps per second')
     bench.add_argument('--steps', type=int, default=200_000, help='steps per measurement')
     bench.add_argument('--batch', type=int, default=1000, help='seeds in the batched run')
+    bench.add_argument('--offline-only', action='store_true', help='skip the DDS measurements')
+    bench.add_argument('--lockstep-seconds', type=float, default=10.0,
+                       help='simulated seconds of the lockstep run (default 10)')
+    bench.add_argument('--realtime-seconds', type=float, default=60.0,
+                       help='length of the 500 Hz real-time run, s (0 skips it; default 60)')
     return parser
 
 
@@ -281,14 +286,17 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """Measure offline plant steps per second."""
-    from gear_hil.bench import run_bench
+    from gear_hil.bench import run_bench, run_dds_bench
 
     for flag, value in (('--steps', args.steps), ('--batch', args.batch)):
         if value < 1:
             raise UsageError(f'{flag}: must be >= 1, got {value}')
 
     for line in run_bench(args.steps, args.batch):
-        print(line)
+        print(line, flush=True)
+    if not args.offline_only:
+        for line in run_dds_bench(args.lockstep_seconds, args.realtime_seconds):
+            print(line, flush=True)
     return 0
 
 

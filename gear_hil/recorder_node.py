@@ -65,6 +65,7 @@ class RecorderNode(Node):
             'interface_version': str(itf.VERSION),
             'timing': 'realtime' if self.cfg.realtime else 'lockstep'}})
         self.done = Future()
+        self.last_stamp_ns = 0
         sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
         self.subs = {}
         for topic, type_name in itf.TOPICS.items():
@@ -76,17 +77,30 @@ class RecorderNode(Node):
 
     def _tick(self) -> None:
         """Close the open chunk; until data flows, say whether every step topic is matched."""
+        if self.writer.finished:
+            return
         self.writer.flush()
-        if not self.writer.counts.get(itf.CLOCK):
-            ready = all(self.subs[t].get_publisher_count() >= 1 for t in itf.STEP_TOPICS)
-            name, text = itf.RECORDER_READY
+        counts = self.writer.counts
+        if counts.get(itf.CLOCK):  # received against expected, per topic
+            n = self.cfg.expected_steps
+            short = [t for t in itf.STEP_TOPICS if n and counts.get(t, 0) < n]
             self.pub_diag.publish(itf.diagnostics_msg(
-                0, name, itf.OK if ready else itf.WARN, text if ready else 'waiting for publishers'))
+                self.last_stamp_ns, self.NODE_NAME, itf.OK, 'recording',
+                {'expected_steps': n, **{t: counts.get(t, 0) for t in itf.TOPICS},
+                 'topics_short_of_expected': len(short)}))
+            return
+        ready = all(self.subs[t].get_publisher_count() >= 1 for t in itf.STEP_TOPICS)
+        name, text = itf.RECORDER_READY
+        self.pub_diag.publish(itf.diagnostics_msg(
+            0, name, itf.OK if ready else itf.WARN, text if ready else 'waiting for publishers'))
 
     def _on_message(self, topic: str, data: bytes) -> None:
         if self.writer.finished:
             return
-        self.writer.write(topic, data, cdr_stamp_ns(data))
+        t_ns = cdr_stamp_ns(data)
+        self.writer.write(topic, data, t_ns)
+        if topic == itf.CLOCK:
+            self.last_stamp_ns = t_ns
         n = self.cfg.expected_steps
         if n and topic != itf.DIAGNOSTICS and not self.done.done():
             counts = self.writer.counts

@@ -95,6 +95,7 @@ class PlantNode(Node):
         self.get_logger().info(f'peers connected; running {self.n_steps} steps, '
                                f'{"real time" if self.cfg.realtime else "lockstep"}')
         self._t0 = time.perf_counter()
+        self.round_trip_s: list[float] = []
         self._publish_sample(0)
         self.started = True
         if self.cfg.realtime:
@@ -103,6 +104,7 @@ class PlantNode(Node):
     def _publish_sample(self, k: int) -> None:
         """Publish /clock and the strut samples of t_k (effort: the force held until t_k)."""
         t_ns = itf.step_time_ns(k, self.cfg.dt_s)
+        self._sent = time.perf_counter()
         self.pub_clock.publish(itf.clock_msg(t_ns, out=self._msg.get('clock')))
         s, sd = self.core.strut()
         force = self.row[ROW - 3:]
@@ -129,6 +131,7 @@ class PlantNode(Node):
         while self.started and not self.cfg.realtime and self.gate.ready() \
                 and not self.done.done():
             elevation, rate, cmd = self.gate.take()
+            self.round_trip_s.append(time.perf_counter() - self._sent)
             self._step(cmd, elevation, rate)
 
     def _tick(self) -> None:
@@ -160,8 +163,10 @@ class PlantNode(Node):
             self._diagnose(k)
         if k >= self.n_steps:
             wall = time.perf_counter() - self._t0
-            self.get_logger().info(f'finished {k} steps in {wall:.3f} s '
-                                   f'({k / wall:.0f} steps/s)')
+            rt = np.percentile(self.round_trip_s, [50, 99]) * 1e6 if self.round_trip_s \
+                else (0.0, 0.0)
+            self.get_logger().info(f'finished {k} steps in {wall:.3f} s ({k / wall:.0f} steps/s'
+                                   f'; round trip p50 {rt[0]:.0f} us, p99 {rt[1]:.0f} us)')
             self.done.set_result(True)
             return
         self._publish_sample(k)

@@ -46,6 +46,7 @@ class RunwayNode(Node):
         self.gen = RunwayGenerator(self.cfg.runway, self.cfg.dt_s, self.cfg.wheelbase_m)
         self.n_steps = int(round(self.cfg.duration_s / self.cfg.dt_s))
         self.pub = itf.publisher_factory(self, self.cfg.realtime)(itf.RUNWAY)
+        self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
         self._msg = None  # one message, refilled per sample
         itf.subscription_factory(self, self.cfg.realtime)(itf.CLOCK, self._on_clock)
 
@@ -57,6 +58,10 @@ class RunwayNode(Node):
         if end <= start or (end - start < self.cfg.lookahead_steps // 2 and end < self.n_steps):
             return
         block = self.gen.generate(end - start)
+        if end // 1000 > start // 1000 or end == self.n_steps:  # about once a second
+            self.pub_diag.publish(itf.diagnostics_msg(
+                itf.from_stamp(msg.clock), self.NODE_NAME, itf.OK, 'running',
+                {'published_up_to_step': end, 'steps_total': self.n_steps}))
         for j in range(end - start):
             t_ns = itf.step_time_ns(start + j, self.cfg.dt_s)
             self._msg = itf.runway_msg(t_ns, block.elevation_m[j], block.rate_m_per_s[j],

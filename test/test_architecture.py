@@ -15,7 +15,7 @@ FORBIDDEN = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs
 #: Thin rclpy shells and the contract module: the only files allowed to import ROS.
 SHELLS = {'gear_sim/node.py', 'gear_control/node.py', 'runway_gen/node.py',
           'gear_hil/interfaces.py', 'gear_hil/node_util.py', 'gear_hil/ros_params.py',
-          'gear_hil/recorder_node.py', 'gear_hil/export.py'}
+          'gear_hil/recorder_node.py', 'gear_hil/export.py', 'gear_hil/pingpong.py'}
 
 
 def _imports(path):
@@ -114,3 +114,14 @@ def test_shipped_config_is_the_defaults_with_float_literals():
 
     floats_are_floats({k: data[k] for k in ('airframe', 'actuator')}, PlantParams())
     floats_are_floats(data['controller'], ControllerParams())
+
+
+def test_shipped_node_params_file_is_the_defaults():
+    from gear_hil.params import load_yaml
+    from gear_hil.run import node_parameters
+    from gear_hil.simulate import SimConfig
+
+    shipped = load_yaml(ROOT / 'config' / 'nodes.yaml')
+    expected = node_parameters(SimConfig(), False, Path('bags/recording.mcap'), {})
+    expected['recorder_node']['ros__parameters'].pop('run_config_json')
+    assert shipped == expected
