@@ -28,6 +28,11 @@ from gear_sim import GEARS
 MODULES = {'runway_node': 'runway_gen.node', 'plant_node': 'gear_sim.node',
            'pid_node': 'gear_control.node', 'recorder_node': 'gear_hil.recorder_node'}
 GRACE_S = 10.0
+#: Processes no step waits for: the recorder only has to keep up on average, and the runway
+#: runs ahead. Running them at a lower CPU priority leaves the plant -> pid -> plant round
+#: trip the cores when it needs them (docs/performance.md).
+OFF_CRITICAL_PATH = ('recorder_node', 'runway_node')
+NICE = 10
 
 
 @dataclass
@@ -125,6 +130,8 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
         log = log_dir / f'{name}.log'
         cmd = [sys.executable, '-m', module, '--ros-args', '--params-file', str(params_file),
                '-r', f'__node:={name}', *extra]
+        if name in OFF_CRITICAL_PATH:
+            cmd = ['nice', '-n', str(NICE), *cmd]
         with open(log, 'wb') as fh:
             p = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT,
                                  stdin=subprocess.DEVNULL, start_new_session=True)

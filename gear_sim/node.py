@@ -151,6 +151,9 @@ class PlantNode(Node):
     def _step(self, cmd, elevation, rate) -> None:
         k = self.core.step_index
         self.core.step(cmd, elevation, rate, record=self.row)
+        if k + 1 < self.n_steps:
+            # The next sample first: the controllers start on it while step k is published.
+            self._publish_sample(k + 1)
         t_ns = itf.step_time_ns(k, self.cfg.dt_s)
         state, accel = itf.airframe_messages(
             t_ns, dict(zip(OUTPUTS, self.core.outputs(self.row).values.tolist())),
@@ -168,8 +171,6 @@ class PlantNode(Node):
             self.get_logger().info(f'finished {k} steps in {wall:.3f} s ({k / wall:.0f} steps/s'
                                    f'; round trip p50 {rt[0]:.0f} us, p99 {rt[1]:.0f} us)')
             self.done.set_result(True)
-            return
-        self._publish_sample(k)
 
     def _diagnose(self, k: int) -> None:
         self.get_logger().info(f'progress {k}/{self.n_steps}')
