@@ -9,6 +9,7 @@ hold), and reports timing telemetry on /diagnostics.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import os
 import time
 
 import numpy as np
@@ -22,6 +23,9 @@ from gear_hil.params import Params, param
 from gear_hil.ros_params import declare_params
 from gear_hil.telemetry import TimingTelemetry
 from gear_sim import GEARS, OUTPUTS, ROW, AirframePlant, PlantParams
+
+
+REALTIME_PRIORITY = 50  # SCHED_FIFO priority of the real-time stepping thread, if allowed
 
 
 @dataclass(frozen=True)
@@ -99,7 +103,16 @@ class PlantNode(Node):
         self._publish_sample(0)
         self.started = True
         if self.cfg.realtime:
+            self._realtime_priority()
             self.step_timer = self.create_timer(self.cfg.dt_s, self._tick)
+
+    def _realtime_priority(self) -> None:
+        """Ask for SCHED_FIFO, as a rig would; without the privilege, say so and go on."""
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(REALTIME_PRIORITY))
+            self.get_logger().info(f'stepping with SCHED_FIFO priority {REALTIME_PRIORITY}')
+        except (PermissionError, OSError, AttributeError) as exc:
+            self.get_logger().warning(f'no real-time scheduling ({exc}); expect more jitter')
 
     def _publish_sample(self, k: int) -> None:
         """Publish /clock and the strut samples of t_k (effort: the force held until t_k)."""

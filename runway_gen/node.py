@@ -1,7 +1,8 @@
 """runway_node: runway excitation over DDS (a thin shell over RunwayGenerator).
 
-Driven by /clock: on t_k it publishes the excitation up to step k + lookahead_steps, so the
-runway is never on the critical path of a lockstep step. The samples are exactly those of
+Driven by /clock: on t_k it publishes the excitation up to step k + lookahead_steps (one
+sample per tick once ahead, so the plant never meets a burst), and the runway is never on
+the critical path of a lockstep step. The samples are exactly those of
 the offline simulator with the same seed (the generator is chunk-invariant).
 """
 
@@ -18,6 +19,8 @@ from gear_hil.ros_params import declare_params
 from gear_sim.params import AirframeParams
 from runway_gen.generator import RunwayGenerator
 from runway_gen.params import RunwayParams
+
+BLOCK_STEPS = 500
 
 
 @dataclass(frozen=True)
@@ -48,25 +51,29 @@ class RunwayNode(Node):
         self.pub = itf.publisher_factory(self, self.cfg.realtime)(itf.RUNWAY)
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
         self._msg = None  # one message, refilled per sample
+        self.sent = 0  # samples published so far
+        self.block_start = 0
+        self.block = self.gen.generate(0)
         itf.subscription_factory(self, self.cfg.realtime)(itf.CLOCK, self._on_clock)
 
     def _on_clock(self, msg) -> None:
         k = int(round(itf.from_stamp(msg.clock) / (self.cfg.dt_s * 1e9)))
-        start = self.gen.steps_generated
         end = min(k + self.cfg.lookahead_steps, self.n_steps)
-        # Refill in blocks of half the look-ahead: one generator call per block, not per step.
-        if end <= start or (end - start < self.cfg.lookahead_steps // 2 and end < self.n_steps):
-            return
-        block = self.gen.generate(end - start)
-        if end // 1000 > start // 1000 or end == self.n_steps:  # about once a second
-            self.pub_diag.publish(itf.diagnostics_msg(
-                itf.from_stamp(msg.clock), self.NODE_NAME, itf.OK, 'running',
-                {'published_up_to_step': end, 'steps_total': self.n_steps}))
-        for j in range(end - start):
-            t_ns = itf.step_time_ns(start + j, self.cfg.dt_s)
-            self._msg = itf.runway_msg(t_ns, block.elevation_m[j], block.rate_m_per_s[j],
-                                       out=self._msg)
+        while self.sent < end:
+            if self.sent - self.block_start >= self.block.n_steps:
+                # One generator call per block of BLOCK_STEPS, not one per step.
+                self.block_start = self.gen.steps_generated
+                self.block = self.gen.generate(min(BLOCK_STEPS, self.n_steps - self.block_start))
+            j = self.sent - self.block_start
+            t_ns = itf.step_time_ns(self.sent, self.cfg.dt_s)
+            self._msg = itf.runway_msg(t_ns, self.block.elevation_m[j],
+                                       self.block.rate_m_per_s[j], out=self._msg)
             self.pub.publish(self._msg)
+            self.sent += 1
+            if self.sent % 1000 == 0 or self.sent == self.n_steps:  # about once a second
+                self.pub_diag.publish(itf.diagnostics_msg(
+                    itf.from_stamp(msg.clock), self.NODE_NAME, itf.OK, 'running',
+                    {'published_up_to_step': self.sent, 'steps_total': self.n_steps}))
 
 
 def main(args=None):

@@ -128,18 +128,18 @@ def test_clock_releases_lookahead_samples_equal_to_the_offline_generator(ros):
 
     peer.clock(0)
     assert ros.spin_until(lambda: node.clocks == 1 and len(peer.got) >= 5)
-    assert peer.stamps() == stamps[:5] and node.gen.steps_generated == 5
+    assert peer.stamps() == stamps[:5] and node.sent == 5
 
     peer.clock(0)            # a repeated clock releases nothing
     peer.clock(3)            # up to step 3 + 5 - 1
     assert ros.spin_until(lambda: node.clocks == 3 and len(peer.got) >= 8)
-    assert peer.stamps() == stamps[:8] and node.gen.steps_generated == 8
+    assert peer.stamps() == stamps[:8] and node.sent == 8
 
     peer.clock(10)           # capped at duration_s / dt = 12 samples
     peer.clock(11)
     peer.clock(50)
     assert ros.spin_until(lambda: node.clocks == 6 and len(peer.got) >= 12)
-    assert node.n_steps == 12 and node.gen.steps_generated == 12
+    assert node.n_steps == 12 and node.sent == 12
     assert peer.stamps() == stamps
     check_against_offline(peer.got, RunwayParams(seed=11))
 
