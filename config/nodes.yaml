@@ -45,10 +45,10 @@ plant_node:
         valve_time_constant_s: 0.0
         transport_delay_s: 0.0
         force_sign: -1.0
+    realtime: false
+    dt_s: 0.001
     duration_s: 30.0
     recorders: 1
-    dt_s: 0.001
-    realtime: false
 runway_node:
   ros__parameters:
     runway:
@@ -59,15 +59,17 @@ runway_node:
       tracks: independent
       coherence: 0.0
       seed: 0
+    realtime: false
+    dt_s: 0.001
     duration_s: 30.0
     wheelbase_m: 9.7
-    dt_s: 0.001
-    realtime: false
+    lookahead_steps: 200
 recorder_node:
   ros__parameters:
     output_path: bags/recording.mcap
-    realtime: false
     expected_steps: 30000
+    realtime: false
+    flush_period_s: 0.5
 pid_nose:
   ros__parameters:
     gear: nose
@@ -81,8 +83,8 @@ pid_nose:
       output_limit_m: 0.001
       anti_windup: conditional_integration
     passive: false
-    dt_s: 0.001
     realtime: false
+    dt_s: 0.001
 pid_left_main:
   ros__parameters:
     gear: left_main
@@ -96,8 +98,8 @@ pid_left_main:
       output_limit_m: 0.001
       anti_windup: conditional_integration
     passive: false
-    dt_s: 0.001
     realtime: false
+    dt_s: 0.001
 pid_right_main:
   ros__parameters:
     gear: right_main
@@ -111,5 +113,5 @@ pid_right_main:
       output_limit_m: 0.001
       anti_windup: conditional_integration
     passive: false
-    dt_s: 0.001
     realtime: false
+    dt_s: 0.001

@@ -6,29 +6,17 @@ strut sample s(t_k) is answered by one valve command l_k stamped with the sample
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
-from gear_control.params import GEARS, ControllerParams, PidParams
+from gear_control.params import GEARS, ControllerParams
 from gear_control.pid import DiscretePid
 from gear_hil import interfaces as itf
 from gear_hil.errors import ParameterError
 from gear_hil.node_util import lean, run_node
-from gear_hil.params import Params, param
+from gear_hil.node_params import PidNodeParams
 from gear_hil.ros_params import declare_params
-
-
-@dataclass(frozen=True)
-class PidNodeParams(Params):
-    """pid_node parameters besides ``gear`` (all read-only)."""
-
-    pid: PidParams = param(PidParams(), "the gear's PID (defaults: the paper's gains)")
-    passive: bool = param(False, 'command the neutral valve (passive gear) at every sample')
-    realtime: bool = param(False, 'real-time QoS instead of lockstep')
-    dt_s: float = param(0.001, 'control period, equal to the plant step', unit='s',
-                        min=1e-6, max=0.1)
 
 
 class PidNode(Node):

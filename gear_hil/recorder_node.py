@@ -8,7 +8,6 @@ SIGTERM, or, in lockstep, once every step topic holds ``expected_steps`` message
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import json
 from pathlib import Path
 import struct
@@ -20,8 +19,8 @@ from gear_hil import __version__
 from gear_hil import interfaces as itf
 from gear_hil.errors import ParameterError
 from gear_hil.node_util import lean, run_node
-from gear_hil.params import Params, param
 from gear_hil.recording import McapWriter, qos_profiles_yaml
+from gear_hil.node_params import RecorderParams
 from gear_hil.ros_params import declare_params
 
 
@@ -30,19 +29,6 @@ def cdr_stamp_ns(data: bytes) -> int:
     endian = '<' if data[1] & 1 else '>'
     sec, nsec = struct.unpack_from(endian + 'iI', data, 4)
     return sec * 1_000_000_000 + nsec
-
-
-@dataclass(frozen=True)
-class RecorderParams(Params):
-    """recorder_node parameters (all read-only)."""
-
-    output_path: str = param('', 'MCAP file to create (never overwritten)')
-    expected_steps: int = param(0, 'lockstep: finish once every step topic has this many '
-                                'messages (0: record until stopped)', min=0)
-    realtime: bool = param(False, 'real-time QoS instead of lockstep')
-    run_config_json: str = param('{}', 'run configuration, embedded as MCAP metadata')
-    flush_period_s: float = param(0.5, 'close the open chunk at least this often (wall)',
-                                  unit='s', min=0.01, max=10.0)
 
 
 class RecorderNode(Node):

@@ -85,21 +85,28 @@ def git_commit() -> str:
 
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
                     run_config: dict) -> dict:
-    """The ROS params file of every node, from one run configuration."""
+    """Return the ROS params file of every node, built from one run configuration."""
+    from gear_hil.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
+                                      RunwayNodeParams)
+
     common = {'dt_s': config.dt_s, 'realtime': realtime}
     params = {
-        'plant_node': {'plant': config.plant.to_dict(), 'duration_s': config.duration_s,
-                       'recorders': 1, **common},
-        'runway_node': {'runway': config.runway.to_dict(), 'duration_s': config.duration_s,
-                        'wheelbase_m': config.plant.airframe.wheelbase_m, **common},
-        'recorder_node': {'output_path': str(out_path), 'realtime': realtime,
-                          'expected_steps': 0 if realtime else config.n_steps,
-                          'run_config_json': json.dumps(run_config)},
+        'plant_node': PlantNodeParams(plant=config.plant, duration_s=config.duration_s,
+                                      recorders=1, **common),
+        'runway_node': RunwayNodeParams(runway=config.runway, duration_s=config.duration_s,
+                                        wheelbase_m=config.plant.airframe.wheelbase_m,
+                                        **common),
+        'recorder_node': RecorderParams(output_path=str(out_path), realtime=realtime,
+                                        expected_steps=0 if realtime else config.n_steps,
+                                        run_config_json=json.dumps(run_config)),
     }
     for g in GEARS:
-        params[f'pid_{g}'] = {'gear': g, 'pid': getattr(config.controller, g).to_dict(),
-                              'passive': config.mode == 'passive', **common}
-    return {name: {'ros__parameters': p} for name, p in params.items()}
+        params[f'pid_{g}'] = PidNodeParams(pid=getattr(config.controller, g),
+                                           passive=config.mode == 'passive', **common)
+    out = {name: {'ros__parameters': p.to_dict()} for name, p in params.items()}
+    for g in GEARS:
+        out[f'pid_{g}']['ros__parameters'] = {'gear': g, **out[f'pid_{g}']['ros__parameters']}
+    return out
 
 
 def isolated_env(domain_id: int | None) -> dict[str, str]:

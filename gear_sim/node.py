@@ -8,7 +8,6 @@ hold), and reports timing telemetry on /diagnostics.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import os
 import time
 
@@ -19,25 +18,13 @@ from rclpy.task import Future
 from gear_hil import interfaces as itf
 from gear_hil.lockstep import StepGate
 from gear_hil.node_util import lean, run_node
-from gear_hil.params import Params, param
+from gear_hil.node_params import PlantNodeParams
 from gear_hil.ros_params import declare_params
 from gear_hil.telemetry import TimingTelemetry
-from gear_sim import GEARS, OUTPUTS, ROW, AirframePlant, PlantParams
+from gear_sim import GEARS, OUTPUTS, ROW, AirframePlant
 
 
 REALTIME_PRIORITY = 50  # SCHED_FIFO priority of the real-time stepping thread, if allowed
-
-
-@dataclass(frozen=True)
-class PlantNodeParams(Params):
-    """plant_node parameters (all read-only)."""
-
-    plant: PlantParams = param(PlantParams(), 'airframe and actuator')
-    realtime: bool = param(False, 'step on the wall clock instead of in lockstep')
-    dt_s: float = param(0.001, 'fixed step', unit='s', min=1e-6, max=0.1)
-    duration_s: float = param(30.0, 'simulated time; the node exits after it', unit='s',
-                              min=0.0, min_exclusive=True)
-    recorders: int = param(0, 'recorders that must be connected before step 0', min=0)
 
 
 class PlantNode(Node):

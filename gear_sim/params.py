@@ -58,12 +58,12 @@ class AirframeParams(Params):
 
     @property
     def nose_lateral_offset_m(self) -> float:
-        """h = d - e, the nose gear's lateral lever arm in the roll equation (model.md §1)."""
+        """Return h = d - e, the nose gear lateral lever arm in the roll equation (model.md §1)."""
         return self.cg_to_left_main_m - self.cg_to_right_main_m
 
     @property
     def wheelbase_m(self) -> float:
-        """a + b, the longitudinal distance from the nose gear to the main gears."""
+        """Return a + b, the longitudinal distance from the nose gear to the main gears."""
         return self.cg_to_nose_m + self.cg_to_main_m
 
     @property

@@ -8,34 +8,16 @@ the offline simulator with the same seed (the generator is chunk-invariant).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 from rclpy.node import Node
 
 from gear_hil import interfaces as itf
 from gear_hil.node_util import lean, run_node
-from gear_hil.params import Params, param
+from gear_hil.node_params import RunwayNodeParams
 from gear_hil.ros_params import declare_params
-from gear_sim.params import AirframeParams
 from runway_gen.generator import RunwayGenerator
-from runway_gen.params import RunwayParams
 
 BLOCK_STEPS = 500
-
-
-@dataclass(frozen=True)
-class RunwayNodeParams(Params):
-    """runway_node parameters (all read-only)."""
-
-    runway: RunwayParams = param(RunwayParams(), 'grade, speed, tracks, coherence, seed')
-    realtime: bool = param(False, 'real-time QoS instead of lockstep')
-    dt_s: float = param(0.001, 'sample time, equal to the plant step', unit='s',
-                        min=1e-6, max=0.1)
-    duration_s: float = param(30.0, 'samples are published up to this time', unit='s',
-                              min=0.0, min_exclusive=True)
-    wheelbase_m: float = param(AirframeParams().wheelbase_m, 'a + b, nose to main gears',
-                               unit='m', min=0.0, min_exclusive=True)
-    lookahead_steps: int = param(200, 'steps published ahead of /clock', min=1, max=900)
 
 
 class RunwayNode(Node):

@@ -1,0 +1,65 @@
+"""Parameters of the four nodes, declared once (pure: no rclpy).
+
+Each node declares its class as ROS parameters (gear_hil.ros_params); ``gear-hil run`` and
+config/nodes.yaml build the same classes, so a node and its launcher cannot disagree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gear_control.params import PidParams
+from gear_hil.params import Params, param
+from gear_sim.params import AirframeParams, PlantParams
+from runway_gen.params import RunwayParams
+
+
+@dataclass(frozen=True)
+class PlantNodeParams(Params):
+    """plant_node parameters (all read-only)."""
+
+    plant: PlantParams = param(PlantParams(), 'airframe and actuator')
+    realtime: bool = param(False, 'step on the wall clock instead of in lockstep')
+    dt_s: float = param(0.001, 'fixed step', unit='s', min=1e-6, max=0.1)
+    duration_s: float = param(30.0, 'simulated time; the node exits after it', unit='s',
+                              min=0.0, min_exclusive=True)
+    recorders: int = param(0, 'recorders that must be connected before step 0', min=0)
+
+
+@dataclass(frozen=True)
+class PidNodeParams(Params):
+    """pid_node parameters besides ``gear`` (all read-only)."""
+
+    pid: PidParams = param(PidParams(), "the gear's PID (defaults: the paper's gains)")
+    passive: bool = param(False, 'command the neutral valve (passive gear) at every sample')
+    realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    dt_s: float = param(0.001, 'control period, equal to the plant step', unit='s',
+                        min=1e-6, max=0.1)
+
+
+@dataclass(frozen=True)
+class RunwayNodeParams(Params):
+    """runway_node parameters (all read-only)."""
+
+    runway: RunwayParams = param(RunwayParams(), 'grade, speed, tracks, coherence, seed')
+    realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    dt_s: float = param(0.001, 'sample time, equal to the plant step', unit='s',
+                        min=1e-6, max=0.1)
+    duration_s: float = param(30.0, 'samples are published up to this time', unit='s',
+                              min=0.0, min_exclusive=True)
+    wheelbase_m: float = param(AirframeParams().wheelbase_m, 'a + b, nose to main gears',
+                               unit='m', min=0.0, min_exclusive=True)
+    lookahead_steps: int = param(200, 'steps published ahead of /clock', min=1, max=900)
+
+
+@dataclass(frozen=True)
+class RecorderParams(Params):
+    """recorder_node parameters (all read-only)."""
+
+    output_path: str = param('', 'MCAP file to create (never overwritten)')
+    expected_steps: int = param(0, 'lockstep: finish once every step topic has this many '
+                                'messages (0: record until stopped)', min=0)
+    realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    run_config_json: str = param('{}', 'run configuration, embedded as MCAP metadata')
+    flush_period_s: float = param(0.5, 'close the open chunk at least this often (wall)',
+                                  unit='s', min=0.01, max=10.0)

@@ -1,0 +1,49 @@
+"""Tests of gear_hil.node_params: one declaration for each node and for its launcher."""
+
+from pathlib import Path
+
+import pytest
+
+from gear_hil.errors import ParameterError
+from gear_hil.node_params import PidNodeParams, PlantNodeParams, RecorderParams, RunwayNodeParams
+from gear_hil.params import from_mapping
+from gear_hil.run import node_parameters
+from gear_hil.simulate import SimConfig
+
+CLASSES = {'plant_node': PlantNodeParams, 'runway_node': RunwayNodeParams,
+           'recorder_node': RecorderParams, 'pid_nose': PidNodeParams,
+           'pid_left_main': PidNodeParams, 'pid_right_main': PidNodeParams}
+
+
+def test_launcher_parameters_are_valid_node_parameters():
+    cfg = from_mapping(SimConfig, {'mode': 'passive', 'dt_s': 0.002, 'duration_s': 4.0,
+                                   'settle_s': 1.0, 'runway': {'seed': 9}})
+    files = node_parameters(cfg, False, Path('x.mcap'), {'a': 1})
+    assert set(files) == set(CLASSES)
+    for name, cls in CLASSES.items():
+        values = dict(files[name]['ros__parameters'])
+        values.pop('gear', None)
+        p = from_mapping(cls, values)
+        if hasattr(p, 'dt_s'):
+            assert p.dt_s == 0.002
+    assert files['recorder_node']['ros__parameters']['expected_steps'] == 2000
+    assert files['runway_node']['ros__parameters']['runway']['seed'] == 9
+    assert files['pid_left_main']['ros__parameters']['passive'] is True
+    assert files['pid_nose']['ros__parameters']['gear'] == 'nose'
+    assert files['pid_nose']['ros__parameters']['pid']['gains']['kp'] == 0.1
+    rt = node_parameters(cfg, True, Path('x.mcap'), {})
+    assert rt['recorder_node']['ros__parameters']['expected_steps'] == 0
+    assert rt['plant_node']['ros__parameters']['realtime'] is True
+
+
+@pytest.mark.parametrize('cls, data, field', [
+    (PlantNodeParams, {'dt_s': 0.0}, 'dt_s'),
+    (PlantNodeParams, {'recorders': -1}, 'recorders'),
+    (RunwayNodeParams, {'lookahead_steps': 5000}, 'lookahead_steps'),
+    (RecorderParams, {'flush_period_s': 0.0}, 'flush_period_s'),
+    (PidNodeParams, {'pid': {'gains': {'kp': -1.0}}}, 'pid.gains.kp'),
+])
+def test_bad_values_name_the_parameter(cls, data, field):
+    with pytest.raises(ParameterError) as info:
+        from_mapping(cls, data)
+    assert info.value.field == field
