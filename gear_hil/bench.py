@@ -101,7 +101,7 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
     if realtime_s > 0:
         rt = dds_run(realtime_s, realtime=True, rate_hz=500.0)
         yield (f'| real time 500 Hz, {realtime_s:g} s: late steps (> 1.5 periods) | '
-               f'{rt.get("late_steps", float("nan")):.0f} of {rt["steps"]} '
+               f'{rt.get("late_steps", float("nan")):.0f} of {rt["steps"]:.0f} '
                f'({100 * rt.get("late_fraction", float("nan")):.2f} %) |')
         yield (f'| real time 500 Hz: missed steps / period jitter p99 / command age p99 | '
                f'{rt.get("missed_steps", float("nan")):.0f} / '
