@@ -1,11 +1,78 @@
-"""Test-session isolation: a ROS domain of its own, discovery on localhost only.
+"""Test-session isolation, and the rclpy harness of the node-level tests.
 
-Set before anything imports rclpy, so every node and process started by the suite stays
-off other sessions' DDS traffic.
+The ROS domain (our own) and localhost-only discovery are set before anything imports
+rclpy, so every node and process started by the suite stays off other sessions' DDS
+traffic. The ``ros`` fixture gives each node-level test its own rclpy context.
 """
 
 import os
+import time
 
 os.environ['ROS_DOMAIN_ID'] = str(110 + os.getpid() % 100)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.pop('ROS_STATIC_PEERS', None)
+
+import pytest  # noqa: E402
+import rclpy  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+DEADLINE_S = 10.0
+
+
+class Ros:
+    """One rclpy context with an executor; builds nodes and spins until a condition holds."""
+
+    def __init__(self):
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.nodes = []
+
+    def add(self, node):
+        """Track ``node`` for teardown and add it to the executor."""
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def build(self, cls, **params):
+        """Build ``cls`` with ``params`` as overrides; a node that raises is still destroyed."""
+        built = []
+
+        class Tracked(cls):
+            def __init__(self, **kwargs):
+                built.append(self)
+                super().__init__(**kwargs)
+
+        overrides = [Parameter(k, value=v) for k, v in params.items()]
+        try:
+            return self.add(Tracked(context=self.ctx, parameter_overrides=overrides))
+        except BaseException:
+            self.nodes.extend(built)
+            raise
+
+    def peer(self, name):
+        """Return a plain test node in this context."""
+        return self.add(Node(name, context=self.ctx))
+
+    def spin_until(self, cond, timeout_s=DEADLINE_S):
+        """Spin until ``cond()`` is true; return its final value."""
+        end = time.monotonic() + timeout_s
+        while not cond() and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+        return cond()
+
+    def close(self):
+        """Destroy every node and shut the context down."""
+        self.executor.shutdown()
+        for node in self.nodes:
+            node.destroy_node()
+        self.ctx.try_shutdown()
+
+
+@pytest.fixture
+def ros():
+    env = Ros()
+    yield env
+    env.close()

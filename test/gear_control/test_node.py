@@ -1,13 +1,8 @@
 """Tests of gear_control.node: pid_node answers each strut sample with one valve command."""
 
 import math
-import time
 
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 from gear_control.node import PidNode
 from gear_control.params import MAIN_GAINS, NOSE_GAINS, ControllerParams
@@ -17,63 +12,6 @@ from gear_hil.errors import ParameterError
 
 DT = 0.001
 DEADLINE_S = 10.0
-
-
-class Ros:
-    """One rclpy context with an executor; builds nodes and spins until a condition holds."""
-
-    def __init__(self):
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
-        self.nodes = []
-
-    def add(self, node):
-        """Track ``node`` for teardown and add it to the executor."""
-        self.nodes.append(node)
-        self.executor.add_node(node)
-        return node
-
-    def build(self, cls, **params):
-        """Build ``cls`` with ``params`` as overrides; a node that raises is still destroyed."""
-        built = []
-
-        class Tracked(cls):
-            def __init__(self, **kwargs):
-                built.append(self)
-                super().__init__(**kwargs)
-
-        overrides = [Parameter(k, value=v) for k, v in params.items()]
-        try:
-            return self.add(Tracked(context=self.ctx, parameter_overrides=overrides))
-        except BaseException:
-            self.nodes.extend(built)
-            raise
-
-    def peer(self, name):
-        """Return a plain test node in this context."""
-        return self.add(Node(name, context=self.ctx))
-
-    def spin_until(self, cond, timeout_s=DEADLINE_S):
-        """Spin until ``cond()`` is true; return its final value."""
-        end = time.monotonic() + timeout_s
-        while not cond() and time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
-        return cond()
-
-    def close(self):
-        """Destroy every node and shut the context down."""
-        self.executor.shutdown()
-        for node in self.nodes:
-            node.destroy_node()
-        self.ctx.try_shutdown()
-
-
-@pytest.fixture
-def ros():
-    env = Ros()
-    yield env
-    env.close()
 
 
 class StrutPeer:

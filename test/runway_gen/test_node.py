@@ -1,13 +1,8 @@
 """Tests of runway_gen.node: runway_node publishes the offline excitation ahead of /clock."""
 
-import time
 
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 from gear_hil import interfaces as itf
 from gear_hil.errors import ParameterError
@@ -18,63 +13,6 @@ from runway_gen.params import RunwayParams
 
 DT = 0.001
 DEADLINE_S = 10.0
-
-
-class Ros:
-    """One rclpy context with an executor; builds nodes and spins until a condition holds."""
-
-    def __init__(self):
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
-        self.nodes = []
-
-    def add(self, node):
-        """Track ``node`` for teardown and add it to the executor."""
-        self.nodes.append(node)
-        self.executor.add_node(node)
-        return node
-
-    def build(self, cls, **params):
-        """Build ``cls`` with ``params`` as overrides; a node that raises is still destroyed."""
-        built = []
-
-        class Tracked(cls):
-            def __init__(self, **kwargs):
-                built.append(self)
-                super().__init__(**kwargs)
-
-        overrides = [Parameter(k, value=v) for k, v in params.items()]
-        try:
-            return self.add(Tracked(context=self.ctx, parameter_overrides=overrides))
-        except BaseException:
-            self.nodes.extend(built)
-            raise
-
-    def peer(self, name):
-        """Return a plain test node in this context."""
-        return self.add(Node(name, context=self.ctx))
-
-    def spin_until(self, cond, timeout_s=DEADLINE_S):
-        """Spin until ``cond()`` is true; return its final value."""
-        end = time.monotonic() + timeout_s
-        while not cond() and time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
-        return cond()
-
-    def close(self):
-        """Destroy every node and shut the context down."""
-        self.executor.shutdown()
-        for node in self.nodes:
-            node.destroy_node()
-        self.ctx.try_shutdown()
-
-
-@pytest.fixture
-def ros():
-    env = Ros()
-    yield env
-    env.close()
 
 
 class CountingRunway(RunwayNode):
