@@ -74,6 +74,19 @@ class RunOutcome:
             and not self.lost
 
 
+def versions() -> dict[str, str]:
+    """Return the versions of the packages a run depends on."""
+    from importlib import metadata
+
+    out = {'gear_hil': __version__, 'python': sys.version.split()[0]}
+    for dist in ('ros-jazzy-rclpy', 'ros-rmw-fastrtps-cpp', 'numpy', 'scipy', 'mcap'):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = 'not installed'
+    return out
+
+
 def git_commit() -> str:
     """The commit of the source tree, or '' outside a git checkout."""
     try:
@@ -125,7 +138,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     """Start the six processes, run the scenario, stop everything; never raises on a child."""
     out_path = Path(out_path)
     run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
-                  'gear_hil_version': __version__, 'git_commit': git_commit()}
+                  'versions': versions(), 'git_commit': git_commit()}
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
     params_file = log_dir / 'params.yaml'
     params_file.write_text(yaml.safe_dump(node_parameters(config, realtime, out_path,

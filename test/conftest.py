@@ -76,3 +76,39 @@ def ros():
     env = Ros()
     yield env
     env.close()
+
+
+def _strays() -> list[str]:
+    """Processes other than this one and its ancestors that run in this session's domain."""
+    mine = {os.getpid()}
+    pid = os.getpid()
+    while pid > 1:
+        try:
+            pid = int(open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            break
+        mine.add(pid)
+    marker = f'ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}'.encode()
+    found = []
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit() or int(entry) in mine:
+            continue
+        try:
+            if marker in open(f'/proc/{entry}/environ', 'rb').read().split(b'\0'):
+                cmd = open(f'/proc/{entry}/cmdline', 'rb').read().replace(b'\0', b' ')
+                found.append(f'{entry}: {cmd.decode(errors="replace")[:120]}')
+        except OSError:
+            pass
+    return found
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Fail the run if any process started by the suite is still alive."""
+    deadline = time.monotonic() + 5.0
+    strays = _strays()
+    while strays and time.monotonic() < deadline:
+        time.sleep(0.2)
+        strays = _strays()
+    if strays:
+        print('\nprocesses left behind by the test suite:\n  ' + '\n  '.join(strays))
+        session.exitstatus = 1

@@ -58,7 +58,7 @@ def test_lockstep_run_exits_clean_and_loses_nothing(lockstep_run):
     meta = run.metadata['gear_hil']
     cfg = json.loads(meta['config'])
     assert cfg['runway']['seed'] == 5 and cfg['n_steps'] == 1500 and meta['timing'] == 'lockstep'
-    assert 'git_commit' in cfg
+    assert 'git_commit' in cfg and cfg['versions']['numpy'] and cfg['versions']['gear_hil']
     assert run.metadata['gear_hil.counts']['/airframe/accel'] == '1500'
 
 
