@@ -220,10 +220,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     for topic, n in outcome.lost.items():
         print(f'gear-hil run: {topic}: {n} of {outcome.expected_steps} messages missing',
               file=sys.stderr)
+    for topic, n in outcome.extra.items():
+        print(f'gear-hil run: {topic}: {n} messages more than the {outcome.expected_steps} '
+              'steps', file=sys.stderr)
+    if not outcome.plant_finished and not outcome.interrupted and not failed:
+        print('gear-hil run: timed out before the plant finished its steps; every process '
+              f'stopped (logs: {outcome.log_dir})', file=sys.stderr)
     if outcome.interrupted:
         print(f'gear-hil run: interrupted; every process stopped (logs: {outcome.log_dir})',
               file=sys.stderr)
-    if outcome.counts and not outcome.lost:
+    if outcome.counts and not outcome.lost and outcome.plant_finished:
         rms = rms_table(out, config.settle_s)
         if args.json:
             print(json.dumps({'rms': rms, 'units': {k: u for k, _, u in ROWS},

@@ -41,7 +41,7 @@ LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 #: The /diagnostics status name and message with which the recorder reports that it is
 #: matched to a publisher on every step topic.
 RECORDER_READY = ('recorder_node', 'ready')
-#: Real time: the same reliable, deep queue (the runway arrives in bursts of look-ahead);
+#: Real time: the same reliable, deep queue (the runway's first refill is a burst);
 #: the plant takes the newest command and the sample of its own step by stamp.
 REALTIME_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE,

@@ -66,12 +66,14 @@ class RunOutcome:
     log_dir: Path
     interrupted: bool = False
     lost: dict[str, int] = field(default_factory=dict)
+    extra: dict[str, int] = field(default_factory=dict)
+    plant_finished: bool = False
 
     @property
     def ok(self) -> bool:
-        """Every process exited 0 and no message was lost."""
-        return not self.interrupted and all(c == 0 for c in self.exit_codes.values()) \
-            and not self.lost
+        """The plant ran every step, every process exited 0, nothing lost or doubled."""
+        return (self.plant_finished and not self.interrupted and not self.lost
+                and not self.extra and all(c == 0 for c in self.exit_codes.values()))
 
 
 def versions() -> dict[str, str]:
@@ -160,8 +162,10 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
         return child
 
     interrupted = False
+    plant_finished = False
     codes: dict[str, int] = {}
     limit = timeout_s if timeout_s is not None else 60.0 + 0.02 * config.n_steps
+    previous = _terminate_as_interrupt()
     try:
         recorder = start('recorder_node', MODULES['recorder_node'])
         start('runway_node', MODULES['runway_node'])
@@ -175,7 +179,8 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
             if progress is not None:
                 progress(_progress_of(plant.log_path), config.n_steps)
             time.sleep(0.1)
-        if plant.popen.poll() == 0 and not realtime:
+        plant_finished = plant.popen.poll() == 0  # ran all its steps and exited by itself
+        if plant_finished and not realtime:
             try:
                 recorder.popen.wait(GRACE_S)
             except subprocess.TimeoutExpired:
@@ -183,12 +188,44 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        # Stop the plant first (no new data), the recorder last (it finishes the file).
-        order = sorted(children, key=lambda c: (c.name == 'recorder_node', c.name != 'plant_node'))
-        for c in order:
-            codes[c.name] = c.stop()
-    counts, lost = _check_counts(out_path, config.n_steps, realtime)
-    return RunOutcome(out_path, codes, counts, config.n_steps, log_dir, interrupted, lost)
+        # No second Ctrl-C (or SIGTERM) may cut the clean-up short: block them meanwhile.
+        signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+        try:
+            # The plant first (no new data), the recorder last (it finishes the file).
+            order = sorted(children, key=lambda c: (c.name == 'recorder_node',
+                                                    c.name != 'plant_node'))
+            for c in order:
+                try:
+                    codes[c.name] = c.stop()
+                except OSError:
+                    codes[c.name] = c.popen.wait()
+        finally:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
+            _restore(previous)
+    counts, lost, extra = _check_counts(out_path, config.n_steps, realtime)
+    return RunOutcome(out_path, codes, counts, config.n_steps, log_dir, interrupted, lost,
+                      extra, plant_finished)
+
+
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+
+
+def _terminate_as_interrupt() -> dict:
+    """Make SIGTERM and SIGHUP stop a run like Ctrl-C; return the handlers replaced."""
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+    previous = {}
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        try:
+            previous[sig] = signal.signal(sig, interrupt)
+        except ValueError:  # not the main thread: leave the handlers alone
+            pass
+    return previous
+
+
+def _restore(previous: dict) -> None:
+    for sig, handler in previous.items():
+        signal.signal(sig, handler)
 
 
 def _progress_of(log_path: Path) -> int:
@@ -203,14 +240,18 @@ def _progress_of(log_path: Path) -> int:
 
 
 def _check_counts(out_path: Path, n_steps: int, realtime: bool):
+    """Return (counts, missing per step topic, surplus per step topic) of a recording."""
     from gear_hil.errors import RecordingError
     from gear_hil.recording import read_run
     from gear_hil.topics import STEP_TOPICS
 
     try:
-        counts = read_run(out_path).counts
+        counts = dict(read_run(out_path).counts)
     except (RecordingError, OSError):
-        return {}, {t: n_steps for t in STEP_TOPICS}
-    lost = {} if realtime else {t: n_steps - counts.get(t, 0) for t in STEP_TOPICS
-                                if counts.get(t, 0) != n_steps}
-    return dict(counts), lost
+        return {}, {t: n_steps for t in STEP_TOPICS}, {}
+    got = {t: counts.get(t, 0) for t in STEP_TOPICS}
+    # Real time drops nothing by design but must have run every step of the plant.
+    lost = {t: n_steps - g for t, g in got.items() if g < n_steps
+            and (not realtime or t == '/clock')}
+    extra = {t: g - n_steps for t, g in got.items() if g > n_steps and not realtime}
+    return counts, lost, extra

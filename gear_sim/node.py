@@ -135,6 +135,8 @@ class PlantNode(Node):
             self._step(cmd, elevation, rate)
 
     def _tick(self) -> None:
+        if self.done.done():
+            return
         now = time.perf_counter()
         if self._last_tick is not None:
             self.telemetry.add_period(now - self._last_tick)
@@ -154,6 +156,8 @@ class PlantNode(Node):
         if k + 1 < self.n_steps:
             # The next sample first: the controllers start on it while step k is published.
             self._publish_sample(k + 1)
+        if k + 1 == self.n_steps:
+            self._diagnose(k + 1)  # before the last airframe messages, so it is recorded
         t_ns = itf.step_time_ns(k, self.cfg.dt_s)
         state, accel = itf.airframe_messages(
             t_ns, dict(zip(OUTPUTS, self.core.outputs(self.row).values.tolist())),
@@ -162,14 +166,18 @@ class PlantNode(Node):
         self.pub_state.publish(state)
         self.pub_accel.publish(accel)
         k += 1
-        if k % max(1, int(round(1.0 / self.cfg.dt_s))) == 0 or k == self.n_steps:
+        if k % max(1, int(round(1.0 / self.cfg.dt_s))) == 0 and k < self.n_steps:
             self._diagnose(k)
         if k >= self.n_steps:
             wall = time.perf_counter() - self._t0
-            rt = np.percentile(self.round_trip_s, [50, 99]) * 1e6 if self.round_trip_s \
-                else (0.0, 0.0)
-            self.get_logger().info(f'finished {k} steps in {wall:.3f} s ({k / wall:.0f} steps/s'
-                                   f'; round trip p50 {rt[0]:.0f} us, p99 {rt[1]:.0f} us)')
+            if self.cfg.realtime:
+                self.step_timer.cancel()
+                self.get_logger().info(f'finished {k} steps in {wall:.3f} s (real time)')
+            else:
+                rt = np.percentile(self.round_trip_s, [50, 99]) * 1e6
+                self.get_logger().info(f'finished {k} steps in {wall:.3f} s ({k / wall:.0f} '
+                                       f'steps/s; round trip p50 {rt[0]:.0f} us, '
+                                       f'p99 {rt[1]:.0f} us)')
             self.done.set_result(True)
 
     def _diagnose(self, k: int) -> None:

@@ -97,7 +97,8 @@ def test_an_existing_recording_is_never_overwritten(tmp_path):
     assert proc.stderr.strip().endswith('exists; recordings are never overwritten')
 
 
-def test_ctrl_c_leaves_no_process_and_a_valid_mcap(tmp_path):
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['ctrl-c', 'sigterm'])
+def test_ctrl_c_leaves_no_process_and_a_valid_mcap(tmp_path, sig):
     out = tmp_path / 'interrupted.mcap'
     p = subprocess.Popen([sys.executable, '-m', 'gear_hil.cli', 'run', '--duration', '600',
                           '--quiet', '--out', str(out), '--domain-id',
@@ -109,7 +110,7 @@ def test_ctrl_c_leaves_no_process_and_a_valid_mcap(tmp_path):
         while time.monotonic() < deadline and not (out.exists() and out.stat().st_size > 70000):
             time.sleep(0.2)
         assert out.exists(), 'the run never started recording'
-        p.send_signal(signal.SIGINT)
+        p.send_signal(sig)
         _, err = p.communicate(timeout=60)
     finally:
         if p.poll() is None:
@@ -121,3 +122,14 @@ def test_ctrl_c_leaves_no_process_and_a_valid_mcap(tmp_path):
     assert run.finished and run.counts['/airframe/state'] > 0
     log_dir = err.rsplit('(logs: ', 1)[1].split(')')[0]
     assert _alive_with(log_dir) == []
+
+
+def test_a_real_time_run_cut_short_by_the_timeout_fails(tmp_path):
+    out = tmp_path / 'short.mcap'
+    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '60', '--timeout', '6',
+                '--quiet', '--out', str(out), '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    assert proc.returncode == 1
+    assert 'timed out before the plant finished its steps' in proc.stderr
+    log_dir = proc.stderr.rsplit('(logs: ', 1)[1].split(')')[0]
+    assert _alive_with(log_dir) == []
+    assert read_run(out).finished
