@@ -15,7 +15,7 @@ from typing import Sequence
 from gear_hil import __version__
 from gear_hil.errors import GearHilError, ParameterError
 from gear_hil.params import from_mapping, load_yaml
-from gear_hil.progress import ProgressBar
+from gear_hil.progress import progress_bar
 from gear_hil.simulate import SimConfig, SimResult, simulate
 from runway_gen.errors import RunwayError
 
@@ -132,15 +132,6 @@ def config_from_args(args: argparse.Namespace, mode: str) -> SimConfig:
     return from_mapping(SimConfig, mapping)
 
 
-def _run(config: SimConfig, quiet: bool) -> SimResult:
-    bar = None if quiet else ProgressBar(f'simulate {config.mode}')
-    try:
-        return simulate(config, progress=bar)
-    finally:
-        if bar is not None:
-            bar.close()
-
-
 def _get(table: dict, key: str) -> float:
     for part in key.split('.'):
         table = table[part]
@@ -173,12 +164,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     """Run one offline simulation and print its RMS table."""
     config = config_from_args(args, args.mode)
     out = _new_output(args.out, 'simulate') if args.out else None
-    bar = None if args.quiet else ProgressBar(f'simulate {config.mode}')
-    try:
+    with progress_bar(f'simulate {config.mode}', args.quiet) as bar:
         result = simulate(config, keep=out is not None, progress=bar)
-    finally:
-        if bar is not None:
-            bar.close()
     if out is not None:
         from gear_hil.export import write_offline_mcap
         write_offline_mcap(out, config, result)
@@ -206,13 +193,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         args.dt = 1.0 / args.rate
     config = config_from_args(args, args.mode)
     out = _new_output(args.out, 'run')
-    bar = None if args.quiet else ProgressBar(f'run {config.mode}')
-    try:
+    with progress_bar(f'run {config.mode}', args.quiet) as bar:
         outcome = run_distributed(config, out, realtime=args.realtime, domain_id=args.domain_id,
                                   timeout_s=args.timeout, progress=bar)
-    finally:
-        if bar is not None:
-            bar.close()
     failed = {n: c for n, c in outcome.exit_codes.items() if c != 0}
     for name, code in failed.items():
         print(f'gear-hil run: {name} exited with code {code} (log: '
@@ -256,12 +239,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     per_run = {}
     for mode in ('passive', 'active'):
         config = config_from_args(args, mode)
-        bar = None if args.quiet else ProgressBar(f'demo {mode}')
-        try:
+        with progress_bar(f'demo {mode}', args.quiet) as bar:
             res = simulate(config, batch=None if n == 1 else n, progress=bar)
-        finally:
-            if bar is not None:
-                bar.close()
         per_run[mode] = res.rms(reduce=None)
     rp = config.runway
     seeds = f'seed {rp.seed}' if n == 1 else f'seeds {rp.seed}..{rp.seed + n - 1} (mean +/- sd)'

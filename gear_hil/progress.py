@@ -39,9 +39,22 @@ class ProgressBar:
         self.stream.flush()
         self.drawn = True
 
+    def __enter__(self) -> ProgressBar:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
     def close(self) -> None:
         """Finish the bar's line, if one was drawn."""
         if self.drawn:
             self.stream.write('\n')
             self.stream.flush()
             self.drawn = False
+
+
+def progress_bar(label: str, quiet: bool):
+    """Return a context manager giving a :class:`ProgressBar`, or None when ``quiet``."""
+    import contextlib
+
+    return contextlib.nullcontext() if quiet else ProgressBar(label)

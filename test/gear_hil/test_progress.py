@@ -31,3 +31,16 @@ def test_silent_when_not_a_terminal():
     bar(5, 10)
     bar.close()
     assert out.getvalue() == ''
+
+
+def test_context_manager_closes_the_line_and_quiet_gives_none():
+    from gear_hil.progress import progress_bar
+
+    now = [0.0]
+    out = _Tty()
+    with ProgressBar('x', stream=out, delay_s=0.0, clock=lambda: now[0]) as bar:
+        now[0] = 1.0
+        bar(1, 2)
+    assert out.getvalue().endswith('\n')
+    with progress_bar('x', quiet=True) as bar:
+        assert bar is None
