@@ -82,6 +82,13 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument('--json', action='store_true', help='print one JSON object')
     sim.add_argument('--out', metavar='FILE.mcap',
                      help='also write the run as the DDS recorder would (never overwrites)')
+    source = sim.add_mutually_exclusive_group()
+    source.add_argument('--profile', metavar='FILE.csv',
+                        help='measured runway: distance_m plus elevation_m or nose_m, '
+                        'left_main_m, right_main_m columns (replaces the random runway)')
+    source.add_argument('--bump', metavar='H,L,X0',
+                        help='a 1-cos bump of height H and length L starting at X0 (m) on '
+                        'every track (replaces the random runway)')
     run = sub.add_parser('run', help='the distributed HIL: six processes over DDS, recorded')
     _add_run_options(run)
     run.add_argument('--mode', default='active', choices=['passive', 'active'])
@@ -160,18 +167,42 @@ def _new_output(path: str | None, stem: str) -> Path:
     return path
 
 
+def runway_source(args: argparse.Namespace, config: SimConfig):
+    """Return (runway source or None, its description) from --profile / --bump."""
+    from runway_gen import Profile, ProfileRunway, bump_profile
+
+    speed, dt = config.runway.speed_m_per_s, config.dt_s
+    wheelbase = config.plant.airframe.wheelbase_m
+    if args.profile:
+        profile = Profile.from_csv(args.profile)
+        return ProfileRunway(profile, speed, dt, wheelbase), {'profile_csv': args.profile}
+    if args.bump:
+        try:
+            height, length, start = (float(v) for v in args.bump.split(','))
+        except ValueError:
+            raise UsageError(f'--bump: expected H,L,X0 in metres, got {args.bump!r}') from None
+        end = max(start + length, speed * (config.duration_s + 2 * dt))
+        profile = bump_profile(height, length, start, end_m=end)
+        return ProfileRunway(profile, speed, dt, wheelbase), {
+            'bump': {'height_m': height, 'length_m': length, 'start_m': start}}
+    return None, {'random': config.runway.grade}
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Run one offline simulation and print its RMS table."""
     config = config_from_args(args, args.mode)
     out = _new_output(args.out, 'simulate') if args.out else None
+    runway, source = runway_source(args, config)
     with progress_bar(f'simulate {config.mode}', args.quiet) as bar:
-        result = simulate(config, keep=out is not None, progress=bar)
+        result = simulate(config, keep=out is not None, progress=bar, runway=runway)
     if out is not None:
         from gear_hil.export import write_offline_mcap
         write_offline_mcap(out, config, result)
         print(f'wrote {out}', file=sys.stderr)
     if args.json:
-        print(json.dumps(summary(config, result), indent=2))
+        doc = summary(config, result)
+        doc['config']['runway_source'] = source
+        print(json.dumps(doc, indent=2))
         return 0
     rms = result.rms()
     rp = config.runway

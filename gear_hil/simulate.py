@@ -26,7 +26,7 @@ from gear_hil.params import Params, param
 from gear_hil.stats import RunningMoments
 from gear_sim import GEARS, OUTPUTS, ROW, AirframePlant, PlantParams, Signals
 from gear_sim.errors import UnstableError
-from runway_gen import RunwayGenerator, RunwayParams
+from runway_gen import RunwayGenerator, RunwayParams, RunwaySource
 
 CHUNK_STEPS = 4096
 CHUNK_VALUES = 2_000_000  # cap on floats per chunk buffer (16 MB), so batches stay in cache
@@ -137,15 +137,21 @@ def _controller(c: ControllerParams, dt: float, batch: int | None
 
 
 def simulate(config: SimConfig, batch: int | None = None, keep: bool = False,
-             progress: Callable[[int, int], None] | None = None) -> SimResult:
+             progress: Callable[[int, int], None] | None = None,
+             runway: RunwaySource | None = None) -> SimResult:
     """Run the offline simulation; ``batch`` runs that many seeds vectorised together.
 
     Batch member i uses the runway generator's batch seeding (see runway_gen).
-    ``progress(done_steps, total_steps)`` is called after every chunk.
+    ``progress(done_steps, total_steps)`` is called after every chunk. ``runway`` replaces
+    the random runway of ``config.runway`` by another source (a measured profile or a
+    bump, runway_gen.ProfileRunway) with the same dt; it needs ``batch=None``.
     """
     dt, n = config.dt_s, config.n_steps
     af = config.plant.airframe
-    runway = RunwayGenerator(config.runway, dt, af.wheelbase_m, batch=batch)
+    if runway is None:
+        runway = RunwayGenerator(config.runway, dt, af.wheelbase_m, batch=batch)
+    elif batch is not None or runway.dt_s != dt:
+        raise ValueError('a given runway source needs batch=None and the config dt_s')
     plant = AirframePlant(config.plant, dt, batch=batch)
     shape = plant.shape
     control = _controller(config.controller, dt, batch) if config.mode == 'active' else None

@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from gear_hil.cli import main
@@ -145,3 +146,42 @@ def test_diverging_active_run_and_odd_files_exit_2(capsys, tmp_path):
     h.write_text('actuator:\n  transport_delay_s: 1.0e+12\n')
     code, _, err = _run(capsys, 'simulate', '--params', str(h))
     assert code == 2 and 'actuator.transport_delay_s: must be <= 1' in err
+
+
+def test_simulate_a_bump_and_a_measured_profile(capsys, tmp_path):
+    # A 5 cm bump 20 m ahead at 10 m/s: flat until the nose reaches it, then a response.
+    code, out, _ = _run(capsys, 'simulate', '--bump', '0.05,2,20', '--speed', '10',
+                        '--duration', '6', '--settle', '0', '--json', '--mode', 'passive')
+    assert code == 0
+    doc = json.loads(out)
+    assert doc['config']['runway_source'] == {'bump': {'height_m': 0.05, 'length_m': 2.0,
+                                                       'start_m': 20.0}}
+    assert doc['rms']['bounce_accel'] > 0.0
+    f = tmp_path / 'runway.csv'
+    f.write_text('distance_m,elevation_m\n0,0\n30,0.01\n200,0\n')
+    code, out, _ = _run(capsys, 'simulate', '--profile', str(f), '--speed', '5',
+                        '--duration', '4', '--settle', '1', '--json')
+    assert code == 0 and json.loads(out)['config']['runway_source'] == {'profile_csv': str(f)}
+    g = tmp_path / 'short.csv'
+    g.write_text('distance_m,elevation_m\n0,0\n3,0.01\n')
+    code, _, err = _run(capsys, 'simulate', '--profile', str(g), '--duration', '4',
+                        '--settle', '1')
+    assert code == 2 and err.count('\n') == 1
+    code, _, err = _run(capsys, 'simulate', '--bump', '0.05,2')
+    assert code == 2 and '--bump: expected H,L,X0' in err
+
+
+def test_bump_response_starts_when_the_nose_meets_the_bump():
+    from gear_hil.params import from_mapping
+    from gear_hil.simulate import SimConfig, simulate
+    from runway_gen import ProfileRunway, bump_profile
+
+    cfg = from_mapping(SimConfig, {'mode': 'passive', 'duration_s': 4.0, 'settle_s': 0.0,
+                                   'runway': {'speed_m_per_s': 10.0}})
+    runway = ProfileRunway(bump_profile(0.05, 2.0, 20.0, end_m=100.0), 10.0, cfg.dt_s,
+                           cfg.plant.airframe.wheelbase_m)
+    sig = simulate(cfg, keep=True, runway=runway).signals
+    t = np.arange(cfg.n_steps) * cfg.dt_s
+    moving = np.abs(sig['nose_strut_m']) > 1e-9
+    assert t[moving][0] == pytest.approx(2.0, abs=2e-3)   # the nose reaches x = 20 m at 2 s
+    assert np.all(sig['bounce_m'][t < 1.99] == 0.0)
