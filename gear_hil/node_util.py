@@ -8,6 +8,7 @@ from typing import Callable
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.task import Future
 
@@ -60,11 +61,19 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         code = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # A Ctrl-C or SIGTERM that lands inside a callback reaches us from rclpy's
+        # EventsExecutor as a pybind11 RuntimeError, after the context was shut down.
+        if node is None or node.context.ok():
+            raise
     finally:
         if node is not None:
             close = getattr(node, 'close', None)
             if close is not None:
                 close()
             node.destroy_node()
-        rclpy.try_shutdown()
+        try:
+            rclpy.try_shutdown()
+        except _rclpy.RCLError:
+            pass  # a signal handler shut the context down at the same moment
     return code

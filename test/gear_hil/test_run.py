@@ -36,6 +36,13 @@ def _alive_with(marker: str) -> list[int]:
     return pids
 
 
+def _assert_clean_exits(log_dir: str, stderr: str) -> None:
+    """Every process stopped cleanly: no exit-code complaint, no traceback in any log."""
+    assert 'exited with code' not in stderr, stderr
+    for log in Path(log_dir).glob('*.log'):
+        assert 'Traceback' not in log.read_text(errors='replace'), log.name
+
+
 @pytest.fixture(scope='module')
 def lockstep_run(tmp_path_factory):
     d = tmp_path_factory.mktemp('run')
@@ -122,6 +129,7 @@ def test_ctrl_c_leaves_no_process_and_a_valid_mcap(tmp_path, sig):
     assert run.finished and run.counts['/airframe/state'] > 0
     log_dir = err.rsplit('(logs: ', 1)[1].split(')')[0]
     assert _alive_with(log_dir) == []
+    _assert_clean_exits(log_dir, err)
 
 
 def test_a_real_time_run_cut_short_by_the_timeout_fails(tmp_path):
@@ -132,4 +140,5 @@ def test_a_real_time_run_cut_short_by_the_timeout_fails(tmp_path):
     assert 'timed out before the plant finished its steps' in proc.stderr
     log_dir = proc.stderr.rsplit('(logs: ', 1)[1].split(')')[0]
     assert _alive_with(log_dir) == []
+    _assert_clean_exits(log_dir, proc.stderr)
     assert read_run(out).finished
