@@ -46,7 +46,7 @@ class PidNode(Node):
 
     def _on_strut(self, msg) -> None:
         t_ns = itf.from_stamp(msg.header.stamp)
-        k = int(round(t_ns / (self.cfg.dt_s * 1e9)))
+        k = itf.step_of(t_ns, self.cfg.dt_s)
         if k <= self.last_k:
             self.duplicates += 1
             return

@@ -112,6 +112,11 @@ def step_time_ns(k: int, dt_s: float) -> int:
     return int(round(k * dt_s * 1e9))
 
 
+def step_of(t_ns: int, dt_s: float) -> int:
+    """Step index of a stamp: the inverse of :func:`step_time_ns`."""
+    return int(round(t_ns / (dt_s * 1e9)))
+
+
 def _set_stamp(stamp: Time, t_ns: int) -> None:
     stamp.sec, stamp.nanosec = divmod(int(t_ns), 1_000_000_000)
 

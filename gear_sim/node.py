@@ -68,7 +68,7 @@ class PlantNode(Node):
                 self.recorder_ready = True
 
     def _k(self, stamp) -> int:
-        return int(round(itf.from_stamp(stamp) / (self.cfg.dt_s * 1e9)))
+        return itf.step_of(itf.from_stamp(stamp), self.cfg.dt_s)
 
     def _wait_for_peers(self) -> None:
         need = 1 + self.cfg.recorders
@@ -184,10 +184,11 @@ class PlantNode(Node):
         self.get_logger().info(f'progress {k}/{self.n_steps}')
         values = {'step': k, 'steps_total': self.n_steps, 'duplicates': self.gate.duplicates,
                   'stale': self.gate.stale}
+        level = itf.OK
         if self.cfg.realtime:
-            values.update({key: f'{v:.6g}' for key, v in self.telemetry.summary().items()})
-        level = itf.OK if not (self.cfg.realtime and self.telemetry.summary()['late_steps']) \
-            else itf.WARN
+            timing = self.telemetry.summary()
+            values.update({key: f'{v:.6g}' for key, v in timing.items()})
+            level = itf.WARN if timing['late_steps'] else itf.OK
         self.pub_diag.publish(itf.diagnostics_msg(itf.step_time_ns(k, self.cfg.dt_s),
                                                   self.NODE_NAME, level, 'running', values))
 

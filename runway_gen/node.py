@@ -39,7 +39,7 @@ class RunwayNode(Node):
         itf.subscription_factory(self, self.cfg.realtime)(itf.CLOCK, self._on_clock)
 
     def _on_clock(self, msg) -> None:
-        k = int(round(itf.from_stamp(msg.clock) / (self.cfg.dt_s * 1e9)))
+        k = itf.step_of(itf.from_stamp(msg.clock), self.cfg.dt_s)
         end = min(k + self.cfg.lookahead_steps, self.n_steps)
         while self.sent < end:
             if self.sent - self.block_start >= self.block.n_steps:

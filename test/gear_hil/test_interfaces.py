@@ -371,3 +371,9 @@ def test_diagnostics_round_trip(level, ros_level):
 def test_diagnostics_without_values():
     (status,) = itf.diagnostics_msg(0, 'x', itf.OK, 'fine').status
     assert list(status.values) == []
+
+
+def test_step_of_inverts_step_time_ns():
+    for dt in (0.001, 0.002, 1.0 / 3.0, 0.0005):
+        for k in (0, 1, 7, 12345, 10 ** 7):
+            assert itf.step_of(itf.step_time_ns(k, dt), dt) == k
