@@ -49,6 +49,7 @@ plant_node:
     dt_s: 0.001
     duration_s: 30.0
     recorders: 1
+    realtime_priority: 50
 runway_node:
   ros__parameters:
     runway:
@@ -85,6 +86,7 @@ pid_nose:
     passive: false
     realtime: false
     dt_s: 0.001
+    realtime_priority: 50
 pid_left_main:
   ros__parameters:
     gear: left_main
@@ -100,6 +102,7 @@ pid_left_main:
     passive: false
     realtime: false
     dt_s: 0.001
+    realtime_priority: 50
 pid_right_main:
   ros__parameters:
     gear: right_main
@@ -115,3 +118,4 @@ pid_right_main:
     passive: false
     realtime: false
     dt_s: 0.001
+    realtime_priority: 50

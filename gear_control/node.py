@@ -14,7 +14,7 @@ from gear_control.params import GEARS, ControllerParams
 from gear_control.pid import DiscretePid
 from gear_hil import interfaces as itf
 from gear_hil.errors import ParameterError
-from gear_hil.node_util import lean, run_node
+from gear_hil.node_util import lean, realtime_priority, run_node
 from gear_hil.node_params import PidNodeParams
 from gear_hil.ros_params import declare_params
 
@@ -43,6 +43,10 @@ class PidNode(Node):
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
         itf.subscription_factory(self, self.cfg.realtime)(itf.strut_topic(gear), self._on_strut)
         self.every = max(1, int(round(1.0 / self.cfg.dt_s)))
+        if self.cfg.realtime and self.cfg.realtime_priority:  # as a rig's controller would
+            refused = realtime_priority(self.cfg.realtime_priority)
+            if refused:
+                self.get_logger().warning(f'no real-time scheduling ({refused}); expect jitter')
 
     def _on_strut(self, msg) -> None:
         t_ns = itf.from_stamp(msg.header.stamp)

@@ -49,6 +49,48 @@ def pingpong(n: int = 3000, executor: str = 'events') -> tuple[float, float, flo
     return rate, p50, p99
 
 
+def _fifo_loop(seconds: float, rate_hz: float, priority: int, queue) -> None:
+    from gear_hil.deadlines import Deadlines
+    from gear_hil.node_util import realtime_priority
+    from gear_hil.telemetry import TimingTelemetry
+
+    refused = realtime_priority(priority)
+    dt = 1.0 / rate_hz
+    tel = TimingTelemetry(dt)
+    deadlines = Deadlines(dt, time.perf_counter() + dt)
+    last = None
+    for _ in range(int(round(seconds * rate_hz))):
+        wait = deadlines.wait_s(time.perf_counter())
+        if wait > 0.0:
+            time.sleep(wait)
+        now = time.perf_counter()
+        tel.overrun_steps += deadlines.advance(now)
+        if last is not None:
+            tel.add_period(now - last)
+        last = now
+    queue.put({**tel.summary(), 'refused': refused or ''})
+
+
+def fifo_baseline(seconds: float, rate_hz: float = 500.0, priority: int = 50) -> dict:
+    """Late steps of a bare loop on the plant's deadlines and priority, without ROS.
+
+    What this machine's scheduler alone allows: the floor under the real-time run.
+    """
+    import multiprocessing
+
+    ctx = multiprocessing.get_context('spawn')
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_fifo_loop, args=(seconds, rate_hz, priority, queue))
+    proc.start()
+    try:
+        return queue.get(timeout=seconds + 60.0)
+    finally:
+        proc.join(10.0)
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
+
+
 def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0) -> dict:
     """One ``gear-hil run`` (six processes); lockstep speed or real-time telemetry."""
     from gear_hil.recording import read_run
@@ -87,7 +129,8 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
     yield '| measurement | value |'
     yield '| --- | ---: |'
     yield (f'| lockstep, {lock["steps"]} steps, all six processes | '
-           f'{lock.get("steps_per_s", float("nan")):,.0f} steps/s |')
+           f'{lock.get("steps_per_s", float("nan")):,.0f} steps/s'
+           f'{"" if lock["ok"] else " (run FAILED: see its logs)"} |')
     yield (f'| lockstep round trip (strut sample out -> all three commands in), p50 / p99 | '
            f'{lock.get("rt_p50_us", float("nan")):,.0f} / '
            f'{lock.get("rt_p99_us", float("nan")):,.0f} us |')
@@ -99,10 +142,16 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
         yield (f'| lockstep / ping-pong (EventsExecutor) | '
                f'{lock["steps_per_s"] / events[0]:.2f} |')
     if realtime_s > 0:
+        base = fifo_baseline(realtime_s)
         rt = dds_run(realtime_s, realtime=True, rate_hz=500.0)
         yield (f'| real time 500 Hz, {realtime_s:g} s: late steps (> 1.5 periods) | '
                f'{rt.get("late_steps", float("nan")):.0f} of {rt["steps"]:.0f} '
-               f'({100 * rt.get("late_fraction", float("nan")):.2f} %) |')
+               f'({100 * rt.get("late_fraction", float("nan")):.2f} %)'
+               f'{"" if rt["ok"] else " (run FAILED: see its logs)"} |')
+        yield (f'| bare SCHED_FIFO sleep loop, same deadlines, no ROS, {realtime_s:g} s: '
+               f'late steps | {base["late_steps"]:.0f} of {base["steps"]:.0f} '
+               f'({100 * base["late_fraction"]:.2f} %)'
+               f'{" (FIFO refused: " + base["refused"] + ")" if base["refused"] else ""} |')
         yield (f'| real time 500 Hz: missed steps / period jitter p99 / command age p99 | '
                f'{rt.get("missed_steps", float("nan")):.0f} / '
                f'{1e6 * rt.get("jitter_p99_s", float("nan")):.0f} us / '

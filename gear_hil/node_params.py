@@ -24,6 +24,8 @@ class PlantNodeParams(Params):
     duration_s: float = param(30.0, 'simulated time; the node exits after it', unit='s',
                               min=0.0, min_exclusive=True)
     recorders: int = param(0, 'recorders that must be connected before step 0', min=0)
+    realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread, '
+                                   'stepping included (0: normal scheduling)', min=0, max=99)
 
 
 @dataclass(frozen=True)
@@ -35,6 +37,8 @@ class PidNodeParams(Params):
     realtime: bool = param(False, 'real-time QoS instead of lockstep')
     dt_s: float = param(0.001, 'control period, equal to the plant step', unit='s',
                         min=1e-6, max=0.1)
+    realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread '
+                                   '(0: normal scheduling)', min=0, max=99)
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,9 @@ class RunwayNodeParams(Params):
     wheelbase_m: float = param(AirframeParams().wheelbase_m, 'a + b, nose to main gears',
                                unit='m', min=0.0, min_exclusive=True)
     lookahead_steps: int = param(200, 'steps published ahead of /clock', min=1, max=900)
+    profile_csv: str = param('', 'runway profile CSV (distance_m; elevation_m or nose_m, '
+                             'left_main_m, right_main_m) replacing the random runway; '
+                             'empty: the random runway of the runway parameters')
 
 
 @dataclass(frozen=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from typing import Callable
 
@@ -31,6 +32,29 @@ def lean(kwargs: dict) -> dict:
         overrides.append(Parameter('start_type_description_service', value=False))
     out['parameter_overrides'] = overrides
     return out
+
+
+def realtime_priority(priority: int) -> str | None:
+    """Put every thread of this process (the DDS ones too) under SCHED_FIFO ``priority``.
+
+    A rig's control loop runs this way; so do plant_node's stepping thread and the
+    pid_nodes in real-time mode. Threads created later inherit the policy from their
+    creator (hence no SCHED_RESET_ON_FORK: in Linux it applies to new threads as well).
+    Returns None on success, else why it was refused (the node then runs under the
+    normal scheduler).
+    """
+    try:
+        tids = [int(t) for t in os.listdir('/proc/self/task')]
+    except OSError:
+        tids = [0]
+    for tid in tids:
+        try:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+        except ProcessLookupError:
+            continue  # the thread ended meanwhile
+        except (OSError, AttributeError) as exc:
+            return str(exc)
+    return None
 
 
 def run_node(factory: Callable[[], Node], args=None) -> int:

@@ -136,15 +136,28 @@ def isolated_env(domain_id: int | None) -> dict[str, str]:
 
 def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False,
                     domain_id: int | None = None, timeout_s: float | None = None,
-                    progress: Callable[[int, int], None] | None = None) -> RunOutcome:
-    """Start the six processes, run the scenario, stop everything; never raises on a child."""
+                    progress: Callable[[int, int], None] | None = None,
+                    profile=None, runway_source: dict | None = None) -> RunOutcome:
+    """Start the six processes, run the scenario, stop everything; never raises on a child.
+
+    ``profile`` (a runway_gen.Profile) replaces the random runway: it is written to the
+    run's folder and played by runway_node. ``runway_source`` describes the runway in the
+    recording's metadata, as ``simulate --json`` does.
+    """
     out_path = Path(out_path)
     run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
                   'versions': versions(), 'git_commit': git_commit()}
+    if runway_source is not None:
+        run_config['runway_source'] = runway_source
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
+    params = node_parameters(config, realtime, out_path, run_config)
+    if profile is not None:
+        from runway_gen import write_profile_csv
+
+        csv = write_profile_csv(profile, log_dir / 'runway_profile.csv')
+        params['runway_node']['ros__parameters']['profile_csv'] = str(csv)
     params_file = log_dir / 'params.yaml'
-    params_file.write_text(yaml.safe_dump(node_parameters(config, realtime, out_path,
-                                                          run_config), sort_keys=False))
+    params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     env = isolated_env(domain_id)
     children: list[Child] = []
 

@@ -9,7 +9,8 @@ class TimingTelemetry:
     """Collect step periods (s) and command ages (steps) of a real-time run.
 
     A step is *late* when its period exceeds 1.5 nominal periods; the whole periods beyond
-    the first in such a gap count as *missed* steps.
+    the first in such a gap count as *missed* steps. A stepper on absolute deadlines runs
+    missed steps late, back to back, and counts them in ``overrun_steps`` as well.
     """
 
     def __init__(self, dt_s: float):
@@ -17,6 +18,7 @@ class TimingTelemetry:
         self.periods: list[float] = []
         self.ages: list[int] = []
         self.stale_runway = 0
+        self.overrun_steps = 0
 
     def add_period(self, period_s: float) -> None:
         """Record the wall time between two successive steps."""
@@ -35,7 +37,8 @@ class TimingTelemetry:
                'command_age_p50_steps': float(np.percentile(a, 50)),
                'command_age_p99_steps': float(np.percentile(a, 99)),
                'command_age_max_steps': float(a.max()),
-               'stale_runway_steps': float(self.stale_runway)}
+               'stale_runway_steps': float(self.stale_runway),
+               'overrun_steps': float(self.overrun_steps)}
         if len(p):
             jitter = np.abs(p - self.dt_s)
             late = p > 1.5 * self.dt_s

@@ -8,23 +8,25 @@ hold), and reports timing telemetry on /diagnostics.
 
 from __future__ import annotations
 
-import os
+import threading
 import time
 
 import numpy as np
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
 
 from gear_hil import interfaces as itf
+from gear_hil.deadlines import SteppingThread
 from gear_hil.lockstep import StepGate
-from gear_hil.node_util import lean, run_node
+from gear_hil.node_util import lean, realtime_priority, run_node
 from gear_hil.node_params import PlantNodeParams
 from gear_hil.ros_params import declare_params
 from gear_hil.telemetry import TimingTelemetry
 from gear_sim import GEARS, OUTPUTS, ROW, AirframePlant
 
 
-REALTIME_PRIORITY = 50  # SCHED_FIFO priority of the real-time stepping thread, if allowed
+ACK_WAIT_S = 2.0  # at the end of a run, wait at most this long per writer for the readers
 
 
 class PlantNode(Node):
@@ -44,6 +46,8 @@ class PlantNode(Node):
         self.latest_cmd_step = np.full(3, -1)
         self.telemetry = TimingTelemetry(self.cfg.dt_s)
         self.started = False
+        self._inputs = threading.Lock()  # real time: inputs shared with the stepping thread
+        self._stepper: SteppingThread | None = None
         self._last_tick = None
         self._prev_runway = (np.zeros(3), np.zeros(3))
         self._msg: dict = {'clock': itf.clock_msg(0)}  # one message per topic, refilled
@@ -90,16 +94,34 @@ class PlantNode(Node):
         self._publish_sample(0)
         self.started = True
         if self.cfg.realtime:
-            self._realtime_priority()
-            self.step_timer = self.create_timer(self.cfg.dt_s, self._tick)
+            prio = self.cfg.realtime_priority
+            refused = realtime_priority(prio) if prio else None
+            if refused:
+                self.get_logger().warning(f'no real-time scheduling ({refused}); expect jitter')
+            elif prio:
+                self.get_logger().info(f'every thread at SCHED_FIFO priority {prio}')
+            self._stepper = SteppingThread(self.cfg.dt_s, self._tick, self.done.done,
+                                           self._stepping_failed, name='plant-step')
+            self._stepper.start()
 
-    def _realtime_priority(self) -> None:
-        """Ask for SCHED_FIFO, as a rig would; without the privilege, say so and go on."""
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(REALTIME_PRIORITY))
-            self.get_logger().info(f'stepping with SCHED_FIFO priority {REALTIME_PRIORITY}')
-        except (PermissionError, OSError, AttributeError) as exc:
-            self.get_logger().warning(f'no real-time scheduling ({exc}); expect more jitter')
+    def _stepping_failed(self, exc: BaseException) -> None:
+        self.get_logger().error(f'real-time stepping failed: {exc!r}')
+        self.exit_code = 1
+        if not self.done.done():
+            self.done.set_result(False)
+
+    def close(self) -> None:
+        """Stop the real-time stepping thread; after a full run, let readers ack the end.
+
+        The plant exits on its own after its last step; without the wait, the recorder
+        could miss the last messages still in flight when the writers are destroyed.
+        """
+        if self._stepper is not None:
+            self._stepper.stop()
+        if self.done.done() and self.context.ok():
+            for pub in (self.pub_state, self.pub_accel, self.pub_diag, *self.pub_strut,
+                        self.pub_clock):
+                pub.wait_for_all_acked(Duration(seconds=ACK_WAIT_S))
 
     def _publish_sample(self, k: int) -> None:
         """Publish /clock and the strut samples of t_k (effort: the force held until t_k)."""
@@ -114,15 +136,17 @@ class PlantNode(Node):
             self._msg[g] = msg
 
     def _on_runway(self, msg) -> None:
-        self.gate.add_runway(self._k(msg.header.stamp), *itf.runway_arrays(msg))
+        with self._inputs:  # real time: the stepping thread pops from the same gate
+            self.gate.add_runway(self._k(msg.header.stamp), *itf.runway_arrays(msg))
         self._advance()
 
     def _on_valve(self, i: int, msg) -> None:
         k = self._k(msg.header.stamp)
         l_cmd = itf.valve_value(GEARS[i], msg)
         if self.cfg.realtime:
-            if k > self.latest_cmd_step[i]:
-                self.latest_cmd[i], self.latest_cmd_step[i] = l_cmd, k
+            with self._inputs:
+                if k > self.latest_cmd_step[i]:
+                    self.latest_cmd[i], self.latest_cmd_step[i] = l_cmd, k
             return
         self.gate.add_command(i, k, l_cmd)
         self._advance()
@@ -142,13 +166,16 @@ class PlantNode(Node):
             self.telemetry.add_period(now - self._last_tick)
         self._last_tick = now
         k = self.core.step_index
-        self.telemetry.add_command_age(k - int(self.latest_cmd_step.min()))
-        sample = self.gate.pop_runway(k)
+        with self._inputs:  # the executor thread writes both
+            age = k - int(self.latest_cmd_step.min())
+            cmd = self.latest_cmd.copy()
+            sample = self.gate.pop_runway(k)
+        self.telemetry.add_command_age(age)
         if sample is None:
             self.telemetry.stale_runway += 1
             sample = self._prev_runway
         self._prev_runway = sample
-        self._step(self.latest_cmd.copy(), *sample)
+        self._step(cmd, *sample)
 
     def _step(self, cmd, elevation, rate) -> None:
         k = self.core.step_index
@@ -171,7 +198,6 @@ class PlantNode(Node):
         if k >= self.n_steps:
             wall = time.perf_counter() - self._t0
             if self.cfg.realtime:
-                self.step_timer.cancel()
                 self.get_logger().info(f'finished {k} steps in {wall:.3f} s (real time)')
             else:
                 rt = np.percentile(self.round_trip_s, [50, 99]) * 1e6
@@ -186,6 +212,7 @@ class PlantNode(Node):
                   'stale': self.gate.stale}
         level = itf.OK
         if self.cfg.realtime:
+            self.telemetry.overrun_steps = self._stepper.deadlines.overrun_steps
             timing = self.telemetry.summary()
             values.update({key: f'{v:.6g}' for key, v in timing.items()})
             level = itf.WARN if timing['late_steps'] else itf.OK

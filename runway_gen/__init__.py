@@ -11,7 +11,7 @@ from runway_gen.base import GEARS, RunwayBlock, RunwaySource
 from runway_gen.errors import ProfileError, RunwayError
 from runway_gen.generator import RunwayGenerator
 from runway_gen.params import ALPHA_RAD_PER_M, GRADES, RoadGrade, RunwayParams
-from runway_gen.profile import bump_profile, Profile, ProfileRunway
+from runway_gen.profile import bump_profile, Profile, ProfileRunway, write_profile_csv
 from runway_gen.shaping import (autocorrelation, ou_coefficients, ou_propagate,
                                 psd_one_sided_per_hz, psd_two_sided, simulate_unit_ou)
 
@@ -19,5 +19,5 @@ __all__ = [
     'ALPHA_RAD_PER_M', 'GEARS', 'GRADES', 'Profile', 'ProfileError', 'ProfileRunway',
     'RoadGrade', 'RunwayBlock', 'RunwayError', 'RunwayGenerator', 'RunwayParams',
     'RunwaySource', 'autocorrelation', 'bump_profile', 'ou_coefficients', 'ou_propagate',
-    'psd_one_sided_per_hz', 'psd_two_sided', 'simulate_unit_ou',
+    'psd_one_sided_per_hz', 'psd_two_sided', 'simulate_unit_ou', 'write_profile_csv',
 ]

@@ -1,5 +1,7 @@
 """runway_node: runway excitation over DDS (a thin shell over RunwayGenerator).
 
+With ``profile_csv`` it plays a measured profile (or a bump) instead (ProfileRunway).
+
 Driven by /clock: on t_k it publishes the excitation up to step k + lookahead_steps (one
 sample per tick once ahead, so the plant never meets a burst), and the runway is never on
 the critical path of a lockstep step. The samples are exactly those of
@@ -12,10 +14,13 @@ from __future__ import annotations
 from rclpy.node import Node
 
 from gear_hil import interfaces as itf
+from gear_hil.errors import ParameterError
 from gear_hil.node_util import lean, run_node
 from gear_hil.node_params import RunwayNodeParams
 from gear_hil.ros_params import declare_params
+from runway_gen.errors import ProfileError
 from runway_gen.generator import RunwayGenerator
+from runway_gen.profile import Profile, ProfileRunway
 
 BLOCK_STEPS = 500
 
@@ -28,8 +33,8 @@ class RunwayNode(Node):
     def __init__(self, **kwargs):
         super().__init__(self.NODE_NAME, **lean(kwargs))
         self.cfg = declare_params(self, RunwayNodeParams)
-        self.gen = RunwayGenerator(self.cfg.runway, self.cfg.dt_s, self.cfg.wheelbase_m)
         self.n_steps = int(round(self.cfg.duration_s / self.cfg.dt_s))
+        self.gen = self._source()
         self.pub = itf.publisher_factory(self, self.cfg.realtime)(itf.RUNWAY)
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
         self._msg = None  # one message, refilled per sample
@@ -37,6 +42,22 @@ class RunwayNode(Node):
         self.block_start = 0
         self.block = self.gen.generate(0)
         itf.subscription_factory(self, self.cfg.realtime)(itf.CLOCK, self._on_clock)
+
+    def _source(self):
+        """The random runway, or the profile of ``profile_csv`` checked to be long enough."""
+        if not self.cfg.profile_csv:
+            return RunwayGenerator(self.cfg.runway, self.cfg.dt_s, self.cfg.wheelbase_m)
+        try:
+            source = ProfileRunway(Profile.from_csv(self.cfg.profile_csv),
+                                   self.cfg.runway.speed_m_per_s, self.cfg.dt_s,
+                                   self.cfg.wheelbase_m)
+            need = source.required_length_m(self.n_steps * self.cfg.dt_s)
+            if source.profile.end_m < need:
+                raise ProfileError(f'runway profile too short: it ends at '
+                                   f'{source.profile.end_m:g} m, the run needs {need:g} m')
+        except ProfileError as exc:
+            raise ParameterError('profile_csv', str(exc)) from None
+        return source
 
     def _on_clock(self, msg) -> None:
         k = itf.step_of(itf.from_stamp(msg.clock), self.cfg.dt_s)

@@ -140,6 +140,26 @@ class Profile:
         return cls(x, z)
 
 
+def write_profile_csv(profile: Profile, path: str | Path) -> Path:
+    """Write ``profile`` as CSV (distance_m, nose_m, left_main_m, right_main_m), exactly.
+
+    Values are written with ``repr``, so :meth:`Profile.from_csv` reads back the same
+    floats. An existing file is never overwritten (:class:`ProfileError`).
+    """
+    path = Path(path)
+    try:
+        with open(path, 'x', newline='', encoding='utf-8') as stream:
+            writer = csv.writer(stream)
+            writer.writerow(['distance_m', *(f'{g}_m' for g in GEARS)])
+            for x, z in zip(profile.distance_m.tolist(), profile.elevation_m.tolist()):
+                writer.writerow([repr(x), *(repr(v) for v in z)])
+    except FileExistsError:
+        raise ProfileError(f'{path} exists; a profile file is never overwritten') from None
+    except OSError as exc:
+        raise ProfileError(f'cannot write runway profile {path}: {exc.strerror or exc}') from None
+    return path
+
+
 def _numbered_rows(stream: TextIO) -> list[tuple[int, list[str]]]:
     """Return (line number, fields) for every non-blank CSV row."""
     reader = csv.reader(stream)

@@ -2,6 +2,8 @@
 
 import os
 import signal
+import subprocess
+import sys
 
 import pytest
 import rclpy
@@ -193,3 +195,32 @@ def test_lean_node_options_keep_explicit_ones():
     assert mine['enable_rosout'] is True
     assert [(p.name, p.value) for p in mine['parameter_overrides']] == [
         ('start_type_description_service', True)]
+
+
+def test_realtime_priority_covers_every_thread_and_later_ones():
+    # In a child interpreter, so that this test process keeps its normal scheduling.
+    code = '''
+import os, threading, time
+from gear_hil.node_util import realtime_priority
+t = threading.Thread(target=time.sleep, args=(2,), daemon=True)
+t.start()
+refused = realtime_priority(10)
+if refused:
+    print('refused', os.sched_getscheduler(0) == os.SCHED_OTHER)
+else:
+    tids = [int(x) for x in os.listdir('/proc/self/task')]
+    fifo = all(os.sched_getscheduler(x) == os.SCHED_FIFO
+               and os.sched_getparam(x).sched_priority == 10 for x in tids)
+    later = []
+    t2 = threading.Thread(target=lambda: later.append(os.sched_getscheduler(0)))
+    t2.start()
+    t2.join()
+    print('granted', len(tids) >= 2 and fifo, later == [os.SCHED_FIFO])
+'''
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    words = proc.stdout.split()
+    # Granted (root or CAP_SYS_NICE): every thread FIFO, and a thread started later too.
+    # Refused: the reason is returned and nothing changed.
+    assert words in (['granted', 'True', 'True'], ['refused', 'True']), proc.stdout

@@ -96,6 +96,43 @@ def test_lockstep_equals_the_offline_simulator(lockstep_run, tmp_path):
             assert value == pytest.approx(off[key], rel=1e-9), key
 
 
+def test_a_bump_run_over_dds_equals_the_offline_bump(tmp_path):
+    args = ['--duration', '1.0', '--settle', '0.2', '--bump', '0.03,0.5,2.0', '--quiet']
+    out, offline = tmp_path / 'bump.mcap', tmp_path / 'offline.mcap'
+    proc = _cli('run', *args, '--out', str(out), '--json',
+                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    assert proc.returncode == 0, proc.stderr
+    sim = _cli('simulate', *args, '--out', str(offline), '--json')
+    assert sim.returncode == 0, sim.stderr
+    doc = json.loads(proc.stdout)
+    bump = {'height_m': 0.03, 'length_m': 0.5, 'start_m': 2.0}
+    assert doc['config']['runway_source'] == {'bump': bump}
+    cfg = json.loads(read_run(out).metadata['gear_hil']['config'])
+    assert cfg['runway_source'] == {'bump': bump}
+    a, b = load_run(out), load_run(offline)
+    for topic in STEP_TOPICS:
+        # The bump is on every track, so roll is round-off: scale by the whole message.
+        scale = max([np.abs(v).max() for v in b[topic].fields.values() if v.size] + [1e-300])
+        for name, x in a[topic].fields.items():
+            y = b[topic][name]
+            assert x.shape == y.shape, (topic, name)
+            if y.size:
+                assert np.abs(x - y).max() <= 1e-9 * scale, (topic, name)
+    # The bump reached the nose (at 18 m/s it starts at 0.11 s): a real excitation.
+    assert np.abs(a['/runway/excitation']['position']).max() > 0.02
+    _assert_clean_exits(doc['log_dir'], proc.stderr)
+
+
+def test_a_profile_too_short_for_the_run_fails_before_any_process_starts(tmp_path):
+    csv = tmp_path / 'short.csv'
+    csv.write_text('distance_m,elevation_m\n0.0,0.0\n10.0,0.01\n')
+    proc = _cli('run', '--duration', '2', '--settle', '0.5', '--profile', str(csv),
+                '--quiet', '--out', str(tmp_path / 'never.mcap'))
+    assert proc.returncode == 2
+    assert proc.stderr.count('\n') == 1 and 'too short' in proc.stderr, proc.stderr
+    assert 'Traceback' not in proc.stderr and not (tmp_path / 'never.mcap').exists()
+
+
 def test_an_existing_recording_is_never_overwritten(tmp_path):
     out = tmp_path / 'keep.mcap'
     out.write_bytes(b'precious')

@@ -8,7 +8,8 @@ from gear_hil.telemetry import TimingTelemetry
 
 DT = 0.001
 BASE_KEYS = {'steps', 'late_steps', 'missed_steps', 'late_fraction', 'command_age_p50_steps',
-             'command_age_p99_steps', 'command_age_max_steps', 'stale_runway_steps'}
+             'command_age_p99_steps', 'command_age_max_steps', 'stale_runway_steps',
+             'overrun_steps'}
 PERIOD_KEYS = {'period_mean_s', 'jitter_p50_s', 'jitter_p99_s', 'jitter_max_s'}
 
 
@@ -113,6 +114,14 @@ def test_stale_runway_passes_through():
     tel = _telemetry([DT, DT])
     tel.stale_runway = 7
     assert tel.summary()['stale_runway_steps'] == 7.0
+
+
+def test_overrun_steps_pass_through():
+    tel = _telemetry([DT, 3 * DT, 0.0, 0.0])
+    tel.overrun_steps = 2
+    out = tel.summary()
+    assert out['overrun_steps'] == 2.0
+    assert (out['late_steps'], out['missed_steps']) == (1.0, 2.0)
 
 
 def test_summary_does_not_consume_the_data():

@@ -1,6 +1,7 @@
 """Tests of gear_sim.node: plant_node in lockstep against the offline AirframePlant."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -208,3 +209,41 @@ def test_bad_parameter_is_a_parameter_error_naming_it(ros, name, value):
     with pytest.raises(ParameterError) as info:
         ros.build(PlantNode, **{name: value})
     assert info.value.field == name
+
+
+def test_real_time_steps_on_its_own_thread_to_absolute_deadlines(ros):
+    n = 100
+    plant = ros.build(PlantNode, duration_s=n * DT, dt_s=DT, realtime=True, realtime_priority=0)
+    peer = Peer(ros)
+    assert ros.spin_until(peer.matched)
+    peer.send_runway(n)
+    assert ros.spin_until(lambda: plant.started)
+    stepper = plant._stepper
+    assert stepper is not None and stepper.name == 'plant-step'
+    assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == n)
+    assert plant.done.result() is True and getattr(plant, 'exit_code', 0) == 0
+    assert plant.core.step_index == n
+    assert peer.state_stamps() == stamps(n)
+    timing = plant.telemetry.summary()
+    assert timing['steps'] == n
+    # Deadlines are absolute: step n - 1 cannot start before start + (n - 1) dt.
+    assert stepper.deadlines.step == n
+    assert time.perf_counter() >= stepper.deadlines.start_s + (n - 1) * DT
+    plant.close()
+    assert not stepper.is_alive()
+
+
+def test_a_failure_in_real_time_stepping_ends_the_node_with_code_1(ros):
+    plant = ros.build(PlantNode, duration_s=100 * DT, dt_s=DT, realtime=True,
+                      realtime_priority=0)
+    peer = Peer(ros)
+    assert ros.spin_until(peer.matched)
+
+    def broken(*args, **kwargs):
+        raise FloatingPointError('state went non-finite')
+
+    plant.core.step = broken
+    assert ros.spin_until(lambda: plant.done.done())
+    assert plant.done.result() is False and plant.exit_code == 1
+    plant.close()
+    assert not plant._stepper.is_alive()

@@ -107,3 +107,36 @@ def test_bad_parameter_is_a_parameter_error_naming_it(ros, name, value):
     with pytest.raises(ParameterError) as info:
         ros.build(RunwayNode, **{name: value})
     assert info.value.field == name
+
+
+def test_profile_csv_replaces_the_random_runway(ros, tmp_path):
+    from runway_gen import ProfileRunway, bump_profile, write_profile_csv
+
+    speed, n = 18.0, 12
+    wheelbase = AirframeParams().wheelbase_m
+    profile = bump_profile(0.05, 0.1, 0.02, end_m=1.0)
+    path = write_profile_csv(profile, tmp_path / 'bump.csv')
+    node = ros.build(CountingRunway, **{'profile_csv': str(path), 'lookahead_steps': n,
+                                        'duration_s': n * DT, 'dt_s': DT,
+                                        'runway.speed_m_per_s': speed})
+    peer = ClockPeer(ros, node)
+    peer.clock(0)
+    assert ros.spin_until(lambda: len(peer.got) >= n)
+    block = ProfileRunway(profile, speed, DT, wheelbase).generate(n)
+    np.testing.assert_array_equal(np.array([e for _, e, _ in peer.got]), block.elevation_m)
+    np.testing.assert_array_equal(np.array([r for _, _, r in peer.got]), block.rate_m_per_s)
+    assert np.abs(block.elevation_m).max() > 0.01  # the bump is under the nose in the run
+
+
+@pytest.mark.parametrize('content, needle', [
+    (None, 'cannot read runway profile'),
+    ('distance_m,elevation_m\n0.0,0.0\n0.1,0.0\n', 'too short'),
+    ('distance_m,height\n0,0\n1,0\n', 'elevation_m'),
+])
+def test_a_bad_profile_is_a_parameter_error_naming_profile_csv(ros, tmp_path, content, needle):
+    path = tmp_path / 'profile.csv'
+    if content is not None:
+        path.write_text(content)
+    with pytest.raises(ParameterError) as info:
+        ros.build(RunwayNode, profile_csv=str(path), duration_s=1.0)
+    assert info.value.field == 'profile_csv' and needle in str(info.value)

@@ -239,3 +239,17 @@ def test_runway_arguments_are_validated(kwargs, field):
     with pytest.raises(ParameterError) as exc_info:
         ProfileRunway(**args)
     assert exc_info.value.field == field
+
+
+def test_write_profile_csv_round_trips_exactly_and_never_overwrites(tmp_path):
+    from runway_gen import write_profile_csv
+
+    profile = bump_profile(0.0123456789, 0.3, 1.0 / 3.0, gears=('left_main',), end_m=7.0)
+    path = write_profile_csv(profile, tmp_path / 'p.csv')
+    back = Profile.from_csv(path)
+    np.testing.assert_array_equal(back.distance_m, profile.distance_m)
+    np.testing.assert_array_equal(back.elevation_m, profile.elevation_m)
+    before = path.read_bytes()
+    with pytest.raises(ProfileError, match='exists'):
+        write_profile_csv(profile, path)
+    assert path.read_bytes() == before
