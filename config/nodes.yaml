@@ -65,6 +65,7 @@ runway_node:
     duration_s: 30.0
     wheelbase_m: 9.7
     lookahead_steps: 200
+    profile_csv: ''
 recorder_node:
   ros__parameters:
     output_path: bags/recording.mcap

@@ -134,7 +134,8 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
     yield (f'| lockstep round trip (strut sample out -> all three commands in), p50 / p99 | '
            f'{lock.get("rt_p50_us", float("nan")):,.0f} / '
            f'{lock.get("rt_p99_us", float("nan")):,.0f} us |')
-    yield (f'| bare rclpy ping-pong, EventsExecutor (as the nodes) | {events[0]:,.0f} round trips/s '
+    yield (f'| bare rclpy ping-pong, EventsExecutor (as the nodes) | '
+           f'{events[0]:,.0f} round trips/s '
            f'(p50 {events[1]:.0f} us, p99 {events[2]:.0f} us) |')
     yield (f'| bare rclpy ping-pong, SingleThreadedExecutor | {single[0]:,.0f} round trips/s '
            f'(p50 {single[1]:.0f} us, p99 {single[2]:.0f} us) |')
@@ -170,4 +171,5 @@ def run_bench(steps: int = 200_000, batch: int = 1000) -> Iterator[str]:
         yield f'| single run | {mode} | {_rate(mode, steps, None):,.0f} |'
     for mode in ('passive', 'active'):
         n = max(steps // batch, 1000)
-        yield f'| batch of {batch} seeds ({n} steps each) | {mode} | {_rate(mode, n, batch):,.0f} |'
+        rate = _rate(mode, n, batch)
+        yield f'| batch of {batch} seeds ({n} steps each) | {mode} | {rate:,.0f} |'

@@ -13,9 +13,13 @@ import time
 from typing import Sequence
 
 from gear_hil import __version__
+from gear_hil import paper_cmd, report
+from gear_hil import tune_cmd
+from gear_hil import analyze_cmd
 from gear_hil.errors import GearHilError, ParameterError
 from gear_hil.params import from_mapping, load_yaml
 from gear_hil.progress import progress_bar
+from gear_hil.rows import ROWS, get as _get
 from gear_hil.simulate import SimConfig, SimResult, simulate
 from runway_gen.errors import RunwayError
 
@@ -28,18 +32,6 @@ FLAGS = {
     'runway.coherence': '--coherence', 'runway.sigma_m': '--sigma',
     'runway.alpha_rad_per_m': '--alpha', 'settle_s': '--settle',
 }
-
-ROWS = [  # (JSON key, label, unit)
-    ('bounce_accel', 'bounce acceleration', 'm/s^2'),
-    ('pitch_accel', 'pitch acceleration', 'rad/s^2'),
-    ('roll_accel', 'roll acceleration', 'rad/s^2'),
-    ('bounce_disp', 'bounce displacement', 'm'),
-    ('pitch_disp', 'pitch displacement', 'rad'),
-    ('roll_disp', 'roll displacement', 'rad'),
-    ('strut_travel.nose', 'strut travel, nose', 'm'),
-    ('strut_travel.left_main', 'strut travel, left main', 'm'),
-    ('strut_travel.right_main', 'strut travel, right main', 'm'),
-]
 
 
 class UsageError(Exception):
@@ -71,6 +63,16 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
+def _add_runway_source(p: argparse.ArgumentParser) -> None:
+    source = p.add_mutually_exclusive_group()
+    source.add_argument('--profile', metavar='FILE.csv',
+                        help='measured runway: distance_m plus elevation_m or nose_m, '
+                        'left_main_m, right_main_m columns (replaces the random runway)')
+    source.add_argument('--bump', metavar='H,L,X0',
+                        help='a 1-cos bump of height H and length L starting at X0 (m) on '
+                        'every track (replaces the random runway)')
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``gear-hil``."""
     parser = _Parser(prog='gear-hil', description='Active landing-gear HIL tools.')
@@ -82,13 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument('--json', action='store_true', help='print one JSON object')
     sim.add_argument('--out', metavar='FILE.mcap',
                      help='also write the run as the DDS recorder would (never overwrites)')
-    source = sim.add_mutually_exclusive_group()
-    source.add_argument('--profile', metavar='FILE.csv',
-                        help='measured runway: distance_m plus elevation_m or nose_m, '
-                        'left_main_m, right_main_m columns (replaces the random runway)')
-    source.add_argument('--bump', metavar='H,L,X0',
-                        help='a 1-cos bump of height H and length L starting at X0 (m) on '
-                        'every track (replaces the random runway)')
+    _add_runway_source(sim)
     run = sub.add_parser('run', help='the distributed HIL: six processes over DDS, recorded')
     _add_run_options(run)
     run.add_argument('--mode', default='active', choices=['passive', 'active'])
@@ -102,6 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--domain-id', type=int,
                      help='ROS_DOMAIN_ID for the run (default: a random free-standing one)')
     run.add_argument('--timeout', type=float, help='give up after this many wall seconds')
+    _add_runway_source(run)
     demo = sub.add_parser('demo', help='grade D at 18 m/s, passive then active, vs the paper')
     _add_run_options(demo)
     demo.add_argument('--seeds', type=int, default=1,
@@ -114,6 +111,12 @@ def build_parser() -> argparse.ArgumentParser:
                        help='simulated seconds of the lockstep run (default 10)')
     bench.add_argument('--realtime-seconds', type=float, default=60.0,
                        help='length of the 500 Hz real-time run, s (0 skips it; default 60)')
+    bench.add_argument('--analysis', metavar='FILE.mcap',
+                       help='instead: time loading and analysing this recording')
+    report.add_parser(sub)
+    paper_cmd.add_parser(sub)
+    tune_cmd.add_parser(sub)
+    analyze_cmd.add_parser(sub)
     return parser
 
 
@@ -139,19 +142,13 @@ def config_from_args(args: argparse.Namespace, mode: str) -> SimConfig:
     return from_mapping(SimConfig, mapping)
 
 
-def _get(table: dict, key: str) -> float:
-    for part in key.split('.'):
-        table = table[part]
-    return table
-
-
 def summary_config(config: SimConfig) -> dict:
-    """The configuration as reported in JSON output."""
+    """Return the configuration as reported in JSON output."""
     return {**config.to_dict(), 'n_steps': config.n_steps, 'settle_steps': config.settle_steps}
 
 
 def summary(config: SimConfig, result: SimResult) -> dict:
-    """The JSON document of one run: RMS table and configuration."""
+    """Return the JSON document of one run: RMS table and configuration."""
     return {'rms': result.rms(), 'units': {k: u for k, _, u in ROWS},
             'config': summary_config(config)}
 
@@ -214,7 +211,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """The distributed HIL run; prints the RMS table read back from the recording."""
+    """Run the distributed HIL; print the RMS table read back from the recording."""
     from gear_hil.analysis import rms_table
     from gear_hil.run import run_distributed
 
@@ -224,9 +221,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         args.dt = 1.0 / args.rate
     config = config_from_args(args, args.mode)
     out = _new_output(args.out, 'run')
+    runway, source = runway_source(args, config)
+    if runway is not None:
+        runway.generate(config.n_steps)  # a profile too short fails here, not mid-run
     with progress_bar(f'run {config.mode}', args.quiet) as bar:
         outcome = run_distributed(config, out, realtime=args.realtime, domain_id=args.domain_id,
-                                  timeout_s=args.timeout, progress=bar)
+                                  timeout_s=args.timeout, progress=bar,
+                                  profile=runway.profile if runway is not None else None,
+                                  runway_source=source)
     failed = {n: c for n, c in outcome.exit_codes.items() if c != 0}
     for name, code in failed.items():
         print(f'gear-hil run: {name} exited with code {code} (log: '
@@ -249,7 +251,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(json.dumps({'rms': rms, 'units': {k: u for k, _, u in ROWS},
                               'recording': str(out), 'counts': outcome.counts,
                               'log_dir': str(outcome.log_dir),
-                              'config': summary_config(config)}, indent=2))
+                              'config': {**summary_config(config),
+                                         'runway_source': source}}, indent=2))
         else:
             print(f'recorded {out}: {sum(outcome.counts.values())} messages '
                   f'(logs: {outcome.log_dir})')
@@ -304,6 +307,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     """Measure offline plant steps per second."""
     from gear_hil.bench import run_bench, run_dds_bench
 
+    if args.analysis:
+        return analyze_cmd.main_bench(args.analysis)
     for flag, value in (('--steps', args.steps), ('--batch', args.batch)):
         if value < 1:
             raise UsageError(f'{flag}: must be >= 1, got {value}')
@@ -316,7 +321,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {'simulate': cmd_simulate, 'run': cmd_run, 'demo': cmd_demo, 'bench': cmd_bench}
+COMMANDS = {'simulate': cmd_simulate, 'run': cmd_run, 'demo': cmd_demo, 'bench': cmd_bench,
+            'report': report.run, 'paper': paper_cmd.run, 'tune': tune_cmd.run,
+            'analyze': analyze_cmd.run}
 
 
 def _flag_message(exc: ParameterError) -> str:

@@ -52,7 +52,7 @@ DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
 
 
 def qos(realtime: bool) -> QoSProfile:
-    """QoS of the step topics in the given timing mode."""
+    """Return the QoS of the step topics in the given timing mode."""
     return REALTIME_QOS if realtime else LOCKSTEP_QOS
 
 
@@ -60,7 +60,7 @@ AIRFRAME_JOINTS = list(DOF)
 
 
 def topic_qos(topic: str, realtime: bool) -> QoSProfile:
-    """The QoS of ``topic``: diagnostics volatile, step topics by timing mode."""
+    """Return the QoS of ``topic``: diagnostics volatile, step topics by timing mode."""
     return DIAGNOSTICS_QOS if topic == DIAGNOSTICS else qos(realtime)
 
 
@@ -215,7 +215,7 @@ def clock_msg(t_ns: int, out: Clock | None = None) -> Clock:
 
 def diagnostics_msg(t_ns: int, name: str, level: int, message: str,
                     values: dict[str, object] | None = None) -> DiagnosticArray:
-    """A one-status /diagnostics message (level: DiagnosticStatus.OK/WARN/ERROR)."""
+    """Return a one-status /diagnostics message (level: DiagnosticStatus.OK/WARN/ERROR)."""
     status = DiagnosticStatus(level=bytes([level]), name=name, message=message,
                               hardware_id='gear_hil')
     status.values = [KeyValue(key=k, value=str(v)) for k, v in (values or {}).items()]

@@ -47,7 +47,7 @@ class StepGate:
         cmds[gear_index] = float(spool_m)
 
     def ready(self) -> bool:
-        """True when every input of :attr:`next_step` is here."""
+        """Return True when every input of :attr:`next_step` is here."""
         k = self.next_step
         return k in self._runway and len(self._commands.get(k, ())) == self.n_gears
 

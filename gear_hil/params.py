@@ -148,7 +148,7 @@ _FLOAT_1_2 = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+
 
 
 def _loader() -> type:
-    """A SafeLoader that reads ``5.8e9`` as a float, as YAML 1.2 does (PyYAML: a string)."""
+    """Return a SafeLoader that reads ``5.8e9`` as a float, as YAML 1.2 does (PyYAML: a string)."""
     import yaml
 
     class Loader(yaml.SafeLoader):

@@ -25,7 +25,7 @@ from gear_hil.ros_params import declare_params
 
 
 def cdr_stamp_ns(data: bytes) -> int:
-    """The leading builtin_interfaces/Time of a CDR message, in nanoseconds."""
+    """Return the leading builtin_interfaces/Time of a CDR message, in nanoseconds."""
     endian = '<' if data[1] & 1 else '>'
     sec, nsec = struct.unpack_from(endian + 'iI', data, 4)
     return sec * 1_000_000_000 + nsec

@@ -90,7 +90,7 @@ def versions() -> dict[str, str]:
 
 
 def git_commit() -> str:
-    """The commit of the source tree, or '' outside a git checkout."""
+    """Return the commit of the source tree, or '' outside a git checkout."""
     try:
         return subprocess.run(['git', 'rev-parse', 'HEAD'], cwd=Path(__file__).parent,
                               capture_output=True, text=True, timeout=5).stdout.strip()
@@ -125,7 +125,7 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
 
 
 def isolated_env(domain_id: int | None) -> dict[str, str]:
-    """The environment of the children: own domain, localhost discovery, unbuffered."""
+    """Return the environment of the children: own domain, localhost discovery, unbuffered."""
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 101) if domain_id is None
                                else domain_id)

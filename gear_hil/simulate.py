@@ -62,8 +62,9 @@ class SimConfig(Params):
             raise ParameterError('settle_s', f'must be below duration_s ({self.duration_s:g} s), '
                                  f'got {self.settle_s:g}')
         if self.settle_steps >= self.n_steps:
-            raise ParameterError('settle_s', f'leaves no step to analyse at dt_s = {self.dt_s:g} s '
-                                 f'({self.n_steps} steps, {self.settle_steps} settling)')
+            raise ParameterError('settle_s', f'leaves no step to analyse at dt_s = '
+                                 f'{self.dt_s:g} s ({self.n_steps} steps, '
+                                 f'{self.settle_steps} settling)')
 
     @property
     def n_steps(self) -> int:
@@ -103,7 +104,7 @@ class SimResult:
         return self.moments.rms[..., OUTPUTS.index(name)]
 
     def rms(self, reduce=np.mean) -> dict:
-        """The RMS table as a nested dict of floats.
+        """Return the RMS table as a nested dict of floats.
 
         For a batch, ``reduce`` (default: the mean) combines the per-run values; pass
         ``reduce=None`` to keep one array per key.

@@ -47,6 +47,7 @@ class TimingTelemetry:
                         'jitter_p99_s': float(np.percentile(jitter, 99)),
                         'jitter_max_s': float(jitter.max()),
                         'late_steps': float(late.sum()),
-                        'missed_steps': float(np.maximum(np.floor(p / self.dt_s) - 1, 0)[late].sum()),
+                        'missed_steps': float(
+                            np.maximum(np.floor(p / self.dt_s) - 1, 0)[late].sum()),
                         'late_fraction': float(late.mean())})
         return out

@@ -44,7 +44,7 @@ class RunwayNode(Node):
         itf.subscription_factory(self, self.cfg.realtime)(itf.CLOCK, self._on_clock)
 
     def _source(self):
-        """The random runway, or the profile of ``profile_csv`` checked to be long enough."""
+        """Return the random runway, or the profile of ``profile_csv`` if long enough."""
         if not self.cfg.profile_csv:
             return RunwayGenerator(self.cfg.runway, self.cfg.dt_s, self.cfg.wheelbase_m)
         try:

@@ -79,7 +79,7 @@ def ros():
 
 
 def _strays() -> list[str]:
-    """Processes other than this one and its ancestors that run in this session's domain."""
+    """Return the other processes (not this one or its ancestors) in this session's domain."""
     mine = {os.getpid()}
     pid = os.getpid()
     while pid > 1:

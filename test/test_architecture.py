@@ -125,3 +125,12 @@ def test_shipped_node_params_file_is_the_defaults():
     expected = node_parameters(SimConfig(), False, Path('bags/recording.mcap'), {})
     expected['recorder_node']['ros__parameters'].pop('run_config_json')
     assert shipped == expected
+
+
+def test_docstrings_pass_ament_pep257():
+    # ament_pep257's settings: the pep257 convention less its default ignores.
+    ignore = 'D100,D101,D102,D103,D104,D105,D106,D107,D203,D212,D404'
+    proc = subprocess.run([sys.executable, '-m', 'pydocstyle', '--convention=pep257',
+                           f'--add-ignore={ignore}', *CORES, 'gear_hil', 'test'],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
