@@ -1,5 +1,6 @@
 # gear_hil: two commands on a fresh machine (Python 3.11, no ROS needed).
-#   make demo   create .venv, install, run the main job (offline over seeds, then over DDS)
+#   make demo   create .venv, install, run the main job (offline over seeds, then over DDS,
+#               then a passive-vs-active report of the two recordings)
 #   make test   create .venv if missing, run every test
 
 PYTHON ?= python3.11
@@ -16,10 +17,14 @@ $(STAMP): requirements.txt setup.py setup.cfg
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
 
+# Each demo writes new files under bags/ (recordings are never overwritten).
+DEMO := bags/demo-$(shell date +%Y%m%d-%H%M%S)
+
 demo: $(STAMP)
 	$(VENV)/bin/gear-hil demo --seeds 10
-	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode passive --duration 10 --settle 2
-	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2
+	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode passive --duration 10 --settle 2 --out $(DEMO)-passive.mcap
+	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2 --out $(DEMO)-active.mcap
+	$(VENV)/bin/gear-hil report --passive $(DEMO)-passive.mcap --active $(DEMO)-active.mcap --settle 2 --out $(DEMO)-report
 
 test: $(STAMP)
 	$(PY) -m pytest -q test
