@@ -64,10 +64,11 @@ def _fifo_loop(seconds: float, rate_hz: float, priority: int, queue) -> None:
         if wait > 0.0:
             time.sleep(wait)
         now = time.perf_counter()
-        tel.overrun_steps += deadlines.advance(now)
+        deadlines.advance(now)
         if last is not None:
             tel.add_period(now - last)
         last = now
+    tel.overrun_steps = deadlines.overrun_steps
     queue.put({**tel.summary(), 'refused': refused or ''})
 
 
@@ -77,6 +78,7 @@ def fifo_baseline(seconds: float, rate_hz: float = 500.0, priority: int = 50) ->
     What this machine's scheduler alone allows: the floor under the real-time run.
     """
     import multiprocessing
+    from queue import Empty
 
     ctx = multiprocessing.get_context('spawn')
     queue = ctx.Queue()
@@ -84,6 +86,10 @@ def fifo_baseline(seconds: float, rate_hz: float = 500.0, priority: int = 50) ->
     proc.start()
     try:
         return queue.get(timeout=seconds + 60.0)
+    except Empty:
+        nan = float('nan')
+        return {'steps': 0.0, 'late_steps': nan, 'late_fraction': nan,
+                'refused': f'the baseline process ended with code {proc.exitcode}'}
     finally:
         proc.join(10.0)
         if proc.is_alive():

@@ -223,7 +223,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = _new_output(args.out, 'run')
     runway, source = runway_source(args, config)
     if runway is not None:
-        runway.generate(config.n_steps)  # a profile too short fails here, not mid-run
+        runway.check_covers(config.n_steps)  # a profile too short fails here, not mid-run
     with progress_bar(f'run {config.mode}', args.quiet) as bar:
         outcome = run_distributed(config, out, realtime=args.realtime, domain_id=args.domain_id,
                                   timeout_s=args.timeout, progress=bar,

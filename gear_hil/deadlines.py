@@ -61,21 +61,22 @@ class Deadlines:
 class SteppingThread(threading.Thread):
     """Call ``tick()`` at each deadline of ``period_s`` until ``finished()`` or :meth:`stop`.
 
-    The real-time loop of plant_node, kept out of the node shell. ``overrun_steps`` of the
-    :class:`Deadlines` counts the periods it fell behind. An exception in ``tick`` ends the
-    loop and is handed to ``on_error``. ``clock`` and ``sleep`` default to the monotonic
-    ``time.perf_counter`` and ``time.sleep``.
+    The real-time loop of plant_node, kept out of the node shell. ``deadlines`` counts the
+    steps run a period or more late (``overrun_steps``). An exception in ``tick`` ends the
+    loop and is handed to ``on_error``. The loop waits on its stop event, so
+    :meth:`request_stop` wakes it at once. ``clock`` defaults to the monotonic
+    ``time.perf_counter``; ``sleep`` (tests) replaces the wait.
     """
 
     def __init__(self, period_s: float, tick: Callable[[], None],
                  finished: Callable[[], bool], on_error: Callable[[BaseException], None], *,
                  clock: Callable[[], float] = time.perf_counter,
-                 sleep: Callable[[float], None] = time.sleep, name: str = 'stepping'):
+                 sleep: Callable[[float], object] | None = None, name: str = 'stepping'):
         super().__init__(name=name, daemon=True)
         self.deadlines = Deadlines(period_s, clock() + period_s)
         self._tick, self._finished, self._on_error = tick, finished, on_error
-        self._clock, self._sleep = clock, sleep
         self._stop_event = threading.Event()
+        self._clock, self._sleep = clock, sleep or self._stop_event.wait
 
     def run(self) -> None:
         """Step until finished or stopped."""
@@ -84,13 +85,20 @@ class SteppingThread(threading.Thread):
                 wait = self.deadlines.wait_s(self._clock())
                 if wait > 0.0:
                     self._sleep(wait)
+                    if self._stop_event.is_set():
+                        break
                 self.deadlines.advance(self._clock())
                 self._tick()
         except Exception as exc:  # noqa: BLE001 - handed to the owner, who reports it
             self._on_error(exc)
 
-    def stop(self, timeout_s: float = 2.0) -> None:
-        """Ask the loop to end after the current step and wait for it."""
+    def request_stop(self) -> None:
+        """Ask the loop to end after the current step (safe from any thread)."""
         self._stop_event.set()
+
+    def stop(self, timeout_s: float = 5.0) -> bool:
+        """Ask the loop to end and wait for it; return whether it has ended."""
+        self.request_stop()
         if self.is_alive() and self is not threading.current_thread():
             self.join(timeout_s)
+        return not self.is_alive()

@@ -56,7 +56,8 @@ class RunwayNodeParams(Params):
     lookahead_steps: int = param(200, 'steps published ahead of /clock', min=1, max=900)
     profile_csv: str = param('', 'runway profile CSV (distance_m; elevation_m or nose_m, '
                              'left_main_m, right_main_m) replacing the random runway; '
-                             'empty: the random runway of the runway parameters')
+                             'empty: the random runway. A relative path is taken from the '
+                             "node's working directory")
 
 
 @dataclass(frozen=True)

@@ -94,7 +94,10 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         if node is not None:
             close = getattr(node, 'close', None)
             if close is not None:
-                close()
+                try:
+                    close()
+                except (KeyboardInterrupt, ExternalShutdownException, _rclpy.RCLError):
+                    pass  # a second signal, or the context went down, while closing
             node.destroy_node()
         try:
             rclpy.try_shutdown()

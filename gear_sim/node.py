@@ -26,7 +26,7 @@ from gear_hil.telemetry import TimingTelemetry
 from gear_sim import GEARS, OUTPUTS, ROW, AirframePlant
 
 
-ACK_WAIT_S = 2.0  # at the end of a run, wait at most this long per writer for the readers
+ACK_WAIT_S = 3.0  # at the end of a run, wait at most this long for every reader's acks
 
 
 class PlantNode(Node):
@@ -102,9 +102,12 @@ class PlantNode(Node):
                 self.get_logger().info(f'every thread at SCHED_FIFO priority {prio}')
             self._stepper = SteppingThread(self.cfg.dt_s, self._tick, self.done.done,
                                            self._stepping_failed, name='plant-step')
+            self.context.on_shutdown(self._stepper.request_stop)  # Ctrl-C: no tick after
             self._stepper.start()
 
     def _stepping_failed(self, exc: BaseException) -> None:
+        if not self.context.ok():
+            return  # shut down (Ctrl-C, SIGTERM) while a step was publishing: not a failure
         self.get_logger().error(f'real-time stepping failed: {exc!r}')
         self.exit_code = 1
         if not self.done.done():
@@ -116,12 +119,19 @@ class PlantNode(Node):
         The plant exits on its own after its last step; without the wait, the recorder
         could miss the last messages still in flight when the writers are destroyed.
         """
-        if self._stepper is not None:
-            self._stepper.stop()
-        if self.done.done() and self.context.ok():
-            for pub in (self.pub_state, self.pub_accel, self.pub_diag, *self.pub_strut,
-                        self.pub_clock):
-                pub.wait_for_all_acked(Duration(seconds=ACK_WAIT_S))
+        if self._stepper is not None and not self._stepper.stop():
+            self.get_logger().warning('the real-time stepping thread did not stop')
+        if not (self.done.done() and self.done.result() is True):
+            return
+        end = time.monotonic() + ACK_WAIT_S
+        for pub in (self.pub_state, self.pub_accel, self.pub_diag, *self.pub_strut,
+                    self.pub_clock):
+            left = end - time.monotonic()
+            if left <= 0.0 or not self.context.ok() or not pub.wait_for_all_acked(
+                    Duration(nanoseconds=int(left * 1e9))):
+                self.get_logger().warning(f'{pub.topic_name}: the last messages were not '
+                                          f'acknowledged by every reader within {ACK_WAIT_S:g} s')
+                return
 
     def _publish_sample(self, k: int) -> None:
         """Publish /clock and the strut samples of t_k (effort: the force held until t_k)."""
@@ -136,8 +146,9 @@ class PlantNode(Node):
             self._msg[g] = msg
 
     def _on_runway(self, msg) -> None:
+        k, (elevation, rate) = self._k(msg.header.stamp), itf.runway_arrays(msg)
         with self._inputs:  # real time: the stepping thread pops from the same gate
-            self.gate.add_runway(self._k(msg.header.stamp), *itf.runway_arrays(msg))
+            self.gate.add_runway(k, elevation, rate)
         self._advance()
 
     def _on_valve(self, i: int, msg) -> None:

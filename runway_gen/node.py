@@ -10,6 +10,8 @@ the offline simulator with the same seed (the generator is chunk-invariant).
 
 from __future__ import annotations
 
+import os
+
 
 from rclpy.node import Node
 
@@ -47,16 +49,14 @@ class RunwayNode(Node):
         """Return the random runway, or the profile of ``profile_csv`` if long enough."""
         if not self.cfg.profile_csv:
             return RunwayGenerator(self.cfg.runway, self.cfg.dt_s, self.cfg.wheelbase_m)
+        path = os.path.abspath(os.path.expanduser(self.cfg.profile_csv))
         try:
-            source = ProfileRunway(Profile.from_csv(self.cfg.profile_csv),
-                                   self.cfg.runway.speed_m_per_s, self.cfg.dt_s,
-                                   self.cfg.wheelbase_m)
-            need = source.required_length_m(self.n_steps * self.cfg.dt_s)
-            if source.profile.end_m < need:
-                raise ProfileError(f'runway profile too short: it ends at '
-                                   f'{source.profile.end_m:g} m, the run needs {need:g} m')
+            source = ProfileRunway(Profile.from_csv(path), self.cfg.runway.speed_m_per_s,
+                                   self.cfg.dt_s, self.cfg.wheelbase_m)
+            source.check_covers(self.n_steps)
         except ProfileError as exc:
             raise ParameterError('profile_csv', str(exc)) from None
+        self.get_logger().info(f'runway profile {path}')
         return source
 
     def _on_clock(self, msg) -> None:

@@ -332,18 +332,27 @@ class ProfileRunway:
         """
         return self._speed * float(duration_s)
 
+    def check_covers(self, n_steps: int) -> None:
+        """Raise :class:`ProfileError` unless the next ``n_steps`` samples are on the profile.
+
+        The same test as :meth:`generate` applies, so a run checked here cannot fail later.
+        """
+        n = check_n_steps(n_steps)
+        reach = self._speed * ((self._k + n) * self._dt_s)
+        end = self._profile.end_m
+        if reach > end + _END_TOLERANCE * max(1.0, abs(end)):
+            raise ProfileError(f'runway profile too short: it ends at {end:.12g} m but the '
+                               f'nose reaches {reach:.12g} m at t = '
+                               f'{(self._k + n) * self._dt_s:g} s (steps {self._k} to '
+                               f'{self._k + n - 1} requested); it must extend to at least '
+                               f'{reach:.12g} m')
+
     def generate(self, n_steps: int) -> RunwayBlock:
         """Return the next ``n_steps`` samples; the state is unchanged on error."""
         n = check_n_steps(n_steps)
+        self.check_covers(n)
         steps = self._k + np.arange(n + 1)
         x_nose = self._speed * (steps * self._dt_s)
-        reach = float(x_nose[-1])
-        end = self._profile.end_m
-        if reach > end + _END_TOLERANCE * max(1.0, abs(end)):
-            raise ProfileError(f'runway profile too short: it ends at {end:g} m but the nose '
-                               f'reaches {reach:g} m at t = {steps[-1] * self._dt_s:g} s '
-                               f'(steps {self._k} to {self._k + n - 1} requested); '
-                               f'it must extend to at least {reach:g} m')
         x = np.stack([x_nose, x_nose - self._wheelbase_m, x_nose - self._wheelbase_m], axis=1)
         z = np.stack([self._profile.elevation_at(x[:, i], i) for i in range(3)], axis=1)
         block = RunwayBlock(np.ascontiguousarray(z[:-1]), (z[1:] - z[:-1]) / self._dt_s,

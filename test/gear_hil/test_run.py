@@ -178,4 +178,6 @@ def test_a_real_time_run_cut_short_by_the_timeout_fails(tmp_path):
     log_dir = proc.stderr.rsplit('(logs: ', 1)[1].split(')')[0]
     assert _alive_with(log_dir) == []
     _assert_clean_exits(log_dir, proc.stderr)
+    # Stopped mid-run, the stepping thread ends quietly: no step on a shut-down context.
+    assert 'stepping failed' not in (Path(log_dir) / 'plant_node.log').read_text()
     assert read_run(out).finished

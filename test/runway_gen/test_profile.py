@@ -253,3 +253,14 @@ def test_write_profile_csv_round_trips_exactly_and_never_overwrites(tmp_path):
     with pytest.raises(ProfileError, match='exists'):
         write_profile_csv(profile, path)
     assert path.read_bytes() == before
+
+
+def test_check_covers_accepts_a_profile_ending_exactly_at_the_run_and_no_shorter():
+    n, speed, dt = 1400, 18.0, 0.001  # speed * n * dt = 25.200000000000003, not 25.2
+    exact = ProfileRunway(Profile([0.0, 25.2], [0.0, 0.0]), speed, dt, 12.0)
+    exact.check_covers(n)
+    assert exact.generate(n).n_steps == n
+    short = ProfileRunway(Profile([0.0, 25.19], [0.0, 0.0]), speed, dt, 12.0)
+    with pytest.raises(ProfileError, match='too short: it ends at 25.19 m'):
+        short.check_covers(n)
+    assert short.steps_generated == 0
