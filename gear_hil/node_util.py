@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from typing import Callable
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -55,6 +57,24 @@ def realtime_priority(priority: int) -> str | None:
         except (OSError, AttributeError) as exc:
             return str(exc)
     return None
+
+
+def wait_for_acks(node: Node, publishers, timeout_s: float) -> bool:
+    """Wait until every reader acknowledged what ``publishers`` sent, within ``timeout_s``.
+
+    For a node that exits on its own: its last messages may still be in flight when its
+    writers are destroyed. One deadline covers all publishers; a miss, or a context shut
+    down meanwhile, is logged as a warning and returns False.
+    """
+    end = time.monotonic() + timeout_s
+    for pub in publishers:
+        left = end - time.monotonic()
+        if left <= 0.0 or not node.context.ok() or not pub.wait_for_all_acked(
+                Duration(nanoseconds=int(left * 1e9))):
+            node.get_logger().warning(f'{pub.topic_name}: the last messages were not '
+                                      f'acknowledged by every reader within {timeout_s:g} s')
+            return False
+    return True
 
 
 def run_node(factory: Callable[[], Node], args=None) -> int:

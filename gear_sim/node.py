@@ -12,14 +12,13 @@ import threading
 import time
 
 import numpy as np
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
 
 from gear_hil import interfaces as itf
 from gear_hil.deadlines import SteppingThread
 from gear_hil.lockstep import StepGate
-from gear_hil.node_util import lean, realtime_priority, run_node
+from gear_hil.node_util import lean, realtime_priority, run_node, wait_for_acks
 from gear_hil.node_params import PlantNodeParams
 from gear_hil.ros_params import declare_params
 from gear_hil.telemetry import TimingTelemetry
@@ -121,17 +120,9 @@ class PlantNode(Node):
         """
         if self._stepper is not None and not self._stepper.stop():
             self.get_logger().warning('the real-time stepping thread did not stop')
-        if not (self.done.done() and self.done.result() is True):
-            return
-        end = time.monotonic() + ACK_WAIT_S
-        for pub in (self.pub_state, self.pub_accel, self.pub_diag, *self.pub_strut,
-                    self.pub_clock):
-            left = end - time.monotonic()
-            if left <= 0.0 or not self.context.ok() or not pub.wait_for_all_acked(
-                    Duration(nanoseconds=int(left * 1e9))):
-                self.get_logger().warning(f'{pub.topic_name}: the last messages were not '
-                                          f'acknowledged by every reader within {ACK_WAIT_S:g} s')
-                return
+        if self.done.done() and self.done.result() is True:
+            wait_for_acks(self, [self.pub_state, self.pub_accel, self.pub_diag,
+                                 *self.pub_strut, self.pub_clock], ACK_WAIT_S)
 
     def _publish_sample(self, k: int) -> None:
         """Publish /clock and the strut samples of t_k (effort: the force held until t_k)."""

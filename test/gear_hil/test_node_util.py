@@ -224,3 +224,18 @@ else:
     # Granted (root or CAP_SYS_NICE): every thread FIFO, and a thread started later too.
     # Refused: the reason is returned and nothing changed.
     assert words in (['granted', 'True', 'True'], ['refused', 'True']), proc.stdout
+
+
+def test_wait_for_acks_true_once_readers_acknowledged_false_when_nobody_can(ros):
+    from gear_hil import interfaces as itf
+    from gear_hil.node_util import wait_for_acks
+
+    writer, reader = ros.peer('acks_writer'), ros.peer('acks_reader')
+    got = []
+    itf.subscription_factory(reader, False)(itf.CLOCK, got.append)
+    pub = itf.publisher_factory(writer, False)(itf.CLOCK)
+    assert ros.spin_until(lambda: pub.get_subscription_count() == 1)
+    pub.publish(itf.clock_msg(5))
+    assert ros.spin_until(lambda: got)
+    assert wait_for_acks(writer, [pub], 2.0) is True
+    assert wait_for_acks(writer, [pub], 0.0) is False  # no time left: says so
