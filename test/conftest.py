@@ -21,6 +21,23 @@ from rclpy.parameter import Parameter  # noqa: E402
 DEADLINE_S = 10.0
 
 
+@pytest.fixture(scope='session', autouse=True)
+def _run_folders_under_pytest_tmp(tmp_path_factory):
+    """Let the processes the suite starts make their run folders under pytest's tmp dir.
+
+    ``gear-hil run`` keeps a log folder per run (tempfile.mkdtemp); pointing TMPDIR of the
+    children there keeps /tmp clean, and pytest keeps the last few sessions' for reading.
+    """
+    runs = tmp_path_factory.mktemp('runs')
+    old = os.environ.get('TMPDIR')
+    os.environ['TMPDIR'] = str(runs)
+    yield runs
+    if old is None:
+        os.environ.pop('TMPDIR', None)
+    else:
+        os.environ['TMPDIR'] = old
+
+
 class Ros:
     """One rclpy context with an executor; builds nodes and spins until a condition holds."""
 
