@@ -80,6 +80,9 @@ class ModeStats:
 
     rms: Mapping
     peak_strut_m: Mapping[str, np.ndarray]
+    #: Active runs: per gear, the share of steps after settling (0..1) with the valve
+    #: command at its limit (the PID clip or the spool travel, whichever is smaller).
+    at_limit: Mapping[str, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         shapes = {np.shape(v) for v in self.peak_strut_m.values()}
@@ -140,14 +143,26 @@ def scenario_config(base: SimConfig, scenario: Scenario, mode: str,
     return base.replace(mode=mode, runway=runway)
 
 
-def run_mode(config: SimConfig, seeds: int) -> ModeStats:
-    """Simulate ``seeds`` runs (seed .. seed + seeds - 1) of ``config`` together."""
+def run_mode(config: SimConfig, seeds: int, at_limit: bool = False) -> ModeStats:
+    """Simulate ``seeds`` runs (seed .. seed + seeds - 1) of ``config`` together.
+
+    With ``at_limit`` (active runs), the valve commands are kept to measure how often each
+    valve sits at its limit after settling.
+    """
     from gear_sim import GEARS, OUTPUTS
 
-    res = simulate(config, batch=None if seeds == 1 else seeds)
+    res = simulate(config, batch=None if seeds == 1 else seeds, keep=at_limit)
     peak = np.asarray(res.moments.peak)
+    share = None
+    if at_limit:
+        cmd = np.abs(res.valve_command_m[config.settle_steps:])  # (n, [batch,] 3)
+        share = {}
+        for i, g in enumerate(GEARS):
+            limit = min(getattr(config.controller, g).output_limit_m,
+                        config.plant.actuator.spool_limit_m)
+            share[g] = np.atleast_1d((cmd[..., i] >= limit * (1.0 - 1e-12)).mean(axis=0))
     return ModeStats(res.rms(reduce=None), {
-        g: np.atleast_1d(peak[..., OUTPUTS.index(f'{g}_strut_m')]) for g in GEARS})
+        g: np.atleast_1d(peak[..., OUTPUTS.index(f'{g}_strut_m')]) for g in GEARS}, share)
 
 
 def _scale_gain(config: SimConfig, f: float) -> SimConfig:
@@ -206,7 +221,8 @@ def run_study(base: SimConfig, seeds: int, progress: Callable[[int, int], None] 
     for scenario in SCENARIOS:
         stats = {}
         for mode in ('passive', 'active'):
-            stats[mode] = run_mode(scenario_config(base, scenario, mode), seeds)
+            stats[mode] = run_mode(scenario_config(base, scenario, mode), seeds,
+                                   at_limit=mode == 'active')
             tick()
         results.append(ScenarioResult(scenario, stats['passive'], stats['active']))
     d18 = results[0]
@@ -265,6 +281,17 @@ def scenario_table(result: ScenarioResult) -> str:
 REDUCTION_COLUMNS = (('bounce_accel', 'bounce accel.'), ('pitch_accel', 'pitch accel.'),
                      ('roll_accel', 'roll accel.'), ('bounce_disp', 'bounce disp.'),
                      ('strut_travel.left_main', 'strut travel (left main)'))
+
+
+def at_limit_table(study: PaperStudy) -> str:
+    """Return the share of time each valve spends at its limit, active runs, per scenario."""
+    lines = ['| scenario | nose | left main | right main |', '| --- | --- | --- | --- |']
+    for res in study.scenarios:
+        share = res.active.at_limit
+        cells = [_ms(100.0 * share[g], '.1f', pct=True) for g in
+                 ('nose', 'left_main', 'right_main')]
+        lines.append(f'| {res.scenario.label} | ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
 
 
 def reductions_table(study: PaperStudy) -> str:
@@ -600,6 +627,11 @@ def results_markdown(study: PaperStudy, figures: Sequence[FigureFile], page_dir:
     lines += ['The paper gives one strut travel per scenario without naming the gear; it is '
               'shown beside each of ours.', '',
               '### Reductions side by side', '', reductions_table(study), '',
+              '### Valves at their limit', '',
+              'Share of the time after settling that each active valve command sits at its '
+              'limit (the PID output clip, equal to the spool travel here), mean ± sd over '
+              'the seeds. While a valve is there the loop is open: the force no longer '
+              'follows the PID law.', '', at_limit_table(study), '',
               '## Discussion', '', discussion(study), '',
               '## Actuator and controller constants', '',
               'The paper gives none of the valve constants (spec §3, §7 item 3); the '

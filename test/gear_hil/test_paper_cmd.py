@@ -171,3 +171,22 @@ def test_the_whole_command_loads_no_ros(tmp_path):
                           timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert (tmp_path / 'figs' / 'psd_accel.png').is_file()
+
+
+def test_valve_at_limit_share_counts_clipped_commands_after_settling(page):
+    from gear_hil.paper_cmd import run_mode
+
+    cfg = from_mapping(SimConfig, {'mode': 'active', 'dt_s': 0.005, 'duration_s': 2.0,
+                                   'settle_s': 1.0})
+    share = run_mode(cfg, 2, at_limit=True).at_limit
+    res = simulate(cfg, batch=2, keep=True)
+    cmd = np.abs(res.valve_command_m[cfg.settle_steps:])        # (steps, seed, gear)
+    for i, g in enumerate(('nose', 'left_main', 'right_main')):
+        limit = min(getattr(cfg.controller, g).output_limit_m,
+                    cfg.plant.actuator.spool_limit_m)
+        by_hand = (cmd[:, :, i] >= limit * (1 - 1e-12)).sum(axis=0) / cmd.shape[0]
+        np.testing.assert_allclose(share[g], by_hand, rtol=0, atol=0)
+        assert ((0.0 <= share[g]) & (share[g] <= 1.0)).all()
+    assert run_mode(cfg, 2).at_limit is None  # only measured when asked (active runs)
+    section = page['text'].split('### Valves at their limit')[1].split('##')[0]
+    assert all(s.label in section for s in SCENARIOS) and ' %' in section
