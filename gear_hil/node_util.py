@@ -42,19 +42,26 @@ def realtime_priority(priority: int) -> str | None:
     A rig's control loop runs this way; so do plant_node's stepping thread and the
     pid_nodes in real-time mode. Threads created later inherit the policy from their
     creator (hence no SCHED_RESET_ON_FORK: in Linux it applies to new threads as well).
-    Returns None on success, else why it was refused (the node then runs under the
-    normal scheduler).
+    Returns None on success, else why it was refused; then every thread is back under the
+    normal scheduler.
     """
     try:
         tids = [int(t) for t in os.listdir('/proc/self/task')]
     except OSError:
         tids = [0]
+    done = []
     for tid in tids:
         try:
             os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+            done.append(tid)
         except ProcessLookupError:
             continue  # the thread ended meanwhile
         except (OSError, AttributeError) as exc:
+            for back in done:  # all or nothing: no thread left half-switched
+                try:
+                    os.sched_setscheduler(back, os.SCHED_OTHER, os.sched_param(0))
+                except OSError:
+                    pass
             return str(exc)
     return None
 

@@ -125,12 +125,17 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
 
 
 def isolated_env(domain_id: int | None) -> dict[str, str]:
-    """Return the environment of the children: own domain, localhost discovery, unbuffered."""
+    """Return the environment of the children: own domain, localhost discovery, unbuffered.
+
+    The nodes' numpy work is a few values per step, so OpenBLAS gets one thread (unless the
+    caller chose otherwise): no idle worker threads per process, none under SCHED_FIFO.
+    """
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 101) if domain_id is None
                                else domain_id)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['PYTHONUNBUFFERED'] = '1'
+    env.setdefault('OPENBLAS_NUM_THREADS', '1')
     return env
 
 

@@ -239,3 +239,21 @@ def test_wait_for_acks_true_once_readers_acknowledged_false_when_nobody_can(ros)
     assert ros.spin_until(lambda: got)
     assert wait_for_acks(writer, [pub], 2.0) is True
     assert wait_for_acks(writer, [pub], 0.0) is False  # no time left: says so
+
+
+def test_realtime_priority_refused_part_way_leaves_no_thread_switched(monkeypatch):
+    from gear_hil import node_util
+
+    calls = []
+
+    def fake(tid, policy, param):
+        calls.append((tid, policy))
+        if len([c for c in calls if c[1] == os.SCHED_FIFO]) == 2:
+            raise PermissionError(1, 'Operation not permitted')
+
+    monkeypatch.setattr(node_util.os, 'listdir', lambda path: ['11', '12', '13'])
+    monkeypatch.setattr(node_util.os, 'sched_setscheduler', fake)
+    refused = node_util.realtime_priority(10)
+    assert 'not permitted' in refused
+    # Thread 11 was switched, 12 refused, 13 never tried; 11 is put back.
+    assert calls == [(11, os.SCHED_FIFO), (12, os.SCHED_FIFO), (11, os.SCHED_OTHER)]

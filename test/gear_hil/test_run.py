@@ -181,3 +181,15 @@ def test_a_real_time_run_cut_short_by_the_timeout_fails(tmp_path):
     # Stopped mid-run, the stepping thread ends quietly: no step on a shut-down context.
     assert 'stepping failed' not in (Path(log_dir) / 'plant_node.log').read_text()
     assert read_run(out).finished
+
+
+def test_isolated_env_of_the_children(monkeypatch):
+    from gear_hil.run import isolated_env
+
+    monkeypatch.delenv('OPENBLAS_NUM_THREADS', raising=False)
+    env = isolated_env(7)
+    assert (env['ROS_DOMAIN_ID'], env['ROS_AUTOMATIC_DISCOVERY_RANGE']) == ('7', 'LOCALHOST')
+    assert env['PYTHONUNBUFFERED'] == '1' and env['OPENBLAS_NUM_THREADS'] == '1'
+    assert 1 <= int(isolated_env(None)['ROS_DOMAIN_ID']) <= 101
+    monkeypatch.setenv('OPENBLAS_NUM_THREADS', '4')
+    assert isolated_env(7)['OPENBLAS_NUM_THREADS'] == '4'  # the caller's choice stands
