@@ -158,6 +158,16 @@ def _merge(parts: list[TopicColumns]) -> TopicColumns:
                         names_.pop() if len(names_) == 1 else None, MappingProxyType(decoders))
 
 
+def _merged(runs, wanted: Iterable[str]) -> dict[str, TopicColumns]:
+    """Return each wanted topic's columns over every file of a run, in file order."""
+    out = {}
+    for topic in wanted:
+        parts = [r.topics[topic] for r in runs if topic in r.topics]
+        if parts:
+            out[topic] = _merge(parts)
+    return out
+
+
 def load_run(path: str | Path, topics=None) -> dict[str, TopicArrays]:
     """Decode the contract topics of a recording into arrays, ordered by stamp.
 
@@ -166,12 +176,7 @@ def load_run(path: str | Path, topics=None) -> dict[str, TopicArrays]:
     """
     wanted = list(topics or names.STEP_TOPICS)
     runs, _ = _read(path, wanted)
-    out = {}
-    for topic in wanted:
-        parts = [r.topics[topic] for r in runs if topic in r.topics]
-        if parts:
-            out[topic] = _arrays(_merge(parts))
-    return out
+    return {topic: _arrays(cols) for topic, cols in _merged(runs, wanted).items()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -351,11 +356,7 @@ def load(path: str | Path, topics: Iterable[str] | None = None, *,
             topics = list(fields)
     wanted = list(topics) if topics is not None else list(names.STEP_TOPICS)
     runs, path = _read(path, wanted, progress, fields)
-    merged = {}
-    for topic in wanted:
-        parts = [r.topics[topic] for r in runs if topic in r.topics]
-        if parts:
-            merged[topic] = _merge(parts)
+    merged = _merged(runs, wanted)
     signals = {}
     for name, (topic, *_) in SIGNALS.items():
         if topic in merged:
@@ -544,6 +545,5 @@ def rms_table(path: str | Path, settle_s: float) -> dict:
     flat = {}
     for key, name in RESPONSES.items():
         if name in run.signals and not key.startswith('active_force.'):
-            x = run[name].after(settle_s).values
-            flat[key] = float(np.sqrt(np.mean(x * x)))
+            flat[key] = statistics(run[name], settle_s, None).rms
     return _nest(flat)

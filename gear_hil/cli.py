@@ -17,7 +17,7 @@ from gear_hil import paper_cmd, report
 from gear_hil import tune_cmd
 from gear_hil import analyze_cmd
 from gear_hil.errors import GearHilError, ParameterError
-from gear_hil.params import from_mapping, load_yaml
+from gear_hil.params import from_mapping, load_sections
 from gear_hil.progress import progress_bar
 from gear_hil.rows import ROWS, get as _get
 from gear_hil.simulate import SimConfig, SimResult, simulate
@@ -122,13 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def config_from_args(args: argparse.Namespace, mode: str) -> SimConfig:
     """Build the validated run configuration from parsed options."""
-    data: dict = {}
-    if args.params:
-        data = load_yaml(args.params)
-        unknown = set(data) - {'airframe', 'actuator', 'controller', 'runway'}
-        if unknown:
-            raise ParameterError(sorted(unknown)[0], f'unknown section in {args.params} '
-                                 '(expected airframe, actuator, controller, runway)')
+    data = load_sections(args.params, ('airframe', 'actuator', 'controller', 'runway'))
     runway = dict(data.get('runway') or {})
     flags = {'grade': args.grade, 'speed_m_per_s': args.speed, 'seed': args.seed,
              'tracks': args.tracks, 'coherence': args.coherence, 'sigma_m': args.sigma,
@@ -266,6 +260,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     import numpy as np
 
     from gear_hil import paper
+    from gear_hil.report import reduction_pct
 
     n = args.seeds
     if n < 1:
@@ -292,11 +287,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     for key, label, unit in ROWS:
         pas, act = _get(per_run['passive'], key), _get(per_run['active'], key)
-        red = 100.0 * (1.0 - np.atleast_1d(act) / np.atleast_1d(pas))
+        red = np.atleast_1d(reduction_pct(pas, act))
         line = f'  {label:<26} {fmt(pas, ".4g"):>18} {fmt(act, ".4g"):>18} {fmt(red, ".1f"):>14}'
         ref = paper.GRADE_D_18.get(key.split('.')[0]) if show_paper else None
         if ref:
-            line += f'   {ref[0]:14.4g} {ref[1]:7.4g} {100.0 * (1.0 - ref[1] / ref[0]):7.1f}'
+            line += f'   {ref[0]:14.4g} {ref[1]:7.4g} {float(reduction_pct(*ref)):7.1f}'
         print(line + f'  [{unit}]')
     print('A negative reduction is an increase. Why our values differ from the paper: '
           'docs/model.md, "Results against the paper".')

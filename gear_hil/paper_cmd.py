@@ -91,10 +91,9 @@ class ModeStats:
 
     def get(self, key: str) -> np.ndarray:
         """Per-seed RMS of a table key (``bounce_accel``, ``strut_travel.left_main``)."""
-        node = self.rms
-        for part in key.split('.'):
-            node = node[part]
-        return np.atleast_1d(np.asarray(node, float))
+        from gear_hil.rows import get
+
+        return np.atleast_1d(np.asarray(get(self.rms, key), float))
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 import re
 import typing
-from typing import Any, Mapping, TypeVar
+from typing import Any, Mapping, Sequence, TypeVar
 
 from gear_hil.errors import ParameterError, ParamsFileError
 
@@ -181,4 +181,25 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
         return {}
     if not isinstance(data, dict):
         raise ParamsFileError(f'params file {path} must hold a mapping at the top level')
+    return data
+
+
+def load_sections(path: str | Path | None, sections: Sequence[str]) -> dict[str, Any]:
+    """Read a params file whose top level holds only ``sections`` ({} for no file).
+
+    Raises
+    ------
+    ParamsFileError
+        Unreadable or not a mapping.
+    ParameterError
+        A top-level key outside ``sections`` (the error names it).
+
+    """
+    if not path:
+        return {}
+    data = load_yaml(path)
+    unknown = set(data) - set(sections)
+    if unknown:
+        raise ParameterError(sorted(unknown)[0], f'unknown section in {path} '
+                             f'(expected {", ".join(sections)})')
     return data

@@ -33,16 +33,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def config_from_args(args: argparse.Namespace):
     """Build the validated :class:`~gear_hil.tuning.TuneConfig` from parsed options."""
     from gear_hil.errors import ParameterError
-    from gear_hil.params import from_mapping, load_yaml
+    from gear_hil.params import from_mapping, load_sections
     from gear_hil.tuning import TuneConfig
 
-    data: dict = {}
-    if args.params:
-        data = load_yaml(args.params)
-        unknown = set(data) - set(SECTIONS)
-        if unknown:
-            raise ParameterError(sorted(unknown)[0], f'unknown section in {args.params} '
-                                 f'(expected {", ".join(SECTIONS)})')
+    data = load_sections(args.params, SECTIONS)
     tuning = dict(data.get('tuning') or {})
     if args.amplitude is not None:
         tuning['spool_amplitude_fraction'] = args.amplitude

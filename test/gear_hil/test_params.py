@@ -74,3 +74,16 @@ def test_yaml_exponents_without_a_dot_or_sign_are_floats(tmp_path):
     data = load_yaml(f)
     assert data == {'a': 5.8e9, 'b': 1e-3, 'c': 2, 'd': float('inf'), 'e': 1.0, 'f': 'text'}
     assert isinstance(data['c'], int)
+
+
+def test_load_sections_reads_known_sections_and_names_an_unknown_one(tmp_path):
+    from gear_hil.params import load_sections
+
+    assert load_sections(None, ('a',)) == {}
+    good = tmp_path / 'good.yaml'
+    good.write_text('a: {x: 1.0}\nb: {}\n')
+    assert load_sections(good, ('a', 'b')) == {'a': {'x': 1.0}, 'b': {}}
+    with pytest.raises(ParameterError) as info:
+        load_sections(good, ('a', 'c'))
+    assert info.value.field == 'b'
+    assert str(info.value).endswith(f'unknown section in {good} (expected a, c)')
