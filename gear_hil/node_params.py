@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from gear_control.params import PidParams
+from gear_hil.conformance import Plan
 from gear_hil.params import Params, param
 from gear_sim.params import AirframeParams, PlantParams
 from runway_gen.params import RunwayParams
@@ -71,3 +72,13 @@ class RecorderParams(Params):
     run_config_json: str = param('{}', 'run configuration, embedded as MCAP metadata')
     flush_period_s: float = param(0.5, 'close the open chunk at least this often (wall)',
                                   unit='s', min=0.01, max=10.0)
+
+
+@dataclass(frozen=True)
+class ConformanceNodeParams(Params):
+    """conformance node (the kit of ``gear-hil conformance``) parameters (all read-only)."""
+
+    plan: Plan = param(Plan(), 'timeline, tested gear, valve step and pass/fail limits')
+    output_path: str = param('', 'file the collected record is written to at exit (.npz)')
+    startup_timeout_s: float = param(30.0, 'give up if no strut sample came by then (wall)',
+                                     unit='s', min=0.0, min_exclusive=True)
