@@ -17,6 +17,7 @@ from gear_hil import paper_cmd, report
 from gear_hil import tune_cmd
 from gear_hil import analyze_cmd
 from gear_hil import conformance_cmd
+from gear_hil import replay_cmd
 from gear_hil.errors import GearHilError, ParameterError
 from gear_hil.params import from_mapping, load_sections
 from gear_hil.progress import progress_bar
@@ -119,6 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune_cmd.add_parser(sub)
     analyze_cmd.add_parser(sub)
     conformance_cmd.add_parser(sub)
+    replay_cmd.add_parser(sub)
     return parser
 
 
@@ -320,7 +322,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 COMMANDS = {'simulate': cmd_simulate, 'run': cmd_run, 'demo': cmd_demo, 'bench': cmd_bench,
             'report': report.run, 'paper': paper_cmd.run, 'tune': tune_cmd.run,
-            'analyze': analyze_cmd.run, 'conformance': conformance_cmd.run}
+            'analyze': analyze_cmd.run, 'conformance': conformance_cmd.run,
+            'replay': replay_cmd.run}
 
 
 def _flag_message(exc: ParameterError) -> str:

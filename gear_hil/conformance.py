@@ -133,7 +133,7 @@ class Plan(Params):
         return PHASES[max(i, 0)]
 
     def command(self, t_s: float) -> float | None:
-        """What the kit sends the tested gear at ``t_s``: a spool value (m), None: relay.
+        """Return what the kit sends the tested gear at ``t_s``: spool (m), or None: relay.
 
         Returns ``math.nan`` during the loss window: nothing is sent.
         """
@@ -166,7 +166,7 @@ class Series:
 
     @classmethod
     def empty(cls, width: int = 0) -> Series:
-        """A topic with no message."""
+        """Return a topic with no message."""
         return cls(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, width)))
 
 

@@ -62,3 +62,7 @@ class RecordingUsageError(RecordingError, ValueError):
 
 class MessageDefinitionError(RecordingError, LookupError):
     """The .msg definition of a message type (or of one of its fields) cannot be found."""
+
+
+class ReplayError(GearHilError, ValueError):
+    """A replay cannot be set up: an unknown topic, a bad speed, nothing to replay."""

@@ -1,0 +1,148 @@
+"""Tests of ``gear-hil replay``: recorded strut data drives the real controllers open loop."""
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+
+import pytest
+from sensor_msgs.msg import JointState
+
+from gear_hil import interfaces as itf
+from gear_hil.recording import read_run
+from gear_hil.topics import GEARS, strut_topic, valve_topic
+
+ROOT = Path(__file__).resolve().parents[2]
+DT = 0.002
+
+
+def _cli(*args, timeout=120):
+    return subprocess.run([sys.executable, '-m', 'gear_hil.cli', *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope='module')
+def recording(tmp_path_factory):
+    # A lockstep run of the real nodes: the recorded strut messages are exactly the
+    # controllers' inputs (simulate --out recomputes the struts from the airframe state,
+    # which can differ from the controller's input in the last bit).
+    path = tmp_path_factory.mktemp('replay') / 'run.mcap'
+    proc = _cli('run', '--duration', 1, '--dt', DT, '--settle', 0, '--out', path,
+                '--domain-id', os.environ['ROS_DOMAIN_ID'], '--quiet', timeout=180)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return path
+
+
+def _stop(p):
+    if p.poll() is None:
+        p.send_signal(signal.SIGINT)
+        try:
+            p.wait(10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def test_replayed_struts_make_the_controllers_repeat_the_recorded_commands(recording, ros):
+    rec = read_run(recording)
+    expected = {g: [(itf.from_stamp(m.header.stamp), m.position[0])
+                    for m in rec.decode(valve_topic(g))] for g in GEARS}
+    assert all(len(v) == 500 for v in expected.values())
+    assert len({v for _, v in expected['left_main']}) > 10  # the PID really acts
+    got = {g: [] for g in GEARS}
+    node = ros.peer('replay_check')
+    subs = [node.create_subscription(
+        JointState, valve_topic(g),
+        lambda m, g=g: got[g].append((itf.from_stamp(m.header.stamp), m.position[0])),
+        itf.LOCKSTEP_QOS) for g in GEARS]
+    pids = [subprocess.Popen(
+        [sys.executable, '-m', 'gear_control.node', '--ros-args', '-r', f'__node:=pid_{g}',
+         '-p', f'gear:={g}', '-p', f'dt_s:={DT}'], cwd=ROOT, stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL, start_new_session=True) for g in GEARS]
+    try:
+        assert ros.spin_until(lambda: all(s.get_publisher_count() >= 1 for s in subs), 30)
+        proc = _cli('replay', recording, '--topics', *(strut_topic(g) for g in GEARS),
+                    '--quiet', '--wait', 30)
+        assert proc.returncode == 0, proc.stderr
+        assert 'replayed 1500 messages on 3 topics' in proc.stdout
+        ros.spin_until(lambda: all(len(got[g]) >= 500 for g in GEARS), 30)
+    finally:
+        for p in pids:
+            _stop(p)
+    for g in GEARS:
+        assert got[g] == expected[g], g  # bit for bit: same samples, same PID
+
+
+def test_replay_paces_on_the_recorded_timing(recording, ros):
+    # 1 s of recording at speed 4: about 0.25 s; the clock of a subscriber sees the spread.
+    seen = []
+    node = ros.peer('replay_timing')
+    sub = node.create_subscription(JointState, strut_topic('nose'),
+                                   lambda m: seen.append(itf.from_stamp(m.header.stamp)),
+                                   itf.LOCKSTEP_QOS)
+    assert sub is not None
+    import threading
+    import time
+    arrivals = []
+    result = {}
+
+    def replay():
+        start = time.monotonic()
+        result['proc'] = _cli('replay', recording, '--topics', strut_topic('nose'),
+                              '--speed', 4, '--quiet', '--wait', 30)
+        result['wall'] = time.monotonic() - start
+    th = threading.Thread(target=replay)
+    th.start()
+    while th.is_alive() or len(seen) < 500:
+        before = len(seen)
+        ros.executor.spin_once(timeout_sec=0.01)
+        if len(seen) > before:
+            arrivals.append((time.monotonic(), len(seen)))
+        if not th.is_alive() and len(seen) < 500 and not ros.spin_until(
+                lambda: len(seen) >= 500, 10):
+            break
+    th.join()
+    assert result['proc'].returncode == 0, result['proc'].stderr
+    assert len(seen) == 500 and seen == sorted(seen)
+    # Not all at once: the first and last arrivals are spread over the scaled duration.
+    span = arrivals[-1][0] - arrivals[0][0]
+    assert span >= 0.2  # 0.998 s / 4 = 0.25 s of offsets, minus scheduling slack
+
+
+def test_unknown_topic_exits_2_naming_it_and_listing_the_file(recording):
+    proc = _cli('replay', recording, '--topics', '/gear/tail/strut', '--wait', 0)
+    assert proc.returncode == 2
+    line = proc.stderr.strip()
+    assert line.startswith('gear-hil: error: unknown topic /gear/tail/strut')
+    assert '/gear/nose/strut' in line and '/runway/excitation' in line
+    assert 'Traceback' not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize('content, expect', [
+    (b'not an mcap at all', 'not an MCAP file'),
+    (None, 'no such file'),
+])
+def test_bad_file_exits_2_in_one_line(tmp_path, content, expect):
+    path = tmp_path / 'bad.mcap'
+    if content is not None:
+        path.write_bytes(content)
+    proc = _cli('replay', path, '--wait', 0)
+    assert proc.returncode == 2
+    assert expect in proc.stderr and 'Traceback' not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_bad_speed_exits_2(recording):
+    proc = _cli('replay', recording, '--speed', 0, '--wait', 0)
+    assert proc.returncode == 2 and '--speed' in proc.stderr
+
+
+def test_replay_command_is_wired_in_the_cli():
+    from gear_hil.cli import COMMANDS, build_parser
+    from gear_hil.replay_cmd import run
+
+    assert COMMANDS['replay'] is run
+    args = build_parser().parse_args(['replay', 'x.mcap', '--topics', '/a', '/b', '--loop'])
+    assert args.topics == ['/a', '/b'] and args.loop and args.speed == 1.0
+    assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
