@@ -5,6 +5,8 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
+import threading
+import time
 
 import pytest
 from sensor_msgs.msg import JointState
@@ -75,39 +77,46 @@ def test_replayed_struts_make_the_controllers_repeat_the_recorded_commands(recor
 
 
 def test_replay_paces_on_the_recorded_timing(recording, ros):
-    # 1 s of recording at speed 4: about 0.25 s; the clock of a subscriber sees the spread.
-    seen = []
-    node = ros.peer('replay_timing')
-    sub = node.create_subscription(JointState, strut_topic('nose'),
-                                   lambda m: seen.append(itf.from_stamp(m.header.stamp)),
-                                   itf.LOCKSTEP_QOS)
-    assert sub is not None
-    import threading
-    import time
+    # 1 s of recording at speed 2: 0.5 s of offsets; sent all at once they arrive in far less.
     arrivals = []
+    node = ros.peer('replay_timing')
+    node.create_subscription(JointState, strut_topic('nose'),
+                             lambda m: arrivals.append((time.monotonic(),
+                                                        itf.from_stamp(m.header.stamp))),
+                             itf.LOCKSTEP_QOS)
     result = {}
-
-    def replay():
-        start = time.monotonic()
-        result['proc'] = _cli('replay', recording, '--topics', strut_topic('nose'),
-                              '--speed', 4, '--quiet', '--wait', 30)
-        result['wall'] = time.monotonic() - start
-    th = threading.Thread(target=replay)
+    th = threading.Thread(target=lambda: result.setdefault('proc', _cli(
+        'replay', recording, '--topics', strut_topic('nose'), '--speed', 2, '--quiet',
+        '--wait', 30)))
     th.start()
-    while th.is_alive() or len(seen) < 500:
-        before = len(seen)
-        ros.executor.spin_once(timeout_sec=0.01)
-        if len(seen) > before:
-            arrivals.append((time.monotonic(), len(seen)))
-        if not th.is_alive() and len(seen) < 500 and not ros.spin_until(
-                lambda: len(seen) >= 500, 10):
-            break
+    while th.is_alive():
+        ros.executor.spin_once(timeout_sec=0.005)
     th.join()
+    ros.spin_until(lambda: len(arrivals) >= 500, 10)
     assert result['proc'].returncode == 0, result['proc'].stderr
-    assert len(seen) == 500 and seen == sorted(seen)
-    # Not all at once: the first and last arrivals are spread over the scaled duration.
-    span = arrivals[-1][0] - arrivals[0][0]
-    assert span >= 0.2  # 0.998 s / 4 = 0.25 s of offsets, minus scheduling slack
+    stamps = [s for _, s in arrivals]
+    assert len(stamps) == 500 and stamps == sorted(stamps)
+    assert arrivals[-1][0] - arrivals[0][0] >= 0.45
+
+
+def test_play_publishes_each_message_no_earlier_than_its_offset():
+    from gear_hil.replay import build_schedule
+    from gear_hil.replay_cmd import play
+
+    times = {'/a': [0, 100_000_000, 300_000_000], '/b': [200_000_000]}
+    data = {'/a': [b'0', b'1', b'3'], '/b': [b'2']}
+    schedule = build_schedule(times, data, {'/a': 'x/msg/A', '/b': 'x/msg/B'}, ['/a', '/b'])
+    sent = []
+
+    class Pub:
+        def publish(self, payload):
+            sent.append((time.monotonic(), payload))
+
+    start = time.monotonic()
+    play(schedule, {'/a': Pub(), '/b': Pub()})
+    assert [p for _, p in sent] == [b'0', b'1', b'2', b'3']
+    for (t, _), offset in zip(sent, (0.0, 0.1, 0.2, 0.3)):
+        assert t - start >= offset - 1e-3
 
 
 def test_unknown_topic_exits_2_naming_it_and_listing_the_file(recording):
