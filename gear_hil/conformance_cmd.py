@@ -76,7 +76,7 @@ class KitOutcome:
 
 def plant_argv(command: str) -> list[str]:
     """Split COMMAND and check that its program exists; raise UsageError otherwise."""
-    from gear_hil.cli import UsageError
+    from gear_hil.errors import CommandLineError as UsageError
 
     try:
         argv = shlex.split(command)
@@ -94,7 +94,7 @@ def plant_argv(command: str) -> list[str]:
 
 def plan_of(args: argparse.Namespace):
     """Build the kit's Plan from the options; a bad value names its flag."""
-    from gear_hil.cli import UsageError
+    from gear_hil.errors import CommandLineError as UsageError
     from gear_hil.conformance import Plan
     from gear_hil.errors import ParameterError
     from gear_hil.params import from_mapping
@@ -136,7 +136,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     import numpy as np
     import yaml
 
-    from gear_hil.cli import UsageError
+    from gear_hil.errors import CommandLineError as UsageError
     from gear_hil.conformance import Collected, Collector, check, kit_valve_topic
     from gear_hil.node_params import ConformanceNodeParams
     from gear_hil.run import MODULES, isolated_env
@@ -235,7 +235,7 @@ def text(outcome: KitOutcome, command: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the kit against ``--plant``; print the report; 0 pass, 1 fail."""
-    from gear_hil.cli import UsageError
+    from gear_hil.errors import CommandLineError as UsageError
     from gear_hil.progress import progress_bar
 
     argv = plant_argv(args.plant)

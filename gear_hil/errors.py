@@ -66,3 +66,11 @@ class MessageDefinitionError(RecordingError, LookupError):
 
 class ReplayError(GearHilError, ValueError):
     """A replay cannot be set up: an unknown topic, a bad speed, nothing to replay."""
+
+
+class CommandLineError(GearHilError, ValueError):
+    """A command-line value is wrong (reported in one line, exit 2).
+
+    Raised by command modules instead of ``gear_hil.cli.UsageError``, which is a different
+    class when the CLI runs as ``python -m gear_hil.cli`` (``__main__``).
+    """

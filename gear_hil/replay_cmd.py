@@ -121,7 +121,7 @@ def play(schedule, pubs, progress=None) -> float:
 
 def run(args: argparse.Namespace) -> int:
     """Republish the recording; 0 when every message was sent."""
-    from gear_hil.cli import UsageError
+    from gear_hil.errors import CommandLineError as UsageError
 
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         raise UsageError(f'--domain-id: must be 0..232, got {args.domain_id}')
