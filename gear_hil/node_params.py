@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 from gear_control.params import PidParams
 from gear_hil.params import Params, param
+from gear_hil.errors import ParameterError
+from gear_sim.emulator import EmulatorParams
 from gear_sim.params import AirframeParams, PlantParams
 from runway_gen.params import RunwayParams
 
@@ -26,6 +28,25 @@ class PlantNodeParams(Params):
     recorders: int = param(0, 'recorders that must be connected before step 0', min=0)
     realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread, '
                                    'stepping included (0: normal scheduling)', min=0, max=99)
+    start_time_s: float = param(0.0, 'time of the first step (a restarted plant goes on '
+                                'from there; rounded to whole steps)', unit='s', min=0.0)
+    command_timeout_s: float = param(0.01, 'real time: a valve command stamped longer than '
+                                     'this before the step is stale (safe position)',
+                                     unit='s', min=0.0, max=10.0)
+    controller_timeout_s: float = param(2.0, 'lockstep: wall time a step waits for every '
+                                        'valve command', unit='s', min=0.0,
+                                        min_exclusive=True, max=3600.0)
+    on_controller_loss: str = param('fail', 'lockstep, a controller timed out: fail (exit 1) '
+                                    'or passive (that gear at the safe position, go on)',
+                                    choices=('fail', 'passive'))
+    emulator: EmulatorParams = param(EmulatorParams(), 'hardware emulator: sensor noise, '
+                                     'quantisation, latency, dropouts')
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not round(self.start_time_s / self.dt_s) < round(self.duration_s / self.dt_s):
+            raise ParameterError('start_time_s', f'must be a step before duration_s '
+                                 f'({self.duration_s:g} s), got {self.start_time_s!r}')
 
 
 @dataclass(frozen=True)

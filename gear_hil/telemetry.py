@@ -19,10 +19,22 @@ class TimingTelemetry:
         self.ages: list[int] = []
         self.stale_runway = 0
         self.overrun_steps = 0
+        self._last_tick_s: float | None = None
+
+    def tick(self, now_s: float) -> None:
+        """Record a step started at ``now_s`` (s): the period since the previous one."""
+        if self._last_tick_s is not None:
+            self.add_period(now_s - self._last_tick_s)
+        self._last_tick_s = now_s
 
     def add_period(self, period_s: float) -> None:
         """Record the wall time between two successive steps."""
         self.periods.append(period_s)
+
+    def add_inputs(self, command_age_steps: int, runway_held: bool) -> None:
+        """Record a step's command age (steps) and whether its runway sample was held."""
+        self.add_command_age(command_age_steps)
+        self.stale_runway += bool(runway_held)
 
     def add_command_age(self, age_steps: int) -> None:
         """Record how many steps old the newest valve command was when applied."""
@@ -51,3 +63,12 @@ class TimingTelemetry:
                             np.maximum(np.floor(p / self.dt_s) - 1, 0)[late].sum()),
                         'late_fraction': float(late.mean())})
         return out
+
+
+def finish_message(steps: int, wall_s: float, round_trip_s=None) -> str:
+    """The plant's last log line: steps, wall time and (lockstep) round-trip percentiles."""
+    if round_trip_s is None:
+        return f'finished {steps} steps in {wall_s:.3f} s (real time)'
+    rt = np.percentile(round_trip_s, [50, 99]) * 1e6 if len(round_trip_s) else [0.0, 0.0]
+    return (f'finished {steps} steps in {wall_s:.3f} s ({steps / wall_s:.0f} steps/s; '
+            f'round trip p50 {rt[0]:.0f} us, p99 {rt[1]:.0f} us)')
