@@ -50,6 +50,19 @@ plant_node:
     duration_s: 30.0
     recorders: 1
     realtime_priority: 50
+    start_time_s: 0.0
+    command_timeout_s: 0.01
+    controller_timeout_s: 2.0
+    on_controller_loss: fail
+    emulator:
+      enabled: false
+      seed: 0
+      strut_noise_std_m: 0.0
+      strut_rate_noise_std_m_per_s: 0.0
+      strut_quantum_m: 0.0
+      strut_rate_quantum_m_per_s: 0.0
+      latency_steps: 0
+      dropout_probability: 0.0
 runway_node:
   ros__parameters:
     runway:

@@ -31,6 +31,7 @@ FLAGS = {
     'dt_s': '--dt', 'runway.seed': '--seed', 'mode': '--mode', 'runway.tracks': '--tracks',
     'runway.coherence': '--coherence', 'runway.sigma_m': '--sigma',
     'runway.alpha_rad_per_m': '--alpha', 'settle_s': '--settle',
+    'controller_timeout_s': '--controller-timeout', 'on_controller_loss': '--on-controller-loss',
 }
 
 
@@ -98,6 +99,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--domain-id', type=int,
                      help='ROS_DOMAIN_ID for the run (default: a random free-standing one)')
     run.add_argument('--timeout', type=float, help='give up after this many wall seconds')
+    run.add_argument('--controller-timeout', type=float, metavar='S',
+                     help='lockstep: wall seconds a step waits for every valve command '
+                     '(default 2)')
+    run.add_argument('--on-controller-loss', choices=['fail', 'passive'],
+                     help='lockstep, a controller timed out: fail the run (default) or go on '
+                     'with that gear passive')
     _add_runway_source(run)
     demo = sub.add_parser('demo', help='grade D at 18 m/s, passive then active, vs the paper')
     _add_run_options(demo)
@@ -207,7 +214,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     """Run the distributed HIL; print the RMS table read back from the recording."""
     from gear_hil.analysis import rms_table
-    from gear_hil.run import run_distributed
+    from gear_hil.node_params import PlantNodeParams
+    from gear_hil.run import last_error_line, run_distributed
 
     if args.rate is not None:
         if not args.rate > 0:
@@ -218,15 +226,21 @@ def cmd_run(args: argparse.Namespace) -> int:
     runway, source = runway_source(args, config)
     if runway is not None:
         runway.check_covers(config.n_steps)  # a profile too short fails here, not mid-run
+    plant_options = {k: v for k, v in (('controller_timeout_s', args.controller_timeout),
+                                       ('on_controller_loss', args.on_controller_loss))
+                     if v is not None}
+    from_mapping(PlantNodeParams, plant_options)  # a bad value fails here, naming the flag
     with progress_bar(f'run {config.mode}', args.quiet) as bar:
         outcome = run_distributed(config, out, realtime=args.realtime, domain_id=args.domain_id,
                                   timeout_s=args.timeout, progress=bar,
                                   profile=runway.profile if runway is not None else None,
-                                  runway_source=source)
+                                  runway_source=source, plant_options=plant_options)
     failed = {n: c for n, c in outcome.exit_codes.items() if c != 0}
     for name, code in failed.items():
-        print(f'gear-hil run: {name} exited with code {code} (log: '
-              f'{outcome.log_dir / (name + ".log")})', file=sys.stderr)
+        log = outcome.log_dir / (name + '.log')
+        error = last_error_line(log)
+        print(f'gear-hil run: {name} exited with code {code}{": " + error if error else ""} '
+              f'(log: {log})', file=sys.stderr)
     for topic, n in outcome.lost.items():
         print(f'gear-hil run: {topic}: {n} of {outcome.expected_steps} messages missing',
               file=sys.stderr)

@@ -14,7 +14,7 @@ Each replacement is counted per gear and cause. A gear's entry into or exit from
 fallback is a :class:`Transition`, reported at once by the node. Commands beyond the
 spool travel are applied (the valve clips them) and counted as ``clipped``. Real time
 keeps the newest command by stamp; one stamped more than ``timeout_steps`` ahead of the
-step last taken is counted as ``future`` and ignored (a bad stamp must not pin the gear).
+next step is counted as ``future`` and ignored (a bad stamp must not pin the gear).
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ class CommandGuard:
 
     def update(self, gear_index: int, k: int, spool_m: float) -> bool:
         """Real time: keep gear ``gear_index``'s command for step k if it is the newest."""
-        if k > self.step + self.timeout_steps:
+        if k > self.step + 1 + self.timeout_steps:  # the next sample's answer is k + 1
             self.counts['future'][gear_index] += 1
             return False
         if k <= self.latest_step[gear_index]:

@@ -99,15 +99,20 @@ def git_commit() -> str:
 
 
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
-                    run_config: dict) -> dict:
-    """Return the ROS params file of every node, built from one run configuration."""
+                    run_config: dict, plant_options: dict | None = None) -> dict:
+    """Return the ROS params file of every node, built from one run configuration.
+
+    ``plant_options``: more PlantNodeParams fields (e.g. ``controller_timeout_s``,
+    ``on_controller_loss``).
+    """
     from gear_hil.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
                                       RunwayNodeParams)
+    from gear_hil.params import from_mapping
 
     common = {'dt_s': config.dt_s, 'realtime': realtime}
     params = {
-        'plant_node': PlantNodeParams(plant=config.plant, duration_s=config.duration_s,
-                                      recorders=1, **common),
+        'plant_node': from_mapping(PlantNodeParams, plant_options, base=PlantNodeParams(
+            plant=config.plant, duration_s=config.duration_s, recorders=1, **common)),
         'runway_node': RunwayNodeParams(runway=config.runway, duration_s=config.duration_s,
                                         wheelbase_m=config.plant.airframe.wheelbase_m,
                                         **common),
@@ -142,7 +147,8 @@ def isolated_env(domain_id: int | None) -> dict[str, str]:
 def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False,
                     domain_id: int | None = None, timeout_s: float | None = None,
                     progress: Callable[[int, int], None] | None = None,
-                    profile=None, runway_source: dict | None = None) -> RunOutcome:
+                    profile=None, runway_source: dict | None = None,
+                    plant_options: dict | None = None) -> RunOutcome:
     """Start the six processes, run the scenario, stop everything; never raises on a child.
 
     ``profile`` (a runway_gen.Profile) replaces the random runway: it is written to the
@@ -155,7 +161,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     if runway_source is not None:
         run_config['runway_source'] = runway_source
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
-    params = node_parameters(config, realtime, out_path, run_config)
+    params = node_parameters(config, realtime, out_path, run_config, plant_options)
     if profile is not None:
         from runway_gen import write_profile_csv
 
@@ -255,6 +261,18 @@ def _progress_of(log_path: Path) -> int:
         if 'progress ' in line:
             return int(line.rsplit('progress ', 1)[1].split('/')[0])
     return 0
+
+
+def last_error_line(log_path: Path) -> str:
+    """Return the last ERROR line of a node's log (without rclpy's prefix), or ''."""
+    try:
+        lines = Path(log_path).read_text(errors='replace').splitlines()
+    except OSError:
+        return ''
+    for line in reversed(lines):
+        if '[ERROR]' in line:
+            return line.split(']: ', 1)[-1].strip()
+    return ''
 
 
 def _check_counts(out_path: Path, n_steps: int, realtime: bool):

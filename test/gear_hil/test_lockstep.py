@@ -5,7 +5,8 @@ import itertools
 import numpy as np
 import pytest
 
-from gear_hil.lockstep import StepGate
+from gear_hil.command_guard import ERROR, SAFE_VALVE_M
+from gear_hil.lockstep import PlantInputs, StepGate, controller_loss_message
 
 ELEV = np.array([0.01, 0.02, 0.03])
 RATE = np.array([-0.1, -0.2, -0.3])
@@ -226,3 +227,115 @@ def test_pop_runway_makes_older_arrivals_stale():
     gate.add_runway(8, ELEV + 1, RATE)
     assert np.array_equal(gate.pop_runway(8)[0], ELEV + 1)
     assert gate.pop_runway(8) is None  # popped once only
+
+
+def test_gate_can_start_at_a_later_step():
+    gate = StepGate(3, start_step=40)
+    assert gate.next_step == 40
+    gate.add_command(0, 39, 0.0)
+    assert gate.stale == 1
+    _fill(gate, 40)
+    assert gate.take()[2].tolist() == [_command(i, 40) for i in range(3)]
+    assert gate.next_step == 41
+
+
+def test_a_passive_gear_is_not_waited_for_and_gets_the_safe_position():
+    gate = StepGate()
+    gate.add_runway(0, *_runway(0))
+    gate.add_command(0, 0, 0.1)
+    gate.add_command(2, 0, 0.3)
+    assert not gate.ready() and gate.missing_commands() == [1]
+    assert gate.overdue(1.0, 2.0) == [] and gate.overdue(2.5, 2.0) == [1]
+    gate.set_passive(1)
+    assert gate.ready() and gate.missing() == [] and gate.missing_commands() == []
+    assert gate.absent() == [1]
+    assert gate.take()[2].tolist() == [0.1, SAFE_VALVE_M, 0.3]
+    # Still passive at the next step; its command, when it comes, takes it back.
+    gate.add_runway(1, *_runway(1))
+    gate.add_command(0, 1, 0.1)
+    gate.add_command(2, 1, 0.3)
+    assert gate.ready()
+    assert gate.add_command(1, 1, 0.2) is True
+    assert gate.passive == set() and gate.resumed == 1 and gate.absent() == []
+    assert gate.take()[2].tolist() == [0.1, 0.2, 0.3]
+    gate.add_runway(2, *_runway(2))
+    gate.add_command(0, 2, 0.1)
+    gate.add_command(2, 2, 0.3)
+    assert not gate.ready() and gate.missing() == ['command 1']  # waited for again
+
+
+def test_a_stale_command_does_not_take_a_passive_gear_back():
+    gate = StepGate()
+    _fill(gate, 0)
+    gate.take()
+    gate.set_passive(2)
+    assert gate.add_command(2, 0, 0.5) is False
+    assert gate.passive == {2} and gate.stale == 1
+
+
+def test_controller_loss_message_names_gears_step_and_time():
+    assert controller_loss_message(['nose'], 1234, 0.001, 2.0) == (
+        'no valve command from pid for gear nose at step 1234 (t = 1.234 s) within 2 s')
+    assert 'gears nose, right_main at step 5' in controller_loss_message(
+        ['nose', 'right_main'], 5, 0.001, 0.5)
+
+
+def _inputs(realtime, start_step=0):
+    return PlantInputs(3, 0.001, 0.003, 1e-3, realtime, start_step)
+
+
+def test_plant_inputs_lockstep_takes_a_step_once_complete_with_non_finite_made_safe():
+    inp = _inputs(False)
+    assert inp.take() is None
+    inp.add_runway(0, *_runway(0))
+    for i, v in enumerate([1e-4, float('nan'), 3e-4]):
+        assert inp.add_command(i, 0, v) is False
+    step = inp.take()
+    assert step.step == 0 and np.array_equal(step.elevation_m, _runway(0)[0])
+    assert step.commands.commands_m.tolist() == [1e-4, 0.0, 3e-4]
+    assert step.commands.causes == (None, 'non_finite', None)
+    assert inp.take() is None
+
+
+def test_plant_inputs_controller_loss_fails_or_makes_the_gear_passive():
+    gears = ('nose', 'left_main', 'right_main')
+    for passive in (False, True):
+        inp = _inputs(False, start_step=7)
+        inp.add_runway(7, *_runway(7))
+        inp.add_command(0, 7, 1e-4)
+        inp.add_command(2, 7, 1e-4)
+        assert inp.controller_loss(1.0, 2.0, passive, gears, 0.001) is None
+        loss = inp.controller_loss(2.1, 2.0, passive, gears, 0.001)
+        assert loss.level == ERROR and loss.values == {'step': 7, 'lost': 'left_main'}
+        assert loss.message == ('no valve command from pid for gear left_main at step 7 '
+                                '(t = 0.007 s) within 2 s')
+        assert loss.log.startswith(loss.message)
+        step = inp.take()
+        if not passive:
+            assert step is None and inp.gate.passive == set()
+            continue
+        assert 'passive' in loss.log
+        assert step.commands.commands_m.tolist() == [1e-4, 0.0, 1e-4]
+        assert step.commands.causes == (None, 'lost', None)
+        assert step.commands.transitions[0].cause == 'lost'
+        assert inp.status(gears, {}, {}).values['lost_left_main'] == 1
+
+
+def test_plant_inputs_real_time_takes_whatever_arrived_holding_the_runway():
+    inp = _inputs(True, start_step=100)
+    step = inp.take_at(100)
+    assert step.runway_held and step.commands.causes == ('missing',) * 3
+    assert step.elevation_m.tolist() == [0.0] * 3
+    inp.add_runway(101, *_runway(101))
+    for i in range(3):
+        inp.add_command(i, 101, 2e-4)
+    step = inp.take_at(101)
+    assert not step.runway_held and step.command_age_steps == 0
+    assert step.commands.commands_m.tolist() == [2e-4] * 3
+    step = inp.take_at(105)                        # no new sample or command: 4 steps old
+    assert step.runway_held and np.array_equal(step.elevation_m, _runway(101)[0])
+    assert step.command_age_steps == 4 and step.commands.causes == ('stale',) * 3
+    assert inp.take() is None                      # lockstep take: not in real time
+    assert inp.controller_loss(10.0, 1.0, True, 'abc', 0.001) is None
+    st = inp.status(('a', 'b', 'c'), {'step': 105}, {})
+    assert st.level == ERROR and st.values['stale_a'] == 1 and st.values['missing_a'] == 1

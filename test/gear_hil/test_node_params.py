@@ -47,3 +47,26 @@ def test_bad_values_name_the_parameter(cls, data, field):
     with pytest.raises(ParameterError) as info:
         from_mapping(cls, data)
     assert info.value.field == field
+
+
+@pytest.mark.parametrize('data, field', [
+    ({'on_controller_loss': 'ignore'}, 'on_controller_loss'),
+    ({'controller_timeout_s': 0.0}, 'controller_timeout_s'),
+    ({'command_timeout_s': -0.001}, 'command_timeout_s'),
+    ({'start_time_s': -1.0}, 'start_time_s'),
+    ({'start_time_s': 30.0}, 'start_time_s'),          # not before the end (duration 30 s)
+    ({'start_time_s': 29.9996}, 'start_time_s'),       # rounds to the last step + 1
+    ({'emulator': {'dropout_probability': 2.0}}, 'emulator.dropout_probability'),
+])
+def test_plant_safety_parameters_are_validated(data, field):
+    with pytest.raises(ParameterError) as info:
+        from_mapping(PlantNodeParams, data)
+    assert info.value.field == field
+
+
+def test_plant_safety_parameter_defaults():
+    p = from_mapping(PlantNodeParams, {'start_time_s': 29.999, 'on_controller_loss': 'passive'})
+    assert p.start_time_s == 29.999 and p.on_controller_loss == 'passive'
+    d = PlantNodeParams()
+    assert (d.command_timeout_s, d.controller_timeout_s, d.on_controller_loss,
+            d.start_time_s, d.emulator.enabled) == (0.01, 2.0, 'fail', 0.0, False)

@@ -193,3 +193,47 @@ def test_isolated_env_of_the_children(monkeypatch):
     assert 1 <= int(isolated_env(None)['ROS_DOMAIN_ID']) <= 101
     monkeypatch.setenv('OPENBLAS_NUM_THREADS', '4')
     assert isolated_env(7)['OPENBLAS_NUM_THREADS'] == '4'  # the caller's choice stands
+
+
+@pytest.mark.parametrize('flags, needle', [
+    (['--on-controller-loss', 'ignore'], "--on-controller-loss: invalid choice: 'ignore'"),
+    (['--controller-timeout', '-1'], '--controller-timeout: must be > 0'),
+    (['--controller-timeout', 'soon'], "--controller-timeout: invalid float value: 'soon'"),
+])
+def test_bad_controller_loss_options_exit_2_with_one_line(tmp_path, flags, needle):
+    proc = _cli('run', *ARGS, *flags, '--out', str(tmp_path / 'never.mcap'))
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count('\n') == 1 and needle in proc.stderr, proc.stderr
+    assert 'Traceback' not in proc.stderr and not (tmp_path / 'never.mcap').exists()
+
+
+def test_controller_loss_options_reach_the_plant_parameters():
+    from gear_hil.node_params import PlantNodeParams
+    from gear_hil.params import from_mapping
+    from gear_hil.run import node_parameters
+    from gear_hil.simulate import SimConfig
+
+    files = node_parameters(SimConfig(), False, Path('x.mcap'), {}, {
+        'controller_timeout_s': 0.5, 'on_controller_loss': 'passive',
+        'emulator': {'enabled': True, 'latency_steps': 2}})
+    plant = from_mapping(PlantNodeParams, files['plant_node']['ros__parameters'])
+    assert plant.controller_timeout_s == 0.5 and plant.on_controller_loss == 'passive'
+    assert plant.emulator.enabled and plant.emulator.latency_steps == 2
+    assert plant.recorders == 1 and plant.duration_s == SimConfig().duration_s
+    default = node_parameters(SimConfig(), False, Path('x.mcap'), {})
+    assert default['plant_node']['ros__parameters']['on_controller_loss'] == 'fail'
+
+
+def test_last_error_line_of_a_log(tmp_path):
+    from gear_hil.run import last_error_line
+
+    log = tmp_path / 'plant_node.log'
+    log.write_text('[INFO] [1.0] [plant_node]: peers connected\n'
+                   '[ERROR] [2.0] [plant_node]: first\n'
+                   '[ERROR] [3.5] [plant_node]: no valve command from pid for gear nose at '
+                   'step 12 (t = 0.012 s) within 2 s\n[INFO] [4.0] [plant_node]: bye\n')
+    assert last_error_line(log) == ('no valve command from pid for gear nose at step 12 '
+                                    '(t = 0.012 s) within 2 s')
+    assert last_error_line(tmp_path / 'none.log') == ''
+    log.write_text('[INFO] [1.0] [plant_node]: fine\n')
+    assert last_error_line(log) == ''

@@ -130,3 +130,27 @@ def test_summary_does_not_consume_the_data():
     assert tel.summary() == first
     tel.add_period(3 * DT)
     assert tel.summary()['missed_steps'] == first['missed_steps'] + 2
+
+
+def test_tick_records_the_period_since_the_previous_tick():
+    t = TimingTelemetry(DT)
+    for now in (10.0, 10.001, 10.0035):
+        t.tick(now)
+    assert t.periods == pytest.approx([0.001, 0.0025])
+
+
+def test_add_inputs_records_age_and_held_runway():
+    t = TimingTelemetry(DT)
+    t.add_inputs(3, True)
+    t.add_inputs(1, False)
+    assert t.ages == [3, 1] and t.stale_runway == 1
+
+
+def test_finish_message_in_both_modes():
+    from gear_hil.telemetry import finish_message
+
+    assert finish_message(500, 1.25) == 'finished 500 steps in 1.250 s (real time)'
+    msg = finish_message(1000, 2.0, [100e-6] * 99 + [900e-6])
+    assert msg.startswith('finished 1000 steps in 2.000 s (500 steps/s; round trip p50 100 us')
+    assert 'p99' in msg
+    assert 'p50 0 us' in finish_message(1, 1.0, [])
