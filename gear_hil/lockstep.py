@@ -5,9 +5,10 @@ command for t_k. Messages may arrive in any order and ahead of time; duplicates 
 messages are counted and ignored.
 
 A gear whose controller stopped answering can be made *passive* (:meth:`StepGate.
-set_passive`): the gate then stops waiting for it and :meth:`StepGate.take` gives the
-safe position for it, unless its command for that step did arrive. Any fresh command
-from a passive gear takes it back (``resumed``): from then on the gate waits for it again.
+set_passive`) at step k: the gate then stops waiting for it and :meth:`StepGate.take`
+gives the safe position for it, unless its command for that step did arrive. Its first
+command for step k or later, even one too late to be used, shows the controller alive and
+takes the gear back (``resumed``): from then on the gate waits for it again.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ class StepGate:
         self.next_step = start_step
         self.duplicates = 0
         self.stale = 0
-        self.passive: set[int] = set()
+        self.passive: dict[int, int] = {}   # gear -> the step it became passive at
         self.resumed = 0
 
     def _fresh(self, k: int) -> bool:
@@ -50,12 +51,12 @@ class StepGate:
 
     def add_command(self, gear_index: int, k: int, spool_m: float) -> bool:
         """Record gear ``gear_index``'s valve command for step k; True if it resumed a gear."""
-        if not self._fresh(k):
-            return False
-        resumed = gear_index in self.passive
+        resumed = k >= self.passive.get(gear_index, k + 1)
         if resumed:
-            self.passive.discard(gear_index)
+            del self.passive[gear_index]
             self.resumed += 1
+        if not self._fresh(k):
+            return resumed
         cmds = self._commands.setdefault(k, {})
         if gear_index in cmds:
             self.duplicates += 1
@@ -65,7 +66,7 @@ class StepGate:
 
     def set_passive(self, gear_index: int) -> None:
         """Stop waiting for gear ``gear_index``: the safe position until it answers again."""
-        self.passive.add(gear_index)
+        self.passive.setdefault(gear_index, self.next_step)
 
     def missing_commands(self) -> list[int]:
         """Gears (not passive) whose command for :attr:`next_step` has not arrived."""

@@ -3,8 +3,8 @@
 Lockstep (default): the time master. It publishes /clock and the strut samples of t_k and
 advances only when it holds the runway excitation and all three valve commands for t_k.
 Real time: it steps on the wall clock at 1/dt, applying the latest commands (zero-order
-hold), and reports timing telemetry on /diagnostics. Safety (gear_hil.lockstep.PlantInputs)
-and the emulator (gear_sim.emulator): docs/interfaces.md, "Plant-side safety".
+hold). Safety (gear_hil.lockstep.PlantInputs), emulator (gear_sim.emulator): see
+docs/interfaces.md, "Plant-side safety" and "Hardware emulator".
 """
 
 from __future__ import annotations
@@ -68,9 +68,7 @@ class PlantNode(Node):
             self.create_timer(min(0.1, cfg.controller_timeout_s / 4), self._watch)
 
     def _on_diagnostics(self, msg) -> None:
-        for status in msg.status:
-            if (status.name, status.message) == itf.RECORDER_READY:
-                self.recorder_ready = True
+        self.recorder_ready |= any((s.name, s.message) == itf.RECORDER_READY for s in msg.status)
 
     def _k(self, stamp) -> int:
         return itf.step_of(itf.from_stamp(stamp), self.cfg.dt_s)
@@ -215,8 +213,10 @@ class PlantNode(Node):
                                            self.telemetry.summary() if self.cfg.realtime else {}))
 
     def _status(self, k: int, status, error: bool = False) -> None:
-        if status.log:
-            (self.get_logger().error if error else self.get_logger().warning)(status.log)
+        if status.log and error:  # rclpy: one severity per call site
+            self.get_logger().error(status.log)
+        elif status.log:
+            self.get_logger().warning(status.log)
         self.pub_diag.publish(itf.diagnostics_msg(itf.step_time_ns(k, self.cfg.dt_s),
                               self.NODE_NAME, status.level, status.message, status.values))
 

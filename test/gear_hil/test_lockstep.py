@@ -256,7 +256,7 @@ def test_a_passive_gear_is_not_waited_for_and_gets_the_safe_position():
     gate.add_command(2, 1, 0.3)
     assert gate.ready()
     assert gate.add_command(1, 1, 0.2) is True
-    assert gate.passive == set() and gate.resumed == 1 and gate.absent() == []
+    assert gate.passive == {} and gate.resumed == 1 and gate.absent() == []
     assert gate.take()[2].tolist() == [0.1, 0.2, 0.3]
     gate.add_runway(2, *_runway(2))
     gate.add_command(0, 2, 0.1)
@@ -264,13 +264,21 @@ def test_a_passive_gear_is_not_waited_for_and_gets_the_safe_position():
     assert not gate.ready() and gate.missing() == ['command 1']  # waited for again
 
 
-def test_a_stale_command_does_not_take_a_passive_gear_back():
+def test_only_a_command_from_before_the_loss_leaves_a_passive_gear_passive():
     gate = StepGate()
-    _fill(gate, 0)
-    gate.take()
-    gate.set_passive(2)
-    assert gate.add_command(2, 0, 0.5) is False
-    assert gate.passive == {2} and gate.stale == 1
+    for k in range(2):
+        _fill(gate, k)
+        gate.take()
+    gate.set_passive(2)                      # at step 2
+    assert gate.add_command(2, 1, 0.5) is False
+    assert gate.passive == {2: 2} and gate.stale == 1
+    gate.add_runway(2, *_runway(2))
+    gate.add_command(0, 2, 0.1)
+    gate.add_command(1, 2, 0.1)
+    gate.take()                              # step 2 without gear 2
+    assert gate.add_command(2, 2, 0.5) is True   # late, unused, but the controller lives
+    assert gate.passive == {} and gate.stale == 2 and gate.resumed == 1
+    assert gate.missing_commands() == [0, 1, 2]
 
 
 def test_controller_loss_message_names_gears_step_and_time():
@@ -312,7 +320,7 @@ def test_plant_inputs_controller_loss_fails_or_makes_the_gear_passive():
         assert loss.log.startswith(loss.message)
         step = inp.take()
         if not passive:
-            assert step is None and inp.gate.passive == set()
+            assert step is None and inp.gate.passive == {}
             continue
         assert 'passive' in loss.log
         assert step.commands.commands_m.tolist() == [1e-4, 0.0, 1e-4]

@@ -1,4 +1,4 @@
-"""Tests of gear_sim.node: plant_node in lockstep against the offline AirframePlant."""
+"""Tests of gear_sim.node: plant_node against the offline AirframePlant, and its safety."""
 
 import math
 import time
@@ -52,8 +52,9 @@ def excitation(k):
 class Peer:
     """Acts as runway_node and the three pid_nodes, and records what the plant publishes."""
 
-    def __init__(self, ros, valves=GEARS, answer=True, withhold=(), duplicate=()):
+    def __init__(self, ros, valves=GEARS, answer=True, withhold=(), duplicate=(), reply=None):
         self.node = ros.peer('plant_peer')
+        self.reply = reply or (lambda k, i, s: command(i, s))  # None: no answer
         pub = itf.publisher_factory(self.node, False)
         sub = itf.subscription_factory(self.node, False)
         self.pub_runway = pub(itf.RUNWAY)
@@ -80,7 +81,10 @@ class Peer:
         if not self.answer:
             return
         k = round(t_ns / (DT * 1e9))
-        cmd = itf.valve_msg(gear, t_ns, command(i, values[0]))
+        value = self.reply(k, i, values[0])
+        if value is None:
+            return
+        cmd = itf.valve_msg(gear, t_ns, value)
         if (k, i) in self.withhold:
             self.pending.append((gear, cmd))
             return
@@ -247,3 +251,194 @@ def test_a_failure_in_real_time_stepping_ends_the_node_with_code_1(ros):
     assert plant.done.result() is False and plant.exit_code == 1
     plant.close()
     assert not plant._stepper.is_alive()
+
+
+def _statuses(peer):
+    """Return every plant_node status received: (level, message, values)."""
+    return [(int.from_bytes(st.level, 'little'), st.message,
+             {kv.key: kv.value for kv in st.values})
+            for m in peer.diag for st in m.status if st.name == 'plant_node']
+
+
+def _efforts(peer, gear):
+    """Return the strut effort (active force held until t_k) of each sample of ``gear``."""
+    return [e for (_, _, _, e) in peer.strut[gear]]
+
+
+def test_real_time_silent_and_stale_controllers_get_the_safe_position(ros):
+    # 100 Hz, so that the peer (Python, in the test's executor) keeps up: the stamps it
+    # sees are 10 of its DT apart.
+    n, dt, slow = 60, 10 * DT, 10
+
+    def reply(k, i, s):
+        if i == 2 or (i == 0 and k // slow >= 20):
+            return None          # right_main never answers; nose stops after step 19
+        return command(i, s)
+
+    plant = ros.build(PlantNode, duration_s=n * dt, dt_s=dt, realtime=True,
+                      realtime_priority=0, command_timeout_s=5 * dt)
+    peer = Peer(ros, reply=reply)
+    assert ros.spin_until(peer.matched)
+    assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == n)
+    assert plant.done.result() is True
+    counts = plant.guard.counts
+    # right_main never had a command: the safe position, no active force, every step.
+    assert counts['missing'][2] == n
+    assert _efforts(peer, 'right_main') == [0.0] * n
+    # nose: its last command is stamped <= 19; more than 5 steps later it is stale.
+    assert counts['stale'][0] >= n - 25
+    assert all(e == 0.0 for e in _efforts(peer, 'nose')[26:])
+    assert any(e != 0.0 for e in _efforts(peer, 'nose')[:20])
+    assert sum(e != 0.0 for e in _efforts(peer, 'left_main')) > n // 2
+    assert ros.spin_until(lambda: any(v.get('step') == str(n) for _, _, v in _statuses(peer)))
+    st = _statuses(peer)
+    stale = [s for s in st if s[2].get('cause') == 'stale' and s[2].get('gear') == 'nose']
+    assert stale and stale[-1][0] == itf.ERROR and 'nose: stale valve command' in stale[-1][1]
+    assert int(stale[-1][2]['step']) <= 25
+    level, message, values = [s for s in st if s[2].get('step') == str(n)][-1]
+    assert level == itf.ERROR and 'safe position' in message and 'right_main' in message
+    assert values['missing_right_main'] == str(n)
+    assert int(values['stale_nose']) == counts['stale'][0]
+    plant.close()
+
+
+def test_lockstep_non_finite_command_is_the_safe_position_for_that_step(ros):
+    def reply(k, i, s):
+        return math.nan if (k, i) == (3, 1) else command(i, s)
+
+    plant = ros.build(PlantNode, duration_s=N_STEPS * DT, dt_s=DT)
+    peer = Peer(ros, reply=reply)
+    assert ros.spin_until(peer.matched)
+    peer.send_runway(N_STEPS)
+    assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == N_STEPS)
+    assert plant.done.result() is True
+    left = _efforts(peer, 'left_main')
+    assert left[4] == 0.0                        # the force held over step 3
+    assert all(left[k] != 0.0 for k in (1, 2, 3, 5, 6))
+    assert all(e != 0.0 for e in _efforts(peer, 'nose')[1:])
+    assert plant.guard.counts['non_finite'].tolist() == [0, 1, 0]
+    assert all(np.isfinite(m.position).all() for m in peer.state)
+    assert ros.spin_until(lambda: len(_statuses(peer)) >= 3)
+    st = _statuses(peer)
+    assert (itf.ERROR, 'left_main: non_finite valve command, safe position',
+            {'gear': 'left_main', 'step': '3', 'cause': 'non_finite'}) in st
+    assert (itf.OK, 'left_main: valve commands applied again',
+            {'gear': 'left_main', 'step': '4'}) in st
+
+
+def _silent_after(step, gear_index):
+    def reply(k, i, s):
+        return None if i == gear_index and k >= step else command(i, s)
+    return reply
+
+
+def test_lockstep_controller_timeout_ends_the_run_with_one_clear_error(ros, capfd):
+    plant = ros.build(PlantNode, duration_s=N_STEPS * DT, dt_s=DT, controller_timeout_s=0.3)
+    peer = Peer(ros, reply=_silent_after(5, 2))
+    assert ros.spin_until(peer.matched)
+    peer.send_runway(N_STEPS)
+    assert ros.spin_until(lambda: plant.done.done())
+    assert plant.done.result() is False and plant.exit_code == 1
+    assert plant.core.step_index == 5 and len(peer.state) <= 5
+    text = ('no valve command from pid for gear right_main at step 5 (t = 0.005 s) '
+            'within 0.3 s')
+    assert ros.spin_until(lambda: any(s[1] == text for s in _statuses(peer)))
+    assert [s[0] for s in _statuses(peer) if s[1] == text] == [itf.ERROR]
+    plant.close()
+    err = capfd.readouterr().err
+    assert [line for line in err.splitlines() if '[ERROR]' in line] == [
+        f'[ERROR] {line.split("[ERROR] ", 1)[1]}' for line in err.splitlines()
+        if text in line]
+    assert sum(text in line for line in err.splitlines()) == 1
+
+
+def test_lockstep_controller_loss_passive_finishes_every_step_with_that_gear_passive(ros):
+    plant = ros.build(PlantNode, duration_s=N_STEPS * DT, dt_s=DT, controller_timeout_s=0.3,
+                      on_controller_loss='passive')
+    peer = Peer(ros, reply=_silent_after(5, 2))
+    assert ros.spin_until(peer.matched)
+    peer.send_runway(N_STEPS)
+    assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == N_STEPS)
+    assert plant.done.result() is True and getattr(plant, 'exit_code', 0) == 0
+    assert peer.state_stamps() == stamps(N_STEPS)          # every step published
+    assert peer.clock == stamps(N_STEPS)
+    right = _efforts(peer, 'right_main')
+    assert all(right[k] != 0.0 for k in range(1, 6))
+    assert right[6:] == [0.0] * (N_STEPS - 6)                # passive from step 5 on
+    assert plant.guard.counts['lost'].tolist() == [0, 0, N_STEPS - 5]
+    assert set(plant.gate.passive) == {2}
+    assert ros.spin_until(lambda: any(s[1].startswith('no valve command from pid for gear '
+                                                      'right_main at step 5')
+                                      for s in _statuses(peer)))
+    assert ros.spin_until(lambda: any(s[2].get('step') == str(N_STEPS)
+                                      for s in _statuses(peer)))
+    last = [s for s in _statuses(peer) if s[2].get('step') == str(N_STEPS)][-1]
+    assert last[0] == itf.ERROR and last[2]['lost_right_main'] == str(N_STEPS - 5)
+
+
+def test_lockstep_a_controller_that_answers_again_is_taken_back(ros):
+    def reply(k, i, s):
+        return None if (k, i) == (4, 0) else command(i, s)   # nose misses step 4 only
+
+    plant = ros.build(PlantNode, duration_s=N_STEPS * DT, dt_s=DT, controller_timeout_s=0.3,
+                      on_controller_loss='passive')
+    peer = Peer(ros, reply=reply)
+    assert ros.spin_until(peer.matched)
+    peer.send_runway(N_STEPS)
+    assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == N_STEPS)
+    assert plant.done.result() is True
+    assert plant.gate.passive == {} and plant.gate.resumed == 1
+    lost = plant.guard.counts['lost'][0]
+    assert 1 <= lost <= 2                  # step 4, and step 5 if its answer came late
+    nose = _efforts(peer, 'nose')
+    assert nose[5] == 0.0 and all(e != 0.0 for e in nose[4 + lost + 1:])
+
+
+def test_start_time_continues_the_timeline(ros):
+    k0, n = 6, N_STEPS
+    plant = ros.build(PlantNode, duration_s=n * DT, dt_s=DT, start_time_s=k0 * DT)
+    peer = Peer(ros)
+    assert ros.spin_until(peer.matched)
+    for k in range(k0, n):
+        peer.pub_runway.publish(itf.runway_msg(itf.step_time_ns(k, DT), *excitation(k)))
+    assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == n - k0)
+    assert plant.done.result() is True
+    assert peer.clock == [itf.step_time_ns(k, DT) for k in range(k0, n)]
+    assert peer.state_stamps() == [itf.step_time_ns(k, DT) for k in range(k0, n)]
+    assert [t for t, *_ in peer.strut['nose']] == peer.clock
+    assert plant.core.step_index == n
+
+
+def test_emulator_publishes_quantised_noisy_and_late_measurements(ros):
+    q = 1e-6
+    plant = ros.build(PlantNode, duration_s=N_STEPS * DT, dt_s=DT, **{
+        'emulator.enabled': True, 'emulator.latency_steps': 2, 'emulator.strut_quantum_m': q,
+        'emulator.strut_rate_noise_std_m_per_s': 1e-3, 'emulator.seed': 3,
+        'emulator.dropout_probability': 0.3})
+    peer = Peer(ros)
+    assert ros.spin_until(peer.matched)
+    peer.send_runway(N_STEPS)
+    assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == N_STEPS)
+    assert plant.done.result() is True
+    # Lockstep holds a dropped sample instead of losing it: every step is answered.
+    assert all(len(peer.strut[g]) == N_STEPS for g in GEARS)
+    assert plant.emulator.dropouts.sum() > 0
+    # The exact strut travel and rate at each step, from the state the plant published.
+    g_t = plant.core._g_t
+    exact_s = np.array([np.asarray(m.position) @ g_t for m in peer.state])
+    exact_sd = np.array([np.asarray(m.velocity) @ g_t for m in peer.state])
+    held, noise = 0, []
+    for i, g in enumerate(GEARS):
+        got_s = [v for (_, v, _, _) in peer.strut[g]]
+        got_sd = [v for (_, _, v, _) in peer.strut[g]]
+        assert all(abs(v / q - round(v / q)) < 1e-6 for v in got_s)   # quantised
+        for k in range(3, N_STEPS):
+            want = round(exact_s[k - 2, i] / q) * q   # the value of two steps earlier
+            if got_s[k] != want:
+                held += 1
+                assert (got_s[k], got_sd[k]) == (got_s[k - 1], got_sd[k - 1])  # a dropout
+            else:
+                noise.append(got_sd[k] - exact_sd[k - 2, i])
+    assert held > 0
+    noise = np.array(noise)
+    assert np.all(noise != 0.0) and np.all(np.abs(noise) < 5e-3)   # std 1e-3
