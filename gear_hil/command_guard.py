@@ -129,7 +129,7 @@ class CommandGuard:
                 for i, g in enumerate(gears) if n[i]}
 
     def total_fallbacks(self) -> int:
-        """Steps x gears driven at the safe position so far."""
+        """Return how many gear-steps were driven at the safe position so far."""
         return int(sum(self.counts[c].sum() for c in CAUSES))
 
 
@@ -148,7 +148,7 @@ class Status:
 
 
 def transition_status(tr: Transition, gears, dt_s: float) -> Status:
-    """The report of one gear entering (ERROR) or leaving (OK) the safe position."""
+    """Return the report of a gear entering (ERROR) or leaving (OK) the safe position."""
     g = gears[tr.gear_index]
     if tr.cause is None:
         return Status(OK, f'{g}: valve commands applied again', {'gear': g, 'step': tr.step})
@@ -159,8 +159,10 @@ def transition_status(tr: Transition, gears, dt_s: float) -> Status:
 
 
 def running_status(guard: CommandGuard, gears, values: dict, timing: dict) -> Status:
-    """The periodic report: ERROR while a gear is at the safe position, WARN if one was
-    (or a real-time step was late), else OK; values, real-time timing and counters.
+    """Return the periodic report, with ``values``, real-time timing and the counters.
+
+    ERROR while a gear is at the safe position, WARN if one was (or a real-time step was
+    late), else OK.
     """
     safe = [gears[i] for i in guard.in_fallback]
     late = timing.get('late_steps', 0) > 0

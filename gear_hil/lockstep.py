@@ -116,7 +116,7 @@ class StepGate:
 
 
 def controller_loss_message(gears, k: int, dt_s: float, timeout_s: float) -> str:
-    """The one ERROR line of a lockstep controller timeout, naming the gears and the step."""
+    """Return the ERROR line of a lockstep controller timeout, naming the gears and step."""
     names = ', '.join(gears)
     return (f'no valve command from pid for gear{"s" if len(gears) > 1 else ""} {names} at '
             f'step {k} (t = {k * dt_s:.6g} s) within {timeout_s:g} s')
@@ -162,9 +162,11 @@ class PlantInputs:
 
     def controller_loss(self, waited_s: float, timeout_s: float, passive: bool, gears,
                         dt_s: float) -> Status | None:
-        """Lockstep: if step k waited more than ``timeout_s`` for some gears' commands, the
-        ERROR report naming them (its ``log`` the one log line); ``passive`` makes them
-        passive (safe position, the run goes on), else the run is to end.
+        """Lockstep: report gears whose command step k waited more than ``timeout_s`` for.
+
+        Returns None if there is none, else the ERROR report naming them (its ``log``: the
+        one log line). ``passive`` makes them passive (the safe position, the run goes
+        on); otherwise the run is to end.
         """
         lost = [] if self.realtime else self.gate.overdue(waited_s, timeout_s)
         if not lost:
@@ -177,7 +179,7 @@ class PlantInputs:
                       text + ('; that gear is passive from now on' if passive else ''))
 
     def status(self, gears, values: dict, timing: dict) -> Status:
-        """The periodic /diagnostics report: ``values``, gate and guard counters, timing."""
+        """Return the periodic /diagnostics report: values, gate and guard counters, timing."""
         values = {**values, 'duplicates': self.gate.duplicates, 'stale': self.gate.stale}
         if self.gate.resumed:
             values['resumed'] = self.gate.resumed

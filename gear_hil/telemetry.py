@@ -66,7 +66,7 @@ class TimingTelemetry:
 
 
 def finish_message(steps: int, wall_s: float, round_trip_s=None) -> str:
-    """The plant's last log line: steps, wall time and (lockstep) round-trip percentiles."""
+    """Return the plant's last log line: steps, wall time, (lockstep) round-trip times."""
     if round_trip_s is None:
         return f'finished {steps} steps in {wall_s:.3f} s (real time)'
     rt = np.percentile(round_trip_s, [50, 99]) * 1e6 if len(round_trip_s) else [0.0, 0.0]
