@@ -128,9 +128,9 @@ class CommandGuard:
         return {f'{c}_{g}': int(n[i]) for c, n in self.counts.items()
                 for i, g in enumerate(gears) if n[i]}
 
-    def total_fallbacks(self) -> int:
-        """Return how many gear-steps were driven at the safe position so far."""
-        return int(sum(self.counts[c].sum() for c in CAUSES))
+    def total_fallbacks(self, causes=CAUSES) -> int:
+        """Return how many gear-steps were driven at the safe position so far (for causes)."""
+        return int(sum(self.counts[c].sum() for c in causes))
 
 
 #: /diagnostics levels (diagnostic_msgs/DiagnosticStatus; gear_hil.interfaces OK/WARN/ERROR).
@@ -162,11 +162,13 @@ def running_status(guard: CommandGuard, gears, values: dict, timing: dict) -> St
     """Return the periodic report, with ``values``, real-time timing and the counters.
 
     ERROR while a gear is at the safe position, WARN if one was (or a real-time step was
-    late), else OK.
+    late), else OK. Steps before a gear's first command (``missing``) are no warning once
+    it has come: a real-time run starts that way.
     """
     safe = [gears[i] for i in guard.in_fallback]
     late = timing.get('late_steps', 0) > 0
     values = {**values, **{k: f'{v:.6g}' for k, v in timing.items()}, **guard.values(gears)}
     if safe:
         return Status(ERROR, f'running; safe position: {" ".join(safe)}', values)
-    return Status(WARN if late or guard.total_fallbacks() else OK, 'running', values)
+    was = guard.total_fallbacks(tuple(c for c in CAUSES if c != 'missing'))
+    return Status(WARN if late or was else OK, 'running', values)

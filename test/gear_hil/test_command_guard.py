@@ -162,3 +162,16 @@ def test_running_status_levels_and_values():
     g.check(2, [0.0, 0.0, 0.0])
     st = running_status(g, GEARS, {}, {})
     assert st.level == WARN and st.values == {'non_finite_left_main': 1}  # it happened
+
+
+def test_start_up_before_the_first_command_is_no_warning_once_commands_come():
+    g = _guard()
+    g.select(0)                                   # every gear missing: ERROR meanwhile
+    assert running_status(g, GEARS, {}, {}).level == ERROR
+    for i in range(3):
+        g.update(i, 1, 0.0)
+    g.select(1)
+    st = running_status(g, GEARS, {}, {})
+    assert st.level == OK and st.values == {'missing_nose': 1, 'missing_left_main': 1,
+                                            'missing_right_main': 1}
+    assert g.total_fallbacks() == 3 and g.total_fallbacks(('stale',)) == 0
