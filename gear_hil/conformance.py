@@ -82,7 +82,7 @@ class Plan(Params):
 
     duration_s: float = param(6.0, 'plant time the kit observes', unit='s', min=0.0,
                               min_exclusive=True, max=3600.0)
-    rate_hz: float = param(500.0, 'expected step rate 1/dt of the plant', unit='Hz',
+    rate_hz: float = param(100.0, 'expected step rate 1/dt of the plant', unit='Hz',
                            min=1.0, max=10000.0)
     gear: str = param('left_main', 'the gear whose commands the kit overrides and withholds',
                       choices=GEARS)
@@ -438,6 +438,19 @@ def lag_drift_s(stamp_ns: np.ndarray, wall_ns: np.ndarray, window_s: float = 1.0
     return max(minima) - min(minima)
 
 
+def kit_backlog_s(c: Collected) -> float:
+    """How far the kit fell behind (s): p99 - p1 of receive time minus stamp, 0 if unknown.
+
+    Large while the plant keeps time (:func:`lag_drift_s` small) means the kit itself was
+    late: its overrides then reach the plant late too.
+    """
+    s = c.series.get(strut_topic(c.plan.gear))
+    if s is None or len(s) < 3:
+        return 0.0
+    lag = (s.wall_ns - s.wall_ns[0]) - (s.stamp_ns - s.stamp_ns[0])
+    return float(np.percentile(lag, 99) - np.percentile(lag, 1)) * 1e-9
+
+
 def _real_time(c: Collected) -> Check:
     lim = c.plan.limits.wall_spread_s
     s = c.series.get(strut_topic(c.plan.gear))
@@ -585,4 +598,4 @@ def check(c: Collected) -> Report:
 
 __all__ = ['Check', 'Collected', 'Collector', 'Diagnostic', 'KIT_PREFIX', 'KIT_STATUS_PREFIXES',
            'Limits', 'PHASES', 'PLANT_TOPICS', 'Plan', 'Report', 'STEP_TOPICS', 'Series', 'check',
-           'kit_valve_topic', 'lag_drift_s', 'settle_time']
+           'kit_backlog_s', 'kit_valve_topic', 'lag_drift_s', 'settle_time']

@@ -31,6 +31,8 @@ import time
 GRACE_S = 5.0
 #: Wall seconds the kit waits after the plant process ended (to record its last messages).
 AFTER_PLANT_S = 1.0
+#: A kit backlog above this is noted in the report.
+KIT_BACKLOG_S = 0.1
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -41,8 +43,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help='command starting the plant under test (quoted; shlex-split)')
     p.add_argument('--duration', type=float, default=6.0, metavar='S',
                    help='plant time observed, s (default 6; the phases need 4.5)')
-    p.add_argument('--rate', type=float, default=500.0, metavar='HZ',
-                   help="the plant's step rate 1/dt; the controllers run at it (default 500)")
+    p.add_argument('--rate', type=float, default=100.0, metavar='HZ',
+                   help="the plant's step rate 1/dt; the controllers run at it (default 100)")
     p.add_argument('--gear', default='left_main', choices=['nose', 'left_main', 'right_main'],
                    help='the gear the kit overrides and withholds (default left_main)')
     p.add_argument('--step', type=float, default=0.0005, metavar='M',
@@ -137,7 +139,8 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     import yaml
 
     from gear_hil.errors import CommandLineError as UsageError
-    from gear_hil.conformance import Collected, Collector, check, kit_valve_topic
+    from gear_hil.conformance import (Collected, Collector, check, kit_backlog_s,
+                                      kit_valve_topic)
     from gear_hil.node_params import ConformanceNodeParams
     from gear_hil.run import MODULES, isolated_env
     from gear_hil.topics import GEARS, valve_topic
@@ -207,6 +210,11 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     if codes.get('plant') not in (0, -signal.SIGINT, None) and plant_end is not None:
         notes.append(f'the plant exited by itself with code {codes["plant"]} '
                      f'(log: {log_dir}/plant.log)')
+    backlog = kit_backlog_s(collected)
+    if backlog > KIT_BACKLOG_S:
+        notes.append(f'the kit fell up to {1e3 * backlog:.0f} ms behind the plant\'s stamps: '
+                     'on a loaded machine the timing checks may blame the plant for the '
+                     "kit's own delay (try a lower --rate or a quieter machine)")
     collected = collected.replace(plant_exit=codes.get('plant'),
                                   notes=collected.notes + tuple(notes))
     return KitOutcome(check(collected), collected, codes, log_dir)

@@ -204,3 +204,17 @@ def test_lag_drift_ignores_receiver_delay_but_sees_a_slow_clock():
     slow = (stamps / 0.9).astype(np.int64)
     assert lag_drift_s(stamps, slow) > 0.2
     assert math.isnan(lag_drift_s(stamps[:1], wall[:1]))
+
+
+def test_kit_backlog_measures_the_receivers_own_delay():
+    from gear_hil.conformance import kit_backlog_s
+
+    c = fake_run()
+    assert kit_backlog_s(c) == pytest.approx(0.0)
+    s = c.series[strut_topic(c.plan.gear)]
+    wall = s.wall_ns.copy()
+    wall[200:400] += 250_000_000
+    late = c.replace(series={**c.series, strut_topic(c.plan.gear): type(s)(
+        s.stamp_ns, wall, s.values)})
+    assert kit_backlog_s(late) == pytest.approx(0.25)
+    assert kit_backlog_s(Collector(Plan()).collected()) == 0.0

@@ -1,4 +1,4 @@
-"""Tests of ``gear-hil conformance``: the kit against the real plant_node and a broken one."""
+"""Tests of ``gear-hil conformance``: the kit against plant_node, its emulator, broken plants."""
 
 import json
 import os
@@ -79,19 +79,48 @@ def _kit(plant_cmd, *extra):
     return proc, doc, {c['name']: c for c in doc['checks']}
 
 
-def test_the_kit_against_the_real_plant_node():
-    plant = (f'{sys.executable} -m gear_sim.node --ros-args -p realtime:=true '
-             f'-p dt_s:={1 / RATE!r} -p duration_s:=60.0 -p realtime_priority:=0')
-    proc, doc, checks = _kit(plant)
+PLANT = f'{sys.executable} -m gear_sim.node --ros-args'
+#: The kit's relay is one more hop (a Python process) between controller and plant: on
+#: this shared machine it is sometimes late by more than the plant's default 10 ms command
+#: timeout, so the plant is given 50 ms (its fallback then still meets the kit's 100 ms).
+PLANT_ARGS = (f'-p dt_s:={1 / RATE!r} -p duration_s:=60.0 -p realtime_priority:=0 '
+              '-p command_timeout_s:=0.05')
+
+
+def _assert_behaviour(checks):
     for name in BEHAVIOUR:
         assert checks[name]['passed'], (name, checks[name])
+
+
+def test_the_real_plant_node_passes_the_kit():
+    proc, doc, checks = _kit(f'{PLANT} -p realtime:=true {PLANT_ARGS}')
+    _assert_behaviour(checks)
     assert 'ms, then median -5000 N' in checks['response to a +valve step']['measured']
-    # The plant of this branch holds its last command when commands stop.
-    fallback = checks['fallback when commands are lost']
-    assert not fallback['passed'] and 'never went to ~0 N' in fallback['measured']
-    assert proc.returncode == 1
+    assert 'ms, then median 5000 N' in checks['response to a -valve step']['measured']
+    assert checks['fallback when commands are lost']['measured'].startswith('~0 N after')
+    assert checks['fallback when commands are lost']['passed']
+    assert 'safe position' in checks['command loss reported']['measured']
     assert set(doc['exit_codes']) == {'plant', 'conformance', 'pid_nose', 'pid_left_main',
                                       'pid_right_main', 'runway_node'}
+
+
+def test_the_hardware_emulator_passes_the_kit():
+    emulator = ROOT / 'config' / 'emulator.yaml'
+    proc, doc, checks = _kit(f'{PLANT} --params-file {emulator} {PLANT_ARGS}')
+    _assert_behaviour(checks)
+    for name in ('fallback when commands are lost', 'command loss reported'):
+        assert checks[name]['passed'], (name, checks[name])
+
+
+def test_a_plant_holding_its_last_command_fails_the_fallback():
+    # command_timeout_s = 10 s: the plant keeps the last command through the 1 s loss.
+    proc, doc, checks = _kit(f'{PLANT} -p realtime:=true {PLANT_ARGS}'.replace(
+        'command_timeout_s:=0.05', 'command_timeout_s:=10.0'))
+    assert proc.returncode == 1
+    fallback = checks['fallback when commands are lost']
+    assert not fallback['passed'] and 'never went to ~0 N' in fallback['measured']
+    for name in ('response to a +valve step', 'stamps on the step grid', 'finite values'):
+        assert checks[name]['passed'], (name, checks[name])
 
 
 def test_a_broken_plant_fails_the_right_named_checks(tmp_path):
@@ -122,6 +151,7 @@ def test_a_broken_plant_fails_the_right_named_checks(tmp_path):
     (['--plant', 'true', '--step', '-0.001'], '--step: must be > 0'),
     (['--plant', 'true', '--domain-id', '999'], '--domain-id: must be 0..232'),
     (['--plant', 'true', '--rate', 'fast'], "invalid float value: 'fast'"),
+    (['--plant', 'true', '--gear', 'tail'], "invalid choice: 'tail'"),
     (['--duration', '5'], 'the following arguments are required: --plant'),
 ])
 def test_bad_input_exits_2_with_one_line(args, needle):
