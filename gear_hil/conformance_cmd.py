@@ -142,7 +142,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     from gear_hil.conformance import (Collected, Collector, check, kit_backlog_s,
                                       kit_valve_topic)
     from gear_hil.node_params import ConformanceNodeParams
-    from gear_hil.run import MODULES, isolated_env
+    from gear_hil.run import MODULES, _restore, _terminate_as_interrupt, isolated_env
     from gear_hil.topics import GEARS, valve_topic
 
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-conformance-'))
@@ -165,6 +165,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     py = [sys.executable, '-m']
     rt = ['-p', 'realtime:=true', '-p', f'dt_s:={plan.dt_s!r}']
     codes: dict[str, int] = {}
+    previous = _terminate_as_interrupt()  # SIGTERM, SIGHUP: stop like Ctrl-C
     try:
         kit = start('conformance', py + ['gear_hil.conformance_node', '--ros-args',
                                          '--params-file', str(params_file)])
@@ -200,6 +201,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
                     codes[name] = _stop(started[name])
         finally:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+            _restore(previous)
     notes = []
     try:
         with np.load(record) as arrays:

@@ -218,3 +218,16 @@ def test_kit_backlog_measures_the_receivers_own_delay():
         s.stamp_ns, wall, s.values)})
     assert kit_backlog_s(late) == pytest.approx(0.25)
     assert kit_backlog_s(Collector(Plan()).collected()) == 0.0
+
+
+def test_every_check_is_documented_in_hardware_md():
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / 'docs' / 'hardware.md').read_text()
+    for c in check(fake_run()).checks:
+        name = c.name.split(' /')[0]  # 'topic <t>', 'rate <t>'
+        assert (f'`{name}' in doc) or (name in doc), name
+    for topic in PLANT_TOPICS:
+        for g in GEARS:
+            topic = topic.replace(g, '<g>')
+        assert f'`{topic}`' in doc, topic

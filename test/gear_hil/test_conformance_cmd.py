@@ -71,8 +71,11 @@ def _cli(*args, timeout=180):
 
 
 def _kit(plant_cmd, *extra):
+    # Limits of 0.25 s instead of 0.1 s: the kit's relay shares two cores with the suite
+    # (the defaults are exercised on exact data in test_conformance.py).
     proc = _cli('conformance', '--plant', plant_cmd, '--rate', RATE, '--json', '--quiet',
-                '--domain-id', os.environ['ROS_DOMAIN_ID'], *extra)
+                '--domain-id', os.environ['ROS_DOMAIN_ID'], '--response-time', 0.25,
+                '--fallback-time', 0.25, *extra)
     assert proc.returncode in (0, 1), proc.stderr
     doc = json.loads(proc.stdout)
     assert doc['passed'] == (proc.returncode == 0)
