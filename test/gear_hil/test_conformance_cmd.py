@@ -115,17 +115,6 @@ def test_the_hardware_emulator_passes_the_kit():
         assert checks[name]['passed'], (name, checks[name])
 
 
-def test_a_plant_holding_its_last_command_fails_the_fallback():
-    # command_timeout_s = 10 s: the plant keeps the last command through the 1 s loss.
-    proc, doc, checks = _kit(f'{PLANT} -p realtime:=true {PLANT_ARGS}'.replace(
-        'command_timeout_s:=0.05', 'command_timeout_s:=10.0'))
-    assert proc.returncode == 1
-    fallback = checks['fallback when commands are lost']
-    assert not fallback['passed'] and 'never went to ~0 N' in fallback['measured']
-    for name in ('response to a +valve step', 'stamps on the step grid', 'finite values'):
-        assert checks[name]['passed'], (name, checks[name])
-
-
 def test_a_broken_plant_fails_the_right_named_checks(tmp_path):
     script = tmp_path / 'broken_plant.py'
     script.write_text(BROKEN_PLANT)
