@@ -138,8 +138,15 @@ def run(args: argparse.Namespace) -> int:
     from gear_hil.node_util import lean, wait_for_acks
     from gear_hil.progress import progress_bar
 
+    from rclpy.signals import SignalHandlerOptions
+
+    from gear_hil.run import _restore, _terminate_as_interrupt
+
     ctx = rclpy.Context()
-    rclpy.init(context=ctx)
+    # Python's own SIGINT handling (KeyboardInterrupt: the CLI's exit 130), not rclpy's,
+    # which would only shut the context down; SIGTERM and SIGHUP do the same.
+    rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
+    previous = _terminate_as_interrupt()
     node = None
     try:
         node = Node('replay', context=ctx, **lean({}))
@@ -159,6 +166,7 @@ def run(args: argparse.Namespace) -> int:
               f'{1e3 * worst:.1f} ms')
         return 0
     finally:
+        _restore(previous)
         if node is not None:
             node.destroy_node()
         ctx.try_shutdown()

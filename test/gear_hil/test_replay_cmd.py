@@ -99,6 +99,26 @@ def test_replay_paces_on_the_recorded_timing(recording, ros):
     assert arrivals[-1][0] - arrivals[0][0] >= 0.45
 
 
+def test_loop_replays_again_until_ctrl_c(recording, ros):
+    seen = []
+    node = ros.peer('replay_loop')
+    node.create_subscription(JointState, strut_topic('nose'),
+                             lambda m: seen.append(itf.from_stamp(m.header.stamp)),
+                             itf.LOCKSTEP_QOS)
+    p = subprocess.Popen([sys.executable, '-m', 'gear_hil.cli', 'replay', str(recording),
+                          '--topics', strut_topic('nose'), '--speed', '4', '--loop',
+                          '--quiet', '--wait', '30'], cwd=ROOT, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        assert ros.spin_until(lambda: len(seen) > 700, 60)  # past the end: again
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=30)
+    finally:
+        _stop(p)
+    assert p.returncode == 130 and err.strip() == 'gear-hil: interrupted'
+    assert seen[:500] == seen[500:1000] if len(seen) >= 1000 else seen[500] == seen[0]
+
+
 def test_play_publishes_each_message_no_earlier_than_its_offset():
     from gear_hil.replay import build_schedule
     from gear_hil.replay_cmd import play
