@@ -51,7 +51,7 @@ plant_node:
     recorders: 1
     realtime_priority: 50
     start_time_s: 0.0
-    command_timeout_s: 0.01
+    command_timeout_s: 0.02
     controller_timeout_s: 2.0
     on_controller_loss: fail
     emulator:

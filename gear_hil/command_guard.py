@@ -4,7 +4,8 @@ A real gear must stay safe when its controller misbehaves. Before each step the 
 passes the commands it holds through :class:`CommandGuard`; a gear's command is replaced
 by the valve's safe position (neutral, l = 0 m: the passive gear) when it is
 
-- ``missing``: no command has arrived yet (real time);
+- ``missing``: no command has arrived yet (real time). Start-up is like this, so it is
+  reported only once it has lasted longer than ``timeout_steps`` steps;
 - ``stale``: real time, the newest command is stamped more than ``timeout_steps`` steps
   before the step being taken (a late command is a stale one);
 - ``non_finite``: NaN or +/-Inf (both modes);
@@ -58,7 +59,7 @@ class CommandGuard:
     """Newest command per gear, the fallback decision, and the counters."""
 
     def __init__(self, n_gears: int, timeout_steps: int, limit_m: float,
-                 start_missing: bool = True, start_step: int = 0):
+                 start_step: int = 0):
         if timeout_steps < 0 or not limit_m > 0.0:
             raise ValueError(f'need timeout_steps >= 0 and limit_m > 0, got '
                              f'{timeout_steps!r}, {limit_m!r}')
@@ -67,8 +68,8 @@ class CommandGuard:
         self.latest_step = np.full(n_gears, -1)     # -1: none yet
         self.counts = {c: np.zeros(n_gears, dtype=int)
                        for c in (*CAUSES, 'clipped', 'future')}
-        # Real time starts with no command (``start_missing``): that is no transition.
-        self.state: list[str | None] = [('missing' if start_missing else None)] * n_gears
+        self.state: list[str | None] = [None] * n_gears  # the cause reported, per gear
+        self.entries = 0                                  # transitions into the fallback
         self.step = start_step  # the step last taken
 
     def update(self, gear_index: int, k: int, spool_m: float) -> bool:
@@ -112,15 +113,18 @@ class CommandGuard:
                 self.counts['clipped'][i] += 1
         moved = []
         for i, cause in enumerate(causes):
+            if cause == 'missing' and self.counts['missing'][i] <= self.timeout_steps:
+                cause = None  # start-up grace: not yet reported (the safe position all the same)
             was = self.state[i]
-            if (was is None) != (cause is None) or (was is not None and cause != was):
+            if cause != was:
                 moved.append(Transition(i, k, cause))
+                self.entries += cause is not None
             self.state[i] = cause
         return GuardedCommands(out, tuple(causes), tuple(moved))
 
     @property
     def in_fallback(self) -> list[int]:
-        """Gears driven at the safe position at the last step."""
+        """Gears reported at the safe position at the last step."""
         return [i for i, c in enumerate(self.state) if c is not None]
 
     def values(self, gears) -> dict[str, int]:
@@ -161,14 +165,12 @@ def transition_status(tr: Transition, gears, dt_s: float) -> Status:
 def running_status(guard: CommandGuard, gears, values: dict, timing: dict) -> Status:
     """Return the periodic report, with ``values``, real-time timing and the counters.
 
-    ERROR while a gear is at the safe position, WARN if one was (or a real-time step was
-    late), else OK. Steps before a gear's first command (``missing``) are no warning once
-    it has come: a real-time run starts that way.
+    ERROR while a gear is reported at the safe position, WARN if one was (or a real-time
+    step was late), else OK. The start-up grace of ``missing`` is no warning.
     """
     safe = [gears[i] for i in guard.in_fallback]
     late = timing.get('late_steps', 0) > 0
     values = {**values, **{k: f'{v:.6g}' for k, v in timing.items()}, **guard.values(gears)}
     if safe:
         return Status(ERROR, f'running; safe position: {" ".join(safe)}', values)
-    was = guard.total_fallbacks(tuple(c for c in CAUSES if c != 'missing'))
-    return Status(WARN if late or was else OK, 'running', values)
+    return Status(WARN if late or guard.entries else OK, 'running', values)

@@ -146,7 +146,7 @@ class PlantInputs:
         self.realtime = realtime
         self.gate = StepGate(n_gears, start_step)
         self.guard = CommandGuard(n_gears, timeout_steps(command_timeout_s, dt_s), limit_m,
-                                  start_missing=realtime, start_step=start_step)
+                                  start_step=start_step)
         self._runway = (np.zeros(n_gears), np.zeros(n_gears))
 
     def add_runway(self, k: int, elevation_m, rate_m_per_s) -> None:

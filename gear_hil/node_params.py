@@ -30,7 +30,7 @@ class PlantNodeParams(Params):
                                    'stepping included (0: normal scheduling)', min=0, max=99)
     start_time_s: float = param(0.0, 'time of the first step (a restarted plant goes on '
                                 'from there; rounded to whole steps)', unit='s', min=0.0)
-    command_timeout_s: float = param(0.01, 'real time: a valve command stamped longer than '
+    command_timeout_s: float = param(0.02, 'real time: a valve command stamped longer than '
                                      'this before the step is stale (safe position)',
                                      unit='s', min=0.0, max=10.0)
     controller_timeout_s: float = param(2.0, 'lockstep: wall time a step waits for every '

@@ -28,19 +28,23 @@ def test_timeout_steps_is_the_whole_steps_in_the_timeout():
         CommandGuard(3, -1, LIMIT)
 
 
-def test_real_time_missing_commands_are_safe_and_counted_silently_at_start():
-    g = _guard()
-    out = g.select(0)
-    assert out.commands_m.tolist() == [SAFE_VALVE_M] * 3
-    assert out.causes == ('missing',) * 3
-    assert out.transitions == ()          # nothing yet is not a transition
-    assert g.counts['missing'].tolist() == [1, 1, 1]
-    g.update(0, 0, 2e-4)
-    out = g.select(1)
+def test_real_time_missing_commands_are_safe_and_reported_after_a_grace():
+    g = _guard(timeout=3)
+    for k in range(3):                    # start-up: safe, counted, not reported yet
+        out = g.select(k)
+        assert out.commands_m.tolist() == [SAFE_VALVE_M] * 3
+        assert out.causes == ('missing',) * 3 and out.transitions == ()
+    assert g.in_fallback == [] and g.entries == 0
+    g.update(0, 2, 2e-4)
+    out = g.select(3)                     # nose in time; the others silent too long
     assert out.commands_m.tolist() == [2e-4, 0.0, 0.0]
     assert out.causes == (None, 'missing', 'missing')
-    assert out.transitions == (Transition(0, 1, None),)
-    assert g.in_fallback == [1, 2]
+    assert out.transitions == (Transition(1, 3, 'missing'), Transition(2, 3, 'missing'))
+    assert g.counts['missing'].tolist() == [3, 4, 4]
+    assert g.in_fallback == [1, 2] and g.entries == 2
+    g.update(1, 4, 1e-4)
+    out = g.select(4)
+    assert out.transitions == (Transition(1, 4, None),) and out.commands_m[1] == 1e-4
 
 
 def test_newest_command_by_stamp_is_applied_and_older_ones_ignored():
@@ -55,7 +59,7 @@ def test_newest_command_by_stamp_is_applied_and_older_ones_ignored():
 
 
 def test_a_command_older_than_the_timeout_is_stale_and_safe_until_a_fresh_one():
-    g = _guard(timeout=3, start_missing=False)
+    g = _guard(timeout=3)
     for i in range(3):
         g.update(i, 0, 5e-4)
     for k in range(4):                     # ages 0..3: fresh
@@ -76,7 +80,7 @@ def test_a_command_older_than_the_timeout_is_stale_and_safe_until_a_fresh_one():
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf])
 def test_non_finite_commands_are_safe_in_both_modes(bad):
-    g = _guard(start_missing=False)
+    g = _guard()
     for i in range(3):
         g.update(i, 0, 1e-4)
     g.update(1, 1, bad)
@@ -84,7 +88,7 @@ def test_non_finite_commands_are_safe_in_both_modes(bad):
     assert out.commands_m.tolist() == [1e-4, 0.0, 1e-4]
     assert out.causes == (None, 'non_finite', None)
     assert out.transitions == (Transition(1, 1, 'non_finite'),)
-    lock = _guard(start_missing=False)
+    lock = _guard()
     out = lock.check(0, [bad, 2e-4, bad])
     assert out.commands_m.tolist() == [0.0, 2e-4, 0.0]
     assert lock.counts['non_finite'].tolist() == [1, 0, 1]
@@ -92,7 +96,7 @@ def test_non_finite_commands_are_safe_in_both_modes(bad):
 
 
 def test_lockstep_check_passes_commands_through_and_marks_lost_gears():
-    g = _guard(start_missing=False)
+    g = _guard()
     out = g.check(0, [1e-4, 2e-4, 3e-4])
     assert out.commands_m.tolist() == [1e-4, 2e-4, 3e-4] and out.transitions == ()
     out = g.check(1, [1e-4, 0.0, 3e-4], lost=(1,))
@@ -104,7 +108,7 @@ def test_lockstep_check_passes_commands_through_and_marks_lost_gears():
 
 
 def test_out_of_range_commands_are_applied_for_the_valve_to_clip_and_counted():
-    g = _guard(start_missing=False)
+    g = _guard()
     out = g.check(0, [2e-3, -5e-3, 1e-3])
     assert out.commands_m.tolist() == [2e-3, -5e-3, 1e-3]   # the valve clips them
     assert out.causes == (None, None, None)
@@ -123,7 +127,7 @@ def test_a_command_stamped_far_ahead_is_ignored_and_counted():
 
 
 def test_a_change_of_cause_is_a_transition():
-    g = _guard(timeout=1, start_missing=False)
+    g = _guard(timeout=1)
     for i in range(3):
         g.update(i, 0, 0.0)
     g.select(0)
@@ -133,7 +137,7 @@ def test_a_change_of_cause_is_a_transition():
 
 
 def test_values_list_only_the_nonzero_counters():
-    g = _guard(start_missing=False)
+    g = _guard()
     assert g.values(GEARS) == {}
     g.check(0, [math.nan, 5e-3, 0.0])
     assert g.values(GEARS) == {'non_finite_nose': 1, 'clipped_left_main': 1}
@@ -150,7 +154,7 @@ def test_transition_status_errors_on_entry_and_is_ok_on_exit():
 
 
 def test_running_status_levels_and_values():
-    g = _guard(start_missing=False)
+    g = _guard()
     g.check(0, [0.0, 0.0, 0.0])
     st = running_status(g, GEARS, {'step': 1}, {})
     assert (st.level, st.message, st.values) == (OK, 'running', {'step': 1})
@@ -164,13 +168,13 @@ def test_running_status_levels_and_values():
     assert st.level == WARN and st.values == {'non_finite_left_main': 1}  # it happened
 
 
-def test_start_up_before_the_first_command_is_no_warning_once_commands_come():
-    g = _guard()
-    g.select(0)                                   # every gear missing: ERROR meanwhile
-    assert running_status(g, GEARS, {}, {}).level == ERROR
+def test_start_up_within_the_grace_is_no_warning():
+    g = _guard(timeout=3)
+    g.select(0)                                   # every gear missing, within the grace
+    assert running_status(g, GEARS, {}, {}).level == OK
     for i in range(3):
         g.update(i, 1, 0.0)
-    g.select(1)
+    assert g.select(1).transitions == ()
     st = running_status(g, GEARS, {}, {})
     assert st.level == OK and st.values == {'missing_nose': 1, 'missing_left_main': 1,
                                             'missing_right_main': 1}

@@ -69,4 +69,4 @@ def test_plant_safety_parameter_defaults():
     assert p.start_time_s == 29.999 and p.on_controller_loss == 'passive'
     d = PlantNodeParams()
     assert (d.command_timeout_s, d.controller_timeout_s, d.on_controller_loss,
-            d.start_time_s, d.emulator.enabled) == (0.01, 2.0, 'fail', 0.0, False)
+            d.start_time_s, d.emulator.enabled) == (0.02, 2.0, 'fail', 0.0, False)
