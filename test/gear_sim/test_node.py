@@ -442,3 +442,19 @@ def test_emulator_publishes_quantised_noisy_and_late_measurements(ros):
     assert held > 0
     noise = np.array(noise)
     assert np.all(noise != 0.0) and np.all(np.abs(noise) < 5e-3)   # std 1e-3
+
+
+def test_emulator_in_real_time_does_not_publish_dropped_samples(ros):
+    n, dt = 40, 10 * DT
+    plant = ros.build(PlantNode, duration_s=n * dt, dt_s=dt, realtime=True, realtime_priority=0,
+                      **{'emulator.enabled': True, 'emulator.dropout_probability': 0.4,
+                         'emulator.seed': 11})
+    peer = Peer(ros, answer=False)
+    assert ros.spin_until(peer.matched)
+    assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == n)
+    dropped = plant.emulator.dropouts
+    assert dropped.min() > 0                      # seed 11 drops some of every gear's
+    assert ros.spin_until(lambda: all(len(peer.strut[g]) == n - dropped[i]
+                                      for i, g in enumerate(GEARS)))
+    assert len(peer.clock) == n                   # the clock is not a sensor: all of it
+    plant.close()
