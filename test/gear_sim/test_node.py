@@ -208,6 +208,9 @@ def test_lockstep_run_matches_the_offline_plant(ros):
     ('recorders', -1),
     ('dt_s', 'fast'),
     ('plant.actuator.supply_pressure_pa', -1.0),
+    ('on_controller_loss', 'ignore'),
+    ('start_time_s', 31.0),
+    ('emulator.latency_steps', -1),
 ])
 def test_bad_parameter_is_a_parameter_error_naming_it(ros, name, value):
     with pytest.raises(ParameterError) as info:
