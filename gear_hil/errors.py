@@ -62,3 +62,29 @@ class RecordingUsageError(RecordingError, ValueError):
 
 class MessageDefinitionError(RecordingError, LookupError):
     """The .msg definition of a message type (or of one of its fields) cannot be found."""
+
+
+class ScenarioError(GearHilError, ValueError):
+    """A fault-injection scenario YAML is unreadable, malformed or invalid.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong.
+    path : str
+        The scenario file ('' when built from Python).
+    index : int or None
+        Index of the offending entry of ``faults`` (None: the top level).
+    field : str
+        The offending key ('' when the entry or file as a whole is wrong).
+
+    """
+
+    def __init__(self, message: str, path: str = '', index: int | None = None,
+                 field: str = ''):
+        self.message, self.path, self.index, self.field = message, path, index, field
+        where = '' if index is None else f'faults[{index}]'
+        if field:
+            where = f'{where}.{field}' if where else field
+        parts = [p for p in (path, where) if p]
+        super().__init__(': '.join(parts + [message]))

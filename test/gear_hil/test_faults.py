@@ -1,0 +1,235 @@
+"""Tests of gear_hil.faults: the scenario schema and the per-message fault logic."""
+
+import math
+import struct
+
+import numpy as np
+import pytest
+
+from gear_hil.errors import GearHilError, ScenarioError
+from gear_hil.faults import (NODES, NodeFault, Scenario, TopicFault, TopicInjector,
+                             apply_corrupt, in_topic, remaps_for, restamp)
+
+STRUT = '/gear/nose/strut'
+MS = 1_000_000  # ns
+
+
+def write(tmp_path, text, name='scenario.yaml'):
+    """Write ``text`` to a scenario file and return its path."""
+    path = tmp_path / name
+    path.write_text(text, encoding='utf-8')
+    return path
+
+
+def injector(*faults, seed=0):
+    """Return a TopicInjector over the given topic faults (indices 0, 1, ...)."""
+    return TopicInjector(list(enumerate(faults)), seed)
+
+
+def run(inj, stamps_ms):
+    """Return the decisions of ``inj`` for messages stamped ``stamps_ms`` (payload: k)."""
+    return [inj.decide(int(t * MS), payload=t) for t in stamps_ms]
+
+
+# -- schema ---------------------------------------------------------------------------
+
+FULL = """\
+seed: 7
+faults:
+  - topic: /gear/nose/strut
+    action: drop
+    start_s: 2.0
+    end_s: 3.0
+    probability: 0.5
+  - topic: /gear/left_main/valve_cmd
+    action: delay
+    start_s: 1
+    delay_s: 0.05
+  - {topic: /runway/excitation, action: duplicate, start_s: 0.5, end_s: 0.6}
+  - {topic: /gear/nose/strut, action: corrupt, start_s: 4.0, field: effort, value: nan}
+  - {topic: /gear/right_main/strut, action: corrupt, start_s: 4.0, field: position,
+     value: -inf}
+  - {topic: /airframe/state, action: corrupt, start_s: 4.0, field: velocity, value: 9.5}
+  - {topic: /airframe/accel, action: freeze, start_s: 1.0, end_s: 2.0}
+  - node: pid_nose
+    action: kill
+    at_s: 4.0
+  - {node: pid_nose, action: restart, at_s: 5}
+"""
+
+
+def test_a_full_scenario_parses_into_frozen_faults(tmp_path):
+    sc = Scenario.from_yaml(write(tmp_path, FULL))
+    assert sc.seed == 7
+    assert len(sc.topic_faults) == 7 and len(sc.node_faults) == 2
+    drop = sc.topic_faults[0]
+    assert drop == TopicFault(STRUT, 'drop', 2.0, 3.0, probability=0.5)
+    assert sc.topic_faults[1].start_s == 1.0 and isinstance(sc.topic_faults[1].start_s, float)
+    assert sc.topic_faults[1].end_s is None and sc.topic_faults[1].delay_s == 0.05
+    assert math.isnan(sc.topic_faults[3].value) and sc.topic_faults[3].field == 'effort'
+    assert sc.topic_faults[4].value == -math.inf
+    assert sc.topic_faults[5].value == 9.5
+    assert sc.node_faults == (NodeFault('pid_nose', 'kill', 4.0),
+                              NodeFault('pid_nose', 'restart', 5.0))
+    assert sc.faulted_topics() == ('/runway/excitation', STRUT, '/gear/right_main/strut',
+                                   '/gear/left_main/valve_cmd', '/airframe/state',
+                                   '/airframe/accel')
+    with pytest.raises(AttributeError):
+        drop.start_s = 0.0
+
+
+def test_to_dict_round_trips_and_is_json_ready(tmp_path):
+    import json
+
+    sc = Scenario.from_yaml(write(tmp_path, FULL))
+    data = json.loads(json.dumps(sc.to_dict()))
+    assert data['faults'][3] == {'topic': STRUT, 'action': 'corrupt', 'start_s': 4.0,
+                                 'probability': 1.0, 'field': 'effort', 'value': 'nan'}
+    assert data['faults'][1] == {'topic': '/gear/left_main/valve_cmd', 'action': 'delay',
+                                 'start_s': 1.0, 'delay_s': 0.05}
+    assert Scenario.from_mapping(data).to_dict() == sc.to_dict()
+    assert Scenario.from_mapping(data).topic_faults[:3] == sc.topic_faults[:3]
+
+
+def test_an_empty_file_is_an_empty_scenario(tmp_path):
+    sc = Scenario.from_yaml(write(tmp_path, ''))
+    assert sc.topic_faults == () and sc.node_faults == () and sc.seed == 0
+    assert sc.faulted_topics() == ()
+
+
+BAD = [
+    # (yaml, index, field, words in the message)
+    ('faults: [{topic: /gear/tail/strut, action: drop, start_s: 1}]', 0, 'topic', 'unknown'),
+    ('faults: [{topic: /diagnostics, action: drop, start_s: 1}]', 0, 'topic', 'unfaultable'),
+    ('faults: [{topic: /clock, action: explode, start_s: 1}]', 0, 'action', 'explode'),
+    ('faults: [{topic: /clock, action: drop, start_s: 1, colour: red}]', 0, 'colour',
+     'unknown key'),
+    ('faults: [{topic: /clock, action: drop, start_s: 2, end_s: 2}]', 0, 'end_s',
+     'must be > start_s'),
+    ('faults: [{topic: /clock, action: drop, start_s: 2, end_s: 1}]', 0, 'end_s',
+     'must be > start_s'),
+    ('faults: [{topic: /clock, action: drop, start_s: -1}]', 0, 'start_s', '>= 0'),
+    ('faults: [{topic: /clock, action: drop, start_s: one}]', 0, 'start_s', 'number'),
+    ('faults: [{topic: /clock, action: drop, start_s: .nan}]', 0, 'start_s', 'finite'),
+    ('faults: [{topic: /clock, action: drop, start_s: true}]', 0, 'start_s', 'number'),
+    ('faults: [{topic: /clock, action: drop}]', 0, 'start_s', 'missing'),
+    ('faults: [{topic: /clock, start_s: 0}]', 0, 'action', 'missing'),
+    ('faults: [{topic: /clock, action: drop, start_s: 0, probability: 1.5}]', 0,
+     'probability', '[0, 1]'),
+    ('faults: [{topic: /clock, action: drop, start_s: 0, probability: -0.1}]', 0,
+     'probability', '[0, 1]'),
+    ('faults: [{topic: /clock, action: delay, start_s: 0, delay_s: -0.1}]', 0, 'delay_s',
+     '> 0'),
+    ('faults: [{topic: /clock, action: delay, start_s: 0, delay_s: 0}]', 0, 'delay_s', '> 0'),
+    ('faults: [{topic: /clock, action: delay, start_s: 0}]', 0, 'delay_s', 'missing'),
+    ('faults: [{topic: /clock, action: freeze, start_s: 0, delay_s: 1}]', 0, 'delay_s',
+     'does not apply to freeze'),
+    ('faults: [{topic: /clock, action: delay, start_s: 0, delay_s: 1, probability: 1}]', 0,
+     'probability', 'does not apply to delay'),
+    ('faults: [{topic: /clock, action: corrupt, start_s: 0, field: position, value: nan}]',
+     0, 'action', 'JointState topics only'),
+    ('faults: [{topic: /airframe/accel, action: corrupt, start_s: 0, field: position, '
+     'value: 1}]', 0, 'action', 'JointState'),
+    ('faults: [{topic: /gear/nose/valve_cmd, action: corrupt, start_s: 0, field: effort, '
+     'value: 1}]', 0, 'field', 'carries position'),
+    ('faults: [{topic: /gear/nose/strut, action: corrupt, start_s: 0, field: mass, '
+     'value: 1}]', 0, 'field', 'carries'),
+    ('faults: [{topic: /gear/nose/strut, action: corrupt, start_s: 0, field: effort, '
+     'value: lots}]', 0, 'value', 'nan, inf'),
+    ('faults: [{topic: /gear/nose/strut, action: corrupt, start_s: 0, value: 1}]', 0,
+     'field', 'missing'),
+    ('faults: [{topic: /gear/nose/strut, action: corrupt, start_s: 0, field: effort}]', 0,
+     'value', 'missing'),
+    ('faults: [{node: pid_tail, action: kill, at_s: 1}]', 0, 'node', 'unknown node'),
+    ('faults: [{node: pid_nose, action: drop, at_s: 1}]', 0, 'action', 'unknown node action'),
+    ('faults: [{node: pid_nose, action: kill}]', 0, 'at_s', 'missing'),
+    ('faults: [{node: pid_nose, action: kill, at_s: -2}]', 0, 'at_s', '>= 0'),
+    ('faults: [{node: pid_nose, action: kill, at_s: 1, start_s: 1}]', 0, 'start_s',
+     'unknown key'),
+    ('faults: [{node: pid_nose, topic: /clock, action: kill, at_s: 1}]', 0, '',
+     'exactly one of topic or node'),
+    ('faults: [{action: kill, at_s: 1}]', 0, '', 'exactly one of topic or node'),
+    ('faults: [[1, 2]]', 0, '', 'expected a mapping'),
+    ('faults:\n  - {topic: /clock, action: drop, start_s: 0}\n  - {topic: /clock, '
+     'action: drop, start_s: 0, end_s: 0}', 1, 'end_s', 'start_s'),
+    ('faults: {topic: /clock}', None, 'faults', 'list of faults'),
+    ('seed: -1', None, 'seed', 'integer'),
+    ('seed: 1.5', None, 'seed', 'integer'),
+    ('seeds: 1', None, 'seeds', 'unknown key'),
+    ('- 1\n- 2', None, '', 'mapping'),
+]
+
+
+@pytest.mark.parametrize('text, index, field, words', BAD)
+def test_every_invalid_scenario_is_one_line_naming_file_entry_and_field(
+        tmp_path, text, index, field, words):
+    path = write(tmp_path, text)
+    with pytest.raises(ScenarioError) as info:
+        Scenario.from_yaml(path)
+    exc = info.value
+    assert isinstance(exc, GearHilError) and isinstance(exc, ValueError)
+    line = str(exc)
+    assert '\n' not in line
+    assert line.startswith(f'{path}: ')
+    assert exc.index == index and exc.field == field
+    if index is not None:
+        assert f'faults[{index}]' in line
+    if field:
+        assert field in line
+    assert words in line
+
+
+@pytest.mark.parametrize('text, words', [
+    ('faults: [{topic: /clock\n', 'malformed YAML at line'),
+    ('a: b: c', 'malformed YAML'),
+    ('\tfaults: []', 'malformed YAML'),
+])
+def test_malformed_yaml_is_a_scenario_error(tmp_path, text, words):
+    path = write(tmp_path, text)
+    with pytest.raises(ScenarioError) as info:
+        Scenario.from_yaml(path)
+    assert str(info.value).startswith(f'{path}: ') and words in str(info.value)
+    assert '\n' not in str(info.value)
+
+
+def test_unreadable_files_are_scenario_errors(tmp_path):
+    with pytest.raises(ScenarioError, match='cannot read scenario'):
+        Scenario.from_yaml(tmp_path / 'missing.yaml')
+    path = tmp_path / 'binary.yaml'
+    path.write_bytes(b'\xff\xfe\x00')
+    with pytest.raises(ScenarioError, match='not UTF-8'):
+        Scenario.from_yaml(path)
+
+
+def test_faults_built_in_python_are_validated_too():
+    with pytest.raises(ScenarioError, match='end_s'):
+        TopicFault(STRUT, 'drop', 1.0, 0.5)
+    with pytest.raises(ScenarioError, match='at_s'):
+        NodeFault('plant_node', 'kill', math.inf)
+    with pytest.raises(ScenarioError, match='corrupt only'):
+        TopicFault(STRUT, 'drop', 1.0, value=1.0)
+    with pytest.raises(ScenarioError, match='delay only'):
+        TopicFault(STRUT, 'freeze', 1.0, delay_s=1.0)
+    with pytest.raises(ScenarioError, match='drop, duplicate and corrupt only'):
+        TopicFault(STRUT, 'delay', 1.0, delay_s=1.0, probability=0.5)
+
+
+# -- remaps ---------------------------------------------------------------------------
+
+def test_remaps_send_each_faulted_publisher_to_the_relay_input(tmp_path):
+    sc = Scenario.from_yaml(write(tmp_path, FULL))
+    remaps = remaps_for(sc)
+    assert set(remaps) == set(NODES)
+    assert remaps['plant_node'] == [
+        '-r', f'{STRUT}:={in_topic(STRUT)}',
+        '-r', '/gear/right_main/strut:=/fault_injection/in/gear/right_main/strut',
+        '-r', '/airframe/state:=/fault_injection/in/airframe/state',
+        '-r', '/airframe/accel:=/fault_injection/in/airframe/accel']
+    assert remaps['runway_node'] == ['-r', '/runway/excitation:=/fault_injection/in'
+                                     '/runway/excitation']
+    assert remaps['pid_left_main'] == ['-r', '/gear/left_main/valve_cmd:=/fault_injection'
+                                       '/in/gear/left_main/valve_cmd']
+    assert remaps['pid_nose'] == [] and remaps['recorder_node'] == []
+    clock = Scenario((TopicFault('/clock', 'drop', 1.0),))
+    assert remaps_for(clock)['plant_node'] == ['-r', '/clock:=/fault_injection/in/clock']
+    assert all(v == [] for v in remaps_for(Scenario()).values())
