@@ -233,3 +233,130 @@ def test_remaps_send_each_faulted_publisher_to_the_relay_input(tmp_path):
     clock = Scenario((TopicFault('/clock', 'drop', 1.0),))
     assert remaps_for(clock)['plant_node'] == ['-r', '/clock:=/fault_injection/in/clock']
     assert all(v == [] for v in remaps_for(Scenario()).values())
+
+
+# -- per-message logic ----------------------------------------------------------------
+
+def test_drop_drops_exactly_the_window_and_reports_its_edges():
+    inj = injector(TopicFault(STRUT, 'drop', 0.002, 0.004))
+    out = run(inj, range(7))
+    assert [d.drop for d in out] == [False, False, True, True, False, False, False]
+    assert [d.passthrough for d in out] == [True, True, False, False, True, True, True]
+    assert [e.message for e in out[2].events] == [f'drop {STRUT} started']
+    assert [e.message for e in out[4].events] == [f'drop {STRUT} ended']
+    assert sum(len(d.events) for d in out) == 2
+    assert inj.counters[0].seen == 2 and inj.counters[0].hit == 2
+    assert inj.counts() == {f'0.drop {STRUT}.seen': 2, f'0.drop {STRUT}.hit': 2}
+
+
+def test_an_open_window_lasts_to_the_end():
+    inj = injector(TopicFault(STRUT, 'drop', 0.003))
+    assert [d.drop for d in run(inj, range(100))] == [False] * 3 + [True] * 97
+
+
+def test_a_window_without_messages_still_starts_and_ends():
+    inj = injector(TopicFault(STRUT, 'drop', 0.0021, 0.0022))
+    out = run(inj, range(4))
+    assert not any(d.drop for d in out)
+    assert [e.what for e in out[3].events] == ['started', 'ended']
+
+
+def test_delay_and_duplicate_compose_in_the_window():
+    inj = injector(TopicFault(STRUT, 'delay', 0.001, 0.003, delay_s=0.05),
+                   TopicFault(STRUT, 'delay', 0.002, 0.003, delay_s=0.01),
+                   TopicFault(STRUT, 'duplicate', 0.002, 0.004))
+    out = run(inj, range(5))
+    assert [d.delay_s for d in out] == pytest.approx([0.0, 0.05, 0.06, 0.0, 0.0])
+    assert [d.copies for d in out] == [1, 1, 2, 2, 1]
+    assert out[2].hit == (0, 1, 2) and not any(d.drop for d in out)
+
+
+def test_drop_wins_over_the_other_faults():
+    inj = injector(TopicFault(STRUT, 'duplicate', 0.0), TopicFault(STRUT, 'drop', 0.001))
+    out = run(inj, range(3))
+    assert [d.drop for d in out] == [False, True, True] and out[0].copies == 2
+
+
+def test_corrupt_names_field_and_value_and_apply_corrupt_writes_them():
+    inj = injector(TopicFault(STRUT, 'corrupt', 0.001, 0.002, field='effort',
+                              value=math.nan))
+    out = run(inj, range(3))
+    assert out[0].corrupt == () and out[2].corrupt == ()
+    ((name, value),) = out[1].corrupt
+    assert name == 'effort' and math.isnan(value)
+    arrays = {'position': np.array([0.1]), 'velocity': np.array([0.2]),
+              'effort': np.array([3.0, 4.0])}
+    hit = apply_corrupt(arrays, out[1].corrupt + (('position', 1e6),))
+    assert np.isnan(hit['effort']).all() and hit['position'][0] == 1e6
+    assert hit['velocity'][0] == 0.2
+    assert arrays['effort'][0] == 3.0  # the input is not modified
+    with pytest.raises(ValueError, match='no field'):
+        apply_corrupt({'position': np.zeros(1)}, (('effort', 1.0),))
+
+
+def test_freeze_holds_the_last_message_before_the_window():
+    inj = injector(TopicFault(STRUT, 'freeze', 0.003, 0.006))
+    out = run(inj, range(8))
+    assert [d.hold for d in out] == [None, None, None, 2, 2, 2, None, None]
+    assert [d.stamp_ns for d in out] == [k * MS for k in range(8)]  # fresh stamps
+    assert inj.counters[0].hit == 3
+
+
+def test_freeze_from_the_first_message_holds_that_message():
+    inj = injector(TopicFault(STRUT, 'freeze', 0.0))
+    assert [d.hold for d in run(inj, range(4))] == [0, 0, 0, 0]
+
+
+def test_freeze_then_corrupt_applies_both():
+    inj = injector(TopicFault(STRUT, 'freeze', 0.002),
+                   TopicFault(STRUT, 'corrupt', 0.003, field='position', value=5.0))
+    out = run(inj, range(5))
+    assert [d.hold for d in out] == [None, None, 1, 1, 1]
+    assert out[3].corrupt == (('position', 5.0),) and out[2].corrupt == ()
+
+
+@pytest.mark.parametrize('action', ['drop', 'duplicate', 'corrupt'])
+def test_probabilities_are_seeded_and_roughly_the_share(action):
+    extra = {'field': 'position', 'value': 1.0} if action == 'corrupt' else {}
+    fault = TopicFault(STRUT, action, 0.0, probability=0.3, **extra)
+
+    def hits(seed):
+        return [bool(d.hit) for d in run(injector(fault, seed=seed), range(2000))]
+
+    first = hits(3)
+    assert hits(3) == first
+    assert hits(4) != first
+    assert 0.25 < np.mean(first) < 0.35
+    always = TopicFault(STRUT, action, 0.0, **extra)  # probability 1 (the default)
+    assert all(bool(d.hit) for d in run(injector(always), range(50)))
+
+
+def test_each_fault_draws_from_its_own_stream():
+    fault = TopicFault(STRUT, 'drop', 0.0, probability=0.5)
+    alone = [d.drop for d in run(TopicInjector([(1, fault)], 9), range(300))]
+    other = TopicFault(STRUT, 'duplicate', 0.0, probability=0.5)
+    with_other = TopicInjector([(0, other), (1, fault)], 9)
+    assert [d.drop for d in run(with_other, range(300))] == alone
+
+
+def test_probability_zero_never_hits_but_counts_the_window():
+    inj = injector(TopicFault(STRUT, 'drop', 0.0, probability=0.0))
+    assert not any(d.drop for d in run(inj, range(50)))
+    assert inj.counters[0].seen == 50 and inj.counters[0].hit == 0
+
+
+def test_an_injector_serves_one_topic():
+    with pytest.raises(ValueError, match='one TopicInjector per topic'):
+        injector(TopicFault(STRUT, 'drop', 0.0), TopicFault('/clock', 'drop', 0.0))
+
+
+def test_restamp_rewrites_only_the_leading_stamp():
+    body = struct.pack('<iI', 3, 5) + b'\x07payload'
+    data = b'\x00\x01\x00\x00' + body
+    out = restamp(data, 12_000_000_345)
+    assert out[:4] == data[:4] and out[12:] == data[12:]
+    assert struct.unpack_from('<iI', out, 4) == (12, 345)
+    big = b'\x00\x00\x00\x00' + struct.pack('>iI', 1, 2) + b'x'
+    assert struct.unpack_from('>iI', restamp(big, 2_000_000_001), 4) == (2, 1)
+    with pytest.raises(ValueError):
+        restamp(b'\x00\x01\x00\x00', 0)
