@@ -31,6 +31,7 @@ setup(
             'plant_node = gear_sim.node:main',
             'pid_node = gear_control.node:main',
             'recorder_node = gear_hil.recorder_node:main',
+            'fault_node = gear_hil.fault_node:main',
             # Command-line tool: simulate, run, demo, bench
             'gear-hil = gear_hil.cli:main',
         ],

@@ -71,3 +71,14 @@ class RecorderParams(Params):
     run_config_json: str = param('{}', 'run configuration, embedded as MCAP metadata')
     flush_period_s: float = param(0.5, 'close the open chunk at least this often (wall)',
                                   unit='s', min=0.01, max=10.0)
+
+
+@dataclass(frozen=True)
+class FaultNodeParams(Params):
+    """fault_node parameters (all read-only)."""
+
+    scenario_yaml: str = param('', 'fault-injection scenario YAML (docs/faults.md); a '
+                               "relative path is taken from the node's working directory")
+    realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    dt_s: float = param(0.001, 'resolution of the delay queue (wall clock), normally the '
+                        'plant step', unit='s', min=1e-5, max=0.1)

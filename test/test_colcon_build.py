@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 ROOT = Path(__file__).resolve().parents[1]
-NODES = ('runway_node', 'plant_node', 'pid_node', 'recorder_node')
+NODES = ('runway_node', 'plant_node', 'pid_node', 'recorder_node', 'fault_node')
 
 
 def _tracked_files():
