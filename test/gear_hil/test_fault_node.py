@@ -184,3 +184,88 @@ def test_a_bad_scenario_is_a_parameter_error_naming_it(ros, tmp_path):
                              'end_s: 0.5}]')
     with pytest.raises(ParameterError, match='must name the scenario'):
         ros.build(FaultNode)
+
+
+def test_standalone_process_with_a_remapped_publisher(ros, tmp_path):
+    """`fault_node --ros-args -p scenario_yaml:=...` plus remaps_for's remap on the publisher."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from rclpy.node import Node
+
+    from gear_hil.faults import Scenario, remaps_for
+
+    path = tmp_path / 'scenario.yaml'
+    path.write_text(f'faults: [{{topic: {STRUT}, action: drop, start_s: 0.002, '
+                    'end_s: 0.004}]\n', encoding='utf-8')
+    proc = subprocess.Popen([sys.executable, '-m', 'gear_hil.fault_node', '--ros-args', '-p',
+                             f'scenario_yaml:={path}'], stderr=subprocess.PIPE, text=True)
+    try:
+        remap = remaps_for(Scenario.from_yaml(path))['plant_node']
+        plant = ros.add(Node('plant_node', context=ros.ctx, cli_args=['--ros-args', *remap]))
+        pub = itf.publisher_factory(plant, False)(STRUT)
+        assert pub.topic_name == in_topic(STRUT)
+        consumer = ros.peer('consumer')
+        got = []
+        itf.subscription_factory(consumer, False)(
+            STRUT, lambda m: got.append(itf.step_of(itf.from_stamp(m.header.stamp), DT)))
+        assert ros.spin_until(lambda: pub.get_subscription_count() >= 1
+                              and consumer.count_publishers(STRUT) >= 1, 20.0)
+        ros.spin_until(lambda: False, 0.5)  # the relay's writer matches the consumer
+        for k in range(6):
+            pub.publish(strut(k))
+        assert ros.spin_until(lambda: len(got) >= 4)
+        ros.spin_until(lambda: False, 0.2)
+        assert got == [0, 1, 4, 5]
+    finally:
+        os.kill(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0, err
+    assert 'Traceback' not in err
+
+
+def test_standalone_bad_scenario_exits_2_with_one_line(tmp_path):
+    import subprocess
+    import sys
+
+    path = tmp_path / 'bad.yaml'
+    path.write_text('faults: [{topic: /gear/nose/strut, action: melt, start_s: 0}]\n',
+                    encoding='utf-8')
+    run = subprocess.run([sys.executable, '-m', 'gear_hil.fault_node', '--ros-args', '-p',
+                          f'scenario_yaml:={path}'], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2
+    assert run.stderr.strip().splitlines() == [
+        f"[fault_node] invalid parameter scenario_yaml: {path}: faults[0].action: unknown "
+        "topic action 'melt' (expected one of drop, delay, duplicate, corrupt, freeze)"]
+
+
+def test_the_faulted_stream_and_each_fault_are_in_the_recording(ros, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from gear_hil.recorder_node import RecorderNode
+    from gear_hil.recording import read_run
+
+    node = build(ros, tmp_path, f"""faults:
+  - {{topic: {STRUT}, action: drop, start_s: 0.001, end_s: 0.002}}
+""")
+    path = tmp_path / 'run.mcap'
+    recorder = ros.build(RecorderNode, output_path=str(path))
+    peer = Peer(ros, node)
+    assert ros.spin_until(lambda: recorder.subs[STRUT].get_publisher_count() >= 1
+                          and node.pubs[STRUT].get_subscription_count() >= 2
+                          and node.pub_diag.get_subscription_count() >= 2)
+    for k in range(4):
+        peer.send(k)
+    assert ros.spin_until(lambda: recorder.writer.counts.get(STRUT, 0) >= 3 and sum(
+        'ended' in s.message for s in peer.diags) >= 1)
+    ros.spin_until(lambda: False, 0.3)
+    recorder.close()
+    run = read_run(path)
+    assert list(run[STRUT].log_time_ns) == [t_ns(k) for k in (0, 2, 3)]
+    statuses = [s for d in run[itf.DIAGNOSTICS].data
+                for s in deserialize_message(d, DiagnosticArray).status if s.name == STATUS]
+    edges = [s for s in statuses if s.message.endswith(('started', 'ended'))]
+    assert [s.message for s in edges] == [f'drop {STRUT} started', f'drop {STRUT} ended']
+    assert all(s.level == bytes([itf.WARN]) for s in edges)
