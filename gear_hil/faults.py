@@ -107,6 +107,10 @@ class TopicFault:
     value: float | None = None
 
     def __post_init__(self) -> None:
+        for key in ('topic', 'action', 'field'):
+            if not isinstance(getattr(self, key), str):
+                raise ScenarioError(f'expected a string, got {getattr(self, key)!r}',
+                                    field=key)
         if self.topic not in TOPICS or self.topic == DIAGNOSTICS:
             names = ', '.join(t for t in TOPICS if t != DIAGNOSTICS)
             raise ScenarioError(f'unknown or unfaultable topic {self.topic!r} (expected one '
@@ -188,6 +192,10 @@ class NodeFault:
     at_s: float
 
     def __post_init__(self) -> None:
+        for key in ('node', 'action'):
+            if not isinstance(getattr(self, key), str):
+                raise ScenarioError(f'expected a string, got {getattr(self, key)!r}',
+                                    field=key)
         if self.node not in NODES:
             raise ScenarioError(f'unknown node {self.node!r} (expected one of '
                                 f'{", ".join(NODES)})', field='node')
@@ -210,6 +218,9 @@ def _entry(raw: Any) -> TopicFault | NodeFault:
         raise ScenarioError('an entry names exactly one of topic or node')
     if 'action' not in raw:
         raise ScenarioError('missing key', field='action')
+    for key in ('topic', 'node', 'action', 'field'):
+        if key in raw and not isinstance(raw[key], str):
+            raise ScenarioError(f'expected a string, got {raw[key]!r}', field=key)
     if 'node' in raw:
         for key in raw:
             if key not in _NODE_KEYS:
@@ -221,15 +232,17 @@ def _entry(raw: Any) -> TopicFault | NodeFault:
         if key not in _TOPIC_KEYS:
             raise ScenarioError('unknown key for a topic fault', field=str(key))
     action = raw['action']
-    if action in _EXTRA_KEYS:
-        for key in raw:
-            if key in _TOPIC_KEYS - {'topic', 'action', 'start_s', 'end_s'} \
-                    and key not in _EXTRA_KEYS[action]:
-                raise ScenarioError(f'does not apply to {action}', field=str(key))
-        needed = {'delay': ('delay_s',), 'corrupt': ('field', 'value')}.get(action, ())
-        for key in ('start_s', *needed):
-            if key not in raw:
-                raise ScenarioError('missing key', field=key)
+    if action not in _EXTRA_KEYS:
+        raise ScenarioError(f'unknown topic action {action!r} (expected one of '
+                            f'{", ".join(TOPIC_ACTIONS)})', field='action')
+    for key in raw:
+        if key in _TOPIC_KEYS - {'topic', 'action', 'start_s', 'end_s'} \
+                and key not in _EXTRA_KEYS[action]:
+            raise ScenarioError(f'does not apply to {action}', field=str(key))
+    needed = {'delay': ('delay_s',), 'corrupt': ('field', 'value')}.get(action, ())
+    for key in ('start_s', *needed):
+        if key not in raw:
+            raise ScenarioError('missing key', field=key)
     return TopicFault(**{str(k): v for k, v in raw.items()})
 
 

@@ -150,6 +150,14 @@ BAD = [
      'exactly one of topic or node'),
     ('faults: [{action: kill, at_s: 1}]', 0, '', 'exactly one of topic or node'),
     ('faults: [[1, 2]]', 0, '', 'expected a mapping'),
+    ('faults: [{topic: /clock, action: explode}]', 0, 'action', 'unknown topic action'),
+    ('faults: [{topic: [/clock], action: drop, start_s: 0}]', 0, 'topic', 'a string'),
+    ('faults: [{topic: /clock, action: {a: 1}, start_s: 0}]', 0, 'action', 'a string'),
+    ('faults: [{node: 3, action: kill, at_s: 0}]', 0, 'node', 'a string'),
+    ('faults: [{topic: /gear/nose/strut, action: corrupt, start_s: 0, field: [position], '
+     'value: 1}]', 0, 'field', 'a string'),
+    ('faults: [{topic: /clock, action: drop, start_s: 0, end_s: 1e400}]', 0, 'end_s',
+     'finite'),
     ('faults:\n  - {topic: /clock, action: drop, start_s: 0}\n  - {topic: /clock, '
      'action: drop, start_s: 0, end_s: 0}', 1, 'end_s', 'start_s'),
     ('faults: {topic: /clock}', None, 'faults', 'list of faults'),
@@ -360,3 +368,46 @@ def test_restamp_rewrites_only_the_leading_stamp():
     assert struct.unpack_from('>iI', restamp(big, 2_000_000_001), 4) == (2, 1)
     with pytest.raises(ValueError):
         restamp(b'\x00\x01\x00\x00', 0)
+
+
+JUNK = [None, True, 0, -1, 1, 2.5, -0.0, 1e400, float('nan'), '', 'nan', 'x', '/clock',
+        'drop', 'pid_nose', 'position', [], [1], {}, {'a': 1}, '\udcff']
+
+
+def test_fuzzed_scenarios_either_parse_or_raise_one_line_scenario_errors():
+    """Random mutations of valid entries: never another exception, never a bad object."""
+    import random
+    import yaml
+
+    rng = random.Random(5)
+    valid = yaml.safe_load(FULL)['faults']
+    keys = sorted({k for e in valid for k in e} | {'probability', 'delay_s', 'colour'})
+    parsed = 0
+    for _ in range(2000):
+        entries = []
+        for _ in range(rng.randint(0, 3)):
+            entry = dict(rng.choice(valid))
+            for _ in range(rng.randint(0, 3)):
+                op = rng.random()
+                if op < 0.5:
+                    entry[rng.choice(keys)] = rng.choice(JUNK + [rng.uniform(-5, 5)])
+                elif op < 0.8 and entry:
+                    entry.pop(rng.choice(sorted(entry)))
+                else:
+                    entry = rng.choice(JUNK)
+                    break
+            entries.append(entry)
+        data = {'faults': entries} if rng.random() < 0.9 else rng.choice(JUNK)
+        if isinstance(data, dict) and rng.random() < 0.2:
+            data['seed'] = rng.choice(JUNK)
+        try:
+            sc = Scenario.from_mapping(data, 'fuzz.yaml')
+        except ScenarioError as exc:
+            assert str(exc).startswith('fuzz.yaml: ') and '\n' not in str(exc)
+            continue
+        parsed += 1
+        for f in sc.topic_faults:
+            assert f.end_s is None or f.end_s > f.start_s >= 0.0
+            assert 0.0 <= f.probability <= 1.0 and math.isfinite(f.start_s)
+        assert Scenario.from_mapping(sc.to_dict()).to_dict() == sc.to_dict()
+    assert parsed > 100  # the fuzz also reaches valid scenarios
