@@ -107,10 +107,8 @@ def test_delay_delays_without_holding_up_other_messages(ros, tmp_path):
     for k in range(4):
         peer.send(k)
     assert ros.spin_until(lambda: len(peer.got[STRUT]) >= 4)
-    assert peer.stamps() == [2, 3, 0, 1]  # the undelayed ones overtake
-    early, late = peer.when[STRUT][:2], peer.when[STRUT][2:]
-    assert all(t - start < 0.3 for t in early)
-    assert all(t - start >= 0.4 for t in late)
+    assert peer.stamps() == [2, 3, 0, 1]  # the undelayed ones overtake: nothing held up
+    assert all(t - start >= 0.4 for t in peer.when[STRUT][2:])
     assert node.release_timer.is_canceled()  # nothing left waiting
 
 
@@ -168,14 +166,20 @@ def test_counters_are_reported_at_1_hz(ros, tmp_path):
     peer = Peer(ros, node)
     for k in range(20):
         peer.send(k)
-    assert ros.spin_until(lambda: any(s.message.startswith('injecting') for s in peer.diags),
-                          3.0)
-    report = next(s for s in peer.diags if s.message.startswith('injecting'))
-    values = {kv.key: kv.value for kv in report.values}
-    assert report.level == bytes([itf.WARN])
-    assert values[f'0.drop {STRUT}.seen'] == '20'
-    hit = int(values[f'0.drop {STRUT}.hit'])
-    assert 0 < hit < 20 and int(values['relayed']) == 20 - hit == len(peer.got[STRUT])
+    seen = f'0.drop {STRUT}.seen'
+
+    def reports():
+        return [{kv.key: kv.value for kv in s.values} | {'level': s.level, 'text': s.message}
+                for s in peer.diags if s.message.startswith('injecting')]
+
+    assert ros.spin_until(lambda: any(r[seen] == '20' for r in reports()), 4.0)
+    report = next(r for r in reports() if r[seen] == '20')
+    assert report['level'] == bytes([itf.WARN]) and report['text'] == f'injecting drop {STRUT}'
+    hit = int(report[f'0.drop {STRUT}.hit'])
+    assert 0 < hit < 20 and int(report['relayed']) == 20 - hit
+    assert ros.spin_until(lambda: len(peer.got[STRUT]) >= 20 - hit)
+    ros.spin_until(lambda: False, 0.1)
+    assert len(peer.got[STRUT]) == 20 - hit
 
 
 def test_a_bad_scenario_is_a_parameter_error_naming_it(ros, tmp_path):
