@@ -88,6 +88,11 @@ pid_nose:
     realtime: false
     dt_s: 0.001
     realtime_priority: 50
+    safety:
+      strut_timeout_s: 0.0
+      strut_range_m: 0.5
+      strut_rate_range_m_per_s: 10.0
+      resume_after_samples: 3
 pid_left_main:
   ros__parameters:
     gear: left_main
@@ -104,6 +109,11 @@ pid_left_main:
     realtime: false
     dt_s: 0.001
     realtime_priority: 50
+    safety:
+      strut_timeout_s: 0.0
+      strut_range_m: 0.5
+      strut_rate_range_m_per_s: 10.0
+      resume_after_samples: 3
 pid_right_main:
   ros__parameters:
     gear: right_main
@@ -120,3 +130,8 @@ pid_right_main:
     realtime: false
     dt_s: 0.001
     realtime_priority: 50
+    safety:
+      strut_timeout_s: 0.0
+      strut_range_m: 0.5
+      strut_rate_range_m_per_s: 10.0
+      resume_after_samples: 3

@@ -1,17 +1,25 @@
-"""pid_node: one gear's PID controller over DDS (a thin shell over DiscretePid).
+"""pid_node: one gear's PID controller over DDS (a thin shell over SafeController).
 
 One process per gear, chosen by the parameter ``gear:=nose|left_main|right_main``. Each
 strut sample s(t_k) is answered by one valve command l_k stamped with the sample's stamp.
+Bad samples, clock jumps and (real time only) stale strut data make it command the safe
+position and report ERROR on /diagnostics (gear_control.safety; docs/interfaces.md,
+"Controller safety").
 """
 
 from __future__ import annotations
 
+import math
+import time
 
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from gear_control.params import GEARS, ControllerParams
 from gear_control.pid import DiscretePid
+from gear_control.safety import (FAULT_REPORT, RESUMED_REPORT, Decision, SafeController,
+                                  is_end_of_run)
 from gear_hil import interfaces as itf
 from gear_hil.errors import ParameterError
 from gear_hil.node_util import lean, realtime_priority, run_node
@@ -34,37 +42,65 @@ class PidNode(Node):
         self.gear = gear
         defaults = PidNodeParams(pid=getattr(ControllerParams(), gear))
         self.cfg = declare_params(self, PidNodeParams, defaults=defaults)
-        self.pid = DiscretePid(self.cfg.pid, self.cfg.dt_s)
-        self.last_k = -1
+        self.safe = SafeController(DiscretePid(self.cfg.pid, self.cfg.dt_s), self.cfg.safety,
+                                   passive=self.cfg.passive)
+        self.pid = self.safe.pid
         self._msg = None  # one message, refilled per answer
-        self.duplicates = 0
-        self.answered = 0
         self.pub_valve = itf.publisher_factory(self, self.cfg.realtime)(itf.valve_topic(gear))
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
         itf.subscription_factory(self, self.cfg.realtime)(itf.strut_topic(gear), self._on_strut)
-        self.every = max(1, int(round(1.0 / self.cfg.dt_s)))
+        # Stale data is a real-time fault only: in lockstep the plant is the time master and
+        # waits for every answer (its controller timeout covers a silent controller).
+        self.stale_timer = None
+        if self.cfg.realtime:
+            self.stale_timer = self.create_timer(self.safe.check_period_s, self._on_check,
+                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
+            # The plant's last status ends the run: no stale fault while it shuts down.
+            itf.subscription_factory(self, True)(itf.DIAGNOSTICS, self._on_diagnostics)
         if self.cfg.realtime and self.cfg.realtime_priority:  # as a rig's controller would
             refused = realtime_priority(self.cfg.realtime_priority)
             if refused:
                 self.get_logger().warning(f'no real-time scheduling ({refused}); expect jitter')
 
+    @property
+    def answered(self) -> int:
+        """Strut samples answered (by the PID or with the safe position)."""
+        return self.safe.counters['answered']
+
+    @property
+    def duplicates(self) -> int:
+        """Strut samples ignored as duplicates."""
+        return self.safe.counters['duplicates']
+
     def _on_strut(self, msg) -> None:
-        t_ns = itf.from_stamp(msg.header.stamp)
-        k = itf.step_of(t_ns, self.cfg.dt_s)
-        if k <= self.last_k:
-            self.duplicates += 1
+        try:
+            s, s_dot, _ = itf.strut_values(self.gear, msg)
+        except ValueError:  # wrong joint names or lengths: a bad sample
+            s = s_dot = math.nan
+        self._act(self.safe.sample(itf.from_stamp(msg.header.stamp), s, s_dot,
+                                   time.monotonic_ns()))
+
+    def _on_check(self) -> None:
+        self._act(self.safe.check(time.monotonic_ns()))  # CLOCK_MONOTONIC: the steady clock
+
+    def _on_diagnostics(self, msg) -> None:
+        for st in msg.status:
+            if is_end_of_run(st.name, {kv.key: kv.value for kv in st.values}):
+                self.safe.end_of_data()
+
+    def _act(self, d: Decision) -> None:
+        if d.command_m is not None:
+            self._msg = itf.valve_msg(self.gear, d.stamp_ns, d.command_m, out=self._msg)
+            self.pub_valve.publish(self._msg)
+        if d.report is None:
             return
-        self.last_k = k
-        s, _, _ = itf.strut_values(self.gear, msg)
-        spool = 0.0 if self.cfg.passive else self.pid.update(s)
-        self._msg = itf.valve_msg(self.gear, t_ns, spool, out=self._msg)
-        self.pub_valve.publish(self._msg)
-        self.answered += 1
-        if self.answered % self.every == 0:
-            self.pub_diag.publish(itf.diagnostics_msg(
-                t_ns, f'pid_node/{self.gear}', itf.OK, 'running',
-                {'answered': self.answered, 'duplicates': self.duplicates,
-                 'saturated': self.pid.saturated}))
+        level = itf.ERROR if self.safe.faulted else itf.OK
+        self.pub_diag.publish(itf.diagnostics_msg(d.stamp_ns, f'pid_node/{self.gear}', level,
+                                                  self.safe.message, self.safe.status_values()))
+        if d.report == FAULT_REPORT:
+            self.get_logger().error(f'{self.safe.message}; commanding the safe position')
+        elif d.report == RESUMED_REPORT:
+            self.get_logger().info('good strut data again; control resumed')
 
 
 def main(args=None):

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from gear_control.params import PidParams
+from gear_control.safety import SafetyParams
 from gear_hil.params import Params, param
 from gear_sim.params import AirframeParams, PlantParams
 from runway_gen.params import RunwayParams
@@ -39,6 +40,12 @@ class PidNodeParams(Params):
                         min=1e-6, max=0.1)
     realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread '
                                    '(0: normal scheduling)', min=0, max=99)
+    safety: SafetyParams = param(SafetyParams(), 'input checks and fault recovery '
+                                 '(docs/interfaces.md, "Controller safety")')
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.safety.check(self.dt_s, 'safety.')
 
 
 @dataclass(frozen=True)

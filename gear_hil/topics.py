@@ -8,7 +8,8 @@ from __future__ import annotations
 from gear_sim.params import GEARS
 
 __all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'GEARS', 'RUNWAY',
-           'STEP_TOPICS', 'TOPICS', 'VERSION', 'check_gear', 'strut_topic', 'valve_topic']
+           'SAFE_VALVE_M', 'STEP_TOPICS', 'TOPICS', 'VERSION', 'check_gear', 'strut_topic',
+           'valve_topic']
 
 VERSION = 1
 RUNWAY = '/runway/excitation'
@@ -16,6 +17,11 @@ AIRFRAME_STATE = '/airframe/state'
 AIRFRAME_ACCEL = '/airframe/accel'
 CLOCK = '/clock'
 DIAGNOSTICS = '/diagnostics'
+
+#: The valve's safe position (m): the neutral spool, i.e. no active force, the passive
+#: gear. A controller that loses or distrusts its strut data commands it, and a plant
+#: drives a gear at it when that gear's command is missing, stale or non-finite.
+SAFE_VALVE_M = 0.0
 
 
 def strut_topic(gear: str) -> str:

@@ -35,6 +35,11 @@ def test_version_is_1():
     assert topics.VERSION == 1
 
 
+def test_the_safe_valve_position_is_the_neutral_spool():
+    assert topics.SAFE_VALVE_M == 0.0 and isinstance(topics.SAFE_VALVE_M, float)
+    assert 'SAFE_VALVE_M' in topics.__all__
+
+
 def test_fixed_topic_names():
     assert topics.RUNWAY == '/runway/excitation'
     assert topics.AIRFRAME_STATE == '/airframe/state'
