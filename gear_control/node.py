@@ -19,7 +19,7 @@ from rclpy.node import Node
 from gear_control.params import GEARS, ControllerParams
 from gear_control.pid import DiscretePid
 from gear_control.safety import (FAULT_REPORT, RESUMED_REPORT, Decision, SafeController,
-                                  is_end_of_run)
+                                  end_of_run_step)
 from gear_hil import interfaces as itf
 from gear_hil.errors import ParameterError
 from gear_hil.node_util import lean, realtime_priority, run_node
@@ -64,7 +64,7 @@ class PidNode(Node):
 
     @property
     def answered(self) -> int:
-        """Strut samples answered (by the PID or with the safe position)."""
+        """Count of the strut samples answered, by the PID or with the safe position."""
         return self.safe.counters['answered']
 
     @property
@@ -85,8 +85,9 @@ class PidNode(Node):
 
     def _on_diagnostics(self, msg) -> None:
         for st in msg.status:
-            if is_end_of_run(st.name, {kv.key: kv.value for kv in st.values}):
-                self.safe.end_of_data()
+            n_steps = end_of_run_step(st.name, {kv.key: kv.value for kv in st.values})
+            if n_steps is not None:
+                self.safe.end_of_data(n_steps)
 
     def _act(self, d: Decision) -> None:
         if d.command_m is not None:

@@ -30,8 +30,10 @@ reset PID (no integrator memory, and no derivative kick: its first update sets
 e_(-1) = e_0), and the status goes back to OK. Any fault meanwhile starts the count again.
 
 *End of the run.* The plant's last /diagnostics status (``plant_node``, ``step`` equal to
-``steps_total``) says that no more samples will come: :meth:`SafeController.end_of_data`
-then disarms the stale check until the next sample (:func:`is_end_of_run` recognises it).
+``steps_total``, recognised by :func:`end_of_run_step`) says that no more samples will come:
+:meth:`SafeController.end_of_data` disarms the stale check while the newest sample is
+from that run (its step below ``steps_total``, whichever arrives first); a sample beyond
+it or a jump back (a new run) arms it again.
 
 *Output.* Every command is finite and within [-L, L] (L: the PID's ``output_limit_m``):
 a non-finite PID output would be replaced by the safe position, a finite one clipped.
@@ -65,8 +67,11 @@ FAULTS = (STALE, BAD_SAMPLE, CLOCK_JUMP)
 FAULT_REPORT, RESUMED_REPORT, PERIODIC_REPORT = 'fault', 'resumed', 'periodic'
 
 
-def is_end_of_run(name: str, values: dict[str, str]) -> bool:
-    """Whether a /diagnostics status is the plant's last one (its step is the last step).
+def end_of_run_step(name: str, values: dict[str, str]) -> int | None:
+    """Return the run's step count if a /diagnostics status is the plant's last one, else None.
+
+    The plant's last status (``plant_node``) has ``step`` equal to ``steps_total``: the
+    number of steps run, one more than the step of its last strut sample.
 
     Parameters
     ----------
@@ -77,7 +82,12 @@ def is_end_of_run(name: str, values: dict[str, str]) -> bool:
 
     """
     step, total = values.get('step'), values.get('steps_total')
-    return name == 'plant_node' and step is not None and step == total
+    if name != 'plant_node' or step is None or step != total:
+        return None
+    try:
+        return int(step)
+    except ValueError:
+        return None
 
 
 @dataclass(frozen=True)
@@ -188,7 +198,7 @@ class SafeController:
         self._last_arrival_ns = 0           # monotonic arrival time of that sample
         self._stale_k = -1                  # step of the newest stale command sent
         self._stale_report_ns = 0           # monotonic time of the last stale status
-        self._ended = False                 # the plant said that its run is over
+        self._end_k: int | None = None      # steps of a run the plant said is over
         self.counters = {'answered': 0, 'duplicates': 0, 'stale': 0, 'bad_samples': 0,
                          'clock_jumps': 0, 'resumed': 0}
 
@@ -212,15 +222,15 @@ class SafeController:
         if last is not None and last - 1 <= k <= last:
             self.counters['duplicates'] += 1
             return Decision(DUPLICATE, None, t_ns)
-        self._last_k, self._last_arrival_ns, self._ended = k, now_ns, False
+        self._last_k, self._last_arrival_ns = k, now_ns
         self.counters['answered'] += 1
         fault = None
         if last is not None and (k < last - 1 or (k - last) * self._dt_ns > self._timeout_ns):
             self.counters['clock_jumps'] += 1
             fault = CLOCK_JUMP, (f'stamp jumped from {self._seconds(last)} s to '
                                  f'{self._seconds(k)} s')
-            if k < last:
-                self._stale_k = -1  # a new timeline: stale commands restart from it
+            if k < last:  # a new timeline: stale commands restart from it, a new run
+                self._stale_k, self._end_k = -1, None
         if not self._good_values(s_m, s_dot_m_per_s):
             self.counters['bad_samples'] += 1
             fault = fault or (BAD_SAMPLE, f's = {s_m!r} m, s_dot = {s_dot_m_per_s!r} m/s '
@@ -242,9 +252,9 @@ class SafeController:
         """Decide, at monotonic time ``now_ns``, whether the strut data has gone stale.
 
         Before the first sample nothing is stale (the plant has not started), nor after
-        :meth:`end_of_data` until the next sample.
+        the end of the run (:meth:`end_of_data`).
         """
-        if self._last_k is None or self._ended:
+        if self._last_k is None or (self._end_k is not None and self._last_k < self._end_k):
             return Decision(IDLE, None, 0)
         elapsed = now_ns - self._last_arrival_ns
         k = self._last_k + max(0, int(elapsed // self._dt_ns))
@@ -265,9 +275,12 @@ class SafeController:
         self._stale_k = k
         return Decision(STALE, SAFE_VALVE_M, stamp, report)
 
-    def end_of_data(self) -> None:
-        """Note that the plant finished its run: no stale fault until the next sample."""
-        self._ended = True
+    def end_of_data(self, n_steps: int) -> None:
+        """Note that the plant finished its run of ``n_steps`` steps (samples 0 .. n - 1).
+
+        No stale fault follows while the newest sample is one of that run's.
+        """
+        self._end_k = int(n_steps)
 
     # ------------------------------------------------------------------ state
 

@@ -9,6 +9,7 @@ from gear_control.params import MAIN_GAINS, NOSE_GAINS, ControllerParams
 from gear_control.pid import DiscretePid
 from gear_hil import interfaces as itf
 from gear_hil.errors import ParameterError
+from gear_hil.topics import SAFE_VALVE_M
 
 DT = 0.001
 DEADLINE_S = 10.0
@@ -114,3 +115,145 @@ def test_bad_parameter_is_a_parameter_error_naming_it(ros, name, value):
         ros.build(PidNode, gear='left_main', **{name: value})
     assert info.value.field == name
     assert str(info.value).startswith(f'{name}: ') and '\n' not in str(info.value)
+
+
+# ---------------------------------------------------------------- controller safety
+
+class Watch(StrutPeer):
+    """A StrutPeer that also collects the node's /diagnostics statuses."""
+
+    def __init__(self, ros, node):
+        self.statuses = []
+        name = f'pid_node/{node.gear}'
+        super().__init__(ros, node)
+        itf.subscription_factory(self.node, False)(itf.DIAGNOSTICS, lambda m: self.statuses.extend(
+            (s.level[0], s.message, {kv.key: kv.value for kv in s.values})
+            for s in m.status if s.name == name))
+        self.pub_diag = itf.publisher_factory(self.node, False)(itf.DIAGNOSTICS)
+        assert ros.spin_until(lambda: node.pub_diag.get_subscription_count() >= 1)
+
+    def send_values(self, k, s, s_dot=0.0):
+        """Publish s(t_k) and s_dot(t_k)."""
+        self.pub.publish(itf.strut_msg(self.gear, itf.step_time_ns(k, DT), s, s_dot, 0.0))
+
+    def levels(self):
+        """Return the (level, message head) of every status seen."""
+        return [(level, msg.split(':')[0]) for level, msg, _ in self.statuses]
+
+
+def test_a_nan_sample_is_answered_safe_reported_and_control_resumes(ros):
+    node = ros.build(PidNode, gear='nose')
+    peer = Watch(ros, node)
+    s = [0.001] * 5 + [math.nan] + [0.001] * 5
+    for k, s_k in enumerate(s):
+        peer.send(k, s_k)
+    assert ros.spin_until(lambda: len(peer.answers) >= 11 and len(peer.statuses) >= 2)
+    assert [t for t, _ in peer.answers] == [itf.step_time_ns(k, DT) for k in range(11)]
+    ref = DiscretePid(ControllerParams().nose, DT)
+    before = [ref.update(x) for x in s[:5]]
+    fresh = DiscretePid(ControllerParams().nose, DT)
+    after = [fresh.update(x) for x in s[8:]]
+    assert [v for _, v in peer.answers] == before + [SAFE_VALVE_M] * 3 + after
+    assert peer.levels() == [(itf.ERROR, 'bad_sample'), (itf.OK, 'running')]
+    assert peer.statuses[0][2]['bad_samples'] == '1'
+    assert peer.statuses[1][2]['resumed'] == '1' and peer.statuses[1][2]['fault'] == 'none'
+
+
+@pytest.mark.parametrize('s, s_dot', [(0.6, 0.0), (0.0, -12.0), (None, 0.0)])
+def test_an_out_of_range_or_malformed_sample_is_answered_safe(ros, s, s_dot):
+    node = ros.build(PidNode, gear='left_main')
+    peer = Watch(ros, node)
+    peer.send(0, 0.0005)
+    if s is None:  # another gear's joint: not a sample of this gear
+        peer.pub.publish(itf.strut_msg('nose', itf.step_time_ns(1, DT), 0.0, 0.0, 0.0))
+    else:
+        peer.send_values(1, s, s_dot)
+    assert ros.spin_until(lambda: len(peer.answers) >= 2 and peer.statuses)
+    assert peer.answers[1] == (itf.step_time_ns(1, DT), SAFE_VALVE_M)
+    assert peer.levels() == [(itf.ERROR, 'bad_sample')]
+    assert node.pid.integrator_m == 0.0 and node.safe.faulted
+
+
+def test_stale_data_in_real_time_gives_newer_safe_commands_then_resumes(ros):
+    node = ros.build(PidNode, gear='left_main', realtime=True, realtime_priority=0,
+                     **{'safety.strut_timeout_s': 0.05})
+    assert node.stale_timer is not None
+    assert node.stale_timer.timer_period_ns == 25_000_000   # half the timeout
+    peer = Watch(ros, node)
+    for k in range(5):
+        peer.send(k, 0.0005)
+    assert ros.spin_until(lambda: len(peer.answers) >= 5)
+    assert ros.spin_until(lambda: len(peer.answers) >= 9 and peer.statuses)
+    stale = peer.answers[5:]
+    assert all(v == SAFE_VALVE_M for _, v in stale)
+    stamps = [t for t, _ in stale]
+    assert stamps == sorted(set(stamps)) and stamps[0] > itf.step_time_ns(4, DT) + 49_000_000
+    assert peer.levels()[0] == (itf.ERROR, 'stale')
+    assert node.safe.counters['stale'] == 1 and node.pid.integrator_m == 0.0
+    # Good data again: three samples (resume_after_samples), then the fresh PID.
+    n = len(peer.answers)
+    for k in range(5, 9):
+        peer.send(k, 0.0005)
+    assert ros.spin_until(lambda: (itf.step_time_ns(8, DT), ) in {a[:1] for a in peer.answers}
+                          and peer.levels()[-1] == (itf.OK, 'running'))
+    answers = {t: v for t, v in peer.answers[n:]}
+    fresh = DiscretePid(ControllerParams().left_main, DT)
+    assert [answers[itf.step_time_ns(k, DT)] for k in range(5, 9)] == [
+        SAFE_VALVE_M, SAFE_VALVE_M, fresh.update(0.0005), fresh.update(0.0005)]
+    assert peer.statuses[-1][2]['resumed'] == '1'
+
+
+def test_the_plants_last_status_disarms_the_stale_check(ros):
+    node = ros.build(PidNode, gear='nose', realtime=True, realtime_priority=0,
+                     **{'safety.strut_timeout_s': 0.05})
+    peer = Watch(ros, node)
+    assert ros.spin_until(lambda: peer.pub_diag.get_subscription_count() >= 2)
+    for k in range(3):
+        peer.send(k, 0.0)
+    peer.pub_diag.publish(itf.diagnostics_msg(itf.step_time_ns(3, DT), 'plant_node', itf.OK,
+                                              'running', {'step': 3, 'steps_total': 3}))
+    assert ros.spin_until(lambda: len(peer.answers) >= 3)
+    assert not ros.spin_until(lambda: len(peer.answers) > 3 or peer.statuses, timeout_s=0.4)
+    assert node.safe.counters['stale'] == 0
+
+
+def test_a_backward_clock_jump_is_followed_not_ignored(ros):
+    node = ros.build(PidNode, gear='left_main')
+    peer = Watch(ros, node)
+    ks = list(range(100, 105)) + list(range(0, 8))     # a restarted plant starts again at 0
+    for k in ks:
+        peer.send(k, 0.0005)
+    assert ros.spin_until(lambda: len(peer.answers) >= len(ks) and len(peer.statuses) >= 2)
+    assert [t for t, _ in peer.answers] == [itf.step_time_ns(k, DT) for k in ks]
+    fresh = DiscretePid(ControllerParams().left_main, DT)
+    assert [v for _, v in peer.answers[5:]] == [SAFE_VALVE_M] * 3 + [
+        fresh.update(0.0005) for _ in range(5)]
+    assert peer.levels() == [(itf.ERROR, 'clock_jump'), (itf.OK, 'running')]
+    assert node.duplicates == 0 and node.safe.counters['clock_jumps'] == 1
+
+
+def test_a_forward_clock_jump_resets_and_answers_safe(ros):
+    node = ros.build(PidNode, gear='left_main')
+    peer = Watch(ros, node)
+    for k in (0, 1, 2, 50):
+        peer.send(k, 0.0005)
+    assert ros.spin_until(lambda: len(peer.answers) >= 4 and peer.statuses)
+    assert peer.answers[3] == (itf.step_time_ns(50, DT), SAFE_VALVE_M)
+    assert peer.levels() == [(itf.ERROR, 'clock_jump')]
+
+
+def test_lockstep_has_no_stale_check(ros):
+    node = ros.build(PidNode, gear='nose', **{'safety.strut_timeout_s': 0.002})
+    assert node.stale_timer is None
+    peer = Watch(ros, node)
+    for k in range(3):
+        peer.send(k, 0.0)
+    assert ros.spin_until(lambda: len(peer.answers) >= 3)
+    assert not ros.spin_until(lambda: len(peer.answers) > 3 or peer.statuses, timeout_s=0.4)
+    assert node.safe.counters['stale'] == 0 and not node.safe.faulted
+
+
+def test_a_timeout_not_above_one_period_is_a_parameter_error(ros):
+    with pytest.raises(ParameterError) as info:
+        ros.build(PidNode, gear='nose', dt_s=0.002, **{'safety.strut_timeout_s': 0.001})
+    assert info.value.field == 'safety.strut_timeout_s'

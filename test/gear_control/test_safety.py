@@ -9,7 +9,7 @@ from gear_control.params import ControllerParams, NOSE_GAINS, PidParams
 from gear_control.pid import DiscretePid
 from gear_control.safety import (BAD_SAMPLE, CLOCK_JUMP, DUPLICATE, FAULT_REPORT, IDLE, OK,
                                  PERIODIC_REPORT, RECOVERING, RESUMED_REPORT, STALE,
-                                 STALE_PERIODS, SafeController, SafetyParams, is_end_of_run)
+                                 STALE_PERIODS, SafeController, SafetyParams, end_of_run_step)
 from gear_hil.errors import ParameterError
 from gear_hil.params import from_mapping
 from gear_hil.topics import SAFE_VALVE_M
@@ -283,20 +283,37 @@ def test_a_backward_jump_restarts_the_stale_stamps_from_the_new_timeline():
     assert (d.condition, d.command_m, d.stamp_ns) == (STALE, SAFE_VALVE_M, stamp(6))
 
 
-def test_the_end_of_the_run_disarms_the_stale_check_until_the_next_sample():
+def test_the_end_of_the_run_disarms_the_stale_check_for_that_run():
     g = guard()
     feed(g, range(3), [0.0] * 3)
-    g.end_of_data()
+    g.end_of_data(3)                                  # samples 0 .. 2 were the run
     assert g.check(10**10).condition == IDLE and not g.faulted
-    g.sample(stamp(3), 0.0, 0.0, 10**10)
+    g.sample(stamp(3), 0.0, 0.0, 10**10)              # beyond the run: armed again
     assert g.check(10**10 + 6 * MS).condition == STALE
 
 
-def test_is_end_of_run_matches_the_plants_last_status_only():
-    assert is_end_of_run('plant_node', {'step': '3000', 'steps_total': '3000'})
-    assert not is_end_of_run('plant_node', {'step': '1000', 'steps_total': '3000'})
-    assert not is_end_of_run('plant_node', {})
-    assert not is_end_of_run('runway_node', {'step': '3000', 'steps_total': '3000'})
+def test_the_end_of_the_run_may_come_before_its_last_sample():
+    g = guard()
+    feed(g, range(2), [0.0] * 2)
+    g.end_of_data(3)
+    g.sample(stamp(2), 0.0, 0.0, 2 * MS)
+    assert g.check(10**10).condition == IDLE
+
+
+def test_a_new_run_after_the_end_arms_the_stale_check():
+    g = guard()
+    feed(g, range(100), [0.0] * 100)
+    g.end_of_data(100)
+    assert g.sample(stamp(0), 0.0, 0.0, 100 * MS).condition == CLOCK_JUMP
+    assert g.check(106 * MS).condition == STALE
+
+
+def test_end_of_run_step_matches_the_plants_last_status_only():
+    assert end_of_run_step('plant_node', {'step': '3000', 'steps_total': '3000'}) == 3000
+    assert end_of_run_step('plant_node', {'step': '1000', 'steps_total': '3000'}) is None
+    assert end_of_run_step('plant_node', {}) is None
+    assert end_of_run_step('plant_node', {'step': 'x', 'steps_total': 'x'}) is None
+    assert end_of_run_step('runway_node', {'step': '3000', 'steps_total': '3000'}) is None
 
 
 # ---------------------------------------------------------------- output limits
