@@ -14,11 +14,13 @@ from gear_control.params import (
     PidParams,
 )
 from gear_control.pid import DiscretePid
+from gear_control.safety import Decision, SafeController, SafetyParams
 
 __all__ = [
     'ANTI_WINDUP_CHOICES',
     'ControlError',
     'ControllerParams',
+    'Decision',
     'DiscretePid',
     'GEARS',
     'MAIN_GAINS',
@@ -26,5 +28,7 @@ __all__ = [
     'NOSE_GAINS',
     'PidGains',
     'PidParams',
+    'SafeController',
+    'SafetyParams',
     'ShapeMismatchError',
 ]

@@ -42,8 +42,20 @@ def test_launcher_parameters_are_valid_node_parameters():
     (RunwayNodeParams, {'lookahead_steps': 5000}, 'lookahead_steps'),
     (RecorderParams, {'flush_period_s': 0.0}, 'flush_period_s'),
     (PidNodeParams, {'pid': {'gains': {'kp': -1.0}}}, 'pid.gains.kp'),
+    (PidNodeParams, {'safety': {'resume_after_samples': 0}}, 'safety.resume_after_samples'),
+    (PidNodeParams, {'dt_s': 0.01, 'safety': {'strut_timeout_s': 0.005}},
+     'safety.strut_timeout_s'),
 ])
 def test_bad_values_name_the_parameter(cls, data, field):
     with pytest.raises(ParameterError) as info:
         from_mapping(cls, data)
     assert info.value.field == field
+
+
+def test_the_pid_stale_timeout_defaults_to_five_periods_at_any_step():
+    for dt in (0.001, 0.002, 0.01, 0.1):
+        p = from_mapping(PidNodeParams, {'dt_s': dt})
+        assert p.safety.strut_timeout_s == 0.0
+        assert p.safety.timeout_s(p.dt_s) == pytest.approx(5 * dt)
+    p = from_mapping(PidNodeParams, {'dt_s': 0.002, 'safety': {'strut_timeout_s': 0.0025}})
+    assert p.safety.timeout_s(p.dt_s) == 0.0025
