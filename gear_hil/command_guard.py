@@ -25,8 +25,8 @@ import math
 
 import numpy as np
 
-#: The valve's safe position (gear_hil.topics.SAFE_VALVE_M once merged): neutral, passive.
-SAFE_VALVE_M = 0.0
+from gear_hil.topics import SAFE_VALVE_M
+
 CAUSES = ('missing', 'stale', 'non_finite', 'lost')
 
 
