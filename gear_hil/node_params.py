@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from gear_control.params import PidParams
+from gear_control.safety import SafetyParams
 from gear_hil.conformance import Plan
 from gear_hil.params import Params, param
 from gear_hil.errors import ParameterError
@@ -31,7 +32,7 @@ class PlantNodeParams(Params):
                                    'stepping included (0: normal scheduling)', min=0, max=99)
     start_time_s: float = param(0.0, 'time of the first step (a restarted plant goes on '
                                 'from there; rounded to whole steps)', unit='s', min=0.0)
-    command_timeout_s: float = param(0.01, 'real time: a valve command stamped longer than '
+    command_timeout_s: float = param(0.02, 'real time: a valve command stamped longer than '
                                      'this before the step is stale (safe position)',
                                      unit='s', min=0.0, max=10.0)
     controller_timeout_s: float = param(2.0, 'lockstep: wall time a step waits for every '
@@ -61,6 +62,12 @@ class PidNodeParams(Params):
                         min=1e-6, max=0.1)
     realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread '
                                    '(0: normal scheduling)', min=0, max=99)
+    safety: SafetyParams = param(SafetyParams(), 'input checks and fault recovery '
+                                 '(docs/interfaces.md, "Controller safety")')
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.safety.check(self.dt_s, 'safety.')
 
 
 @dataclass(frozen=True)
@@ -93,6 +100,17 @@ class RecorderParams(Params):
     run_config_json: str = param('{}', 'run configuration, embedded as MCAP metadata')
     flush_period_s: float = param(0.5, 'close the open chunk at least this often (wall)',
                                   unit='s', min=0.01, max=10.0)
+
+
+@dataclass(frozen=True)
+class FaultNodeParams(Params):
+    """fault_node parameters (all read-only)."""
+
+    scenario_yaml: str = param('', 'fault-injection scenario YAML (docs/faults.md); a '
+                               "relative path is taken from the node's working directory")
+    realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    dt_s: float = param(0.001, 'resolution of the delay queue (wall clock), normally the '
+                        'plant step', unit='s', min=1e-5, max=0.1)
 
 
 @dataclass(frozen=True)

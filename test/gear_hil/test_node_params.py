@@ -42,6 +42,9 @@ def test_launcher_parameters_are_valid_node_parameters():
     (RunwayNodeParams, {'lookahead_steps': 5000}, 'lookahead_steps'),
     (RecorderParams, {'flush_period_s': 0.0}, 'flush_period_s'),
     (PidNodeParams, {'pid': {'gains': {'kp': -1.0}}}, 'pid.gains.kp'),
+    (PidNodeParams, {'safety': {'resume_after_samples': 0}}, 'safety.resume_after_samples'),
+    (PidNodeParams, {'dt_s': 0.01, 'safety': {'strut_timeout_s': 0.005}},
+     'safety.strut_timeout_s'),
 ])
 def test_bad_values_name_the_parameter(cls, data, field):
     with pytest.raises(ParameterError) as info:
@@ -69,4 +72,13 @@ def test_plant_safety_parameter_defaults():
     assert p.start_time_s == 29.999 and p.on_controller_loss == 'passive'
     d = PlantNodeParams()
     assert (d.command_timeout_s, d.controller_timeout_s, d.on_controller_loss,
-            d.start_time_s, d.emulator.enabled) == (0.01, 2.0, 'fail', 0.0, False)
+            d.start_time_s, d.emulator.enabled) == (0.02, 2.0, 'fail', 0.0, False)
+
+
+def test_the_pid_stale_timeout_defaults_to_five_periods_at_any_step():
+    for dt in (0.001, 0.002, 0.01, 0.1):
+        p = from_mapping(PidNodeParams, {'dt_s': dt})
+        assert p.safety.strut_timeout_s == 0.0
+        assert p.safety.timeout_s(p.dt_s) == pytest.approx(5 * dt)
+    p = from_mapping(PidNodeParams, {'dt_s': 0.002, 'safety': {'strut_timeout_s': 0.0025}})
+    assert p.safety.timeout_s(p.dt_s) == 0.0025
