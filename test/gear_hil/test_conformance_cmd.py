@@ -84,8 +84,8 @@ def _kit(plant_cmd, *extra):
 
 PLANT = f'{sys.executable} -m gear_sim.node --ros-args'
 #: The kit's relay is one more hop (a Python process) between controller and plant: on
-#: this shared machine it is sometimes late by more than the plant's default 10 ms command
-#: timeout, so the plant is given 50 ms (its fallback then still meets the kit's 100 ms).
+#: this shared machine it is sometimes late by more than the plant's default 20 ms command
+#: timeout, so the plant is given 50 ms (its fallback then still meets the kit's limit).
 PLANT_ARGS = (f'-p dt_s:={1 / RATE!r} -p duration_s:=60.0 -p realtime_priority:=0 '
               '-p command_timeout_s:=0.05')
 
