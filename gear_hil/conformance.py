@@ -63,6 +63,10 @@ class Limits(Params):
                                    min_exclusive=True)
     min_force_n: float = param(100.0, '|effort| that counts as following a valve step',
                                unit='N', min=0.0, min_exclusive=True)
+    hold_fraction: float = param(0.9, 'share of the samples, from the first that follows a '
+                                 'valve step to its end, that must follow it (gaps: e.g. '
+                                 'the plant falling back on a late command)', min=0.0,
+                                 max=1.0, min_exclusive=True)
     fallback_time_s: float = param(0.1, 'time for the effort to reach ~0 N (safe position) '
                                    'after the commands stop', unit='s', min=0.0,
                                    min_exclusive=True)
@@ -510,18 +514,22 @@ def _response(c: Collected, t: np.ndarray, q: np.ndarray, phase: str, sign: floa
     lim = c.plan.limits
     start, end = c.plan.window(phase)
     expect = lim.force_sign * sign
-    ok = expect * q >= lim.min_force_n
-    after = settle_time(t, ok, start, end)
+    inside = (t >= start) & (t < end)
+    t_in, q_in = t[inside], q[inside]
+    ok = expect * q_in >= lim.min_force_n
     sent = f'{"+" if sign > 0 else "-"}{c.plan.step_m * 1e3:g} mm'
     limit = (f'effort {"<= -" if expect < 0 else ">= +"}{lim.min_force_n:g} N within '
-             f'{1e3 * lim.response_time_s:g} ms, to the end of the step')
-    if after is None:
-        inside = (t >= start) & (t < end)
-        got = f'median {np.median(q[inside]):.4g} N' if np.any(inside) else 'no samples'
+             f'{1e3 * lim.response_time_s:g} ms, then on >= {100 * lim.hold_fraction:g} % '
+             'of the samples to the end of the step')
+    if not np.any(ok):
+        got = f'median {np.median(q_in):.4g} N' if len(q_in) else 'no samples'
         return Check(name, False, f'{sent}: never followed ({got})', limit)
-    held = q[(t >= start + after) & (t < end)]
-    return Check(name, after <= lim.response_time_s,
-                 f'{sent}: {1e3 * after:.0f} ms, then median {np.median(held):.4g} N', limit)
+    first = int(np.argmax(ok))
+    after = float(t_in[first] - start)
+    held = float(np.mean(ok[first:]))
+    return Check(name, after <= lim.response_time_s and held >= lim.hold_fraction,
+                 f'{sent}: {1e3 * after:.0f} ms, then held on {100 * held:.1f} % '
+                 f'(median {np.median(q_in[first:]):.4g} N)', limit)
 
 
 def _plus_magnitude(c: Collected, t: np.ndarray, q: np.ndarray) -> float | None:

@@ -231,3 +231,24 @@ def test_every_check_is_documented_in_hardware_md():
         for g in GEARS:
             topic = topic.replace(g, '<g>')
         assert f'`{topic}`' in doc, topic
+
+
+def test_a_short_gap_in_a_step_response_passes_a_long_one_fails():
+    c = fake_run()
+    s = c.series[strut_topic(c.plan.gear)]
+    t = (s.stamp_ns - c.t0_ns) * 1e-9
+
+    def with_gap(start, end):
+        values = s.values.copy()
+        values[(t >= start) & (t < end), 2] = 0.0  # the plant fell back for a while
+        return check(c.replace(series={**c.series, strut_topic(c.plan.gear): type(s)(
+            s.stamp_ns, s.wall_ns, values)}))
+
+    short = with_gap(1.3, 1.33)   # 6 % of the +step window
+    assert short.passed, short.table()
+    assert 'held on 94.0 %' in short['response to a +valve step'].measured
+    long = with_gap(1.3, 1.4)     # 20 %
+    assert long.failed() == ['response to a +valve step']
+    late = with_gap(1.0, 1.2)     # first follows 200 ms after the step
+    assert late.failed() == ['response to a +valve step']
+    assert '200 ms' in late['response to a +valve step'].measured

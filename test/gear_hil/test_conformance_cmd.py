@@ -21,9 +21,9 @@ BEHAVIOUR = ('topic /clock', 'topic /gear/nose/strut', 'topic /gear/left_main/st
 #: A plant with two faults: stamps 1.5 ms off the step grid, and it holds the last valve
 #: command for ever (no fallback). Otherwise it follows the contract (effort -K l|l|).
 BROKEN_PLANT = '''
-import sys, time
-import rclpy
+import sys
 from rclpy.node import Node
+
 from gear_hil import interfaces as itf
 from gear_hil.node_util import lean, run_node
 
@@ -43,22 +43,20 @@ class Broken(Node):
         for i, g in enumerate(itf.GEARS):
             sub(itf.valve_topic(g), lambda m, i=i, g=g: self.cmd.__setitem__(
                 i, itf.valve_value(g, m)))
-        self.start, self.k = time.monotonic(), -1
+        self.k = -1
         self.create_timer(DT, self.tick)
 
-    def tick(self):
-        k = int((time.monotonic() - self.start) / DT)
-        while self.k < k:
-            self.k += 1
-            t = itf.step_time_ns(self.k, DT) + 1_500_000
-            self.clock.publish(itf.clock_msg(t))
-            for i, g in enumerate(itf.GEARS):
-                q = -2e10 * self.cmd[i] * abs(self.cmd[i])
-                self.struts[i].publish(itf.strut_msg(g, t, 0.0, 0.0, q))
-            self.state.publish(itf.airframe_state_msg(t, [0.0] * 6, [0.0] * 6))
-            self.accel.publish(itf.accel_msg(t, 0.0, 0.0, 0.0))
-            if self.k % int(round(1 / DT)) == 0:
-                self.diag.publish(itf.diagnostics_msg(t, 'broken_plant', itf.OK, 'running'))
+    def tick(self):  # one step per timer tick (no catch-up: no bursts under load)
+        self.k += 1
+        t = itf.step_time_ns(self.k, DT) + 1_500_000
+        self.clock.publish(itf.clock_msg(t))
+        for i, g in enumerate(itf.GEARS):
+            q = -2e10 * self.cmd[i] * abs(self.cmd[i])
+            self.struts[i].publish(itf.strut_msg(g, t, 0.0, 0.0, q))
+        self.state.publish(itf.airframe_state_msg(t, [0.0] * 6, [0.0] * 6))
+        self.accel.publish(itf.accel_msg(t, 0.0, 0.0, 0.0))
+        if self.k % int(round(1 / DT)) == 0:
+            self.diag.publish(itf.diagnostics_msg(t, 'broken_plant', itf.OK, 'running'))
 
 
 raise SystemExit(run_node(Broken))
@@ -98,8 +96,8 @@ def _assert_behaviour(checks):
 def test_the_real_plant_node_passes_the_kit():
     proc, doc, checks = _kit(f'{PLANT} -p realtime:=true {PLANT_ARGS}')
     _assert_behaviour(checks)
-    assert 'ms, then median -5000 N' in checks['response to a +valve step']['measured']
-    assert 'ms, then median 5000 N' in checks['response to a -valve step']['measured']
+    assert '(median -5000 N)' in checks['response to a +valve step']['measured']
+    assert '(median 5000 N)' in checks['response to a -valve step']['measured']
     assert checks['fallback when commands are lost']['measured'].startswith('~0 N after')
     assert checks['fallback when commands are lost']['passed']
     assert 'safe position' in checks['command loss reported']['measured']
