@@ -165,6 +165,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     py = [sys.executable, '-m']
     rt = ['-p', 'realtime:=true', '-p', f'dt_s:={plan.dt_s!r}']
     codes: dict[str, int] = {}
+    plant_end, timed_out, begin, deadline = None, False, time.monotonic(), 0.0
     previous = _terminate_as_interrupt()  # SIGTERM, SIGHUP: stop like Ctrl-C
     try:
         kit = start('conformance', py + ['gear_hil.conformance_node', '--ros-args',
@@ -183,7 +184,8 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
         begin = time.monotonic()
         deadline = begin + startup_timeout_s + 2.0 * plan.duration_s + 30.0
         plant_end = None
-        while kit.poll() is None and time.monotonic() < deadline:
+        while kit.poll() is None and not timed_out:
+            timed_out = time.monotonic() >= deadline
             if plant_end is None and plant.poll() is not None:
                 plant_end = time.monotonic()
             if plant_end is not None and time.monotonic() - plant_end > AFTER_PLANT_S:
@@ -209,9 +211,12 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     except (OSError, ValueError) as exc:
         notes.append(f'the kit left no record ({exc}); see {log_dir}/conformance.log')
         collected = Collector(plan).collected()
-    if codes.get('plant') not in (0, -signal.SIGINT, None) and plant_end is not None:
-        notes.append(f'the plant exited by itself with code {codes["plant"]} '
-                     f'(log: {log_dir}/plant.log)')
+    if plant_end is not None:
+        notes.append(f'the plant exited by itself, before the kit had finished, with code '
+                     f'{codes.get("plant")} (log: {log_dir}/plant.log)')
+    elif timed_out:
+        notes.append(f'stopped after {deadline - begin:.0f} s of wall time: the kit had not '
+                     f'finished (log: {log_dir}/conformance.log)')
     backlog = kit_backlog_s(collected)
     if backlog > KIT_BACKLOG_S:
         notes.append(f'the kit fell up to {1e3 * backlog:.0f} ms behind the plant\'s stamps: '

@@ -151,3 +151,11 @@ def test_bad_input_exits_2_with_one_line(args, needle):
     assert len(lines) == 1 and lines[0].startswith('gear-hil: error: ')
     assert needle in lines[0]
     assert proc.stdout == ''
+
+
+def test_a_plant_that_exits_at_once_fails_and_says_so():
+    proc = _cli('conformance', '--plant', 'false', '--quiet', '--domain-id',
+                os.environ['ROS_DOMAIN_ID'])
+    assert proc.returncode == 1, proc.stderr
+    assert '0/22 checks passed: FAIL' in proc.stdout
+    assert 'the plant exited by itself, before the kit had finished, with code 1' in proc.stdout
