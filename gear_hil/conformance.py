@@ -248,10 +248,13 @@ class Collected:
 class Collector:
     """Accumulates what the kit node receives; :meth:`collected` freezes it (no clock read).
 
-    Plant time starts at the first strut sample of the tested gear (``t0_ns``).
+    Plant time starts at the first strut sample of the tested gear (``t0_ns``) once the
+    loop is closed (``ready``: the kit's node sets it when the plant listens to the kit's
+    commands and every controller publishes to it); earlier samples are recorded too.
     """
 
-    def __init__(self, plan: Plan):
+    def __init__(self, plan: Plan, ready: bool = True):
+        self.ready = ready
         self.plan = plan
         self._rows: dict[str, tuple[list, list, list]] = {t: ([], [], []) for t in STEP_TOPICS}
         self._malformed = dict.fromkeys(STEP_TOPICS, 0)
@@ -273,9 +276,10 @@ class Collector:
         walls.append(int(wall_ns))
         rows.append(tuple(values))
         if topic == strut_topic(self.plan.gear):
-            if self.t0_ns is None:
+            if self.t0_ns is None and self.ready:
                 self.t0_ns = int(stamp_ns)
-            self.last_t_s = (int(stamp_ns) - self.t0_ns) * 1e-9
+            if self.t0_ns is not None:
+                self.last_t_s = (int(stamp_ns) - self.t0_ns) * 1e-9
 
     def plant_time(self, stamp_ns: int) -> float | None:
         """Seconds of ``stamp_ns`` after the first tested-gear sample (None before it)."""

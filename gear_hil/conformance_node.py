@@ -37,7 +37,7 @@ class ConformanceNode(Node):
         super().__init__(self.NODE_NAME, **lean(kwargs))
         self.cfg = declare_params(self, ConformanceNodeParams)
         self.plan = self.cfg.plan
-        self.rec = Collector(self.plan)
+        self.rec = Collector(self.plan, ready=False)  # _watch: once the loop is closed
         self.done = Future()
         self.notes: list[str] = []
         self._start = time.monotonic()
@@ -45,10 +45,12 @@ class ConformanceNode(Node):
         pub = itf.publisher_factory(self, True)
         self.pub_valve = {g: pub(itf.valve_topic(g)) for g in itf.GEARS}
         sub = itf.subscription_factory(self, True)
+        self.sub_cmd = []
         for g in itf.GEARS:
             sub(itf.strut_topic(g), lambda m, g=g: self._on_strut(g, m))
-            self.create_subscription(JointState, kit_valve_topic(g),
-                                     lambda m, g=g: self._on_command(g, m), itf.REALTIME_QOS)
+            self.sub_cmd.append(self.create_subscription(
+                JointState, kit_valve_topic(g), lambda m, g=g: self._on_command(g, m),
+                itf.REALTIME_QOS))
         sub(itf.CLOCK, lambda m: self._add(itf.CLOCK, m.clock, ()))
         sub(itf.AIRFRAME_STATE, self._on_state)
         sub(itf.AIRFRAME_ACCEL, self._on_accel)
@@ -69,7 +71,7 @@ class ConformanceNode(Node):
             return
         self._last_sample = time.monotonic()
         t = self.rec.plant_time(itf.from_stamp(msg.header.stamp))
-        cmd = self.plan.command(t)
+        cmd = None if t is None else self.plan.command(t)  # None: before the plan
         if cmd is not None and not math.isnan(cmd):  # the kit's valve step answers it
             self.pub_valve[gear].publish(itf.valve_msg(gear, itf.from_stamp(msg.header.stamp),
                                                        cmd))
@@ -101,14 +103,23 @@ class ConformanceNode(Node):
                                     int.from_bytes(s.level, 'little'), s.message)
 
     def _watch(self) -> None:
+        if not self.rec.ready:  # the plant hears the kit, every controller talks to it
+            self.rec.ready = (all(p.get_subscription_count() for p in self.pub_valve.values())
+                              and all(s.get_publisher_count() for s in self.sub_cmd))
         for topic in PLANT_TOPICS:
             self.rec.add_publishers(topic, [
                 (i.node_name, i.topic_type) for i in self.get_publishers_info_by_topic(topic)
                 if i.node_name != self.get_name()])
         now = time.monotonic()
-        if self._last_sample is None and now - self._start > self.cfg.startup_timeout_s:
+        late = now - self._start > self.cfg.startup_timeout_s
+        if self._last_sample is None and late:
             self._stop(f'no sample on {itf.strut_topic(self.plan.gear)} within '
                        f'{self.cfg.startup_timeout_s:g} s')
+        elif not self.rec.ready and late:
+            deaf = [t for t, p in self.pub_valve.items() if not p.get_subscription_count()]
+            self._stop(f'loop not closed within {self.cfg.startup_timeout_s:g} s: '
+                       + (f'nobody subscribes to {", ".join(map(itf.valve_topic, deaf))}'
+                          if deaf else 'a controller does not publish'))
         elif self._last_sample is not None and now - self._last_sample > STALL_S:
             self._stop(f'{itf.strut_topic(self.plan.gear)} stopped for {STALL_S:g} s at '
                        f'{self.rec.last_t_s:.2f} s of plant time')

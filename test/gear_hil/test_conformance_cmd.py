@@ -9,7 +9,7 @@ import sys
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-RATE = 100.0
+RATE = 50.0  # little CPU: the suite shares two cores with other work
 #: Checks of behaviour (not of this machine's timing): asserted on the real plant.
 BEHAVIOUR = ('topic /clock', 'topic /gear/nose/strut', 'topic /gear/left_main/strut',
              'topic /gear/right_main/strut', 'topic /airframe/state', 'topic /airframe/accel',
@@ -69,11 +69,11 @@ def _cli(*args, timeout=180):
 
 
 def _kit(plant_cmd, *extra):
-    # Limits of 0.25 s instead of 0.1 s: the kit's relay shares two cores with the suite
+    # Limits of 0.3 s instead of 0.1 s: the kit's relay shares two cores with the suite
     # (the defaults are exercised on exact data in test_conformance.py).
     proc = _cli('conformance', '--plant', plant_cmd, '--rate', RATE, '--json', '--quiet',
-                '--domain-id', os.environ['ROS_DOMAIN_ID'], '--response-time', 0.25,
-                '--fallback-time', 0.25, *extra)
+                '--domain-id', os.environ['ROS_DOMAIN_ID'], '--response-time', 0.3,
+                '--fallback-time', 0.3, *extra)
     assert proc.returncode in (0, 1), proc.stderr
     doc = json.loads(proc.stdout)
     assert doc['passed'] == (proc.returncode == 0)
@@ -83,9 +83,9 @@ def _kit(plant_cmd, *extra):
 PLANT = f'{sys.executable} -m gear_sim.node --ros-args'
 #: The kit's relay is one more hop (a Python process) between controller and plant: on
 #: this shared machine it is sometimes late by more than the plant's default 20 ms command
-#: timeout, so the plant is given 50 ms (its fallback then still meets the kit's limit).
+#: timeout, so the plant is given 100 ms (5 steps; its fallback still meets the limit).
 PLANT_ARGS = (f'-p dt_s:={1 / RATE!r} -p duration_s:=60.0 -p realtime_priority:=0 '
-              '-p command_timeout_s:=0.05')
+              '-p command_timeout_s:=0.1')
 
 
 def _assert_behaviour(checks):

@@ -31,6 +31,7 @@ def test_the_kit_follows_its_plan_for_one_gear_and_relays_the_others(ros, tmp_pa
     assert ros.spin_until(lambda: all(s.get_publisher_count() for s in subs)
                           and all(p.get_subscription_count() for p in pids.values())
                           and all(p.get_subscription_count() for p in struts.values()))
+    assert ros.spin_until(lambda: kit.rec.ready)  # plant time starts once the loop is closed
     n = 81
     t0 = 3_000_000_000
     for k in range(n):
@@ -67,6 +68,18 @@ def test_the_kit_follows_its_plan_for_one_gear_and_relays_the_others(ros, tmp_pa
     assert record.t0_ns == t0 and record.plan == kit.plan
     strut = record.series[itf.strut_topic('nose')]
     assert len(strut) == n and strut.values.shape == (n, 3)
+
+
+def test_plant_time_waits_for_the_loop_to_be_closed(ros):
+    kit = ros.build(ConformanceNode, **PLAN, output_path='')
+    peer = ros.peer('plant_without_controllers')
+    pub = itf.publisher_factory(peer, True)(itf.strut_topic('nose'))
+    assert ros.spin_until(lambda: pub.get_subscription_count() >= 1)
+    pub.publish(itf.strut_msg('nose', 0, 0.0, 0.0, 0.0))
+    assert ros.spin_until(lambda: len(kit.rec.collected().series[itf.strut_topic('nose')]))
+    ros.spin_until(lambda: False, 0.6)  # the kit's watch runs: still nobody listens
+    assert not kit.rec.ready and kit.rec.t0_ns is None  # recorded, but the plan waits
+    kit.close()
 
 
 def test_malformed_strut_samples_are_counted_not_kept(ros, tmp_path):
