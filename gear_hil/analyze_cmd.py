@@ -292,6 +292,7 @@ def main_bench(path: str) -> int:
 
     if not Path(path).is_file():
         raise UsageError(f'--analysis: {path} is not a file (give an .mcap recording)')
+    analyse(path, None, False)  # not MCAP, corrupt or no contract topic: one line, exit 2
     for line in bench_lines(path):
         print(line, flush=True)
     return 0

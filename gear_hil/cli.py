@@ -17,7 +17,7 @@ from gear_hil import paper_cmd, report
 from gear_hil import tune_cmd
 from gear_hil import analyze_cmd
 from gear_hil.errors import GearHilError, ParameterError
-from gear_hil.params import from_mapping, load_sections
+from gear_hil.params import check_domain_id, from_mapping, load_sections
 from gear_hil.progress import progress_bar
 from gear_hil.rows import ROWS, get as _get
 from gear_hil.simulate import SimConfig, SimResult, simulate
@@ -213,6 +213,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         if not args.rate > 0:
             raise UsageError(f'--rate: must be > 0, got {args.rate:g}')
         args.dt = 1.0 / args.rate
+    if args.domain_id is not None:
+        check_domain_id(args.domain_id, '--domain-id')
     config = config_from_args(args, args.mode)
     out = _new_output(args.out, 'run')
     runway, source = runway_source(args, config)

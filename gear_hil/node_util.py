@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import sys
 import time
 from typing import Callable
@@ -12,10 +13,16 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.task import Future
 
-from gear_hil.errors import GearHilError, ParameterError
+from gear_hil.errors import GearHilError, ParameterError, ParamsFileError
+from gear_hil.params import check_domain_id, load_yaml
+from gear_hil.ros_params import undeclared_overrides
+
+#: What a node started without ROS_AUTOMATIC_DISCOVERY_RANGE uses (docs/security.md).
+DEFAULT_DISCOVERY_RANGE = 'LOCALHOST'
 
 
 def lean(kwargs: dict) -> dict:
@@ -84,17 +91,96 @@ def wait_for_acks(node: Node, publishers, timeout_s: float) -> bool:
     return True
 
 
+def default_to_localhost(environ=os.environ) -> bool:
+    """Set ROS_AUTOMATIC_DISCOVERY_RANGE to LOCALHOST if unset (or empty); tell whether it was.
+
+    DDS then stays on this machine unless the user widens it (SUBNET, plus ROS_STATIC_PEERS
+    for hosts multicast does not reach). rcl reads the variable in ``rclpy.init``.
+    """
+    if environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE'):
+        return False
+    environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = DEFAULT_DISCOVERY_RANGE
+    return True
+
+
+def ros_params_files(args) -> list[str]:
+    """Return the ``--params-file`` paths among the ROS arguments of ``args`` (or sys.argv)."""
+    argv = list(sys.argv if args is None else args)
+    files, in_ros, i = [], False, 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg == '--ros-args':
+            in_ros = True
+        elif arg == '--':
+            in_ros = False
+        elif in_ros and arg == '--params-file' and i + 1 < len(argv):
+            files.append(argv[i + 1])
+            i += 1
+        i += 1
+    return files
+
+
+def check_startup(args) -> None:
+    """Check what rcl would refuse with a traceback: ROS_DOMAIN_ID and the params files.
+
+    Raises
+    ------
+    ParameterError
+        ROS_DOMAIN_ID is not an integer in 0..232.
+    ParamsFileError
+        A ``--params-file`` is unreadable, not YAML or not a mapping (the message names the
+        file and the line).
+
+    """
+    domain = os.environ.get('ROS_DOMAIN_ID', '').strip()
+    if domain:
+        try:
+            value = int(domain)
+        except ValueError:
+            raise ParameterError('ROS_DOMAIN_ID', f'must be an integer, got {domain!r}') from None
+        check_domain_id(value)
+    for path in ros_params_files(args):
+        load_yaml(path)
+
+
+def _rcl_message(exc: Exception) -> str:
+    """Return rcl's error as one line, without its source locations."""
+    text = ' '.join(str(exc).split())
+    return re.sub(r', at [^ ,]+:\d+', '', text)
+
+
 def run_node(factory: Callable[[], Node], args=None) -> int:
     """Init, build the node, spin (until ``node.done`` if it has one), clean up.
 
-    A bad parameter logs one line and returns 2; Ctrl-C and SIGTERM end the spin quietly.
-    Returns the node's ``exit_code`` (0 unless it set one).
+    Without ROS_AUTOMATIC_DISCOVERY_RANGE the node discovers on localhost only (one info
+    line says so). A bad parameter, an unknown one, an unreadable params file, a bad
+    ROS_DOMAIN_ID or ROS argument logs one line and returns 2; Ctrl-C and SIGTERM end the
+    spin quietly. Returns the node's ``exit_code`` (0 unless it set one).
     """
-    rclpy.init(args=args)
+    name = getattr(factory, 'NODE_NAME', 'node')
+    localhost = default_to_localhost()
+    try:
+        check_startup(args)
+        rclpy.init(args=args)
+    except _rclpy.UnknownROSArgsError as exc:
+        unknown = ' '.join(re.findall(r"'([^']*)'", str(exc))) or str(exc)
+        print(f'[{name}] cannot start: unknown ROS argument(s) {unknown}', file=sys.stderr)
+        return 2
+    except (ParameterError, ParamsFileError, _rclpy.RCLError) as exc:
+        print(f'[{name}] cannot start: {_rcl_message(exc)}', file=sys.stderr)
+        return 2
+    if localhost:
+        get_logger(name).info(
+            'ROS_AUTOMATIC_DISCOVERY_RANGE was unset: discovery stays on LOCALHOST; set it to '
+            'SUBNET (and ROS_STATIC_PEERS if needed) to reach other machines')
     node = None
     code = 0
     try:
         node = factory()
+        unknown = undeclared_overrides(node)
+        if unknown:
+            raise ParameterError(unknown[0], 'unknown parameter (this node does not declare '
+                                 'it; check the name and the params-file section)')
         # rclpy's C++ EventsExecutor: far less Python per wake-up than the
         # SingleThreadedExecutor. It is woken for signals only between timed spins.
         executor = EventsExecutor(context=node.context)
@@ -104,11 +190,10 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
             executor.spin_until_future_complete(done, timeout_sec=0.2)
         code = getattr(node, 'exit_code', 0)
     except ParameterError as exc:
-        print(f'[{getattr(factory, "NODE_NAME", "node")}] invalid parameter {exc}',
-              file=sys.stderr)
+        print(f'[{name}] invalid parameter {exc}', file=sys.stderr)
         code = 2
     except GearHilError as exc:
-        print(f'[{getattr(factory, "NODE_NAME", "node")}] {exc}', file=sys.stderr)
+        print(f'[{name}] {exc}', file=sys.stderr)
         code = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

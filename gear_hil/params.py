@@ -25,6 +25,13 @@ from gear_hil.errors import ParameterError, ParamsFileError
 
 T = TypeVar('T', bound='Params')
 
+#: Range of a ROS 2 integer parameter (int64): a params file that a node could not take
+#: is refused offline too.
+INT64_MIN, INT64_MAX = -2 ** 63, 2 ** 63 - 1
+#: Largest ROS_DOMAIN_ID whose DDS ports fit in 16 bits (ROS 2 docs, "About Domain ID");
+#: 0..101 is the range safe from Linux's ephemeral ports (docs/security.md).
+DOMAIN_ID_MAX = 232
+
 
 def param(default: Any, description: str, *, unit: str = '', min: float | None = None,
           max: float | None = None, min_exclusive: bool = False,
@@ -47,6 +54,8 @@ def _check_value(name: str, value: Any, kind: type, meta: Mapping[str, Any]) -> 
     elif kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ParameterError(name, f'expected an integer, got {value!r}')
+        if not INT64_MIN <= value <= INT64_MAX:  # a ROS integer parameter is 64-bit
+            raise ParameterError(name, f'must fit a 64-bit integer, got {value!r}')
     elif kind is bool:
         if not isinstance(value, bool):
             raise ParameterError(name, f'expected true or false, got {value!r}')
@@ -157,6 +166,23 @@ def _loader() -> type:
     Loader.yaml_implicit_resolvers = {k: list(v) for k, v in
                                       yaml.SafeLoader.yaml_implicit_resolvers.items()}
     Loader.add_implicit_resolver('tag:yaml.org,2002:float', _FLOAT_1_2, list('-+0123456789.'))
+
+    def mapping(loader, node, deep=False):
+        # PyYAML keeps the last of two equal keys; a params file with both is ambiguous.
+        seen = set()
+        for key_node, _ in node.value:
+            key = loader.construct_object(key_node, deep=deep)
+            try:
+                duplicate = key in seen
+                seen.add(key)
+            except TypeError:  # an unhashable key: construct_mapping reports it
+                continue
+            if duplicate:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f'duplicate key {key!r}', key_node.start_mark)
+        return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
     return Loader
 
 
@@ -175,13 +201,23 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         at = f' at line {mark.line + 1}' if mark is not None else ''
-        raise ParamsFileError(f'cannot parse params file {path}{at}: '
-                              f'{getattr(exc, "problem", None) or exc}') from None
+        problem = ' '.join(str(getattr(exc, 'problem', None) or exc).split())  # one line
+        raise ParamsFileError(f'cannot parse params file {path}{at}: {problem}') from None
+    except RecursionError:
+        raise ParamsFileError(f'cannot parse params file {path}: nested too deeply') from None
     if data is None:
         return {}
     if not isinstance(data, dict):
         raise ParamsFileError(f'params file {path} must hold a mapping at the top level')
     return data
+
+
+def check_domain_id(value: int, name: str = 'ROS_DOMAIN_ID') -> int:
+    """Return ``value`` if it is a usable ROS_DOMAIN_ID (0..232), else raise ParameterError."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= DOMAIN_ID_MAX:
+        raise ParameterError(name, f'must be an integer in 0..{DOMAIN_ID_MAX} (0..101 avoids '
+                             f'Linux ephemeral ports), got {value!r}')
+    return value
 
 
 def load_sections(path: str | Path | None, sections: Sequence[str]) -> dict[str, Any]:
@@ -200,6 +236,6 @@ def load_sections(path: str | Path | None, sections: Sequence[str]) -> dict[str,
     data = load_yaml(path)
     unknown = set(data) - set(sections)
     if unknown:
-        raise ParameterError(sorted(unknown)[0], f'unknown section in {path} '
+        raise ParameterError(sorted(map(str, unknown))[0], f'unknown section in {path} '
                              f'(expected {", ".join(sections)})')
     return data

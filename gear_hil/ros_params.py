@@ -61,3 +61,12 @@ def declare_params(node: Node, cls: type[Params], prefix: str = '',
         return from_mapping(cls, mapping, base=defaults)
     except ParameterError as exc:
         raise ParameterError(prefix + exc.field, str(exc).split(': ', 1)[-1]) from None
+
+
+def undeclared_overrides(node: Node) -> list[str]:
+    """Return, sorted, the parameters given to ``node`` (params file, ``-p``) it never declared.
+
+    rclpy ignores them silently; a misspelt name would otherwise leave the default in force.
+    """
+    given = getattr(node, '_parameter_overrides', {})  # rclpy keeps no public accessor
+    return sorted(name for name in given if not node.has_parameter(name))
