@@ -185,3 +185,188 @@ def test_bump_response_starts_when_the_nose_meets_the_bump():
     moving = np.abs(sig['nose_strut_m']) > 1e-9
     assert t[moving][0] == pytest.approx(2.0, abs=2e-3)   # the nose reaches x = 20 m at 2 s
     assert np.all(sig['bounce_m'][t < 1.99] == 0.0)
+
+
+# --- The bad-input audit (issue 5, item 6): every subcommand, every kind of bad file. ------
+# Each case: the file to create (name -> content, bytes or text), the command line (FILE is
+# replaced by the file's path, GOOD by a valid recording, TMP by a fresh folder) and a text
+# the one error line must hold. Required: exit 2, nothing on stdout, exactly one line on
+# stderr starting 'gear-hil: error: ', no traceback.
+
+_YAML = {
+    'syntax': ('airframe: [1, 2\n', 'cannot parse params file'),
+    'list': ('- 1\n- 2\n', 'must hold a mapping'),
+    'scalar': ('42\n', 'must hold a mapping'),
+    'section not a mapping': ('airframe: 5\n', 'airframe: expected a mapping'),
+    'leaf a mapping': ('airframe:\n  fuselage_mass_kg:\n    a: 1\n',
+                       'airframe.fuselage_mass_kg: expected a number'),
+    'gear a list': ('controller:\n  nose: [1]\n', 'controller.nose: expected a mapping'),
+    'string for a double': ('airframe:\n  fuselage_mass_kg: heavy\n',
+                            'airframe.fuselage_mass_kg: expected a number'),
+    'list for an int': ('runway:\n  seed: [1]\n', 'seed: expected an integer'),
+    'bool for an int': ('runway:\n  seed: true\n', 'seed: expected an integer'),
+    'int for a string': ('runway:\n  grade: 4\n', 'grade: expected a string'),
+    'list for a string': ('controller:\n  nose:\n    anti_windup: [a]\n',
+                          'anti_windup: expected a string'),
+    'int beyond int64': ('runway:\n  seed: 99999999999999999999999\n',
+                         'seed: must fit a 64-bit integer'),
+    'double overflow': ('airframe:\n  fuselage_mass_kg: 1e400\n', 'must be finite'),
+    'unknown key': ('airframe:\n  wings: 2\n', 'airframe.wings: unknown parameter'),
+    'unknown section': ('engines: 2\n', 'unknown section'),
+    'non-string key': ('1: 2\nfoo: 3\n', 'unknown section'),
+    'duplicate key': ('airframe:\n  fuselage_mass_kg: 1.0\n  fuselage_mass_kg: 2.0\n',
+                      "line 3: duplicate key 'fuselage_mass_kg'"),
+    'tab indent': ('airframe:\n\tfuselage_mass_kg: 1\n', 'cannot parse params file'),
+    'python tag': ('airframe: !!python/object/apply:os.system [ls]\n',
+                   'cannot parse params file'),
+    'NUL byte': ('airframe: "\x00"\n', 'cannot parse params file'),
+    'binary junk': (bytes(range(256)) * 2, 'not UTF-8'),
+    'nested too deeply': ('a: ' + '[' * 5000 + ']' * 5000 + '\n', 'nested too deeply'),
+}
+
+_CSV = {
+    'missing column': ('distance_m\n0\n1\n', 'columns distance_m'),
+    'non-numeric': ('distance_m,elevation_m\n0,0\n1,abc\n', "line 3 column elevation_m: not a "
+                    "number: 'abc'"),
+    'empty': ('', 'is empty'),
+    'header only': ('distance_m,elevation_m\n', '0 data row(s)'),
+    'NaN': ('distance_m,elevation_m\n0,0\n1,nan\n', 'not finite'),
+    'Inf': ('distance_m,elevation_m\n0,0\ninf,0\n', 'not finite'),
+    'repeated distance': ('distance_m,elevation_m\n0,0\n0,0\n', 'strictly increasing'),
+    'decreasing distance': ('distance_m,elevation_m\n1,0\n0,0\n', 'strictly increasing'),
+    'no header': ('0,0\n1,0\n2,0\n', 'no header row'),
+    'ragged row': ('distance_m,elevation_m\n0,0,1\n1,0\n', '3 field(s), expected 2'),
+    'NUL byte': ('distance_m,elevation_m\n0,0\x00\n1,0\n', 'runway profile'),
+    'binary junk': (bytes(range(128, 256)) * 3, 'not UTF-8'),
+    'UTF-16': ('distance_m,elevation_m\n0,0\n1,0\n'.encode('utf-16'), 'not UTF-8'),
+    'a directory': (None, 'cannot read runway profile'),
+}
+
+_MCAP = {
+    'empty file': (b'', 'not an MCAP file'),
+    'random bytes': (bytes(range(256)) * 16, 'not an MCAP file'),
+    'magic only': (b'\x89MCAP0\r\n', 'unfinished'),
+    'truncated': ('half', 'unfinished'),
+    'a few bytes of a recording': ('head', 'unfinished'),
+    'non-ROS MCAP': ('json', 'not a gear_hil recording'),
+    'a directory': (None, 'bad.input'),
+    'missing file': ('missing', 'bad.input'),
+}
+
+
+def _audit_cases():
+    cases = []
+    for name, (text, needle) in _YAML.items():
+        cases.append((f'simulate params: {name}', text, ['simulate', '--params', 'FILE'],
+                      needle))
+    for name in ('syntax', 'string for a double', 'unknown key', 'duplicate key'):
+        text, needle = _YAML[name]
+        cases += [
+            (f'demo params: {name}', text, ['demo', '--params', 'FILE'], needle),
+            (f'run params: {name}', text, ['run', '--params', 'FILE', '--out', 'TMP/r.mcap'],
+             needle),
+            (f'paper params: {name}', text, ['paper', '--params', 'FILE', '--out', 'TMP/p.md',
+                                             '--figures', 'TMP/fig'], needle),
+        ]
+    for name in ('syntax', 'list', 'string for a double', 'duplicate key', 'binary junk'):
+        text, needle = _YAML[name]
+        cases.append((f'tune params: {name}', text, ['tune', '--params', 'FILE'], needle))
+    for name, (text, needle) in _CSV.items():
+        cases.append((f'profile: {name}', text, ['simulate', '--profile', 'FILE',
+                                                 '--duration', '2', '--settle', '1'], needle))
+    cases.append(('run profile: non-numeric', _CSV['non-numeric'][0],
+                  ['run', '--profile', 'FILE', '--out', 'TMP/r.mcap'], 'not a number'))
+    for name, (content, needle) in _MCAP.items():
+        cases += [
+            (f'analyze: {name}', content, ['analyze', 'FILE'], needle),
+            (f'bench --analysis: {name}', content, ['bench', '--analysis', 'FILE'], needle),
+        ]
+        if name == 'truncated':
+            continue  # report reads a cut recording up to the cut, by design (issue 5 item 4)
+        cases += [
+            (f'report passive: {name}', content,
+             ['report', '--passive', 'FILE', '--active', 'GOOD', '--out', 'TMP/rep'],
+             'bad.input'),
+            (f'report active: {name}', content,
+             ['report', '--passive', 'GOOD', '--active', 'FILE', '--out', 'TMP/rep'],
+             'bad.input'),
+        ]
+    cases += [
+        ('run --domain-id too large', None, ['run', '--domain-id', '233', '--out', 'TMP/r.mcap'],
+         '--domain-id: must be an integer in 0..232'),
+        ('run --domain-id negative', None, ['run', '--domain-id', '-1', '--out', 'TMP/r.mcap'],
+         '--domain-id: must be an integer in 0..232'),
+        ('run --domain-id not a number', None, ['run', '--domain-id', 'x'],
+         "--domain-id: invalid int value: 'x'"),
+    ]
+    return cases
+
+
+@pytest.fixture(scope='module')
+def good_recording(tmp_path_factory):
+    """A short valid recording, written by ``simulate --out``."""
+    path = tmp_path_factory.mktemp('good') / 'good.mcap'
+    assert main(['simulate', '--duration', '1.5', '--settle', '0.5', '--quiet',
+                 '--out', str(path)]) == 0
+    return path
+
+
+def _materialise(content, path, good):
+    """Create the bad file at ``path`` from its case content."""
+    from mcap.writer import Writer
+
+    if content is None:
+        path.mkdir()
+    elif content == 'missing':
+        pass
+    elif content in ('half', 'head'):
+        data = good.read_bytes()
+        path.write_bytes(data[:len(data) // 2] if content == 'half' else data[:100])
+    elif content == 'json':
+        with open(path, 'wb') as stream:
+            writer = Writer(stream)
+            writer.start()
+            schema = writer.register_schema(name='x', encoding='jsonschema', data=b'{}')
+            channel = writer.register_channel(topic='/foo', message_encoding='json',
+                                              schema_id=schema)
+            writer.add_message(channel, log_time=0, publish_time=0, data=b'{"a": 1}')
+            writer.finish()
+    elif isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        path.write_text(content, encoding='utf-8')
+
+
+@pytest.mark.parametrize('case', _audit_cases(), ids=lambda c: c[0])
+def test_bad_input_audit(capsys, tmp_path, good_recording, case):
+    _, content, argv, needle = case
+    bad = tmp_path / 'bad.input'
+    _materialise(content, bad, good_recording)
+    argv = [a.replace('FILE', str(bad)).replace('GOOD', str(good_recording))
+            .replace('TMP', str(tmp_path)) for a in argv]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    code, out, err = _run(capsys, *argv)
+    assert code == 2, err
+    assert out == '' and 'Traceback' not in err
+    assert err.count('\n') == 1 and err.startswith('gear-hil: error: '), err
+    assert needle in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing was written
+
+
+@pytest.mark.parametrize('command', [
+    ['simulate', '--duration', '1', '--settle', '0', '--out', 'EXISTING'],
+    ['run', '--duration', '1', '--settle', '0', '--out', 'EXISTING'],
+    ['report', '--passive', 'GOOD', '--active', 'GOOD', '--out', 'EXISTING'],
+    ['paper', '--seeds', '1', '--out', 'EXISTING', '--figures', 'TMP/fig'],
+], ids=lambda c: c[0])
+def test_an_existing_file_is_never_clobbered(capsys, tmp_path, good_recording, command):
+    existing = tmp_path / 'precious.mcap'
+    existing.write_bytes(b'\x89MCAP0\r\nprecious user data\n')
+    before = existing.read_bytes()
+    argv = [a.replace('EXISTING', str(existing)).replace('GOOD', str(good_recording))
+            .replace('TMP', str(tmp_path)) for a in command]
+    code, out, err = _run(capsys, *argv)
+    assert code == 2 and out == '' and err.count('\n') == 1 and 'Traceback' not in err
+    assert 'exist' in err
+    assert existing.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['precious.mcap']
