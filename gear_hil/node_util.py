@@ -10,6 +10,7 @@ from typing import Callable
 
 import rclpy
 from rclpy.duration import Duration
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -177,7 +178,7 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
     code = 0
     try:
         node = factory()
-        unknown = undeclared_overrides(node)
+        unknown = undeclared_overrides(node)  # for a node that skips declare_params
         if unknown:
             raise ParameterError(unknown[0], 'unknown parameter (this node does not declare '
                                  'it; check the name and the params-file section)')
@@ -191,6 +192,11 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         code = getattr(node, 'exit_code', 0)
     except ParameterError as exc:
         print(f'[{name}] invalid parameter {exc}', file=sys.stderr)
+        code = 2
+    except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        # a parameter declared by hand, not through declare_params: rclpy's own check
+        text, _, param = _rcl_message(exc).rpartition(': ')  # rclpy puts the name last
+        print(f'[{name}] invalid parameter {param}: {text}', file=sys.stderr)
         code = 2
     except GearHilError as exc:
         print(f'[{name}] {exc}', file=sys.stderr)

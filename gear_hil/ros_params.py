@@ -37,11 +37,15 @@ def _descriptor(row: dict[str, Any], read_only: bool) -> ParameterDescriptor:
 
 
 def declare_params(node: Node, cls: type[Params], prefix: str = '',
-                   defaults: Params | None = None, read_only: bool = True) -> Params:
+                   defaults: Params | None = None, read_only: bool = True,
+                   complete: bool = True) -> Params:
     """Declare every leaf of ``cls`` on ``node`` and return the validated values.
 
     Raises :class:`ParameterError` (one line naming the parameter) on a wrong type or an
-    out-of-range value, from rclpy's own checks or from the dataclass validation.
+    out-of-range value, from rclpy's own checks or from the dataclass validation, and,
+    when ``complete`` (the node declares nothing after this call: declare any other
+    parameter before it), on a parameter given to the node (params file, ``-p``) that it
+    never declared: a misspelt name is refused before the node acts on its parameters.
     """
     rows = describe_values(cls() if defaults is None else defaults)
     mapping: dict[str, Any] = {}
@@ -58,9 +62,14 @@ def declare_params(node: Node, cls: type[Params], prefix: str = '',
             target = target.setdefault(part, {})
         target[leaf] = value
     try:
-        return from_mapping(cls, mapping, base=defaults)
+        values = from_mapping(cls, mapping, base=defaults)
     except ParameterError as exc:
         raise ParameterError(prefix + exc.field, str(exc).split(': ', 1)[-1]) from None
+    unknown = undeclared_overrides(node) if complete else []
+    if unknown:
+        raise ParameterError(unknown[0], 'unknown parameter (this node does not declare it; '
+                             'check the name and the params-file section)')
+    return values
 
 
 def undeclared_overrides(node: Node) -> list[str]:

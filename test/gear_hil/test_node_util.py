@@ -257,3 +257,121 @@ def test_realtime_priority_refused_part_way_leaves_no_thread_switched(monkeypatc
     assert 'not permitted' in refused
     # Thread 11 was switched, 12 refused, 13 never tried; 11 is put back.
     assert calls == [(11, os.SCHED_FIFO), (12, os.SCHED_FIFO), (11, os.SCHED_OTHER)]
+
+
+# --- Bad input at start-up (issue 5 item 6) and localhost by default (item 7). -----------
+
+@pytest.mark.parametrize('name, content, ros_args, needle', [
+    ('unknown -p', None, ['-p', 'cdoe:=5'], 'invalid parameter cdoe: unknown parameter'),
+    ('unknown key in a params file', 'tiny_node:\n  ros__parameters:\n    code: 1\n'
+     '    wings: 2\n', ['--params-file', 'FILE'], 'invalid parameter wings: unknown parameter'),
+    ('string for an int', None, ['-p', 'code:=abc'], "invalid parameter code: Trying to set "
+     "parameter 'code' to 'abc' of type 'STRING', expecting type 'INTEGER'"),
+    ('list for an int', None, ['-p', 'code:=[1,2]'], "of type 'INTEGER_ARRAY', expecting "
+     "type 'INTEGER'"),
+    ('params file syntax', 'tiny_node:\n  ros__parameters: [1, 2\n', ['--params-file', 'FILE'],
+     'cannot start: cannot parse params file FILE at line 3'),
+    ('params file not a mapping', '- 1\n', ['--params-file', 'FILE'],
+     'cannot start: params file FILE must hold a mapping at the top level'),
+    ('params file missing', 'MISSING', ['--params-file', 'FILE'],
+     'cannot start: cannot read params file FILE: No such file or directory'),
+    ('params file binary', b'\xff\xfe\x00junk', ['--params-file', 'FILE'],
+     'cannot start: cannot read params file FILE: not UTF-8 text'),
+    ('mixed-type list', None, ['-p', 'x:=[1, "a"]'],
+     "cannot start: failed to initialize rcl: Couldn't parse parameter override rule"),
+    ('unknown ROS argument', None, ['--bogus'], 'cannot start: unknown ROS argument(s) --bogus'),
+])
+def test_bad_start_up_input_returns_2_and_one_line(capfd, tmp_path, name, content, ros_args,
+                                                    needle):
+    path = tmp_path / 'p.yaml'
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    elif content is not None and content != 'MISSING':
+        path.write_text(content)
+    built = []
+    args = ['tiny', '--ros-args', *(a.replace('FILE', str(path)) for a in ros_args)]
+    assert run_node(factory_of(Tiny, built), args=args) == 2
+    assert not rclpy.ok()
+    lines = [ln for ln in capfd.readouterr().err.splitlines() if not ln.startswith('[ERROR] [')]
+    assert lines == [lines[0]] and lines[0].startswith('[tiny_node] ')  # rcl's own line aside
+    assert needle.replace('FILE', str(path)) in lines[0]
+    assert ', at /' not in lines[0]  # rcl's source locations are cut
+    for node in built:
+        assert_destroyed(node)
+
+
+@pytest.mark.parametrize('value, needle', [
+    ('233', 'ROS_DOMAIN_ID: must be an integer in 0..232'),
+    ('-1', 'ROS_DOMAIN_ID: must be an integer in 0..232'),
+    ('abc', "ROS_DOMAIN_ID: must be an integer, got 'abc'"),
+])
+def test_a_bad_domain_id_returns_2_before_init(monkeypatch, capfd, value, needle):
+    monkeypatch.setenv('ROS_DOMAIN_ID', value)
+    assert run_node(Tiny, args=['tiny']) == 2
+    assert not rclpy.ok()
+    assert capfd.readouterr().err == f'[tiny_node] cannot start: {needle}' + (
+        '' if value == 'abc' else f' (0..101 avoids Linux ephemeral ports), got {value}') + '\n'
+
+
+def test_ros_params_files_finds_only_ros_arguments():
+    from gear_hil.node_util import ros_params_files
+
+    assert ros_params_files(['x', '--params-file', 'no', '--ros-args', '--params-file', 'a',
+                             '-p', 'k:=1', '--params-file', 'b', '--', '--params-file', 'c',
+                             '--ros-args', '--params-file', 'd']) == ['a', 'b', 'd']
+
+
+def test_unset_discovery_range_defaults_to_localhost_and_says_so(monkeypatch, capfd):
+    from gear_hil.node_util import default_to_localhost
+
+    seen = []
+
+    class Looks(Tiny):
+        def __init__(self):
+            seen.append(os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE'))
+            super().__init__()
+
+    monkeypatch.delenv('ROS_AUTOMATIC_DISCOVERY_RANGE')
+    assert run_node(Looks, args=['tiny']) == 3
+    assert seen == ['LOCALHOST']  # what rcl read in rclpy.init, in this process
+    err = capfd.readouterr().err
+    assert 'ROS_AUTOMATIC_DISCOVERY_RANGE was unset: discovery stays on LOCALHOST' in err
+    assert 'SUBNET' in err and 'ROS_STATIC_PEERS' in err
+    # An explicit choice stands and is not mentioned; an empty value counts as unset.
+    env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}
+    assert default_to_localhost(env) is False and env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SUBNET'
+    env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': ''}
+    assert default_to_localhost(env) is True
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'SUBNET')
+    seen.clear()
+    assert run_node(Looks, args=['tiny']) == 3
+    assert seen == ['SUBNET'] and 'LOCALHOST' not in capfd.readouterr().err
+
+
+NODE_MODULES = ['runway_gen.node', 'gear_sim.node', 'gear_control.node', 'gear_hil.recorder_node']
+
+
+@pytest.mark.parametrize('module', NODE_MODULES)
+def test_every_node_refuses_an_unknown_parameter_in_one_line(module, tmp_path):
+    # The real entry points, as `ros2 run` starts them: one misspelt parameter is refused.
+    extra = ['-p', f'output_path:={tmp_path / "r.mcap"}'] if 'recorder' in module else []
+    proc = subprocess.run([sys.executable, '-m', module, '--ros-args', *extra,
+                           '-p', 'dt_seconds:=0.001'],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and 'Traceback' not in proc.stderr
+    assert 'invalid parameter dt_seconds: unknown parameter' in proc.stderr
+    assert not (tmp_path / 'r.mcap').exists()
+
+
+def test_a_node_with_a_malformed_params_file_says_so_in_one_line(tmp_path):
+    bad = tmp_path / 'nodes.yaml'
+    bad.write_text('plant_node:\n  ros__parameters:\n    dt_s: [0.001\n')
+    proc = subprocess.run([sys.executable, '-m', 'gear_sim.node', '--ros-args',
+                           '--params-file', str(bad)], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        f"[plant_node] cannot start: cannot parse params file {bad} at line 4: expected ',' "
+        "or ']', but got '<stream end>'"]

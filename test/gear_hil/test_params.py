@@ -5,7 +5,7 @@ from dataclasses import dataclass
 import pytest
 
 from gear_hil.errors import ParameterError, ParamsFileError
-from gear_hil.params import Params, from_mapping, load_yaml, param
+from gear_hil.params import Params, from_mapping, load_sections, load_yaml, param
 
 
 @dataclass(frozen=True)
@@ -87,3 +87,49 @@ def test_load_sections_reads_known_sections_and_names_an_unknown_one(tmp_path):
         load_sections(good, ('a', 'c'))
     assert info.value.field == 'b'
     assert str(info.value).endswith(f'unknown section in {good} (expected a, c)')
+
+
+def test_duplicate_keys_deep_nesting_and_multi_line_errors_are_refused(tmp_path):
+    f = tmp_path / 'dup.yaml'
+    f.write_text('airframe:\n  nose:\n    unsprung_mass_kg: 1.0\n    unsprung_mass_kg: 2.0\n')
+    with pytest.raises(ParamsFileError, match="line 4: duplicate key 'unsprung_mass_kg'"):
+        load_yaml(f)
+    f.write_text('a: 1\nb: {x: 1, x: 2}\n')
+    with pytest.raises(ParamsFileError, match="duplicate key 'x'"):
+        load_yaml(f)
+    f.write_text('a: 1\nb: {x: 1, y: 2}\nc: [{x: 1}, {x: 2}]\n')  # equal keys, other mappings
+    assert load_yaml(f)['c'] == [{'x': 1}, {'x': 2}]
+    f.write_text('a: ' + '[' * 5000 + ']' * 5000 + '\n')
+    with pytest.raises(ParamsFileError, match='nested too deeply'):
+        load_yaml(f)
+    f.write_text('a: "\x00"\n')
+    with pytest.raises(ParamsFileError) as info:
+        load_yaml(f)
+    assert '\n' not in str(info.value) and 'unacceptable character' in str(info.value)
+
+
+def test_integers_must_fit_a_ros_int64_parameter():
+    from runway_gen.params import RunwayParams
+
+    assert from_mapping(RunwayParams, {'seed': 2 ** 63 - 1}).seed == 2 ** 63 - 1
+    with pytest.raises(ParameterError, match='seed: must fit a 64-bit integer'):
+        from_mapping(RunwayParams, {'seed': 2 ** 63})
+
+
+def test_mixed_unknown_section_names_are_reported_not_sorted_into_a_type_error(tmp_path):
+    f = tmp_path / 'p.yaml'
+    f.write_text('1: 2\nfoo: 3\n')
+    with pytest.raises(ParameterError, match='unknown section'):
+        load_sections(f, ('airframe',))
+
+
+@pytest.mark.parametrize('value, ok', [(0, True), (101, True), (232, True), (233, False),
+                                       (-1, False), (True, False), (7.0, False)])
+def test_check_domain_id(value, ok):
+    from gear_hil.params import check_domain_id
+
+    if ok:
+        assert check_domain_id(value) == value
+    else:
+        with pytest.raises(ParameterError, match=r'ROS_DOMAIN_ID: must be an integer in 0\.\.232'):
+            check_domain_id(value)

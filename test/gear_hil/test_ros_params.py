@@ -177,3 +177,22 @@ def test_cross_field_check_names_the_prefixed_field(ctx):
     with pytest.raises(ParameterError) as info:
         declare_params(node, RunwayParams, prefix='runway.')
     assert info.value.field == 'runway.sigma_m' and 'custom' in str(info.value)
+
+
+def test_an_override_never_declared_is_refused_by_name(ctx):
+    from gear_hil.ros_params import undeclared_overrides
+
+    node = make_node(ctx, **{'inner.gian': 1.0, 'rate_hz': 2.0, 'zzz': 1})
+    assert undeclared_overrides(node) == ['inner.gian', 'rate_hz', 'zzz']
+    with pytest.raises(ParameterError) as info:
+        declare_params(node, Outer)
+    assert info.value.field == 'inner.gian' and 'unknown parameter' in str(info.value)
+    assert undeclared_overrides(node) == ['inner.gian', 'zzz']  # rate_hz was declared
+
+
+def test_complete_false_leaves_room_for_later_declarations(ctx):
+    node = make_node(ctx, **{'extra': 1, 'rate_hz': 2.0})
+    assert declare_params(node, Outer, complete=False).rate_hz == 2.0
+    node.declare_parameter('extra', 0)
+    from gear_hil.ros_params import undeclared_overrides
+    assert undeclared_overrides(node) == []
