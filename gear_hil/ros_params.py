@@ -15,9 +15,8 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 
 from gear_hil.errors import ParameterError
-from gear_hil.params import Params, describe_values, from_mapping
+from gear_hil.params import INT64_MAX, INT64_MIN, Params, describe_values, from_mapping
 
-_INT_LIMIT = 2 ** 31 - 1
 
 
 def _descriptor(row: dict[str, Any], read_only: bool) -> ParameterDescriptor:
@@ -31,8 +30,9 @@ def _descriptor(row: dict[str, Any], read_only: bool) -> ParameterDescriptor:
             from_value=-math.inf if lo is None else float(lo),
             to_value=math.inf if hi is None else float(hi), step=0.0)]
     elif row['type'] == 'int' and (lo is not None or hi is not None):
-        d.integer_range = [IntegerRange(from_value=-_INT_LIMIT if lo is None else int(lo),
-                                        to_value=_INT_LIMIT if hi is None else int(hi), step=1)]
+        # An open end is int64's (rcl_interfaces IntegerRange is int64), as from_mapping takes.
+        d.integer_range = [IntegerRange(from_value=INT64_MIN if lo is None else int(lo),
+                                        to_value=INT64_MAX if hi is None else int(hi), step=1)]
     return d
 
 

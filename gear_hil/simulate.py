@@ -53,7 +53,8 @@ class SimConfig(Params):
     mode: str = param('active', 'passive (valves neutral) or active (PID)',
                       choices=('passive', 'active'))
     dt_s: float = param(0.001, 'fixed step', unit='s', min=1e-6, max=0.1)
-    duration_s: float = param(30.0, 'simulated time', unit='s', min=0.0, min_exclusive=True)
+    duration_s: float = param(30.0, 'simulated time', unit='s', min=0.0, min_exclusive=True,
+                              max=1e7)  # n_steps stays an int64 (a ROS parameter)
     settle_s: float = param(5.0, 'initial time excluded from statistics', unit='s', min=0.0)
 
     def __post_init__(self) -> None:

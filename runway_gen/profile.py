@@ -126,7 +126,7 @@ class Profile:
         for r, (line, row) in enumerate(data):
             if len(row) != len(names):
                 raise ProfileError(f'runway profile {path} line {line}: {len(row)} field(s), '
-                                   f'expected {len(names)} ({",".join(names)})')
+                                   f'expected {len(names)} ({_shown(names)})')
             for c, text in enumerate(row):
                 values[r, c] = _parse_value(path, line, names[c], text)
         x = values[:, names.index('distance_m')]
@@ -180,13 +180,18 @@ def _column_layout(path: str | Path, line: int, names: list[str]) -> list[str]:
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise ProfileError(f'runway profile {path} line {line}: duplicate column(s) '
-                           f'{",".join(dup)}')
+                           f'{_shown(dup)}')
     if set(names) == set(SINGLE_COLUMNS):
         return ['elevation_m'] * 3
     if set(names) == set(TRACK_COLUMNS):
         return list(TRACK_COLUMNS[1:])
-    raise ProfileError(f'runway profile {path} line {line}: columns {",".join(names)}; '
+    raise ProfileError(f'runway profile {path} line {line}: columns {_shown(names)}; '
                        f'expected distance_m,elevation_m or {",".join(TRACK_COLUMNS)}')
+
+
+def _shown(names: list[str]) -> str:
+    """Join column names for a one-line message (a quoted name may hold a line break)."""
+    return ','.join(n.replace('\r', '\\r').replace('\n', '\\n') for n in names)
 
 
 def _is_number(text: str) -> bool:

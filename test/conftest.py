@@ -12,6 +12,7 @@ os.environ['ROS_DOMAIN_ID'] = str(110 + os.getpid() % 100)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.pop('ROS_STATIC_PEERS', None)
 
+from hypothesis import HealthCheck, settings  # noqa: E402
 import pytest  # noqa: E402
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
@@ -19,6 +20,15 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 DEADLINE_S = 10.0
+
+# Property-based tests: a fixed, modest number of examples, the same every run (CI
+# stability), no per-example deadline (no wall-clock assertion) and no example database
+# written into the tree. HYPOTHESIS_PROFILE=thorough explores more, randomly.
+settings.register_profile('gear_hil', max_examples=200, deadline=None, derandomize=True,
+                          database=None, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile('thorough', max_examples=5000, deadline=None, database=None)
+settings.load_profile(os.environ.get('HYPOTHESIS_PROFILE', 'gear_hil'))
 
 
 @pytest.fixture(scope='session', autouse=True)

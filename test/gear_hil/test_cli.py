@@ -221,7 +221,7 @@ _YAML = {
                    'cannot parse params file'),
     'NUL byte': ('airframe: "\x00"\n', 'cannot parse params file'),
     'binary junk': (bytes(range(256)) * 2, 'not UTF-8'),
-    'nested too deeply': ('a: ' + '[' * 5000 + ']' * 5000 + '\n', 'nested too deeply'),
+    'nested too deeply': ('a: ' + '[' * 1500 + ']' * 1500 + '\n', 'nested too deeply'),
 }
 
 _CSV = {

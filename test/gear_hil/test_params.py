@@ -99,7 +99,7 @@ def test_duplicate_keys_deep_nesting_and_multi_line_errors_are_refused(tmp_path)
         load_yaml(f)
     f.write_text('a: 1\nb: {x: 1, y: 2}\nc: [{x: 1}, {x: 2}]\n')  # equal keys, other mappings
     assert load_yaml(f)['c'] == [{'x': 1}, {'x': 2}]
-    f.write_text('a: ' + '[' * 5000 + ']' * 5000 + '\n')
+    f.write_text('a: ' + '[' * 1500 + ']' * 1500 + '\n')
     with pytest.raises(ParamsFileError, match='nested too deeply'):
         load_yaml(f)
     f.write_text('a: "\x00"\n')
@@ -133,3 +133,139 @@ def test_check_domain_id(value, ok):
     else:
         with pytest.raises(ParameterError, match=r'ROS_DOMAIN_ID: must be an integer in 0\.\.232'):
             check_domain_id(value)
+
+
+# --- Property-based (issue 5 item 6): arbitrary YAML-like input never raises anything but a
+# ParameterError / ParamsFileError, and valid parameters round-trip. ------------------------
+
+import tempfile  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from hypothesis import example, given, reject, strategies as st  # noqa: E402
+import yaml  # noqa: E402
+
+from gear_control.params import ControllerParams  # noqa: E402
+from gear_hil.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,  # noqa: E402
+                                  RunwayNodeParams)
+from gear_hil.simulate import SimConfig  # noqa: E402
+from gear_sim.params import PlantParams  # noqa: E402
+from runway_gen.params import RunwayParams  # noqa: E402
+
+CLASSES = [SimConfig, PlantParams, ControllerParams, RunwayParams, PlantNodeParams,
+           PidNodeParams, RunwayNodeParams, RecorderParams]
+SECTIONS = ('airframe', 'actuator', 'controller', 'runway')
+
+_SCALARS = st.one_of(st.none(), st.booleans(), st.integers(), st.floats(), st.text(max_size=6))
+YAML_LIKE = st.recursive(_SCALARS, lambda inner: st.one_of(
+    st.lists(inner, max_size=3),
+    st.dictionaries(st.one_of(st.text(max_size=6), st.integers(), st.booleans()), inner,
+                    max_size=3)), max_leaves=12)
+
+
+def _set(tree: dict, dotted: str, value) -> None:
+    *parents, leaf = dotted.split('.')
+    for part in parents:
+        if not isinstance(tree.get(part), dict):
+            tree[part] = {}  # an earlier draw replaced this group by a leaf value
+        tree = tree[part]
+    tree[leaf] = value
+
+
+def _only_parameter_errors(cls, data):
+    """Build ``cls`` from ``data``: a result that round-trips, or a one-line ParameterError."""
+    try:
+        built = from_mapping(cls, data)
+    except ParameterError as exc:
+        assert '\n' not in str(exc)
+        return None
+    assert from_mapping(cls, built.to_dict()) == built
+    return built
+
+
+@given(st.sampled_from(CLASSES), YAML_LIKE)
+@example(SimConfig, {'runway': {'seed': 2 ** 64}})
+@example(SimConfig, {'duration_s': 1e308, 'dt_s': 1e-6})  # n_steps overflowed
+@example(RunwayParams, {1: 2, 'seed': 1})
+def test_arbitrary_mappings_raise_only_parameter_errors(cls, data):
+    _only_parameter_errors(cls, data)
+
+
+@st.composite
+def _mutated(draw):
+    """A class and its defaults with some leaves replaced by arbitrary values or keys added."""
+    cls = draw(st.sampled_from(CLASSES))
+    names = [row['name'] for row in cls.describe()]
+    tree = cls().to_dict()
+    for name in draw(st.lists(st.sampled_from(names), min_size=1, max_size=4, unique=True)):
+        _set(tree, name, draw(YAML_LIKE))
+    if draw(st.booleans()):
+        _set(tree, draw(st.sampled_from(names)).rsplit('.', 1)[0] + '.' + draw(
+            st.text('abcxyz_', min_size=1, max_size=5)), 1.0)
+    return cls, tree
+
+
+@given(_mutated())
+def test_defaults_with_wrong_leaves_raise_only_parameter_errors(case):
+    _only_parameter_errors(*case)
+
+
+def _leaf_value(row):
+    """A strategy of valid values for one described leaf (its type, range and choices)."""
+    if row.get('choices'):
+        return st.sampled_from(row['choices'])
+    if row['type'] == 'bool':
+        return st.booleans()
+    if row['type'] == 'str':
+        return st.text(max_size=10)
+    lo = row.get('min')
+    hi = row.get('max')
+    if row['type'] == 'int':
+        return st.integers(0 if lo is None else int(lo), 2 ** 40 if hi is None else int(hi))
+    lo = -1e9 if lo is None else float(lo)
+    hi = 1e9 if hi is None else float(hi)
+    return st.floats(lo, hi, exclude_min=bool(row.get('min_exclusive')), allow_nan=False,
+                     allow_infinity=False)
+
+
+@st.composite
+def _valid(draw):
+    """A class and a mapping of some of its leaves, each leaf valid on its own."""
+    cls = draw(st.sampled_from(CLASSES))
+    rows = cls.describe()
+    tree = {}
+    for row in draw(st.lists(st.sampled_from(rows), max_size=6, unique_by=lambda r: r['name'])):
+        _set(tree, row['name'], draw(_leaf_value(row)))
+    return cls, tree
+
+
+@given(_valid())
+def test_valid_parameters_round_trip_through_to_dict_and_yaml(case):
+    cls, tree = case
+    try:
+        built = from_mapping(cls, tree)
+    except ParameterError:
+        reject()  # a cross-field rule (settle below duration, sigma for custom, ...)
+    assert from_mapping(cls, built.to_dict()) == built
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / 'p.yaml'
+        path.write_text(yaml.safe_dump(built.to_dict()), encoding='utf-8')
+        assert from_mapping(cls, load_yaml(path)) == built  # 1e-05 is read back as a float
+
+
+@given(st.one_of(YAML_LIKE.map(lambda v: yaml.safe_dump(v).encode()),
+                 st.text(max_size=200).map(lambda t: t.encode('utf-8', 'surrogatepass')),
+                 st.binary(max_size=200)))
+@example(b'a: &x [*x]\n')
+@example(b'airframe: !!python/name:os.system\n')
+@example(b'? [1, 2]\n: 3\n')
+@example(b'a: 1\na: 2\n')
+def test_any_file_loads_or_raises_a_params_file_or_parameter_error(data):
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / 'p.yaml'
+        path.write_bytes(data)
+        try:
+            sections = load_sections(path, SECTIONS)
+        except (ParamsFileError, ParameterError) as exc:
+            assert isinstance(exc, (OSError, ValueError)) and '\n' not in str(exc)
+            return
+    assert isinstance(sections, dict) and set(sections) <= set(SECTIONS)

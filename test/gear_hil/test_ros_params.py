@@ -15,7 +15,7 @@ from gear_hil.params import Params, param
 from gear_hil.ros_params import declare_params
 from runway_gen.params import RunwayParams
 
-INT_LIMIT = 2 ** 31 - 1
+INT_LIMIT = 2 ** 63 - 1  # an open integer range ends at int64's limit
 
 
 @dataclass(frozen=True)
@@ -196,3 +196,103 @@ def test_complete_false_leaves_room_for_later_declarations(ctx):
     node.declare_parameter('extra', 0)
     from gear_hil.ros_params import undeclared_overrides
     assert undeclared_overrides(node) == []
+
+
+# --- Property-based (issue 5 item 6): any override values never raise anything but a
+# ParameterError, and valid parameters round-trip through ROS parameters. -----------------
+
+from hypothesis import given, reject, strategies as st  # noqa: E402
+
+from gear_hil.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,  # noqa: E402
+                                  RunwayNodeParams)
+from gear_hil.params import describe_values, from_mapping  # noqa: E402
+
+NODE_CLASSES = [PlantNodeParams, PidNodeParams, RunwayNodeParams, RecorderParams]
+_INT64 = st.integers(-2 ** 63, 2 ** 63 - 1)
+_ROS_SCALARS = [st.booleans(), _INT64, st.floats(), st.text(max_size=6)]
+#: Every value a ROS parameter override can hold: a scalar or a non-empty homogeneous list.
+ROS_VALUES = st.one_of(*_ROS_SCALARS, *(st.lists(s, min_size=1, max_size=3)
+                                        for s in _ROS_SCALARS))
+
+
+@pytest.fixture(scope='module')
+def shared_context():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    yield context
+    context.try_shutdown()
+
+
+def _declare(context, cls, overrides):
+    node = Node('params_property', context=context,
+                parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+    try:
+        return declare_params(node, cls)
+    finally:
+        node.destroy_node()
+
+
+@st.composite
+def _overrides(draw):
+    """A node class and overrides: mostly its own leaf names, sometimes others."""
+    cls = draw(st.sampled_from(NODE_CLASSES))
+    leaves = [row['name'] for row in cls.describe()]
+    names = st.one_of(st.sampled_from(leaves), st.from_regex(r'[a-z][a-z_.]{0,8}[a-z]',
+                                                             fullmatch=True))
+    return cls, draw(st.dictionaries(names, ROS_VALUES, max_size=4))
+
+
+@given(case=_overrides())
+def test_any_overrides_raise_only_parameter_errors(shared_context, case):
+    cls, overrides = case
+    try:
+        built = _declare(shared_context, cls, overrides)
+    except ParameterError as exc:
+        assert '\n' not in str(exc) and exc.field
+        return
+    assert all(name in {r['name'] for r in cls.describe()} for name in overrides)
+    assert _declare(shared_context, cls, {}) == cls() and isinstance(built, cls)
+
+
+def _leaf_value(row):
+    """A strategy of valid values for one described leaf (its type, range and choices)."""
+    if row.get('choices'):
+        return st.sampled_from(row['choices'])
+    if row['type'] == 'bool':
+        return st.booleans()
+    if row['type'] == 'str':
+        return st.text(max_size=10)
+    lo, hi = row.get('min'), row.get('max')
+    if row['type'] == 'int':
+        return st.integers(0 if lo is None else int(lo), 2 ** 40 if hi is None else int(hi))
+    return st.floats(-1e9 if lo is None else float(lo), 1e9 if hi is None else float(hi),
+                     exclude_min=bool(row.get('min_exclusive')), allow_nan=False,
+                     allow_infinity=False)
+
+
+@st.composite
+def _valid_overrides(draw):
+    """A node class and valid values for some of its leaves."""
+    cls = draw(st.sampled_from(NODE_CLASSES))
+    rows = draw(st.lists(st.sampled_from(cls.describe()), max_size=5,
+                         unique_by=lambda r: r['name']))
+    return cls, {row['name']: draw(_leaf_value(row)) for row in rows}
+
+
+@given(case=_valid_overrides())
+def test_valid_values_round_trip_through_ros_parameters(shared_context, case):
+    cls, flat = case
+    tree = {}
+    for name, value in flat.items():
+        *parents, leaf = name.split('.')
+        node = tree
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    try:
+        expected = from_mapping(cls, tree)
+    except ParameterError:
+        reject()  # a cross-field rule
+    assert _declare(shared_context, cls, flat) == expected
+    leaves = {row['name']: row['default'] for row in describe_values(expected)}
+    assert _declare(shared_context, cls, leaves) == expected  # every leaf given: same object

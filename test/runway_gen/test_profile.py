@@ -264,3 +264,97 @@ def test_check_covers_accepts_a_profile_ending_exactly_at_the_run_and_no_shorter
     with pytest.raises(ProfileError, match='too short: it ends at 25.19 m'):
         short.check_covers(n)
     assert short.steps_generated == 0
+
+
+# --- Property-based: the CSV parser never fails but with a ProfileError (issue 5 item 6) --
+
+import tempfile  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from hypothesis import example, given, strategies as st  # noqa: E402
+
+from runway_gen.profile import SINGLE_COLUMNS, TRACK_COLUMNS, write_profile_csv  # noqa: E402
+
+_FIELD = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.integers(-10 ** 30, 10 ** 30).map(str),
+    st.sampled_from(['', ' ', 'nan', '-inf', '1e999', '0x10', '1_0', '"', '""', 'abc', '\x00',
+                     *SINGLE_COLUMNS, *TRACK_COLUMNS]),
+    st.text(max_size=8))
+
+
+@st.composite
+def _csv_like(draw):
+    """CSV-shaped text: a header that is often right, rows of numbers-or-junk."""
+    header = draw(st.one_of(st.sampled_from([','.join(SINGLE_COLUMNS), ','.join(TRACK_COLUMNS),
+                                             'distance_m,nose_m', 'elevation_m,distance_m']),
+                            st.lists(_FIELD, max_size=5).map(','.join)))
+    width = draw(st.integers(1, 5))
+    rows = draw(st.lists(st.lists(_FIELD, min_size=width, max_size=width).map(','.join),
+                         max_size=6))
+    sep = draw(st.sampled_from(['\n', '\r\n', '\r']))
+    return sep.join([header, *rows]) + draw(st.sampled_from(['', sep]))
+
+
+def _from_bytes(data: bytes):
+    """Write ``data`` to a fresh file and parse it."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / 'profile.csv'
+        path.write_bytes(data)
+        return Profile.from_csv(path)
+
+
+@given(st.one_of(_csv_like().map(lambda t: t.encode('utf-8')), st.binary(max_size=300),
+                 st.text(max_size=300).map(lambda t: t.encode('utf-8', 'surrogatepass'))))
+@example(b'distance_m,elevation_m\n0,0\n1,0\x00\n')
+@example(b'\xef\xbb\xbfdistance_m,elevation_m\n0,0\n1,1\n')
+@example(b'distance_m,elevation_m\n0,1e308\n1,-1e308\n')
+def test_any_file_parses_or_raises_a_profile_error(data):
+    try:
+        prof = _from_bytes(data)
+    except ProfileError as exc:
+        assert isinstance(exc, RunwayError) and '\n' not in str(exc)
+        return
+    # What parses is a valid profile: >= 2 finite, strictly increasing points.
+    assert prof.distance_m.shape[0] >= 2 and np.all(np.diff(prof.distance_m) > 0.0)
+    assert np.all(np.isfinite(prof.elevation_m)) and prof.elevation_m.shape[1] == 3
+
+
+_FINITE = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False, allow_subnormal=True)
+
+
+@st.composite
+def _profiles(draw):
+    """A valid profile: strictly increasing distances, any finite elevations."""
+    n = draw(st.integers(2, 30))
+    start = draw(_FINITE)
+    steps = draw(st.lists(st.floats(1e-6, 1e3), min_size=n - 1, max_size=n - 1))
+    x = np.concatenate([[start], start + np.cumsum(steps)])
+    if not np.all(np.diff(x) > 0.0):  # rounding of a large start can merge points
+        x = np.unique(x)
+    z = np.array(draw(st.lists(st.tuples(_FINITE, _FINITE, _FINITE), min_size=x.size,
+                               max_size=x.size)))
+    return Profile(x, z) if x.size >= 2 else Profile([0.0, 1.0], np.zeros((2, 3)))
+
+
+@given(_profiles())
+def test_written_profiles_read_back_exactly(prof):
+    with tempfile.TemporaryDirectory() as folder:
+        path = write_profile_csv(prof, Path(folder) / 'p.csv')
+        back = Profile.from_csv(path)
+        with pytest.raises(ProfileError, match='never overwritten'):
+            write_profile_csv(prof, path)
+    np.testing.assert_array_equal(back.distance_m, prof.distance_m)
+    np.testing.assert_array_equal(back.elevation_m, prof.elevation_m)
+
+
+@given(st.lists(st.one_of(_FINITE, st.just(math.nan), st.just(math.inf), st.text(max_size=3),
+                          st.none()), max_size=6),
+       st.lists(st.lists(st.one_of(_FINITE, st.just(math.nan), st.none()), max_size=4),
+                max_size=6))
+def test_the_constructor_takes_arrays_or_raises_a_profile_error(x, z):
+    try:
+        prof = Profile(x, z)
+    except ProfileError:
+        return
+    assert np.all(np.diff(prof.distance_m) > 0.0) and np.all(np.isfinite(prof.elevation_m))
