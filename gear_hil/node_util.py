@@ -203,10 +203,14 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         code = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
+    except RuntimeError as exc:
         # A Ctrl-C or SIGTERM that lands inside a callback reaches us from rclpy's
         # EventsExecutor as a pybind11 RuntimeError, after the context was shut down.
-        if node is None or node.context.ok():
+        if node is None and isinstance(exc, _rclpy.RCLError):
+            # rcl refused the node itself, e.g. SROS2 asked of a Fast DDS without security
+            print(f'[{name}] cannot start: {_rcl_message(exc)}', file=sys.stderr)
+            code = 2
+        elif node is None or node.context.ok():
             raise
     finally:
         if node is not None:

@@ -375,3 +375,26 @@ def test_a_node_with_a_malformed_params_file_says_so_in_one_line(tmp_path):
     assert proc.stderr.strip().splitlines() == [
         f"[plant_node] cannot start: cannot parse params file {bad} at line 4: expected ',' "
         "or ']', but got '<stream end>'"]
+
+
+def test_sros2_enforced_without_usable_keys_refuses_to_start(monkeypatch, capfd, tmp_path):
+    # With ROS_SECURITY_STRATEGY=Enforce a node never falls back to plain DDS: a missing
+    # enclave, or one rcl finds but the DDS cannot use (junk files here; the PyPI Fast DDS
+    # has no security plugins at all), ends the start in one line, exit 2 (docs/security.md).
+    monkeypatch.setenv('ROS_SECURITY_ENABLE', 'true')
+    monkeypatch.setenv('ROS_SECURITY_STRATEGY', 'Enforce')
+    monkeypatch.setenv('ROS_SECURITY_KEYSTORE', str(tmp_path / 'keystore'))
+    args = ['tiny', '--ros-args', '--enclave', '/gear_hil/tiny_node']
+    assert run_node(Tiny, args=args) == 2
+    err = capfd.readouterr().err.strip().splitlines()
+    assert err == [f"[tiny_node] cannot start: failed to initialize rcl: SECURITY ERROR: "
+                   f"directory '{tmp_path}/keystore/enclaves/gear_hil/tiny_node' does not exist."]
+    enclave = tmp_path / 'keystore' / 'enclaves' / 'gear_hil' / 'tiny_node'
+    enclave.mkdir(parents=True)
+    for name in ('identity_ca.cert.pem', 'cert.pem', 'key.pem', 'permissions_ca.cert.pem',
+                 'governance.p7s', 'permissions.p7s'):
+        (enclave / name).write_text('not a certificate\n')
+    assert run_node(Tiny, args=args) == 2
+    assert not rclpy.ok()
+    lines = [ln for ln in capfd.readouterr().err.splitlines() if ln.startswith('[tiny_node]')]
+    assert len(lines) == 1 and lines[0].startswith('[tiny_node] cannot start: ')
