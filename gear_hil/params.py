@@ -119,6 +119,11 @@ def describe_values(obj: Params, prefix: str = '') -> list[dict[str, Any]]:
     return rows
 
 
+def _key_name(key: Any) -> str:
+    """Return a mapping key as it can be shown in a one-line message."""
+    return key if isinstance(key, str) and key.isprintable() and key.strip() else repr(key)
+
+
 def from_mapping(cls: type[T], data: Mapping[str, Any] | None, where: str = '',
                  base: T | None = None) -> T:
     """Build ``cls`` from a (nested) mapping, over ``base`` or the defaults.
@@ -136,7 +141,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any] | None, where: str = '',
     changes: dict[str, Any] = {}
     for key, value in data.items():
         if key not in names:
-            raise ParameterError(f'{where}{key}', 'unknown parameter')
+            raise ParameterError(f'{where}{_key_name(key)}', 'unknown parameter')
         kind = hints[key]
         if dataclasses.is_dataclass(kind):
             changes[key] = from_mapping(kind, value, f'{where}{key}.', getattr(base, key))
@@ -236,6 +241,6 @@ def load_sections(path: str | Path | None, sections: Sequence[str]) -> dict[str,
     data = load_yaml(path)
     unknown = set(data) - set(sections)
     if unknown:
-        raise ParameterError(sorted(map(str, unknown))[0], f'unknown section in {path} '
+        raise ParameterError(sorted(map(_key_name, unknown))[0], f'unknown section in {path} '
                              f'(expected {", ".join(sections)})')
     return data

@@ -147,6 +147,7 @@ import yaml  # noqa: E402
 from gear_control.params import ControllerParams  # noqa: E402
 from gear_hil.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,  # noqa: E402
                                   RunwayNodeParams)
+from gear_hil.params import _FLOAT_1_2  # noqa: E402
 from gear_hil.simulate import SimConfig  # noqa: E402
 from gear_sim.params import PlantParams  # noqa: E402
 from runway_gen.params import RunwayParams  # noqa: E402
@@ -186,6 +187,7 @@ def _only_parameter_errors(cls, data):
 @example(SimConfig, {'runway': {'seed': 2 ** 64}})
 @example(SimConfig, {'duration_s': 1e308, 'dt_s': 1e-6})  # n_steps overflowed
 @example(RunwayParams, {1: 2, 'seed': 1})
+@example(SimConfig, {'\n': None})  # the unknown key is shown as '\n', on one line
 def test_arbitrary_mappings_raise_only_parameter_errors(cls, data):
     _only_parameter_errors(cls, data)
 
@@ -207,6 +209,13 @@ def _mutated(draw):
 @given(_mutated())
 def test_defaults_with_wrong_leaves_raise_only_parameter_errors(case):
     _only_parameter_errors(*case)
+
+
+class _Dumper(yaml.SafeDumper):
+    """A dumper that quotes strings load_yaml would read as YAML 1.2 floats ('0E0')."""
+
+
+_Dumper.add_implicit_resolver('tag:yaml.org,2002:float', _FLOAT_1_2, list('-+0123456789.'))
 
 
 def _leaf_value(row):
@@ -239,6 +248,7 @@ def _valid(draw):
 
 
 @given(_valid())
+@example((RecorderParams, {'output_path': '0E0'}))  # a string that looks like a 1.2 float
 def test_valid_parameters_round_trip_through_to_dict_and_yaml(case):
     cls, tree = case
     try:
@@ -248,7 +258,7 @@ def test_valid_parameters_round_trip_through_to_dict_and_yaml(case):
     assert from_mapping(cls, built.to_dict()) == built
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / 'p.yaml'
-        path.write_text(yaml.safe_dump(built.to_dict()), encoding='utf-8')
+        path.write_text(yaml.dump(built.to_dict(), Dumper=_Dumper), encoding='utf-8')
         assert from_mapping(cls, load_yaml(path)) == built  # 1e-05 is read back as a float
 
 
@@ -259,6 +269,7 @@ def test_valid_parameters_round_trip_through_to_dict_and_yaml(case):
 @example(b'airframe: !!python/name:os.system\n')
 @example(b'? [1, 2]\n: 3\n')
 @example(b'a: 1\na: 2\n')
+@example(b'"\\n": 1\n')
 def test_any_file_loads_or_raises_a_params_file_or_parameter_error(data):
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / 'p.yaml'
