@@ -398,3 +398,20 @@ def test_sros2_enforced_without_usable_keys_refuses_to_start(monkeypatch, capfd,
     assert not rclpy.ok()
     lines = [ln for ln in capfd.readouterr().err.splitlines() if ln.startswith('[tiny_node]')]
     assert len(lines) == 1 and lines[0].startswith('[tiny_node] cannot start: ')
+
+
+@pytest.mark.parametrize('how', ['params-file', '-p'])
+def test_a_list_for_a_bool_is_refused_naming_the_parameter(tmp_path, how):
+    if how == '-p':
+        ros_args = ['-p', 'passive:=[true, false]']
+    else:
+        f = tmp_path / 'nodes.yaml'
+        f.write_text('pid_nose:\n  ros__parameters:\n    gear: nose\n    passive: [true]\n')
+        ros_args = ['--params-file', str(f)]
+    proc = subprocess.run([sys.executable, '-m', 'gear_control.node', '--ros-args',
+                           '-r', '__node:=pid_nose', *ros_args], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('[pid_node] invalid parameter passive: ')
+    assert "of type 'BOOL_ARRAY', expecting type 'BOOL'" in lines[0]
