@@ -167,7 +167,8 @@ def analyse(path: str, settle_s: float | None, partial: bool, progress=None):
     if not run.finished and not partial:
         raise RecordingFormatError(
             f'{path}: the recording is unfinished (no MCAP footer: its writer was killed or '
-            'the file is cut short); --partial analyses what it holds')
+            f'the file is cut short); gear-hil recover {path} OUT.mcap writes a complete '
+            'copy, or --partial analyses what it holds')
     present = [name for name in RESPONSES.values() if len(run.signals.get(name, ())) > 0]
     if not present:
         raise RecordingFormatError(

@@ -16,6 +16,7 @@ from gear_hil import __version__
 from gear_hil import paper_cmd, report
 from gear_hil import tune_cmd
 from gear_hil import analyze_cmd
+from gear_hil import recover_cmd
 from gear_hil.errors import GearHilError, ParameterError
 from gear_hil.params import from_mapping, load_sections
 from gear_hil.progress import progress_bar
@@ -117,6 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
     paper_cmd.add_parser(sub)
     tune_cmd.add_parser(sub)
     analyze_cmd.add_parser(sub)
+    recover_cmd.add_parser(sub)
     return parser
 
 
@@ -318,7 +320,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 COMMANDS = {'simulate': cmd_simulate, 'run': cmd_run, 'demo': cmd_demo, 'bench': cmd_bench,
             'report': report.run, 'paper': paper_cmd.run, 'tune': tune_cmd.run,
-            'analyze': analyze_cmd.run}
+            'analyze': analyze_cmd.run, 'recover': recover_cmd.run}
 
 
 def _flag_message(exc: ParameterError) -> str:

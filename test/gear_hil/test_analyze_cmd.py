@@ -127,6 +127,7 @@ def test_bad_files_exit_2_with_one_line(capsys, tmp_path, simulated):
     data = simulated[0].read_bytes()
     cut.write_bytes(data[:len(data) // 2])
     _one_line_exit_2(capsys, ['analyze', cut], 'unfinished')
+    _one_line_exit_2(capsys, ['analyze', cut], f'gear-hil recover {cut} OUT.mcap')
     code, out, _ = _run(capsys, 'analyze', cut, '--partial', '--json')
     assert code == 0 and json.loads(out)['analysis']['finished'] is False
     clock_only = tmp_path / 'clock.mcap'
