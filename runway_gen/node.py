@@ -6,6 +6,10 @@ Driven by /clock: on t_k it publishes the excitation up to step k + lookahead_st
 sample per tick once ahead, so the plant never meets a burst), and the runway is never on
 the critical path of a lockstep step. The samples are exactly those of
 the offline simulator with the same seed (the generator is chunk-invariant).
+
+A runway_node started (or restarted) in the middle of a run, whose first /clock is t_k with
+k > 0, publishes from step k on: the samples before k are generated and discarded, so it
+continues the same runway for the current time instead of replaying it from t = 0.
 """
 
 from __future__ import annotations
@@ -61,6 +65,8 @@ class RunwayNode(Node):
 
     def _on_clock(self, msg) -> None:
         k = itf.step_of(itf.from_stamp(msg.clock), self.cfg.dt_s)
+        if self.sent == 0 and k > 0:
+            self._skip_to(min(k, self.n_steps))
         end = min(k + self.cfg.lookahead_steps, self.n_steps)
         while self.sent < end:
             if self.sent - self.block_start >= self.block.n_steps:
@@ -77,6 +83,15 @@ class RunwayNode(Node):
                 self.pub_diag.publish(itf.diagnostics_msg(
                     itf.from_stamp(msg.clock), self.NODE_NAME, itf.OK, 'running',
                     {'published_up_to_step': self.sent, 'steps_total': self.n_steps}))
+
+    def _skip_to(self, k: int) -> None:
+        """Joining a run at step k: draw the runway up to k without publishing it."""
+        while self.gen.steps_generated < k:
+            self.gen.generate(min(BLOCK_STEPS, k - self.gen.steps_generated))
+        self.block_start, self.block = k, self.gen.generate(0)
+        self.sent = k
+        self.get_logger().info(f'joined the run at step {k}: publishing from t = '
+                               f'{k * self.cfg.dt_s:.3f} s')
 
 
 def main(args=None):

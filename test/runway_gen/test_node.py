@@ -82,6 +82,24 @@ def test_clock_releases_lookahead_samples_equal_to_the_offline_generator(ros):
     check_against_offline(peer.got, RunwayParams(seed=11))
 
 
+def test_a_runway_started_mid_run_publishes_from_the_current_step(ros):
+    # A restarted runway_node whose first /clock is t_700 continues the same runway there.
+    node = ros.build(CountingRunway, **{'runway.seed': 4, 'lookahead_steps': 5,
+                                        'duration_s': 2.0, 'dt_s': DT})
+    peer = ClockPeer(ros, node)
+    peer.clock(700)
+    assert ros.spin_until(lambda: node.clocks == 1 and len(peer.got) >= 5)
+    peer.clock(701)
+    assert ros.spin_until(lambda: node.clocks == 2 and len(peer.got) >= 6)
+    assert peer.stamps() == [itf.step_time_ns(k, DT) for k in range(700, 706)]
+    offline = RunwayGenerator(RunwayParams(seed=4), DT, AirframeParams().wheelbase_m)
+    block = offline.generate(706)
+    np.testing.assert_array_equal(np.array([e for _, e, _ in peer.got]),
+                                  block.elevation_m[700:])
+    np.testing.assert_array_equal(np.array([r for _, _, r in peer.got]),
+                                  block.rate_m_per_s[700:])
+
+
 def test_runway_parameters_reach_the_generator(ros):
     params = {'runway.seed': 3, 'runway.grade': 'B', 'runway.speed_m_per_s': 5.0,
               'runway.tracks': 'delayed', 'runway.coherence': 0.5, 'lookahead_steps': 20}
