@@ -62,23 +62,33 @@ class RecorderNode(Node):
         self.create_timer(self.cfg.flush_period_s, self._tick)
 
     def _tick(self) -> None:
-        """Close the open chunk; until data flows, say whether every step topic is matched."""
+        """Close the open chunk; say what it holds and whether every step topic is matched.
+
+        The ready status goes on while recording (whenever every step topic has a
+        publisher), so a plant started again mid-run, after a fault, also waits until the
+        recorder has matched its publishers before its first step.
+        """
         if self.writer.finished:
             return
         self.writer.flush()
+        ready = all(self.subs[t].get_publisher_count() >= 1 for t in itf.STEP_TOPICS)
+        name, text = itf.RECORDER_READY
+        statuses = []
         counts = self.writer.counts
         if counts.get(itf.CLOCK):  # received against expected, per topic
             n = self.cfg.expected_steps
             short = [t for t in itf.STEP_TOPICS if n and counts.get(t, 0) < n]
-            self.pub_diag.publish(itf.diagnostics_msg(
-                self.last_stamp_ns, self.NODE_NAME, itf.OK, 'recording',
-                {'expected_steps': n, **{t: counts.get(t, 0) for t in itf.TOPICS},
-                 'topics_short_of_expected': len(short)}))
-            return
-        ready = all(self.subs[t].get_publisher_count() >= 1 for t in itf.STEP_TOPICS)
-        name, text = itf.RECORDER_READY
-        self.pub_diag.publish(itf.diagnostics_msg(
-            0, name, itf.OK if ready else itf.WARN, text if ready else 'waiting for publishers'))
+            statuses.append((itf.OK, 'recording', {
+                'expected_steps': n, **{t: counts.get(t, 0) for t in itf.TOPICS},
+                'topics_short_of_expected': len(short)}))
+        if ready:
+            statuses.append((itf.OK, text, None))
+        elif not statuses:
+            statuses.append((itf.WARN, 'waiting for publishers', None))
+        msg = itf.diagnostics_msg(self.last_stamp_ns, name, *statuses[0])
+        for level, message, values in statuses[1:]:
+            msg.status.append(itf.diagnostics_msg(0, name, level, message, values).status[0])
+        self.pub_diag.publish(msg)
 
     def _on_message(self, topic: str, data: bytes) -> None:
         if self.writer.finished:

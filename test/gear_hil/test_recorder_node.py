@@ -159,6 +159,25 @@ def test_records_every_topic_until_expected_steps_then_reads_back(ros, tmp_path)
         'expected_steps': str(N), **{t: str(n) for t, n in run.counts.items()}}
 
 
+def test_it_says_ready_while_recording_so_a_restarted_plant_can_start(ros, tmp_path):
+    node = ros.build(KeepingRecorder, output_path=str(tmp_path / 'run.mcap'),
+                     flush_period_s=0.05)
+    peer = Publisher(ros)
+    for topic in itf.STEP_TOPICS:
+        peer.send(topic, 1)
+
+    def recording_and_ready():
+        return any([(st.name, st.message) for st in m.status] == [
+            ('recorder_node', 'recording'), itf.RECORDER_READY] for m in node.diagnostics)
+    assert ros.spin_until(recording_and_ready)
+    # Once a step topic has no publisher (the plant died), it no longer says ready.
+    peer.node.destroy_publisher(peer.pubs[itf.CLOCK])
+    count = len(node.diagnostics)
+    assert ros.spin_until(lambda: any(
+        [st.message for st in m.status] == ['recording'] for m in node.diagnostics[count:]))
+    node.close()
+
+
 def test_messages_after_close_are_ignored(ros, tmp_path):
     path = tmp_path / 'run.mcap'
     node = ros.build(RecorderNode, output_path=str(path), expected_steps=1)
