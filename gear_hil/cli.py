@@ -99,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--domain-id', type=int,
                      help='ROS_DOMAIN_ID for the run (default: a random free-standing one)')
     run.add_argument('--timeout', type=float, help='give up after this many wall seconds')
+    run.add_argument('--scenario', metavar='FILE.yaml',
+                     help='fault injection: topic faults (drop, delay, duplicate, corrupt, '
+                     'freeze) and node faults (kill, restart) at given times (docs/faults.md)')
     _add_runway_source(run)
     demo = sub.add_parser('demo', help='grade D at 18 m/s, passive then active, vs the paper')
     _add_run_options(demo)
@@ -216,6 +219,11 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise UsageError(f'--rate: must be > 0, got {args.rate:g}')
         args.dt = 1.0 / args.rate
     config = config_from_args(args, args.mode)
+    scenario = None
+    if args.scenario is not None:
+        from gear_hil.faults import Scenario
+
+        scenario = Scenario.from_yaml(args.scenario)  # a bad file: exit 2, nothing started
     out = _new_output(args.out, 'run')
     runway, source = runway_source(args, config)
     if runway is not None:
@@ -224,11 +232,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         outcome = run_distributed(config, out, realtime=args.realtime, domain_id=args.domain_id,
                                   timeout_s=args.timeout, progress=bar,
                                   profile=runway.profile if runway is not None else None,
-                                  runway_source=source)
-    failed = {n: c for n, c in outcome.exit_codes.items() if c != 0}
-    for name, code in failed.items():
-        print(f'gear-hil run: {name} exited with code {code} (log: '
-              f'{outcome.log_dir / (name + ".log")})', file=sys.stderr)
+                                  runway_source=source, scenario=scenario)
+    failed = outcome.failures()
+    for line in failed:
+        print(line, file=sys.stderr)
+    if len(outcome.recordings) > 1:
+        print('gear-hil run: the recorder was restarted; the run is in '
+              + ', '.join(str(p) for p in outcome.recordings), file=sys.stderr)
     for topic, n in outcome.lost.items():
         print(f'gear-hil run: {topic}: {n} of {outcome.expected_steps} messages missing',
               file=sys.stderr)
@@ -246,6 +256,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         if args.json:
             print(json.dumps({'rms': rms, 'units': {k: u for k, _, u in ROWS},
                               'recording': str(out), 'counts': outcome.counts,
+                              'recordings': [str(p) for p in outcome.recordings],
+                              'events': [{'node': e.name, 'event': e.kind, 't_s': e.t_s,
+                                          'code': e.code, 'detail': e.detail}
+                                         for e in outcome.events],
                               'log_dir': str(outcome.log_dir),
                               'config': {**summary_config(config),
                                          'runway_source': source}}, indent=2))

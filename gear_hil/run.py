@@ -3,12 +3,21 @@
 runway_node, plant_node, three pid_node (one per gear) and recorder_node run as separate OS
 processes on an isolated ROS domain with discovery on localhost. Each is stopped by its own
 pid (SIGINT, then SIGKILL after a grace period); none is left behind.
+
+With a fault scenario (gear_hil.faults.Scenario, ``gear-hil run --scenario``) it also starts
+fault_node for the topic faults, remaps the faulted publishers to it, and applies the node
+faults itself: at a simulation time it SIGKILLs a process by pid (kill) or starts the same
+command again (restart). Simulation time comes from gear_hil.supervisor_node, a child
+process that reads /clock on the run's domain and publishes the supervisor's own statuses
+(``gear-hil run``) on /diagnostics, so every kill and restart is in the recording.
+docs/faults.md, "Process faults and recovery", has the rules.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 import json
+import math
 import os
 from pathlib import Path
 import random
@@ -16,6 +25,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from typing import Callable
 
@@ -26,13 +36,22 @@ from gear_hil.simulate import SimConfig
 from gear_sim import GEARS
 
 MODULES = {'runway_node': 'runway_gen.node', 'plant_node': 'gear_sim.node',
-           'pid_node': 'gear_control.node', 'recorder_node': 'gear_hil.recorder_node'}
+           'pid_node': 'gear_control.node', 'recorder_node': 'gear_hil.recorder_node',
+           'fault_injector': 'gear_hil.fault_node', 'supervisor': 'gear_hil.supervisor_node'}
 GRACE_S = 10.0
+#: How long the supervisor node may take to be matched by the recorder before the plant
+#: starts anyway (wall seconds).
+SUPERVISOR_MATCH_S = 10.0
+#: A restarted recorder's first status is sent this long after its start (wall seconds),
+#: so that it is matched by then; its file's metadata has the restart in any case.
+RECORDER_ANNOUNCE_S = 2.0
 #: Processes no step waits for: the recorder only has to keep up on average, and the runway
 #: runs ahead. Running them at a lower CPU priority leaves the plant -> pid -> plant round
 #: trip the cores when it needs them (docs/performance.md).
 OFF_CRITICAL_PATH = ('recorder_node', 'runway_node')
 NICE = 10
+#: diagnostic_msgs/DiagnosticStatus levels (gear_hil.interfaces has them with rclpy).
+OK_LEVEL, WARN_LEVEL, ERROR_LEVEL = 0, 1, 2
 
 
 @dataclass
@@ -55,6 +74,95 @@ class Child:
         return self.popen.returncode
 
 
+@dataclass(frozen=True)
+class ProcessEvent:
+    """Something that happened to one process during a run.
+
+    ``kind``: ``killed`` (SIGKILL by the scenario), ``restarted`` (started again by the
+    scenario), ``skipped`` (a kill of a process that was not running) or ``exited`` (it
+    ended by itself with a non-zero code, or was killed from outside: ``code`` < 0 is the
+    signal). ``t_s`` is the simulation time (None before the first /clock).
+    """
+
+    name: str
+    kind: str
+    t_s: float | None
+    code: int | None = None
+    detail: str = ''
+
+    @property
+    def expected(self) -> bool:
+        """Whether the scenario asked for it."""
+        return self.kind in ('killed', 'restarted', 'skipped')
+
+    def text(self) -> str:
+        """Return the event as a phrase, e.g. ``killed (SIGKILL) at t = 4.000 s``."""
+        at = '' if self.t_s is None else f' at t = {self.t_s:.3f} s'
+        if self.kind == 'killed':
+            return f'was killed (SIGKILL){at} by the scenario'
+        if self.kind == 'restarted':
+            return f'restarted{at}'
+        if self.kind == 'skipped':
+            return f'was not running{at}: nothing to kill'
+        how = (f'was killed by signal {signal.Signals(-self.code).name}' if self.code < 0
+               else f'exited with code {self.code}')
+        return how + at + (f': {self.detail}' if self.detail else '')
+
+
+class SimTime:
+    """Simulation time as the supervisor knows it: the newest /clock, or, while the time
+    master (the plant) is down, the last one plus the wall time since it went down."""
+
+    def __init__(self):
+        self.t_s: float | None = None
+        self._lost: tuple[float, float] | None = None  # (t_s, wall) when the plant went down
+
+    def on_clock(self, t_s: float) -> None:
+        """Take a /clock reading (the plant is up)."""
+        if self._lost is not None and t_s <= self._lost[0]:
+            return  # a reading still in flight from the plant that went down
+        self.t_s = t_s if self.t_s is None else max(self.t_s, t_s)
+        self._lost = None
+
+    def master_lost(self, wall_s: float) -> None:
+        """The plant went down at wall time ``wall_s``."""
+        if self._lost is None and self.t_s is not None:
+            self._lost = (self.t_s, wall_s)
+
+    def now(self, wall_s: float) -> float | None:
+        """Return the simulation time at wall time ``wall_s``."""
+        if self._lost is None:
+            return self.t_s
+        t_s, since = self._lost
+        return t_s + max(0.0, wall_s - since)
+
+
+def recording_segment_path(out_path: Path, segment: int) -> Path:
+    """Return the file of a restarted recorder: ``run.mcap`` -> ``run-2.mcap``, ``run-3``...
+
+    A taken name moves on to the next free one (``run-2-1.mcap``...): nothing is overwritten.
+    """
+    path = out_path.with_name(f'{out_path.stem}-{segment}{out_path.suffix}')
+    n = 1
+    while path.exists():
+        path = out_path.with_name(f'{out_path.stem}-{segment}-{n}{out_path.suffix}')
+        n += 1
+    return path
+
+
+def last_error_line(log_path: Path) -> str:
+    """Return the newest ``[ERROR]`` line of a node's log (its message), or its last line."""
+    try:
+        lines = [ln.strip() for ln in log_path.read_text(errors='replace').splitlines()
+                 if ln.strip()]
+    except OSError:
+        return ''
+    for line in reversed(lines):
+        if '[ERROR]' in line or line.startswith('[') and 'invalid parameter' in line:
+            return line.rsplit(']: ', 1)[-1]
+    return lines[-1] if lines else ''
+
+
 @dataclass
 class RunOutcome:
     """What happened: exit codes per process, the recording and its message counts."""
@@ -68,12 +176,31 @@ class RunOutcome:
     lost: dict[str, int] = field(default_factory=dict)
     extra: dict[str, int] = field(default_factory=dict)
     plant_finished: bool = False
+    events: list[ProcessEvent] = field(default_factory=list)
+    recordings: list[Path] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
-        """The plant ran every step, every process exited 0, nothing lost or doubled."""
+        """The plant ran every step, every process exited 0, nothing lost, doubled or killed."""
         return (self.plant_finished and not self.interrupted and not self.lost
-                and not self.extra and all(c == 0 for c in self.exit_codes.values()))
+                and not self.extra and not self.events
+                and all(c == 0 for c in self.exit_codes.values()))
+
+    def failures(self) -> list[str]:
+        """Return one line per process that failed, saying how (and where its log is)."""
+        names = list(dict.fromkeys([e.name for e in self.events]
+                                   + [n for n, c in self.exit_codes.items() if c != 0]))
+        lines = []
+        for name in names:
+            parts = [e.text() for e in self.events if e.name == name]
+            code = self.exit_codes.get(name, 0)
+            last = next((e for e in reversed(self.events) if e.name == name), None)
+            if code != 0 and (last is None or last.kind == 'restarted'):
+                detail = last_error_line(self.log_dir / f'{name}.log') if last is None else ''
+                parts.append(ProcessEvent(name, 'exited', None, code, detail).text())
+            lines.append(f'gear-hil run: {name} ' + '; '.join(parts)
+                         + f' (log: {self.log_dir / (name + ".log")})')
+        return lines
 
 
 def versions() -> dict[str, str]:
@@ -142,65 +269,131 @@ def isolated_env(domain_id: int | None) -> dict[str, str]:
 def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False,
                     domain_id: int | None = None, timeout_s: float | None = None,
                     progress: Callable[[int, int], None] | None = None,
-                    profile=None, runway_source: dict | None = None) -> RunOutcome:
+                    profile=None, runway_source: dict | None = None,
+                    scenario=None, plant_options: dict | None = None) -> RunOutcome:
     """Start the six processes, run the scenario, stop everything; never raises on a child.
 
     ``profile`` (a runway_gen.Profile) replaces the random runway: it is written to the
     run's folder and played by runway_node. ``runway_source`` describes the runway in the
-    recording's metadata, as ``simulate --json`` does.
+    recording's metadata, as ``simulate --json`` does. ``scenario`` (a
+    gear_hil.faults.Scenario) adds fault injection (module docstring). ``plant_options``
+    are extra plant_node parameters (e.g. ``controller_timeout_s``).
     """
     out_path = Path(out_path)
     run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
                   'versions': versions(), 'git_commit': git_commit()}
     if runway_source is not None:
         run_config['runway_source'] = runway_source
+    if scenario is not None:
+        run_config['scenario'] = scenario.to_dict()
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
     params = node_parameters(config, realtime, out_path, run_config)
+    params['plant_node']['ros__parameters'].update(plant_options or {})
     if profile is not None:
         from runway_gen import write_profile_csv
 
         csv = write_profile_csv(profile, log_dir / 'runway_profile.csv')
         params['runway_node']['ros__parameters']['profile_csv'] = str(csv)
+    remaps: dict[str, list[str]] = {}
+    if scenario is not None:
+        from gear_hil.faults import remaps_for
+
+        remaps = remaps_for(scenario)
+        if scenario.topic_faults:
+            params['fault_injector'] = fault_node_parameters(scenario, realtime)
     params_file = log_dir / 'params.yaml'
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     env = isolated_env(domain_id)
     children: list[Child] = []
+    starts: dict[str, int] = {}
 
-    def start(name: str, module: str, *extra: str) -> Child:
-        log = log_dir / f'{name}.log'
-        cmd = [sys.executable, '-m', module, '--ros-args', '--params-file', str(params_file),
-               '-r', f'__node:={name}', *extra]
-        if name in OFF_CRITICAL_PATH:
-            cmd = ['nice', '-n', str(NICE), *cmd]
+    def command(name: str, file: Path = params_file) -> list[str]:
+        module = MODULES['pid_node' if name.startswith('pid_') else name]
+        cmd = [sys.executable, '-m', module, '--ros-args', '--params-file', str(file),
+               '-r', f'__node:={name}', *remaps.get(name, ())]
+        return ['nice', '-n', str(NICE), *cmd] if name in OFF_CRITICAL_PATH else cmd
+
+    def start(name: str, cmd: list[str], pipes: bool = False) -> Child:
+        starts[name] = starts.get(name, 0) + 1
+        n = starts[name]
+        log = log_dir / (f'{name}.log' if n == 1 else f'{name}-{n}.log')
         with open(log, 'wb') as fh:
-            p = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT,
-                                 stdin=subprocess.DEVNULL, start_new_session=True)
+            if pipes:  # the supervisor: JSON lines in, clock lines out, log on stderr
+                p = subprocess.Popen(cmd, env=env, stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, stderr=fh, text=True,
+                                     bufsize=1, start_new_session=True)
+            else:
+                p = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, start_new_session=True)
         child = Child(name, p, log)
         children.append(child)
         return child
 
     interrupted = False
-    plant_finished = False
     codes: dict[str, int] = {}
+    current: dict[str, Child] = {}
+    supervisor: Supervisor | None = None
+    faults = FaultPlan(scenario, config.dt_s, out_path)
     limit = timeout_s if timeout_s is not None else 60.0 + 0.02 * config.n_steps
     previous = _terminate_as_interrupt()
     try:
-        recorder = start('recorder_node', MODULES['recorder_node'])
-        start('runway_node', MODULES['runway_node'])
-        for g in GEARS:
-            start(f'pid_{g}', MODULES['pid_node'])
-        plant = start('plant_node', MODULES['plant_node'])
+        if faults.pending:
+            supervisor = Supervisor(start('supervisor', supervisor_command(scenario, realtime),
+                                          pipes=True))
+        for name in ('recorder_node', 'runway_node', *(f'pid_{g}' for g in GEARS)):
+            current[name] = start(name, command(name))
+        if 'fault_injector' in params:
+            current['fault_injector'] = start('fault_injector', command('fault_injector'))
+        if supervisor is not None:
+            supervisor.wait_matched(SUPERVISOR_MATCH_S)
+        current['plant_node'] = start('plant_node', command('plant_node'))
         deadline = time.monotonic() + limit
-        while plant.popen.poll() is None and time.monotonic() < deadline:
-            if any(c.popen.poll() not in (None, 0) for c in children):
+        while time.monotonic() < deadline:
+            now = time.monotonic()
+            t_s = supervisor.time.now(now) if supervisor is not None else None
+            for fault in faults.due(t_s):
+                child = current[fault.node]
+                if fault.node == 'plant_node':
+                    supervisor.time.master_lost(now)
+                if child.popen.poll() is None:
+                    child.popen.kill()  # SIGKILL, by pid
+                    child.popen.wait()
+                    faults.accounted.add(child.popen.pid)
+                    faults.record(ProcessEvent(fault.node, 'killed', t_s, -signal.SIGKILL),
+                                  supervisor)
+                elif fault.action == 'kill':
+                    faults.record(ProcessEvent(fault.node, 'skipped', t_s), supervisor)
+                if fault.action == 'restart':
+                    cmd = command(fault.node)
+                    if fault.node == 'plant_node':
+                        cmd += faults.plant_restart_args(t_s)
+                    elif fault.node == 'recorder_node':
+                        cmd = command(fault.node, faults.recorder_restart_params(
+                            params, log_dir, t_s))
+                    current[fault.node] = start(fault.node, cmd)
+                    faults.record(ProcessEvent(fault.node, 'restarted', t_s), supervisor)
+            if supervisor is not None:
+                supervisor.flush(now)
+            plant = current['plant_node']
+            code = plant.popen.poll()
+            if code == 0:
+                break  # ran every step
+            if code is not None and plant.popen.pid not in faults.accounted:
+                faults.accounted.add(plant.popen.pid)
+                faults.record(ProcessEvent('plant_node', 'exited', t_s, code,
+                                           last_error_line(plant.log_path)), supervisor)
+                break  # the time master failed: nothing can go on
+            if code is not None and not faults.will_restart('plant_node'):
+                break  # killed by the scenario for good: the run is over
+            if faults.check_deaths(current, t_s, supervisor, realtime):
                 break
             if progress is not None:
                 progress(_progress_of(plant.log_path), config.n_steps)
-            time.sleep(0.1)
-        plant_finished = plant.popen.poll() == 0  # ran all its steps and exited by itself
-        if plant_finished and not realtime:
-            try:
-                recorder.popen.wait(GRACE_S)
+            time.sleep(0.01 if faults.pending else 0.1)
+        if (current['plant_node'].popen.poll() == 0 and not realtime
+                and len(faults.recordings) == 1):
+            try:  # lockstep: the recorder ends by itself once it holds every step
+                current['recorder_node'].popen.wait(GRACE_S)
             except subprocess.TimeoutExpired:
                 pass
     except KeyboardInterrupt:
@@ -209,20 +402,187 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
         # No second Ctrl-C (or SIGTERM) may cut the clean-up short: block them meanwhile.
         signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
         try:
-            # The plant first (no new data), the recorder last (it finishes the file).
-            order = sorted(children, key=lambda c: (c.name == 'recorder_node',
+            # The plant first (no new data), the recorder last (it finishes the file), the
+            # supervisor after it (it ends when its input closes).
+            order = sorted(children, key=lambda c: (c.name == 'supervisor',
+                                                    c.name == 'recorder_node',
                                                     c.name != 'plant_node'))
             for c in order:
                 try:
-                    codes[c.name] = c.stop()
+                    if c.popen.stdin is not None:  # the supervisor ends on end of input
+                        c.popen.stdin.close()
+                        try:
+                            c.popen.wait(GRACE_S / 2)
+                        except subprocess.TimeoutExpired:
+                            pass
+                    c.stop()
                 except OSError:
-                    codes[c.name] = c.popen.wait()
+                    c.popen.wait()
+            # The newest instance of each process counts; earlier ones are events.
+            codes = {name: c.popen.returncode for name, c in current.items()}
         finally:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
             _restore(previous)
+    plant = current.get('plant_node')
+    plant_finished = plant is not None and plant.popen.returncode == 0
     counts, lost, extra = _check_counts(out_path, config.n_steps, realtime)
     return RunOutcome(out_path, codes, counts, config.n_steps, log_dir, interrupted, lost,
-                      extra, plant_finished)
+                      extra, plant_finished, faults.events, faults.recordings)
+
+
+def fault_node_parameters(scenario, realtime: bool) -> dict:
+    """Return fault_node's section of the run's params file."""
+    return {'ros__parameters': {'scenario_json': json.dumps(scenario.to_dict()),
+                                'realtime': realtime}}
+
+
+def supervisor_command(scenario, realtime: bool) -> list[str]:
+    """Return the command of the supervisor node (it reads the true /clock)."""
+    from gear_hil.faults import in_topic
+
+    clock = in_topic('/clock') if '/clock' in scenario.faulted_topics() else '/clock'
+    return [sys.executable, '-m', MODULES['supervisor'], *(['--realtime'] if realtime else []),
+            '--clock-topic', clock, '--ros-args', '-r', '__node:=gear_hil_supervisor']
+
+
+def _stepping(plant: Child) -> bool:
+    """Whether the plant has started stepping (its log says its peers are connected)."""
+    try:
+        return 'peers connected' in plant.log_path.read_text(errors='replace')
+    except OSError:
+        return False
+
+
+class FaultPlan:
+    """The node faults still to apply, what happened so far, and the run's recordings."""
+
+    def __init__(self, scenario, dt_s: float, out_path: Path):
+        self.faults = sorted(scenario.node_faults, key=lambda f: f.at_s) if scenario else []
+        self.dt_s = dt_s
+        self.out_path = out_path
+        self.events: list[ProcessEvent] = []
+        self.recordings: list[Path] = [out_path]
+        self.accounted: set[int] = set()  # pids whose end is an event already
+
+    @property
+    def pending(self) -> bool:
+        """Whether node faults are still to come."""
+        return bool(self.faults)
+
+    def due(self, t_s: float | None) -> list:
+        """Pop and return the faults whose time has come (none before the first /clock)."""
+        out = []
+        while self.faults and t_s is not None and t_s >= self.faults[0].at_s:
+            out.append(self.faults.pop(0))
+        return out
+
+    def will_restart(self, node: str) -> bool:
+        """Whether a restart of ``node`` is still to come."""
+        return any(f.node == node and f.action == 'restart' for f in self.faults)
+
+    def record(self, event: ProcessEvent, supervisor) -> None:
+        """Keep ``event`` and report it on /diagnostics (WARN if planned, else ERROR)."""
+        self.events.append(event)
+        if supervisor is not None:
+            delay = (RECORDER_ANNOUNCE_S if (event.name, event.kind) ==
+                     ('recorder_node', 'restarted') else 0.0)
+            values = {'node': event.name, 'event': event.kind,
+                      't_s': '' if event.t_s is None else f'{event.t_s:.6f}'}
+            if event.code is not None:
+                values['exit_code'] = event.code
+            supervisor.report(WARN_LEVEL if event.expected else ERROR_LEVEL,
+                              f'{event.name} {event.text()}', values, delay_s=delay)
+
+    def plant_restart_args(self, t_s: float) -> list[str]:
+        """Return the extra arguments of a restarted plant: it continues the timeline."""
+        from gear_hil.node_params import PlantNodeParams
+
+        if 'start_time_s' not in PlantNodeParams.__dataclass_fields__:
+            return []  # a plant without start_time_s starts again from t = 0
+        k = math.ceil(t_s / self.dt_s - 1e-9)
+        return ['-p', f'start_time_s:={k * self.dt_s!r}']
+
+    def recorder_restart_params(self, params: dict, log_dir: Path, t_s: float) -> Path:
+        """Write the params file of a restarted recorder: a new file, the story so far."""
+        segment = len(self.recordings) + 1
+        path = recording_segment_path(self.out_path, segment)
+        self.recordings.append(path)
+        own = dict(params['recorder_node']['ros__parameters'])
+        config = json.loads(own['run_config_json'])
+        config['recording'] = {
+            'segment': segment, 'restarted_at_s': t_s,
+            'previous': [str(p) for p in self.recordings[:-1]],
+            'events': [{'node': e.name, 'event': e.kind, 't_s': e.t_s, 'code': e.code}
+                       for e in self.events]}
+        own.update(output_path=str(path), expected_steps=0, run_config_json=json.dumps(config))
+        file = log_dir / f'params-recorder-{segment}.yaml'
+        file.write_text(yaml.safe_dump({**params, 'recorder_node': {'ros__parameters': own}},
+                                       sort_keys=False))
+        return file
+
+    def check_deaths(self, current: dict, t_s: float | None, supervisor,
+                     realtime: bool) -> bool:
+        """Record processes other than the plant that ended; return whether the run is over.
+
+        Real time goes on without them once the plant steps (the others report the loss);
+        in lockstep, or before the first step, an unplanned end is the end of the run.
+        """
+        over = False
+        for name, child in current.items():
+            code = child.popen.poll()
+            if name == 'plant_node' or code is None or child.popen.pid in self.accounted:
+                continue
+            self.accounted.add(child.popen.pid)
+            self.record(ProcessEvent(name, 'exited', t_s, code,
+                                     last_error_line(child.log_path)), supervisor)
+            over = over or not realtime or not _stepping(current['plant_node'])
+        return over
+
+
+class Supervisor:
+    """The supervisor node's pipes: simulation time in, /diagnostics statuses out."""
+
+    def __init__(self, child: Child):
+        self.child = child
+        self.time = SimTime()
+        self.matched = 0
+        self._queue: list[tuple[float, str]] = []  # (not before, JSON line)
+        self._lock = threading.Lock()
+        threading.Thread(target=self._read, name='supervisor-stdout', daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self.child.popen.stdout:
+            word, _, value = line.strip().partition(' ')
+            with self._lock:
+                if word == 'clock' and int(value) >= 0:
+                    self.time.on_clock(int(value) / 1e9)
+                elif word == 'matched':
+                    self.matched = int(value)
+
+    def wait_matched(self, timeout_s: float) -> bool:
+        """Wait until a /diagnostics reader (the recorder) is matched, up to ``timeout_s``."""
+        end = time.monotonic() + timeout_s
+        while self.matched < 1 and time.monotonic() < end and self.child.popen.poll() is None:
+            time.sleep(0.02)
+        return self.matched >= 1
+
+    def report(self, level: int, message: str, values: dict | None = None,
+               delay_s: float = 0.0) -> None:
+        """Queue one ``gear-hil run`` status for /diagnostics, sent ``delay_s`` from now."""
+        line = json.dumps({'level': level, 'message': message, 'values': values or {}})
+        self._queue.append((time.monotonic() + delay_s, line))
+        self.flush(time.monotonic())
+
+    def flush(self, now: float) -> None:
+        """Send the statuses that are due."""
+        due = [q for q in self._queue if q[0] <= now]
+        self._queue = [q for q in self._queue if q[0] > now]
+        for _, line in due:
+            try:
+                self.child.popen.stdin.write(line + '\n')
+                self.child.popen.stdin.flush()
+            except (OSError, ValueError):
+                return  # the supervisor is gone; the run's summary still says it all
 
 
 _STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}

@@ -15,7 +15,8 @@ FORBIDDEN = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs
 #: Thin rclpy shells and the contract module: the only files allowed to import ROS.
 SHELLS = {'gear_sim/node.py', 'gear_control/node.py', 'runway_gen/node.py',
           'gear_hil/interfaces.py', 'gear_hil/node_util.py', 'gear_hil/ros_params.py',
-          'gear_hil/recorder_node.py', 'gear_hil/export.py', 'gear_hil/pingpong.py'}
+          'gear_hil/recorder_node.py', 'gear_hil/export.py', 'gear_hil/pingpong.py',
+          'gear_hil/supervisor_node.py'}
 
 
 def _imports(path):
