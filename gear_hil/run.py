@@ -150,19 +150,6 @@ def recording_segment_path(out_path: Path, segment: int) -> Path:
     return path
 
 
-def last_error_line(log_path: Path) -> str:
-    """Return the newest ``[ERROR]`` line of a node's log (its message), or its last line."""
-    try:
-        lines = [ln.strip() for ln in log_path.read_text(errors='replace').splitlines()
-                 if ln.strip()]
-    except OSError:
-        return ''
-    for line in reversed(lines):
-        if '[ERROR]' in line or line.startswith('[') and 'invalid parameter' in line:
-            return line.rsplit(']: ', 1)[-1]
-    return lines[-1] if lines else ''
-
-
 @dataclass
 class RunOutcome:
     """What happened: exit codes per process, the recording and its message counts."""
@@ -226,15 +213,20 @@ def git_commit() -> str:
 
 
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
-                    run_config: dict) -> dict:
-    """Return the ROS params file of every node, built from one run configuration."""
+                    run_config: dict, plant_options: dict | None = None) -> dict:
+    """Return the ROS params file of every node, built from one run configuration.
+
+    ``plant_options``: more PlantNodeParams fields (e.g. ``controller_timeout_s``,
+    ``on_controller_loss``).
+    """
     from gear_hil.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
                                       RunwayNodeParams)
+    from gear_hil.params import from_mapping
 
     common = {'dt_s': config.dt_s, 'realtime': realtime}
     params = {
-        'plant_node': PlantNodeParams(plant=config.plant, duration_s=config.duration_s,
-                                      recorders=1, **common),
+        'plant_node': from_mapping(PlantNodeParams, plant_options, base=PlantNodeParams(
+            plant=config.plant, duration_s=config.duration_s, recorders=1, **common)),
         'runway_node': RunwayNodeParams(runway=config.runway, duration_s=config.duration_s,
                                         wheelbase_m=config.plant.airframe.wheelbase_m,
                                         **common),
@@ -287,8 +279,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     if scenario is not None:
         run_config['scenario'] = scenario.to_dict()
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
-    params = node_parameters(config, realtime, out_path, run_config)
-    params['plant_node']['ros__parameters'].update(plant_options or {})
+    params = node_parameters(config, realtime, out_path, run_config, plant_options)
     if profile is not None:
         from runway_gen import write_profile_csv
 
@@ -615,6 +606,18 @@ def _progress_of(log_path: Path) -> int:
         if 'progress ' in line:
             return int(line.rsplit('progress ', 1)[1].split('/')[0])
     return 0
+
+
+def last_error_line(log_path: Path) -> str:
+    """Return the last ERROR line of a node's log (without rclpy's prefix), or ''."""
+    try:
+        lines = Path(log_path).read_text(errors='replace').splitlines()
+    except OSError:
+        return ''
+    for line in reversed(lines):
+        if '[ERROR]' in line:
+            return line.split(']: ', 1)[-1].strip()
+    return ''
 
 
 def _check_counts(out_path: Path, n_steps: int, realtime: bool):
