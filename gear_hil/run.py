@@ -37,7 +37,7 @@ from gear_sim import GEARS
 
 MODULES = {'runway_node': 'runway_gen.node', 'plant_node': 'gear_sim.node',
            'pid_node': 'gear_control.node', 'recorder_node': 'gear_hil.recorder_node',
-           'fault_injector': 'gear_hil.fault_node', 'supervisor': 'gear_hil.supervisor_node'}
+           'fault_node': 'gear_hil.fault_node', 'supervisor': 'gear_hil.supervisor_node'}
 GRACE_S = 10.0
 #: How long the supervisor node may take to be matched by the recorder before the plant
 #: starts anyway (wall seconds).
@@ -291,7 +291,8 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
 
         remaps = remaps_for(scenario)
         if scenario.topic_faults:
-            params['fault_injector'] = fault_node_parameters(scenario, realtime)
+            params['fault_node'] = fault_node_parameters(scenario, realtime, config.dt_s,
+                                                         log_dir)
     params_file = log_dir / 'params.yaml'
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     env = isolated_env(domain_id)
@@ -333,8 +334,8 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                                           pipes=True))
         for name in ('recorder_node', 'runway_node', *(f'pid_{g}' for g in GEARS)):
             current[name] = start(name, command(name))
-        if 'fault_injector' in params:
-            current['fault_injector'] = start('fault_injector', command('fault_injector'))
+        if 'fault_node' in params:
+            current['fault_node'] = start('fault_node', command('fault_node'))
         if supervisor is not None:
             supervisor.wait_matched(SUPERVISOR_MATCH_S)
         current['plant_node'] = start('plant_node', command('plant_node'))
@@ -421,10 +422,19 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                       extra, plant_finished, faults.events, faults.recordings)
 
 
-def fault_node_parameters(scenario, realtime: bool) -> dict:
-    """Return fault_node's section of the run's params file."""
-    return {'ros__parameters': {'scenario_json': json.dumps(scenario.to_dict()),
-                                'realtime': realtime}}
+def fault_node_parameters(scenario, realtime: bool, dt_s: float, log_dir: Path) -> dict:
+    """Return fault_node's section of the run's params file.
+
+    The scenario is the user's file (resolved), or, for a scenario built in Python, its
+    ``to_dict()`` written to the run's folder.
+    """
+    if scenario.path:
+        path = Path(scenario.path).resolve()
+    else:
+        path = log_dir / 'scenario.yaml'
+        path.write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))
+    return {'ros__parameters': {'scenario_yaml': str(path), 'realtime': realtime,
+                                'dt_s': dt_s}}
 
 
 def supervisor_command(scenario, realtime: bool) -> list[str]:
