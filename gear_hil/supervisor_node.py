@@ -43,13 +43,26 @@ def parse_request(line: str) -> tuple[int, str, dict]:
     return level, doc['message'], values
 
 
+def parse_options(argv: list[str]) -> argparse.Namespace:
+    """Return the supervisor's own options (those before ``--ros-args``)."""
+    parser = argparse.ArgumentParser(prog='gear_hil.supervisor_node')
+    parser.add_argument('--realtime', action='store_true')
+    parser.add_argument('--clock-topic', default=itf.CLOCK)
+    parser.add_argument('--period', type=float, default=0.005)
+    return parser.parse_args(argv)
+
+
 class SupervisorNode(Node):
     """Reports simulation time on stdout and publishes the supervisor's statuses."""
 
     NODE_NAME = 'gear_hil_supervisor'
 
-    def __init__(self, options: argparse.Namespace, **kwargs):
+    def __init__(self, options: argparse.Namespace | None = None, stream=None, out=None,
+                 **kwargs):
         super().__init__(self.NODE_NAME, **lean(kwargs))
+        options = options or parse_options([])
+        self._in = sys.stdin if stream is None else stream
+        self._out = sys.stdout if out is None else out
         self.done = Future()
         self.t_ns = -1
         self._said_ns = -1
@@ -73,12 +86,12 @@ class SupervisorNode(Node):
             lines.append(f'matched {matched}')
         if lines:
             try:
-                print('\n'.join(lines), flush=True)
+                print('\n'.join(lines), file=self._out, flush=True)
             except (BrokenPipeError, ValueError):
                 self._stop()
 
     def _read_stdin(self) -> None:
-        for line in sys.stdin:
+        for line in self._in:
             if not line.strip():
                 continue
             try:
@@ -101,12 +114,7 @@ def main(args=None):
     """Entry point: ``python -m gear_hil.supervisor_node [--realtime] [--ros-args ...]``."""
     argv = list(sys.argv[1:] if args is None else args)
     ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
-    own = argv[:len(argv) - len(ros_args)]
-    parser = argparse.ArgumentParser(prog='gear_hil.supervisor_node')
-    parser.add_argument('--realtime', action='store_true')
-    parser.add_argument('--clock-topic', default=itf.CLOCK)
-    parser.add_argument('--period', type=float, default=0.005)
-    options = parser.parse_args(own)
+    options = parse_options(argv[:len(argv) - len(ros_args)])
 
     def factory():
         return SupervisorNode(options)
