@@ -237,3 +237,172 @@ def test_last_error_line_of_a_log(tmp_path):
     assert last_error_line(tmp_path / 'none.log') == ''
     log.write_text('[INFO] [1.0] [plant_node]: fine\n')
     assert last_error_line(log) == ''
+
+
+# --------------------------------------------------------------------------- fault scenarios
+
+def test_a_bad_scenario_exits_2_before_any_process_starts(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('faults:\n  - {node: pid_nose, action: explode, at_s: 1.0}\n')
+    proc = _cli('run', *ARGS, '--scenario', str(bad), '--out', str(tmp_path / 'never.mcap'))
+    assert proc.returncode == 2
+    assert proc.stderr.count('\n') == 1 and 'faults[0].action' in proc.stderr, proc.stderr
+    assert 'Traceback' not in proc.stderr and not (tmp_path / 'never.mcap').exists()
+    proc = _cli('run', *ARGS, '--scenario', str(tmp_path / 'missing.yaml'),
+                '--out', str(tmp_path / 'never.mcap'))
+    assert proc.returncode == 2 and 'cannot read scenario' in proc.stderr
+    assert not (tmp_path / 'never.mcap').exists()
+
+
+def test_sim_time_follows_clock_and_the_wall_while_the_plant_is_down():
+    from gear_hil.run import SimTime
+
+    t = SimTime()
+    assert t.now(100.0) is None            # no /clock yet: no fault is due
+    t.on_clock(1.0)
+    t.on_clock(0.9)                        # never backwards
+    assert t.now(100.0) == 1.0
+    t.master_lost(100.0)
+    assert t.now(100.5) == pytest.approx(1.5)
+    t.on_clock(1.0)                        # a reading still in flight from the dead plant
+    assert t.now(101.0) == pytest.approx(2.0)
+    t.on_clock(2.2)                        # the restarted plant
+    assert t.now(200.0) == 2.2
+
+
+def test_fault_plan_orders_faults_and_restarts_continue_the_run(tmp_path):
+    import yaml
+
+    from gear_hil.faults import Scenario
+    from gear_hil.run import FaultPlan, ProcessEvent, recording_segment_path
+
+    scenario = Scenario.from_mapping({'faults': [
+        {'node': 'pid_nose', 'action': 'restart', 'at_s': 2.0},
+        {'node': 'pid_nose', 'action': 'kill', 'at_s': 1.0},
+        {'node': 'plant_node', 'action': 'restart', 'at_s': 3.0}]})
+    out = tmp_path / 'run.mcap'
+    plan = FaultPlan(scenario, 0.002, out)
+    assert plan.due(None) == [] and plan.due(0.99) == []
+    assert [(f.node, f.action) for f in plan.due(2.5)] == [('pid_nose', 'kill'),
+                                                           ('pid_nose', 'restart')]
+    assert plan.will_restart('plant_node') and not plan.will_restart('pid_nose')
+    # The restarted plant starts at the next whole step of the current time.
+    assert plan.plant_restart_args(3.0031) == ['-p', 'start_time_s:=3.004']
+    plan.record(ProcessEvent('recorder_node', 'killed', 2.5, -9), None)
+    params = {'recorder_node': {'ros__parameters': {
+        'output_path': str(out), 'expected_steps': 1500, 'run_config_json': '{"dt_s": 0.002}'}},
+        'plant_node': {'ros__parameters': {'dt_s': 0.002}}}
+    (tmp_path / 'run-2.mcap').write_bytes(b'taken')           # never overwritten
+    file = plan.recorder_restart_params(params, tmp_path, 2.6)
+    own = yaml.safe_load(file.read_text())['recorder_node']['ros__parameters']
+    assert own['output_path'] == str(tmp_path / 'run-2-1.mcap') and own['expected_steps'] == 0
+    story = json.loads(own['run_config_json'])
+    assert story['dt_s'] == 0.002 and story['recording']['segment'] == 2
+    assert story['recording']['previous'] == [str(out)]
+    assert story['recording']['events'] == [{'node': 'recorder_node', 'event': 'killed',
+                                             't_s': 2.5, 'code': -9}]
+    assert plan.recordings == [out, tmp_path / 'run-2-1.mcap']
+    assert recording_segment_path(out, 3) == tmp_path / 'run-3.mcap'
+
+
+def test_failures_say_which_process_failed_and_how(tmp_path):
+    from gear_hil.run import ProcessEvent, RunOutcome
+
+    (tmp_path / 'plant_node.log').write_text('[ERROR] [1.0] [plant_node]: no valve command\n')
+    outcome = RunOutcome(tmp_path / 'r.mcap', {'pid_nose': 0, 'plant_node': 1, 'runway_node': 0,
+                                               'pid_left_main': -9},
+                         {}, 10, tmp_path, events=[
+                             ProcessEvent('pid_nose', 'killed', 4.0, -9),
+                             ProcessEvent('pid_nose', 'restarted', 5.0),
+                             ProcessEvent('pid_left_main', 'exited', 6.5, -9)])
+    lines = outcome.failures()
+    assert lines[0].startswith('gear-hil run: pid_nose was killed (SIGKILL) at t = 4.000 s by '
+                               'the scenario; restarted at t = 5.000 s (log: ')
+    assert lines[1].startswith('gear-hil run: pid_left_main was killed by signal SIGKILL at '
+                               't = 6.500 s')
+    assert lines[2].startswith('gear-hil run: plant_node exited with code 1: no valve command')
+    assert len(lines) == 3 and not outcome.ok
+
+
+def _diagnostics(run):
+    """(stamp s, name, level, message) of every /diagnostics status of a recording."""
+    out = []
+    for m in run.decode('/diagnostics'):
+        for s in m.status:
+            out.append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, s.name,
+                        s.level[0] if isinstance(s.level, bytes) else s.level, s.message))
+    return out
+
+
+def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
+    from gear_hil.recover_cmd import recover
+
+    scenario = tmp_path / 'procs.yaml'
+    scenario.write_text('faults:\n'
+                        '  - {node: pid_nose, action: kill, at_s: 1.0}\n'
+                        '  - {node: pid_nose, action: restart, at_s: 1.5}\n'
+                        '  - {node: recorder_node, action: kill, at_s: 2.0}\n'
+                        '  - {node: recorder_node, action: restart, at_s: 2.4}\n')
+    out = tmp_path / 'rt.mcap'
+    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '3.5', '--settle', '0.5',
+                '--quiet', '--scenario', str(scenario), '--out', str(out),
+                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    err = proc.stderr
+    # Non-zero, and it says which process failed and how.
+    assert proc.returncode == 1, err
+    assert 'gear-hil run: pid_nose was killed (SIGKILL) at t = 1.0' in err, err
+    assert 'by the scenario; restarted at t = 1.5' in err, err
+    assert 'gear-hil run: recorder_node was killed (SIGKILL) at t = 2.0' in err, err
+    second = tmp_path / 'rt-2.mcap'
+    assert f'the run is in {out}, {second}' in err, err
+    log_dir = err.rsplit('(log: ', 1)[1].split(')')[0].rsplit('/', 1)[0]
+    assert _alive_with(log_dir) == []
+    # The others kept running: the plant ran every step (its log), the other pids answered
+    # after the kill, and the loss is reported on /diagnostics.
+    assert 'finished 1750 steps' in (Path(log_dir) / 'plant_node.log').read_text()
+    first = read_run(out)
+    assert not first.finished                  # its recorder was SIGKILLed
+    clock = first['/clock'].log_time_ns * 1e-9
+    assert 1.0 <= clock[-1] <= 2.05            # readable up to within 1 s of the kill at 2 s
+    assert (first['/gear/left_main/valve_cmd'].log_time_ns * 1e-9).max() > 1.1  # after 1.0
+    diags = _diagnostics(first)
+    assert any(name == 'gear-hil run' and level == 1 and msg.startswith(
+        'pid_nose was killed (SIGKILL) at t = 1.0') for _, name, level, msg in diags), diags
+    assert any(name == 'plant_node' and level == 2 and msg.startswith('nose: ')
+               and 'safe position' in msg and t >= 1.0 for t, name, level, msg in diags), diags
+    # The cut file is recovered to a complete one; the restarted recorder wrote a new file
+    # that says what happened before it.
+    fixed = recover(out, tmp_path / 'fixed.mcap')
+    assert read_run(fixed.out_path).finished and fixed.counts == first.counts
+    cfg = json.loads(first.metadata['gear_hil']['config'])
+    assert cfg['scenario']['faults'][0] == {'node': 'pid_nose', 'action': 'kill', 'at_s': 1.0}
+    later = read_run(second)
+    assert later.finished
+    story = json.loads(later.metadata['gear_hil']['config'])['recording']
+    assert story['segment'] == 2 and story['previous'] == [str(out)]
+    assert [(e['node'], e['event']) for e in story['events']] == [
+        ('pid_nose', 'killed'), ('pid_nose', 'restarted'), ('recorder_node', 'killed')]
+
+
+@pytest.mark.parametrize('loss', ['fail', 'passive'])
+def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(tmp_path, loss):
+    scenario = tmp_path / 'kill.yaml'
+    scenario.write_text('faults:\n  - {node: pid_nose, action: kill, at_s: 0.5}\n')
+    out = tmp_path / f'{loss}.mcap'
+    proc = _cli('run', '--duration', '1.5', '--settle', '0.2', '--quiet', '--scenario',
+                str(scenario), '--controller-timeout', '1', '--on-controller-loss', loss,
+                '--out', str(out), '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    err = proc.stderr
+    assert proc.returncode == 1, err
+    assert 'gear-hil run: pid_nose was killed (SIGKILL) at t = 0.5' in err, err
+    run = read_run(out)
+    assert run.finished
+    if loss == 'fail':
+        assert 'gear-hil run: plant_node exited with code 1 at t = 0.5' in err, err
+        assert 's: no valve command from pid for gear nose' in err, err
+        assert run.counts['/airframe/state'] < 1500
+    else:
+        assert 'plant_node' not in err, err      # the plant ran every step
+        assert run.counts['/airframe/state'] == 1500
+        assert run.counts['/gear/nose/valve_cmd'] < 1500 == run.counts[
+            '/gear/left_main/valve_cmd']
