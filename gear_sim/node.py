@@ -74,12 +74,17 @@ class PlantNode(Node):
         return itf.step_of(itf.from_stamp(stamp), self.cfg.dt_s)
 
     def _wait_for_peers(self) -> None:
+        def matched(pub, topic, need):
+            # A publisher remapped to fault_node's input has one reader, the relay; the
+            # recorder's ready status covers the relay's output.
+            return pub.get_subscription_count() >= (need if pub.topic_name == topic else 1)
         need = 1 + self.cfg.recorders
         ok = (self.recorder_ready and self.sub_runway.get_publisher_count() >= 1
               and all(s.get_publisher_count() >= 1 for s in self.sub_valve)
-              and all(p.get_subscription_count() >= need for p in self.pub_strut)
-              and self.pub_clock.get_subscription_count() >= need
-              and self.pub_state.get_subscription_count() >= self.cfg.recorders)
+              and all(matched(p, itf.strut_topic(g), need)
+                      for p, g in zip(self.pub_strut, GEARS))
+              and matched(self.pub_clock, itf.CLOCK, need)
+              and matched(self.pub_state, itf.AIRFRAME_STATE, self.cfg.recorders))
         # Matching is seen from each side separately: hold on for 10 more checks (0.5 s)
         # so that every writer also knows every reader before step 0.
         self._ok_ticks = self._ok_ticks + 1 if ok else 0

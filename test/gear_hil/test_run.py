@@ -406,3 +406,29 @@ def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(tmp_path, l
         assert run.counts['/airframe/state'] == 1500
         assert run.counts['/gear/nose/valve_cmd'] < 1500 == run.counts[
             '/gear/left_main/valve_cmd']
+
+
+def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(tmp_path):
+    scenario = tmp_path / 'nan.yaml'
+    scenario.write_text('faults:\n  - {topic: /gear/nose/strut, action: corrupt, start_s: 0.5, '
+                        'end_s: 1.0, field: position, value: nan}\n')
+    out = tmp_path / 'nan.mcap'
+    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '2', '--settle', '0.2',
+                '--quiet', '--scenario', str(scenario), '--out', str(out), '--json',
+                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    assert proc.returncode == 0, proc.stderr      # no process failed: the faults are expected
+    doc = json.loads(proc.stdout)
+    assert _alive_with(doc['log_dir']) == [] and doc['events'] == []
+    assert (Path(doc['log_dir']) / 'fault_node.log').exists()
+    run = read_run(out)
+    cfg = json.loads(run.metadata['gear_hil']['config'])
+    assert cfg['scenario']['faults'][0]['action'] == 'corrupt'
+    diags = _diagnostics(run)
+    assert any(name == 'fault_injector' and 'corrupt /gear/nose/strut started' in msg
+               for _, name, _, msg in diags), diags
+    assert any(name == 'pid_node/nose' and level == 2 for _, name, level, _ in diags), diags
+    # The recorder holds the stream the controller saw: NaN inside the window only.
+    stamps = run['/gear/nose/strut'].log_time_ns * 1e-9
+    pos = np.array([m.position[0] for m in run.decode('/gear/nose/strut')])
+    inside = (stamps >= 0.5) & (stamps < 1.0)
+    assert np.isnan(pos[inside]).all() and np.isfinite(pos[~inside]).all()
