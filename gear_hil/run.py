@@ -110,8 +110,11 @@ class ProcessEvent:
 
 
 class SimTime:
-    """Simulation time as the supervisor knows it: the newest /clock, or, while the time
-    master (the plant) is down, the last one plus the wall time since it went down."""
+    """Simulation time as the supervisor knows it.
+
+    The newest /clock, or, while the time master (the plant) is down, the last one plus the
+    wall time since it went down.
+    """
 
     def __init__(self):
         self.t_s: float | None = None
@@ -125,7 +128,7 @@ class SimTime:
         self._lost = None
 
     def master_lost(self, wall_s: float) -> None:
-        """The plant went down at wall time ``wall_s``."""
+        """Note that the plant went down at wall time ``wall_s``."""
         if self._lost is None and self.t_s is not None:
             self._lost = (self.t_s, wall_s)
 

@@ -85,7 +85,7 @@ class RunwayNode(Node):
                     {'published_up_to_step': self.sent, 'steps_total': self.n_steps}))
 
     def _skip_to(self, k: int) -> None:
-        """Joining a run at step k: draw the runway up to k without publishing it."""
+        """Join a run at step k: draw the runway up to k without publishing it."""
         while self.gen.steps_generated < k:
             self.gen.generate(min(BLOCK_STEPS, k - self.gen.steps_generated))
         self.block_start, self.block = k, self.gen.generate(0)
