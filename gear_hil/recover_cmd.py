@@ -5,8 +5,8 @@ summary and footer: every chunk it completed is on disk (the recorder closes a c
 least every 0.5 s), the open chunk is lost. :func:`recover` reads every intact record of such
 a file with the ``mcap`` library (CRCs checked, the torn tail ignored, as
 :mod:`gear_hil.recording` does) and writes a new, finished file with the same header
-profile, schemas, channels (topic, encoding, metadata), metadata records and messages (log and publish
-times, sequence numbers), plus one metadata record ``gear_hil.recovered`` saying where it
+profile, schemas, channels (topic, encoding, metadata), metadata records and messages
+(log and publish times, sequence numbers), plus one metadata record ``gear_hil.recovered`` saying where it
 came from. If the source has no ``gear_hil.counts`` record (the recorder writes it on a
 clean stop only), one is added with the counts recovered. The output is never an existing
 file; on any error no output is left behind.
