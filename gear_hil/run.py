@@ -325,6 +325,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
         return child
 
     interrupted = False
+    plant_finished = False
     codes: dict[str, int] = {}
     current: dict[str, Child] = {}
     supervisor: Supervisor | None = None
@@ -385,8 +386,8 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
             if progress is not None:
                 progress(_progress_of(plant.log_path), config.n_steps)
             time.sleep(0.01 if faults.pending else 0.1)
-        if (current['plant_node'].popen.poll() == 0 and not realtime
-                and len(faults.recordings) == 1):
+        plant_finished = current['plant_node'].popen.poll() == 0  # all steps, by itself
+        if plant_finished and not realtime and len(faults.recordings) == 1:
             try:  # lockstep: the recorder ends by itself once it holds every step
                 current['recorder_node'].popen.wait(GRACE_S)
             except subprocess.TimeoutExpired:
@@ -418,8 +419,6 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
         finally:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
             _restore(previous)
-    plant = current.get('plant_node')
-    plant_finished = plant is not None and plant.popen.returncode == 0
     counts, lost, extra = _check_counts(out_path, config.n_steps, realtime)
     return RunOutcome(out_path, codes, counts, config.n_steps, log_dir, interrupted, lost,
                       extra, plant_finished, faults.events, faults.recordings)
@@ -537,6 +536,8 @@ class FaultPlan:
             if name == 'plant_node' or code is None or child.popen.pid in self.accounted:
                 continue
             self.accounted.add(child.popen.pid)
+            if code == 0:
+                continue  # a clean end by itself (the lockstep recorder holds every step)
             self.record(ProcessEvent(name, 'exited', t_s, code,
                                      last_error_line(child.log_path)), supervisor)
             over = over or not realtime or not _stepping(current['plant_node'])
