@@ -167,7 +167,8 @@ def analyse(path: str, settle_s: float | None, partial: bool, progress=None):
     if not run.finished and not partial:
         raise RecordingFormatError(
             f'{path}: the recording is unfinished (no MCAP footer: its writer was killed or '
-            'the file is cut short); --partial analyses what it holds')
+            f'the file is cut short); gear-hil recover {path} OUT.mcap writes a complete '
+            'copy, or --partial analyses what it holds')
     present = [name for name in RESPONSES.values() if len(run.signals.get(name, ())) > 0]
     if not present:
         raise RecordingFormatError(
@@ -292,6 +293,7 @@ def main_bench(path: str) -> int:
 
     if not Path(path).is_file():
         raise UsageError(f'--analysis: {path} is not a file (give an .mcap recording)')
+    analyse(path, None, False)  # not MCAP, corrupt or no contract topic: one line, exit 2
     for line in bench_lines(path):
         print(line, flush=True)
     return 0

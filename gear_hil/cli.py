@@ -16,10 +16,11 @@ from gear_hil import __version__
 from gear_hil import paper_cmd, report
 from gear_hil import tune_cmd
 from gear_hil import analyze_cmd
+from gear_hil import recover_cmd
 from gear_hil import conformance_cmd
 from gear_hil import replay_cmd
 from gear_hil.errors import GearHilError, ParameterError
-from gear_hil.params import from_mapping, load_sections
+from gear_hil.params import check_domain_id, from_mapping, load_sections
 from gear_hil.progress import progress_bar
 from gear_hil.rows import ROWS, get as _get
 from gear_hil.simulate import SimConfig, SimResult, simulate
@@ -101,6 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--domain-id', type=int,
                      help='ROS_DOMAIN_ID for the run (default: a random free-standing one)')
     run.add_argument('--timeout', type=float, help='give up after this many wall seconds')
+    run.add_argument('--scenario', metavar='FILE.yaml',
+                     help='fault injection: topic faults (drop, delay, duplicate, corrupt, '
+                     'freeze) and node faults (kill, restart) at given times (docs/faults.md)')
     run.add_argument('--controller-timeout', type=float, metavar='S',
                      help='lockstep: wall seconds a step waits for every valve command '
                      '(default 2)')
@@ -126,6 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     paper_cmd.add_parser(sub)
     tune_cmd.add_parser(sub)
     analyze_cmd.add_parser(sub)
+    recover_cmd.add_parser(sub)
     conformance_cmd.add_parser(sub)
     replay_cmd.add_parser(sub)
     return parser
@@ -219,13 +224,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     """Run the distributed HIL; print the RMS table read back from the recording."""
     from gear_hil.analysis import rms_table
     from gear_hil.node_params import PlantNodeParams
-    from gear_hil.run import last_error_line, run_distributed
+    from gear_hil.run import run_distributed
 
     if args.rate is not None:
         if not args.rate > 0:
             raise UsageError(f'--rate: must be > 0, got {args.rate:g}')
         args.dt = 1.0 / args.rate
+    if args.domain_id is not None:
+        check_domain_id(args.domain_id, '--domain-id')
     config = config_from_args(args, args.mode)
+    scenario = None
+    if args.scenario is not None:
+        from gear_hil.faults import Scenario
+
+        scenario = Scenario.from_yaml(args.scenario)  # a bad file: exit 2, nothing started
     out = _new_output(args.out, 'run')
     runway, source = runway_source(args, config)
     if runway is not None:
@@ -238,13 +250,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         outcome = run_distributed(config, out, realtime=args.realtime, domain_id=args.domain_id,
                                   timeout_s=args.timeout, progress=bar,
                                   profile=runway.profile if runway is not None else None,
-                                  runway_source=source, plant_options=plant_options)
-    failed = {n: c for n, c in outcome.exit_codes.items() if c != 0}
-    for name, code in failed.items():
-        log = outcome.log_dir / (name + '.log')
-        error = last_error_line(log)
-        print(f'gear-hil run: {name} exited with code {code}{": " + error if error else ""} '
-              f'(log: {log})', file=sys.stderr)
+                                  runway_source=source, scenario=scenario,
+                                  plant_options=plant_options)
+    failed = outcome.failures()
+    for line in failed:
+        print(line, file=sys.stderr)
+    if len(outcome.recordings) > 1:
+        print('gear-hil run: the recorder was restarted; the run is in '
+              + ', '.join(str(p) for p in outcome.recordings), file=sys.stderr)
     for topic, n in outcome.lost.items():
         print(f'gear-hil run: {topic}: {n} of {outcome.expected_steps} messages missing',
               file=sys.stderr)
@@ -262,6 +275,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         if args.json:
             print(json.dumps({'rms': rms, 'units': {k: u for k, _, u in ROWS},
                               'recording': str(out), 'counts': outcome.counts,
+                              'recordings': [str(p) for p in outcome.recordings],
+                              'events': [{'node': e.name, 'event': e.kind, 't_s': e.t_s,
+                                          'code': e.code, 'detail': e.detail}
+                                         for e in outcome.events],
                               'log_dir': str(outcome.log_dir),
                               'config': {**summary_config(config),
                                          'runway_source': source}}, indent=2))
@@ -336,8 +353,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 COMMANDS = {'simulate': cmd_simulate, 'run': cmd_run, 'demo': cmd_demo, 'bench': cmd_bench,
             'report': report.run, 'paper': paper_cmd.run, 'tune': tune_cmd.run,
-            'analyze': analyze_cmd.run, 'conformance': conformance_cmd.run,
-            'replay': replay_cmd.run}
+            'analyze': analyze_cmd.run, 'recover': recover_cmd.run,
+            'conformance': conformance_cmd.run, 'replay': replay_cmd.run}
 
 
 def _flag_message(exc: ParameterError) -> str:
