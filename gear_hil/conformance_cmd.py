@@ -255,8 +255,10 @@ def run(args: argparse.Namespace) -> int:
 
     argv = plant_argv(args.plant)
     plan = plan_of(args)
-    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
-        raise UsageError(f'--domain-id: must be 0..232, got {args.domain_id}')
+    if args.domain_id is not None:
+        from gear_hil.params import check_domain_id
+
+        check_domain_id(args.domain_id, '--domain-id')  # as gear-hil run
     if not (args.startup_timeout > 0):
         raise UsageError(f'--startup-timeout: must be > 0, got {args.startup_timeout:g}')
     out = Path(args.out) if args.out else None

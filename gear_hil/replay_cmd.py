@@ -123,8 +123,10 @@ def run(args: argparse.Namespace) -> int:
     """Republish the recording; 0 when every message was sent."""
     from gear_hil.errors import CommandLineError as UsageError
 
-    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
-        raise UsageError(f'--domain-id: must be 0..232, got {args.domain_id}')
+    if args.domain_id is not None:
+        from gear_hil.params import check_domain_id
+
+        check_domain_id(args.domain_id, '--domain-id')  # as gear-hil run
     if not args.wait >= 0:
         raise UsageError(f'--wait: must be >= 0, got {args.wait:g}')
     schedule, _ = load_schedule(args.run, args.topics, args.speed)

@@ -139,7 +139,7 @@ def test_a_broken_plant_fails_the_right_named_checks(tmp_path):
     (['--plant', 'true', '--duration', '2'], '--duration: must be >= 4.5'),
     (['--plant', 'true', '--rate', '0'], '--rate: must be >= 1'),
     (['--plant', 'true', '--step', '-0.001'], '--step: must be > 0'),
-    (['--plant', 'true', '--domain-id', '999'], '--domain-id: must be 0..232'),
+    (['--plant', 'true', '--domain-id', '999'], '--domain-id: must be an integer in 0..232'),
     (['--plant', 'true', '--rate', 'fast'], "invalid float value: 'fast'"),
     (['--plant', 'true', '--gear', 'tail'], "invalid choice: 'tail'"),
     (['--duration', '5'], 'the following arguments are required: --plant'),

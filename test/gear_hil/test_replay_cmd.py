@@ -162,9 +162,11 @@ def test_bad_file_exits_2_in_one_line(tmp_path, content, expect):
     assert len(proc.stderr.strip().splitlines()) == 1
 
 
-def test_bad_speed_exits_2(recording):
+def test_bad_speed_or_domain_exits_2(recording):
     proc = _cli('replay', recording, '--speed', 0, '--wait', 0)
     assert proc.returncode == 2 and '--speed' in proc.stderr
+    proc = _cli('replay', recording, '--domain-id', 233, '--wait', 0)
+    assert proc.returncode == 2 and '--domain-id: must be an integer in 0..232' in proc.stderr
 
 
 def test_replay_command_is_wired_in_the_cli():
