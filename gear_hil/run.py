@@ -119,18 +119,31 @@ class SimTime:
     def __init__(self):
         self.t_s: float | None = None
         self._lost: tuple[float, float] | None = None  # (t_s, wall) when the plant went down
+        self._resume_s: float | None = None  # the restarted plant's first step time
 
     def on_clock(self, t_s: float) -> None:
-        """Take a /clock reading (the plant is up)."""
-        if self._lost is not None and t_s <= self._lost[0]:
-            return  # a reading still in flight from the plant that went down
+        """Take a /clock reading.
+
+        While the plant is down, readings still in flight from it are ignored (they may be
+        newer than the last one seen); the first reading of the restarted plant, at or after
+        its start time, ends the outage.
+        """
+        if self._lost is not None:
+            if self._resume_s is None or t_s < self._resume_s - 1e-9:
+                return
+            self._lost = self._resume_s = None
         self.t_s = t_s if self.t_s is None else max(self.t_s, t_s)
-        self._lost = None
 
     def master_lost(self, wall_s: float) -> None:
         """Note that the plant went down at wall time ``wall_s``."""
         if self._lost is None and self.t_s is not None:
             self._lost = (self.t_s, wall_s)
+            self._resume_s = None
+
+    def master_restarted(self, start_s: float) -> None:
+        """Note that a plant was started again, its first step at ``start_s``."""
+        if self._lost is not None:
+            self._resume_s = start_s
 
     def now(self, wall_s: float) -> float | None:
         """Return the simulation time at wall time ``wall_s``."""
@@ -261,6 +274,34 @@ def isolated_env(domain_id: int | None) -> dict[str, str]:
     return env
 
 
+#: Participant ids of restarted processes start here, above those Fast DDS hands out to
+#: the run's first processes (0, 1, ... in start order).
+RESTART_PARTICIPANT_ID = 100
+_PARTICIPANT_XML = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="gear_hil_restart" is_default_profile="true">
+    <rtps><participantID>{id}</participantID></rtps>
+  </participant>
+</profiles>
+"""
+
+
+def restart_env(env: dict[str, str], log_dir: Path, participant_id: int) -> dict[str, str]:
+    """Return the environment of a restarted process: a participant id of its own.
+
+    Fast DDS gives a new participant the lowest free id, which after a SIGKILL is the dead
+    process's. The others still hold the dead participant (until its 20 s lease ends) at
+    the same locators and match the newcomer only at a later periodic announcement: 3 to
+    10 s of silence measured here (docs/faults.md). A fresh id is matched at once. A
+    profiles file the user set is kept (and with it the slow rejoin).
+    """
+    if env.get('FASTRTPS_DEFAULT_PROFILES_FILE') or env.get('FASTDDS_DEFAULT_PROFILES_FILE'):
+        return env
+    path = log_dir / f'participant-{participant_id}.xml'
+    path.write_text(_PARTICIPANT_XML.format(id=participant_id))
+    return {**env, 'FASTRTPS_DEFAULT_PROFILES_FILE': str(path)}
+
+
 def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False,
                     domain_id: int | None = None, timeout_s: float | None = None,
                     progress: Callable[[int, int], None] | None = None,
@@ -312,14 +353,19 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
         starts[name] = starts.get(name, 0) + 1
         n = starts[name]
         log = log_dir / (f'{name}.log' if n == 1 else f'{name}-{n}.log')
+        child_env = env
+        if n > 1:  # a restart: a DDS participant id no process of this run has used
+            restarts = sum(starts.values()) - len(starts)
+            child_env = restart_env(env, log_dir, RESTART_PARTICIPANT_ID + restarts)
         with open(log, 'wb') as fh:
             if pipes:  # the supervisor: JSON lines in, clock lines out, log on stderr
-                p = subprocess.Popen(cmd, env=env, stdin=subprocess.PIPE,
+                p = subprocess.Popen(cmd, env=child_env, stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, stderr=fh, text=True,
                                      bufsize=1, start_new_session=True)
             else:
-                p = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, start_new_session=True)
+                p = subprocess.Popen(cmd, env=child_env, stdout=fh,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     start_new_session=True)
         child = Child(name, p, log)
         children.append(child)
         return child
@@ -361,8 +407,10 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                     faults.record(ProcessEvent(fault.node, 'skipped', t_s), supervisor)
                 if fault.action == 'restart':
                     cmd = command(fault.node)
-                    if fault.node == 'plant_node':
-                        cmd += faults.plant_restart_args(t_s)
+                    if fault.node == 'plant_node':  # it continues the timeline
+                        start_s = faults.plant_start_s(t_s)
+                        cmd += ['-p', f'start_time_s:={start_s!r}']
+                        supervisor.time.master_restarted(start_s)
                     elif fault.node == 'recorder_node':
                         cmd = command(fault.node, faults.recorder_restart_params(
                             params, log_dir, t_s))
@@ -496,14 +544,9 @@ class FaultPlan:
             supervisor.report(WARN_LEVEL if event.expected else ERROR_LEVEL,
                               f'{event.name} {event.text()}', values, delay_s=delay)
 
-    def plant_restart_args(self, t_s: float) -> list[str]:
-        """Return the extra arguments of a restarted plant: it continues the timeline."""
-        from gear_hil.node_params import PlantNodeParams
-
-        if 'start_time_s' not in PlantNodeParams.__dataclass_fields__:
-            return []  # a plant without start_time_s starts again from t = 0
-        k = math.ceil(t_s / self.dt_s - 1e-9)
-        return ['-p', f'start_time_s:={k * self.dt_s!r}']
+    def plant_start_s(self, t_s: float) -> float:
+        """Return the first step time of a plant restarted at ``t_s``: the next whole step."""
+        return math.ceil(t_s / self.dt_s - 1e-9) * self.dt_s
 
     def recorder_restart_params(self, params: dict, log_dir: Path, t_s: float) -> Path:
         """Write the params file of a restarted recorder: a new file, the story so far."""

@@ -264,9 +264,13 @@ def test_sim_time_follows_clock_and_the_wall_while_the_plant_is_down():
     assert t.now(100.0) == 1.0
     t.master_lost(100.0)
     assert t.now(100.5) == pytest.approx(1.5)
-    t.on_clock(1.0)                        # a reading still in flight from the dead plant
+    t.on_clock(1.0)                        # readings still in flight from the dead plant,
+    t.on_clock(1.004)                      # even newer than the last one seen
     assert t.now(101.0) == pytest.approx(2.0)
-    t.on_clock(2.2)                        # the restarted plant
+    t.master_restarted(2.2)
+    t.on_clock(2.0)                        # still the old plant's
+    assert t.now(101.0) == pytest.approx(2.0)
+    t.on_clock(2.2)                        # the restarted plant's first step
     assert t.now(200.0) == 2.2
 
 
@@ -287,7 +291,7 @@ def test_fault_plan_orders_faults_and_restarts_continue_the_run(tmp_path):
                                                            ('pid_nose', 'restart')]
     assert plan.will_restart('plant_node') and not plan.will_restart('pid_nose')
     # The restarted plant starts at the next whole step of the current time.
-    assert plan.plant_restart_args(3.0031) == ['-p', 'start_time_s:=3.004']
+    assert plan.plant_start_s(3.0031) == pytest.approx(3.004)
     plan.record(ProcessEvent('recorder_node', 'killed', 2.5, -9), None)
     params = {'recorder_node': {'ros__parameters': {
         'output_path': str(out), 'expected_steps': 1500, 'run_config_json': '{"dt_s": 0.002}'}},
