@@ -264,7 +264,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     for topic, n in outcome.extra.items():
         print(f'gear-hil run: {topic}: {n} messages more than the {outcome.expected_steps} '
               'steps', file=sys.stderr)
-    if not outcome.plant_finished and not outcome.interrupted and not failed:
+    if outcome.timed_out and not outcome.plant_finished:
         print('gear-hil run: timed out before the plant finished its steps; every process '
               f'stopped (logs: {outcome.log_dir})', file=sys.stderr)
     if outcome.interrupted:

@@ -6,12 +6,14 @@ It sits between the real controllers and the plant under test: the pid_nodes pub
 steps, then no command at all for a window). It records every plant topic
 (:class:`gear_hil.conformance.Collector`) and writes the record (``numpy.savez``) to
 ``output_path`` when it stops: at the end of the plan, after a startup or stall timeout, or
-on SIGINT.
+on SIGINT. ``output_path`` is created, never overwritten: an existing file is refused at
+startup, and one that appears meanwhile is kept as it is (the record is not written).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import time
 
 import numpy as np
@@ -21,6 +23,7 @@ from sensor_msgs.msg import JointState
 
 from gear_hil import interfaces as itf
 from gear_hil.conformance import PLANT_TOPICS, Collector, kit_valve_topic
+from gear_hil.errors import ParameterError
 from gear_hil.node_params import ConformanceNodeParams
 from gear_hil.node_util import lean, run_node
 from gear_hil.ros_params import declare_params
@@ -36,6 +39,9 @@ class ConformanceNode(Node):
     def __init__(self, **kwargs):
         super().__init__(self.NODE_NAME, **lean(kwargs))
         self.cfg = declare_params(self, ConformanceNodeParams)
+        if self.cfg.output_path and os.path.lexists(self.cfg.output_path):
+            raise ParameterError('output_path', f'{self.cfg.output_path} exists; the record '
+                                 'never overwrites a file, choose a new path')
         self.plan = self.cfg.plan
         self.rec = Collector(self.plan, ready=False)  # _watch: once the loop is closed
         self.done = Future()
@@ -130,10 +136,32 @@ class ConformanceNode(Node):
             self.notes.append(note)
             self.done.set_result(False)
 
-    def close(self) -> None:
-        """Write the record (also after Ctrl-C): the launcher checks it."""
-        if self.cfg.output_path:
-            np.savez(self.cfg.output_path, **self.rec.collected(tuple(self.notes)).to_arrays())
+    def close(self) -> bool:
+        """Write the record (also after Ctrl-C): the launcher checks it.
+
+        The file is created (mode ``xb``): one that exists already is left alone, and any
+        error is logged in one line. Returns True when the record was written.
+        """
+        path = self.cfg.output_path
+        if not path:
+            return False
+        arrays = self.rec.collected(tuple(self.notes)).to_arrays()
+        try:
+            with open(path, 'xb') as fh:
+                try:
+                    np.savez(fh, **arrays)
+                except BaseException:
+                    os.unlink(path)  # no half-written record is left behind
+                    raise
+        except FileExistsError:
+            self.get_logger().error(f'{path} exists; the record never overwrites a file, '
+                                    'it was not written')
+            return False
+        except OSError as exc:
+            self.get_logger().error(f'cannot write the record to {path}: '
+                                    f'{exc.strerror or exc}')
+            return False
+        return True
 
 
 def main(args=None):

@@ -29,8 +29,8 @@ from gear_hil.errors import ScenarioError
 from gear_hil.topics import (AIRFRAME_STATE, DIAGNOSTICS, GEARS, RUNWAY, TOPICS, strut_topic,
                              valve_topic)
 
-__all__ = ['FAULT_PREFIX', 'NODES', 'NODE_ACTIONS', 'TOPIC_ACTIONS', 'Decision', 'FaultEvent',
-           'NodeFault', 'Scenario', 'TopicFault', 'TopicInjector', 'apply_corrupt',
+__all__ = ['FAULT_PREFIX', 'MAX_TIME_S', 'NODES', 'NODE_ACTIONS', 'TOPIC_ACTIONS', 'Decision',
+           'FaultEvent', 'NodeFault', 'Scenario', 'TopicFault', 'TopicInjector', 'apply_corrupt',
            'in_topic', 'publishers', 'remaps_for', 'restamp']
 
 #: The relay's input topics: ``/fault_injection/in`` + the contract topic.
@@ -53,6 +53,9 @@ _TOPIC_KEYS = {'topic', 'action', 'start_s', 'end_s', 'probability', 'delay_s', 
 _EXTRA_KEYS = {'drop': {'probability'}, 'duplicate': {'probability'}, 'freeze': set(),
                'delay': {'delay_s'}, 'corrupt': {'probability', 'field', 'value'}}
 _NODE_KEYS = {'node', 'action', 'at_s'}
+#: Largest start_s, end_s, delay_s and at_s (s): the longest run (SimConfig.duration_s's
+#: maximum in gear_hil/simulate.py); every time then converts to int64 nanoseconds.
+MAX_TIME_S = 1e7
 
 
 def in_topic(topic: str) -> str:
@@ -75,6 +78,14 @@ def _number(value: Any, name: str) -> float:
     value = float(value)
     if not math.isfinite(value):
         raise ScenarioError(f'must be finite, got {value!r}', field=name)
+    return value
+
+
+def _time(value: Any, name: str) -> float:
+    value = _number(value, name)
+    if not value <= MAX_TIME_S:
+        raise ScenarioError(f'must be <= {MAX_TIME_S:g} s (the longest run), got {value:g}',
+                            field=name)
     return value
 
 
@@ -118,11 +129,11 @@ class TopicFault:
         if self.action not in TOPIC_ACTIONS:
             raise ScenarioError(f'unknown topic action {self.action!r} (expected one of '
                                 f'{", ".join(TOPIC_ACTIONS)})', field='action')
-        object.__setattr__(self, 'start_s', _number(self.start_s, 'start_s'))
+        object.__setattr__(self, 'start_s', _time(self.start_s, 'start_s'))
         if self.start_s < 0.0:
             raise ScenarioError(f'must be >= 0, got {self.start_s!r}', field='start_s')
         if self.end_s is not None:
-            object.__setattr__(self, 'end_s', _number(self.end_s, 'end_s'))
+            object.__setattr__(self, 'end_s', _time(self.end_s, 'end_s'))
             if not self.end_s > self.start_s:
                 raise ScenarioError(f'must be > start_s ({self.start_s:g}), got '
                                     f'{self.end_s:g}', field='end_s')
@@ -130,7 +141,7 @@ class TopicFault:
         if not 0.0 <= p <= 1.0:
             raise ScenarioError(f'must be within [0, 1], got {p:g}', field='probability')
         object.__setattr__(self, 'probability', p)
-        d = _number(self.delay_s, 'delay_s')
+        d = _time(self.delay_s, 'delay_s')
         if self.action == 'delay' and not d > 0.0:
             raise ScenarioError(f'must be > 0, got {d:g}', field='delay_s')
         object.__setattr__(self, 'delay_s', d)
@@ -202,7 +213,7 @@ class NodeFault:
         if self.action not in NODE_ACTIONS:
             raise ScenarioError(f'unknown node action {self.action!r} (expected one of '
                                 f'{", ".join(NODE_ACTIONS)})', field='action')
-        object.__setattr__(self, 'at_s', _number(self.at_s, 'at_s'))
+        object.__setattr__(self, 'at_s', _time(self.at_s, 'at_s'))
         if self.at_s < 0.0:
             raise ScenarioError(f'must be >= 0, got {self.at_s!r}', field='at_s')
 
@@ -288,24 +299,9 @@ class Scenario:
     @classmethod
     def from_yaml(cls, path: str | Path) -> Scenario:
         """Read and validate a scenario YAML file."""
-        import yaml
+        from gear_hil.params import read_yaml
 
-        from gear_hil.params import _loader
-
-        try:
-            text = Path(path).read_text(encoding='utf-8')
-        except OSError as exc:
-            raise ScenarioError(f'cannot read scenario: {exc.strerror or exc}',
-                                str(path)) from None
-        except UnicodeDecodeError:
-            raise ScenarioError('cannot read scenario: not UTF-8 text', str(path)) from None
-        try:
-            data = yaml.load(text, Loader=_loader())  # noqa: S506 - a SafeLoader subclass
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, 'problem_mark', None)
-            at = f' at line {mark.line + 1}' if mark is not None else ''
-            problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
-            raise ScenarioError(f'malformed YAML{at}: {problem}', str(path)) from None
+        data = read_yaml(path, 'scenario', lambda message: ScenarioError(message, str(path)))
         return cls.from_mapping(data, str(path))
 
     def faulted_topics(self) -> tuple[str, ...]:

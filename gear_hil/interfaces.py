@@ -85,13 +85,26 @@ def publisher_factory(node, realtime: bool):
     return pub
 
 
+#: For a reader that wants only the newest sample (the supervisor's view of /clock): it
+#: never holds a backlog, whatever the rate. Compatible with the reliable writers.
+NEWEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                        reliability=ReliabilityPolicy.BEST_EFFORT,
+                        durability=DurabilityPolicy.VOLATILE)
+
+
 def subscription_factory(node, realtime: bool, raw: bool = False):
-    """Return ``sub(topic, callback)`` creating a contract subscription."""
-    def sub(topic: str, callback):
+    """Return ``sub(topic, callback, as_topic=None, qos=None)`` creating a subscription.
+
+    The type and QoS are those of contract topic ``as_topic`` (default ``topic``), so a
+    relay's input (``/fault_injection/in/clock``) is read as the topic it carries; ``qos``
+    replaces the contract QoS.
+    """
+    def sub(topic: str, callback, as_topic: str | None = None, qos: QoSProfile | None = None):
+        contract = as_topic or topic
         events = SubscriptionEventCallbacks(incompatible_qos=_warn_incompatible(node, topic),
                                             use_default_callbacks=False)
-        return node.create_subscription(MESSAGE_TYPES[TOPICS[topic]], topic, callback,
-                                        topic_qos(topic, realtime), raw=raw,
+        return node.create_subscription(MESSAGE_TYPES[TOPICS[contract]], topic, callback,
+                                        qos or topic_qos(contract, realtime), raw=raw,
                                         event_callbacks=events)
     return sub
 

@@ -9,6 +9,9 @@ set_passive`) at step k: the gate then stops waiting for it and :meth:`StepGate.
 gives the safe position for it, unless its command for that step did arrive. Its first
 command for step k or later, even one too late to be used, shows the controller alive and
 takes the gear back (``resumed``): from then on the gate waits for it again.
+
+A step that waits too long (wall time, measured by the node) ends the run if its runway
+sample is missing: there is no safe excitation (:meth:`PlantInputs.watchdog`).
 """
 
 from __future__ import annotations
@@ -82,16 +85,18 @@ class StepGate:
         have = self._commands.get(self.next_step, {})
         return sorted(i for i in self.passive if i not in have)
 
+    def has_runway(self) -> bool:
+        """Return True when the runway sample of :attr:`next_step` is here."""
+        return self.next_step in self._runway
+
     def ready(self) -> bool:
         """Return True when every input of :attr:`next_step` is here."""
-        k = self.next_step
-        return k in self._runway and not self.missing_commands()
+        return self.has_runway() and not self.missing_commands()
 
     def missing(self) -> list[str]:
         """Names of what :attr:`next_step` still waits for."""
-        k = self.next_step
-        out = [] if k in self._runway else ['runway']
-        have = self._commands.get(k, {})
+        out = [] if self.has_runway() else ['runway']
+        have = self._commands.get(self.next_step, {})
         return out + [f'command {i}' for i in range(self.n_gears)
                       if i not in have and i not in self.passive]
 
@@ -122,6 +127,12 @@ def controller_loss_message(gears, k: int, dt_s: float, timeout_s: float) -> str
             f'step {k} (t = {k * dt_s:.6g} s) within {timeout_s:g} s')
 
 
+def runway_loss_message(k: int, dt_s: float, timeout_s: float) -> str:
+    """Return the ERROR line of a lockstep runway timeout, naming the step."""
+    return (f'no runway sample from runway_node at step {k} (t = {k * dt_s:.6g} s) '
+            f'within {timeout_s:g} s')
+
+
 @dataclass(frozen=True)
 class StepInputs:
     """What the plant applies at one step: runway sample and guarded valve commands."""
@@ -148,6 +159,12 @@ class PlantInputs:
         self.guard = CommandGuard(n_gears, timeout_steps(command_timeout_s, dt_s), limit_m,
                                   start_step=start_step)
         self._runway = (np.zeros(n_gears), np.zeros(n_gears))
+        self.malformed = 0  # messages that break the contract (wrong names or lengths)
+
+    def add_malformed(self) -> bool:
+        """Count a malformed message (dropped, or a non-finite command); True if the first."""
+        self.malformed += 1
+        return self.malformed == 1
 
     def add_runway(self, k: int, elevation_m, rate_m_per_s) -> None:
         """Record the runway sample of step k."""
@@ -178,11 +195,38 @@ class PlantInputs:
         return Status(ERROR, text, {'step': k, 'lost': ' '.join(names)},
                       text + ('; that gear is passive from now on' if passive else ''))
 
+    def runway_loss(self, waited_s: float, timeout_s: float, dt_s: float) -> Status | None:
+        """Lockstep: the ERROR report if step k waited more than ``timeout_s`` for its runway.
+
+        There is no safe excitation to go on with: the run is to end.
+        """
+        k = self.gate.next_step
+        if self.realtime or waited_s <= timeout_s or self.gate.has_runway():
+            return None
+        text = runway_loss_message(k, dt_s, timeout_s)
+        return Status(ERROR, text, {'step': k, 'lost': 'runway'}, text)
+
+    def watchdog(self, waited_s: float, timeout_s: float, passive: bool, gears,
+                 dt_s: float) -> tuple[Status, bool] | None:
+        """Lockstep: (report, end the run) if step k waited too long for an input, else None.
+
+        A missing runway sample ends the run (:meth:`runway_loss`), and is the one report
+        then; otherwise missing commands are a :meth:`controller_loss`, which ends the run
+        unless ``passive``.
+        """
+        if (loss := self.runway_loss(waited_s, timeout_s, dt_s)) is not None:
+            return loss, True
+        if (loss := self.controller_loss(waited_s, timeout_s, passive, gears, dt_s)):
+            return loss, not passive
+        return None
+
     def status(self, gears, values: dict, timing: dict) -> Status:
         """Return the periodic /diagnostics report: values, gate and guard counters, timing."""
         values = {**values, 'duplicates': self.gate.duplicates, 'stale': self.gate.stale}
         if self.gate.resumed:
             values['resumed'] = self.gate.resumed
+        if self.malformed:
+            values['malformed'] = self.malformed
         return running_status(self.guard, gears, values, timing)
 
     def take(self) -> StepInputs | None:

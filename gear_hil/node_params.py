@@ -35,8 +35,8 @@ class PlantNodeParams(Params):
     command_timeout_s: float = param(0.02, 'real time: a valve command stamped longer than '
                                      'this before the step is stale (safe position)',
                                      unit='s', min=0.0, max=10.0)
-    controller_timeout_s: float = param(2.0, 'lockstep: wall time a step waits for every '
-                                        'valve command', unit='s', min=0.0,
+    controller_timeout_s: float = param(2.0, 'lockstep: wall time a step waits for its runway '
+                                        'sample and every valve command', unit='s', min=0.0,
                                         min_exclusive=True, max=3600.0)
     on_controller_loss: str = param('fail', 'lockstep, a controller timed out: fail (exit 1) '
                                     'or passive (that gear at the safe position, go on)',

@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 import re
 import typing
-from typing import Any, Mapping, Sequence, TypeVar
+from typing import Any, Callable, Mapping, Sequence, TypeVar
 
 from gear_hil.errors import ParameterError, ParamsFileError
 
@@ -191,25 +191,49 @@ def _loader() -> type:
     return Loader
 
 
-def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping from ``path``; raise ParamsFileError if unreadable."""
+def read_yaml(path: str | Path, what: str = '',
+              error: Callable[[str], Exception] = ParamsFileError) -> Any:
+    """Read and parse the YAML file at ``path``; return its data (None for an empty file).
+
+    Every failure raises ``error(message)`` with a one-line message: unreadable, not UTF-8,
+    malformed YAML (with its line), a duplicate key, a value its tag refuses (``!!int x``,
+    ``2001-02-30``) or nesting too deep for the parser.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        How the messages name the file, e.g. ``scenario``; default ``params file <path>``.
+    error : callable
+        Builds the exception from the message (default :class:`ParamsFileError`).
+
+    """
     import yaml
 
+    what = what or f'params file {path}'
     try:
         text = Path(path).read_text(encoding='utf-8')
     except OSError as exc:
-        raise ParamsFileError(f'cannot read params file {path}: {exc.strerror or exc}') from None
+        raise error(f'cannot read {what}: {exc.strerror or exc}') from None
     except UnicodeDecodeError:
-        raise ParamsFileError(f'cannot read params file {path}: not UTF-8 text') from None
+        raise error(f'cannot read {what}: not UTF-8 text') from None
     try:
-        data = yaml.load(text, Loader=_loader())  # noqa: S506 - a SafeLoader subclass
+        return yaml.load(text, Loader=_loader())  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         at = f' at line {mark.line + 1}' if mark is not None else ''
         problem = ' '.join(str(getattr(exc, 'problem', None) or exc).split())  # one line
-        raise ParamsFileError(f'cannot parse params file {path}{at}: {problem}') from None
+        raise error(f'cannot parse {what}{at}: {problem}') from None
     except RecursionError:
-        raise ParamsFileError(f'cannot parse params file {path}: nested too deeply') from None
+        raise error(f'cannot parse {what}: nested too deeply') from None
+    except ValueError as exc:  # a tagged or timestamp-like scalar its constructor refuses
+        raise error(f'cannot parse {what}: {" ".join(str(exc).split())}') from None
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping from ``path``; raise ParamsFileError if unreadable."""
+    data = read_yaml(path)
     if data is None:
         return {}
     if not isinstance(data, dict):

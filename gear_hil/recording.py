@@ -34,7 +34,7 @@ import struct
 import sys
 import threading
 from types import MappingProxyType
-from typing import Any, BinaryIO, Iterable, Iterator, Mapping, NamedTuple
+from typing import Any, BinaryIO, Callable, Iterable, Iterator, Mapping, NamedTuple
 
 from mcap.exceptions import EndOfFile
 from mcap.opcode import Opcode
@@ -560,9 +560,15 @@ def _one_line(err: BaseException) -> str:
     return f'{type(err).__name__}: {text}' if text else type(err).__name__
 
 
-def _records(path: Path) -> Iterator[Any]:
-    """MCAP records of a file, CRCs checked; an unfinished file ends at its last whole record."""
+def _records(path: Path, opened: Callable[[Any], None] | None = None) -> Iterator[Any]:
+    """MCAP records of a file, CRCs checked; an unfinished file ends at its last whole record.
+
+    ``opened``, if given, is called with the open file first (a caller may ``tell()`` how
+    far the reading has come).
+    """
     with open(path, 'rb') as f:
+        if opened is not None:
+            opened(f)
         size = os.fstat(f.fileno()).st_size
         if f.read(len(_MAGIC)) != _MAGIC:
             raise RecordingFormatError(f'{path}: not an MCAP file (no MCAP magic at the start)')

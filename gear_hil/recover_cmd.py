@@ -6,10 +6,10 @@ least every 0.5 s), the open chunk is lost. :func:`recover` reads every intact r
 a file with the ``mcap`` library (CRCs checked, the torn tail ignored, as
 :mod:`gear_hil.recording` does) and writes a new, finished file with the same header
 profile, schemas, channels (topic, encoding, metadata), metadata records and messages
-(log and publish times, sequence numbers), plus one metadata record ``gear_hil.recovered`` saying where it
-came from. If the source has no ``gear_hil.counts`` record (the recorder writes it on a
-clean stop only), one is added with the counts recovered. The output is never an existing
-file; on any error no output is left behind.
+(log and publish times, sequence numbers), plus one metadata record ``gear_hil.recovered``
+saying where it came from. If the source has no ``gear_hil.counts`` record (the recorder
+writes it on a clean stop only), one is added with the counts recovered. The output is
+never an existing file; on any error no output is left behind.
 """
 
 from __future__ import annotations
@@ -23,6 +23,8 @@ from gear_hil.errors import RecordingError, RecordingFormatError
 
 COUNTS = 'gear_hil.counts'
 RECOVERED = 'gear_hil.recovered'
+#: Messages between two progress reports.
+PROGRESS_EVERY = 5000
 
 
 @dataclass(frozen=True)
@@ -57,7 +59,8 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
     out : str or Path
         The file to create; it must not exist and its directory must.
     progress : callable, optional
-        Called as ``progress(bytes_read, bytes_total)`` now and then.
+        Called as ``progress(bytes_read, bytes_total)`` of ``broken`` now and then, and
+        with ``bytes_read == bytes_total`` once every record was read.
 
     Returns
     -------
@@ -99,7 +102,8 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
             channels: dict[int, tuple[int, str]] = {}  # source id -> (new id, topic)
             names: set[str] = set()
             started = False
-            for record in _records(broken):
+            source = []
+            for record in _records(broken, source.append):
                 if isinstance(record, Header):
                     writer.start(profile=record.profile, library=LIBRARY)
                     started = True
@@ -133,8 +137,10 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
                     counts[topic] += 1
                     n += 1
                     last = max(last, record.log_time)
-                    if progress is not None and n % 5000 == 0:
-                        progress(fh.tell(), total)
+                    if progress is not None and n % PROGRESS_EVERY == 0:
+                        progress(source[0].tell(), total)
+            if progress is not None:
+                progress(total, total)  # the torn tail of an unfinished file is never read
             if not started:
                 raise RecordingFormatError(f'{broken}: corrupt MCAP file (no header)')
             if COUNTS not in names:

@@ -121,37 +121,47 @@ def play(schedule, pubs, progress=None) -> float:
 
 def run(args: argparse.Namespace) -> int:
     """Republish the recording; 0 when every message was sent."""
-    from gear_hil.errors import CommandLineError as UsageError
+    from gear_hil.errors import CommandLineError as UsageError, ParameterError
+    from gear_hil.params import check_domain_id
 
     if args.domain_id is not None:
-        from gear_hil.params import check_domain_id
-
         check_domain_id(args.domain_id, '--domain-id')  # as gear-hil run
     if not args.wait >= 0:
         raise UsageError(f'--wait: must be >= 0, got {args.wait:g}')
-    schedule, _ = load_schedule(args.run, args.topics, args.speed)
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    if args.domain_id is not None:
-        os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
 
     import rclpy
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
     from rclpy.node import Node
-
-    from gear_hil.node_util import lean, wait_for_acks
-    from gear_hil.progress import progress_bar
-
     from rclpy.signals import SignalHandlerOptions
 
+    from gear_hil.node_util import (_rcl_message, check_startup, default_to_localhost, lean,
+                                    wait_for_acks)
+    from gear_hil.progress import progress_bar
     from gear_hil.run import _restore, _terminate_as_interrupt
+
+    if args.domain_id is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
+    try:
+        check_startup([])  # ROS_DOMAIN_ID, which rcl would refuse with a traceback
+    except ParameterError as exc:
+        raise UsageError(str(exc)) from None
+    schedule, _ = load_schedule(args.run, args.topics, args.speed)
+    default_to_localhost()
 
     ctx = rclpy.Context()
     # Python's own SIGINT handling (KeyboardInterrupt: the CLI's exit 130), not rclpy's,
     # which would only shut the context down; SIGTERM and SIGHUP do the same.
-    rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
+    except _rclpy.RCLError as exc:  # e.g. ROS_SECURITY_ENABLE without a usable keystore
+        raise UsageError(f'cannot start ROS: {_rcl_message(exc)}') from None
     previous = _terminate_as_interrupt()
     node = None
     try:
-        node = Node('replay', context=ctx, **lean({}))
+        try:
+            node = Node('replay', context=ctx, **lean({}))
+        except _rclpy.RCLError as exc:
+            raise UsageError(f'cannot start ROS: {_rcl_message(exc)}') from None
         pubs = _publishers(node, schedule)
         missing = _wait_for_subscribers(pubs, args.wait) if args.wait > 0 else []
         if missing:

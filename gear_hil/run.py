@@ -147,9 +147,10 @@ class SimTime:
 
     def now(self, wall_s: float) -> float | None:
         """Return the simulation time at wall time ``wall_s``."""
-        if self._lost is None:
+        lost = self._lost  # read once: the supervisor's reader thread may clear it
+        if lost is None:
             return self.t_s
-        t_s, since = self._lost
+        t_s, since = lost
         return t_s + max(0.0, wall_s - since)
 
 
@@ -181,6 +182,7 @@ class RunOutcome:
     plant_finished: bool = False
     events: list[ProcessEvent] = field(default_factory=list)
     recordings: list[Path] = field(default_factory=list)
+    timed_out: bool = False
 
     @property
     def ok(self) -> bool:
@@ -274,9 +276,11 @@ def isolated_env(domain_id: int | None) -> dict[str, str]:
     return env
 
 
-#: Participant ids of restarted processes start here, above those Fast DDS hands out to
-#: the run's first processes (0, 1, ... in start order).
-RESTART_PARTICIPANT_ID = 100
+#: Participant ids of restarted processes: above those Fast DDS hands out to the run's
+#: first processes (0, 1, ... in start order; at most 9) and inside the range of ids
+#: that localhost discovery probes (measured: ids 20 and 21, 30 and 31 find each other;
+#: 40 and 41, 101 and 102 never do). After 12 restarts the ids are used again.
+RESTART_PARTICIPANT_IDS = range(20, 32)
 _PARTICIPANT_XML = """<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <participant profile_name="gear_hil_restart" is_default_profile="true">
@@ -291,9 +295,9 @@ def restart_env(env: dict[str, str], log_dir: Path, participant_id: int) -> dict
 
     Fast DDS gives a new participant the lowest free id, which after a SIGKILL is the dead
     process's. The others still hold the dead participant (until its 20 s lease ends) at
-    the same locators and match the newcomer only at a later periodic announcement: 3 to
-    10 s of silence measured here (docs/faults.md). A fresh id is matched at once. A
-    profiles file the user set is kept (and with it the slow rejoin).
+    the same locators and match the newcomer only seconds later: 3.5 s in a two-process
+    test, 9.5 s for a pid in a real-time run (docs/faults.md). A fresh id is matched at
+    once. A profiles file the user set is kept (and with it the slow rejoin).
     """
     if env.get('FASTRTPS_DEFAULT_PROFILES_FILE') or env.get('FASTDDS_DEFAULT_PROFILES_FILE'):
         return env
@@ -356,7 +360,8 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
         child_env = env
         if n > 1:  # a restart: a DDS participant id no process of this run has used
             restarts = sum(starts.values()) - len(starts)
-            child_env = restart_env(env, log_dir, RESTART_PARTICIPANT_ID + restarts)
+            ids = RESTART_PARTICIPANT_IDS
+            child_env = restart_env(env, log_dir, ids[(restarts - 1) % len(ids)])
         with open(log, 'wb') as fh:
             if pipes:  # the supervisor: JSON lines in, clock lines out, log on stderr
                 p = subprocess.Popen(cmd, env=child_env, stdin=subprocess.PIPE,
@@ -372,6 +377,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
 
     interrupted = False
     plant_finished = False
+    timed_out = False
     codes: dict[str, int] = {}
     current: dict[str, Child] = {}
     supervisor: Supervisor | None = None
@@ -434,6 +440,8 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
             if progress is not None:
                 progress(_progress_of(plant.log_path), config.n_steps)
             time.sleep(0.01 if faults.pending else 0.1)
+        else:
+            timed_out = True
         plant_finished = current['plant_node'].popen.poll() == 0  # all steps, by itself
         if plant_finished and not realtime and len(faults.recordings) == 1:
             try:  # lockstep: the recorder ends by itself once it holds every step
@@ -469,7 +477,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
             _restore(previous)
     counts, lost, extra = _check_counts(out_path, config.n_steps, realtime)
     return RunOutcome(out_path, codes, counts, config.n_steps, log_dir, interrupted, lost,
-                      extra, plant_finished, faults.events, faults.recordings)
+                      extra, plant_finished, faults.events, faults.recordings, timed_out)
 
 
 def fault_node_parameters(scenario, realtime: bool, dt_s: float, log_dir: Path) -> dict:

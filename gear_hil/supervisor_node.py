@@ -68,7 +68,9 @@ class SupervisorNode(Node):
         self._said_ns = -1
         self._matched = -1
         self.pub_diag = itf.publisher_factory(self, options.realtime)(itf.DIAGNOSTICS)
-        itf.subscription_factory(self, options.realtime)(options.clock_topic, self._on_clock)
+        # Only the newest time matters: no backlog when lockstep runs faster than the wall.
+        itf.subscription_factory(self, options.realtime)(options.clock_topic, self._on_clock,
+                                                         as_topic=itf.CLOCK, qos=itf.NEWEST_QOS)
         self.create_timer(options.period, self._tick)
         threading.Thread(target=self._read_stdin, name='supervisor-stdin', daemon=True).start()
 

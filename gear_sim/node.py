@@ -9,6 +9,7 @@ docs/interfaces.md, "Plant-side safety" and "Hardware emulator".
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 
@@ -143,14 +144,27 @@ class PlantNode(Node):
             self.pub_strut[i].publish(msg)
             self._msg[g] = msg
 
+    def _read(self, parse, msg, what: str):
+        """Return ``parse(msg)``, or None for a malformed message: counted, the first logged."""
+        try:
+            return parse(msg)
+        except ValueError as exc:
+            with self._inputs:
+                first = self.inputs.add_malformed()
+            if first:  # one line, not one per message; the status counts them all
+                self.get_logger().warning(f'malformed message ({exc}): {what}')
+            return None
+
     def _on_runway(self, msg) -> None:
-        k, (elevation, rate) = self._k(msg.header.stamp), itf.runway_arrays(msg)
-        with self._inputs:  # real time: the stepping thread takes from the same inputs
-            self.inputs.add_runway(k, elevation, rate)
-        self._advance()
+        if (sample := self._read(itf.runway_arrays, msg, 'dropped')) is not None:
+            with self._inputs:  # real time: the stepping thread takes from the same inputs
+                self.inputs.add_runway(self._k(msg.header.stamp), *sample)
+            self._advance()
 
     def _on_valve(self, i: int, msg) -> None:
-        k, l_cmd = self._k(msg.header.stamp), itf.valve_value(GEARS[i], msg)
+        l_cmd = self._read(lambda m: itf.valve_value(GEARS[i], m), msg,
+                           'taken as a non-finite command (safe position)')
+        k, l_cmd = self._k(msg.header.stamp), math.nan if l_cmd is None else l_cmd
         with self._inputs:
             resumed = self.inputs.add_command(i, k, l_cmd)
         if resumed:
@@ -160,13 +174,13 @@ class PlantNode(Node):
     def _watch(self) -> None:
         """Lockstep: end the run, or make gears passive, if a step waits too long."""
         cfg = self.cfg
-        loss = self.inputs.controller_loss(
+        loss = self.inputs.watchdog(
             time.perf_counter() - self._sent, cfg.controller_timeout_s,
             cfg.on_controller_loss == 'passive', GEARS, cfg.dt_s) \
             if self.started and not self.done.done() else None
         if loss is not None:
-            self._status(self.gate.next_step, loss, error=True)
-            if cfg.on_controller_loss == 'fail':
+            self._status(self.gate.next_step, loss[0], error=True)
+            if loss[1]:
                 self._fail()
             self._advance()
 

@@ -179,3 +179,11 @@ def test_start_up_within_the_grace_is_no_warning():
     assert st.level == OK and st.values == {'missing_nose': 1, 'missing_left_main': 1,
                                             'missing_right_main': 1}
     assert g.total_fallbacks() == 3 and g.total_fallbacks(('stale',)) == 0
+
+
+def test_missing_is_reported_at_its_timeout_steps_plus_first_step_as_documented():
+    # docs/interfaces.md: reported once it has lasted more than floor(timeout / dt) steps,
+    # at the floor(timeout / dt) + 1-th step: the 21st at the defaults (0.02 s, 1 kHz).
+    g = CommandGuard(3, timeout_steps(0.02, 0.001), LIMIT)
+    assert [k for k in range(30) if g.select(k).transitions] == [20]
+    assert g.counts['missing'].tolist() == [30] * 3

@@ -96,6 +96,29 @@ def test_malformed_strut_samples_are_counted_not_kept(ros, tmp_path):
     kit.close()  # no output path: nothing written, no error
 
 
+def test_an_existing_output_file_is_refused_at_startup(ros, tmp_path):
+    out = tmp_path / 'record.npz'
+    out.write_bytes(b'keep me')
+    with pytest.raises(ParameterError, match='record never overwrites') as info:
+        ros.build(ConformanceNode, **PLAN, output_path=str(out))
+    assert info.value.field == 'output_path' and out.read_bytes() == b'keep me'
+
+
+def test_close_never_overwrites_a_file_that_appeared_meanwhile(ros, tmp_path):
+    out = tmp_path / 'record.npz'
+    kit = ros.build(ConformanceNode, **PLAN, output_path=str(out))
+    out.write_bytes(b'keep me')
+    assert kit.close() is False and out.read_bytes() == b'keep me'
+    missing = tmp_path / 'no-dir' / 'record.npz'
+    kit = ros.build(ConformanceNode, **PLAN, output_path=str(missing))
+    assert kit.close() is False and not missing.exists()  # logged, no traceback
+    other = tmp_path / 'other'  # written as named: np.savez(path) would add .npz
+    kit = ros.build(ConformanceNode, **PLAN, output_path=str(other))
+    assert kit.close() is True
+    with np.load(other) as arrays:
+        assert Collected.from_arrays(dict(arrays)).plan == kit.plan
+
+
 def test_a_bad_plan_parameter_is_refused(ros):
     with pytest.raises(ParameterError) as info:
         ros.build(ConformanceNode, **{**PLAN, 'plan.duration_s': 0.2})

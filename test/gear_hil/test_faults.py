@@ -158,6 +158,12 @@ BAD = [
      'value: 1}]', 0, 'field', 'a string'),
     ('faults: [{topic: /clock, action: drop, start_s: 0, end_s: 1e400}]', 0, 'end_s',
      'finite'),
+    ('faults: [{topic: /clock, action: drop, start_s: 1e300}]', 0, 'start_s', '<= 1e+07 s'),
+    ('faults: [{topic: /clock, action: drop, start_s: 0, end_s: 1.1e7}]', 0, 'end_s',
+     '<= 1e+07 s'),
+    ('faults: [{topic: /clock, action: delay, start_s: 0, delay_s: 1e300}]', 0, 'delay_s',
+     '<= 1e+07 s'),
+    ('faults: [{node: pid_nose, action: kill, at_s: 1e300}]', 0, 'at_s', '<= 1e+07 s'),
     ('faults:\n  - {topic: /clock, action: drop, start_s: 0}\n  - {topic: /clock, '
      'action: drop, start_s: 0, end_s: 0}', 1, 'end_s', 'start_s'),
     ('faults: {topic: /clock}', None, 'faults', 'list of faults'),
@@ -188,9 +194,13 @@ def test_every_invalid_scenario_is_one_line_naming_file_entry_and_field(
 
 
 @pytest.mark.parametrize('text, words', [
-    ('faults: [{topic: /clock\n', 'malformed YAML at line'),
-    ('a: b: c', 'malformed YAML'),
-    ('\tfaults: []', 'malformed YAML'),
+    ('faults: [{topic: /clock\n', 'cannot parse scenario at line'),
+    ('a: b: c', 'cannot parse scenario'),
+    ('\tfaults: []', 'cannot parse scenario'),
+    ('faults: [{topic: /clock, action: drop, start_s: 0}]\nseed: 1\nseed: 2\n',
+     "duplicate key 'seed'"),
+    ('faults: ' + '[' * 1500 + ']' * 1500 + '\n', 'cannot parse scenario: nested too deeply'),
+    ('seed: !!int x\n', 'cannot parse scenario: invalid literal'),
 ])
 def test_malformed_yaml_is_a_scenario_error(tmp_path, text, words):
     path = write(tmp_path, text)
@@ -207,6 +217,22 @@ def test_unreadable_files_are_scenario_errors(tmp_path):
     path.write_bytes(b'\xff\xfe\x00')
     with pytest.raises(ScenarioError, match='not UTF-8'):
         Scenario.from_yaml(path)
+
+
+def test_times_up_to_the_longest_run_convert_to_int64_nanoseconds():
+    import dataclasses
+
+    from gear_hil.faults import MAX_TIME_S
+    from gear_hil.simulate import SimConfig
+
+    duration = next(f for f in dataclasses.fields(SimConfig) if f.name == 'duration_s')
+    assert MAX_TIME_S == duration.metadata['max']  # the longest run gear-hil accepts
+    f = TopicFault(STRUT, 'delay', MAX_TIME_S, delay_s=MAX_TIME_S)
+    assert f.start_ns == 10 ** 16 < 2 ** 63
+    assert injector(f).decide(f.start_ns).delay_s == MAX_TIME_S
+    assert NodeFault('plant_node', 'kill', MAX_TIME_S).at_s == MAX_TIME_S
+    with pytest.raises(ScenarioError, match='start_s: must be <= 1e'):
+        TopicFault(STRUT, 'drop', 1e300)
 
 
 def test_faults_built_in_python_are_validated_too():

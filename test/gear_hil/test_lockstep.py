@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from gear_hil.command_guard import ERROR, SAFE_VALVE_M
-from gear_hil.lockstep import PlantInputs, StepGate, controller_loss_message
+from gear_hil.lockstep import (PlantInputs, StepGate, controller_loss_message,
+                               runway_loss_message)
 
 ELEV = np.array([0.01, 0.02, 0.03])
 RATE = np.array([-0.1, -0.2, -0.3])
@@ -347,3 +348,56 @@ def test_plant_inputs_real_time_takes_whatever_arrived_holding_the_runway():
     assert inp.controller_loss(10.0, 1.0, True, 'abc', 0.001) is None
     st = inp.status(('a', 'b', 'c'), {'step': 105}, {})
     assert st.level == ERROR and st.values['stale_a'] == 1 and st.values['missing_a'] == 1
+
+
+def test_runway_loss_message_names_the_runway_and_step():
+    assert runway_loss_message(1234, 0.001, 2.0) == (
+        'no runway sample from runway_node at step 1234 (t = 1.234 s) within 2 s')
+
+
+@pytest.mark.parametrize('passive', [False, True])
+def test_plant_inputs_watchdog_a_missing_runway_sample_ends_the_run(passive):
+    gears = ('nose', 'left_main', 'right_main')
+    inp = _inputs(False, start_step=7)
+    for i in range(3):
+        inp.add_command(i, 7, 1e-4)
+    assert not inp.gate.has_runway()
+    assert inp.watchdog(2.0, 2.0, passive, gears, 0.001) is None
+    report, end = inp.watchdog(2.1, 2.0, passive, gears, 0.001)
+    assert end is True                      # no passive option: no safe excitation
+    assert report.level == ERROR and report.values == {'step': 7, 'lost': 'runway'}
+    assert report.message == report.log == runway_loss_message(7, 0.001, 2.0)
+    inp.add_runway(7, *_runway(7))
+    assert inp.gate.has_runway() and inp.watchdog(2.1, 2.0, passive, gears, 0.001) is None
+    assert inp.take().step == 7
+
+
+def test_plant_inputs_watchdog_reports_the_runway_alone_when_commands_miss_too():
+    gears = ('nose', 'left_main', 'right_main')
+    inp = _inputs(False)
+    inp.add_command(0, 0, 1e-4)
+    report, end = inp.watchdog(5.0, 2.0, True, gears, 0.001)
+    assert end and report.values['lost'] == 'runway' and inp.gate.passive == {}
+
+
+def test_plant_inputs_watchdog_controller_loss_ends_the_run_unless_passive():
+    gears = ('nose', 'left_main', 'right_main')
+    for passive in (False, True):
+        inp = _inputs(False)
+        inp.add_runway(0, *_runway(0))
+        inp.add_command(0, 0, 1e-4)
+        report, end = inp.watchdog(2.1, 2.0, passive, gears, 0.001)
+        assert end is not passive and report.values == {'step': 0,
+                                                         'lost': 'left_main right_main'}
+
+
+def test_plant_inputs_watchdog_is_off_in_real_time():
+    assert _inputs(True).watchdog(10.0, 1.0, False, 'abc', 0.001) is None
+    assert _inputs(True).runway_loss(10.0, 1.0, 0.001) is None
+
+
+def test_plant_inputs_counts_malformed_messages_in_the_status():
+    inp = _inputs(False)
+    assert 'malformed' not in inp.status('abc', {}, {}).values
+    assert inp.add_malformed() is True and inp.add_malformed() is False
+    assert inp.malformed == 2 and inp.status('abc', {}, {}).values['malformed'] == 2

@@ -292,8 +292,11 @@ def test_bad_start_up_input_returns_2_and_one_line(capfd, tmp_path, name, conten
     args = ['tiny', '--ros-args', *(a.replace('FILE', str(path)) for a in ros_args)]
     assert run_node(factory_of(Tiny, built), args=args) == 2
     assert not rclpy.ok()
-    lines = [ln for ln in capfd.readouterr().err.splitlines() if not ln.startswith('[ERROR] [')]
-    assert lines == [lines[0]] and lines[0].startswith('[tiny_node] ')  # rcl's own line aside
+    # rcl's own log lines aside (its ERROR, and a WARN when an earlier test's node had the
+    # same name): ours is the one line that names the node.
+    lines = [ln for ln in capfd.readouterr().err.splitlines()
+             if not ln.startswith(('[ERROR] [', '[WARN] ['))]
+    assert lines == [lines[0]] and lines[0].startswith('[tiny_node] ')
     assert needle.replace('FILE', str(path)) in lines[0]
     assert ', at /' not in lines[0]  # rcl's source locations are cut
     for node in built:

@@ -68,6 +68,33 @@ def test_load_yaml_errors(tmp_path):
     assert load_yaml(empty) == {}
 
 
+@pytest.mark.parametrize('text, words', [
+    ('a: !!int x\n', "invalid literal for int() with base 10: 'x'"),
+    ('a: 2001-02-30\n', 'day is out of range for month'),
+])
+def test_a_scalar_its_tag_refuses_is_a_one_line_params_file_error(tmp_path, text, words):
+    f = tmp_path / 'p.yaml'
+    f.write_text(text)
+    with pytest.raises(ParamsFileError) as info:
+        load_yaml(f)
+    assert str(info.value) == f'cannot parse params file {f}: {words}'
+
+
+def test_read_yaml_names_the_file_as_its_caller_says_and_raises_its_error(tmp_path):
+    from gear_hil.params import read_yaml
+
+    class Oops(Exception):
+        pass
+
+    f = tmp_path / 'x.yaml'
+    f.write_text('- 1\n- 2\n')
+    assert read_yaml(f, 'thing', Oops) == [1, 2]  # any YAML data: the caller checks it
+    f.write_text('a: ' + '[' * 1500 + ']' * 1500 + '\n')
+    with pytest.raises(Oops, match='^cannot parse thing: nested too deeply$'):
+        read_yaml(f, 'thing', Oops)
+    with pytest.raises(ParamsFileError, match=f'^cannot read params file {tmp_path}/no.yaml: '):
+        read_yaml(tmp_path / 'no.yaml')
+
 def test_yaml_exponents_without_a_dot_or_sign_are_floats(tmp_path):
     f = tmp_path / 'p.yaml'
     f.write_text('a: 5.8e9\nb: 1e-3\nc: 2\nd: .inf\ne: 1.0\nf: text\n')

@@ -81,6 +81,20 @@ def test_a_finished_recording_keeps_its_counts_record(tmp_path):
     assert after.metadata['gear_hil.counts']['expected_steps'] == str(N)
 
 
+@pytest.mark.parametrize('finished', [True, False])
+def test_progress_follows_the_source_read_position_up_to_the_end(tmp_path, killed, finished,
+                                                                 monkeypatch):
+    monkeypatch.setattr('gear_hil.recover_cmd.PROGRESS_EVERY', 500)
+    src = tmp_path / 'whole.mcap' if finished else killed
+    calls = []
+    recover(src, tmp_path / 'out.mcap', lambda done, total: calls.append((done, total)))
+    total = src.stat().st_size
+    assert len(calls) >= 2 and all(t == total for _, t in calls)
+    done = [d for d, _ in calls]
+    assert done == sorted(done) and done[-1] == total
+    assert 0 < done[0] < total  # a read position of the source, not the bytes written
+
+
 def test_cli_recover_then_analyze(tmp_path, killed, capsys):
     out = tmp_path / 'fixed.mcap'
     assert main(['recover', str(killed), str(out), '--quiet']) == 0

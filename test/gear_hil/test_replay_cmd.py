@@ -19,9 +19,10 @@ ROOT = Path(__file__).resolve().parents[2]
 DT = 0.002
 
 
-def _cli(*args, timeout=120):
+def _cli(*args, timeout=120, env=None):
     return subprocess.run([sys.executable, '-m', 'gear_hil.cli', *map(str, args)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=timeout)
+                          capture_output=True, text=True, timeout=timeout,
+                          env=None if env is None else {**os.environ, **env})
 
 
 @pytest.fixture(scope='module')
@@ -167,6 +168,29 @@ def test_bad_speed_or_domain_exits_2(recording):
     assert proc.returncode == 2 and '--speed' in proc.stderr
     proc = _cli('replay', recording, '--domain-id', 233, '--wait', 0)
     assert proc.returncode == 2 and '--domain-id: must be an integer in 0..232' in proc.stderr
+
+
+@pytest.mark.parametrize('domain', ['abc', '500'])
+def test_a_bad_ros_domain_id_in_the_environment_exits_2_in_one_line(tmp_path, domain):
+    proc = _cli('replay', tmp_path / 'any.mcap', '--wait', 0, env={'ROS_DOMAIN_ID': domain})
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.startswith('gear-hil: error: ROS_DOMAIN_ID: must be an integer')
+    assert 'Traceback' not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    # --domain-id replaces the environment's value: the file is the next problem
+    proc = _cli('replay', tmp_path / 'any.mcap', '--wait', 0, '--domain-id', 1,
+                env={'ROS_DOMAIN_ID': domain})
+    assert proc.returncode == 2 and 'no such file' in proc.stderr, proc.stderr
+
+
+def test_rcl_refusing_to_start_exits_2_in_one_line(recording, tmp_path):
+    # security enforced without a keystore: rclpy.init raises RCLError
+    proc = _cli('replay', recording, '--wait', 0, '--quiet', env={
+        'ROS_SECURITY_ENABLE': 'true', 'ROS_SECURITY_STRATEGY': 'Enforce',
+        'ROS_SECURITY_KEYSTORE': str(tmp_path / 'no-keystore')})
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.startswith('gear-hil: error: cannot start ROS: '), proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert 'Traceback' not in proc.stderr and 'replayed' not in proc.stdout
 
 
 def test_replay_command_is_wired_in_the_cli():

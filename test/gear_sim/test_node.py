@@ -84,7 +84,7 @@ class Peer:
         value = self.reply(k, i, values[0])
         if value is None:
             return
-        cmd = itf.valve_msg(gear, t_ns, value)
+        cmd = value(gear, t_ns) if callable(value) else itf.valve_msg(gear, t_ns, value)
         if (k, i) in self.withhold:
             self.pending.append((gear, cmd))
             return
@@ -327,6 +327,89 @@ def test_lockstep_non_finite_command_is_the_safe_position_for_that_step(ros):
             {'gear': 'left_main', 'step': '3', 'cause': 'non_finite'}) in st
     assert (itf.OK, 'left_main: valve commands applied again',
             {'gear': 'left_main', 'step': '4'}) in st
+
+
+def _bad_names(msg):
+    """Return ``msg`` with joint names that are no gear's."""
+    msg.name = ['a'] * len(msg.name)
+    return msg
+
+
+def _two_positions(gear, t_ns):
+    """Return a valve message of ``gear`` at t_ns with two positions instead of one."""
+    msg = itf.valve_msg(gear, t_ns, 1e-4)
+    msg.position = [1e-4, 2e-4]
+    return msg
+
+
+def test_lockstep_malformed_messages_are_counted_not_fatal(ros, capfd):
+    def reply(k, i, s):
+        if (k, i) == (3, 1):
+            return _two_positions
+        if (k, i) == (5, 2):
+            return lambda gear, t_ns: _bad_names(itf.valve_msg(gear, t_ns, 1e-4))
+        return command(i, s)
+
+    plant = ros.build(PlantNode, duration_s=N_STEPS * DT, dt_s=DT)
+    peer = Peer(ros, reply=reply)
+    assert ros.spin_until(peer.matched)
+    short = itf.runway_msg(itf.step_time_ns(2, DT), *excitation(2))
+    short.velocity = list(short.velocity)[:2]
+    peer.pub_runway.publish(short)
+    peer.pub_runway.publish(_bad_names(itf.runway_msg(itf.step_time_ns(4, DT),
+                                                      *excitation(9))))
+    peer.send_runway(N_STEPS)
+    assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == N_STEPS)
+    assert plant.done.result() is True
+    # The malformed runway samples were dropped: the good ones that followed are no
+    # duplicates, and step 4 ran on its own excitation.
+    assert plant.gate.duplicates == 0 and plant.inputs.malformed == 4
+    # A malformed command is a non-finite one: the safe position for that step.
+    assert plant.guard.counts['non_finite'].tolist() == [0, 1, 1]
+    assert _efforts(peer, 'left_main')[4] == 0.0 and _efforts(peer, 'right_main')[6] == 0.0
+    assert ros.spin_until(lambda: any(v.get('step') == str(N_STEPS)
+                                      for _, _, v in _statuses(peer)))
+    last = [s for s in _statuses(peer) if s[2].get('step') == str(N_STEPS)][-1]
+    assert last[2]['malformed'] == '4' and last[2]['non_finite_left_main'] == '1'
+    plant.close()
+    err = capfd.readouterr().err
+    assert sum('malformed message' in line for line in err.splitlines()) == 1
+
+
+def test_real_time_malformed_valve_message_is_a_non_finite_command(ros):
+    n, dt = 30, 10 * DT
+
+    def reply(k, i, s):
+        return _two_positions if i == 1 else command(i, s)
+
+    plant = ros.build(PlantNode, duration_s=n * dt, dt_s=dt, realtime=True,
+                      realtime_priority=0)
+    peer = Peer(ros, reply=reply)
+    assert ros.spin_until(peer.matched)
+    assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == n)
+    assert plant.done.result() is True
+    assert plant.inputs.malformed > 0 and plant.guard.counts['non_finite'][1] > 0
+    assert _efforts(peer, 'left_main') == [0.0] * n
+    plant.close()
+
+
+@pytest.mark.parametrize('on_loss', ['fail', 'passive'])
+def test_lockstep_runway_timeout_ends_the_run_with_one_clear_error(ros, capfd, on_loss):
+    plant = ros.build(PlantNode, duration_s=N_STEPS * DT, dt_s=DT, controller_timeout_s=0.3,
+                      on_controller_loss=on_loss)
+    peer = Peer(ros)
+    assert ros.spin_until(peer.matched)
+    peer.send_runway(5)                     # runway_node stops after step 4
+    assert ros.spin_until(lambda: plant.done.done())
+    assert plant.done.result() is False and plant.exit_code == 1
+    assert plant.core.step_index == 5 and plant.gate.missing() == ['runway']
+    text = 'no runway sample from runway_node at step 5 (t = 0.005 s) within 0.3 s'
+    assert ros.spin_until(lambda: any(s[1] == text for s in _statuses(peer)))
+    assert [(s[0], s[2]) for s in _statuses(peer) if s[1] == text] == [
+        (itf.ERROR, {'step': '5', 'lost': 'runway'})]
+    plant.close()
+    errors = [line for line in capfd.readouterr().err.splitlines() if '[ERROR]' in line]
+    assert len(errors) == 1 and errors[0].endswith(text)
 
 
 def _silent_after(step, gear_index):
