@@ -47,7 +47,7 @@ import math
 from gear_control.pid import DiscretePid
 from gear_hil.errors import ParameterError
 from gear_hil.params import Params, param
-from gear_hil.topics import SAFE_VALVE_M
+from gear_hil.topics import SAFE_VALVE_M, step_of, step_time_ns
 
 #: The default stale timeout, in control periods (``strut_timeout_s`` = 0).
 STALE_PERIODS = 5
@@ -217,7 +217,7 @@ class SafeController:
             Arrival time on the caller's monotonic clock (ns).
 
         """
-        k = int(round(t_ns / self._dt_ns))
+        k = step_of(t_ns, self.pid.dt_s)
         last = self._last_k
         if last is not None and last - 1 <= k <= last:
             self.counters['duplicates'] += 1
@@ -325,7 +325,7 @@ class SafeController:
 
     def _stamp(self, k: int) -> int:
         # As gear_hil.interfaces.step_time_ns, the stamps the plant sends (same rounding).
-        return int(round(k * self.pid.dt_s * 1e9))
+        return step_time_ns(k, self.pid.dt_s)
 
     def _seconds(self, k: int) -> str:
         return f'{self._stamp(k) / 1e9:.6g}'

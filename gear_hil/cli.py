@@ -19,7 +19,7 @@ from gear_hil import analyze_cmd
 from gear_hil import recover_cmd
 from gear_hil import conformance_cmd
 from gear_hil import replay_cmd
-from gear_hil.errors import GearHilError, ParameterError
+from gear_hil.errors import CommandLineError, GearHilError, ParameterError
 from gear_hil.params import check_domain_id, from_mapping, load_sections
 from gear_hil.progress import progress_bar
 from gear_hil.rows import ROWS, get as _get
@@ -38,8 +38,9 @@ FLAGS = {
 }
 
 
-class UsageError(Exception):
-    """A command-line usage error (reported in one line, exit 2)."""
+#: A command-line usage error (one line, exit 2). One class, in gear_hil.errors, so that
+#: it is the same under ``python -m gear_hil.cli`` (``__main__``) as for every command.
+UsageError = CommandLineError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -238,6 +239,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         from gear_hil.faults import Scenario
 
         scenario = Scenario.from_yaml(args.scenario)  # a bad file: exit 2, nothing started
+        late = [f for f in scenario.node_faults if f.at_s >= config.duration_s]
+        if late:  # it would never happen: say so now rather than run without it
+            raise UsageError(f'--scenario: {late[0].action} {late[0].node} at {late[0].at_s:g} s '
+                             f'is not before the end of the run ({config.duration_s:g} s)')
     out = _new_output(args.out, 'run')
     runway, source = runway_source(args, config)
     if runway is not None:

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from gear_hil.topics import SAFE_VALVE_M
+from gear_hil.topics import ERROR, OK, SAFE_VALVE_M, WARN  # noqa: F401 (levels, re-exported)
 
 CAUSES = ('missing', 'stale', 'non_finite', 'lost')
 
@@ -135,10 +135,6 @@ class CommandGuard:
     def total_fallbacks(self, causes=CAUSES) -> int:
         """Return how many gear-steps were driven at the safe position so far (for causes)."""
         return int(sum(self.counts[c].sum() for c in causes))
-
-
-#: /diagnostics levels (diagnostic_msgs/DiagnosticStatus; gear_hil.interfaces OK/WARN/ERROR).
-OK, WARN, ERROR = 0, 1, 2
 
 
 @dataclass(frozen=True)

@@ -33,13 +33,13 @@ import numpy as np
 from gear_hil.errors import ParameterError
 from gear_hil.params import Params, param
 from gear_hil.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS, GEARS, TOPICS,
-                             strut_topic, valve_topic)
+                             WARN, strut_topic, valve_topic)
 
 #: Topics a plant (or hardware bridge) must publish, with their types.
 PLANT_TOPICS = (CLOCK, *(strut_topic(g) for g in GEARS), AIRFRAME_STATE, AIRFRAME_ACCEL,
                 DIAGNOSTICS)
 #: Topics with one message per step: stamps, grid and rate are checked on these.
-STEP_TOPICS = PLANT_TOPICS[:-1]
+MEASURED_TOPICS = PLANT_TOPICS[:-1]
 #: /diagnostics status names of the processes the kit starts (not the plant's own).
 KIT_STATUS_PREFIXES = ('pid_node', 'runway_node', 'conformance')
 #: The kit's controllers publish their commands under this prefix; the kit relays them.
@@ -256,9 +256,9 @@ class Collector:
     def __init__(self, plan: Plan, ready: bool = True):
         self.ready = ready
         self.plan = plan
-        self._rows: dict[str, tuple[list, list, list]] = {t: ([], [], []) for t in STEP_TOPICS}
-        self._malformed = dict.fromkeys(STEP_TOPICS, 0)
-        self._width = {t: 3 for t in STEP_TOPICS}
+        self._rows: dict[str, tuple[list, list, list]] = {t: ([], [], []) for t in MEASURED_TOPICS}
+        self._malformed = dict.fromkeys(MEASURED_TOPICS, 0)
+        self._width = {t: 3 for t in MEASURED_TOPICS}
         self._width[CLOCK] = 0
         self._width[AIRFRAME_STATE] = 12
         self.diagnostics: list[Diagnostic] = []
@@ -371,9 +371,9 @@ def _types(c: Collected, topic: str) -> list[Check]:
 
 
 def _fields(c: Collected) -> Check:
-    bad = {t: c.series[t].malformed for t in STEP_TOPICS if t in c.series
+    bad = {t: c.series[t].malformed for t in MEASURED_TOPICS if t in c.series
            and c.series[t].malformed}
-    total = sum(len(c.series[t]) + c.series[t].malformed for t in STEP_TOPICS
+    total = sum(len(c.series[t]) + c.series[t].malformed for t in MEASURED_TOPICS
                 if t in c.series)
     measured = ', '.join(f'{t}: {n} malformed' for t, n in bad.items()) or (
         f'0 of {total} malformed')
@@ -382,7 +382,7 @@ def _fields(c: Collected) -> Check:
 
 
 def _present(c: Collected) -> dict[str, Series]:
-    return {t: c.series[t] for t in STEP_TOPICS if t in c.series and len(c.series[t]) > 1}
+    return {t: c.series[t] for t in MEASURED_TOPICS if t in c.series and len(c.series[t]) > 1}
 
 
 def _increasing(c: Collected) -> Check:
@@ -473,9 +473,9 @@ def _real_time(c: Collected) -> Check:
 
 def _finite(c: Collected) -> Check:
     bad = {t: int(np.sum(~np.isfinite(s.values))) for t, s in c.series.items()
-           if t in STEP_TOPICS and s.values.size}
+           if t in MEASURED_TOPICS and s.values.size}
     bad = {t: n for t, n in bad.items() if n}
-    total = sum(s.values.size for t, s in c.series.items() if t in STEP_TOPICS)
+    total = sum(s.values.size for t, s in c.series.items() if t in MEASURED_TOPICS)
     return Check('finite values', total > 0 and not bad,
                  ', '.join(f'{t}: {n} NaN/Inf' for t, n in bad.items())
                  or f'0 of {total} values non-finite', '0 NaN or Inf')
@@ -579,7 +579,7 @@ def _diagnostics(c: Collected) -> list[Check]:
     start, end = c.plan.window('loss')
     lim = c.plan.limits.report_time_s
     t0 = c.t0_ns or 0
-    from_level = 1  # itf.WARN
+    from_level = WARN
     hit = [d for d in plant if d.level >= from_level
            and start <= (d.stamp_ns - t0) * 1e-9 <= end + lim]
     out.append(Check('command loss reported', bool(hit),
@@ -609,5 +609,5 @@ def check(c: Collected) -> Report:
 
 
 __all__ = ['Check', 'Collected', 'Collector', 'Diagnostic', 'KIT_PREFIX', 'KIT_STATUS_PREFIXES',
-           'Limits', 'PHASES', 'PLANT_TOPICS', 'Plan', 'Report', 'STEP_TOPICS', 'Series', 'check',
-           'kit_backlog_s', 'kit_valve_topic', 'lag_drift_s', 'settle_time']
+           'Limits', 'MEASURED_TOPICS', 'PHASES', 'PLANT_TOPICS', 'Plan', 'Report', 'Series',
+           'check', 'kit_backlog_s', 'kit_valve_topic', 'lag_drift_s', 'settle_time']

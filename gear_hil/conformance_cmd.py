@@ -78,7 +78,7 @@ class KitOutcome:
 
 def plant_argv(command: str) -> list[str]:
     """Split COMMAND and check that its program exists; raise UsageError otherwise."""
-    from gear_hil.errors import CommandLineError as UsageError
+    from gear_hil.errors import CommandLineError as UsageError  # = gear_hil.cli.UsageError
 
     try:
         argv = shlex.split(command)
@@ -96,7 +96,7 @@ def plant_argv(command: str) -> list[str]:
 
 def plan_of(args: argparse.Namespace):
     """Build the kit's Plan from the options; a bad value names its flag."""
-    from gear_hil.errors import CommandLineError as UsageError
+    from gear_hil.errors import CommandLineError as UsageError  # = gear_hil.cli.UsageError
     from gear_hil.conformance import Plan
     from gear_hil.errors import ParameterError
     from gear_hil.params import from_mapping
@@ -138,11 +138,11 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     import numpy as np
     import yaml
 
-    from gear_hil.errors import CommandLineError as UsageError
+    from gear_hil.errors import CommandLineError as UsageError  # = gear_hil.cli.UsageError
     from gear_hil.conformance import (Collected, Collector, check, kit_backlog_s,
                                       kit_valve_topic)
     from gear_hil.node_params import ConformanceNodeParams
-    from gear_hil.run import MODULES, _restore, _terminate_as_interrupt, isolated_env
+    from gear_hil.run import MODULES, restore_handlers, terminate_as_interrupt, isolated_env
     from gear_hil.topics import GEARS, valve_topic
 
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-conformance-'))
@@ -166,7 +166,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     rt = ['-p', 'realtime:=true', '-p', f'dt_s:={plan.dt_s!r}']
     codes: dict[str, int] = {}
     plant_end, timed_out, begin, deadline = None, False, time.monotonic(), 0.0
-    previous = _terminate_as_interrupt()  # SIGTERM, SIGHUP: stop like Ctrl-C
+    previous = terminate_as_interrupt()  # SIGTERM, SIGHUP: stop like Ctrl-C
     try:
         kit = start('conformance', py + ['gear_hil.conformance_node', '--ros-args',
                                          '--params-file', str(params_file)])
@@ -203,7 +203,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
                     codes[name] = _stop(started[name])
         finally:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
-            _restore(previous)
+            restore_handlers(previous)
     notes = []
     try:
         with np.load(record) as arrays:
@@ -250,7 +250,7 @@ def text(outcome: KitOutcome, command: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the kit against ``--plant``; print the report; 0 pass, 1 fail."""
-    from gear_hil.errors import CommandLineError as UsageError
+    from gear_hil.errors import CommandLineError as UsageError  # = gear_hil.cli.UsageError
     from gear_hil.progress import progress_bar
 
     argv = plant_argv(args.plant)

@@ -97,6 +97,6 @@ class ReplayError(GearHilError, ValueError):
 class CommandLineError(GearHilError, ValueError):
     """A command-line value is wrong (reported in one line, exit 2).
 
-    Raised by command modules instead of ``gear_hil.cli.UsageError``, which is a different
-    class when the CLI runs as ``python -m gear_hil.cli`` (``__main__``).
+    ``gear_hil.cli.UsageError`` is this class (defined here, so that it is one class also
+    when the CLI runs as ``python -m gear_hil.cli``).
     """

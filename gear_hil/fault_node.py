@@ -15,7 +15,6 @@ import heapq
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
@@ -48,18 +47,14 @@ class FaultNode(Node):
             raise ParameterError('scenario_yaml', str(exc)) from None
         rt = self.cfg.realtime
         pub = itf.publisher_factory(self, rt)
+        sub = itf.subscription_factory(self, rt, raw=True)
         self.injectors, self.pubs, self.subs = {}, {}, {}
         for topic in self.scenario.faulted_topics():
             self.injectors[topic] = TopicInjector(self.scenario.faults_of(topic),
                                                   self.scenario.seed)
             self.pubs[topic] = pub(topic)
-            events = SubscriptionEventCallbacks(
-                incompatible_qos=itf._warn_incompatible(self, in_topic(topic)),
-                use_default_callbacks=False)
-            self.subs[topic] = self.create_subscription(
-                itf.MESSAGE_TYPES[itf.TOPICS[topic]], in_topic(topic),
-                lambda data, t=topic: self._on_message(t, data), itf.topic_qos(topic, rt),
-                raw=True, event_callbacks=events)
+            self.subs[topic] = sub(in_topic(topic),
+                                   lambda data, t=topic: self._on_message(t, data), as_topic=topic)
         self.pub_diag = pub(itf.DIAGNOSTICS)
         self.stamp_ns = 0       # newest stamp seen: the diagnostics' simulation time
         self.relayed = 0        # messages published (copies included)

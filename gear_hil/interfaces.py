@@ -25,8 +25,8 @@ from gear_sim.model import DOF
 from gear_sim.params import GEARS
 
 from gear_hil.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS,  # noqa: F401
-                             RUNWAY, STEP_TOPICS, TOPICS, VERSION, check_gear, strut_topic,
-                             valve_topic)
+                             ERROR, OK, RUNWAY, STEP_TOPICS, TOPICS, VERSION, WARN,
+                             check_gear, step_of, step_time_ns, strut_topic, valve_topic)
 
 MESSAGE_TYPES = {'rosgraph_msgs/msg/Clock': Clock, 'sensor_msgs/msg/JointState': JointState,
                  'geometry_msgs/msg/AccelStamped': AccelStamped,
@@ -118,16 +118,6 @@ def to_stamp(t_ns: int) -> Time:
 def from_stamp(stamp: Time) -> int:
     """builtin_interfaces/Time -> integer nanoseconds."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
-def step_time_ns(k: int, dt_s: float) -> int:
-    """Stamp of step k: round(k dt) in nanoseconds (exact for dt a whole number of ns)."""
-    return int(round(k * dt_s * 1e9))
-
-
-def step_of(t_ns: int, dt_s: float) -> int:
-    """Step index of a stamp: the inverse of :func:`step_time_ns`."""
-    return int(round(t_ns / (dt_s * 1e9)))
 
 
 def _set_stamp(stamp: Time, t_ns: int) -> None:
@@ -237,8 +227,6 @@ def diagnostics_msg(t_ns: int, name: str, level: int, message: str,
     return msg
 
 
-OK, WARN, ERROR = (int.from_bytes(x, 'little') for x in (
-    DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
 
 
 def airframe_messages(t_ns: int, signals: dict[str, float], out: tuple | None = None

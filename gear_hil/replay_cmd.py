@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
     from gear_hil.node_util import (_rcl_message, check_startup, default_to_localhost, lean,
                                     wait_for_acks)
     from gear_hil.progress import progress_bar
-    from gear_hil.run import _restore, _terminate_as_interrupt
+    from gear_hil.run import restore_handlers, terminate_as_interrupt
 
     if args.domain_id is not None:
         os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
@@ -155,7 +155,7 @@ def run(args: argparse.Namespace) -> int:
         rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
     except _rclpy.RCLError as exc:  # e.g. ROS_SECURITY_ENABLE without a usable keystore
         raise UsageError(f'cannot start ROS: {_rcl_message(exc)}') from None
-    previous = _terminate_as_interrupt()
+    previous = terminate_as_interrupt()
     node = None
     try:
         try:
@@ -178,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
               f'{1e3 * worst:.1f} ms')
         return 0
     finally:
-        _restore(previous)
+        restore_handlers(previous)
         if node is not None:
             node.destroy_node()
         ctx.try_shutdown()

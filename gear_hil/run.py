@@ -33,6 +33,7 @@ import yaml
 
 from gear_hil import __version__
 from gear_hil.simulate import SimConfig
+from gear_hil.topics import ERROR as ERROR_LEVEL, WARN as WARN_LEVEL
 from gear_sim import GEARS
 
 MODULES = {'runway_node': 'runway_gen.node', 'plant_node': 'gear_sim.node',
@@ -50,8 +51,8 @@ RECORDER_ANNOUNCE_S = 2.0
 #: trip the cores when it needs them (docs/performance.md).
 OFF_CRITICAL_PATH = ('recorder_node', 'runway_node')
 NICE = 10
-#: diagnostic_msgs/DiagnosticStatus levels (gear_hil.interfaces has them with rclpy).
-OK_LEVEL, WARN_LEVEL, ERROR_LEVEL = 0, 1, 2
+#: Real time, the plant killed for good: wall seconds the others run on, reporting the loss.
+PLANT_LOSS_GRACE_S = 1.0
 
 
 @dataclass
@@ -383,7 +384,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     supervisor: Supervisor | None = None
     faults = FaultPlan(scenario, config.dt_s, out_path)
     limit = timeout_s if timeout_s is not None else 60.0 + 0.02 * config.n_steps
-    previous = _terminate_as_interrupt()
+    previous = terminate_as_interrupt()
     try:
         if faults.pending:
             supervisor = Supervisor(start('supervisor', supervisor_command(scenario, realtime),
@@ -434,7 +435,10 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                                            last_error_line(plant.log_path)), supervisor)
                 break  # the time master failed: nothing can go on
             if code is not None and not faults.will_restart('plant_node'):
-                break  # killed by the scenario for good: the run is over
+                # Killed by the scenario for good: the run is over, once the others have had
+                # time to notice and report the loss (the pids' stale ERROR, recorded).
+                time.sleep(PLANT_LOSS_GRACE_S if realtime else 0.0)
+                break
             if faults.check_deaths(current, t_s, supervisor, realtime):
                 break
             if progress is not None:
@@ -474,7 +478,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
             codes = {name: c.popen.returncode for name, c in current.items()}
         finally:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
-            _restore(previous)
+            restore_handlers(previous)
     counts, lost, extra = _check_counts(out_path, config.n_steps, realtime)
     return RunOutcome(out_path, codes, counts, config.n_steps, log_dir, interrupted, lost,
                       extra, plant_finished, faults.events, faults.recordings, timed_out)
@@ -644,7 +648,7 @@ class Supervisor:
 _STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
 
 
-def _terminate_as_interrupt() -> dict:
+def terminate_as_interrupt() -> dict:
     """Make SIGTERM and SIGHUP stop a run like Ctrl-C; return the handlers replaced."""
     def interrupt(signum, frame):
         raise KeyboardInterrupt
@@ -657,7 +661,8 @@ def _terminate_as_interrupt() -> dict:
     return previous
 
 
-def _restore(previous: dict) -> None:
+def restore_handlers(previous: dict) -> None:
+    """Put back the signal handlers :func:`terminate_as_interrupt` replaced."""
     for sig, handler in previous.items():
         signal.signal(sig, handler)
 

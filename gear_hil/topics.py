@@ -53,3 +53,17 @@ TOPICS: dict[str, str] = {
 }
 #: Topics with exactly one message per step in lockstep.
 STEP_TOPICS = tuple(t for t in TOPICS if t != DIAGNOSTICS)
+
+#: /diagnostics levels (diagnostic_msgs/DiagnosticStatus OK, WARN, ERROR), for the pure
+#: modules; gear_hil.interfaces re-exports them (a test checks them against the message).
+OK, WARN, ERROR = 0, 1, 2
+
+
+def step_time_ns(k: int, dt_s: float) -> int:
+    """Stamp of step k: round(k dt) in nanoseconds (exact for dt a whole number of ns)."""
+    return int(round(k * dt_s * 1e9))
+
+
+def step_of(t_ns: int, dt_s: float) -> int:
+    """Step index of a stamp: the inverse of :func:`step_time_ns`."""
+    return int(round(t_ns / (dt_s * 1e9)))

@@ -48,10 +48,16 @@ def test_importing_the_cores_and_simulator_loads_no_ros():
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
+#: gear_hil modules that run or time things (launchers, benchmarks, commands): besides the
+#: shells, the only ones allowed to read the clock.
+CLOCKED = {'gear_hil/run.py', 'gear_hil/bench.py', 'gear_hil/analyze_cmd.py',
+           'gear_hil/conformance_cmd.py'}
+
+
 def test_cores_read_no_clock():
-    for core in CORES:
+    for core in CORES + ['gear_hil']:
         for path in (ROOT / core).rglob('*.py'):
-            if str(path.relative_to(ROOT)) in SHELLS:
+            if str(path.relative_to(ROOT)) in SHELLS | CLOCKED:
                 continue  # a node shell may time its own loop
             text = path.read_text(encoding='utf-8')
             for needle in ('time.time(', 'time.monotonic(', 'perf_counter(', 'datetime.now('):

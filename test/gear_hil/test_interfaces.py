@@ -377,3 +377,11 @@ def test_step_of_inverts_step_time_ns():
     for dt in (0.001, 0.002, 1.0 / 3.0, 0.0005):
         for k in (0, 1, 7, 12345, 10 ** 7):
             assert itf.step_of(itf.step_time_ns(k, dt), dt) == k
+
+
+def test_the_pure_diagnostic_levels_are_the_message_constants():
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    assert (itf.OK, itf.WARN, itf.ERROR) == tuple(
+        int.from_bytes(x, 'little') for x in (DiagnosticStatus.OK, DiagnosticStatus.WARN,
+                                               DiagnosticStatus.ERROR))

@@ -14,6 +14,7 @@ import pytest
 from gear_hil.analysis import load_run
 from gear_hil.recording import read_run
 from gear_hil.topics import STEP_TOPICS
+from gear_sim import GEARS
 
 ARGS = ['--duration', '1.5', '--settle', '0.5', '--seed', '5', '--grade', 'C', '--quiet']
 
@@ -252,6 +253,11 @@ def test_a_bad_scenario_exits_2_before_any_process_starts(tmp_path):
                 '--out', str(tmp_path / 'never.mcap'))
     assert proc.returncode == 2 and 'cannot read scenario' in proc.stderr
     assert not (tmp_path / 'never.mcap').exists()
+    late = tmp_path / 'late.yaml'  # a node fault the run would never reach
+    late.write_text('faults:\n  - {node: pid_nose, action: kill, at_s: 1000.0}\n')
+    proc = _cli('run', *ARGS, '--scenario', str(late), '--out', str(tmp_path / 'never.mcap'))
+    assert proc.returncode == 2 and 'is not before the end of the run' in proc.stderr
+    assert not (tmp_path / 'never.mcap').exists()
 
 
 def test_sim_time_follows_clock_and_the_wall_while_the_plant_is_down():
@@ -336,6 +342,22 @@ def _diagnostics(run):
             out.append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, s.name,
                         s.level[0] if isinstance(s.level, bytes) else s.level, s.message))
     return out
+
+
+def test_real_time_a_killed_plant_is_reported_by_the_controllers(tmp_path):
+    scenario = tmp_path / 'plant.yaml'
+    scenario.write_text('faults:\n  - {node: plant_node, action: kill, at_s: 1.0}\n')
+    out = tmp_path / 'plant.mcap'
+    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '3', '--settle', '0.5',
+                '--quiet', '--scenario', str(scenario), '--out', str(out),
+                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    err = proc.stderr
+    assert proc.returncode == 1, err
+    assert 'gear-hil run: plant_node was killed (SIGKILL) at t = 1.0' in err, err
+    # The three controllers ran on, went to the safe position and said so (recorded).
+    stale = {name for t, name, level, msg in _diagnostics(read_run(out))
+             if level == 2 and msg.startswith('stale: no strut sample') and t >= 1.0}
+    assert stale == {f'pid_node/{g}' for g in GEARS}, stale
 
 
 def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
