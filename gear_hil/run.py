@@ -282,28 +282,52 @@ def isolated_env(domain_id: int | None) -> dict[str, str]:
 #: that localhost discovery probes (measured: ids 20 and 21, 30 and 31 find each other;
 #: 40 and 41, 101 and 102 never do). After 12 restarts the ids are used again.
 RESTART_PARTICIPANT_IDS = range(20, 32)
-_PARTICIPANT_XML = """<?xml version="1.0" encoding="UTF-8" ?>
+#: Participant lease (what each process announces): a process that dies without saying so
+#: is dropped by the others after this long, not after Fast DDS's 20 s, so that it no longer
+#: holds their writers' history for a reader that will never acknowledge it.
+LEASE_S = 2.0
+LEASE_ANNOUNCEMENT_S = 0.5
+_PROFILE_XML = """<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <participant profile_name="gear_hil_restart" is_default_profile="true">
-    <rtps><participantID>{id}</participantID></rtps>
+  <participant profile_name="gear_hil_run" is_default_profile="true">
+    <rtps>{participant_id}
+      <builtin>
+        <discovery_config>
+          <leaseDuration><sec>{lease_s}</sec><nanosec>{lease_ns}</nanosec></leaseDuration>
+          <leaseAnnouncement><sec>{ann_s}</sec><nanosec>{ann_ns}</nanosec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
+    </rtps>
   </participant>
 </profiles>
 """
 
 
-def restart_env(env: dict[str, str], log_dir: Path, participant_id: int) -> dict[str, str]:
-    """Return the environment of a restarted process: a participant id of its own.
+def _sec_ns(t_s: float) -> tuple[int, int]:
+    ns = int(round(t_s * 1e9))
+    return ns // 1_000_000_000, ns % 1_000_000_000
 
-    Fast DDS gives a new participant the lowest free id, which after a SIGKILL is the dead
-    process's. The others still hold the dead participant (until its 20 s lease ends) at
-    the same locators and match the newcomer only seconds later: 3.5 s in a two-process
-    test, 9.5 s for a pid in a real-time run (docs/faults.md). A fresh id is matched at
-    once. A profiles file the user set is kept (and with it the slow rejoin).
+
+def fastdds_env(env: dict[str, str], log_dir: Path,
+                participant_id: int | None = None) -> dict[str, str]:
+    """Return a child's environment with the run's Fast DDS profile (lease, and an id).
+
+    Every process announces a short lease (:data:`LEASE_S`). A restarted process also gets
+    a participant id of its own: Fast DDS gives a new participant the lowest free id, which
+    after a SIGKILL is the dead process's, and the others match a newcomer at the dead one's
+    locators only seconds later (docs/faults.md, "Rejoining after a restart", measured). A
+    profiles file the user set is kept as it is (and with it Fast DDS's 20 s lease).
     """
     if env.get('FASTRTPS_DEFAULT_PROFILES_FILE') or env.get('FASTDDS_DEFAULT_PROFILES_FILE'):
         return env
-    path = log_dir / f'participant-{participant_id}.xml'
-    path.write_text(_PARTICIPANT_XML.format(id=participant_id))
+    name = 'fastdds.xml' if participant_id is None else f'fastdds-{participant_id}.xml'
+    path = log_dir / name
+    if not path.exists():
+        (lease_s, lease_ns), (ann_s, ann_ns) = _sec_ns(LEASE_S), _sec_ns(LEASE_ANNOUNCEMENT_S)
+        pid = ('' if participant_id is None else
+               f'\n      <participantID>{participant_id}</participantID>')
+        path.write_text(_PROFILE_XML.format(participant_id=pid, lease_s=lease_s,
+                                            lease_ns=lease_ns, ann_s=ann_s, ann_ns=ann_ns))
     return {**env, 'FASTRTPS_DEFAULT_PROFILES_FILE': str(path)}
 
 
@@ -358,11 +382,11 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
         starts[name] = starts.get(name, 0) + 1
         n = starts[name]
         log = log_dir / (f'{name}.log' if n == 1 else f'{name}-{n}.log')
-        child_env = env
+        participant_id = None
         if n > 1:  # a restart: a DDS participant id no process of this run has used
             restarts = sum(starts.values()) - len(starts)
-            ids = RESTART_PARTICIPANT_IDS
-            child_env = restart_env(env, log_dir, ids[(restarts - 1) % len(ids)])
+            participant_id = RESTART_PARTICIPANT_IDS[(restarts - 1) % len(RESTART_PARTICIPANT_IDS)]
+        child_env = fastdds_env(env, log_dir, participant_id)
         with open(log, 'wb') as fh:
             if pipes:  # the supervisor: JSON lines in, clock lines out, log on stderr
                 p = subprocess.Popen(cmd, env=child_env, stdin=subprocess.PIPE,

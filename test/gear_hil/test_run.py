@@ -367,10 +367,10 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
     scenario.write_text('faults:\n'
                         '  - {node: pid_nose, action: kill, at_s: 1.0}\n'
                         '  - {node: pid_nose, action: restart, at_s: 1.5}\n'
-                        '  - {node: recorder_node, action: kill, at_s: 6.5}\n'
-                        '  - {node: recorder_node, action: restart, at_s: 6.9}\n')
+                        '  - {node: recorder_node, action: kill, at_s: 2.0}\n'
+                        '  - {node: recorder_node, action: restart, at_s: 2.4}\n')
     out = tmp_path / 'rt.mcap'
-    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '8', '--settle', '0.5',
+    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '9', '--settle', '0.5',
                 '--quiet', '--scenario', str(scenario), '--out', str(out),
                 '--domain-id', os.environ['ROS_DOMAIN_ID'])
     err = proc.stderr
@@ -378,23 +378,19 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
     assert proc.returncode == 1, err
     assert 'gear-hil run: pid_nose was killed (SIGKILL) at t = 1.0' in err, err
     assert 'by the scenario; restarted at t = 1.5' in err, err
-    assert 'gear-hil run: recorder_node was killed (SIGKILL) at t = 6.5' in err, err
+    assert 'gear-hil run: recorder_node was killed (SIGKILL) at t = 2.0' in err, err
     second = tmp_path / 'rt-2.mcap'
     assert f'the run is in {out}, {second}' in err, err
     log_dir = err.rsplit('(log: ', 1)[1].split(')')[0].rsplit('/', 1)[0]
     assert _alive_with(log_dir) == []
     # The others kept running: the plant ran every step (its log), the other pids answered
     # after the kill, and the loss is reported on /diagnostics.
-    assert 'finished 4000 steps' in (Path(log_dir) / 'plant_node.log').read_text()
+    assert 'finished 4500 steps' in (Path(log_dir) / 'plant_node.log').read_text()
     first = read_run(out)
     assert not first.finished                  # its recorder was SIGKILLed
     clock = first['/clock'].log_time_ns * 1e-9
-    assert 5.5 <= clock[-1] <= 6.55           # readable up to within 1 s of the kill
+    assert 1.0 <= clock[-1] <= 2.05           # readable up to within 1 s of the kill
     assert (first['/gear/left_main/valve_cmd'].log_time_ns * 1e-9).max() > 1.1  # after 1.0
-    # The restarted pid_nose rejoined: its answers are recorded again (the first one died
-    # at 1 s; the second starts at 1.5 s, takes about 1.6 s to load and is then matched).
-    nose = first['/gear/nose/valve_cmd'].log_time_ns * 1e-9
-    assert nose.max() > 2.0 and (nose > 1.5).sum() > 100, nose
     diags = _diagnostics(first)
     assert any(name == 'gear-hil run' and level == 1 and msg.startswith(
         'pid_nose was killed (SIGKILL) at t = 1.0') for _, name, level, msg in diags), diags
@@ -408,6 +404,11 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
     assert cfg['scenario']['faults'][0] == {'node': 'pid_nose', 'action': 'kill', 'at_s': 1.0}
     later = read_run(second)
     assert later.finished
+    # Both restarted processes rejoined (each takes about 1.6 s to load, then is matched):
+    # the new recorder holds the plant's steps, and the restarted pid_nose's answers.
+    assert later.counts['/clock'] > 100
+    nose = later['/gear/nose/valve_cmd'].log_time_ns * 1e-9
+    assert nose.size > 100 and nose.min() > 2.4, nose
     story = json.loads(later.metadata['gear_hil']['config'])['recording']
     assert story['segment'] == 2 and story['previous'] == [str(out)]
     assert [(e['node'], e['event']) for e in story['events']] == [
@@ -424,11 +425,14 @@ def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(tmp_path, l
                 '--out', str(out), '--domain-id', os.environ['ROS_DOMAIN_ID'])
     err = proc.stderr
     assert proc.returncode == 1, err
-    assert 'gear-hil run: pid_nose was killed (SIGKILL) at t = 0.5' in err, err
+    # Lockstep runs faster than the wall clock: the kill lands when the supervisor has seen
+    # t >= 0.5 s, some steps later (measured up to 0.6 s with the whole suite running).
+    killed_at = float(err.split('pid_nose was killed (SIGKILL) at t = ')[1].split(' s')[0])
+    assert 0.5 <= killed_at < 1.0, err
     run = read_run(out)
     assert run.finished
     if loss == 'fail':
-        assert 'gear-hil run: plant_node exited with code 1 at t = 0.5' in err, err
+        assert 'gear-hil run: plant_node exited with code 1 at t = ' in err, err
         assert 's: no valve command from pid for gear nose' in err, err
         assert run.counts['/airframe/state'] < 1500
     else:
@@ -464,13 +468,17 @@ def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(tmp_
     assert np.isnan(pos[inside]).all() and np.isfinite(pos[~inside]).all()
 
 
-def test_a_restarted_process_gets_a_participant_id_of_its_own(tmp_path):
-    from gear_hil.run import RESTART_PARTICIPANT_IDS, restart_env
+def test_children_get_a_short_lease_and_restarts_an_id_of_their_own(tmp_path):
+    from gear_hil.run import LEASE_S, RESTART_PARTICIPANT_IDS, fastdds_env
 
-    env = restart_env({'ROS_DOMAIN_ID': '7'}, tmp_path, RESTART_PARTICIPANT_IDS[0])
+    env = fastdds_env({'ROS_DOMAIN_ID': '7'}, tmp_path)
     profile = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text()
-    assert '<participantID>20</participantID>' in profile and env['ROS_DOMAIN_ID'] == '7'
+    assert f'<leaseDuration><sec>{int(LEASE_S)}</sec>' in profile and LEASE_S < 20.0
+    assert 'participantID' not in profile and env['ROS_DOMAIN_ID'] == '7'
+    env = fastdds_env({}, tmp_path, RESTART_PARTICIPANT_IDS[0])
+    profile = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text()
+    assert '<participantID>20</participantID>' in profile and '<leaseDuration>' in profile
     # Inside the ids localhost discovery probes, above those of the run's first processes.
     assert RESTART_PARTICIPANT_IDS[0] > 9 and RESTART_PARTICIPANT_IDS[-1] < 32
     mine = {'FASTRTPS_DEFAULT_PROFILES_FILE': '/etc/my.xml'}
-    assert restart_env(mine, tmp_path, 21) == mine          # the user's profile is kept
+    assert fastdds_env(mine, tmp_path, 21) == mine          # the user's profile is kept
