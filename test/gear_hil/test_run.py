@@ -360,6 +360,32 @@ def test_real_time_a_killed_plant_is_reported_by_the_controllers(tmp_path):
     assert stale == {f'pid_node/{g}' for g in GEARS}, stale
 
 
+def test_real_time_a_restarted_plant_and_runway_rejoin(tmp_path):
+    scenario = tmp_path / 'master.yaml'
+    scenario.write_text('faults:\n'
+                        '  - {node: plant_node, action: kill, at_s: 1.0}\n'
+                        '  - {node: plant_node, action: restart, at_s: 1.5}\n'
+                        '  - {node: runway_node, action: kill, at_s: 5.0}\n'
+                        '  - {node: runway_node, action: restart, at_s: 5.5}\n')
+    out = tmp_path / 'master.mcap'
+    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '10', '--settle', '0.5',
+                '--quiet', '--scenario', str(scenario), '--out', str(out),
+                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    err = proc.stderr
+    assert proc.returncode == 1, err
+    assert 'gear-hil run: plant_node was killed (SIGKILL) at t = 1.0' in err, err
+    assert 'gear-hil run: runway_node was killed (SIGKILL) at t = 5.0' in err, err
+    run = read_run(out)
+    clock = run['/clock'].log_time_ns * 1e-9
+    # The restarted plant continued the timeline (no step twice) to the end of the run,
+    # with the controllers answering it...
+    assert clock.max() == pytest.approx(9.998) and np.all(np.diff(clock) > 0)
+    assert (run['/gear/left_main/valve_cmd'].log_time_ns * 1e-9).max() > 9.0
+    # ... and the restarted runway publishing again after its restart.
+    runway = run['/runway/excitation'].log_time_ns * 1e-9
+    assert (runway > 7.0).sum() > 500, runway
+
+
 def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
     from gear_hil.recover_cmd import recover
 
