@@ -344,13 +344,21 @@ def _diagnostics(run):
     return out
 
 
-def test_real_time_a_killed_plant_is_reported_by_the_controllers(tmp_path):
-    scenario = tmp_path / 'plant.yaml'
-    scenario.write_text('faults:\n  - {node: plant_node, action: kill, at_s: 1.0}\n')
-    out = tmp_path / 'plant.mcap'
-    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '3', '--settle', '0.5',
-                '--quiet', '--scenario', str(scenario), '--out', str(out),
+def _real_time_scenario(tmp_path, name, faults, duration_s):
+    """Run ``gear-hil run --realtime`` at 500 Hz with node ``faults`` (kill/restart)."""
+    scenario = tmp_path / f'{name}.yaml'
+    scenario.write_text('faults:\n' + ''.join(
+        f'  - {{node: {node}, action: {action}, at_s: {at_s}}}\n'
+        for node, action, at_s in faults))
+    out = tmp_path / f'{name}.mcap'
+    proc = _cli('run', '--realtime', '--rate', '500', '--duration', str(duration_s),
+                '--settle', '0.5', '--quiet', '--scenario', str(scenario), '--out', str(out),
                 '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    return proc, out
+
+
+def test_real_time_a_killed_plant_is_reported_by_the_controllers(tmp_path):
+    proc, out = _real_time_scenario(tmp_path, 'plant', [('plant_node', 'kill', 1.0)], 3)
     err = proc.stderr
     assert proc.returncode == 1, err
     assert 'gear-hil run: plant_node was killed (SIGKILL) at t = 1.0' in err, err
@@ -361,16 +369,9 @@ def test_real_time_a_killed_plant_is_reported_by_the_controllers(tmp_path):
 
 
 def test_real_time_a_restarted_plant_and_runway_rejoin(tmp_path):
-    scenario = tmp_path / 'master.yaml'
-    scenario.write_text('faults:\n'
-                        '  - {node: plant_node, action: kill, at_s: 1.0}\n'
-                        '  - {node: plant_node, action: restart, at_s: 1.5}\n'
-                        '  - {node: runway_node, action: kill, at_s: 5.0}\n'
-                        '  - {node: runway_node, action: restart, at_s: 5.5}\n')
-    out = tmp_path / 'master.mcap'
-    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '10', '--settle', '0.5',
-                '--quiet', '--scenario', str(scenario), '--out', str(out),
-                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    proc, out = _real_time_scenario(tmp_path, 'master', [
+        ('plant_node', 'kill', 1.0), ('plant_node', 'restart', 1.5),
+        ('runway_node', 'kill', 5.0), ('runway_node', 'restart', 5.5)], 10)
     err = proc.stderr
     assert proc.returncode == 1, err
     assert 'gear-hil run: plant_node was killed (SIGKILL) at t = 1.0' in err, err
@@ -389,16 +390,9 @@ def test_real_time_a_restarted_plant_and_runway_rejoin(tmp_path):
 def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
     from gear_hil.recover_cmd import recover
 
-    scenario = tmp_path / 'procs.yaml'
-    scenario.write_text('faults:\n'
-                        '  - {node: pid_nose, action: kill, at_s: 1.0}\n'
-                        '  - {node: pid_nose, action: restart, at_s: 1.5}\n'
-                        '  - {node: recorder_node, action: kill, at_s: 2.0}\n'
-                        '  - {node: recorder_node, action: restart, at_s: 2.4}\n')
-    out = tmp_path / 'rt.mcap'
-    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '9', '--settle', '0.5',
-                '--quiet', '--scenario', str(scenario), '--out', str(out),
-                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    proc, out = _real_time_scenario(tmp_path, 'rt', [
+        ('pid_nose', 'kill', 1.0), ('pid_nose', 'restart', 1.5),
+        ('recorder_node', 'kill', 2.0), ('recorder_node', 'restart', 2.4)], 9)
     err = proc.stderr
     # Non-zero, and it says which process failed and how.
     assert proc.returncode == 1, err
