@@ -382,9 +382,13 @@ def test_real_time_a_restarted_plant_and_runway_rejoin(tmp_path):
     # with the controllers answering it...
     assert clock.max() == pytest.approx(9.998) and np.all(np.diff(clock) > 0)
     assert (run['/gear/left_main/valve_cmd'].log_time_ns * 1e-9).max() > 9.0
-    # ... and the restarted runway publishing again after its restart.
+    # ... and the restarted runway publishing again after its restart. Meanwhile the plant
+    # held the last sample and counted the steps without one on /diagnostics.
     runway = run['/runway/excitation'].log_time_ns * 1e-9
     assert (runway > 7.0).sum() > 500, runway
+    held = [float(kv.value) for m in run.decode('/diagnostics') for st in m.status
+            if st.name == 'plant_node' for kv in st.values if kv.key == 'stale_runway_steps']
+    assert held and max(held) > 0, held
 
 
 def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
