@@ -239,10 +239,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         from gear_hil.faults import Scenario
 
         scenario = Scenario.from_yaml(args.scenario)  # a bad file: exit 2, nothing started
-        late = [f for f in scenario.node_faults if f.at_s >= config.duration_s]
+        last_s = (config.n_steps - 1) * config.dt_s  # the time of the run's last step
+        late = [f for f in scenario.node_faults if f.at_s > last_s + 1e-9]
         if late:  # it would never happen: say so now rather than run without it
             raise UsageError(f'--scenario: {late[0].action} {late[0].node} at {late[0].at_s:g} s '
-                             f'is not before the end of the run ({config.duration_s:g} s)')
+                             f'is after the run\'s last step ({last_s:g} s)')
     out = _new_output(args.out, 'run')
     runway, source = runway_source(args, config)
     if runway is not None:

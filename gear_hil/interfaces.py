@@ -227,8 +227,6 @@ def diagnostics_msg(t_ns: int, name: str, level: int, message: str,
     return msg
 
 
-
-
 def airframe_messages(t_ns: int, signals: dict[str, float], out: tuple | None = None
                       ) -> tuple[JointState, AccelStamped]:
     """/airframe/state and /airframe/accel of one sample (named signals at t_k)."""

@@ -139,10 +139,10 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
                     last = max(last, record.log_time)
                     if progress is not None and n % PROGRESS_EVERY == 0:
                         progress(source[0].tell(), total)
-            if progress is not None:
-                progress(total, total)  # the torn tail of an unfinished file is never read
             if not started:
                 raise RecordingFormatError(f'{broken}: corrupt MCAP file (no header)')
+            if progress is not None:
+                progress(total, total)  # the torn tail of an unfinished file is never read
             if COUNTS not in names:
                 writer.add_metadata(COUNTS, {'expected_steps': '0',
                                              **{t: str(c) for t, c in counts.items()}})

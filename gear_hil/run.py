@@ -52,7 +52,10 @@ RECORDER_ANNOUNCE_S = 2.0
 OFF_CRITICAL_PATH = ('recorder_node', 'runway_node')
 NICE = 10
 #: Real time, the plant killed for good: wall seconds the others run on, reporting the loss.
-PLANT_LOSS_GRACE_S = 1.0
+PLANT_LOSS_GRACE_S = 2.0
+#: A restarted plant starts this far past the newest /clock the supervisor saw, which lags
+#: the plant by up to its 5 ms period plus the run loop's 10 ms: no step is published twice.
+PLANT_RESTART_MARGIN_S = 0.05
 
 
 @dataclass
@@ -318,7 +321,7 @@ def fastdds_env(env: dict[str, str], log_dir: Path,
     locators only seconds later (docs/faults.md, "Rejoining after a restart", measured). A
     profiles file the user set is kept as it is (and with it Fast DDS's 20 s lease).
     """
-    if env.get('FASTRTPS_DEFAULT_PROFILES_FILE') or env.get('FASTDDS_DEFAULT_PROFILES_FILE'):
+    if env.get('FASTRTPS_DEFAULT_PROFILES_FILE'):  # the variable Fast DDS 2.x reads
         return env
     name = 'fastdds.xml' if participant_id is None else f'fastdds-{participant_id}.xml'
     path = log_dir / name
@@ -439,7 +442,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                 if fault.action == 'restart':
                     cmd = command(fault.node)
                     if fault.node == 'plant_node':  # it continues the timeline
-                        start_s = faults.plant_start_s(t_s)
+                        start_s = faults.plant_start_s(t_s + PLANT_RESTART_MARGIN_S)
                         cmd += ['-p', f'start_time_s:={start_s!r}']
                         supervisor.time.master_restarted(start_s)
                     elif fault.node == 'recorder_node':

@@ -256,7 +256,7 @@ def test_a_bad_scenario_exits_2_before_any_process_starts(tmp_path):
     late = tmp_path / 'late.yaml'  # a node fault the run would never reach
     late.write_text('faults:\n  - {node: pid_nose, action: kill, at_s: 1000.0}\n')
     proc = _cli('run', *ARGS, '--scenario', str(late), '--out', str(tmp_path / 'never.mcap'))
-    assert proc.returncode == 2 and 'is not before the end of the run' in proc.stderr
+    assert proc.returncode == 2 and "is after the run's last step (1.499 s)" in proc.stderr
     assert not (tmp_path / 'never.mcap').exists()
 
 
@@ -362,6 +362,7 @@ def test_real_time_a_killed_plant_is_reported_by_the_controllers(tmp_path):
     err = proc.stderr
     assert proc.returncode == 1, err
     assert 'gear-hil run: plant_node was killed (SIGKILL) at t = 1.0' in err, err
+    assert 'timed out' not in err, err            # said only when the run timed out
     # The three controllers ran on, went to the safe position and said so (recorded).
     stale = {name for t, name, level, msg in _diagnostics(read_run(out))
              if level == 2 and msg.startswith('stale: no strut sample') and t >= 1.0}
@@ -407,6 +408,9 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
     assert f'the run is in {out}, {second}' in err, err
     log_dir = err.rsplit('(log: ', 1)[1].split(')')[0].rsplit('/', 1)[0]
     assert _alive_with(log_dir) == []
+    # Every child had the run's Fast DDS profile; the two restarts ids of their own.
+    profiles = sorted(p.name for p in Path(log_dir).glob('fastdds*.xml'))
+    assert profiles == ['fastdds-20.xml', 'fastdds-21.xml', 'fastdds.xml'], profiles
     # The others kept running: the plant ran every step (its log), the other pids answered
     # after the kill, and the loss is reported on /diagnostics.
     assert 'finished 4500 steps' in (Path(log_dir) / 'plant_node.log').read_text()
