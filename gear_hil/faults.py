@@ -89,6 +89,20 @@ def _time(value: Any, name: str) -> float:
     return value
 
 
+def _strings(values: Mapping[str, Any], keys: tuple[str, ...]) -> None:
+    """Raise unless each of ``keys`` present in ``values`` is a string."""
+    for key in keys:
+        if key in values and not isinstance(values[key], str):
+            raise ScenarioError(f'expected a string, got {values[key]!r}', field=key)
+
+
+def _one_of(value: str, allowed, what: str, field: str) -> None:
+    """Raise unless ``value`` is one of ``allowed`` (``what`` names it in the message)."""
+    if value not in allowed:
+        raise ScenarioError(f'unknown {what} {value!r} (expected one of '
+                            f'{", ".join(allowed)})', field=field)
+
+
 def _corrupt_value(value: Any) -> float:
     if isinstance(value, str) and value.strip().lower() in ('nan', 'inf', '+inf', '-inf'):
         return float(value.strip().lower())
@@ -118,17 +132,12 @@ class TopicFault:
     value: float | None = None
 
     def __post_init__(self) -> None:
-        for key in ('topic', 'action', 'field'):
-            if not isinstance(getattr(self, key), str):
-                raise ScenarioError(f'expected a string, got {getattr(self, key)!r}',
-                                    field=key)
+        _strings(vars(self), ('topic', 'action', 'field'))
         if self.topic not in TOPICS or self.topic == DIAGNOSTICS:
             names = ', '.join(t for t in TOPICS if t != DIAGNOSTICS)
             raise ScenarioError(f'unknown or unfaultable topic {self.topic!r} (expected one '
                                 f'of {names})', field='topic')
-        if self.action not in TOPIC_ACTIONS:
-            raise ScenarioError(f'unknown topic action {self.action!r} (expected one of '
-                                f'{", ".join(TOPIC_ACTIONS)})', field='action')
+        _one_of(self.action, TOPIC_ACTIONS, 'topic action', 'action')
         object.__setattr__(self, 'start_s', _time(self.start_s, 'start_s'))
         if self.start_s < 0.0:
             raise ScenarioError(f'must be >= 0, got {self.start_s!r}', field='start_s')
@@ -203,16 +212,9 @@ class NodeFault:
     at_s: float
 
     def __post_init__(self) -> None:
-        for key in ('node', 'action'):
-            if not isinstance(getattr(self, key), str):
-                raise ScenarioError(f'expected a string, got {getattr(self, key)!r}',
-                                    field=key)
-        if self.node not in NODES:
-            raise ScenarioError(f'unknown node {self.node!r} (expected one of '
-                                f'{", ".join(NODES)})', field='node')
-        if self.action not in NODE_ACTIONS:
-            raise ScenarioError(f'unknown node action {self.action!r} (expected one of '
-                                f'{", ".join(NODE_ACTIONS)})', field='action')
+        _strings(vars(self), ('node', 'action'))
+        _one_of(self.node, NODES, 'node', 'node')
+        _one_of(self.action, NODE_ACTIONS, 'node action', 'action')
         object.__setattr__(self, 'at_s', _time(self.at_s, 'at_s'))
         if self.at_s < 0.0:
             raise ScenarioError(f'must be >= 0, got {self.at_s!r}', field='at_s')
@@ -229,9 +231,7 @@ def _entry(raw: Any) -> TopicFault | NodeFault:
         raise ScenarioError('an entry names exactly one of topic or node')
     if 'action' not in raw:
         raise ScenarioError('missing key', field='action')
-    for key in ('topic', 'node', 'action', 'field'):
-        if key in raw and not isinstance(raw[key], str):
-            raise ScenarioError(f'expected a string, got {raw[key]!r}', field=key)
+    _strings(raw, ('topic', 'node', 'action', 'field'))
     if 'node' in raw:
         for key in raw:
             if key not in _NODE_KEYS:
@@ -243,9 +243,7 @@ def _entry(raw: Any) -> TopicFault | NodeFault:
         if key not in _TOPIC_KEYS:
             raise ScenarioError('unknown key for a topic fault', field=str(key))
     action = raw['action']
-    if action not in _EXTRA_KEYS:
-        raise ScenarioError(f'unknown topic action {action!r} (expected one of '
-                            f'{", ".join(TOPIC_ACTIONS)})', field='action')
+    _one_of(action, TOPIC_ACTIONS, 'topic action', 'action')
     for key in raw:
         if key in _TOPIC_KEYS - {'topic', 'action', 'start_s', 'end_s'} \
                 and key not in _EXTRA_KEYS[action]:
