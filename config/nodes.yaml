@@ -50,6 +50,8 @@ plant_node:
     duration_s: 30.0
     recorders: 1
     realtime_priority: 50
+    cpu_affinity: ''
+    cpu_dma_latency_us: -1
     start_time_s: 0.0
     command_timeout_s: 0.02
     controller_timeout_s: 2.0
@@ -79,12 +81,14 @@ runway_node:
     wheelbase_m: 9.7
     lookahead_steps: 200
     profile_csv: ''
+    cpu_affinity: ''
 recorder_node:
   ros__parameters:
     output_path: bags/recording.mcap
     expected_steps: 30000
     realtime: false
     flush_period_s: 0.5
+    cpu_affinity: ''
 pid_nose:
   ros__parameters:
     gear: nose
@@ -101,6 +105,7 @@ pid_nose:
     realtime: false
     dt_s: 0.001
     realtime_priority: 50
+    cpu_affinity: ''
     safety:
       strut_timeout_s: 0.0
       strut_range_m: 0.5
@@ -122,6 +127,7 @@ pid_left_main:
     realtime: false
     dt_s: 0.001
     realtime_priority: 50
+    cpu_affinity: ''
     safety:
       strut_timeout_s: 0.0
       strut_range_m: 0.5
@@ -143,6 +149,7 @@ pid_right_main:
     realtime: false
     dt_s: 0.001
     realtime_priority: 50
+    cpu_affinity: ''
     safety:
       strut_timeout_s: 0.0
       strut_range_m: 0.5

@@ -49,12 +49,47 @@ def pingpong(n: int = 3000, executor: str = 'events') -> tuple[float, float, flo
     return rate, p50, p99
 
 
-def _fifo_loop(seconds: float, rate_hz: float, priority: int, queue) -> None:
+def wakeup_round_trip_us(cpus: tuple[int, int], n: int = 20_000) -> float:
+    """Mean round trip (us) of one byte between two processes over pipes, each on a CPU.
+
+    What waking a process on another CPU costs on this machine, without DDS or Python
+    callbacks in the way; ``(c, c)`` gives the same CPU, for comparison.
+    """
+    r1, w1 = os.pipe()
+    r2, w2 = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the echo side
+        try:
+            os.sched_setaffinity(0, {cpus[1]})
+            for _ in range(n):
+                os.read(r1, 1)
+                os.write(w2, b'x')
+        finally:
+            os._exit(0)
+    mine = os.sched_getaffinity(0)
+    try:
+        os.sched_setaffinity(0, {cpus[0]})
+        start = time.perf_counter()
+        for _ in range(n):
+            os.write(w1, b'x')
+            os.read(r2, 1)
+        return (time.perf_counter() - start) / n * 1e6
+    finally:
+        os.sched_setaffinity(0, mine)
+        os.waitpid(pid, 0)
+        for fd in (r1, w1, r2, w2):
+            os.close(fd)
+
+
+def _fifo_loop(seconds: float, rate_hz: float, priority: int, latency_us: int,
+               queue) -> None:
     from gear_hil.deadlines import Deadlines
-    from gear_hil.node_util import realtime_priority
+    from gear_hil.node_util import hold_cpu_dma_latency, realtime_priority
     from gear_hil.telemetry import TimingTelemetry
 
     refused = realtime_priority(priority)
+    if latency_us >= 0:  # as plant_node holds it (cpu_dma_latency_us); closed at exit
+        refused = refused or hold_cpu_dma_latency(latency_us)[1]
     dt = 1.0 / rate_hz
     tel = TimingTelemetry(dt)
     deadlines = Deadlines(dt, time.perf_counter() + dt)
@@ -72,17 +107,20 @@ def _fifo_loop(seconds: float, rate_hz: float, priority: int, queue) -> None:
     queue.put({**tel.summary(), 'refused': refused or ''})
 
 
-def fifo_baseline(seconds: float, rate_hz: float = 500.0, priority: int = 50) -> dict:
+def fifo_baseline(seconds: float, rate_hz: float = 500.0, priority: int = 50,
+                  latency_us: int = -1) -> dict:
     """Late steps of a bare loop on the plant's deadlines and priority, without ROS.
 
-    What this machine's scheduler alone allows: the floor under the real-time run.
+    What this machine's scheduler alone allows: the floor under the real-time run. With
+    ``latency_us`` >= 0 the loop holds that PM QoS request, as plant_node can.
     """
     import multiprocessing
     from queue import Empty
 
     ctx = multiprocessing.get_context('spawn')
     queue = ctx.Queue()
-    proc = ctx.Process(target=_fifo_loop, args=(seconds, rate_hz, priority, queue))
+    proc = ctx.Process(target=_fifo_loop, args=(seconds, rate_hz, priority, latency_us,
+                                                         queue))
     proc.start()
     try:
         return queue.get(timeout=seconds + 60.0)
@@ -97,8 +135,12 @@ def fifo_baseline(seconds: float, rate_hz: float = 500.0, priority: int = 50) ->
             proc.join()
 
 
-def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0) -> dict:
-    """One ``gear-hil run`` (six processes); lockstep speed or real-time telemetry."""
+def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
+            cpu_layout: str = 'none', cpu_dma_latency_us: int = -1) -> dict:
+    """One ``gear-hil run`` (six processes); lockstep speed or real-time telemetry.
+
+    The placement defaults are ``gear-hil run``'s; ``'none', -1`` runs without any.
+    """
     from gear_hil.recording import read_run
     from gear_hil.run import run_distributed
 
@@ -106,7 +148,8 @@ def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0) -> dict:
                                    'settle_s': 0.0})
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / 'bench.mcap'
-        outcome = run_distributed(cfg, out, realtime=realtime)
+        outcome = run_distributed(cfg, out, realtime=realtime, cpu_layout=cpu_layout,
+                                  cpu_dma_latency_us=cpu_dma_latency_us)
         log = (outcome.log_dir / 'plant_node.log').read_text()
         result = {'ok': outcome.ok, 'steps': cfg.n_steps}
         m = re.search(r'finished (\d+) steps in ([\d.]+) s \((\d+) steps/s; round trip p50 '
@@ -125,44 +168,77 @@ def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0) -> dict:
 
 
 def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterator[str]:
-    """Yield markdown lines: lockstep speed, real-time lateness, ping-pong baseline."""
+    """Yield markdown lines: lockstep speed, real-time lateness, ping-pong baseline.
+
+    The runs are ``gear-hil run``'s defaults; lockstep and real time are measured once more
+    with idle CPUs held to 0 us (``--cpu-dma-latency-us 0``), and lockstep with the
+    ``split`` CPU layout too.
+    """
+    from gear_hil.node_util import hold_cpu_dma_latency
+
+    nan = float('nan')
+    cpus = sorted(os.sched_getaffinity(0))
+    wake = {}
+    if len(cpus) >= 2:
+        wake['one CPU'] = wakeup_round_trip_us((cpus[0], cpus[0]))
+        wake['two CPUs'] = wakeup_round_trip_us((cpus[0], cpus[1]))
     events = pingpong(3000, 'events')
     single = pingpong(3000, 'single')
+    fd, refused = hold_cpu_dma_latency(0)  # as plant_node can (cpu_dma_latency_us)
+    try:
+        if len(cpus) >= 2:
+            wake['two CPUs, idle CPUs held to 0 us'] = wakeup_round_trip_us((cpus[0], cpus[1]))
+        events_held = pingpong(3000, 'events')
+    finally:
+        if fd is not None:
+            os.close(fd)
     lock = dds_run(lockstep_s, realtime=False)
+    variants = [(dds_run(lockstep_s, realtime=False, cpu_dma_latency_us=0),
+                 '--cpu-dma-latency-us 0'),
+                (dds_run(lockstep_s, realtime=False, cpu_layout='split'), '--cpu-layout split')]
     yield ''
     yield f'Distributed (six processes, this machine, {os.cpu_count()} cores):'
     yield ''
     yield '| measurement | value |'
     yield '| --- | ---: |'
-    yield (f'| lockstep, {lock["steps"]} steps, all six processes | '
-           f'{lock.get("steps_per_s", float("nan")):,.0f} steps/s'
-           f'{"" if lock["ok"] else " (run FAILED: see its logs)"} |')
+    for run, how in ((lock, 'as gear-hil run starts them'), *variants):
+        yield (f'| lockstep, {run["steps"]} steps, all six processes, {how} | '
+               f'{run.get("steps_per_s", nan):,.0f} steps/s'
+               f'{"" if run["ok"] else " (run FAILED: see its logs)"} |')
     yield (f'| lockstep round trip (strut sample out -> all three commands in), p50 / p99 | '
-           f'{lock.get("rt_p50_us", float("nan")):,.0f} / '
-           f'{lock.get("rt_p99_us", float("nan")):,.0f} us |')
+           f'{lock.get("rt_p50_us", nan):,.0f} / {lock.get("rt_p99_us", nan):,.0f} us |')
     yield (f'| bare rclpy ping-pong, EventsExecutor (as the nodes) | '
            f'{events[0]:,.0f} round trips/s '
            f'(p50 {events[1]:.0f} us, p99 {events[2]:.0f} us) |')
     yield (f'| bare rclpy ping-pong, SingleThreadedExecutor | {single[0]:,.0f} round trips/s '
            f'(p50 {single[1]:.0f} us, p99 {single[2]:.0f} us) |')
+    yield (f'| bare rclpy ping-pong, EventsExecutor, idle CPUs held to 0 us | '
+           f'{events_held[0]:,.0f} round trips/s (p50 {events_held[1]:.0f} us, '
+           f'p99 {events_held[2]:.0f} us){" (refused: " + refused + ")" if refused else ""} |')
+    for where, us in wake.items():
+        yield f'| pipe round trip between two processes, {where} | {us:.1f} us |'
     if 'steps_per_s' in lock:
         yield (f'| lockstep / ping-pong (EventsExecutor) | '
                f'{lock["steps_per_s"] / events[0]:.2f} |')
-    if realtime_s > 0:
-        base = fifo_baseline(realtime_s)
-        rt = dds_run(realtime_s, realtime=True, rate_hz=500.0)
-        yield (f'| real time 500 Hz, {realtime_s:g} s: late steps (> 1.5 periods) | '
-               f'{rt.get("late_steps", float("nan")):.0f} of {rt["steps"]:.0f} '
-               f'({100 * rt.get("late_fraction", float("nan")):.2f} %)'
-               f'{"" if rt["ok"] else " (run FAILED: see its logs)"} |')
-        yield (f'| bare SCHED_FIFO sleep loop, same deadlines, no ROS, {realtime_s:g} s: '
+    if realtime_s <= 0:
+        return
+    floor = fifo_baseline(realtime_s, latency_us=0)
+    floor_bare = fifo_baseline(realtime_s)
+    rt = dds_run(realtime_s, realtime=True, rate_hz=500.0)
+    rt_held = dds_run(realtime_s, realtime=True, rate_hz=500.0, cpu_dma_latency_us=0)
+    for run, how in ((rt, 'as gear-hil run starts them'), (rt_held, '--cpu-dma-latency-us 0')):
+        yield (f'| real time 500 Hz, {realtime_s:g} s, {how}: late steps (> 1.5 periods) | '
+               f'{run.get("late_steps", nan):.0f} of {run["steps"]:.0f} '
+               f'({100 * run.get("late_fraction", nan):.2f} %)'
+               f'{"" if run["ok"] else " (run FAILED: see its logs)"} |')
+    for base, how in ((floor, 'idle CPUs held to 0 us'), (floor_bare, 'no PM QoS request')):
+        yield (f'| bare SCHED_FIFO sleep loop, same deadlines, no ROS, {realtime_s:g} s, {how}: '
                f'late steps | {base["late_steps"]:.0f} of {base["steps"]:.0f} '
                f'({100 * base["late_fraction"]:.2f} %)'
-               f'{" (FIFO refused: " + base["refused"] + ")" if base["refused"] else ""} |')
-        yield (f'| real time 500 Hz: missed steps / period jitter p99 / command age p99 | '
-               f'{rt.get("missed_steps", float("nan")):.0f} / '
-               f'{1e6 * rt.get("jitter_p99_s", float("nan")):.0f} us / '
-               f'{rt.get("command_age_p99_steps", float("nan")):.0f} steps |')
+               f'{" (refused: " + base["refused"] + ")" if base["refused"] else ""} |')
+    yield (f'| real time 500 Hz: missed steps / period jitter p99 / command age p99 | '
+           f'{rt.get("missed_steps", nan):.0f} / {1e6 * rt.get("jitter_p99_s", nan):.0f} us / '
+           f'{rt.get("command_age_p99_steps", nan):.0f} steps |')
 
 
 def run_bench(steps: int = 200_000, batch: int = 1000) -> Iterator[str]:

@@ -13,6 +13,7 @@ import time
 from typing import Sequence
 
 from gear_hil import __version__
+from gear_hil.cpus import LAYOUTS
 from gear_hil import paper_cmd, report
 from gear_hil import tune_cmd
 from gear_hil import analyze_cmd
@@ -109,6 +110,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--controller-timeout', type=float, metavar='S',
                      help='lockstep: wall seconds a step waits for every valve command '
                      '(default 2)')
+    run.add_argument('--cpu-layout', choices=list(LAYOUTS), default='none',
+                     help='none (default): the kernel places the processes; split: the plant '
+                     'and the three pid_nodes on one CPU, the others on the rest')
+    run.add_argument('--cpu-dma-latency-us', type=int, default=-1, metavar='US',
+                     help='a PM QoS wake-up latency for idle CPUs, held by the plant while it '
+                     'runs (0: they poll; default -1: the system setting)')
     run.add_argument('--on-controller-loss', choices=['fail', 'passive'],
                      help='lockstep, a controller timed out: fail the run (default) or go on '
                      'with that gear passive')
@@ -251,13 +258,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     plant_options = {k: v for k, v in (('controller_timeout_s', args.controller_timeout),
                                        ('on_controller_loss', args.on_controller_loss))
                      if v is not None}
-    from_mapping(PlantNodeParams, plant_options)  # a bad value fails here, naming the flag
+    # a bad value fails here, naming the flag's parameter
+    from_mapping(PlantNodeParams, {**plant_options,
+                                   'cpu_dma_latency_us': args.cpu_dma_latency_us})
     with progress_bar(f'run {config.mode}', args.quiet) as bar:
         outcome = run_distributed(config, out, realtime=args.realtime, domain_id=args.domain_id,
                                   timeout_s=args.timeout, progress=bar,
                                   profile=runway.profile if runway is not None else None,
                                   runway_source=source, scenario=scenario,
-                                  plant_options=plant_options)
+                                  plant_options=plant_options, cpu_layout=args.cpu_layout,
+                                  cpu_dma_latency_us=args.cpu_dma_latency_us)
     failed = outcome.failures()
     for line in failed:
         print(line, file=sys.stderr)

@@ -64,15 +64,18 @@ class SteppingThread(threading.Thread):
     The real-time loop of plant_node, kept out of the node shell. ``deadlines`` counts the
     steps run a period or more late (``overrun_steps``). An exception in ``tick`` ends the
     loop and is handed to ``on_error``. The loop waits on its stop event, so
-    :meth:`request_stop` wakes it at once. ``clock`` defaults to the monotonic
+    :meth:`request_stop` wakes it at once. ``on_start`` runs first, in the thread (e.g. to
+    raise the thread's own priority). ``clock`` defaults to the monotonic
     ``time.perf_counter``; ``sleep`` (tests) replaces the wait.
     """
 
     def __init__(self, period_s: float, tick: Callable[[], None],
                  finished: Callable[[], bool], on_error: Callable[[BaseException], None], *,
                  clock: Callable[[], float] = time.perf_counter,
-                 sleep: Callable[[float], object] | None = None, name: str = 'stepping'):
+                 sleep: Callable[[float], object] | None = None, name: str = 'stepping',
+                 on_start: Callable[[], None] | None = None):
         super().__init__(name=name, daemon=True)
+        self._on_start = on_start
         self.deadlines = Deadlines(period_s, clock() + period_s)
         self._tick, self._finished, self._on_error = tick, finished, on_error
         self._stop_event = threading.Event()
@@ -81,6 +84,8 @@ class SteppingThread(threading.Thread):
     def run(self) -> None:
         """Step until finished or stopped."""
         try:
+            if self._on_start is not None:
+                self._on_start()
             while not self._stop_event.is_set() and not self._finished():
                 wait = self.deadlines.wait_s(self._clock())
                 if wait > 0.0:

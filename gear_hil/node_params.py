@@ -11,11 +11,19 @@ from dataclasses import dataclass
 from gear_control.params import PidParams
 from gear_control.safety import SafetyParams
 from gear_hil.conformance import Plan
+from gear_hil.cpus import cpu_list_text, parse_cpu_list
 from gear_hil.params import Params, param
 from gear_hil.errors import ParameterError
 from gear_sim.emulator import EmulatorParams
 from gear_sim.params import AirframeParams, PlantParams
 from runway_gen.params import RunwayParams
+
+
+def cpu_affinity_param() -> str:
+    """Return the ``cpu_affinity`` field every node has (node_util.place applies it)."""
+    return param('', 'CPUs every thread of the node runs on, a Linux CPU list such as "0" or '
+                 '"0-1,3", or a CPU number, or a list of them (empty: any CPU)',
+                 check=parse_cpu_list, coerce=cpu_list_text)
 
 
 @dataclass(frozen=True)
@@ -28,8 +36,15 @@ class PlantNodeParams(Params):
     duration_s: float = param(30.0, 'simulated time; the node exits after it', unit='s',
                               min=0.0, min_exclusive=True)
     recorders: int = param(0, 'recorders that must be connected before step 0', min=0)
-    realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread, '
-                                   'stepping included (0: normal scheduling)', min=0, max=99)
+    realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread, the '
+                                   'stepping thread one above (0: normal scheduling)', min=0,
+                                   max=99)
+    cpu_affinity: str = cpu_affinity_param()
+    cpu_dma_latency_us: int = param(-1, 'while the node runs, hold a PM QoS request on '
+                                    '/dev/cpu_dma_latency: idle CPUs wake within this '
+                                    'latency (0: they poll instead of halting); -1: leave '
+                                    "the system's setting", unit='us', min=-1,
+                                    max=2_000_000_000)
     start_time_s: float = param(0.0, 'time of the first step (a restarted plant goes on '
                                 'from there; rounded to whole steps)', unit='s', min=0.0)
     command_timeout_s: float = param(0.02, 'real time: a valve command stamped longer than '
@@ -62,6 +77,7 @@ class PidNodeParams(Params):
                         min=1e-6, max=0.1)
     realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread '
                                    '(0: normal scheduling)', min=0, max=99)
+    cpu_affinity: str = cpu_affinity_param()
     safety: SafetyParams = param(SafetyParams(), 'input checks and fault recovery '
                                  '(docs/interfaces.md, "Controller safety")')
 
@@ -87,6 +103,7 @@ class RunwayNodeParams(Params):
                              'left_main_m, right_main_m) replacing the random runway; '
                              'empty: the random runway. A relative path is taken from the '
                              "node's working directory")
+    cpu_affinity: str = cpu_affinity_param()
 
 
 @dataclass(frozen=True)
@@ -100,6 +117,7 @@ class RecorderParams(Params):
     run_config_json: str = param('{}', 'run configuration, embedded as MCAP metadata')
     flush_period_s: float = param(0.5, 'close the open chunk at least this often (wall)',
                                   unit='s', min=0.01, max=10.0)
+    cpu_affinity: str = cpu_affinity_param()
 
 
 @dataclass(frozen=True)
@@ -111,6 +129,7 @@ class FaultNodeParams(Params):
     realtime: bool = param(False, 'real-time QoS instead of lockstep')
     dt_s: float = param(0.001, 'resolution of the delay queue (wall clock), normally the '
                         'plant step', unit='s', min=1e-5, max=0.1)
+    cpu_affinity: str = cpu_affinity_param()
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import re
+import struct
 import sys
 import time
 from typing import Callable
@@ -18,6 +19,7 @@ from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.task import Future
 
+from gear_hil.cpus import format_cpu_list, parse_cpu_list
 from gear_hil.errors import GearHilError, ParameterError, ParamsFileError
 from gear_hil.params import check_domain_id, load_yaml
 from gear_hil.ros_params import undeclared_overrides
@@ -72,6 +74,109 @@ def realtime_priority(priority: int) -> str | None:
                     pass
             return str(exc)
     return None
+
+
+def thread_priority(priority: int) -> str | None:
+    """Put the calling thread (only) under SCHED_FIFO ``priority``; None, or why refused."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # 0: this thread
+    except (OSError, AttributeError) as exc:
+        return str(exc)
+    return None
+
+
+def stepping_priority(priority: int, logger) -> Callable[[], None] | None:
+    """Real-time scheduling of a process with a stepping thread (plant_node).
+
+    Every thread goes under SCHED_FIFO ``priority`` (:func:`realtime_priority`; 0 keeps
+    normal scheduling), and the returned function, run first in the stepping thread,
+    raises that thread one priority higher: a step that falls due then preempts the
+    callbacks and DDS threads of the whole stack, which run at ``priority``
+    (docs/performance.md). Returns None when there is nothing to raise. Logs the outcome.
+    """
+    if not priority:
+        return None
+    if refused := realtime_priority(priority):
+        logger.warning(f'no real-time scheduling ({refused}); expect jitter')
+        return None
+    above = min(priority + 1, 99)
+    logger.info(f'every thread at SCHED_FIFO priority {priority}, the stepping thread at '
+                f'{above}')
+
+    def raise_stepping() -> None:
+        if refused := thread_priority(above):
+            logger.warning(f'stepping thread left at {priority} ({refused})')
+    return raise_stepping
+
+
+def pin_to_cpus(cpus: frozenset[int]) -> None:
+    """Restrict every thread of this process (the DDS ones too) to ``cpus``.
+
+    Threads created later inherit the mask from their creator. Raises ParameterError
+    (``cpu_affinity``) when a CPU is not available to this process, before changing any.
+    """
+    allowed = os.sched_getaffinity(0)
+    missing = cpus - allowed
+    if missing:
+        raise ParameterError('cpu_affinity', f'CPU {format_cpu_list(missing)} is not available '
+                             f'to this process (it may use {format_cpu_list(allowed)})')
+    try:
+        tids = [int(t) for t in os.listdir('/proc/self/task')]
+    except OSError:
+        tids = [0]
+    for tid in tids:
+        try:
+            os.sched_setaffinity(tid, cpus)
+        except ProcessLookupError:
+            continue  # the thread ended meanwhile
+
+
+#: The kernel's PM QoS interface: a request holds while its file stays open.
+CPU_DMA_LATENCY = '/dev/cpu_dma_latency'
+
+
+def hold_cpu_dma_latency(latency_us: int,
+                         path: str = CPU_DMA_LATENCY) -> tuple[int | None, str | None]:
+    """Ask that idle CPUs wake within ``latency_us`` while the returned file stays open.
+
+    With 0 the idle CPUs poll instead of halting, as cyclictest asks; on a virtual machine
+    that saves the wake-up of a halted virtual CPU on every message. The request ends when
+    the file is closed, also when the process dies. Returns ``(fd, None)``, or
+    ``(None, why)`` when the system refuses (e.g. no permission).
+    """
+    try:
+        fd = os.open(path, os.O_WRONLY)
+    except OSError as exc:
+        return None, f'{path}: {exc.strerror}'
+    try:
+        os.write(fd, struct.pack('i', latency_us))
+    except OSError as exc:
+        os.close(fd)
+        return None, f'{path}: {exc.strerror}'
+    return fd, None
+
+
+def place(node: Node) -> int | None:
+    """Apply the node's ``cpu_affinity`` and ``cpu_dma_latency_us`` (when its cfg has them).
+
+    Returns the PM QoS file to keep open while the node runs, or None. A CPU that is not
+    available raises ParameterError; a refused PM QoS request is a warning.
+    """
+    cfg = getattr(node, 'cfg', None)
+    cpus = parse_cpu_list(getattr(cfg, 'cpu_affinity', ''))
+    if cpus:
+        pin_to_cpus(cpus)
+        node.get_logger().info(f'every thread on CPU {format_cpu_list(cpus)}')
+    latency_us = getattr(cfg, 'cpu_dma_latency_us', -1)
+    if latency_us < 0:
+        return None
+    fd, refused = hold_cpu_dma_latency(latency_us)
+    if refused:
+        node.get_logger().warning(f'cpu_dma_latency_us not applied ({refused}); idle CPUs '
+                                  'may wake slowly')
+    else:
+        node.get_logger().info(f'idle CPUs held to a {latency_us} us wake-up latency')
+    return fd
 
 
 def wait_for_acks(node: Node, publishers, timeout_s: float) -> bool:
@@ -156,7 +261,8 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
     Without ROS_AUTOMATIC_DISCOVERY_RANGE the node discovers on localhost only (one info
     line says so). A bad parameter, an unknown one, an unreadable params file, a bad
     ROS_DOMAIN_ID or ROS argument logs one line and returns 2; Ctrl-C and SIGTERM end the
-    spin quietly. Returns the node's ``exit_code`` (0 unless it set one).
+    spin quietly. The node's ``cpu_affinity`` and ``cpu_dma_latency_us`` are applied once it
+    is built (:func:`place`). Returns the node's ``exit_code`` (0 unless it set one).
     """
     name = getattr(factory, 'NODE_NAME', 'node')
     localhost = default_to_localhost()
@@ -175,6 +281,7 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
             'ROS_AUTOMATIC_DISCOVERY_RANGE was unset: discovery stays on LOCALHOST; set it to '
             'SUBNET (and ROS_STATIC_PEERS if needed) to reach other machines')
     node = None
+    latency_fd = None
     code = 0
     try:
         node = factory()
@@ -182,6 +289,7 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         if unknown:
             raise ParameterError(unknown[0], 'unknown parameter (this node does not declare '
                                  'it; check the name and the params-file section)')
+        latency_fd = place(node)
         # rclpy's C++ EventsExecutor: far less Python per wake-up than the
         # SingleThreadedExecutor. It is woken for signals only between timed spins.
         executor = EventsExecutor(context=node.context)
@@ -225,4 +333,6 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
             rclpy.try_shutdown()
         except _rclpy.RCLError:
             pass  # a signal handler shut the context down at the same moment
+        if latency_fd is not None:
+            os.close(latency_fd)  # the PM QoS request ends with the node
     return code

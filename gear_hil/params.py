@@ -35,16 +35,26 @@ DOMAIN_ID_MAX = 232
 
 def param(default: Any, description: str, *, unit: str = '', min: float | None = None,
           max: float | None = None, min_exclusive: bool = False,
-          choices: tuple | None = None) -> Any:
-    """Declare a parameter field with its default, description, unit and range."""
+          choices: tuple | None = None, check: Callable[[Any], object] | None = None,
+          coerce: Callable[[Any], Any] | None = None) -> Any:
+    """Declare a parameter field with its default, description, unit and range.
+
+    ``check``, if given, is called with the value and raises ValueError when the value is
+    malformed in a way a range cannot say (e.g. a CPU list); its message names the problem.
+    ``coerce``, if given, maps the other forms a value may take to the field's type first
+    (e.g. the integer 1 for the CPU list "1"); the ROS parameter is then dynamically typed.
+    """
     meta = {'description': description, 'unit': unit, 'min': min, 'max': max,
-            'min_exclusive': min_exclusive, 'choices': choices}
+            'min_exclusive': min_exclusive, 'choices': choices, 'check': check,
+            'coerce': coerce}
     if dataclasses.is_dataclass(default):
         return dataclasses.field(default_factory=lambda: default, metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
 
 
 def _check_value(name: str, value: Any, kind: type, meta: Mapping[str, Any]) -> Any:
+    if meta.get('coerce') is not None:
+        value = meta['coerce'](value)
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(name, f'expected a number, got {type(value).__name__} {value!r}')
@@ -73,6 +83,12 @@ def _check_value(name: str, value: Any, kind: type, meta: Mapping[str, Any]) -> 
     choices = meta.get('choices')
     if choices is not None and value not in choices:
         raise ParameterError(name, f'must be one of {", ".join(map(str, choices))}, got {value!r}')
+    check = meta.get('check')
+    if check is not None:
+        try:
+            check(value)
+        except ValueError as exc:
+            raise ParameterError(name, str(exc)) from None
     return value
 
 
@@ -115,7 +131,9 @@ def describe_values(obj: Params, prefix: str = '') -> list[dict[str, Any]]:
             rows.extend(describe_values(value, f'{prefix}{f.name}.'))
         else:
             rows.append({'name': prefix + f.name, 'type': hints[f.name].__name__,
-                         'default': value, **f.metadata})
+                         'default': value,
+                         **{k: v for k, v in f.metadata.items() if k not in ('check', 'coerce')},
+                         'dynamic_typing': f.metadata.get('coerce') is not None})
     return rows
 
 

@@ -23,7 +23,7 @@ def _descriptor(row: dict[str, Any], read_only: bool) -> ParameterDescriptor:
     unit = f' [{row["unit"]}]' if row.get('unit') else ''
     choices = f' (one of: {", ".join(map(str, row["choices"]))})' if row.get('choices') else ''
     d = ParameterDescriptor(description=f'{row["description"]}{unit}{choices}',
-                            read_only=read_only)
+                            read_only=read_only, dynamic_typing=row.get('dynamic_typing', False))
     lo, hi = row.get('min'), row.get('max')
     if row['type'] == 'float' and (lo is not None or hi is not None):
         d.floating_point_range = [FloatingPointRange(

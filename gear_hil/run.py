@@ -32,6 +32,7 @@ from typing import Callable
 import yaml
 
 from gear_hil import __version__
+from gear_hil.cpus import LOOP_NODES, layout
 from gear_hil.simulate import SimConfig
 from gear_hil.topics import ERROR as ERROR_LEVEL, WARN as WARN_LEVEL
 from gear_sim import GEARS
@@ -235,11 +236,13 @@ def git_commit() -> str:
 
 
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
-                    run_config: dict, plant_options: dict | None = None) -> dict:
+                    run_config: dict, plant_options: dict | None = None,
+                    cpus: dict[str, str] | None = None) -> dict:
     """Return the ROS params file of every node, built from one run configuration.
 
     ``plant_options``: more PlantNodeParams fields (e.g. ``controller_timeout_s``,
-    ``on_controller_loss``).
+    ``on_controller_loss``, ``cpu_dma_latency_us``). ``cpus``: a layout of
+    :func:`gear_hil.cpus.layout` (each node's ``cpu_affinity``); None or ``{}`` pins nothing.
     """
     from gear_hil.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
                                       RunwayNodeParams)
@@ -259,6 +262,9 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
     for g in GEARS:
         params[f'pid_{g}'] = PidNodeParams(pid=getattr(config.controller, g),
                                            passive=config.mode == 'passive', **common)
+    if cpus:
+        params = {name: p.replace(cpu_affinity=cpus['loop' if name in LOOP_NODES else 'other'])
+                  for name, p in params.items()}
     out = {name: {'ros__parameters': p.to_dict()} for name, p in params.items()}
     for g in GEARS:
         out[f'pid_{g}']['ros__parameters'] = {'gear': g, **out[f'pid_{g}']['ros__parameters']}
@@ -338,14 +344,18 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                     domain_id: int | None = None, timeout_s: float | None = None,
                     progress: Callable[[int, int], None] | None = None,
                     profile=None, runway_source: dict | None = None,
-                    scenario=None, plant_options: dict | None = None) -> RunOutcome:
+                    scenario=None, plant_options: dict | None = None,
+                    cpu_layout: str = 'none', cpu_dma_latency_us: int = -1) -> RunOutcome:
     """Start the six processes, run the scenario, stop everything; never raises on a child.
 
     ``profile`` (a runway_gen.Profile) replaces the random runway: it is written to the
     run's folder and played by runway_node. ``runway_source`` describes the runway in the
     recording's metadata, as ``simulate --json`` does. ``scenario`` (a
     gear_hil.faults.Scenario) adds fault injection (module docstring). ``plant_options``
-    are extra plant_node parameters (e.g. ``controller_timeout_s``).
+    are extra plant_node parameters (e.g. ``controller_timeout_s``). ``cpu_layout`` places
+    the processes on the CPUs this process may use (gear_hil.cpus: ``none``, or ``split``,
+    the control loop on a CPU of its own); the plant holds ``cpu_dma_latency_us`` (PM QoS; -1,
+    the default: none) while it runs.
     """
     out_path = Path(out_path)
     run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
@@ -354,8 +364,11 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
         run_config['runway_source'] = runway_source
     if scenario is not None:
         run_config['scenario'] = scenario.to_dict()
+    cpus = layout(os.sched_getaffinity(0), cpu_layout)
+    run_config.update(cpu_layout=cpu_layout, cpus=cpus, cpu_dma_latency_us=cpu_dma_latency_us)
+    plant_options = {'cpu_dma_latency_us': cpu_dma_latency_us, **(plant_options or {})}
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
-    params = node_parameters(config, realtime, out_path, run_config, plant_options)
+    params = node_parameters(config, realtime, out_path, run_config, plant_options, cpus)
     if profile is not None:
         from runway_gen import write_profile_csv
 
@@ -368,7 +381,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
         remaps = remaps_for(scenario)
         if scenario.topic_faults:
             params['fault_node'] = fault_node_parameters(scenario, realtime, config.dt_s,
-                                                         log_dir)
+                                                         log_dir, cpus)
     params_file = log_dir / 'params.yaml'
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     env = isolated_env(domain_id)
@@ -511,19 +524,23 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                       extra, plant_finished, faults.events, faults.recordings, timed_out)
 
 
-def fault_node_parameters(scenario, realtime: bool, dt_s: float, log_dir: Path) -> dict:
+def fault_node_parameters(scenario, realtime: bool, dt_s: float, log_dir: Path,
+                          cpus: dict[str, str] | None = None) -> dict:
     """Return fault_node's section of the run's params file.
 
     The scenario is the user's file (resolved), or, for a scenario built in Python, its
-    ``to_dict()`` written to the run's folder.
+    ``to_dict()`` written to the run's folder. ``cpus``: the run's layout (the relay is
+    off the control loop).
     """
     if scenario.path:
         path = Path(scenario.path).resolve()
     else:
         path = log_dir / 'scenario.yaml'
         path.write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))
-    return {'ros__parameters': {'scenario_yaml': str(path), 'realtime': realtime,
-                                'dt_s': dt_s}}
+    section = {'scenario_yaml': str(path), 'realtime': realtime, 'dt_s': dt_s}
+    if cpus:
+        section['cpu_affinity'] = cpus['other']
+    return {'ros__parameters': section}
 
 
 def supervisor_command(scenario, realtime: bool) -> list[str]:

@@ -21,7 +21,7 @@ from gear_hil import interfaces as itf
 from gear_hil.command_guard import transition_status
 from gear_hil.deadlines import SteppingThread
 from gear_hil.lockstep import PlantInputs
-from gear_hil.node_util import lean, realtime_priority, run_node, wait_for_acks
+from gear_hil.node_util import lean, run_node, stepping_priority, wait_for_acks
 from gear_hil.node_params import PlantNodeParams
 from gear_hil.ros_params import declare_params
 from gear_hil.telemetry import TimingTelemetry, finish_message
@@ -99,13 +99,10 @@ class PlantNode(Node):
         self._publish_sample(self.k0)
         self.started = True
         if self.cfg.realtime:
-            prio = self.cfg.realtime_priority
-            if refused := (realtime_priority(prio) if prio else None):
-                self.get_logger().warning(f'no real-time scheduling ({refused}); expect jitter')
-            elif prio:
-                self.get_logger().info(f'every thread at SCHED_FIFO priority {prio}')
+            raise_stepping = stepping_priority(self.cfg.realtime_priority, self.get_logger())
             self._stepper = SteppingThread(self.cfg.dt_s, self._tick, self.done.done,
-                                           self._stepping_failed, name='plant-step')
+                                           self._stepping_failed, name='plant-step',
+                                           on_start=raise_stepping)
             self.context.on_shutdown(self._stepper.request_stop)  # Ctrl-C: no tick after
             self._stepper.start()
 

@@ -85,3 +85,15 @@ def test_stop_ends_the_loop():
     t.start()
     t.stop()
     assert not t.is_alive()
+
+
+def test_on_start_runs_first_in_the_stepping_thread():
+    import threading
+
+    seen = []
+    t = SteppingThread(0.001, lambda: seen.append('tick'), lambda: len(seen) >= 3, pytest.fail,
+                       on_start=lambda: seen.append(threading.current_thread().name),
+                       name='plant-step')
+    t.start()
+    t.join(5.0)
+    assert seen == ['plant-step', 'tick', 'tick']

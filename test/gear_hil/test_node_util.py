@@ -418,3 +418,143 @@ def test_a_list_for_a_bool_is_refused_naming_the_parameter(tmp_path, how):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('[pid_node] invalid parameter passive: ')
     assert "of type 'BOOL_ARRAY', expecting type 'BOOL'" in lines[0]
+
+
+def test_pin_to_cpus_covers_every_thread_and_later_ones():
+    # In a child interpreter, so that this test process keeps every CPU.
+    code = '''
+import os, threading, time
+from gear_hil.errors import ParameterError
+from gear_hil.node_util import pin_to_cpus
+t = threading.Thread(target=time.sleep, args=(2,), daemon=True)
+t.start()
+before = os.sched_getaffinity(0)
+try:
+    pin_to_cpus(frozenset({max(before) + 1}))
+except ParameterError as exc:
+    print('refused:', exc)
+print('unchanged', os.sched_getaffinity(0) == before)
+cpu = min(before)
+pin_to_cpus(frozenset({cpu}))
+tids = [int(x) for x in os.listdir('/proc/self/task')]
+later = []
+t2 = threading.Thread(target=lambda: later.append(os.sched_getaffinity(0)))
+t2.start()
+t2.join()
+print('pinned', len(tids) >= 2, all(os.sched_getaffinity(x) == {cpu} for x in tids),
+      later == [{cpu}])
+'''
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    allowed = os.sched_getaffinity(0)
+    from gear_hil.cpus import format_cpu_list
+    assert lines == [f'refused: cpu_affinity: CPU {max(allowed) + 1} is not available to this '
+                     f'process (it may use {format_cpu_list(allowed)})',
+                     'unchanged True', 'pinned True True True']
+
+
+def test_hold_cpu_dma_latency_writes_the_request_and_says_why_when_refused(tmp_path):
+    import struct
+
+    from gear_hil.node_util import hold_cpu_dma_latency
+
+    target = tmp_path / 'cpu_dma_latency'  # a stand-in file: the request is 4 bytes, s32
+    target.write_bytes(b'')
+    fd, refused = hold_cpu_dma_latency(7, str(target))
+    assert refused is None and fd is not None
+    os.close(fd)
+    assert target.read_bytes() == struct.pack('i', 7)
+    missing = tmp_path / 'missing'
+    assert hold_cpu_dma_latency(0, str(missing)) == (
+        None, f'{missing}: No such file or directory')
+
+
+@pytest.mark.skipif(not os.access('/dev/cpu_dma_latency', os.W_OK),
+                    reason='needs write access to /dev/cpu_dma_latency (root)')
+def test_a_held_cpu_dma_latency_request_is_the_systems_while_open():
+    import struct
+
+    from gear_hil.node_util import hold_cpu_dma_latency
+
+    def current_us():
+        with open('/dev/cpu_dma_latency', 'rb') as fh:  # the kernel's aggregate (smallest)
+            return struct.unpack('i', fh.read(4))[0]
+
+    fd, refused = hold_cpu_dma_latency(7)
+    assert refused is None
+    try:
+        assert current_us() <= 7
+    finally:
+        os.close(fd)
+
+
+@pytest.mark.parametrize('value, says', [
+    ('abc', "cpu_affinity: 'abc' is not a CPU number or range"),
+    ('4000', 'cpu_affinity: CPU 4000 is not available to this process'),  # a ROS integer
+    ('[0,4000]', 'cpu_affinity: CPU 4000 is not available to this process'),
+    ('true', 'cpu_affinity: expected a string, got True'),
+])
+def test_a_bad_cpu_affinity_is_refused_in_one_line(value, says):
+    proc = subprocess.run([sys.executable, '-m', 'gear_control.node', '--ros-args',
+                           '-r', '__node:=pid_nose', '-p', 'gear:=nose',
+                           '-p', f'cpu_affinity:={value}'],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f'[pid_node] invalid parameter {says}'), lines
+
+
+def test_stepping_priority_puts_the_stepping_thread_one_above_the_rest():
+    # In a child interpreter, so that this test process keeps its normal scheduling.
+    code = '''
+import os, threading
+from gear_hil.node_util import stepping_priority
+class Log:
+    def info(self, m): print('info', m)
+    def warning(self, m): print('warning', m)
+assert stepping_priority(0, Log()) is None  # 0: normal scheduling, nothing to raise
+raise_it = stepping_priority(10, Log())
+if raise_it is not None:
+    got = []
+    def stepping():
+        raise_it()
+        got.append(os.sched_getparam(0).sched_priority)
+    t = threading.Thread(target=stepping)
+    t.start()
+    t.join()
+    print('stepping', got[0], 'main', os.sched_getparam(0).sched_priority)
+'''
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    if lines[0].startswith('warning'):  # no CAP_SYS_NICE: said once, nothing raised
+        assert lines[0].startswith('warning no real-time scheduling (') and len(lines) == 1
+    else:
+        assert lines == ['info every thread at SCHED_FIFO priority 10, the stepping thread at 11',
+                         'stepping 11 main 10']
+
+
+def test_a_node_given_a_cpu_as_an_integer_pins_every_thread_to_it():
+    # The real entry point, as `ros2 run ... -p cpu_affinity:=N` starts it.
+    cpu = max(os.sched_getaffinity(0))
+    proc = subprocess.Popen([sys.executable, '-m', 'gear_control.node', '--ros-args',
+                             '-r', '__node:=pid_nose', '-p', 'gear:=nose',
+                             '-p', f'cpu_affinity:={cpu}'],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        lines = []
+        for line in proc.stdout:  # the node logs where it runs once it is pinned
+            lines.append(line)
+            if 'every thread on CPU' in line:
+                break
+        assert lines and lines[-1].rstrip().endswith(f'every thread on CPU {cpu}'), lines
+        tids = [int(t) for t in os.listdir(f'/proc/{proc.pid}/task')]
+        assert len(tids) > 2  # the DDS threads too
+        assert all(os.sched_getaffinity(t) == {cpu} for t in tids)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(30) == 0
+        proc.stdout.close()

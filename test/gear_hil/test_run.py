@@ -48,8 +48,10 @@ def _assert_clean_exits(log_dir: str, stderr: str) -> None:
 def lockstep_run(tmp_path_factory):
     d = tmp_path_factory.mktemp('run')
     out = d / 'run.mcap'
-    proc = _cli('run', *ARGS, '--out', str(out), '--json',
-                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    # Split CPUs and idle CPUs held to 0 us here (neither is the default): placement must
+    # not change a result.
+    proc = _cli('run', *ARGS, '--out', str(out), '--json', '--cpu-layout', 'split',
+                '--cpu-dma-latency-us', '0', '--domain-id', os.environ['ROS_DOMAIN_ID'])
     return proc, out
 
 
@@ -68,6 +70,27 @@ def test_lockstep_run_exits_clean_and_loses_nothing(lockstep_run):
     assert cfg['runway']['seed'] == 5 and cfg['n_steps'] == 1500 and meta['timing'] == 'lockstep'
     assert 'git_commit' in cfg and cfg['versions']['numpy'] and cfg['versions']['gear_hil']
     assert run.metadata['gear_hil.counts']['/airframe/accel'] == '1500'
+
+
+def test_a_split_run_places_the_loop_on_one_cpu_and_holds_idle_latency(lockstep_run):
+    from gear_hil.cpus import LOOP_NODES, layout
+
+    proc, out = lockstep_run
+    cpus = layout(os.sched_getaffinity(0), 'split')
+    cfg = json.loads(read_run(out).metadata['gear_hil']['config'])
+    assert cfg['cpu_layout'] == 'split' and cfg['cpus'] == cpus  # {} on a 1-CPU machine
+    assert cfg['cpu_dma_latency_us'] == 0
+    logs = Path(json.loads(proc.stdout)['log_dir'])
+    for name in (*LOOP_NODES, 'runway_node', 'recorder_node'):
+        text = (logs / f'{name}.log').read_text()
+        if cpus:  # the node says where it runs, once
+            where = cpus['loop' if name in LOOP_NODES else 'other']
+            assert text.count(f'every thread on CPU {where}') == 1, name
+        else:
+            assert 'every thread on CPU' not in text, name
+    plant = (logs / 'plant_node.log').read_text()
+    assert ('idle CPUs held to a 0 us wake-up latency' in plant
+            or 'cpu_dma_latency_us not applied' in plant)
 
 
 def test_lockstep_equals_the_offline_simulator(lockstep_run, tmp_path):
@@ -200,6 +223,9 @@ def test_isolated_env_of_the_children(monkeypatch):
     (['--on-controller-loss', 'ignore'], "--on-controller-loss: invalid choice: 'ignore'"),
     (['--controller-timeout', '-1'], '--controller-timeout: must be > 0'),
     (['--controller-timeout', 'soon'], "--controller-timeout: invalid float value: 'soon'"),
+    (['--cpu-layout', 'spread'], "--cpu-layout: invalid choice: 'spread'"),
+    (['--cpu-dma-latency-us', '-2'], 'cpu_dma_latency_us: must be >= -1, got -2'),
+    (['--cpu-dma-latency-us', 'low'], "--cpu-dma-latency-us: invalid int value: 'low'"),
 ])
 def test_bad_controller_loss_options_exit_2_with_one_line(tmp_path, flags, needle):
     proc = _cli('run', *ARGS, *flags, '--out', str(tmp_path / 'never.mcap'))
@@ -223,6 +249,27 @@ def test_controller_loss_options_reach_the_plant_parameters():
     assert plant.recorders == 1 and plant.duration_s == SimConfig().duration_s
     default = node_parameters(SimConfig(), False, Path('x.mcap'), {})
     assert default['plant_node']['ros__parameters']['on_controller_loss'] == 'fail'
+
+
+def test_a_cpu_layout_reaches_every_node_and_the_fault_relay(tmp_path):
+    from gear_hil.faults import Scenario
+    from gear_hil.run import fault_node_parameters, node_parameters
+    from gear_hil.simulate import SimConfig
+
+    cpus = {'loop': '0', 'other': '1-3'}
+    files = node_parameters(SimConfig(), False, Path('x.mcap'), {}, None, cpus)
+    got = {name: f['ros__parameters']['cpu_affinity'] for name, f in files.items()}
+    assert got == {'plant_node': '0', 'runway_node': '1-3', 'recorder_node': '1-3',
+                   'pid_nose': '0', 'pid_left_main': '0', 'pid_right_main': '0'}
+    assert files['plant_node']['ros__parameters']['cpu_dma_latency_us'] == -1  # none asked
+    plain = node_parameters(SimConfig(), False, Path('x.mcap'), {})
+    assert {f['ros__parameters']['cpu_affinity'] for f in plain.values()} == {''}
+    scenario = Scenario.from_mapping({'faults': [{'topic': '/gear/nose/strut',
+                                                  'action': 'drop', 'start_s': 0.1}]})
+    relay = fault_node_parameters(scenario, False, 0.001, tmp_path, cpus)
+    assert relay['ros__parameters']['cpu_affinity'] == '1-3'
+    assert 'cpu_affinity' not in fault_node_parameters(scenario, False, 0.001,
+                                                       tmp_path)['ros__parameters']
 
 
 def test_last_error_line_of_a_log(tmp_path):

@@ -4,7 +4,9 @@ import math
 
 import pytest
 
-from gear_hil.telemetry import TimingTelemetry
+import numpy as np
+
+from gear_hil.telemetry import JITTER_BIN_S, JITTER_BINS, TimingTelemetry
 
 DT = 0.001
 BASE_KEYS = {'steps', 'late_steps', 'missed_steps', 'late_fraction', 'command_age_p50_steps',
@@ -28,11 +30,14 @@ def test_empty_summary_is_safe_and_all_zero():
     assert all(v == 0.0 and isinstance(v, float) for v in out.values())
 
 
-def test_recording_keeps_the_raw_values():
-    tel = _telemetry([0.001, 0.0011], [0, 3])
-    assert tel.dt_s == DT
-    assert tel.periods == [0.001, 0.0011]
-    assert tel.ages == [0, 3]
+def test_recording_counts_without_keeping_every_sample():
+    tel = _telemetry([0.001, 0.0011, 0.031], [0, 3, 3])
+    assert tel.dt_s == DT and tel.n_periods == 3
+    assert tel.jitter_counts[0] == 1  # 0 us
+    assert tel.jitter_counts[99:101].sum() == 1  # 100 us, within the float's rounding
+    assert tel.jitter_beyond_s == [pytest.approx(0.030)]  # 30,000 us: beyond the bins, exact
+    assert tel.jitter_counts.sum() == 2 and len(tel.jitter_counts) == JITTER_BINS
+    assert tel.age_counts == {0: 1, 3: 2}
     assert tel.stale_runway == 0
 
 
@@ -42,9 +47,10 @@ def test_jitter_percentiles_of_known_jitter():
     out = _telemetry(periods).summary()
     assert set(out) == BASE_KEYS | PERIOD_KEYS
     assert out['steps'] == 101.0  # n periods lie between n + 1 steps
-    # linear-interpolated percentiles of 0, 1, ..., 99 us: 49.5 and 98.01 us
-    assert out['jitter_p50_s'] == pytest.approx(49.5e-6, abs=1e-12)
-    assert out['jitter_p99_s'] == pytest.approx(98.01e-6, abs=1e-12)
+    # linear-interpolated percentiles of 0, 1, ..., 99 us: 49.5 and 98.01 us, to the
+    # microsecond below (a jitter of i us may round into bin i - 1); the maximum is exact
+    assert 48.5e-6 - 1e-12 <= out['jitter_p50_s'] <= 49.5e-6 + 1e-12
+    assert 97.01e-6 - 1e-12 <= out['jitter_p99_s'] <= 98.01e-6 + 1e-12
     assert out['jitter_max_s'] == pytest.approx(99e-6, abs=1e-12)
     assert out['period_mean_s'] == pytest.approx(math.fsum(periods) / 100, rel=1e-12)
     assert out['period_mean_s'] == pytest.approx(DT - 0.5e-6, abs=1e-12)  # 50 pairs of -1 us
@@ -69,7 +75,7 @@ def test_late_and_missed_steps():
     assert out['steps'] == 9.0
     assert out['jitter_max_s'] == pytest.approx(9 * DT, rel=1e-12)
     # jitter / dt sorted: 0, 0.49, 0.5, 0.51, 1, 2, 3.2, 9 -> median (0.51 + 1) / 2
-    assert out['jitter_p50_s'] == pytest.approx(0.755 * DT, rel=1e-9)
+    assert out['jitter_p50_s'] == pytest.approx(0.755 * DT, abs=JITTER_BIN_S)
 
 
 def test_early_steps_are_jitter_but_never_late():
@@ -106,8 +112,8 @@ def test_command_ages_without_periods():
 
 def test_command_ages_are_whole_steps():
     tel = _telemetry(ages=[2.0, True, 4])
-    assert tel.ages == [2, 1, 4]
-    assert all(type(a) is int for a in tel.ages)
+    assert tel.age_counts == {2: 1, 1: 1, 4: 1}
+    assert all(type(a) is int for a in tel.age_counts)
 
 
 def test_stale_runway_passes_through():
@@ -136,14 +142,37 @@ def test_tick_records_the_period_since_the_previous_tick():
     t = TimingTelemetry(DT)
     for now in (10.0, 10.001, 10.0035):
         t.tick(now)
-    assert t.periods == pytest.approx([0.001, 0.0025])
+    assert t.n_periods == 2 and t.period_sum_s == pytest.approx(0.0035)
+    assert t.late_steps == 1 and t.missed_steps == 1  # 2.5 dt
 
 
 def test_add_inputs_records_age_and_held_runway():
     t = TimingTelemetry(DT)
     t.add_inputs(3, True)
     t.add_inputs(1, False)
-    assert t.ages == [3, 1] and t.stale_runway == 1
+    assert t.age_counts == {3: 1, 1: 1} and t.stale_runway == 1
+
+
+@pytest.mark.parametrize('seed', range(5))
+def test_summary_agrees_with_numpy_on_the_raw_samples(seed):
+    # The histogram's figures against numpy.percentile of every sample: exact counts,
+    # means and maxima, jitter percentiles to the microsecond below, exact age percentiles.
+    rng = np.random.default_rng(seed)
+    periods = DT + rng.normal(0.0, 200e-6, 5000) + rng.exponential(1e-4, 5000)
+    periods[rng.integers(0, 5000, 20)] = rng.uniform(2 * DT, 40 * DT, 20)  # some gaps
+    ages = rng.poisson(1.5, 5000)
+    out = _telemetry(periods, ages).summary()
+    jitter = np.abs(periods - DT)
+    for q in (50, 99):
+        exact = np.percentile(jitter, q)
+        assert exact - JITTER_BIN_S - 1e-12 <= out[f'jitter_p{q}_s'] <= exact + 1e-12, q
+        assert out[f'command_age_p{q}_steps'] == pytest.approx(np.percentile(ages, q), abs=1e-12)
+    assert out['jitter_max_s'] == jitter.max()
+    assert out['period_mean_s'] == pytest.approx(periods.mean(), rel=1e-12)
+    late = periods > 1.5 * DT
+    assert out['late_steps'] == late.sum()
+    assert out['missed_steps'] == np.maximum(np.floor(periods / DT) - 1, 0)[late].sum()
+    assert out['command_age_max_steps'] == ages.max()
 
 
 def test_finish_message_in_both_modes():
