@@ -58,14 +58,17 @@ def wakeup_round_trip_us(cpus: tuple[int, int], n: int = 20_000) -> float:
     r1, w1 = os.pipe()
     r2, w2 = os.pipe()
     pid = os.fork()
-    if pid == 0:  # the echo side
+    if pid == 0:  # the echo side: ends when the parent closes its end
         try:
+            os.close(w1)
+            os.close(r2)
             os.sched_setaffinity(0, {cpus[1]})
-            for _ in range(n):
-                os.read(r1, 1)
+            while os.read(r1, 1):
                 os.write(w2, b'x')
         finally:
             os._exit(0)
+    os.close(r1)
+    os.close(w2)
     mine = os.sched_getaffinity(0)
     try:
         os.sched_setaffinity(0, {cpus[0]})
@@ -76,9 +79,9 @@ def wakeup_round_trip_us(cpus: tuple[int, int], n: int = 20_000) -> float:
         return (time.perf_counter() - start) / n * 1e6
     finally:
         os.sched_setaffinity(0, mine)
+        os.close(w1)  # the echo side reads end-of-file and exits
         os.waitpid(pid, 0)
-        for fd in (r1, w1, r2, w2):
-            os.close(fd)
+        os.close(r2)
 
 
 def _fifo_loop(seconds: float, rate_hz: float, priority: int, latency_us: int,
@@ -87,9 +90,10 @@ def _fifo_loop(seconds: float, rate_hz: float, priority: int, latency_us: int,
     from gear_hil.node_util import hold_cpu_dma_latency, realtime_priority
     from gear_hil.telemetry import TimingTelemetry
 
-    refused = realtime_priority(priority)
+    reasons = [realtime_priority(priority)]
     if latency_us >= 0:  # as plant_node holds it (cpu_dma_latency_us); closed at exit
-        refused = refused or hold_cpu_dma_latency(latency_us)[1]
+        reasons.append(hold_cpu_dma_latency(latency_us)[1])
+    refused = '; '.join(r for r in reasons if r)
     dt = 1.0 / rate_hz
     tel = TimingTelemetry(dt)
     deadlines = Deadlines(dt, time.perf_counter() + dt)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 import sys
 import time
@@ -36,6 +37,7 @@ FLAGS = {
     'runway.coherence': '--coherence', 'runway.sigma_m': '--sigma',
     'runway.alpha_rad_per_m': '--alpha', 'settle_s': '--settle',
     'controller_timeout_s': '--controller-timeout', 'on_controller_loss': '--on-controller-loss',
+    'cpu_dma_latency_us': '--cpu-dma-latency-us',
 }
 
 
@@ -261,6 +263,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     # a bad value fails here, naming the flag's parameter
     from_mapping(PlantNodeParams, {**plant_options,
                                    'cpu_dma_latency_us': args.cpu_dma_latency_us})
+    if args.cpu_layout == 'split' and len(os.sched_getaffinity(0)) < 2:
+        print('gear-hil run: --cpu-layout split needs two CPUs; this process has one, so '
+              'nothing is pinned', file=sys.stderr)
     with progress_bar(f'run {config.mode}', args.quiet) as bar:
         outcome = run_distributed(config, out, realtime=args.realtime, domain_id=args.domain_id,
                                   timeout_s=args.timeout, progress=bar,

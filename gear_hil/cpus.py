@@ -13,6 +13,7 @@ loop's SCHED_FIFO threads then queue on one CPU): docs/performance.md.
 
 from __future__ import annotations
 
+import array
 from typing import Any, Iterable
 
 #: The processes that answer each other every step (they share the loop's CPU).
@@ -52,34 +53,31 @@ def parse_cpu_list(text: str) -> frozenset[int]:
 
 
 def cpu_list_text(value: Any) -> Any:
-    """Return a CPU given as an integer, or CPUs as a list of integers, as a CPU list.
+    """Return a CPU given as an integer, or CPUs as a sequence of integers, as CPU-list text.
 
-    So that ``cpu_affinity: 1`` and ``cpu_affinity: [0, 1]`` (YAML, ``-p``) mean ``"1"`` and
-    ``"0-1"``. Anything else is returned as it is, for the type check to judge.
+    So that ``cpu_affinity: 1`` and ``cpu_affinity: [0, 1]`` (YAML, ``-p``; rclpy gives an
+    integer array as ``array.array``) mean ``"1"`` and ``"0,1"``; a negative number stays
+    in the text, for :func:`parse_cpu_list` to name. Anything else is returned as it is,
+    for the type check to judge.
     """
-    def cpu(v):
-        return isinstance(v, int) and not isinstance(v, bool) and v >= 0
-    if cpu(value):
+    def number(v):
+        return isinstance(v, int) and not isinstance(v, bool)
+    if number(value):
         return str(value)
-    if isinstance(value, (list, tuple)) and value and all(cpu(v) for v in value):
-        return format_cpu_list(value)
+    if isinstance(value, (list, tuple, array.array)) and len(value) and all(map(number, value)):
+        return ','.join(map(str, value))
     return value
 
 
 def format_cpu_list(cpus: Iterable[int]) -> str:
     """Return CPUs as a Linux CPU list, ranges folded: ``{0, 1, 2, 5}`` gives ``"0-2,5"``."""
-    out: list[str] = []
-    run: list[int] = []
+    runs: list[list[int]] = []
     for cpu in sorted(set(cpus)):
-        if run and cpu == run[-1] + 1:
-            run.append(cpu)
-            continue
-        if run:
-            out.append(str(run[0]) if len(run) == 1 else f'{run[0]}-{run[-1]}')
-        run = [cpu]
-    if run:
-        out.append(str(run[0]) if len(run) == 1 else f'{run[0]}-{run[-1]}')
-    return ','.join(out)
+        if runs and cpu == runs[-1][-1] + 1:
+            runs[-1].append(cpu)
+        else:
+            runs.append([cpu])
+    return ','.join(str(r[0]) if len(r) == 1 else f'{r[0]}-{r[-1]}' for r in runs)
 
 
 def layout(available: Iterable[int], mode: str) -> dict[str, str]:

@@ -7,6 +7,7 @@ config/nodes.yaml build the same classes, so a node and its launcher cannot disa
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from gear_control.params import PidParams
 from gear_control.safety import SafetyParams
@@ -19,7 +20,7 @@ from gear_sim.params import AirframeParams, PlantParams
 from runway_gen.params import RunwayParams
 
 
-def cpu_affinity_param() -> str:
+def cpu_affinity_param() -> Any:
     """Return the ``cpu_affinity`` field every node has (node_util.place applies it)."""
     return param('', 'CPUs every thread of the node runs on, a Linux CPU list such as "0" or '
                  '"0-1,3", or a CPU number, or a list of them (empty: any CPU)',
@@ -37,8 +38,8 @@ class PlantNodeParams(Params):
                               min=0.0, min_exclusive=True)
     recorders: int = param(0, 'recorders that must be connected before step 0', min=0)
     realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread, the '
-                                   'stepping thread one above (0: normal scheduling)', min=0,
-                                   max=99)
+                                   'stepping thread one above (at 99, the same; 0: normal '
+                                   'scheduling)', min=0, max=99)
     cpu_affinity: str = cpu_affinity_param()
     cpu_dma_latency_us: int = param(-1, 'while the node runs, hold a PM QoS request on '
                                     '/dev/cpu_dma_latency: idle CPUs wake within this '

@@ -46,6 +46,14 @@ def lean(kwargs: dict) -> dict:
     return out
 
 
+def _thread_ids() -> list[int]:
+    """Return the ids of this process's threads ([0], this thread, without /proc)."""
+    try:
+        return [int(t) for t in os.listdir('/proc/self/task')]
+    except OSError:
+        return [0]
+
+
 def realtime_priority(priority: int) -> str | None:
     """Put every thread of this process (the DDS ones too) under SCHED_FIFO ``priority``.
 
@@ -55,12 +63,8 @@ def realtime_priority(priority: int) -> str | None:
     Returns None on success, else why it was refused; then every thread is back under the
     normal scheduler.
     """
-    try:
-        tids = [int(t) for t in os.listdir('/proc/self/task')]
-    except OSError:
-        tids = [0]
     done = []
-    for tid in tids:
+    for tid in _thread_ids():
         try:
             os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
             done.append(tid)
@@ -99,7 +103,11 @@ def stepping_priority(priority: int, logger) -> Callable[[], None] | None:
     if refused := realtime_priority(priority):
         logger.warning(f'no real-time scheduling ({refused}); expect jitter')
         return None
-    above = min(priority + 1, 99)
+    if priority >= 99:  # SCHED_FIFO's highest: nothing above it
+        logger.warning('every thread at SCHED_FIFO priority 99: the stepping thread cannot '
+                       'be raised above the rest (use 98 or less)')
+        return None
+    above = priority + 1
     logger.info(f'every thread at SCHED_FIFO priority {priority}, the stepping thread at '
                 f'{above}')
 
@@ -120,15 +128,17 @@ def pin_to_cpus(cpus: frozenset[int]) -> None:
     if missing:
         raise ParameterError('cpu_affinity', f'CPU {format_cpu_list(missing)} is not available '
                              f'to this process (it may use {format_cpu_list(allowed)})')
-    try:
-        tids = [int(t) for t in os.listdir('/proc/self/task')]
-    except OSError:
-        tids = [0]
-    for tid in tids:
-        try:
-            os.sched_setaffinity(tid, cpus)
-        except ProcessLookupError:
-            continue  # the thread ended meanwhile
+    done: set[int] = set()
+    while todo := [t for t in _thread_ids() if t not in done]:  # until no thread is new
+        for tid in todo:
+            done.add(tid)
+            try:
+                os.sched_setaffinity(tid, cpus)
+            except ProcessLookupError:
+                continue  # the thread ended meanwhile
+            except OSError as exc:  # e.g. a cpuset that refuses these CPUs
+                raise ParameterError('cpu_affinity', f'CPU {format_cpu_list(cpus)} refused: '
+                                     f'{exc.strerror}') from None
 
 
 #: The kernel's PM QoS interface: a request holds while its file stays open.
@@ -136,14 +146,16 @@ CPU_DMA_LATENCY = '/dev/cpu_dma_latency'
 
 
 def hold_cpu_dma_latency(latency_us: int,
-                         path: str = CPU_DMA_LATENCY) -> tuple[int | None, str | None]:
+                         path: str | None = None) -> tuple[int | None, str | None]:
     """Ask that idle CPUs wake within ``latency_us`` while the returned file stays open.
 
     With 0 the idle CPUs poll instead of halting, as cyclictest asks; on a virtual machine
     that saves the wake-up of a halted virtual CPU on every message. The request ends when
     the file is closed, also when the process dies. Returns ``(fd, None)``, or
-    ``(None, why)`` when the system refuses (e.g. no permission).
+    ``(None, why)`` when the system refuses (e.g. no permission). ``path`` defaults to
+    :data:`CPU_DMA_LATENCY`.
     """
+    path = CPU_DMA_LATENCY if path is None else path
     try:
         fd = os.open(path, os.O_WRONLY)
     except OSError as exc:
@@ -321,6 +333,8 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         elif node is None or node.context.ok():
             raise
     finally:
+        if latency_fd is not None:
+            os.close(latency_fd)  # the PM QoS request ends with the node
         if node is not None:
             close = getattr(node, 'close', None)
             if close is not None:
@@ -333,6 +347,4 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
             rclpy.try_shutdown()
         except _rclpy.RCLError:
             pass  # a signal handler shut the context down at the same moment
-        if latency_fd is not None:
-            os.close(latency_fd)  # the PM QoS request ends with the node
     return code

@@ -366,7 +366,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
         run_config['scenario'] = scenario.to_dict()
     cpus = layout(os.sched_getaffinity(0), cpu_layout)
     run_config.update(cpu_layout=cpu_layout, cpus=cpus, cpu_dma_latency_us=cpu_dma_latency_us)
-    plant_options = {'cpu_dma_latency_us': cpu_dma_latency_us, **(plant_options or {})}
+    plant_options = {**(plant_options or {}), 'cpu_dma_latency_us': cpu_dma_latency_us}
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
     params = node_parameters(config, realtime, out_path, run_config, plant_options, cpus)
     if profile is not None:

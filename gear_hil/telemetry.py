@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -38,7 +39,7 @@ class TimingTelemetry:
         self.period_sum_s = 0.0
         self.jitter_max_s = 0.0
         self.jitter_counts = np.zeros(JITTER_BINS, dtype=np.int64)
-        self.jitter_beyond_s: list[float] = []  # jitters of JITTER_BINS us or more, exact
+        self.jitter_beyond_s: list[float] = []  # jitters of JITTER_BINS us or more, sorted
         self.age_counts: dict[int, int] = {}
         self.stale_runway = 0
         self.overrun_steps = 0
@@ -59,11 +60,10 @@ class TimingTelemetry:
             self.missed_steps += max(math.floor(period_s / self.dt_s) - 1, 0)
         jitter = abs(period_s - self.dt_s)
         self.jitter_max_s = max(self.jitter_max_s, jitter)
-        i = int(jitter / JITTER_BIN_S)
-        if i < JITTER_BINS:
-            self.jitter_counts[i] += 1
-        else:
-            self.jitter_beyond_s.append(jitter)
+        if jitter < JITTER_BINS * JITTER_BIN_S:
+            self.jitter_counts[int(jitter / JITTER_BIN_S)] += 1
+        else:  # kept sorted (an infinite one too)
+            bisect.insort(self.jitter_beyond_s, jitter)
 
     def add_inputs(self, command_age_steps: int, runway_held: bool) -> None:
         """Record a step's command age (steps) and whether its runway sample was held."""
@@ -92,7 +92,7 @@ class TimingTelemetry:
             edges = _EDGES_S
             if self.jitter_beyond_s:  # each exact value is a bin of its own
                 ends = np.append(ends, ends[-1] + np.arange(1, len(self.jitter_beyond_s) + 1))
-                edges = np.append(edges, sorted(self.jitter_beyond_s))
+                edges = np.append(edges, self.jitter_beyond_s)
             out.update({'period_mean_s': self.period_sum_s / self.n_periods,
                         'jitter_p50_s': _percentile(edges, ends, 50),
                         'jitter_p99_s': _percentile(edges, ends, 99),
@@ -112,7 +112,7 @@ def _percentile(values: np.ndarray, ends: np.ndarray, q: float) -> float:
     lo = math.floor(rank)
     at = np.searchsorted(ends, [lo, min(lo + 1, ends[-1] - 1)], side='right')
     below, above = float(values[at[0]]), float(values[at[1]])
-    return below + (above - below) * (rank - lo)
+    return float(below + (above - below) * (rank - lo)) if above != below else below
 
 
 def finish_message(steps: int, wall_s: float, round_trip_s=None) -> str:

@@ -1,5 +1,7 @@
 """CPU lists and the run's CPU layout."""
 
+import array
+
 from hypothesis import given, settings, strategies as st
 import pytest
 
@@ -55,10 +57,24 @@ def test_split_gives_the_loop_one_cpu_and_the_rest_the_others():
 
 
 @pytest.mark.parametrize('value, text', [
-    (1, '1'), (0, '0'), ([0, 1], '0-1'), ((3, 0), '0,3'), ('0-1', '0-1'),
-    (True, True), (-1, -1), ([], []), ([0, 'a'], [0, 'a']), (1.0, 1.0),
+    (1, '1'), (0, '0'), ([0, 1], '0,1'), ((3, 0), '3,0'), (array.array('q', [2, 3]), '2,3'),
+    (-1, '-1'), ([0, -1], '0,-1'), ('0-1', '0-1'),
+    (True, True), ([], []), ([0, 'a'], [0, 'a']), ([True], [True]), (1.0, 1.0),
 ])
 def test_a_cpu_number_or_a_list_of_them_reads_as_a_cpu_list(value, text):
     # What YAML and ``-p`` give for cpu_affinity: 1 and [0, 1]; the rest is left for the
     # parameter's type check to refuse.
     assert cpu_list_text(value) == text
+
+
+def test_a_negative_cpu_is_named_by_the_parameter_check():
+    from gear_hil.errors import ParameterError
+    from gear_hil.node_params import PidNodeParams
+    from gear_hil.params import from_mapping
+
+    assert from_mapping(PidNodeParams, {'cpu_affinity': [1, 0]}).cpu_affinity == '1,0'
+    assert from_mapping(PidNodeParams, {'cpu_affinity': 1}).cpu_affinity == '1'
+    with pytest.raises(ParameterError, match="cpu_affinity: '-1' is not a CPU number"):
+        from_mapping(PidNodeParams, {'cpu_affinity': [0, -1]})
+    with pytest.raises(ParameterError, match='cpu_affinity: expected a string, got 2.5'):
+        from_mapping(PidNodeParams, {'cpu_affinity': 2.5})

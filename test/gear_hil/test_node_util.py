@@ -544,17 +544,75 @@ def test_a_node_given_a_cpu_as_an_integer_pins_every_thread_to_it():
                              '-r', '__node:=pid_nose', '-p', 'gear:=nose',
                              '-p', f'cpu_affinity:={cpu}'],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    import queue
+    import threading
+
+    got: queue.Queue = queue.Queue()
+    threading.Thread(target=lambda: [got.put(line) for line in proc.stdout], daemon=True).start()
     try:
         lines = []
-        for line in proc.stdout:  # the node logs where it runs once it is pinned
-            lines.append(line)
-            if 'every thread on CPU' in line:
-                break
-        assert lines and lines[-1].rstrip().endswith(f'every thread on CPU {cpu}'), lines
+        while not lines or 'every thread on CPU' not in lines[-1]:  # logged once pinned
+            lines.append(got.get(timeout=60))  # a node that never says so fails, not hangs
+        assert lines[-1].rstrip().endswith(f'every thread on CPU {cpu}'), lines
         tids = [int(t) for t in os.listdir(f'/proc/{proc.pid}/task')]
         assert len(tids) > 2  # the DDS threads too
         assert all(os.sched_getaffinity(t) == {cpu} for t in tids)
     finally:
         proc.send_signal(signal.SIGINT)
         assert proc.wait(30) == 0
-        proc.stdout.close()
+
+
+class _Log:
+    """A logger that keeps what it was told."""
+
+    def __init__(self):
+        self.lines = []
+
+    def info(self, m):
+        self.lines.append(('info', m))
+
+    def warning(self, m):
+        self.lines.append(('warning', m))
+
+
+def test_stepping_priority_at_99_or_refused_says_so(monkeypatch):
+    from gear_hil import node_util
+
+    monkeypatch.setattr(node_util, 'realtime_priority', lambda p: None)  # granted
+    log = _Log()
+    assert node_util.stepping_priority(99, log) is None  # nothing above 99
+    assert log.lines == [('warning', 'every thread at SCHED_FIFO priority 99: the stepping '
+                          'thread cannot be raised above the rest (use 98 or less)')]
+    monkeypatch.setattr(node_util, 'thread_priority', lambda p: f'refused {p}')
+    log = _Log()
+    node_util.stepping_priority(60, log)()  # the raise, refused in the stepping thread
+    assert log.lines == [('info', 'every thread at SCHED_FIFO priority 60, the stepping '
+                          'thread at 61'), ('warning', 'stepping thread left at 60 (refused 61)')]
+
+
+def test_place_pins_holds_and_warns_when_the_request_is_refused(monkeypatch, tmp_path):
+    from types import SimpleNamespace
+
+    from gear_hil import node_util
+
+    pinned, log = [], _Log()
+    node = SimpleNamespace(cfg=SimpleNamespace(cpu_affinity='0', cpu_dma_latency_us=5),
+                           get_logger=lambda: log)
+    monkeypatch.setattr(node_util, 'pin_to_cpus', pinned.append)
+    target = tmp_path / 'latency'
+    target.write_bytes(b'')
+    monkeypatch.setattr(node_util, 'CPU_DMA_LATENCY', str(target))
+    fd = node_util.place(node)
+    os.close(fd)
+    assert pinned == [frozenset({0})] and target.read_bytes() == b'\x05\x00\x00\x00'
+    assert log.lines == [('info', 'every thread on CPU 0'),
+                         ('info', 'idle CPUs held to a 5 us wake-up latency')]
+    monkeypatch.setattr(node_util, 'CPU_DMA_LATENCY', str(tmp_path / 'no'))
+    log.lines.clear()
+    assert node_util.place(node) is None
+    assert log.lines[-1] == ('warning', f'cpu_dma_latency_us not applied ({tmp_path / "no"}: '
+                             'No such file or directory); idle CPUs may wake slowly')
+    bare = SimpleNamespace(cfg=SimpleNamespace(cpu_affinity='', cpu_dma_latency_us=-1),
+                           get_logger=lambda: log)
+    log.lines.clear()
+    assert node_util.place(bare) is None and log.lines == [] and len(pinned) == 2

@@ -2,6 +2,8 @@
 
 from dataclasses import dataclass
 
+import dataclasses
+
 import pytest
 
 from gear_hil.errors import ParameterError, ParamsFileError
@@ -54,6 +56,26 @@ def test_describe_uses_the_fields_own_defaults():
     rows = {r['name']: r for r in _Outer.describe()}
     assert rows['inner.mass_kg']['default'] == 1.0 and rows['inner.mass_kg']['unit'] == 'kg'
     assert rows['length_m']['max'] == 10.0
+
+
+def test_check_and_coerce_hooks_validate_and_normalise_a_field():
+    def even(v):
+        if len(v) % 2:
+            raise ValueError(f'{v!r} has an odd length')
+
+    @dataclasses.dataclass(frozen=True)
+    class _Hooked(Params):
+        code: str = param('ab', 'an even-length code; an integer is its text',
+                          check=even, coerce=lambda v: str(v) if type(v) is int else v)
+
+    assert _Hooked(code=12).code == '12'  # coerced before the type check
+    assert from_mapping(_Hooked, {'code': 'abcd'}).code == 'abcd'
+    with pytest.raises(ParameterError, match="^code: 'abc' has an odd length$"):
+        from_mapping(_Hooked, {'code': 'abc'})
+    with pytest.raises(ParameterError, match='^code: expected a string, got 1.5$'):
+        _Hooked(code=1.5)
+    row, = _Hooked.describe()  # the hooks stay out of the description; the ROS side
+    assert 'check' not in row and 'coerce' not in row and row['dynamic_typing'] is True
 
 
 def test_load_yaml_errors(tmp_path):

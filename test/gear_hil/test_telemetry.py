@@ -183,3 +183,22 @@ def test_finish_message_in_both_modes():
     assert msg.startswith('finished 1000 steps in 2.000 s (500 steps/s; round trip p50 100 us')
     assert 'p99' in msg
     assert 'p50 0 us' in finish_message(1, 1.0, [])
+
+
+def test_percentiles_among_the_jitters_beyond_the_histogram():
+    # Half the periods jitter beyond the bins (kept exactly): the median falls between a
+    # binned value and an exact one, the p99 among the exact ones.
+    periods = [DT + 5e-6] * 50 + [DT + 0.03 + i * 1e-3 for i in range(50)]
+    out = _telemetry(periods).summary()
+    jitter = np.abs(np.array(periods) - DT)
+    assert out['jitter_p50_s'] == pytest.approx(np.percentile(jitter, 50), abs=JITTER_BIN_S)
+    assert out['jitter_p99_s'] == pytest.approx(np.percentile(jitter, 99), rel=1e-12)
+    assert out['jitter_max_s'] == jitter.max() and type(out['jitter_p99_s']) is float
+
+
+def test_one_period():
+    out = _telemetry([DT + 3e-6]).summary()
+    jitter = (DT + 3e-6) - DT  # 3 us, or a hair below it in floating point
+    assert out['jitter_p50_s'] == out['jitter_p99_s']
+    assert jitter - JITTER_BIN_S <= out['jitter_p50_s'] <= jitter
+    assert out['jitter_max_s'] == jitter and out['steps'] == 2.0
