@@ -433,7 +433,7 @@ def test_real_time_a_restarted_plant_and_runway_rejoin(tmp_path):
     # ... and the restarted runway publishing again after its restart. Meanwhile the plant
     # held the last sample and counted the steps without one on /diagnostics. (A restart
     # under the real-time stack's SCHED_FIFO load took up to about 5 s to load its modules
-    # on the 2-core machine: the run leaves it 8.5 s.)
+    # on the 2-core machine: the run leaves it about 8 s.)
     runway = run['/runway/excitation'].log_time_ns * 1e-9
     assert (runway > 5.5).sum() > 100, runway
     held = [float(kv.value) for m in run.decode('/diagnostics') for st in m.status
