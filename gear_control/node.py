@@ -22,7 +22,7 @@ from gear_control.safety import (FAULT_REPORT, RESUMED_REPORT, Decision, SafeCon
                                   end_of_run_step)
 from gear_hil import interfaces as itf
 from gear_hil.errors import ParameterError
-from gear_hil.node_util import lean, realtime_priority, run_node
+from gear_hil.node_util import fifo_or_warn, lean, run_node
 from gear_hil.node_params import PidNodeParams
 from gear_hil.ros_params import declare_params
 
@@ -58,9 +58,7 @@ class PidNode(Node):
             # The plant's last status ends the run: no stale fault while it shuts down.
             itf.subscription_factory(self, True)(itf.DIAGNOSTICS, self._on_diagnostics)
         if self.cfg.realtime and self.cfg.realtime_priority:  # as a rig's controller would
-            refused = realtime_priority(self.cfg.realtime_priority)
-            if refused:
-                self.get_logger().warning(f'no real-time scheduling ({refused}); expect jitter')
+            fifo_or_warn(self.cfg.realtime_priority, self.get_logger())
 
     @property
     def answered(self) -> int:

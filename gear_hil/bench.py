@@ -123,8 +123,8 @@ def fifo_baseline(seconds: float, rate_hz: float = 500.0, priority: int = 50,
 
     ctx = multiprocessing.get_context('spawn')
     queue = ctx.Queue()
-    proc = ctx.Process(target=_fifo_loop, args=(seconds, rate_hz, priority, latency_us,
-                                                         queue))
+    proc = ctx.Process(target=_fifo_loop,
+                       args=(seconds, rate_hz, priority, latency_us, queue))
     proc.start()
     try:
         return queue.get(timeout=seconds + 60.0)

@@ -14,7 +14,7 @@ import time
 from typing import Sequence
 
 from gear_hil import __version__
-from gear_hil.cpus import LAYOUTS
+from gear_hil.cpus import LAYOUTS, layout
 from gear_hil import paper_cmd, report
 from gear_hil import tune_cmd
 from gear_hil import analyze_cmd
@@ -263,7 +263,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     # a bad value fails here, naming the flag's parameter
     from_mapping(PlantNodeParams, {**plant_options,
                                    'cpu_dma_latency_us': args.cpu_dma_latency_us})
-    if args.cpu_layout == 'split' and len(os.sched_getaffinity(0)) < 2:
+    if args.cpu_layout == 'split' and not layout(os.sched_getaffinity(0), 'split'):
         print('gear-hil run: --cpu-layout split needs two CPUs; this process has one, so '
               'nothing is pinned', file=sys.stderr)
     with progress_bar(f'run {config.mode}', args.quiet) as bar:

@@ -89,19 +89,27 @@ def thread_priority(priority: int) -> str | None:
     return None
 
 
+def fifo_or_warn(priority: int, logger) -> bool:
+    """Put every thread under SCHED_FIFO ``priority``; if refused, log one warning.
+
+    Returns whether it was granted. The real-time plant and pid_nodes start this way.
+    """
+    if refused := realtime_priority(priority):
+        logger.warning(f'no real-time scheduling ({refused}); expect jitter')
+        return False
+    return True
+
+
 def stepping_priority(priority: int, logger) -> Callable[[], None] | None:
     """Real-time scheduling of a process with a stepping thread (plant_node).
 
-    Every thread goes under SCHED_FIFO ``priority`` (:func:`realtime_priority`; 0 keeps
+    Every thread goes under SCHED_FIFO ``priority`` (:func:`fifo_or_warn`; 0 keeps
     normal scheduling), and the returned function, run first in the stepping thread,
     raises that thread one priority higher: a step that falls due then preempts the
     callbacks and DDS threads of the whole stack, which run at ``priority``
     (docs/performance.md). Returns None when there is nothing to raise. Logs the outcome.
     """
-    if not priority:
-        return None
-    if refused := realtime_priority(priority):
-        logger.warning(f'no real-time scheduling ({refused}); expect jitter')
+    if not priority or not fifo_or_warn(priority, logger):
         return None
     if priority >= 99:  # SCHED_FIFO's highest: nothing above it
         logger.warning('every thread at SCHED_FIFO priority 99: the stepping thread cannot '

@@ -62,7 +62,7 @@ class TimingTelemetry:
         self.jitter_max_s = max(self.jitter_max_s, jitter)
         if jitter < JITTER_BINS * JITTER_BIN_S:
             self.jitter_counts[int(jitter / JITTER_BIN_S)] += 1
-        else:  # kept sorted (an infinite one too)
+        else:  # kept exactly, in order
             bisect.insort(self.jitter_beyond_s, jitter)
 
     def add_inputs(self, command_age_steps: int, runway_held: bool) -> None:
