@@ -30,10 +30,10 @@ setup(
             'runway_node = runway_gen.node:main',
             'plant_node = gear_sim.node:main',
             'pid_node = gear_control.node:main',
-            'recorder_node = gear_hil.recorder_node:main',
-            'fault_node = gear_hil.fault_node:main',
+            'recorder_node = gear_hil.nodes.recorder:main',
+            'fault_node = gear_hil.nodes.fault:main',
             # Command-line tool: simulate, run, demo, bench
-            'gear-hil = gear_hil.cli:main',
+            'gear-hil = gear_hil.cli.main:main',
         ],
     },
 )

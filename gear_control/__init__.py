@@ -7,7 +7,6 @@ from gear_control.errors import ControlError, MeasurementError, ShapeMismatchErr
 from gear_control.params import (
     ANTI_WINDUP_CHOICES,
     ControllerParams,
-    GEARS,
     MAIN_GAINS,
     NOSE_GAINS,
     PidGains,
@@ -22,7 +21,6 @@ __all__ = [
     'ControllerParams',
     'Decision',
     'DiscretePid',
-    'GEARS',
     'MAIN_GAINS',
     'MeasurementError',
     'NOSE_GAINS',

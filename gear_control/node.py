@@ -16,15 +16,16 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from gear_control.params import GEARS, ControllerParams
+from gear_control.params import ControllerParams
+from gear_hil.base.gears import GEARS
 from gear_control.pid import DiscretePid
 from gear_control.safety import (FAULT_REPORT, RESUMED_REPORT, Decision, SafeController,
                                   end_of_run_step)
-from gear_hil import interfaces as itf
-from gear_hil.errors import ParameterError
-from gear_hil.node_util import fifo_or_warn, lean, run_node
-from gear_hil.node_params import PidNodeParams
-from gear_hil.ros_params import declare_params
+from gear_hil.contract import messages as itf
+from gear_hil.base.errors import ParameterError
+from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
+from gear_hil.contract.node_params import PidNodeParams
+from gear_hil.contract.ros_params import declare_params
 
 
 class PidNode(Node):

@@ -14,10 +14,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gear_hil.params import Params, param
+from gear_hil.base.params import Params, param
+from gear_hil.base.gears import GEARS
 
 #: Gear names, in the order of the trailing axis of a controller bank.
-GEARS: tuple[str, str, str] = ('nose', 'left_main', 'right_main')
 
 #: Anti-windup strategies understood by :class:`~gear_control.pid.DiscretePid`.
 ANTI_WINDUP_CHOICES: tuple[str, str] = ('conditional_integration', 'none')

@@ -49,7 +49,7 @@ import numpy as np
 
 from gear_control.errors import MeasurementError, ShapeMismatchError
 from gear_control.params import ControllerParams, PidParams
-from gear_hil.errors import ParameterError
+from gear_hil.base.errors import ParameterError
 
 
 def _coefficients(p: PidParams, dt_s: float) -> tuple[float, ...]:

@@ -45,9 +45,10 @@ from dataclasses import dataclass
 import math
 
 from gear_control.pid import DiscretePid
-from gear_hil.errors import ParameterError
-from gear_hil.params import Params, param
-from gear_hil.topics import SAFE_VALVE_M, step_of, step_time_ns
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import Params, param
+from gear_hil.base.gears import SAFE_VALVE_M
+from gear_hil.base.steps import step_of, step_time_ns
 
 #: The default stale timeout, in control periods (``strut_timeout_s`` = 0).
 STALE_PERIODS = 5
@@ -324,7 +325,7 @@ class SafeController:
         return SAFE_VALVE_M if self.passive else self.limit(self.pid.update(s_m))
 
     def _stamp(self, k: int) -> int:
-        # As gear_hil.interfaces.step_time_ns, the stamps the plant sends (same rounding).
+        # As gear_hil.contract.messages.step_time_ns, the stamps the plant sends (same rounding).
         return step_time_ns(k, self.pid.dt_s)
 
     def _seconds(self, k: int) -> str:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gear_hil.params import Params, param
+from gear_hil.base.params import Params, param
 
 
 @dataclass(frozen=True)

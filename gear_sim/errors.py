@@ -1,6 +1,6 @@
 """Exceptions of the airframe plant core, derived from the builtins."""
 
-from gear_hil.errors import GearHilError, ParameterError
+from gear_hil.base.errors import GearHilError, ParameterError
 
 __all__ = ['GearSimError', 'ParameterError', 'UnstableError']
 

@@ -3,7 +3,7 @@
 Lockstep (default): the time master. It publishes /clock and the strut samples of t_k and
 advances only when it holds the runway excitation and all three valve commands for t_k.
 Real time: it steps on the wall clock at 1/dt, applying the latest commands (zero-order
-hold). Safety (gear_hil.lockstep.PlantInputs), emulator (gear_sim.emulator): see
+hold). Safety (gear_hil.nodes.lockstep.PlantInputs), emulator (gear_sim.emulator): see
 docs/interfaces.md, "Plant-side safety" and "Hardware emulator".
 """
 
@@ -17,15 +17,16 @@ import numpy as np
 from rclpy.node import Node
 from rclpy.task import Future
 
-from gear_hil import interfaces as itf
-from gear_hil.command_guard import transition_status
-from gear_hil.deadlines import SteppingThread
-from gear_hil.lockstep import PlantInputs
-from gear_hil.node_util import lean, run_node, stepping_priority, wait_for_acks
-from gear_hil.node_params import PlantNodeParams
-from gear_hil.ros_params import declare_params
-from gear_hil.telemetry import TimingTelemetry, finish_message
-from gear_sim import GEARS, OUTPUTS, ROW, AirframePlant
+from gear_hil.contract import messages as itf
+from gear_hil.nodes.command_guard import transition_status
+from gear_hil.nodes.deadlines import SteppingThread
+from gear_hil.nodes.lockstep import PlantInputs
+from gear_hil.nodes.runner import lean, run_node, stepping_priority, wait_for_acks
+from gear_hil.contract.node_params import PlantNodeParams
+from gear_hil.contract.ros_params import declare_params
+from gear_hil.nodes.telemetry import TimingTelemetry, finish_message
+from gear_sim import OUTPUTS, ROW, AirframePlant
+from gear_hil.base.gears import GEARS
 from gear_sim.emulator import emulator_for, sensed
 
 

@@ -9,10 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
-from gear_hil.errors import ParameterError
-from gear_hil.params import Params, param
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import Params, param
+from gear_hil.base.gears import GEARS
 
-GEARS = ('nose', 'left_main', 'right_main')
 
 
 @dataclass(frozen=True)

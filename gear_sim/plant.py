@@ -22,7 +22,8 @@ from scipy.linalg import expm
 from gear_sim.actuator import ServoValve
 from gear_sim.errors import UnstableError
 from gear_sim.model import DOF, N_DOF, N_INPUT, N_STATE, StateSpace, geometry_matrix, state_space
-from gear_sim.params import GEARS, PlantParams
+from gear_sim.params import PlantParams
+from gear_hil.base.gears import GEARS
 
 ROW = N_STATE + N_INPUT  # length of a sample row [x, w]
 

@@ -7,7 +7,7 @@ bumps) come from :mod:`runway_gen.profile`. Both return :class:`RunwayBlock` arr
 time-major, last axis [nose, left_main, right_main].
 """
 
-from runway_gen.base import GEARS, RunwayBlock, RunwaySource
+from runway_gen.base import RunwayBlock, RunwaySource
 from runway_gen.errors import ProfileError, RunwayError
 from runway_gen.generator import RunwayGenerator
 from runway_gen.params import ALPHA_RAD_PER_M, GRADES, RoadGrade, RunwayParams
@@ -16,7 +16,7 @@ from runway_gen.shaping import (autocorrelation, ou_coefficients, ou_propagate,
                                 psd_one_sided_per_hz, psd_two_sided, simulate_unit_ou)
 
 __all__ = [
-    'ALPHA_RAD_PER_M', 'GEARS', 'GRADES', 'Profile', 'ProfileError', 'ProfileRunway',
+    'ALPHA_RAD_PER_M', 'GRADES', 'Profile', 'ProfileError', 'ProfileRunway',
     'RoadGrade', 'RunwayBlock', 'RunwayError', 'RunwayGenerator', 'RunwayParams',
     'RunwaySource', 'autocorrelation', 'bump_profile', 'ou_coefficients', 'ou_propagate',
     'psd_one_sided_per_hz', 'psd_two_sided', 'simulate_unit_ou', 'write_profile_csv',

@@ -5,12 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
-from gear_hil.errors import ParameterError
+from gear_hil.base.errors import ParameterError
 import numpy as np
 from numpy.typing import NDArray
+from gear_hil.base.gears import GEARS
 
 #: Order of the last axis of every runway array.
-GEARS = ('nose', 'left_main', 'right_main')
 
 
 @dataclass(frozen=True, eq=False)

@@ -25,7 +25,7 @@ the same stream (um is drawn but unused in the delayed layout).
 
 from __future__ import annotations
 
-from gear_hil.errors import ParameterError
+from gear_hil.base.errors import ParameterError
 import numpy as np
 from runway_gen.base import check_n_steps, check_positive, RunwayBlock
 from runway_gen.params import RunwayParams

@@ -19,11 +19,11 @@ import os
 
 from rclpy.node import Node
 
-from gear_hil import interfaces as itf
-from gear_hil.errors import ParameterError
-from gear_hil.node_util import lean, run_node
-from gear_hil.node_params import RunwayNodeParams
-from gear_hil.ros_params import declare_params
+from gear_hil.contract import messages as itf
+from gear_hil.base.errors import ParameterError
+from gear_hil.nodes.runner import lean, run_node
+from gear_hil.contract.node_params import RunwayNodeParams
+from gear_hil.contract.ros_params import declare_params
 from runway_gen.errors import ProfileError
 from runway_gen.generator import RunwayGenerator
 from runway_gen.profile import Profile, ProfileRunway

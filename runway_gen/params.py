@@ -7,8 +7,8 @@ import math
 from types import MappingProxyType
 from typing import Mapping
 
-from gear_hil.errors import ParameterError
-from gear_hil.params import param, Params
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import param, Params
 
 #: Correlation wavenumber of the shaping filter, the same for every grade (Table 1).
 ALPHA_RAD_PER_M = 0.127

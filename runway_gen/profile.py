@@ -17,10 +17,11 @@ import math
 from pathlib import Path
 from typing import Sequence, TextIO
 
-from gear_hil.errors import ParameterError
+from gear_hil.base.errors import ParameterError
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from runway_gen.base import check_n_steps, check_positive, GEARS, RunwayBlock
+from runway_gen.base import check_n_steps, check_positive, RunwayBlock
+from gear_hil.base.gears import GEARS
 from runway_gen.errors import ProfileError
 
 SINGLE_COLUMNS = ('distance_m', 'elevation_m')

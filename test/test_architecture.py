@@ -14,10 +14,10 @@ FORBIDDEN = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs
              'diagnostic_msgs', 'builtin_interfaces', 'rosidl_runtime_py')
 #: Thin rclpy shells and the contract module: the only files allowed to import ROS.
 SHELLS = {'gear_sim/node.py', 'gear_control/node.py', 'runway_gen/node.py',
-          'gear_hil/interfaces.py', 'gear_hil/node_util.py', 'gear_hil/ros_params.py',
-          'gear_hil/recorder_node.py', 'gear_hil/export.py', 'gear_hil/pingpong.py',
-          'gear_hil/conformance_node.py', 'gear_hil/replay_cmd.py',
-          'gear_hil/fault_node.py', 'gear_hil/supervisor_node.py'}
+          'gear_hil/contract/messages.py', 'gear_hil/nodes/runner.py', 'gear_hil/contract/ros_params.py',
+          'gear_hil/nodes/recorder.py', 'gear_hil/nodes/export.py', 'gear_hil/nodes/pingpong.py',
+          'gear_hil/nodes/conformance.py', 'gear_hil/nodes/replay.py',
+          'gear_hil/nodes/fault.py', 'gear_hil/nodes/supervisor.py'}
 
 
 def _imports(path):
@@ -39,8 +39,8 @@ def test_cores_import_no_ros(core):
 
 
 def test_importing_the_cores_and_simulator_loads_no_ros():
-    code = ('import sys, gear_sim, gear_control, runway_gen, gear_hil.simulate, gear_hil.cli, '
-            'gear_hil.theory, gear_hil.stability; '
+    code = ('import sys, gear_sim, gear_control, runway_gen, gear_hil.sim.simulate, gear_hil.cli.main, '
+            'gear_hil.sim.theory, gear_hil.sim.stability; '
             f'bad = [m for m in sys.modules if m.split(".")[0] in {FORBIDDEN!r}]; '
             'print(bad); sys.exit(1 if bad else 0)')
     proc = subprocess.run([sys.executable, '-c', code], cwd=ROOT, capture_output=True,
@@ -50,8 +50,8 @@ def test_importing_the_cores_and_simulator_loads_no_ros():
 
 #: gear_hil modules that run or time things (launchers, benchmarks, commands): besides the
 #: shells, the only ones allowed to read the clock.
-CLOCKED = {'gear_hil/run.py', 'gear_hil/bench.py', 'gear_hil/analyze_cmd.py',
-           'gear_hil/conformance_cmd.py'}
+CLOCKED = {'gear_hil/stack/run.py', 'gear_hil/cli/bench.py', 'gear_hil/cli/analyze.py',
+           'gear_hil/stack/conformance_run.py'}
 
 
 def test_cores_read_no_clock():
@@ -106,7 +106,7 @@ def test_requirements_are_pinned():
 
 def test_shipped_config_is_the_defaults_with_float_literals():
     from gear_control import ControllerParams
-    from gear_hil.params import from_mapping, load_yaml
+    from gear_hil.base.params import from_mapping, load_yaml
     from gear_sim import PlantParams
 
     data = load_yaml(ROOT / 'config' / 'gear_hil.yaml')
@@ -125,9 +125,9 @@ def test_shipped_config_is_the_defaults_with_float_literals():
 
 
 def test_shipped_node_params_file_is_the_defaults():
-    from gear_hil.params import load_yaml
-    from gear_hil.run import node_parameters
-    from gear_hil.simulate import SimConfig
+    from gear_hil.base.params import load_yaml
+    from gear_hil.stack.run import node_parameters
+    from gear_hil.sim.simulate import SimConfig
 
     shipped = load_yaml(ROOT / 'config' / 'nodes.yaml')
     expected = node_parameters(SimConfig(), False, Path('bags/recording.mcap'), {})

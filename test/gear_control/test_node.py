@@ -7,9 +7,9 @@ import pytest
 from gear_control.node import PidNode
 from gear_control.params import MAIN_GAINS, NOSE_GAINS, ControllerParams
 from gear_control.pid import DiscretePid
-from gear_hil import interfaces as itf
-from gear_hil.errors import ParameterError
-from gear_hil.topics import SAFE_VALVE_M
+from gear_hil.contract import messages as itf
+from gear_hil.base.errors import ParameterError
+from gear_hil.contract.topics import SAFE_VALVE_M
 
 DT = 0.001
 DEADLINE_S = 10.0

@@ -5,17 +5,10 @@ import math
 
 import pytest
 
-from gear_control.params import (
-    ANTI_WINDUP_CHOICES,
-    ControllerParams,
-    GEARS,
-    MAIN_GAINS,
-    NOSE_GAINS,
-    PidGains,
-    PidParams,
-)
-from gear_hil.errors import ParameterError
-from gear_hil.params import from_mapping
+from gear_control.params import (ANTI_WINDUP_CHOICES, ControllerParams, MAIN_GAINS, NOSE_GAINS, PidGains, PidParams)
+from gear_hil.base.gears import GEARS
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import from_mapping
 
 
 def test_gains_equal_the_papers_table():

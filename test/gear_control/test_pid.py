@@ -10,7 +10,7 @@ import pytest
 from gear_control.errors import ControlError, MeasurementError, ShapeMismatchError
 from gear_control.params import ControllerParams, MAIN_GAINS, NOSE_GAINS, PidGains, PidParams
 from gear_control.pid import DiscretePid
-from gear_hil.errors import ParameterError
+from gear_hil.base.errors import ParameterError
 
 DT = 0.001
 BIG = 1.0e3  # an output limit that is never reached

@@ -10,9 +10,9 @@ from gear_control.pid import DiscretePid
 from gear_control.safety import (BAD_SAMPLE, CLOCK_JUMP, DUPLICATE, FAULT_REPORT, IDLE, OK,
                                  PERIODIC_REPORT, RECOVERING, RESUMED_REPORT, STALE,
                                  STALE_PERIODS, SafeController, SafetyParams, end_of_run_step)
-from gear_hil.errors import ParameterError
-from gear_hil.params import from_mapping
-from gear_hil.topics import SAFE_VALVE_M
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import from_mapping
+from gear_hil.contract.topics import SAFE_VALVE_M
 
 DT = 0.001
 MS = 1_000_000  # ns

@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_hil.errors import ParameterError
-from gear_hil.params import from_mapping, load_yaml
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import from_mapping, load_yaml
 from gear_sim.emulator import EmulatorParams, SensorEmulator, emulator_for, quantise, sensed
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -143,7 +143,7 @@ def test_emulator_for_and_sensed():
 
 
 def test_shipped_emulator_params_file_enables_every_imperfection_with_float_literals():
-    from gear_hil.node_params import PlantNodeParams
+    from gear_hil.contract.node_params import PlantNodeParams
 
     data = load_yaml(ROOT / 'config' / 'emulator.yaml')
     values = data['plant_node']['ros__parameters']

@@ -6,9 +6,10 @@ import time
 import numpy as np
 import pytest
 
-from gear_hil import interfaces as itf
-from gear_hil.errors import ParameterError
-from gear_sim import GEARS, OUTPUTS, ROW, AirframePlant, PlantParams
+from gear_hil.contract import messages as itf
+from gear_hil.base.errors import ParameterError
+from gear_sim import OUTPUTS, ROW, AirframePlant, PlantParams
+from gear_hil.base.gears import GEARS
 from gear_sim.node import PlantNode
 
 DT = 0.001

@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from gear_hil.errors import ParameterError
-from gear_hil.params import from_mapping, load_yaml
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import from_mapping, load_yaml
 from gear_sim.params import ActuatorParams, AirframeParams, PlantParams
 
 

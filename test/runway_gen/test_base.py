@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from gear_hil.errors import ParameterError
+from gear_hil.base.errors import ParameterError
 from runway_gen.base import RunwayBlock, RunwaySource, check_n_steps, check_positive
 from runway_gen.generator import RunwayGenerator
 from runway_gen.params import RunwayParams

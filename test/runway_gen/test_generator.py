@@ -10,7 +10,7 @@ check allows 4 such standard errors.
 
 import math
 
-from gear_hil.errors import ParameterError
+from gear_hil.base.errors import ParameterError
 import numpy as np
 import pytest
 from runway_gen import GRADES, RunwayBlock, RunwayGenerator, RunwayParams, RunwaySource

@@ -4,8 +4,8 @@
 import numpy as np
 import pytest
 
-from gear_hil import interfaces as itf
-from gear_hil.errors import ParameterError
+from gear_hil.contract import messages as itf
+from gear_hil.base.errors import ParameterError
 from gear_sim.params import AirframeParams
 from runway_gen.generator import RunwayGenerator
 from runway_gen.node import RunwayNode

@@ -2,8 +2,8 @@
 
 import dataclasses
 
-from gear_hil.errors import ParameterError
-from gear_hil.params import from_mapping
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import from_mapping
 import pytest
 from runway_gen.params import ALPHA_RAD_PER_M, GRADES, RunwayParams
 

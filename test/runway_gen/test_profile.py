@@ -2,7 +2,7 @@
 
 import math
 
-from gear_hil.errors import ParameterError
+from gear_hil.base.errors import ParameterError
 import numpy as np
 import pytest
 from runway_gen import (bump_profile, Profile, ProfileError, ProfileRunway, RunwayError,

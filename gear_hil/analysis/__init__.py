@@ -1,0 +1,2 @@
+"""Recordings to named signals, ride comfort, the passive-vs-active report, the paper study (pure).
+"""

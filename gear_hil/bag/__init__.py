@@ -1,0 +1,2 @@
+"""Recordings: the MCAP writer, readers, recovery, the replay schedule (pure: no rclpy).
+"""

@@ -1,0 +1,175 @@
+"""``gear-hil recover BROKEN.mcap OUT.mcap``: a complete MCAP from a recording cut short.
+
+A recorder that is SIGKILLed (or a machine that loses power) leaves an MCAP file without its
+summary and footer: every chunk it completed is on disk (the recorder closes a chunk at
+least every 0.5 s), the open chunk is lost. :func:`recover` reads every intact record of such
+a file with the ``mcap`` library (CRCs checked, the torn tail ignored, as
+:mod:`gear_hil.bag.recording` does) and writes a new, finished file with the same header
+profile, schemas, channels (topic, encoding, metadata), metadata records and messages
+(log and publish times, sequence numbers), plus one metadata record ``gear_hil.recovered``
+saying where it came from. If the source has no ``gear_hil.counts`` record (the recorder
+writes it on a clean stop only), one is added with the counts recovered. The output is
+never an existing file; on any error no output is left behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+import os
+from pathlib import Path
+
+from gear_hil.base.errors import RecordingError, RecordingFormatError
+
+COUNTS = 'gear_hil.counts'
+RECOVERED = 'gear_hil.recovered'
+#: Messages between two progress reports.
+PROGRESS_EVERY = 5000
+
+
+@dataclass(frozen=True)
+class Recovered:
+    """What :func:`recover` wrote."""
+
+    out_path: Path
+    messages: int
+    counts: dict
+    source_finished: bool
+    last_log_time_ns: int
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Add the ``recover`` subcommand to the subparsers ``sub``."""
+    p = sub.add_parser('recover', help='write a complete MCAP from a recording whose writer '
+                       'was killed (no footer); never overwrites')
+    p.add_argument('broken', metavar='BROKEN.mcap', help='the recording cut short')
+    p.add_argument('out', metavar='OUT.mcap', help='the file to create (must not exist)')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
+    return p
+
+
+def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
+            progress=None) -> Recovered:
+    """Copy every intact record of ``broken`` into the new finished MCAP ``out``.
+
+    Parameters
+    ----------
+    broken : str or Path
+        An MCAP file, finished or not.
+    out : str or Path
+        The file to create; it must not exist and its directory must.
+    progress : callable, optional
+        Called as ``progress(bytes_read, bytes_total)`` of ``broken`` now and then, and
+        with ``bytes_read == bytes_total`` once every record was read.
+
+    Returns
+    -------
+    Recovered
+
+    Raises
+    ------
+    RecordingError
+        ``broken`` is missing, not MCAP or corrupt before its torn tail; ``out`` exists.
+
+    """
+    from mcap.records import Channel, Header, Message, Metadata, Schema
+    from mcap.writer import CompressionType, Writer
+
+    from gear_hil.base.errors import RecordingExistsError
+    from gear_hil.bag.recording import DEFAULT_CHUNK_SIZE, LIBRARY, _has_footer, _records
+
+    broken, out = Path(broken), Path(out)
+    if not broken.is_file():
+        raise RecordingFormatError(f'{broken}: no such file')
+    if out.exists() or out.is_symlink():
+        raise RecordingExistsError(str(out))
+    if not out.parent.is_dir():
+        raise RecordingFormatError(f'{out}: directory {out.parent} does not exist')
+    total = broken.stat().st_size
+    with open(broken, 'rb') as f:
+        finished = _has_footer(f, total)
+    try:
+        fh = open(out, 'xb')
+    except FileExistsError:
+        raise RecordingExistsError(str(out)) from None
+    counts: dict[str, int] = {}
+    n = last = 0
+    try:
+        with fh:
+            writer = Writer(fh, chunk_size=DEFAULT_CHUNK_SIZE, compression=CompressionType.ZSTD,
+                            enable_data_crcs=True)
+            schemas: dict[int, int] = {}
+            channels: dict[int, tuple[int, str]] = {}  # source id -> (new id, topic)
+            names: set[str] = set()
+            started = False
+            source = []
+            for record in _records(broken, source.append):
+                if isinstance(record, Header):
+                    writer.start(profile=record.profile, library=LIBRARY)
+                    started = True
+                elif not started:
+                    raise RecordingFormatError(f'{broken}: corrupt MCAP file (no header)')
+                elif isinstance(record, Schema) and record.id not in schemas:
+                    schemas[record.id] = writer.register_schema(
+                        name=record.name, encoding=record.encoding, data=record.data)
+                elif isinstance(record, Channel) and record.id not in channels:
+                    if record.schema_id and record.schema_id not in schemas:
+                        raise RecordingFormatError(
+                            f'{broken}: corrupt MCAP file (channel {record.topic} has no schema)')
+                    new_id = writer.register_channel(
+                        topic=record.topic, message_encoding=record.message_encoding,
+                        schema_id=schemas.get(record.schema_id, 0),
+                        metadata=dict(record.metadata))
+                    channels[record.id] = (new_id, record.topic)
+                    counts.setdefault(record.topic, 0)
+                elif isinstance(record, Metadata) and record.name not in names:
+                    writer.add_metadata(record.name, dict(record.metadata))
+                    names.add(record.name)
+                elif isinstance(record, Message):
+                    if record.channel_id not in channels:
+                        raise RecordingFormatError(f'{broken}: corrupt MCAP file (message on '
+                                                   f'unknown channel {record.channel_id})')
+                    channel_id, topic = channels[record.channel_id]
+                    writer.add_message(channel_id=channel_id,
+                                       log_time=record.log_time, data=record.data,
+                                       publish_time=record.publish_time,
+                                       sequence=record.sequence)
+                    counts[topic] += 1
+                    n += 1
+                    last = max(last, record.log_time)
+                    if progress is not None and n % PROGRESS_EVERY == 0:
+                        progress(source[0].tell(), total)
+            if not started:
+                raise RecordingFormatError(f'{broken}: corrupt MCAP file (no header)')
+            if progress is not None:
+                progress(total, total)  # the torn tail of an unfinished file is never read
+            if COUNTS not in names:
+                writer.add_metadata(COUNTS, {'expected_steps': '0',
+                                             **{t: str(c) for t, c in counts.items()}})
+            writer.add_metadata(RECOVERED, {'source': str(broken),
+                                            'source_finished': str(finished).lower(),
+                                            'messages': str(n),
+                                            'last_log_time_ns': str(last)})
+            writer.finish()
+    except BaseException:
+        out.unlink(missing_ok=True)
+        raise
+    return Recovered(out, n, counts, finished, last)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Recover one recording; print what was written."""
+    from gear_hil.base.progress import progress_bar
+
+    with progress_bar('recover', args.quiet) as bar:
+        try:
+            res = recover(args.broken, args.out, bar)
+        except OSError as exc:
+            if isinstance(exc, RecordingError):
+                raise
+            raise RecordingFormatError(f'{exc.filename or args.broken}: '
+                                       f'{exc.strerror or exc}') from None
+    state = 'was already complete' if res.source_finished else 'had no footer'
+    print(f'recovered {res.messages} messages up to t = {res.last_log_time_ns / 1e9:.3f} s '
+          f'into {res.out_path} ({args.broken} {state})')
+    return 0

@@ -1,0 +1,299 @@
+"""``gear-hil analyze RUN``: the statistics table of a recording, as text, JSON, CSV or markdown.
+
+RUN is an ``.mcap`` file or a rosbag2 directory. The JSON has the keys of ``gear-hil
+simulate --json`` (``rms``, ``units``, ``config``: the configuration stored in the
+recording) plus ``peak``, ``crest``, ``psd_peak_hz``, ``iso2631`` and ``analysis`` (what was
+read and how). CSV and markdown print one row per response. Also :func:`bench_lines`, the
+``gear-hil bench --analysis FILE`` measurement.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+from typing import Iterator
+
+#: Units of the ISO 2631-1 metrics per input unit.
+_ISO_UNITS = {'m/s^2': {'rms': 'm/s^2', 'vdv': 'm/s^1.75', 'mtvv': 'm/s^2', 'peak': 'm/s^2'},
+              'rad/s^2': {'rms': 'rad/s^2', 'vdv': 'rad/s^1.75', 'mtvv': 'rad/s^2',
+                          'peak': 'rad/s^2'}}
+_COLUMNS = ('response', 'unit', 'rms', 'peak', 'crest', 'psd_peak_hz', 'iso_weighting',
+            'iso_rms', 'iso_vdv', 'iso_mtvv')
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Add the ``analyze`` subcommand to the subparsers ``sub``."""
+    p = sub.add_parser('analyze', help='statistics of a recording: RMS, peak, crest, PSD, '
+                       'ISO 2631-1 ride comfort')
+    p.add_argument('run', metavar='RUN', help='an .mcap file or a rosbag2 directory')
+    out = p.add_mutually_exclusive_group()
+    out.add_argument('--json', action='store_true', help='print one JSON object')
+    out.add_argument('--csv', action='store_true', help='print CSV, one row per response')
+    out.add_argument('--markdown', action='store_true',
+                     help='print a markdown table, one row per response')
+    p.add_argument('--settle', type=float, metavar='S',
+                   help="initial time left out, s (default: the run's own settle_s, else 5)")
+    p.add_argument('--partial', action='store_true',
+                   help='analyse a recording without its footer (writer killed or file cut)')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
+    return p
+
+
+def _finite(value):
+    return None if isinstance(value, float) and not math.isfinite(value) else value
+
+
+def document(run, table) -> dict:
+    """Return the JSON document of an analysed run (``run``: Run, ``table``: Analysis)."""
+    from gear_hil.analysis.signals import RESPONSES
+    from gear_hil.analysis.rows import ROWS
+
+    def clean(tree):
+        if isinstance(tree, dict):
+            return {k: clean(v) for k, v in tree.items()}
+        return _finite(tree)
+
+    iso = {}
+    for key, c in table.comfort.items():
+        iso[key] = {**{k: _finite(v) for k, v in c.as_dict().items()},
+                    'units': _ISO_UNITS[run.signals[key].unit]}
+    first = next(iter(table.stats.values()))
+    return {
+        'rms': clean(table.nested('rms')),
+        'units': {k: u for k, _, u in ROWS},
+        'config': dict(run.config) if run.config is not None else {},
+        'peak': clean(table.nested('peak')),
+        'crest': clean(table.nested('crest')),
+        'psd_peak_hz': clean(table.nested('psd_peak_hz')),
+        'iso2631': iso,
+        'analysis': {
+            'recording': str(run.path), 'finished': run.finished,
+            'settle_s': table.settle_s, 'sample_rate_hz': _finite(table.fs_hz),
+            'samples': first.n,
+            'units': {k: run.signals[name].unit for k, name in RESPONSES.items()
+                      if k in table.stats},
+            'psd': {'method': 'scipy.signal.welch', 'window': 'hann',
+                    'segment_s': table.psd_segment_s, 'overlap': 0.5,
+                    'mean_removed': 'of the whole analysed window'},
+            'iso2631_note': table.comfort_note,
+            'decoders': {t: dict(d) for t, d in run.decoders.items()},
+        },
+    }
+
+
+def rows(run, table) -> list[dict]:
+    """One row per response: the table of CSV and markdown output."""
+    out = []
+    for key, st in table.stats.items():
+        c = table.comfort.get(key)
+        out.append({'response': key, 'unit': st.unit, 'rms': st.rms, 'peak': st.peak,
+                    'crest': st.crest, 'psd_peak_hz': st.psd_peak_hz,
+                    'iso_weighting': c.weighting if c else '',
+                    'iso_rms': c.rms if c else None, 'iso_vdv': c.vdv if c else None,
+                    'iso_mtvv': c.mtvv if c else None})
+    return out
+
+
+def _fmt(value) -> str:
+    if value is None:
+        return ''
+    if isinstance(value, float):
+        return 'nan' if math.isnan(value) else f'{value:.6g}'
+    return str(value)
+
+
+def markdown(run, table) -> str:
+    """Return the table as markdown, after one line naming the run and the window."""
+    lines = [f'{run.path}: after {table.settle_s:g} s, '
+             + (f'{table.fs_hz:g} Hz' if table.fs_hz else 'non-uniform samples')
+             + (f'; ISO 2631-1: {table.comfort_note}' if table.comfort_note else ''), '',
+             '| ' + ' | '.join(_COLUMNS) + ' |',
+             '| ' + ' | '.join('---' if c in ('response', 'unit', 'iso_weighting') else '---:'
+                               for c in _COLUMNS) + ' |']
+    for row in rows(run, table):
+        lines.append('| ' + ' | '.join(_fmt(row[c]) for c in _COLUMNS) + ' |')
+    return '\n'.join(lines)
+
+
+def text(run, table) -> str:
+    """Return a plain table for the terminal, like ``gear-hil simulate``'s."""
+    lines = [f'{run.path}: statistics after {table.settle_s:g} s'
+             + (f', {table.fs_hz:g} Hz' if table.fs_hz else '')]
+    lines.append(f'  {"response":<26} {"rms":>12} {"peak":>12} {"crest":>7} {"PSD peak":>9}')
+    for row in rows(run, table):
+        lines.append(f'  {row["response"]:<26} {_fmt(row["rms"]):>12} {_fmt(row["peak"]):>12} '
+                     f'{_fmt(row["crest"]):>7} {_fmt(row["psd_peak_hz"]):>6} Hz  [{row["unit"]}]')
+    if table.comfort:
+        lines.append('  ISO 2631-1 (weighted):      rms          VDV         MTVV')
+        for key, c in table.comfort.items():
+            units = _ISO_UNITS[run.signals[key].unit]
+            lines.append(f'  {key + " (" + c.weighting + ")":<26} {_fmt(c.rms):>12} '
+                         f'{_fmt(c.vdv):>12} {_fmt(c.mtvv):>12}  [{units["rms"]}, '
+                         f'{units["vdv"]}]')
+    else:
+        lines.append(f'  ISO 2631-1: not computed ({table.comfort_note})')
+    return '\n'.join(lines)
+
+
+def _csv(run, table) -> str:
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=_COLUMNS, lineterminator='\n')
+    writer.writeheader()
+    for row in rows(run, table):
+        writer.writerow({k: _fmt(v) for k, v in row.items()})
+    return buf.getvalue().rstrip('\n')
+
+
+def analyse(path: str, settle_s: float | None, partial: bool, progress=None):
+    """Load ``path`` for the table and analyse it; the checks of the command line.
+
+    Returns
+    -------
+    (analysis.Run, analysis.Analysis)
+
+    Raises
+    ------
+    GearHilError
+        Missing, not MCAP, corrupt, unfinished (unless ``partial``), or no contract topic.
+
+    """
+    from gear_hil.analysis.signals import RESPONSES, analyze, load
+    from gear_hil.base.errors import RecordingFormatError
+
+    run = load(path, signals=RESPONSES.values(), progress=progress)
+    if not run.finished and not partial:
+        raise RecordingFormatError(
+            f'{path}: the recording is unfinished (no MCAP footer: its writer was killed or '
+            f'the file is cut short); gear-hil recover {path} OUT.mcap writes a complete '
+            'copy, or --partial analyses what it holds')
+    present = [name for name in RESPONSES.values() if len(run.signals.get(name, ())) > 0]
+    if not present:
+        raise RecordingFormatError(
+            f'{path}: no messages on the contract topics /airframe/accel, /airframe/state, '
+            '/gear/<gear>/strut; not a gear_hil recording?')
+    try:
+        return run, analyze(run, settle_s)
+    except ValueError as exc:
+        raise RecordingFormatError(f'{path}: {exc}') from None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the statistics table of one recording."""
+    from gear_hil.cli.main import UsageError
+    from gear_hil.base.progress import progress_bar
+
+    if args.settle is not None and not (math.isfinite(args.settle) and args.settle >= 0):
+        raise UsageError(f'--settle: must be a finite number >= 0, got {args.settle:g}')
+    with progress_bar('analyze', args.quiet) as bar:
+        loaded, table = analyse(args.run, args.settle, args.partial, bar)
+    if args.json:
+        print(json.dumps(document(loaded, table), indent=2, allow_nan=False))
+    elif args.csv:
+        print(_csv(loaded, table))
+    elif args.markdown:
+        print(markdown(loaded, table))
+    else:
+        print(text(loaded, table))
+    return 0
+
+
+def _library_rate(path: str, n: int) -> tuple[int, float]:
+    """Messages/s of the mcap library framing and mcap_ros2 decoding the first ``n`` messages.
+
+    mcap's StreamReader (framing, decompression, CRCs) and one mcap_ros2 decoder per
+    channel: the per-message path this project's readers used before ``gear_hil.bag.columnar``.
+    """
+    import time
+
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap_ros2.decoder import DecoderFactory
+
+    schemas, decoders, count = {}, {}, 0
+    with open(path, 'rb') as f:
+        start = time.perf_counter()
+        for record in StreamReader(f, validate_crcs=True).records:
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                decoders[record.id] = DecoderFactory().decoder_for(
+                    record.message_encoding, schemas[record.schema_id])
+            elif isinstance(record, Message):
+                decoders[record.channel_id](record.data)
+                count += 1
+                if count >= n:
+                    break
+        return count, count / (time.perf_counter() - start)
+
+
+def bench_lines(path: str, repeats: int = 3, library_messages: int = 200_000
+                ) -> Iterator[str]:
+    """Yield markdown lines: analysis throughput on one recording (a benchmark, not a test).
+
+    Per repeat: decoding every message of every topic (messages/s), loading the table's
+    signals, and the table (statistics and ISO 2631-1); then, once, the mcap library
+    reading and decoding the first ``library_messages`` messages, for comparison.
+    """
+    import os
+    import platform
+    import time
+
+    from gear_hil.analysis.signals import RESPONSES, analyze, load
+    from gear_hil.bag.columnar import read_columns
+
+    size = os.path.getsize(path)
+    yield (f'gear-hil bench --analysis {path}: {size / 1e6:,.0f} MB; python '
+           f'{platform.python_version()}, {os.cpu_count()} cores; {repeats} repeats in one '
+           'process (the first also faults in fresh memory)')
+    yield ''
+    every, table_load, table_calc, messages, duration = [], [], [], 0, 0.0
+    for _ in range(repeats):
+        start = time.perf_counter()
+        cols = read_columns(path, log_times=False)
+        every.append(time.perf_counter() - start)
+        messages = sum(cols.counts.values())
+        del cols
+        start = time.perf_counter()
+        loaded = load(path, signals=RESPONSES.values())
+        mid = time.perf_counter()
+        analyze(loaded)
+        table_load.append(mid - start)
+        table_calc.append(time.perf_counter() - mid)
+        sig = loaded.signals.get('bounce_accel')
+        duration = (sig.stamp_ns[-1] - sig.stamp_ns[0]) * 1e-9 if sig is not None and len(
+            sig) else 0.0
+        del loaded
+
+    def each(values):
+        return ', '.join(f'{v:.2f}' for v in values) + ' s'
+
+    yield '| measurement | each repeat | best |'
+    yield '| --- | ---: | ---: |'
+    yield (f'| decode all {messages:,} messages, every topic | {each(every)} | '
+           f'{messages / min(every):,.0f} msg/s |')
+    totals = [a + b for a, b in zip(table_load, table_calc)]
+    for label, values in ((f"load the table's signals ({duration:,.0f} s of run)", table_load),
+                          ('statistics table and ISO 2631-1', table_calc),
+                          ('load + table', totals)):
+        yield f'| {label} | {each(values)} | {min(values):.2f} s |'
+    if library_messages > 0:
+        count, rate = _library_rate(path, library_messages)
+        yield (f'| mcap library (StreamReader, mcap_ros2 decoder), first {count:,} messages '
+               f'| | {rate:,.0f} msg/s |')
+
+
+def main_bench(path: str) -> int:
+    """Print :func:`bench_lines` (for ``gear-hil bench --analysis``)."""
+    from pathlib import Path
+
+    from gear_hil.cli.main import UsageError
+
+    if not Path(path).is_file():
+        raise UsageError(f'--analysis: {path} is not a file (give an .mcap recording)')
+    analyse(path, None, False)  # not MCAP, corrupt or no contract topic: one line, exit 2
+    for line in bench_lines(path):
+        print(line, flush=True)
+    return 0

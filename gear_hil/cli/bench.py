@@ -1,0 +1,261 @@
+"""``gear-hil bench``: offline plant steps per second (a benchmark, never a test)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import platform
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Iterator
+
+from gear_hil.base.params import from_mapping
+from gear_hil.sim.simulate import SimConfig, simulate
+
+
+def _rate(mode: str, steps: int, batch: int | None) -> float:
+    dt = 0.001
+    cfg = from_mapping(SimConfig, {'mode': mode, 'dt_s': dt, 'duration_s': steps * dt,
+                                   'settle_s': 0.0})
+    start = time.perf_counter()
+    simulate(cfg, batch=batch)
+    elapsed = time.perf_counter() - start
+    return steps * (batch or 1) / elapsed
+
+
+def pingpong(n: int = 3000, executor: str = 'events') -> tuple[float, float, float]:
+    """Round trips/s, p50 and p99 (us) of a bare two-process rclpy ping-pong."""
+    from gear_hil.stack.run import isolated_env
+
+    env = isolated_env(None)
+    cmd = [sys.executable, '-m', 'gear_hil.nodes.pingpong']
+    pong = subprocess.Popen(cmd + ['pong', '0', executor], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        out = subprocess.run(cmd + ['ping', str(n), executor], env=env, capture_output=True,
+                             text=True, timeout=120).stdout.split()
+    finally:
+        pong.send_signal(signal.SIGINT)
+        try:
+            pong.wait(10)
+        except subprocess.TimeoutExpired:
+            pong.kill()
+            pong.wait()
+    rate, p50, p99 = (float(v) for v in out)
+    return rate, p50, p99
+
+
+def wakeup_round_trip_us(cpus: tuple[int, int], n: int = 20_000) -> float:
+    """Mean round trip (us) of one byte between two processes over pipes, each on a CPU.
+
+    What waking a process on another CPU costs on this machine, without DDS or Python
+    callbacks in the way; ``(c, c)`` gives the same CPU, for comparison.
+    """
+    r1, w1 = os.pipe()
+    r2, w2 = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the echo side: ends when the parent closes its end
+        try:
+            os.close(w1)
+            os.close(r2)
+            os.sched_setaffinity(0, {cpus[1]})
+            while os.read(r1, 1):
+                os.write(w2, b'x')
+        finally:
+            os._exit(0)
+    os.close(r1)
+    os.close(w2)
+    mine = os.sched_getaffinity(0)
+    try:
+        os.sched_setaffinity(0, {cpus[0]})
+        start = time.perf_counter()
+        for _ in range(n):
+            os.write(w1, b'x')
+            os.read(r2, 1)
+        return (time.perf_counter() - start) / n * 1e6
+    finally:
+        os.sched_setaffinity(0, mine)
+        os.close(w1)  # the echo side reads end-of-file and exits
+        os.waitpid(pid, 0)
+        os.close(r2)
+
+
+def _fifo_loop(seconds: float, rate_hz: float, priority: int, latency_us: int,
+               queue) -> None:
+    from gear_hil.nodes.deadlines import Deadlines
+    from gear_hil.nodes.runner import hold_cpu_dma_latency, realtime_priority
+    from gear_hil.nodes.telemetry import TimingTelemetry
+
+    reasons = [realtime_priority(priority)]
+    if latency_us >= 0:  # as plant_node holds it (cpu_dma_latency_us); closed at exit
+        reasons.append(hold_cpu_dma_latency(latency_us)[1])
+    refused = '; '.join(r for r in reasons if r)
+    dt = 1.0 / rate_hz
+    tel = TimingTelemetry(dt)
+    deadlines = Deadlines(dt, time.perf_counter() + dt)
+    last = None
+    for _ in range(int(round(seconds * rate_hz))):
+        wait = deadlines.wait_s(time.perf_counter())
+        if wait > 0.0:
+            time.sleep(wait)
+        now = time.perf_counter()
+        deadlines.advance(now)
+        if last is not None:
+            tel.add_period(now - last)
+        last = now
+    tel.overrun_steps = deadlines.overrun_steps
+    queue.put({**tel.summary(), 'refused': refused or ''})
+
+
+def fifo_baseline(seconds: float, rate_hz: float = 500.0, priority: int = 50,
+                  latency_us: int = -1) -> dict:
+    """Late steps of a bare loop on the plant's deadlines and priority, without ROS.
+
+    What this machine's scheduler alone allows: the floor under the real-time run. With
+    ``latency_us`` >= 0 the loop holds that PM QoS request, as plant_node can.
+    """
+    import multiprocessing
+    from queue import Empty
+
+    ctx = multiprocessing.get_context('spawn')
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_fifo_loop,
+                       args=(seconds, rate_hz, priority, latency_us, queue))
+    proc.start()
+    try:
+        return queue.get(timeout=seconds + 60.0)
+    except Empty:
+        nan = float('nan')
+        return {'steps': 0.0, 'late_steps': nan, 'late_fraction': nan,
+                'refused': f'the baseline process ended with code {proc.exitcode}'}
+    finally:
+        proc.join(10.0)
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
+
+
+def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
+            cpu_layout: str = 'none', cpu_dma_latency_us: int = -1) -> dict:
+    """One ``gear-hil run`` (six processes); lockstep speed or real-time telemetry.
+
+    The placement defaults are ``gear-hil run``'s; ``'none', -1`` runs without any.
+    """
+    from gear_hil.bag.recording import read_run
+    from gear_hil.stack.run import run_distributed
+
+    cfg = from_mapping(SimConfig, {'dt_s': 1.0 / rate_hz, 'duration_s': duration_s,
+                                   'settle_s': 0.0})
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / 'bench.mcap'
+        outcome = run_distributed(cfg, out, realtime=realtime, cpu_layout=cpu_layout,
+                                  cpu_dma_latency_us=cpu_dma_latency_us)
+        log = (outcome.log_dir / 'plant_node.log').read_text()
+        result = {'ok': outcome.ok, 'steps': cfg.n_steps}
+        m = re.search(r'finished (\d+) steps in ([\d.]+) s \((\d+) steps/s; round trip p50 '
+                      r'(\d+) us, p99 (\d+) us\)', log)
+        if m:
+            result.update(wall_s=float(m[2]), steps_per_s=float(m[3]), rt_p50_us=float(m[4]),
+                          rt_p99_us=float(m[5]))
+        if realtime:
+            for msg in reversed(read_run(out).decode('/diagnostics')):
+                plant = [s for s in msg.status if s.name == 'plant_node']
+                if plant:
+                    result.update({kv.key: float(kv.value) for kv in plant[0].values
+                                   if kv.key not in ('step', 'steps_total')})
+                    break
+    return result
+
+
+def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterator[str]:
+    """Yield markdown lines: lockstep speed, real-time lateness, ping-pong baseline.
+
+    The runs are ``gear-hil run``'s defaults; lockstep and real time are measured once more
+    with idle CPUs held to 0 us (``--cpu-dma-latency-us 0``), and lockstep with the
+    ``split`` CPU layout too.
+    """
+    from gear_hil.nodes.runner import hold_cpu_dma_latency
+
+    nan = float('nan')
+    cpus = sorted(os.sched_getaffinity(0))
+    wake = {}
+    if len(cpus) >= 2:
+        wake['one CPU'] = wakeup_round_trip_us((cpus[0], cpus[0]))
+        wake['two CPUs'] = wakeup_round_trip_us((cpus[0], cpus[1]))
+    events = pingpong(3000, 'events')
+    single = pingpong(3000, 'single')
+    fd, refused = hold_cpu_dma_latency(0)  # as plant_node can (cpu_dma_latency_us)
+    try:
+        if len(cpus) >= 2:
+            wake['two CPUs, idle CPUs held to 0 us'] = wakeup_round_trip_us((cpus[0], cpus[1]))
+        events_held = pingpong(3000, 'events')
+    finally:
+        if fd is not None:
+            os.close(fd)
+    lock = dds_run(lockstep_s, realtime=False)
+    variants = [(dds_run(lockstep_s, realtime=False, cpu_dma_latency_us=0),
+                 '--cpu-dma-latency-us 0'),
+                (dds_run(lockstep_s, realtime=False, cpu_layout='split'), '--cpu-layout split')]
+    yield ''
+    yield f'Distributed (six processes, this machine, {os.cpu_count()} cores):'
+    yield ''
+    yield '| measurement | value |'
+    yield '| --- | ---: |'
+    for run, how in ((lock, 'as gear-hil run starts them'), *variants):
+        yield (f'| lockstep, {run["steps"]} steps, all six processes, {how} | '
+               f'{run.get("steps_per_s", nan):,.0f} steps/s'
+               f'{"" if run["ok"] else " (run FAILED: see its logs)"} |')
+    yield (f'| lockstep round trip (strut sample out -> all three commands in), p50 / p99 | '
+           f'{lock.get("rt_p50_us", nan):,.0f} / {lock.get("rt_p99_us", nan):,.0f} us |')
+    yield (f'| bare rclpy ping-pong, EventsExecutor (as the nodes) | '
+           f'{events[0]:,.0f} round trips/s '
+           f'(p50 {events[1]:.0f} us, p99 {events[2]:.0f} us) |')
+    yield (f'| bare rclpy ping-pong, SingleThreadedExecutor | {single[0]:,.0f} round trips/s '
+           f'(p50 {single[1]:.0f} us, p99 {single[2]:.0f} us) |')
+    yield (f'| bare rclpy ping-pong, EventsExecutor, idle CPUs held to 0 us | '
+           f'{events_held[0]:,.0f} round trips/s (p50 {events_held[1]:.0f} us, '
+           f'p99 {events_held[2]:.0f} us){" (refused: " + refused + ")" if refused else ""} |')
+    for where, us in wake.items():
+        yield f'| pipe round trip between two processes, {where} | {us:.1f} us |'
+    if 'steps_per_s' in lock:
+        yield (f'| lockstep / ping-pong (EventsExecutor) | '
+               f'{lock["steps_per_s"] / events[0]:.2f} |')
+    if realtime_s <= 0:
+        return
+    floor = fifo_baseline(realtime_s, latency_us=0)
+    floor_bare = fifo_baseline(realtime_s)
+    rt = dds_run(realtime_s, realtime=True, rate_hz=500.0)
+    rt_held = dds_run(realtime_s, realtime=True, rate_hz=500.0, cpu_dma_latency_us=0)
+    for run, how in ((rt, 'as gear-hil run starts them'), (rt_held, '--cpu-dma-latency-us 0')):
+        yield (f'| real time 500 Hz, {realtime_s:g} s, {how}: late steps (> 1.5 periods) | '
+               f'{run.get("late_steps", nan):.0f} of {run["steps"]:.0f} '
+               f'({100 * run.get("late_fraction", nan):.2f} %)'
+               f'{"" if run["ok"] else " (run FAILED: see its logs)"} |')
+    for base, how in ((floor, 'idle CPUs held to 0 us'), (floor_bare, 'no PM QoS request')):
+        yield (f'| bare SCHED_FIFO sleep loop, same deadlines, no ROS, {realtime_s:g} s, {how}: '
+               f'late steps | {base["late_steps"]:.0f} of {base["steps"]:.0f} '
+               f'({100 * base["late_fraction"]:.2f} %)'
+               f'{" (refused: " + base["refused"] + ")" if base["refused"] else ""} |')
+    yield (f'| real time 500 Hz: missed steps / period jitter p99 / command age p99 | '
+           f'{rt.get("missed_steps", nan):.0f} / {1e6 * rt.get("jitter_p99_s", nan):.0f} us / '
+           f'{rt.get("command_age_p99_steps", nan):.0f} steps |')
+
+
+def run_bench(steps: int = 200_000, batch: int = 1000) -> Iterator[str]:
+    """Yield the lines of a markdown table of plant steps per second."""
+    yield (f'gear-hil bench: {steps} steps per run, dt 1 ms, grade D at 18 m/s; '
+           f'python {platform.python_version()}, {os.cpu_count()} cores, '
+           f'OPENBLAS_NUM_THREADS={os.environ.get("OPENBLAS_NUM_THREADS", "unset")}')
+    yield ''
+    yield '| run | mode | plant steps/s |'
+    yield '| --- | --- | ---: |'
+    for mode in ('passive', 'active'):
+        yield f'| single run | {mode} | {_rate(mode, steps, None):,.0f} |'
+    for mode in ('passive', 'active'):
+        n = max(steps // batch, 1000)
+        rate = _rate(mode, n, batch)
+        yield f'| batch of {batch} seeds ({n} steps each) | {mode} | {rate:,.0f} |'

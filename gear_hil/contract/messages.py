@@ -1,0 +1,242 @@
+"""Interface contract v1: topic names, types, QoS and message <-> array conversion.
+
+This is the one module that knows how the stack talks over DDS (docs/interfaces.md). The
+names (topics and types) live in :mod:`gear_hil.contract.topics` so that analysis can use them
+without rclpy; this module re-exports them and adds QoS and conversions.
+Every node, the recorder and ``gear-hil simulate --out`` build and read messages here.
+Stamps are simulation time, t_k = k dt, in integer nanoseconds.
+"""
+
+from __future__ import annotations
+
+from array import array
+from typing import Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from gear_sim.model import DOF
+from gear_hil.base.gears import GEARS
+
+from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS,  # noqa: F401
+                             ERROR, OK, RUNWAY, STEP_TOPICS, TOPICS, VERSION, WARN,
+                             check_gear, step_of, step_time_ns, strut_topic, valve_topic)
+
+MESSAGE_TYPES = {'rosgraph_msgs/msg/Clock': Clock, 'sensor_msgs/msg/JointState': JointState,
+                 'geometry_msgs/msg/AccelStamped': AccelStamped,
+                 'diagnostic_msgs/msg/DiagnosticArray': DiagnosticArray}
+
+#: Lockstep: nothing may be lost (reliable, deep queues). Volatile: the plant starts only
+#: once every peer is matched (the recorder says so on /diagnostics, RECORDER_READY), and
+#: transient-local history would cost every publish about 30 us more (docs/performance.md).
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+#: The /diagnostics status name and message with which the recorder reports that it is
+#: matched to a publisher on every step topic.
+RECORDER_READY = ('recorder_node', 'ready')
+#: Real time: the same reliable, deep queue (the runway's first refill is a burst);
+#: the plant takes the newest command and the sample of its own step by stamp.
+REALTIME_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+
+
+def qos(realtime: bool) -> QoSProfile:
+    """Return the QoS of the step topics in the given timing mode."""
+    return REALTIME_QOS if realtime else LOCKSTEP_QOS
+
+
+AIRFRAME_JOINTS = list(DOF)
+
+
+def topic_qos(topic: str, realtime: bool) -> QoSProfile:
+    """Return the QoS of ``topic``: diagnostics volatile, step topics by timing mode."""
+    return DIAGNOSTICS_QOS if topic == DIAGNOSTICS else qos(realtime)
+
+
+def _warn_incompatible(node, topic: str):
+    def warn(status) -> None:
+        node.get_logger().warning(f'{topic}: a peer offers/requests an incompatible QoS '
+                                  f'(policy {status.last_policy_kind}); no data flows with it')
+    return warn
+
+
+def publisher_factory(node, realtime: bool):
+    """Return ``pub(topic)`` creating a contract publisher with its type and QoS.
+
+    Only the incompatible-QoS event is watched (a warning in the log): rclpy's other default
+    event handlers cost the executor time on every wake-up.
+    """
+    def pub(topic: str):
+        events = PublisherEventCallbacks(incompatible_qos=_warn_incompatible(node, topic),
+                                         use_default_callbacks=False)
+        return node.create_publisher(MESSAGE_TYPES[TOPICS[topic]], topic,
+                                     topic_qos(topic, realtime), event_callbacks=events)
+    return pub
+
+
+#: For a reader that wants only the newest sample (the supervisor's view of /clock): it
+#: never holds a backlog, whatever the rate. Compatible with the reliable writers.
+NEWEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                        reliability=ReliabilityPolicy.BEST_EFFORT,
+                        durability=DurabilityPolicy.VOLATILE)
+
+
+def subscription_factory(node, realtime: bool, raw: bool = False):
+    """Return ``sub(topic, callback, as_topic=None, qos=None)`` creating a subscription.
+
+    The type and QoS are those of contract topic ``as_topic`` (default ``topic``), so a
+    relay's input (``/fault_injection/in/clock``) is read as the topic it carries; ``qos``
+    replaces the contract QoS.
+    """
+    def sub(topic: str, callback, as_topic: str | None = None, qos: QoSProfile | None = None):
+        contract = as_topic or topic
+        events = SubscriptionEventCallbacks(incompatible_qos=_warn_incompatible(node, topic),
+                                            use_default_callbacks=False)
+        return node.create_subscription(MESSAGE_TYPES[TOPICS[contract]], topic, callback,
+                                        qos or topic_qos(contract, realtime), raw=raw,
+                                        event_callbacks=events)
+    return sub
+
+
+def to_stamp(t_ns: int) -> Time:
+    """Integer nanoseconds -> builtin_interfaces/Time."""
+    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    return Time(sec=sec, nanosec=nsec)
+
+
+def from_stamp(stamp: Time) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def _set_stamp(stamp: Time, t_ns: int) -> None:
+    stamp.sec, stamp.nanosec = divmod(int(t_ns), 1_000_000_000)
+
+
+def _joint_state(t_ns: int, names: Sequence[str], position, velocity=(), effort=(),
+                 out: JointState | None = None) -> JointState:
+    """Build a JointState, or refill ``out`` (a message built here before) in place.
+
+    Refilling skips rosidl's per-field validation on the hot path: publishing copies the
+    message, so one instance per topic can be reused step after step.
+    """
+    if out is None:
+        out = JointState()
+        out.name = list(names)
+        out.position = array('d', position)
+        out.velocity = array('d', velocity)
+        out.effort = array('d', effort)
+    else:
+        out.position[:] = array('d', position)
+        out.velocity[:] = array('d', velocity)
+        out.effort[:] = array('d', effort)
+    _set_stamp(out.header.stamp, t_ns)
+    return out
+
+
+def _check(msg: JointState, names: Sequence[str], fields: Sequence[str], what: str) -> None:
+    if list(msg.name) != list(names):
+        raise ValueError(f'{what}: expected joint names {list(names)}, got {list(msg.name)}')
+    for f in fields:
+        if len(getattr(msg, f)) != len(names):
+            raise ValueError(f'{what}: {f} must have {len(names)} values, '
+                             f'got {len(getattr(msg, f))}')
+
+
+def runway_msg(t_ns: int, elevation_m, rate_m_per_s, out: JointState | None = None
+               ) -> JointState:
+    """/runway/excitation: position ug (m), velocity ug_dot (m/s) under each gear."""
+    return _joint_state(t_ns, GEARS, elevation_m, rate_m_per_s, out=out)
+
+
+def runway_arrays(msg: JointState) -> tuple[np.ndarray, np.ndarray]:
+    """Return (elevation_m, rate_m_per_s), each (3,), from a runway message."""
+    _check(msg, GEARS, ('position', 'velocity'), RUNWAY)
+    return np.array(msg.position), np.array(msg.velocity)
+
+
+def strut_msg(gear: str, t_ns: int, deflection_m: float, rate_m_per_s: float,
+              force_n: float, out: JointState | None = None) -> JointState:
+    """/gear/<gear>/strut: position s (m), velocity s_dot (m/s), effort Q (N)."""
+    return _joint_state(t_ns, [check_gear(gear)], [deflection_m], [rate_m_per_s], [force_n],
+                        out=out)
+
+
+def strut_values(gear: str, msg: JointState) -> tuple[float, float, float]:
+    """Return (s, s_dot, Q) from a strut message of ``gear``."""
+    _check(msg, [gear], ('position', 'velocity', 'effort'), strut_topic(gear))
+    return msg.position[0], msg.velocity[0], msg.effort[0]
+
+
+def valve_msg(gear: str, t_ns: int, spool_m: float, out: JointState | None = None
+              ) -> JointState:
+    """/gear/<gear>/valve_cmd: position l (m); the stamp is that of the strut sample."""
+    return _joint_state(t_ns, [check_gear(gear)], [spool_m], out=out)
+
+
+def valve_value(gear: str, msg: JointState) -> float:
+    """Return the commanded spool displacement l (m)."""
+    _check(msg, [gear], ('position',), valve_topic(gear))
+    return msg.position[0]
+
+
+def airframe_state_msg(t_ns: int, position, velocity, out: JointState | None = None
+                       ) -> JointState:
+    """/airframe/state: the six DOF, position (m or rad) and velocity."""
+    return _joint_state(t_ns, AIRFRAME_JOINTS, position, velocity, out=out)
+
+
+def accel_msg(t_ns: int, bounce_m_per_s2: float, pitch_rad_per_s2: float,
+              roll_rad_per_s2: float, out: AccelStamped | None = None) -> AccelStamped:
+    """/airframe/accel: linear.z bounce, angular.y pitch, angular.x roll (paper signs)."""
+    msg = AccelStamped() if out is None else out
+    _set_stamp(msg.header.stamp, t_ns)
+    msg.header.frame_id = 'fuselage_cg'
+    msg.accel.linear.z = float(bounce_m_per_s2)
+    msg.accel.angular.y = float(pitch_rad_per_s2)
+    msg.accel.angular.x = float(roll_rad_per_s2)
+    return msg
+
+
+def clock_msg(t_ns: int, out: Clock | None = None) -> Clock:
+    """/clock at t_ns."""
+    msg = Clock() if out is None else out
+    _set_stamp(msg.clock, t_ns)
+    return msg
+
+
+def diagnostics_msg(t_ns: int, name: str, level: int, message: str,
+                    values: dict[str, object] | None = None) -> DiagnosticArray:
+    """Return a one-status /diagnostics message (level: DiagnosticStatus.OK/WARN/ERROR)."""
+    status = DiagnosticStatus(level=bytes([level]), name=name, message=message,
+                              hardware_id='gear_hil')
+    status.values = [KeyValue(key=k, value=str(v)) for k, v in (values or {}).items()]
+    msg = DiagnosticArray(status=[status])
+    msg.header.stamp = to_stamp(t_ns)
+    return msg
+
+
+def airframe_messages(t_ns: int, signals: dict[str, float], out: tuple | None = None
+                      ) -> tuple[JointState, AccelStamped]:
+    """/airframe/state and /airframe/accel of one sample (named signals at t_k)."""
+    pos = [signals[n] for n in ('bounce_m', 'pitch_rad', 'roll_rad', 'nose_unsprung_m',
+                                'left_main_unsprung_m', 'right_main_unsprung_m')]
+    vel = [signals[n] for n in ('bounce_velocity_m_per_s', 'pitch_velocity_rad_per_s',
+                                'roll_velocity_rad_per_s', 'nose_unsprung_velocity_m_per_s',
+                                'left_main_unsprung_velocity_m_per_s',
+                                'right_main_unsprung_velocity_m_per_s')]
+    state_out, accel_out = out if out is not None else (None, None)
+    return (airframe_state_msg(t_ns, pos, vel, out=state_out),
+            accel_msg(t_ns, signals['bounce_accel_m_per_s2'], signals['pitch_accel_rad_per_s2'],
+                      signals['roll_accel_rad_per_s2'], out=accel_out))

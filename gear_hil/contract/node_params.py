@@ -1,0 +1,143 @@
+"""Parameters of the four nodes, declared once (pure: no rclpy).
+
+Each node declares its class as ROS parameters (gear_hil.contract.ros_params); ``gear-hil run`` and
+config/nodes.yaml build the same classes, so a node and its launcher cannot disagree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from gear_control.params import PidParams
+from gear_control.safety import SafetyParams
+from gear_hil.stack.conformance import Plan
+from gear_hil.base.cpus import cpu_list_text, parse_cpu_list
+from gear_hil.base.params import Params, param
+from gear_hil.base.errors import ParameterError
+from gear_sim.emulator import EmulatorParams
+from gear_sim.params import AirframeParams, PlantParams
+from runway_gen.params import RunwayParams
+
+
+def cpu_affinity_param() -> Any:
+    """Return the ``cpu_affinity`` field every node has (node_util.place applies it)."""
+    return param('', 'CPUs every thread of the node runs on, a Linux CPU list such as "0" or '
+                 '"0-1,3", or a CPU number, or a list of them (empty: any CPU)',
+                 check=parse_cpu_list, coerce=cpu_list_text)
+
+
+@dataclass(frozen=True)
+class PlantNodeParams(Params):
+    """plant_node parameters (all read-only)."""
+
+    plant: PlantParams = param(PlantParams(), 'airframe and actuator')
+    realtime: bool = param(False, 'step on the wall clock instead of in lockstep')
+    dt_s: float = param(0.001, 'fixed step', unit='s', min=1e-6, max=0.1)
+    duration_s: float = param(30.0, 'simulated time; the node exits after it', unit='s',
+                              min=0.0, min_exclusive=True)
+    recorders: int = param(0, 'recorders that must be connected before step 0', min=0)
+    realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread, the '
+                                   'stepping thread one above (at 99, the same; 0: normal '
+                                   'scheduling)', min=0, max=99)
+    cpu_affinity: str = cpu_affinity_param()
+    cpu_dma_latency_us: int = param(-1, 'while the node runs, hold a PM QoS request on '
+                                    '/dev/cpu_dma_latency: idle CPUs wake within this '
+                                    'latency (0: they poll instead of halting); -1: leave '
+                                    "the system's setting", unit='us', min=-1,
+                                    max=2_000_000_000)
+    start_time_s: float = param(0.0, 'time of the first step (a restarted plant goes on '
+                                'from there; rounded to whole steps)', unit='s', min=0.0)
+    command_timeout_s: float = param(0.02, 'real time: a valve command stamped longer than '
+                                     'this before the step is stale (safe position)',
+                                     unit='s', min=0.0, max=10.0)
+    controller_timeout_s: float = param(2.0, 'lockstep: wall time a step waits for its runway '
+                                        'sample and every valve command', unit='s', min=0.0,
+                                        min_exclusive=True, max=3600.0)
+    on_controller_loss: str = param('fail', 'lockstep, a controller timed out: fail (exit 1) '
+                                    'or passive (that gear at the safe position, go on)',
+                                    choices=('fail', 'passive'))
+    emulator: EmulatorParams = param(EmulatorParams(), 'hardware emulator: sensor noise, '
+                                     'quantisation, latency, dropouts')
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not round(self.start_time_s / self.dt_s) < round(self.duration_s / self.dt_s):
+            raise ParameterError('start_time_s', f'must be a step before duration_s '
+                                 f'({self.duration_s:g} s), got {self.start_time_s!r}')
+
+
+@dataclass(frozen=True)
+class PidNodeParams(Params):
+    """pid_node parameters besides ``gear`` (all read-only)."""
+
+    pid: PidParams = param(PidParams(), "the gear's PID (defaults: the paper's gains)")
+    passive: bool = param(False, 'command the neutral valve (passive gear) at every sample')
+    realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    dt_s: float = param(0.001, 'control period, equal to the plant step', unit='s',
+                        min=1e-6, max=0.1)
+    realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread '
+                                   '(0: normal scheduling)', min=0, max=99)
+    cpu_affinity: str = cpu_affinity_param()
+    safety: SafetyParams = param(SafetyParams(), 'input checks and fault recovery '
+                                 '(docs/interfaces.md, "Controller safety")')
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.safety.check(self.dt_s, 'safety.')
+
+
+@dataclass(frozen=True)
+class RunwayNodeParams(Params):
+    """runway_node parameters (all read-only)."""
+
+    runway: RunwayParams = param(RunwayParams(), 'grade, speed, tracks, coherence, seed')
+    realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    dt_s: float = param(0.001, 'sample time, equal to the plant step', unit='s',
+                        min=1e-6, max=0.1)
+    duration_s: float = param(30.0, 'samples are published up to this time', unit='s',
+                              min=0.0, min_exclusive=True)
+    wheelbase_m: float = param(AirframeParams().wheelbase_m, 'a + b, nose to main gears',
+                               unit='m', min=0.0, min_exclusive=True)
+    lookahead_steps: int = param(200, 'steps published ahead of /clock', min=1, max=900)
+    profile_csv: str = param('', 'runway profile CSV (distance_m; elevation_m or nose_m, '
+                             'left_main_m, right_main_m) replacing the random runway; '
+                             'empty: the random runway. A relative path is taken from the '
+                             "node's working directory")
+    cpu_affinity: str = cpu_affinity_param()
+
+
+@dataclass(frozen=True)
+class RecorderParams(Params):
+    """recorder_node parameters (all read-only)."""
+
+    output_path: str = param('', 'MCAP file to create (never overwritten)')
+    expected_steps: int = param(0, 'lockstep: finish once every step topic has this many '
+                                'messages (0: record until stopped)', min=0)
+    realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    run_config_json: str = param('{}', 'run configuration, embedded as MCAP metadata')
+    flush_period_s: float = param(0.5, 'close the open chunk at least this often (wall)',
+                                  unit='s', min=0.01, max=10.0)
+    cpu_affinity: str = cpu_affinity_param()
+
+
+@dataclass(frozen=True)
+class FaultNodeParams(Params):
+    """fault_node parameters (all read-only)."""
+
+    scenario_yaml: str = param('', 'fault-injection scenario YAML (docs/faults.md); a '
+                               "relative path is taken from the node's working directory")
+    realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    dt_s: float = param(0.001, 'resolution of the delay queue (wall clock), normally the '
+                        'plant step', unit='s', min=1e-5, max=0.1)
+    cpu_affinity: str = cpu_affinity_param()
+
+
+@dataclass(frozen=True)
+class ConformanceNodeParams(Params):
+    """conformance node (the kit of ``gear-hil conformance``) parameters (all read-only)."""
+
+    plan: Plan = param(Plan(), 'timeline, tested gear, valve step and pass/fail limits')
+    output_path: str = param('', 'file the collected record is written to at exit (.npz)')
+    startup_timeout_s: float = param(30.0, 'give up if no strut sample came by then (wall)',
+                                     unit='s', min=0.0, min_exclusive=True)

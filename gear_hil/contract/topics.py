@@ -1,0 +1,48 @@
+"""Interface contract v1, the names: topics and their ROS types (pure: no rclpy).
+
+:mod:`gear_hil.contract.messages` adds QoS and message conversion; docs/interfaces.md documents it.
+"""
+
+from __future__ import annotations
+
+from gear_hil.base.gears import GEARS, SAFE_VALVE_M, check_gear
+from gear_hil.base.steps import step_of, step_time_ns
+
+__all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'GEARS', 'RUNWAY',
+           'SAFE_VALVE_M', 'STEP_TOPICS', 'TOPICS', 'VERSION', 'check_gear', 'strut_topic',
+           'valve_topic']
+
+VERSION = 1
+RUNWAY = '/runway/excitation'
+AIRFRAME_STATE = '/airframe/state'
+AIRFRAME_ACCEL = '/airframe/accel'
+CLOCK = '/clock'
+DIAGNOSTICS = '/diagnostics'
+
+def strut_topic(gear: str) -> str:
+    """Return ``/gear/<gear>/strut``."""
+    return f'/gear/{check_gear(gear)}/strut'
+
+
+def valve_topic(gear: str) -> str:
+    """Return ``/gear/<gear>/valve_cmd``."""
+    return f'/gear/{check_gear(gear)}/valve_cmd'
+
+
+#: topic -> ROS type name, for every contract topic.
+TOPICS: dict[str, str] = {
+    CLOCK: 'rosgraph_msgs/msg/Clock',
+    RUNWAY: 'sensor_msgs/msg/JointState',
+    **{strut_topic(g): 'sensor_msgs/msg/JointState' for g in GEARS},
+    **{valve_topic(g): 'sensor_msgs/msg/JointState' for g in GEARS},
+    AIRFRAME_STATE: 'sensor_msgs/msg/JointState',
+    AIRFRAME_ACCEL: 'geometry_msgs/msg/AccelStamped',
+    DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
+}
+#: Topics with exactly one message per step in lockstep.
+STEP_TOPICS = tuple(t for t in TOPICS if t != DIAGNOSTICS)
+
+#: /diagnostics levels (diagnostic_msgs/DiagnosticStatus OK, WARN, ERROR), for the pure
+#: modules; gear_hil.contract.messages re-exports them (a test checks them against the message).
+OK, WARN, ERROR = 0, 1, 2
+

@@ -1,0 +1,62 @@
+"""``gear-hil simulate --out``: an offline run written as the DDS stack records it.
+
+Same topics, same stamps (t_k), same messages (built by gear_hil.contract.messages) and the same
+writer as recorder_node, so analysis treats offline and distributed runs alike. Needs the
+ROS message packages for serialisation (not a core module).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from rclpy.serialization import serialize_message
+
+from gear_hil import __version__
+from gear_hil.contract import messages as itf
+from gear_hil.bag.recording import McapWriter, qos_profiles_yaml
+from gear_hil.sim.simulate import SimConfig, SimResult
+from gear_sim import OUTPUTS
+from gear_hil.base.gears import GEARS
+
+
+def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
+                       run_config: dict | None = None) -> dict[str, int]:
+    """Write a kept single run to ``path`` (never overwritten); return message counts."""
+    if result.rows is None or result.batch is not None:
+        raise ValueError('write_offline_mcap needs a single run simulated with keep=True')
+    signals = result.signals.values
+    idx = {n: i for i, n in enumerate(OUTPUTS)}
+    meta = {'config': json.dumps(run_config or config.to_dict()), 'version': __version__,
+            'interface_version': str(itf.VERSION), 'timing': 'offline'}
+    with McapWriter(path, metadata={'gear_hil': meta}) as w:
+        for topic, type_name in itf.TOPICS.items():
+            qos = qos_profiles_yaml([itf.topic_qos(topic, False)])
+            w.add_channel(topic, type_name, metadata={'offered_qos_profiles': qos})
+
+        def put(topic, t_ns, msg):
+            w.write(topic, serialize_message(msg), t_ns)
+
+        prev_force = np.zeros(3)
+        for k in range(config.n_steps):
+            t_ns = itf.step_time_ns(k, config.dt_s)
+            row = signals[k]
+            sig = {n: row[i] for n, i in idx.items()}
+            put(itf.CLOCK, t_ns, itf.clock_msg(t_ns))
+            put(itf.RUNWAY, t_ns, itf.runway_msg(
+                t_ns, [sig[f'{g}_elevation_m'] for g in GEARS],
+                [sig[f'{g}_elevation_rate_m_per_s'] for g in GEARS]))
+            for i, g in enumerate(GEARS):
+                put(itf.strut_topic(g), t_ns, itf.strut_msg(
+                    g, t_ns, sig[f'{g}_strut_m'], sig[f'{g}_strut_rate_m_per_s'], prev_force[i]))
+                put(itf.valve_topic(g), t_ns, itf.valve_msg(g, t_ns,
+                                                            result.valve_command_m[k, i]))
+            state, accel = itf.airframe_messages(t_ns, sig)
+            put(itf.AIRFRAME_STATE, t_ns, state)
+            put(itf.AIRFRAME_ACCEL, t_ns, accel)
+            prev_force = [sig[f'{g}_active_force_n'] for g in GEARS]
+        counts = dict(w.counts)
+        w.add_metadata('gear_hil.counts', {'expected_steps': str(config.n_steps),
+                                           **{t: str(counts.get(t, 0)) for t in itf.TOPICS}})
+    return counts

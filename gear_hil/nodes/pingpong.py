@@ -1,0 +1,73 @@
+"""A bare rclpy ping-pong between two processes: the DDS round-trip baseline of the bench.
+
+``python -m gear_hil.nodes.pingpong pong`` echoes /gear_hil_bench/ping on /gear_hil_bench/pong;
+``python -m gear_hil.nodes.pingpong ping N [events|single]`` sends N JointState messages one at a
+time and prints ``round_trips_per_s p50_us p99_us``. Same message type and QoS as the
+lockstep contract.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
+
+from gear_hil.contract import messages as itf
+
+
+def main(argv=None) -> int:
+    """Run the ping or the pong side."""
+    argv = sys.argv[1:] if argv is None else argv
+    role = argv[0]
+    rclpy.init()
+    node = rclpy.create_node(f'gear_hil_{role}', enable_rosout=False,
+                             start_parameter_services=False)
+    js = itf.MESSAGE_TYPES['sensor_msgs/msg/JointState']
+    kind = argv[2] if len(argv) > 2 else 'events'
+    executor = EventsExecutor() if kind == 'events' else SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        if role == 'pong':
+            pub = node.create_publisher(js, '/gear_hil_bench/pong', itf.LOCKSTEP_QOS)
+            node.create_subscription(js, '/gear_hil_bench/ping', pub.publish, itf.LOCKSTEP_QOS)
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.2)
+            return 0
+        n = int(argv[1])
+        pub = node.create_publisher(js, '/gear_hil_bench/ping', itf.LOCKSTEP_QOS)
+        got = []
+        node.create_subscription(js, '/gear_hil_bench/pong', got.append, itf.LOCKSTEP_QOS)
+        deadline = time.monotonic() + 30
+        while pub.get_subscription_count() < 1 or \
+                node.count_publishers('/gear_hil_bench/pong') < 1:
+            executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() > deadline:
+                print('pong never connected', file=sys.stderr)
+                return 1
+        time.sleep(0.5)
+        msg = itf.valve_msg('nose', 0, 0.0)
+        rtt = []
+        start = time.perf_counter()
+        for i in range(n):
+            t = time.perf_counter()
+            pub.publish(msg)
+            while len(got) <= i:
+                executor.spin_once(timeout_sec=1.0)
+            rtt.append(time.perf_counter() - t)
+        total = time.perf_counter() - start
+        p50, p99 = np.percentile(rtt, [50, 99]) * 1e6
+        print(f'{n / total:.0f} {p50:.0f} {p99:.0f}')
+        return 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,125 @@
+"""recorder_node: every contract topic to one MCAP file, raw CDR, stamps as log time.
+
+Subscriptions are raw (serialized): no message is deserialised. The log time of each message
+is its simulation stamp, read from the CDR bytes (every contract type starts with a
+builtin_interfaces/Time: Clock.clock or Header.stamp). The file is finished on SIGINT,
+SIGTERM, or, in lockstep, once every step topic holds ``expected_steps`` messages.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+import struct
+
+from rclpy.node import Node
+from rclpy.task import Future
+
+from gear_hil import __version__
+from gear_hil.contract import messages as itf
+from gear_hil.base.errors import ParameterError
+from gear_hil.nodes.runner import lean, run_node
+from gear_hil.bag.recording import McapWriter, qos_profiles_yaml
+from gear_hil.contract.node_params import RecorderParams
+from gear_hil.contract.ros_params import declare_params
+
+
+def cdr_stamp_ns(data: bytes) -> int:
+    """Return the leading builtin_interfaces/Time of a CDR message, in nanoseconds."""
+    endian = '<' if data[1] & 1 else '>'
+    sec, nsec = struct.unpack_from(endian + 'iI', data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+class RecorderNode(Node):
+    """Writes /clock, runway, struts, valve commands, airframe and /diagnostics."""
+
+    NODE_NAME = 'recorder_node'
+
+    def __init__(self, **kwargs):
+        super().__init__(self.NODE_NAME, **lean(kwargs))
+        self.cfg = declare_params(self, RecorderParams)
+        if not self.cfg.output_path:
+            raise ParameterError('output_path', 'must name the MCAP file to write')
+        try:
+            config = json.loads(self.cfg.run_config_json)
+        except json.JSONDecodeError as exc:
+            raise ParameterError('run_config_json', f'not JSON: {exc.msg}') from None
+        Path(self.cfg.output_path).parent.mkdir(parents=True, exist_ok=True)
+        self.writer = McapWriter(self.cfg.output_path, metadata={'gear_hil': {
+            'config': json.dumps(config), 'version': __version__,
+            'interface_version': str(itf.VERSION),
+            'timing': 'realtime' if self.cfg.realtime else 'lockstep'}})
+        self.done = Future()
+        self.last_stamp_ns = 0
+        sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
+        self.subs = {}
+        for topic, type_name in itf.TOPICS.items():
+            qos = qos_profiles_yaml([itf.topic_qos(topic, self.cfg.realtime)])
+            self.writer.add_channel(topic, type_name, metadata={'offered_qos_profiles': qos})
+            self.subs[topic] = sub(topic, lambda data, t=topic: self._on_message(t, data))
+        self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
+        self.create_timer(self.cfg.flush_period_s, self._tick)
+
+    def _tick(self) -> None:
+        """Close the open chunk; say what it holds and whether every step topic is matched.
+
+        The ready status goes on while recording (whenever every step topic has a
+        publisher), so a plant started again mid-run, after a fault, also waits until the
+        recorder has matched its publishers before its first step.
+        """
+        if self.writer.finished:
+            return
+        self.writer.flush()
+        ready = all(self.subs[t].get_publisher_count() >= 1 for t in itf.STEP_TOPICS)
+        name, text = itf.RECORDER_READY
+        statuses = []
+        counts = self.writer.counts
+        if counts.get(itf.CLOCK):  # received against expected, per topic
+            n = self.cfg.expected_steps
+            short = [t for t in itf.STEP_TOPICS if n and counts.get(t, 0) < n]
+            statuses.append((itf.OK, 'recording', {
+                'expected_steps': n, **{t: counts.get(t, 0) for t in itf.TOPICS},
+                'topics_short_of_expected': len(short)}))
+        if ready:
+            statuses.append((itf.OK, text, None))
+        elif not statuses:
+            statuses.append((itf.WARN, 'waiting for publishers', None))
+        msg = itf.diagnostics_msg(self.last_stamp_ns, name, *statuses[0])
+        for level, message, values in statuses[1:]:
+            msg.status.append(itf.diagnostics_msg(0, name, level, message, values).status[0])
+        self.pub_diag.publish(msg)
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        if self.writer.finished:
+            return
+        t_ns = cdr_stamp_ns(data)
+        self.writer.write(topic, data, t_ns)
+        if topic == itf.CLOCK:
+            self.last_stamp_ns = t_ns
+        n = self.cfg.expected_steps
+        if n and topic != itf.DIAGNOSTICS and not self.done.done():
+            counts = self.writer.counts
+            if all(counts.get(t, 0) >= n for t in itf.STEP_TOPICS):
+                self.done.set_result(True)
+
+    def close(self) -> None:
+        """Record the message counts and finish the file."""
+        if self.writer.finished:
+            return
+        counts = self.writer.counts
+        self.writer.add_metadata('gear_hil.counts', {
+            'expected_steps': str(self.cfg.expected_steps),
+            **{t: str(counts.get(t, 0)) for t in itf.TOPICS}})
+        self.writer.finish()
+        self.get_logger().info(f'wrote {sum(counts.values())} messages to '
+                               f'{self.cfg.output_path}')
+
+
+def main(args=None):
+    """Entry point of recorder_node."""
+    raise SystemExit(run_node(RecorderNode, args))
+
+
+if __name__ == '__main__':
+    main()

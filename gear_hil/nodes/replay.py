@@ -1,0 +1,184 @@
+"""``gear-hil replay RUN.mcap [--topics T ...]``: republish a recording with its timing.
+
+The messages of the chosen topics (default: every recorded topic with messages) are
+published as their recorded CDR bytes, with the contract QoS, at their original log-time
+spacing paced on the monotonic clock (``--speed`` scales it; late messages are sent late,
+never skipped). Uses: a recording's ``/runway/excitation`` drives a rig, or its
+``/gear/<gear>/strut`` topics drive the controllers open loop. The replay waits (``--wait``)
+for a subscriber on every replayed topic before it starts. Discovery stays on localhost
+unless ROS_AUTOMATIC_DISCOVERY_RANGE says otherwise (docs/hardware.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Add the ``replay`` subcommand to the subparsers ``sub``."""
+    p = sub.add_parser('replay', help='republish recorded topics with their original timing')
+    p.add_argument('run', metavar='RUN.mcap', help='a recording (.mcap)')
+    p.add_argument('--topics', nargs='+', metavar='T',
+                   help='topics to replay (default: every recorded topic with messages)')
+    p.add_argument('--speed', type=float, default=1.0, metavar='X',
+                   help='time scale: 2 plays twice as fast (default 1)')
+    p.add_argument('--domain-id', type=int, metavar='N',
+                   help='ROS domain to publish on (default: ROS_DOMAIN_ID, else 0)')
+    p.add_argument('--wait', type=float, default=10.0, metavar='S',
+                   help='wait up to S s for a subscriber on every topic first (default 10; '
+                   '0: start at once)')
+    p.add_argument('--loop', action='store_true', help='start again at the end, until Ctrl-C')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
+    return p
+
+
+def load_schedule(path: str, topics, speed: float):
+    """Read ``path`` and return (Schedule, recording); GearHilError on a bad file or topic."""
+    from gear_hil.base.errors import RecordingFormatError
+    from gear_hil.bag.recording import read_run
+    from gear_hil.bag.replay import build_schedule, check_speed, select_topics
+
+    check_speed(speed)
+    if not os.path.isfile(path):
+        raise RecordingFormatError(f'{path}: no such file')
+    try:
+        rec = read_run(path)
+    except OSError as exc:
+        raise RecordingFormatError(f'{path}: cannot read: {exc.strerror or exc}') from None
+    chosen = select_topics(rec.counts, topics)
+    for t in chosen:
+        if not rec[t].type_name or rec[t].message_encoding != 'cdr':
+            raise RecordingFormatError(f'{path}: {t} has no ROS 2 message type or is not CDR '
+                                       f'(encoding {rec[t].message_encoding!r})')
+    for t in chosen:
+        message_class(rec[t].type_name)
+    schedule = build_schedule({t: rec[t].log_time_ns for t in chosen},
+                              {t: rec[t].data for t in chosen},
+                              {t: rec[t].type_name for t in chosen}, chosen, speed)
+    return schedule, rec
+
+
+def message_class(type_name: str):
+    """Return the Python class of ``pkg/msg/Name``; RecordingFormatError if not installed."""
+    import importlib
+
+    from gear_hil.base.errors import GearHilError, RecordingFormatError
+    from gear_hil.bag.recording import normalize_type_name
+
+    try:
+        pkg, ns, name = normalize_type_name(type_name).split('/')
+        return getattr(importlib.import_module(f'{pkg}.{ns}'), name)
+    except (AttributeError, ImportError, ValueError, GearHilError):
+        raise RecordingFormatError(f'message type {type_name!r} is not installed') from None
+
+
+def _publishers(node, schedule):
+    from gear_hil.contract import messages as itf
+
+    return {topic: node.create_publisher(message_class(type_name), topic,
+                                         itf.topic_qos(topic, True))
+            for topic, type_name in schedule.types.items()}
+
+
+def _wait_for_subscribers(pubs, wait_s: float) -> list[str]:
+    """Wait until every publisher is matched for 0.5 s, at most ``wait_s``; the unmatched."""
+    end = time.monotonic() + wait_s
+    matched_since = None
+    while time.monotonic() < end:
+        if all(p.get_subscription_count() >= 1 for p in pubs.values()):
+            matched_since = matched_since or time.monotonic()
+            if time.monotonic() - matched_since >= 0.5:
+                return []
+        else:
+            matched_since = None
+        time.sleep(0.05)
+    return [t for t, p in pubs.items() if p.get_subscription_count() < 1]
+
+
+def play(schedule, pubs, progress=None) -> float:
+    """Publish every message at its offset on the monotonic clock; return the worst delay (s)."""
+    start = time.monotonic()
+    i, n, worst = 0, len(schedule), 0.0
+    pub_of = [pubs[t] for t in schedule.topics]
+    while i < n:
+        elapsed = time.monotonic() - start
+        j = schedule.due(i, elapsed)
+        for k in range(i, j):
+            pub_of[k].publish(schedule.data[k])
+        if j > i:
+            worst = max(worst, elapsed - float(schedule.offsets_s[j - 1]))
+            if progress is not None:
+                progress(j, n)
+        i = j
+        if i < n:
+            time.sleep(min(max(float(schedule.offsets_s[i]) - (time.monotonic() - start),
+                               0.0), 0.05))
+    return worst
+
+
+def run(args: argparse.Namespace) -> int:
+    """Republish the recording; 0 when every message was sent."""
+    from gear_hil.base.errors import CommandLineError as UsageError, ParameterError
+    from gear_hil.base.params import check_domain_id
+
+    if args.domain_id is not None:
+        check_domain_id(args.domain_id, '--domain-id')  # as gear-hil run
+    if not args.wait >= 0:
+        raise UsageError(f'--wait: must be >= 0, got {args.wait:g}')
+
+    import rclpy
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+    from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
+
+    from gear_hil.nodes.runner import (_rcl_message, check_startup, default_to_localhost, lean,
+                                    wait_for_acks)
+    from gear_hil.base.progress import progress_bar
+    from gear_hil.stack.run import restore_handlers, terminate_as_interrupt
+
+    if args.domain_id is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
+    try:
+        check_startup([])  # ROS_DOMAIN_ID, which rcl would refuse with a traceback
+    except ParameterError as exc:
+        raise UsageError(str(exc)) from None
+    schedule, _ = load_schedule(args.run, args.topics, args.speed)
+    default_to_localhost()
+
+    ctx = rclpy.Context()
+    # Python's own SIGINT handling (KeyboardInterrupt: the CLI's exit 130), not rclpy's,
+    # which would only shut the context down; SIGTERM and SIGHUP do the same.
+    try:
+        rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
+    except _rclpy.RCLError as exc:  # e.g. ROS_SECURITY_ENABLE without a usable keystore
+        raise UsageError(f'cannot start ROS: {_rcl_message(exc)}') from None
+    previous = terminate_as_interrupt()
+    node = None
+    try:
+        try:
+            node = Node('replay', context=ctx, **lean({}))
+        except _rclpy.RCLError as exc:
+            raise UsageError(f'cannot start ROS: {_rcl_message(exc)}') from None
+        pubs = _publishers(node, schedule)
+        missing = _wait_for_subscribers(pubs, args.wait) if args.wait > 0 else []
+        if missing:
+            print(f'gear-hil replay: no subscriber on {", ".join(missing)} after '
+                  f'{args.wait:g} s; replaying anyway', file=sys.stderr)
+        with progress_bar('replay', args.quiet) as bar:
+            while True:
+                worst = play(schedule, pubs, bar)
+                if not args.loop:
+                    break
+        wait_for_acks(node, list(pubs.values()), 5.0)
+        print(f'replayed {len(schedule)} messages on {len(pubs)} topics '
+              f'({schedule.duration_s:.3f} s at speed {args.speed:g}); worst delay '
+              f'{1e3 * worst:.1f} ms')
+        return 0
+    finally:
+        restore_handlers(previous)
+        if node is not None:
+            node.destroy_node()
+        ctx.try_shutdown()

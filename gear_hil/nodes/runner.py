@@ -1,0 +1,358 @@
+"""What every gear_hil node shell shares: the main() pattern and diagnostics."""
+
+from __future__ import annotations
+
+import os
+import re
+import struct
+import sys
+import time
+from typing import Callable
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.logging import get_logger
+from rclpy.node import Node
+from rclpy.task import Future
+
+from gear_hil.base.cpus import format_cpu_list, parse_cpu_list
+from gear_hil.base.errors import GearHilError, ParameterError, ParamsFileError
+from gear_hil.base.params import check_domain_id, load_yaml
+from gear_hil.contract.ros_params import undeclared_overrides
+
+#: What a node started without ROS_AUTOMATIC_DISCOVERY_RANGE uses (docs/security.md).
+DEFAULT_DISCOVERY_RANGE = 'LOCALHOST'
+
+
+def lean(kwargs: dict) -> dict:
+    """Node options without what a HIL node does not need on its hot path.
+
+    No parameter services (every parameter is read-only and recorded in the MCAP metadata),
+    no /rosout publisher (logs still go to the console) and no type-description service:
+    each of these adds entities the executor walks on every wake-up. Explicit ``kwargs``
+    win.
+    """
+    from rclpy.parameter import Parameter
+
+    out = {'start_parameter_services': False, 'enable_rosout': False, **kwargs}
+    overrides = list(out.get('parameter_overrides') or [])
+    if not any(p.name == 'start_type_description_service' for p in overrides):
+        overrides.append(Parameter('start_type_description_service', value=False))
+    out['parameter_overrides'] = overrides
+    return out
+
+
+def _thread_ids() -> list[int]:
+    """Return the ids of this process's threads ([0], this thread, without /proc)."""
+    try:
+        return [int(t) for t in os.listdir('/proc/self/task')]
+    except OSError:
+        return [0]
+
+
+def realtime_priority(priority: int) -> str | None:
+    """Put every thread of this process (the DDS ones too) under SCHED_FIFO ``priority``.
+
+    A rig's control loop runs this way; so do plant_node's stepping thread and the
+    pid_nodes in real-time mode. Threads created later inherit the policy from their
+    creator (hence no SCHED_RESET_ON_FORK: in Linux it applies to new threads as well).
+    Returns None on success, else why it was refused; then every thread is back under the
+    normal scheduler.
+    """
+    done = []
+    for tid in _thread_ids():
+        try:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+            done.append(tid)
+        except ProcessLookupError:
+            continue  # the thread ended meanwhile
+        except (OSError, AttributeError) as exc:
+            for back in done:  # all or nothing: no thread left half-switched
+                try:
+                    os.sched_setscheduler(back, os.SCHED_OTHER, os.sched_param(0))
+                except OSError:
+                    pass
+            return str(exc)
+    return None
+
+
+def thread_priority(priority: int) -> str | None:
+    """Put the calling thread (only) under SCHED_FIFO ``priority``; None, or why refused."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # 0: this thread
+    except (OSError, AttributeError) as exc:
+        return str(exc)
+    return None
+
+
+def fifo_or_warn(priority: int, logger) -> bool:
+    """Put every thread under SCHED_FIFO ``priority``; if refused, log one warning.
+
+    Returns whether it was granted. The real-time plant and pid_nodes start this way.
+    """
+    if refused := realtime_priority(priority):
+        logger.warning(f'no real-time scheduling ({refused}); expect jitter')
+        return False
+    return True
+
+
+def stepping_priority(priority: int, logger) -> Callable[[], None] | None:
+    """Real-time scheduling of a process with a stepping thread (plant_node).
+
+    Every thread goes under SCHED_FIFO ``priority`` (:func:`fifo_or_warn`; 0 keeps
+    normal scheduling), and the returned function, run first in the stepping thread,
+    raises that thread one priority higher: a step that falls due then preempts the
+    callbacks and DDS threads of the whole stack, which run at ``priority``
+    (docs/performance.md). Returns None when there is nothing to raise. Logs the outcome.
+    """
+    if not priority or not fifo_or_warn(priority, logger):
+        return None
+    if priority >= 99:  # SCHED_FIFO's highest: nothing above it
+        logger.warning('every thread at SCHED_FIFO priority 99: the stepping thread cannot '
+                       'be raised above the rest (use 98 or less)')
+        return None
+    above = priority + 1
+    logger.info(f'every thread at SCHED_FIFO priority {priority}, the stepping thread at '
+                f'{above}')
+
+    def raise_stepping() -> None:
+        if refused := thread_priority(above):
+            logger.warning(f'stepping thread left at {priority} ({refused})')
+    return raise_stepping
+
+
+def pin_to_cpus(cpus: frozenset[int]) -> None:
+    """Restrict every thread of this process (the DDS ones too) to ``cpus``.
+
+    Threads created later inherit the mask from their creator. Raises ParameterError
+    (``cpu_affinity``) when a CPU is not available to this process, before changing any.
+    """
+    allowed = os.sched_getaffinity(0)
+    missing = cpus - allowed
+    if missing:
+        raise ParameterError('cpu_affinity', f'CPU {format_cpu_list(missing)} is not available '
+                             f'to this process (it may use {format_cpu_list(allowed)})')
+    done: set[int] = set()
+    while todo := [t for t in _thread_ids() if t not in done]:  # until no thread is new
+        for tid in todo:
+            done.add(tid)
+            try:
+                os.sched_setaffinity(tid, cpus)
+            except ProcessLookupError:
+                continue  # the thread ended meanwhile
+            except OSError as exc:  # e.g. a cpuset that refuses these CPUs
+                raise ParameterError('cpu_affinity', f'CPU {format_cpu_list(cpus)} refused: '
+                                     f'{exc.strerror}') from None
+
+
+#: The kernel's PM QoS interface: a request holds while its file stays open.
+CPU_DMA_LATENCY = '/dev/cpu_dma_latency'
+
+
+def hold_cpu_dma_latency(latency_us: int,
+                         path: str | None = None) -> tuple[int | None, str | None]:
+    """Ask that idle CPUs wake within ``latency_us`` while the returned file stays open.
+
+    With 0 the idle CPUs poll instead of halting, as cyclictest asks; on a virtual machine
+    that saves the wake-up of a halted virtual CPU on every message. The request ends when
+    the file is closed, also when the process dies. Returns ``(fd, None)``, or
+    ``(None, why)`` when the system refuses (e.g. no permission). ``path`` defaults to
+    :data:`CPU_DMA_LATENCY`.
+    """
+    path = CPU_DMA_LATENCY if path is None else path
+    try:
+        fd = os.open(path, os.O_WRONLY)
+    except OSError as exc:
+        return None, f'{path}: {exc.strerror}'
+    try:
+        os.write(fd, struct.pack('i', latency_us))
+    except OSError as exc:
+        os.close(fd)
+        return None, f'{path}: {exc.strerror}'
+    return fd, None
+
+
+def place(node: Node) -> int | None:
+    """Apply the node's ``cpu_affinity`` and ``cpu_dma_latency_us`` (when its cfg has them).
+
+    Returns the PM QoS file to keep open while the node runs, or None. A CPU that is not
+    available raises ParameterError; a refused PM QoS request is a warning.
+    """
+    cfg = getattr(node, 'cfg', None)
+    cpus = parse_cpu_list(getattr(cfg, 'cpu_affinity', ''))
+    if cpus:
+        pin_to_cpus(cpus)
+        node.get_logger().info(f'every thread on CPU {format_cpu_list(cpus)}')
+    latency_us = getattr(cfg, 'cpu_dma_latency_us', -1)
+    if latency_us < 0:
+        return None
+    fd, refused = hold_cpu_dma_latency(latency_us)
+    if refused:
+        node.get_logger().warning(f'cpu_dma_latency_us not applied ({refused}); idle CPUs '
+                                  'may wake slowly')
+    else:
+        node.get_logger().info(f'idle CPUs held to a {latency_us} us wake-up latency')
+    return fd
+
+
+def wait_for_acks(node: Node, publishers, timeout_s: float) -> bool:
+    """Wait until every reader acknowledged what ``publishers`` sent, within ``timeout_s``.
+
+    For a node that exits on its own: its last messages may still be in flight when its
+    writers are destroyed. One deadline covers all publishers; a miss, or a context shut
+    down meanwhile, is logged as a warning and returns False.
+    """
+    end = time.monotonic() + timeout_s
+    for pub in publishers:
+        left = end - time.monotonic()
+        if left <= 0.0 or not node.context.ok() or not pub.wait_for_all_acked(
+                Duration(nanoseconds=int(left * 1e9))):
+            node.get_logger().warning(f'{pub.topic_name}: the last messages were not '
+                                      f'acknowledged by every reader within {timeout_s:g} s')
+            return False
+    return True
+
+
+def default_to_localhost(environ=os.environ) -> bool:
+    """Set ROS_AUTOMATIC_DISCOVERY_RANGE to LOCALHOST if unset (or empty); tell whether it was.
+
+    DDS then stays on this machine unless the user widens it (SUBNET, plus ROS_STATIC_PEERS
+    for hosts multicast does not reach). rcl reads the variable in ``rclpy.init``.
+    """
+    if environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE'):
+        return False
+    environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = DEFAULT_DISCOVERY_RANGE
+    return True
+
+
+def ros_params_files(args) -> list[str]:
+    """Return the ``--params-file`` paths among the ROS arguments of ``args`` (or sys.argv)."""
+    argv = list(sys.argv if args is None else args)
+    files, in_ros, i = [], False, 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg == '--ros-args':
+            in_ros = True
+        elif arg == '--':
+            in_ros = False
+        elif in_ros and arg == '--params-file' and i + 1 < len(argv):
+            files.append(argv[i + 1])
+            i += 1
+        i += 1
+    return files
+
+
+def check_startup(args) -> None:
+    """Check what rcl would refuse with a traceback: ROS_DOMAIN_ID and the params files.
+
+    Raises
+    ------
+    ParameterError
+        ROS_DOMAIN_ID is not an integer in 0..232.
+    ParamsFileError
+        A ``--params-file`` is unreadable, not YAML or not a mapping (the message names the
+        file and the line).
+
+    """
+    domain = os.environ.get('ROS_DOMAIN_ID', '').strip()
+    if domain:
+        try:
+            value = int(domain)
+        except ValueError:
+            raise ParameterError('ROS_DOMAIN_ID', f'must be an integer, got {domain!r}') from None
+        check_domain_id(value)
+    for path in ros_params_files(args):
+        load_yaml(path)
+
+
+def _rcl_message(exc: Exception) -> str:
+    """Return rcl's error as one line, without its source locations."""
+    text = ' '.join(str(exc).split())
+    return re.sub(r', at [^ ,]+:\d+', '', text)
+
+
+def run_node(factory: Callable[[], Node], args=None) -> int:
+    """Init, build the node, spin (until ``node.done`` if it has one), clean up.
+
+    Without ROS_AUTOMATIC_DISCOVERY_RANGE the node discovers on localhost only (one info
+    line says so). A bad parameter, an unknown one, an unreadable params file, a bad
+    ROS_DOMAIN_ID or ROS argument logs one line and returns 2; Ctrl-C and SIGTERM end the
+    spin quietly. The node's ``cpu_affinity`` and ``cpu_dma_latency_us`` are applied once it
+    is built (:func:`place`). Returns the node's ``exit_code`` (0 unless it set one).
+    """
+    name = getattr(factory, 'NODE_NAME', 'node')
+    localhost = default_to_localhost()
+    try:
+        check_startup(args)
+        rclpy.init(args=args)
+    except _rclpy.UnknownROSArgsError as exc:
+        unknown = ' '.join(re.findall(r"'([^']*)'", str(exc))) or str(exc)
+        print(f'[{name}] cannot start: unknown ROS argument(s) {unknown}', file=sys.stderr)
+        return 2
+    except (ParameterError, ParamsFileError, _rclpy.RCLError) as exc:
+        print(f'[{name}] cannot start: {_rcl_message(exc)}', file=sys.stderr)
+        return 2
+    if localhost:
+        get_logger(name).info(
+            'ROS_AUTOMATIC_DISCOVERY_RANGE was unset: discovery stays on LOCALHOST; set it to '
+            'SUBNET (and ROS_STATIC_PEERS if needed) to reach other machines')
+    node = None
+    latency_fd = None
+    code = 0
+    try:
+        node = factory()
+        unknown = undeclared_overrides(node)  # for a node that skips declare_params
+        if unknown:
+            raise ParameterError(unknown[0], 'unknown parameter (this node does not declare '
+                                 'it; check the name and the params-file section)')
+        latency_fd = place(node)
+        # rclpy's C++ EventsExecutor: far less Python per wake-up than the
+        # SingleThreadedExecutor. It is woken for signals only between timed spins.
+        executor = EventsExecutor(context=node.context)
+        executor.add_node(node)
+        done = getattr(node, 'done', None) or Future()
+        while node.context.ok() and not done.done():
+            executor.spin_until_future_complete(done, timeout_sec=0.2)
+        code = getattr(node, 'exit_code', 0)
+    except ParameterError as exc:
+        print(f'[{name}] invalid parameter {exc}', file=sys.stderr)
+        code = 2
+    except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        # a parameter declared by hand, not through declare_params: rclpy's own check
+        text, _, param = _rcl_message(exc).rpartition(': ')  # rclpy puts the name last
+        print(f'[{name}] invalid parameter {param}: {text}', file=sys.stderr)
+        code = 2
+    except GearHilError as exc:
+        print(f'[{name}] {exc}', file=sys.stderr)
+        code = 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RuntimeError as exc:
+        # A Ctrl-C or SIGTERM that lands inside a callback reaches us from rclpy's
+        # EventsExecutor as a pybind11 RuntimeError, after the context was shut down.
+        if node is None and isinstance(exc, _rclpy.RCLError):
+            # rcl refused the node itself, e.g. SROS2 asked of a Fast DDS without security
+            print(f'[{name}] cannot start: {_rcl_message(exc)}', file=sys.stderr)
+            code = 2
+        elif node is None or node.context.ok():
+            raise
+    finally:
+        if latency_fd is not None:
+            os.close(latency_fd)  # the PM QoS request ends with the node
+        if node is not None:
+            close = getattr(node, 'close', None)
+            if close is not None:
+                try:
+                    close()
+                except (KeyboardInterrupt, ExternalShutdownException, _rclpy.RCLError):
+                    pass  # a second signal, or the context went down, while closing
+            node.destroy_node()
+        try:
+            rclpy.try_shutdown()
+        except _rclpy.RCLError:
+            pass  # a signal handler shut the context down at the same moment
+    return code

@@ -1,0 +1,2 @@
+"""Running the stack: processes, the Fast DDS environment, run orchestration, faults, conformance (pure).
+"""

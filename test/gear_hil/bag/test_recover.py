@@ -1,0 +1,133 @@
+"""Tests of ``gear-hil recover``: a recording cut short becomes a complete, readable MCAP."""
+
+from mcap.reader import make_reader
+import pytest
+from rclpy.serialization import serialize_message
+
+from gear_hil.contract import messages as itf
+from gear_hil.contract import topics
+from gear_hil.cli.main import main
+from gear_hil.bag.recording import McapWriter, read_run
+from gear_hil.bag.recover import recover
+
+N = 3000
+
+
+def _recording(path, finish=True):
+    """A recording like the recorder's: metadata first, then /clock and a strut per step."""
+    w = McapWriter(path, chunk_size=4096, metadata={'gear_hil': {'config': '{"dt_s": 0.001}'}})
+    w.add_channel(topics.CLOCK, topics.TOPICS[topics.CLOCK], metadata={'offered_qos_profiles':
+                                                                          '- depth: 1000'})
+    strut = topics.strut_topic('nose')
+    w.add_channel(strut, topics.TOPICS[strut])
+    for k in range(N):
+        t = k * 1_000_000
+        w.write(topics.CLOCK, serialize_message(itf.clock_msg(t)), t)
+        w.write(strut, serialize_message(itf.strut_msg('nose', t, 0.01 * k, 0.0, 1.0)), t)
+    if finish:
+        w.finish()
+    return w
+
+
+@pytest.fixture
+def killed(tmp_path):
+    """The file a SIGKILLed recorder leaves: no summary, no footer, a torn last chunk."""
+    whole = tmp_path / 'whole.mcap'
+    _recording(whole)
+    data = whole.read_bytes()
+    with open(whole, 'rb') as f:
+        assert make_reader(f).get_summary() is not None  # the whole file is finished
+    cut = tmp_path / 'killed.mcap'
+    # Cut in the middle of the data section: the last chunk is torn, the summary gone.
+    cut.write_bytes(data[:int(len(data) * 0.6)])
+    return cut
+
+
+def test_a_killed_recording_is_recovered_up_to_its_last_whole_chunk(tmp_path, killed):
+    before = read_run(killed)
+    assert not before.finished and 0 < before.counts['/clock'] < N
+    out = tmp_path / 'fixed.mcap'
+    res = recover(killed, out)
+    after = read_run(out)
+    assert after.finished and not res.source_finished
+    assert after.counts == before.counts == res.counts
+    assert res.messages == sum(before.counts.values())
+    for topic in before.topics:
+        a, b = before[topic], after[topic]
+        assert a.data == b.data and (a.log_time_ns == b.log_time_ns).all()
+        assert a.definition == b.definition and a.type_name == b.type_name
+        assert dict(a.channel_metadata) == dict(b.channel_metadata)
+    assert after['/clock'].channel_metadata['offered_qos_profiles'] == '- depth: 1000'
+    assert after.metadata['gear_hil'] == before.metadata['gear_hil']
+    assert after.metadata['gear_hil.counts']['/clock'] == str(before.counts['/clock'])
+    rec = after.metadata['gear_hil.recovered']
+    assert rec['source'] == str(killed) and rec['source_finished'] == 'false'
+    assert int(rec['last_log_time_ns']) == before['/clock'].log_time_ns[-1] == res.last_log_time_ns
+    # The mcap library's own indexed reader (summary, chunk indexes) reads the result.
+    with open(out, 'rb') as f:
+        reader = make_reader(f)
+        assert reader.get_summary().statistics.message_count == res.messages
+        assert sum(1 for _ in reader.iter_messages()) == res.messages
+
+
+def test_a_finished_recording_keeps_its_counts_record(tmp_path):
+    src = tmp_path / 'done.mcap'
+    w = _recording(src, finish=False)
+    w.add_metadata('gear_hil.counts', {'expected_steps': str(N), '/clock': str(N)})
+    w.finish()
+    res = recover(src, tmp_path / 'copy.mcap')
+    after = read_run(tmp_path / 'copy.mcap')
+    assert res.source_finished and res.messages == 2 * N
+    assert after.metadata['gear_hil.counts']['expected_steps'] == str(N)
+
+
+@pytest.mark.parametrize('finished', [True, False])
+def test_progress_follows_the_source_read_position_up_to_the_end(tmp_path, killed, finished,
+                                                                 monkeypatch):
+    monkeypatch.setattr('gear_hil.bag.recover.PROGRESS_EVERY', 500)
+    src = tmp_path / 'whole.mcap' if finished else killed
+    calls = []
+    recover(src, tmp_path / 'out.mcap', lambda done, total: calls.append((done, total)))
+    total = src.stat().st_size
+    assert len(calls) >= 2 and all(t == total for _, t in calls)
+    done = [d for d, _ in calls]
+    assert done == sorted(done) and done[-1] == total
+    assert 0 < done[0] < total  # a read position of the source, not the bytes written
+
+
+def test_cli_recover_then_analyze(tmp_path, killed, capsys):
+    out = tmp_path / 'fixed.mcap'
+    assert main(['recover', str(killed), str(out), '--quiet']) == 0
+    text, err = capsys.readouterr()
+    assert text.startswith('recovered ') and 'had no footer' in text and str(out) in text
+    assert read_run(out).finished
+
+
+def _one_line_exit_2(capsys, argv, needle):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == ''
+    assert err.startswith('gear-hil: error: ') and err.count('\n') == 1, err
+    assert needle in err and 'Traceback' not in err
+
+
+def test_bad_input_exits_2_and_nothing_is_overwritten(tmp_path, killed, capsys):
+    taken = tmp_path / 'taken.mcap'
+    taken.write_bytes(b'precious')
+    _one_line_exit_2(capsys, ['recover', killed, taken], 'never overwritten')
+    assert taken.read_bytes() == b'precious'
+    _one_line_exit_2(capsys, ['recover', tmp_path / 'missing.mcap', tmp_path / 'o.mcap'],
+                     'no such file')
+    notes = tmp_path / 'notes.mcap'
+    notes.write_text('not a recording\n')
+    _one_line_exit_2(capsys, ['recover', notes, tmp_path / 'o.mcap'], 'not an MCAP file')
+    _one_line_exit_2(capsys, ['recover', killed, tmp_path / 'nodir' / 'o.mcap'],
+                     'does not exist')
+    # A file damaged before its tail (a flipped byte inside a chunk) is refused, not copied.
+    bad = tmp_path / 'bad.mcap'
+    data = bytearray(killed.read_bytes())
+    data[len(data) // 3] ^= 0xFF
+    bad.write_bytes(bytes(data))
+    _one_line_exit_2(capsys, ['recover', bad, tmp_path / 'o.mcap'], 'corrupt')
+    assert not (tmp_path / 'o.mcap').exists()
+    _one_line_exit_2(capsys, ['recover', killed], 'OUT.mcap')

@@ -1,0 +1,156 @@
+"""Tests of ``gear-hil analyze``: JSON like ``simulate --json``, CSV, markdown, bad input."""
+
+import csv
+import io
+import json
+
+import pytest
+from rclpy.serialization import serialize_message
+
+from gear_hil.cli import analyze as analyze_cmd
+from gear_hil.contract import messages as itf
+from gear_hil.contract import topics
+from gear_hil.cli.main import ROWS, main
+from gear_hil.bag.recording import McapWriter
+
+RUN_ARGS = ['--duration', '1.5', '--settle', '0.5', '--mode', 'active', '--seed', '3',
+            '--grade', 'C', '--quiet']
+SIM_ONLY = ('n_steps', 'settle_steps', 'runway_source')  # derived, not in the recording
+
+
+def _run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope='module')
+def simulated(tmp_path_factory):
+    """``simulate --json --out`` once; its JSON and the recording."""
+    path = tmp_path_factory.mktemp('analyze') / 'run.mcap'
+    capture = pytest.MonkeyPatch()
+    out = io.StringIO()
+    capture.setattr('sys.stdout', out)
+    try:
+        assert main(['simulate', *RUN_ARGS, '--json', '--out', str(path)]) == 0
+    finally:
+        capture.undo()
+    return path, json.loads(out.getvalue())
+
+
+def _get(table, key):
+    for part in key.split('.'):
+        table = table[part]
+    return table
+
+
+def test_json_has_simulates_keys_and_values(capsys, simulated):
+    path, sim = simulated
+    code, out, err = _run(capsys, 'analyze', path, '--json')
+    assert code == 0 and err == ''
+    doc = json.loads(out)
+    assert set(sim) <= set(doc)
+    assert set(doc) == {'rms', 'units', 'config', 'peak', 'crest', 'psd_peak_hz', 'iso2631',
+                        'analysis'}
+    assert doc['units'] == sim['units']
+    assert set(doc['rms']) == set(sim['rms'])
+    for key, value in doc['rms'].items():
+        if isinstance(value, dict):
+            assert set(value) == set(sim['rms'][key])
+    for key, _, _ in ROWS:
+        assert _get(doc['rms'], key) == pytest.approx(_get(sim['rms'], key), rel=1e-9), key
+    # active_force: one sample fewer (the last step's force is in no message)
+    for g, value in doc['rms']['active_force'].items():
+        assert value == pytest.approx(sim['rms']['active_force'][g], rel=2e-3)
+    assert doc['config'] == {k: v for k, v in sim['config'].items() if k not in SIM_ONLY}
+    assert doc['analysis']['settle_s'] == 0.5  # the run's own settle_s
+    assert doc['analysis']['samples'] == 1000 and doc['analysis']['sample_rate_hz'] == 1000.0
+    assert doc['analysis']['finished'] is True
+    for key in ('peak', 'crest', 'psd_peak_hz'):
+        assert set(doc[key]) == set(doc['rms'])
+    assert doc['peak']['bounce_accel'] >= doc['rms']['bounce_accel']
+    assert doc['crest']['bounce_accel'] == pytest.approx(
+        doc['peak']['bounce_accel'] / doc['rms']['bounce_accel'])
+    iso = doc['iso2631']
+    assert {k: v['weighting'] for k, v in iso.items()} == {
+        'bounce_accel': 'Wk', 'pitch_accel': 'We', 'roll_accel': 'We'}
+    assert iso['bounce_accel']['units']['vdv'] == 'm/s^1.75'
+    assert 0 < iso['bounce_accel']['rms'] < doc['rms']['bounce_accel']
+
+
+def test_settle_flag_changes_the_window(capsys, simulated):
+    path, _ = simulated
+    _, out, _ = _run(capsys, 'analyze', path, '--json', '--settle', '0')
+    doc = json.loads(out)
+    assert doc['analysis']['settle_s'] == 0.0 and doc['analysis']['samples'] == 1500
+
+
+def test_csv_and_markdown_have_one_row_per_response(capsys, simulated):
+    path, _ = simulated
+    _, out, _ = _run(capsys, 'analyze', path, '--json')
+    doc = json.loads(out)
+    code, out, _ = _run(capsys, 'analyze', path, '--csv')
+    assert code == 0
+    rows = list(csv.DictReader(io.StringIO(out)))
+    keys = [k for k, _, _ in ROWS] + [f'active_force.{g}' for g in topics.GEARS]
+    assert [r['response'] for r in rows] == keys
+    for r in rows:
+        assert float(r['rms']) == pytest.approx(_get(doc['rms'], r['response']), rel=1e-5)
+    assert rows[0]['iso_weighting'] == 'Wk' and rows[3]['iso_weighting'] == ''
+    code, out, _ = _run(capsys, 'analyze', path, '--markdown')
+    table = [ln for ln in out.splitlines() if ln.startswith('|')]
+    assert code == 0 and len(table) == 2 + len(keys)
+    assert table[0].startswith('| response | unit | rms |')
+    code, out, _ = _run(capsys, 'analyze', path)
+    assert code == 0 and 'ISO 2631-1' in out and 'strut_travel.left_main' in out
+
+
+def test_output_formats_exclude_each_other(capsys, simulated):
+    code, _, err = _run(capsys, 'analyze', simulated[0], '--json', '--csv')
+    assert code == 2 and err.count('\n') == 1 and 'not allowed with' in err
+
+
+def _one_line_exit_2(capsys, argv, needle):
+    code, out, err = _run(capsys, *argv)
+    assert code == 2 and out == ''
+    assert err.startswith('gear-hil: error: ') and err.count('\n') == 1, err
+    assert needle in err, err
+    assert 'Traceback' not in err
+
+
+def test_bad_files_exit_2_with_one_line(capsys, tmp_path, simulated):
+    _one_line_exit_2(capsys, ['analyze', tmp_path / 'missing.mcap'], 'no such file')
+    text = tmp_path / 'notes.mcap'
+    text.write_text('not a recording\n')
+    _one_line_exit_2(capsys, ['analyze', text], 'not an MCAP file')
+    cut = tmp_path / 'cut.mcap'
+    data = simulated[0].read_bytes()
+    cut.write_bytes(data[:len(data) // 2])
+    _one_line_exit_2(capsys, ['analyze', cut], 'unfinished')
+    _one_line_exit_2(capsys, ['analyze', cut], f'gear-hil recover {cut} OUT.mcap')
+    code, out, _ = _run(capsys, 'analyze', cut, '--partial', '--json')
+    assert code == 0 and json.loads(out)['analysis']['finished'] is False
+    clock_only = tmp_path / 'clock.mcap'
+    with McapWriter(clock_only) as w:
+        w.add_channel(topics.CLOCK, topics.TOPICS[topics.CLOCK])
+        w.write(topics.CLOCK, serialize_message(itf.clock_msg(0)), 0)
+    _one_line_exit_2(capsys, ['analyze', clock_only], 'no messages on the contract topics')
+    (tmp_path / 'dir').mkdir()
+    _one_line_exit_2(capsys, ['analyze', tmp_path / 'dir'], 'without metadata.yaml')
+
+
+def test_bad_settle_exits_2(capsys, simulated):
+    _one_line_exit_2(capsys, ['analyze', simulated[0], '--settle', '-1'], '--settle')
+    _one_line_exit_2(capsys, ['analyze', simulated[0], '--settle', '9'], 'no sample at or after')
+    _one_line_exit_2(capsys, ['analyze', simulated[0], '--settle', 'x'], '--settle')
+
+
+def test_bench_flag_checks_its_file(capsys, tmp_path):
+    _one_line_exit_2(capsys, ['bench', '--analysis', tmp_path / 'none.mcap'], '--analysis')
+
+
+def test_bench_lines_report_the_message_count(simulated):
+    lines = list(analyze_cmd.bench_lines(str(simulated[0]), repeats=1, library_messages=100))
+    assert any('decode all 15,000 messages' in ln for ln in lines)  # 10 topics x 1500 steps
+    assert lines[2] == '| measurement | each repeat | best |'
+    assert 'first 100 messages' in lines[-1]

@@ -1,0 +1,95 @@
+"""``gear-hil tune``: JSON and table output, options reaching the config, bad input exit 2."""
+
+import json
+
+import pytest
+
+from gear_hil.cli.main import main
+
+#: A quicker experiment (the search starts at kp = 10, trials of 0.4 s); same physics.
+FAST = 'tuning:\n  kp_min: 10.0\n  duration_s: 0.4\n'
+
+
+@pytest.fixture
+def fast(tmp_path):
+    f = tmp_path / 'fast.yaml'
+    f.write_text(FAST)
+    return str(f)
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_json_holds_both_methods_the_zn_table_and_the_paper(capsys, fast):
+    code, out, err = _run(capsys, 'tune', '--gear', 'nose', '--json', '--quiet',
+                          '--params', fast)
+    assert code == 0 and err == ''
+    doc = json.loads(out)
+    assert list(doc['gears']) == ['nose']
+    g = doc['gears']['nose']
+    sim, lin = g['simulation'], g['linear']
+    assert sim['method'] == 'simulation' and lin['method'] == 'linear'
+    for r in (sim, lin):
+        assert r['kcr'] > 1.0 and 0.0 < r['tcr_s'] < 0.01
+        assert r['zn']['pid']['kp'] == pytest.approx(0.6 * r['kcr'])
+        assert r['zn']['pid']['ki_per_s'] == pytest.approx(0.6 * r['kcr'] / (r['tcr_s'] / 2))
+        assert r['zn']['pid']['kd_s'] == pytest.approx(0.6 * r['kcr'] * r['tcr_s'] / 8)
+        assert r['zn']['p']['kp'] == pytest.approx(0.5 * r['kcr'])
+        assert r['zn']['pi']['kp'] == pytest.approx(0.45 * r['kcr'])
+    assert sim['kcr'] == pytest.approx(lin['kcr'], rel=0.15)
+    assert lin['spool_amplitude_m'] == 0.001
+    assert g['paper'] == {'kp': 0.1, 'ki_per_s': 1.0, 'kd_s': 0.0025,
+                          'implied': pytest.approx({'kcr': 0.1 / 0.6, 'tcr_from_ki_s': 0.2,
+                                                    'tcr_from_kd_s': 0.2})}
+    assert doc['config']['dt_s'] == 0.001 and doc['config']['tuning']['kp_min'] == 10.0
+    assert doc['units']['loop_stiffness_n_per_m'] == 'N/m'
+
+
+def test_amplitude_and_dt_reach_the_config(capsys, fast):
+    code, out, _ = _run(capsys, 'tune', '--gear', 'left_main', '--json', '--quiet',
+                        '--params', fast, '--amplitude', '0.5', '--dt', '0.0005')
+    assert code == 0
+    doc = json.loads(out)
+    assert doc['config']['dt_s'] == 0.0005
+    assert doc['config']['tuning']['spool_amplitude_fraction'] == 0.5
+    assert doc['gears']['left_main']['linear']['spool_amplitude_m'] == pytest.approx(0.5e-3)
+
+
+def test_table_shows_gains_side_by_side(capsys, fast):
+    code, out, _ = _run(capsys, 'tune', '--gear', 'left_main', '--params', fast, '--quiet')
+    assert code == 0
+    for text in ('left_main', 'simulation', 'linear (DF)', 'ZN P ', 'ZN PI ', 'ZN PID (sim)',
+                 'ZN PID (linear)', 'paper PID', 'Tcr 0.006316 s (from ki)'):
+        assert text in out
+    assert 'nose' not in out.split('\n', 1)[1].split('kcr falls')[0]
+
+
+@pytest.mark.parametrize('argv,needle', [
+    (['--gear', 'tail'], "argument --gear: invalid choice: 'tail'"),
+    (['--amplitude', '1.5'], '--amplitude: must be <= 1'),
+    (['--dt', '0'], '--dt: must be >= 1e-06'),
+    (['--params', '/nonexistent/p.yaml'], 'cannot read params file /nonexistent/p.yaml'),
+])
+def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
+    code, out, err = _run(capsys, 'tune', '--quiet', *argv)
+    assert code == 2 and out == ''
+    assert err.startswith('gear-hil: error: ') and err.count('\n') == 1
+    assert needle in err and 'Traceback' not in err
+
+
+@pytest.mark.parametrize('text,needle', [
+    ('runway:\n  grade: D\n', 'runway: unknown section'),
+    ('tuning:\n  kp_min: 5.0\n  kp_max: 1.0\n', 'tuning.kp_max: must be above kp_min'),
+    ('tuning:\n  bogus: 1\n', 'tuning.bogus: unknown parameter'),
+    ('tuning:\n  kp_max: 1.0\n', 'no sustained oscillation for kp up to kp_max = 1'),
+])
+def test_bad_params_exit_2_with_one_line(capsys, tmp_path, text, needle):
+    f = tmp_path / 'p.yaml'
+    f.write_text(text)
+    code, out, err = _run(capsys, 'tune', '--gear', 'nose', '--quiet', '--params', str(f))
+    assert code == 2 and out == ''
+    assert err.startswith('gear-hil: error: ') and err.count('\n') == 1
+    assert needle in err

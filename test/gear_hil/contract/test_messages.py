@@ -1,0 +1,387 @@
+"""Tests of gear_hil.contract.messages: QoS, factories and message <-> array conversion."""
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import AccelStamped
+import numpy as np
+import pytest
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from gear_hil.contract import messages as itf
+from gear_hil.contract import topics
+
+GEARS = ('nose', 'left_main', 'right_main')
+DOF = ['bounce', 'pitch', 'roll', 'nose_unsprung', 'left_main_unsprung',
+       'right_main_unsprung']
+T_NS = 12_345_678_901_234  # 12345 s and some ns
+CLASSES = {'/clock': Clock, '/runway/excitation': JointState, '/airframe/state': JointState,
+           '/airframe/accel': AccelStamped, '/diagnostics': DiagnosticArray,
+           **{f'/gear/{g}/{kind}': JointState for g in GEARS for kind in ('strut', 'valve_cmd')}}
+
+
+def _wire(msg):
+    """Serialise and deserialise ``msg`` (what a subscriber gets)."""
+    return deserialize_message(serialize_message(msg), type(msg))
+
+
+def _joint(names, position=(), velocity=(), effort=(), t_ns=0):
+    msg = JointState(name=list(names), position=list(position), velocity=list(velocity),
+                     effort=list(effort))
+    msg.header.stamp = itf.to_stamp(t_ns)
+    return msg
+
+
+# -- names re-exported ----------------------------------------------------------------------
+
+def test_reexports_the_names_of_topics():
+    assert itf.TOPICS is topics.TOPICS
+    assert itf.STEP_TOPICS is topics.STEP_TOPICS
+    assert (itf.RUNWAY, itf.CLOCK, itf.DIAGNOSTICS, itf.AIRFRAME_STATE, itf.AIRFRAME_ACCEL) == (
+        '/runway/excitation', '/clock', '/diagnostics', '/airframe/state', '/airframe/accel')
+    assert itf.VERSION == 1
+
+
+def test_message_types_cover_every_contract_type():
+    assert set(itf.MESSAGE_TYPES) == set(topics.TOPICS.values())
+    for topic, type_name in topics.TOPICS.items():
+        assert itf.MESSAGE_TYPES[type_name] is CLASSES[topic]
+
+
+def test_airframe_joints_are_the_six_dof():
+    assert itf.AIRFRAME_JOINTS == DOF
+
+
+# -- stamps -----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize('t_ns', [0, 1, 999_999_999, 1_000_000_000, T_NS,
+                                  1_700_000_000_123_456_789,   # a wall-clock epoch time
+                                  (2**31 - 1) * 1_000_000_000 + 999_999_999])  # int32 sec max
+def test_to_stamp_from_stamp_exact(t_ns):
+    stamp = itf.to_stamp(t_ns)
+    assert isinstance(stamp, Time)
+    assert stamp.sec == t_ns // 1_000_000_000
+    assert stamp.nanosec == t_ns % 1_000_000_000
+    assert 0 <= stamp.nanosec < 1_000_000_000
+    assert itf.from_stamp(stamp) == t_ns
+    assert itf.from_stamp(_wire(stamp)) == t_ns
+    assert isinstance(itf.from_stamp(stamp), int)
+
+
+def test_to_stamp_accepts_numpy_integers():
+    stamp = itf.to_stamp(np.int64(T_NS))
+    assert (stamp.sec, stamp.nanosec) == (12_345, 678_901_234)
+
+
+def test_negative_time_keeps_nanosec_in_range():
+    stamp = itf.to_stamp(-1)
+    assert (stamp.sec, stamp.nanosec) == (-1, 999_999_999)
+    assert itf.from_stamp(stamp) == -1
+
+
+def test_step_time_ns_exact_for_1_ms_up_to_10_million_steps():
+    # the same IEEE operations as the scalar function, for every k, a million at a time
+    for start in range(0, 10_000_001, 1_000_000):
+        k = np.arange(start, min(start + 1_000_000, 10_000_001), dtype=np.int64)
+        assert np.array_equal(np.rint(k * 0.001 * 1e9).astype(np.int64), k * 1_000_000)
+    for kk in [*range(0, 5000), *range(0, 10_000_001, 9973), 9_999_999, 10_000_000]:
+        t = itf.step_time_ns(kk, 0.001)
+        assert t == kk * 1_000_000
+        assert isinstance(t, int)
+
+
+@pytest.mark.parametrize('dt_s, step_ns', [(0.0005, 500_000), (0.002, 2_000_000),
+                                           (1e-4, 100_000), (0.01, 10_000_000)])
+def test_step_time_ns_exact_for_other_whole_ns_steps(dt_s, step_ns):
+    for k in [0, 1, 2, 3, 7, 29, 43, 1000, 123_457, 1_000_000]:
+        assert itf.step_time_ns(k, dt_s) == k * step_ns
+
+
+# -- QoS --------------------------------------------------------------------------------------
+
+def _policies(q):
+    return q.history, q.depth, q.reliability, q.durability
+
+
+def test_lockstep_qos_is_reliable_volatile_keep_last_1000():
+    assert _policies(itf.LOCKSTEP_QOS) == (HistoryPolicy.KEEP_LAST, 1000,
+                                           ReliabilityPolicy.RELIABLE,
+                                           DurabilityPolicy.VOLATILE)
+    assert itf.qos(False) is itf.LOCKSTEP_QOS
+
+
+def test_realtime_qos_is_reliable_volatile():
+    q = itf.REALTIME_QOS
+    assert q.reliability == ReliabilityPolicy.RELIABLE
+    assert q.durability == DurabilityPolicy.VOLATILE
+    assert q.history == HistoryPolicy.KEEP_LAST and q.depth >= 1
+    assert itf.qos(True) is itf.REALTIME_QOS
+
+
+def test_diagnostics_qos_is_reliable_volatile():
+    q = itf.DIAGNOSTICS_QOS
+    assert q.reliability == ReliabilityPolicy.RELIABLE
+    assert q.durability == DurabilityPolicy.VOLATILE
+    assert q.history == HistoryPolicy.KEEP_LAST and q.depth >= 1
+
+
+@pytest.mark.parametrize('realtime', [False, True])
+def test_topic_qos(realtime):
+    for topic in topics.STEP_TOPICS:
+        assert itf.topic_qos(topic, realtime) is itf.qos(realtime)
+    assert itf.topic_qos(topics.DIAGNOSTICS, realtime) is itf.DIAGNOSTICS_QOS
+
+
+# -- factories --------------------------------------------------------------------------------
+
+class FakeNode:
+    """A node stand-in that records its create_publisher and create_subscription calls."""
+
+    def __init__(self):
+        self.calls = []
+
+    def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
+        self.calls.append(('pub', msg_type, topic, qos_profile, kwargs))
+        return ('publisher', topic)
+
+    def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
+        self.calls.append(('sub', msg_type, topic, qos_profile, {'callback': callback,
+                                                                 **kwargs}))
+        return ('subscription', topic)
+
+
+@pytest.mark.parametrize('realtime', [False, True])
+def test_publisher_factory_uses_contract_type_and_qos(realtime):
+    node = FakeNode()
+    pub = itf.publisher_factory(node, realtime)
+    for topic in topics.TOPICS:
+        assert pub(topic) == ('publisher', topic)
+    assert [c[2] for c in node.calls] == list(topics.TOPICS)
+    for kind, msg_type, topic, qos, kwargs in node.calls:
+        assert kind == 'pub'
+        assert msg_type is CLASSES[topic]
+        assert qos is itf.topic_qos(topic, realtime)
+        events = kwargs['event_callbacks']
+        assert events.incompatible_qos is not None and not events.use_default_callbacks
+
+
+@pytest.mark.parametrize('realtime, raw', [(False, False), (True, False), (False, True)])
+def test_subscription_factory_uses_contract_type_qos_and_callback(realtime, raw):
+    node = FakeNode()
+    sub = itf.subscription_factory(node, realtime, raw=raw)
+    callbacks = {t: (lambda m, t=t: t) for t in topics.TOPICS}
+    for topic in topics.TOPICS:
+        assert sub(topic, callbacks[topic]) == ('subscription', topic)
+    assert len(node.calls) == len(topics.TOPICS)
+    for kind, msg_type, topic, qos, kwargs in node.calls:
+        assert kind == 'sub'
+        assert msg_type is CLASSES[topic]
+        assert qos is itf.topic_qos(topic, realtime)
+        assert kwargs['callback'] is callbacks[topic]
+        assert kwargs['raw'] is raw
+        assert kwargs['event_callbacks'].incompatible_qos is not None
+
+
+def test_factories_refuse_a_topic_outside_the_contract():
+    node = FakeNode()
+    with pytest.raises(KeyError):
+        itf.publisher_factory(node, False)('/gear/tail/strut')
+    with pytest.raises(KeyError):
+        itf.subscription_factory(node, False)('/chatter', print)
+    assert node.calls == []
+
+
+# -- runway -----------------------------------------------------------------------------------
+
+def test_runway_round_trip():
+    elev = np.array([0.0123, -0.00456, 7.5e-5])
+    rate = np.array([-0.25, 0.125, 3.0e-3])
+    msg = itf.runway_msg(T_NS, elev, rate)
+    assert isinstance(msg, JointState)
+    assert list(msg.name) == list(GEARS)
+    assert itf.from_stamp(msg.header.stamp) == T_NS
+    assert len(msg.effort) == 0
+    for m in (msg, _wire(msg)):
+        e, r = itf.runway_arrays(m)
+        assert e.shape == r.shape == (3,)
+        assert np.array_equal(e, elev) and np.array_equal(r, rate)
+
+
+def test_runway_accepts_lists_and_numpy_scalars():
+    msg = itf.runway_msg(0, [np.float64(1.0), 2, 3.5], (0, 0, np.float32(0.5)))
+    e, r = itf.runway_arrays(msg)
+    assert e.tolist() == [1.0, 2.0, 3.5] and r.tolist() == [0.0, 0.0, 0.5]
+
+
+@pytest.mark.parametrize('names', [['left_main', 'nose', 'right_main'], ['nose', 'left_main'],
+                                   [], ['nose', 'left_main', 'right_main', 'tail']])
+def test_runway_wrong_joint_names(names):
+    msg = _joint(names, [0.0] * len(names), [0.0] * len(names))
+    with pytest.raises(ValueError, match='/runway/excitation: expected joint names') as err:
+        itf.runway_arrays(msg)
+    assert "['nose', 'left_main', 'right_main']" in str(err.value)
+    assert str(names) in str(err.value)
+
+
+@pytest.mark.parametrize('field, n_pos, n_vel', [('position', 2, 3), ('velocity', 3, 0),
+                                                 ('velocity', 3, 4)])
+def test_runway_wrong_lengths(field, n_pos, n_vel):
+    msg = _joint(GEARS, [0.1] * n_pos, [0.2] * n_vel)
+    got = n_pos if field == 'position' else n_vel
+    with pytest.raises(ValueError, match=f'/runway/excitation: {field} must have 3 values, '
+                                         f'got {got}'):
+        itf.runway_arrays(msg)
+
+
+# -- strut and valve --------------------------------------------------------------------------
+
+@pytest.mark.parametrize('gear', GEARS)
+def test_strut_round_trip(gear):
+    msg = itf.strut_msg(gear, T_NS, -0.0321, 0.456, -12345.678)
+    assert list(msg.name) == [gear]
+    assert itf.from_stamp(msg.header.stamp) == T_NS
+    for m in (msg, _wire(msg)):
+        assert itf.strut_values(gear, m) == (-0.0321, 0.456, -12345.678)
+
+
+@pytest.mark.parametrize('gear', GEARS)
+def test_valve_round_trip(gear):
+    msg = itf.valve_msg(gear, T_NS, 1.25e-4)
+    assert list(msg.name) == [gear]
+    assert len(msg.velocity) == len(msg.effort) == 0
+    assert itf.from_stamp(msg.header.stamp) == T_NS
+    for m in (msg, _wire(msg)):
+        assert itf.valve_value(gear, m) == 1.25e-4
+
+
+def test_strut_and_valve_refuse_an_unknown_gear():
+    with pytest.raises(ValueError, match="unknown gear 'tail'"):
+        itf.strut_msg('tail', 0, 0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match="unknown gear 'tail'"):
+        itf.valve_msg('tail', 0, 0.0)
+    with pytest.raises(ValueError, match="unknown gear 'tail'"):
+        itf.strut_values('tail', _joint(['tail'], [0.0], [0.0], [0.0]))
+    with pytest.raises(ValueError, match="unknown gear 'tail'"):
+        itf.valve_value('tail', _joint(['tail'], [0.0]))
+
+
+def test_strut_message_of_another_gear_is_refused():
+    msg = itf.strut_msg('nose', 0, 0.01, 0.02, 3.0)
+    with pytest.raises(ValueError, match=r"/gear/left_main/strut: expected joint names "
+                                         r"\['left_main'\], got \['nose'\]"):
+        itf.strut_values('left_main', msg)
+
+
+@pytest.mark.parametrize('field', ['position', 'velocity', 'effort'])
+def test_strut_wrong_lengths(field):
+    values = {'position': [0.01], 'velocity': [0.02], 'effort': [3.0]}
+    values[field] = []
+    msg = _joint(['right_main'], **values)
+    with pytest.raises(ValueError, match=f'/gear/right_main/strut: {field} must have 1 values, '
+                                         'got 0'):
+        itf.strut_values('right_main', msg)
+
+
+def test_valve_wrong_names_and_lengths():
+    with pytest.raises(ValueError, match=r"/gear/nose/valve_cmd: expected joint names "
+                                         r"\['nose'\], got \['nose', 'left_main'\]"):
+        itf.valve_value('nose', _joint(['nose', 'left_main'], [0.0, 0.0]))
+    with pytest.raises(ValueError, match='/gear/nose/valve_cmd: position must have 1 values, '
+                                         'got 2'):
+        itf.valve_value('nose', _joint(['nose'], [0.0, 1.0]))
+
+
+# -- airframe ---------------------------------------------------------------------------------
+
+def test_airframe_state_round_trip():
+    pos = [0.01, -0.002, 0.003, 0.0004, -0.0005, 0.0006]
+    vel = [-0.1, 0.2, -0.3, 0.4, -0.5, 0.6]
+    msg = itf.airframe_state_msg(T_NS, np.array(pos), vel)
+    assert list(msg.name) == DOF
+    assert itf.from_stamp(msg.header.stamp) == T_NS
+    for m in (msg, _wire(msg)):
+        assert list(m.position) == pos and list(m.velocity) == vel and len(m.effort) == 0
+
+
+def test_accel_fields():
+    msg = itf.accel_msg(T_NS, 1.5, -0.25, 0.125)
+    assert isinstance(msg, AccelStamped)
+    for m in (msg, _wire(msg)):
+        assert itf.from_stamp(m.header.stamp) == T_NS
+        assert m.header.frame_id == 'fuselage_cg'
+        a = m.accel
+        assert (a.linear.z, a.angular.y, a.angular.x) == (1.5, -0.25, 0.125)
+        assert (a.linear.x, a.linear.y, a.angular.z) == (0.0, 0.0, 0.0)
+
+
+def test_airframe_messages_take_the_named_signals():
+    names = ['bounce_m', 'pitch_rad', 'roll_rad', 'nose_unsprung_m', 'left_main_unsprung_m',
+             'right_main_unsprung_m', 'bounce_velocity_m_per_s', 'pitch_velocity_rad_per_s',
+             'roll_velocity_rad_per_s', 'nose_unsprung_velocity_m_per_s',
+             'left_main_unsprung_velocity_m_per_s', 'right_main_unsprung_velocity_m_per_s',
+             'bounce_accel_m_per_s2', 'pitch_accel_rad_per_s2', 'roll_accel_rad_per_s2']
+    signals = {n: (i + 1) * 0.5 for i, n in enumerate(names)}
+    signals['nose_strut_m'] = 99.0  # not part of either message
+    state, accel = itf.airframe_messages(T_NS, signals)
+    assert list(state.name) == DOF
+    assert list(state.position) == [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
+    assert list(state.velocity) == [3.5, 4.0, 4.5, 5.0, 5.5, 6.0]
+    assert accel.accel.linear.z == 6.5       # bounce
+    assert accel.accel.angular.y == 7.0      # pitch
+    assert accel.accel.angular.x == 7.5      # roll
+    assert itf.from_stamp(state.header.stamp) == itf.from_stamp(accel.header.stamp) == T_NS
+
+
+# -- clock and diagnostics --------------------------------------------------------------------
+
+@pytest.mark.parametrize('t_ns', [0, 1_000_000, T_NS])
+def test_clock_round_trip(t_ns):
+    msg = itf.clock_msg(t_ns)
+    assert isinstance(msg, Clock)
+    assert itf.from_stamp(msg.clock) == t_ns
+    assert itf.from_stamp(_wire(msg).clock) == t_ns
+
+
+def test_diagnostic_levels_are_the_ros_values():
+    assert (itf.OK, itf.WARN, itf.ERROR) == (0, 1, 2)
+    assert bytes([itf.OK]) == DiagnosticStatus.OK
+    assert bytes([itf.WARN]) == DiagnosticStatus.WARN
+    assert bytes([itf.ERROR]) == DiagnosticStatus.ERROR
+
+
+@pytest.mark.parametrize('level, ros_level', [(itf.OK, DiagnosticStatus.OK),
+                                              (itf.WARN, DiagnosticStatus.WARN),
+                                              (itf.ERROR, DiagnosticStatus.ERROR)])
+def test_diagnostics_round_trip(level, ros_level):
+    msg = itf.diagnostics_msg(T_NS, 'plant_node', level, 'step 1000/2000',
+                              {'step': 1000, 'late': 0.25, 'mode': 'lockstep'})
+    for m in (msg, _wire(msg)):
+        assert itf.from_stamp(m.header.stamp) == T_NS
+        (status,) = m.status
+        assert status.level == ros_level
+        assert int.from_bytes(status.level, 'little') == level
+        assert (status.name, status.message, status.hardware_id) == (
+            'plant_node', 'step 1000/2000', 'gear_hil')
+        assert [(kv.key, kv.value) for kv in status.values] == [
+            ('step', '1000'), ('late', '0.25'), ('mode', 'lockstep')]
+
+
+def test_diagnostics_without_values():
+    (status,) = itf.diagnostics_msg(0, 'x', itf.OK, 'fine').status
+    assert list(status.values) == []
+
+
+def test_step_of_inverts_step_time_ns():
+    for dt in (0.001, 0.002, 1.0 / 3.0, 0.0005):
+        for k in (0, 1, 7, 12345, 10 ** 7):
+            assert itf.step_of(itf.step_time_ns(k, dt), dt) == k
+
+
+def test_the_pure_diagnostic_levels_are_the_message_constants():
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    assert (itf.OK, itf.WARN, itf.ERROR) == tuple(
+        int.from_bytes(x, 'little') for x in (DiagnosticStatus.OK, DiagnosticStatus.WARN,
+                                               DiagnosticStatus.ERROR))

@@ -1,0 +1,101 @@
+"""Tests of gear_hil.contract.topics: the names and types of interface contract v1."""
+
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+from gear_hil.contract import topics
+
+ROOT = Path(__file__).resolve().parents[3]
+GEARS = ('nose', 'left_main', 'right_main')
+JOINT_STATE = 'sensor_msgs/msg/JointState'
+#: Contract v1, written out by hand: topic -> ROS type.
+CONTRACT_V1 = {
+    '/clock': 'rosgraph_msgs/msg/Clock',
+    '/runway/excitation': JOINT_STATE,
+    '/gear/nose/strut': JOINT_STATE,
+    '/gear/left_main/strut': JOINT_STATE,
+    '/gear/right_main/strut': JOINT_STATE,
+    '/gear/nose/valve_cmd': JOINT_STATE,
+    '/gear/left_main/valve_cmd': JOINT_STATE,
+    '/gear/right_main/valve_cmd': JOINT_STATE,
+    '/airframe/state': JOINT_STATE,
+    '/airframe/accel': 'geometry_msgs/msg/AccelStamped',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+}
+#: Top-level modules that a pure module must not load.
+ROS_MODULES = ('rclpy', 'rosidl_runtime_py', 'rosidl_parser', 'std_msgs', 'sensor_msgs',
+               'geometry_msgs', 'rosgraph_msgs', 'diagnostic_msgs', 'builtin_interfaces')
+
+
+def test_version_is_1():
+    assert topics.VERSION == 1
+
+
+def test_the_safe_valve_position_is_the_neutral_spool():
+    assert topics.SAFE_VALVE_M == 0.0 and isinstance(topics.SAFE_VALVE_M, float)
+    assert 'SAFE_VALVE_M' in topics.__all__
+
+
+def test_fixed_topic_names():
+    assert topics.RUNWAY == '/runway/excitation'
+    assert topics.AIRFRAME_STATE == '/airframe/state'
+    assert topics.AIRFRAME_ACCEL == '/airframe/accel'
+    assert topics.CLOCK == '/clock'
+    assert topics.DIAGNOSTICS == '/diagnostics'
+
+
+def test_gears_are_the_three_contract_gears_in_order():
+    assert tuple(topics.GEARS) == GEARS
+
+
+@pytest.mark.parametrize('gear', GEARS)
+def test_per_gear_topic_names(gear):
+    assert topics.strut_topic(gear) == f'/gear/{gear}/strut'
+    assert topics.valve_topic(gear) == f'/gear/{gear}/valve_cmd'
+
+
+def test_topics_table_is_exactly_contract_v1():
+    assert topics.TOPICS == CONTRACT_V1
+    assert len(topics.TOPICS) == 11
+
+
+@pytest.mark.parametrize('topic', sorted(CONTRACT_V1))
+def test_each_topic_has_its_contract_type(topic):
+    assert topics.TOPICS[topic] == CONTRACT_V1[topic]
+
+
+def test_step_topics_are_all_but_diagnostics_in_table_order():
+    assert topics.DIAGNOSTICS not in topics.STEP_TOPICS
+    assert set(topics.STEP_TOPICS) == set(CONTRACT_V1) - {'/diagnostics'}
+    assert len(topics.STEP_TOPICS) == len(set(topics.STEP_TOPICS)) == 10
+    assert list(topics.STEP_TOPICS) == [t for t in topics.TOPICS if t != '/diagnostics']
+    assert isinstance(topics.STEP_TOPICS, tuple)
+
+
+@pytest.mark.parametrize('gear', GEARS)
+def test_check_gear_returns_a_known_gear(gear):
+    assert topics.check_gear(gear) == gear
+
+
+@pytest.mark.parametrize('bad', ['tail', 'Nose', 'left', '', 'nose '])
+@pytest.mark.parametrize('func', [topics.check_gear, topics.strut_topic, topics.valve_topic])
+def test_unknown_gear_raises_value_error_naming_it(func, bad):
+    with pytest.raises(ValueError, match='unknown gear') as err:
+        func(bad)
+    assert repr(bad) in str(err.value)
+    assert 'nose, left_main, right_main' in str(err.value)
+
+
+@pytest.mark.parametrize('module', ['gear_hil.contract.topics', 'gear_hil.analysis.signals'])
+def test_importing_pure_modules_loads_no_rclpy(module):
+    code = (f'import sys, {module}; '
+            f'bad = sorted(m for m in sys.modules if m.split(".")[0] in {ROS_MODULES!r}); '
+            'print(bad); sys.exit(1 if bad else 0)')
+    proc = subprocess.run([sys.executable, '-c', code], cwd=ROOT, capture_output=True,
+                          text=True, timeout=60, env={**os.environ, 'PYTHONPATH': str(ROOT)})
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout.strip() == '[]'

@@ -1,0 +1,237 @@
+"""Tests of gear_hil.nodes.export.write_offline_mcap: an offline run recorded as the DDS stack would."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+
+from gear_hil import __version__
+from gear_hil.contract import topics
+from gear_hil.base.errors import RecordingExistsError
+from gear_hil.nodes.export import write_offline_mcap
+from gear_hil.base.params import from_mapping
+from gear_hil.bag.recording import read_run
+from gear_hil.sim.simulate import SimConfig, simulate
+
+GEARS = ('nose', 'left_main', 'right_main')
+DOF = ['bounce', 'pitch', 'roll', 'nose_unsprung', 'left_main_unsprung',
+       'right_main_unsprung']
+POSITIONS = ['bounce_m', 'pitch_rad', 'roll_rad', 'nose_unsprung_m', 'left_main_unsprung_m',
+             'right_main_unsprung_m']
+VELOCITIES = ['bounce_velocity_m_per_s', 'pitch_velocity_rad_per_s', 'roll_velocity_rad_per_s',
+              'nose_unsprung_velocity_m_per_s', 'left_main_unsprung_velocity_m_per_s',
+              'right_main_unsprung_velocity_m_per_s']
+TOL = 1e-12
+
+
+def _config(**kw):
+    base = {'mode': 'active', 'duration_s': 0.6, 'settle_s': 0.2,
+            'runway': {'grade': 'D', 'speed_m_per_s': 18.0, 'seed': 3}}
+    return from_mapping(SimConfig, {**base, **kw})
+
+
+@pytest.fixture(scope='module')
+def run(tmp_path_factory):
+    """A short active run, kept and written once for the whole module."""
+    cfg = _config()
+    res = simulate(cfg, keep=True)
+    path = tmp_path_factory.mktemp('export') / 'run.mcap'
+    counts = write_offline_mcap(path, cfg, res)
+    return {'cfg': cfg, 'res': res, 'sig': res.signals, 'path': path, 'counts': counts,
+            'rec': read_run(path)}
+
+
+def _close(actual, expected):
+    np.testing.assert_allclose(np.asarray(actual, float), np.asarray(expected, float),
+                               rtol=0, atol=TOL)
+
+
+def _stamp(m):
+    return m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+
+
+def test_the_run_is_non_trivial(run):
+    sig, res = run['sig'], run['res']
+    assert run['cfg'].n_steps == 600
+    assert np.abs(sig['bounce_accel_m_per_s2']).max() > 0.1
+    assert np.abs(res.valve_command_m).max() > 1e-5
+    assert np.abs(sig['left_main_active_force_n']).max() > 100.0
+
+
+def test_returned_counts(run):
+    n = run['cfg'].n_steps
+    assert run['counts'] == {**{t: n for t in topics.STEP_TOPICS}, topics.DIAGNOSTICS: 0}
+    assert run['rec'].counts == run['counts']
+
+
+def test_file_is_a_finished_ros2_recording_of_every_contract_topic(run):
+    rec = run['rec']
+    assert rec.finished
+    assert rec.profile == 'ros2'
+    assert list(rec.topics) == list(topics.TOPICS)
+    for topic, type_name in topics.TOPICS.items():
+        assert rec[topic].type_name == type_name
+        assert rec[topic].message_encoding == 'cdr'
+
+
+def test_every_step_topic_has_one_message_per_step_stamped_k_dt(run):
+    n = run['cfg'].n_steps
+    expected = np.arange(n, dtype=np.int64) * 1_000_000  # dt = 1 ms
+    for topic in topics.STEP_TOPICS:
+        rec = run['rec'][topic]
+        assert len(rec) == n, topic
+        assert np.array_equal(rec.log_time_ns, expected), topic
+        assert np.array_equal(rec.publish_time_ns, expected), topic
+        msgs = rec.decode()
+        if topic == topics.CLOCK:
+            stamps = [m.clock.sec * 1_000_000_000 + m.clock.nanosec for m in msgs]
+        else:
+            stamps = [_stamp(m) for m in msgs]
+        assert np.array_equal(stamps, expected), topic
+
+
+def test_metadata(run):
+    meta = run['rec'].metadata
+    gh = meta['gear_hil']
+    assert json.loads(gh['config']) == run['cfg'].to_dict()
+    assert gh['version'] == __version__
+    assert gh['interface_version'] == '1'
+    assert gh['timing'] == 'offline'
+    counts = meta['gear_hil.counts']
+    assert counts['expected_steps'] == '600'
+    assert {t: int(counts[t]) for t in topics.TOPICS} == run['counts']
+
+
+def test_runway_messages(run):
+    msgs, sig = run['rec'].decode(topics.RUNWAY), run['sig']
+    assert all(list(m.name) == list(GEARS) for m in msgs)
+    for i, g in enumerate(GEARS):
+        _close([m.position[i] for m in msgs], sig[f'{g}_elevation_m'])
+        _close([m.velocity[i] for m in msgs], sig[f'{g}_elevation_rate_m_per_s'])
+    assert all(len(m.effort) == 0 for m in msgs)
+
+
+@pytest.mark.parametrize('gear', GEARS)
+def test_strut_messages_carry_s_s_dot_and_the_force_held_until_t_k(run, gear):
+    msgs, sig = run['rec'].decode(topics.strut_topic(gear)), run['sig']
+    assert all(list(m.name) == [gear] for m in msgs)
+    _close([m.position[0] for m in msgs], sig[f'{gear}_strut_m'])
+    _close([m.velocity[0] for m in msgs], sig[f'{gear}_strut_rate_m_per_s'])
+    effort = np.array([m.effort[0] for m in msgs])
+    force = sig[f'{gear}_active_force_n']
+    assert effort[0] == 0.0
+    _close(effort[1:], force[:-1])
+
+
+@pytest.mark.parametrize('i, gear', list(enumerate(GEARS)))
+def test_valve_messages_are_the_simulator_commands(run, i, gear):
+    msgs = run['rec'].decode(topics.valve_topic(gear))
+    assert all(list(m.name) == [gear] for m in msgs)
+    assert all(len(m.velocity) == len(m.effort) == 0 for m in msgs)
+    _close([m.position[0] for m in msgs], run['res'].valve_command_m[:, i])
+
+
+def test_airframe_state_messages(run):
+    msgs, sig = run['rec'].decode(topics.AIRFRAME_STATE), run['sig']
+    assert all(list(m.name) == DOF for m in msgs)
+    for j in range(6):
+        _close([m.position[j] for m in msgs], sig[POSITIONS[j]])
+        _close([m.velocity[j] for m in msgs], sig[VELOCITIES[j]])
+
+
+def test_airframe_accel_messages(run):
+    msgs, sig = run['rec'].decode(topics.AIRFRAME_ACCEL), run['sig']
+    assert all(m.header.frame_id == 'fuselage_cg' for m in msgs)
+    _close([m.accel.linear.z for m in msgs], sig['bounce_accel_m_per_s2'])
+    _close([m.accel.angular.y for m in msgs], sig['pitch_accel_rad_per_s2'])
+    _close([m.accel.angular.x for m in msgs], sig['roll_accel_rad_per_s2'])
+
+
+def test_rosbags_reads_the_file_with_the_same_values(run):
+    sig = run['sig']
+    with AnyReader([Path(run['path'])]) as reader:
+        conns = {c.topic: c for c in reader.connections}
+        assert {t: c.msgtype for t, c in conns.items()} == topics.TOPICS
+        assert {t: c.msgcount for t, c in conns.items()} == run['counts']
+        for topic, conn in conns.items():
+            (qos,) = conn.ext.offered_qos_profiles
+            assert qos.reliability.name == 'RELIABLE'
+            if topic == topics.DIAGNOSTICS:
+                assert (qos.durability.name, qos.depth) == ('VOLATILE', 100)
+            else:
+                assert (qos.durability.name, qos.depth) == ('VOLATILE', 1000)
+        strut = conns[topics.strut_topic('left_main')]
+        stamps, pos, vel, eff = [], [], [], []
+        for _, t_ns, raw in reader.messages(connections=[strut]):
+            m = reader.deserialize(raw, strut.msgtype)
+            assert t_ns == _stamp(m)
+            stamps.append(t_ns)
+            pos.append(m.position[0])
+            vel.append(m.velocity[0])
+            eff.append(m.effort[0])
+    assert stamps == [k * 1_000_000 for k in range(run['cfg'].n_steps)]
+    _close(pos, sig['left_main_strut_m'])
+    _close(vel, sig['left_main_strut_rate_m_per_s'])
+    _close(eff, np.r_[0.0, sig['left_main_active_force_n'][:-1]])
+
+
+def test_rosbags_typestore_decodes_with_the_stored_schema(run):
+    rec = run['rec'][topics.AIRFRAME_ACCEL]
+    store = get_typestore(Stores.EMPTY)
+    store.register(get_types_from_msg(rec.definition, rec.type_name))
+    msgs = [store.deserialize_cdr(data, rec.type_name) for data in rec.data]
+    sig = run['sig']
+    _close([m.accel.linear.z for m in msgs], sig['bounce_accel_m_per_s2'])
+    _close([m.accel.angular.y for m in msgs], sig['pitch_accel_rad_per_s2'])
+    _close([m.accel.angular.x for m in msgs], sig['roll_accel_rad_per_s2'])
+
+
+def test_run_config_overrides_the_config_metadata(tmp_path):
+    cfg = _config(duration_s=0.02, settle_s=0.0)
+    path = tmp_path / 'custom.mcap'
+    write_offline_mcap(path, cfg, simulate(cfg, keep=True), run_config={'cli': ['--x', 1]})
+    assert json.loads(read_run(path).metadata['gear_hil']['config']) == {'cli': ['--x', 1]}
+
+
+def test_passive_run_records_neutral_valves(tmp_path):
+    cfg = _config(mode='passive', duration_s=0.05, settle_s=0.0)
+    res = simulate(cfg, keep=True)
+    path = tmp_path / 'passive.mcap'
+    counts = write_offline_mcap(path, cfg, res)
+    assert counts[topics.AIRFRAME_STATE] == 50
+    rec = read_run(path)
+    for g in GEARS:
+        assert [m.position[0] for m in rec.decode(topics.valve_topic(g))] == [0.0] * 50
+
+
+def test_refuses_an_existing_file_and_leaves_it_unchanged(run, tmp_path):
+    path = tmp_path / 'exists.mcap'
+    path.write_bytes(b'precious bytes')
+    with pytest.raises(RecordingExistsError, match='never overwritten') as err:
+        write_offline_mcap(path, run['cfg'], run['res'])
+    assert isinstance(err.value, FileExistsError)
+    assert path.read_bytes() == b'precious bytes'
+    with pytest.raises(FileExistsError):  # the module's own output, too
+        write_offline_mcap(run['path'], run['cfg'], run['res'])
+    assert read_run(run['path']).counts == run['counts']
+
+
+def test_refuses_a_run_that_was_not_kept(tmp_path):
+    cfg = _config(duration_s=0.02, settle_s=0.0)
+    path = tmp_path / 'unkept.mcap'
+    with pytest.raises(ValueError, match='keep=True'):
+        write_offline_mcap(path, cfg, simulate(cfg))
+    assert not path.exists()
+
+
+def test_refuses_a_batch(tmp_path):
+    cfg = _config(duration_s=0.02, settle_s=0.0)
+    path = tmp_path / 'batch.mcap'
+    res = simulate(cfg, batch=2, keep=True)
+    assert res.rows is not None
+    with pytest.raises(ValueError, match='single run'):
+        write_offline_mcap(path, cfg, res)
+    assert not path.exists()

@@ -1,0 +1,105 @@
+"""Proof (f): the closed-loop check of the active gear, and what it predicts.
+
+The check is exact for each linearisation: it is compared with a step-by-step simulation of
+the same linear loop. With the paper's gains it finds the loop stable at large valve
+amplitudes and unstable in a band near neutral (where dQ/dl -> 0), which predicts a small
+sustained oscillation; the nonlinear simulation shows it, bounded, in the band.
+"""
+
+import numpy as np
+import pytest
+
+from gear_control import ControllerParams, DiscretePid
+from gear_hil.sim.stability import closed_loop_matrix, stability_sweep
+from gear_sim import ActuatorParams, AirframePlant, PlantParams
+
+DT = 0.001
+P, C = PlantParams(), ControllerParams()
+
+
+@pytest.mark.parametrize('actuator', [ActuatorParams(),
+                                      ActuatorParams(valve_time_constant_s=0.004),
+                                      ActuatorParams(transport_delay_s=0.003)])
+def test_closed_loop_matrix_equals_stepping_the_linearised_loop(actuator):
+    # The valve law replaced by its tangent Q = slope * l; plant, PIDs and valve chain
+    # stepped one by one, compared with powers of the closed-loop matrix.
+    plant_p = PlantParams(actuator=actuator)
+    wide = ControllerParams(**{g: getattr(C, g).replace(output_limit_m=1.0)
+                               for g in ('nose', 'left_main', 'right_main')})
+    slope = -2.0 * actuator.force_per_spool_squared_n_per_m2 * 5e-4
+    f = closed_loop_matrix(plant_p, wide, DT, slope)
+    plant = AirframePlant(plant_p, DT)
+    pid = DiscretePid.bank(wide, DT)
+    nd = int(round(actuator.transport_delay_s / DT))
+    tau = actuator.valve_time_constant_s
+    queue = [np.zeros(3)] * nd
+    spool = np.zeros(3)
+    x = np.zeros(12)
+    x[0], x[2] = 1e-3, 1e-4
+    e0 = -(plant._g @ x[:6])
+    z = np.zeros(f.shape[0])
+    z[:12] = x
+    for i in range(3):  # PID state before its first update: I = 0, w = -c e_0 (no kick)
+        a, b, _, _ = pid.linear_state_space(i)
+        z[12 + 2 * i + 1] = b[1, 0] / (1.0 - a[1, 1]) * e0[i]
+    by_hand, by_matrix = [], []
+    for _ in range(300):
+        cmd = pid.update(plant._g @ x[:6])
+        queue.append(cmd)
+        cmd = queue.pop(0)
+        if tau > 0.0:
+            lag = np.exp(-DT / tau)
+            mean = cmd + tau / DT * (1.0 - lag) * (spool - cmd)
+            spool = cmd + lag * (spool - cmd)
+            cmd = mean
+        x = plant.model.ad @ x + plant.model.bd[:, 6:9] @ (slope * cmd)
+        z = f @ z
+        by_hand.append(x)
+        by_matrix.append(z[:12])
+    by_hand = np.array(by_hand)
+    np.testing.assert_allclose(np.array(by_matrix), by_hand, rtol=0,
+                               atol=1e-9 * np.abs(by_hand).max())
+
+
+def test_paper_gains_are_stable_at_large_valve_amplitude_only():
+    rep = stability_sweep(P, C, DT, n=40)
+    big = rep.spool_m >= 0.25e-3
+    assert np.all(rep.spectral_radius[big] < 1.0)
+    assert np.any(rep.spectral_radius[~big] > 1.0)
+    assert not rep.stable
+    spool, rho = rep.worst
+    assert spool < 0.25e-3 and 1.0 < rho < 1.01
+
+
+def test_reversed_porting_is_unstable_everywhere():
+    rep = stability_sweep(PlantParams(actuator=ActuatorParams(force_sign=1.0)), C, DT, n=20)
+    assert np.all(rep.spectral_radius > 1.0)
+
+
+def test_the_predicted_small_oscillation_is_bounded_and_sustained():
+    # No runway, a 10 mm bounce offset: the loop does not settle to neutral but stays in a
+    # small bounded oscillation whose valve amplitude lies in the unstable band.
+    plant = AirframePlant(P, DT)
+    pid = DiscretePid.bank(C, DT)
+    x0 = np.zeros(12)
+    x0[0] = 0.01
+    plant.reset(x0)
+    zero = np.zeros(3)
+    spool = []
+    strut = []
+    for k in range(60000):
+        s = plant.strut()[0]
+        cmd = pid.update(s)
+        plant.step(cmd, zero, zero)
+        if k >= 40000:
+            spool.append(cmd.copy())
+            strut.append(s.copy())
+    spool, strut = np.abs(np.array(spool)), np.abs(np.array(strut))
+    assert 1e-6 < strut[:, 1].max() < 1e-4       # tens of micrometres of main-strut travel
+    # A sinusoid of amplitude A through l|l| has the equivalent gain (8 / 3 pi) K A, i.e.
+    # the tangent slope at l0 = (4 / 3 pi) A: the oscillation sits where the band ends.
+    rep = stability_sweep(P, C, DT, n=80)
+    edge = rep.spool_m[rep.spectral_radius > 1.0].max()
+    assert 0.5 < spool[:, 1].max() * 4.0 / (3.0 * np.pi) / edge < 1.5
+    first, last = strut[:5000, 1].max(), strut[-5000:, 1].max()
+    assert last == pytest.approx(first, rel=0.2)  # neither decaying nor growing

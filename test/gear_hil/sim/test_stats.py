@@ -1,0 +1,23 @@
+"""Tests of gear_hil.sim.stats: running moments equal the one-shot statistics."""
+
+import numpy as np
+
+from gear_hil.sim.stats import RunningMoments
+
+
+def test_blocks_equal_one_pass():
+    x = np.random.default_rng(0).normal(size=(1000, 4, 3))
+    m = RunningMoments()
+    for a, b in [(0, 10), (10, 10), (10, 600), (600, 1000)]:
+        m.add(x[a:b])
+    assert m.count == 1000
+    np.testing.assert_allclose(m.mean, x.mean(axis=0), rtol=1e-12)
+    np.testing.assert_allclose(m.rms, np.sqrt((x ** 2).mean(axis=0)), rtol=1e-12)
+    np.testing.assert_array_equal(m.peak, np.abs(x).max(axis=0))
+
+
+def test_rms_of_a_known_signal():
+    t = np.arange(100000) * 1e-3
+    m = RunningMoments()
+    m.add((2.0 * np.sin(2 * np.pi * 5.0 * t))[:, None])
+    np.testing.assert_allclose(m.rms, [np.sqrt(2.0)], rtol=1e-9)

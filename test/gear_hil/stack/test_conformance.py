@@ -1,0 +1,254 @@
+"""Tests of gear_hil.stack.conformance: the kit's pass/fail checks on collected arrays."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gear_hil.stack.conformance import (PHASES, PLANT_TOPICS, Collected, Collector, Limits, Plan,
+                                  check, kit_valve_topic, lag_drift_s, settle_time)
+from gear_hil.base.errors import ParameterError
+from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS, TOPICS, strut_topic)
+from gear_hil.base.gears import GEARS
+
+RATE = 200.0
+K = 2e10  # N/m^2: 0.5 mm -> 5 kN, as the default actuator
+
+
+def fake_run(plan=None, *, fallback=True, sign=-1.0, slow=1.0, offset_ns=0, skip=0,
+             nan_at=None, duplicate_at=None, missing=(), diagnostics=True,
+             fallback_after_s=0.02):
+    """Collect what an ideal plant (options: one fault each) would show the kit."""
+    plan = plan or Plan(rate_hz=RATE)
+    rec = Collector(plan)
+    dt = plan.dt_s
+    n = int(round(plan.duration_s / dt)) + 1
+    gear = plan.gear
+    last_cmd, last_cmd_t = 0.0, 0.0
+    start_ns = 10_000_000_000  # the plant started 10 s before the kit
+    for k in range(n):
+        if skip and k % skip == 0 and k:
+            continue
+        stamp = start_ns + int(round(k * dt * 1e9)) + offset_ns
+        if duplicate_at is not None and k == duplicate_at + 1:
+            stamp -= int(round(dt * 1e9))
+        wall = int(round(k * dt * 1e9 / slow)) + 5_000_000
+        t = k * dt
+        sent = plan.command(t)
+        if sent is None:
+            sent = 0.0001 * math.sin(t)
+        if not math.isnan(sent):
+            last_cmd, last_cmd_t = sent, t
+        held = last_cmd if (not fallback or t - last_cmd_t < fallback_after_s) else 0.0
+        effort = -sign * -K * held * abs(held)  # Q = force_sign K l|l|, force_sign = sign
+        for g in GEARS:
+            q = effort if g == gear else 10.0
+            if nan_at is not None and k == nan_at and g == gear:
+                q = math.nan
+            if strut_topic(g) not in missing:
+                rec.add(strut_topic(g), stamp, wall, (0.001, 0.0, q))
+        if CLOCK not in missing:
+            rec.add(CLOCK, stamp, wall, ())
+        if AIRFRAME_STATE not in missing:
+            rec.add(AIRFRAME_STATE, stamp, wall, (0.0,) * 12)
+        if AIRFRAME_ACCEL not in missing:
+            rec.add(AIRFRAME_ACCEL, stamp, wall, (0.0, 0.0, 0.0))
+        if diagnostics and k % int(RATE) == 0:
+            lost = plan.phase_at(t) == 'loss'
+            rec.add_diagnostic(stamp, 'plant_node', 2 if lost else 0,
+                               'commands lost' if lost else 'running')
+        rec.add_diagnostic(stamp, 'pid_node/nose', 2, 'pid fault')  # never the plant's
+    for topic in PLANT_TOPICS:
+        if topic not in missing and (topic != DIAGNOSTICS or diagnostics):
+            rec.add_publishers(topic, [('plant_node', TOPICS[topic])])
+    return rec.collected()
+
+
+def test_an_ideal_plant_passes_every_check():
+    report = check(fake_run())
+    assert report.passed, report.table()
+    names = [c.name for c in report.checks]
+    assert len(names) == len(set(names))
+    for expected in ('topic /gear/left_main/strut', 'stamps strictly increasing',
+                     'stamps on the step grid', 'rate /clock', 'stamps track the wall clock',
+                     'finite values', 'response to a +valve step', 'response to a -valve step',
+                     'fallback when commands are lost', 'recovery when commands return',
+                     'diagnostics published', 'command loss reported'):
+        assert expected in names
+    # Last command at 2.495 s, held 20 ms: ~0 N from 2.515 s, 15 ms into the loss.
+    assert '15 ms' in report['fallback when commands are lost'].measured
+    assert report.table().endswith('PASS')
+
+
+def test_a_plant_holding_the_last_command_fails_only_the_fallback():
+    report = check(fake_run(fallback=False))
+    assert report.failed() == ['fallback when commands are lost']
+    assert 'never went to ~0 N' in report['fallback when commands are lost'].measured
+    assert report.table().endswith('FAIL')
+
+
+def test_a_slow_fallback_fails_with_its_measured_time():
+    report = check(fake_run(fallback_after_s=0.3))
+    assert report.failed() == ['fallback when commands are lost']
+    assert '300 ms' in report['fallback when commands are lost'].measured
+
+
+def test_the_wrong_force_sign_fails_the_step_responses():
+    report = check(fake_run(sign=+1.0))
+    assert set(report.failed()) == {'response to a +valve step', 'response to a -valve step',
+                                    'recovery when commands return'}
+    # A kit told the rig's porting (force_sign +1) passes it.
+    plan = Plan(rate_hz=RATE, limits=Limits(force_sign=1.0))
+    assert check(fake_run(plan, sign=+1.0)).passed
+
+
+@pytest.mark.parametrize('kw, name', [
+    ({'offset_ns': 1_500_000}, 'stamps on the step grid'),
+    ({'duplicate_at': 100}, 'stamps strictly increasing'),
+    ({'nan_at': 50}, 'finite values'),
+    ({'skip': 10}, 'rate /gear/left_main/strut'),
+    ({'slow': 0.8}, 'stamps track the wall clock'),
+    ({'diagnostics': False}, 'diagnostics published'),
+    ({'missing': (AIRFRAME_ACCEL,)}, 'topic /airframe/accel'),
+    ({'missing': (CLOCK,)}, 'rate /clock'),
+])
+def test_each_fault_fails_its_named_check(kw, name):
+    report = check(fake_run(**kw))
+    assert name in report.failed(), report.table()
+
+
+def test_a_wrong_type_in_the_graph_fails_the_topic_check():
+    c = fake_run()
+    pubs = dict(c.publishers)
+    pubs[strut_topic('nose')] = (('bridge', 'std_msgs/msg/Float64'),
+                                 ('plant_node', 'sensor_msgs/msg/JointState'))
+    report = check(c.replace(publishers=pubs))
+    assert report.failed() == ['topic /gear/nose/strut']
+    assert 'std_msgs/msg/Float64' in report['topic /gear/nose/strut'].measured
+
+
+def test_malformed_messages_fail_the_field_check():
+    plan = Plan(rate_hz=RATE)
+    rec = Collector(plan)
+    rec.add(strut_topic('nose'), 0, 0, None)
+    rec.add(strut_topic('nose'), 5_000_000, 5_000_000, (0.0, 0.0, 0.0))
+    report = check(rec.collected())
+    assert not report['names and field lengths'].passed
+    assert '/gear/nose/strut: 1 malformed' in report['names and field lengths'].measured
+
+
+def test_nothing_received_fails_everything_but_never_raises():
+    report = check(Collector(Plan(rate_hz=RATE)).collected())
+    assert not report.passed
+    assert report.failed() == [c.name for c in report.checks]
+
+
+def test_the_record_round_trips_through_plain_arrays():
+    c = fake_run(fallback=False)
+    arrays = c.to_arrays()
+    assert all(isinstance(v, np.ndarray) and v.dtype != object for v in arrays.values())
+    back = Collected.from_arrays(arrays)
+    assert back.plan == c.plan and back.t0_ns == c.t0_ns
+    assert back.diagnostics == c.diagnostics and back.publishers == c.publishers
+    for topic, s in c.series.items():
+        np.testing.assert_array_equal(back.series[topic].values, s.values)
+        np.testing.assert_array_equal(back.series[topic].stamp_ns, s.stamp_ns)
+    assert check(back).failed() == check(c).failed()
+    with pytest.raises(ValueError, match='not a conformance record'):
+        Collected.from_arrays({'x': np.zeros(1)})
+
+
+def test_plan_phases_and_commands():
+    plan = Plan(rate_hz=RATE, warmup_s=1.0, step_s=0.5, hold_s=0.5, loss_s=1.0,
+                recover_s=0.5, step_m=0.0005)
+    assert plan.bounds() == (0.0, 1.0, 1.5, 2.0, 2.5, 3.5, 4.0)
+    assert [plan.phase_at(t) for t in (0.0, 1.0, 1.6, 2.1, 3.0, 3.9, 5.0)] == list(PHASES)
+    assert plan.command(0.5) is None and plan.command(4.5) is None
+    assert plan.command(1.2) == 0.0005 and plan.command(1.7) == -0.0005
+    assert math.isnan(plan.command(3.0))
+    assert plan.window('loss') == (2.5, 3.5) and plan.window('relay') == (4.0, 6.0)
+    assert plan.dt_s == 0.005
+    assert kit_valve_topic('nose') == '/conformance/gear/nose/valve_cmd'
+
+
+@pytest.mark.parametrize('data, field', [
+    ({'duration_s': 4.0}, 'duration_s'),  # the phases need 4.5 s
+    ({'gear': 'tail'}, 'gear'),
+    ({'rate_hz': 0.0}, 'rate_hz'),
+    ({'step_m': -0.001}, 'step_m'),
+    ({'limits': {'force_sign': 0.5}}, 'limits.force_sign'),
+    ({'limits': {'fallback_time_s': 'soon'}}, 'limits.fallback_time_s'),
+])
+def test_bad_plans_name_the_field(data, field):
+    from gear_hil.base.params import from_mapping
+
+    with pytest.raises(ParameterError) as info:
+        from_mapping(Plan, data)
+    assert info.value.field == field
+
+
+def test_settle_time_is_from_the_window_start_to_the_last_failure():
+    t = np.arange(10) * 0.1
+    ok = np.array([0, 0, 1, 0, 1, 1, 1, 1, 1, 1], bool)
+    assert settle_time(t, ok, 0.0, 1.0) == pytest.approx(0.4)
+    assert settle_time(t, ok, 0.45, 1.0) == pytest.approx(0.05)
+    assert settle_time(t, ok, 0.0, 0.35) is None  # fails at the end of its window
+    assert settle_time(t, ok, 2.0, 3.0) is None   # no sample
+
+
+def test_lag_drift_ignores_receiver_delay_but_sees_a_slow_clock():
+    stamps = np.arange(0, 3_000_000_000, 5_000_000)
+    wall = stamps.copy()
+    wall[100:150] += 300_000_000  # a receiver backlog, caught up within the second
+    assert lag_drift_s(stamps, wall) == pytest.approx(0.0)
+    slow = (stamps / 0.9).astype(np.int64)
+    assert lag_drift_s(stamps, slow) > 0.2
+    assert math.isnan(lag_drift_s(stamps[:1], wall[:1]))
+
+
+def test_kit_backlog_measures_the_receivers_own_delay():
+    from gear_hil.stack.conformance import kit_backlog_s
+
+    c = fake_run()
+    assert kit_backlog_s(c) == pytest.approx(0.0)
+    s = c.series[strut_topic(c.plan.gear)]
+    wall = s.wall_ns.copy()
+    wall[200:400] += 250_000_000
+    late = c.replace(series={**c.series, strut_topic(c.plan.gear): type(s)(
+        s.stamp_ns, wall, s.values)})
+    assert kit_backlog_s(late) == pytest.approx(0.25)
+    assert kit_backlog_s(Collector(Plan()).collected()) == 0.0
+
+
+def test_every_check_is_documented_in_hardware_md():
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[3] / 'docs' / 'hardware.md').read_text()
+    for c in check(fake_run()).checks:
+        name = c.name.split(' /')[0]  # 'topic <t>', 'rate <t>'
+        assert (f'`{name}' in doc) or (name in doc), name
+    for topic in PLANT_TOPICS:
+        for g in GEARS:
+            topic = topic.replace(g, '<g>')
+        assert f'`{topic}`' in doc, topic
+
+
+def test_a_short_gap_in_a_step_response_passes_a_long_one_fails():
+    c = fake_run()
+    s = c.series[strut_topic(c.plan.gear)]
+    t = (s.stamp_ns - c.t0_ns) * 1e-9
+
+    def with_gap(start, end):
+        values = s.values.copy()
+        values[(t >= start) & (t < end), 2] = 0.0  # the plant fell back for a while
+        return check(c.replace(series={**c.series, strut_topic(c.plan.gear): type(s)(
+            s.stamp_ns, s.wall_ns, values)}))
+
+    short = with_gap(1.3, 1.33)   # 6 % of the +step window
+    assert short.passed, short.table()
+    assert 'held on 94.0 %' in short['response to a +valve step'].measured
+    long = with_gap(1.3, 1.4)     # 20 %
+    assert long.failed() == ['response to a +valve step']
+    late = with_gap(1.0, 1.2)     # first follows 200 ms after the step
+    assert late.failed() == ['response to a +valve step']
+    assert '200 ms' in late['response to a +valve step'].measured

@@ -1,0 +1,562 @@
+"""End to end: ``gear-hil run`` (six processes over DDS) against the offline simulator."""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from gear_hil.analysis.signals import load_run
+from gear_hil.bag.recording import read_run
+from gear_hil.contract.topics import STEP_TOPICS
+from gear_hil.base.gears import GEARS
+
+ARGS = ['--duration', '1.5', '--settle', '0.5', '--seed', '5', '--grade', 'C', '--quiet']
+
+
+def _cli(*argv, timeout=240):
+    return subprocess.run([sys.executable, '-m', 'gear_hil.cli.main', *argv], capture_output=True,
+                          text=True, timeout=timeout, env=os.environ.copy())
+
+
+def _alive_with(marker: str) -> list[int]:
+    """Pids of processes whose command line mentions ``marker`` (a unique run folder)."""
+    pids = []
+    for proc in Path('/proc').iterdir():
+        if proc.name.isdigit():
+            try:
+                if marker in (proc / 'cmdline').read_bytes().decode(errors='replace'):
+                    pids.append(int(proc.name))
+            except OSError:
+                pass
+    return pids
+
+
+def _assert_clean_exits(log_dir: str, stderr: str) -> None:
+    """Every process stopped cleanly: no exit-code complaint, no traceback in any log."""
+    assert 'exited with code' not in stderr, stderr
+    for log in Path(log_dir).glob('*.log'):
+        assert 'Traceback' not in log.read_text(errors='replace'), log.name
+
+
+@pytest.fixture(scope='module')
+def lockstep_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp('run')
+    out = d / 'run.mcap'
+    # Split CPUs and idle CPUs held to 0 us here (neither is the default): placement must
+    # not change a result.
+    proc = _cli('run', *ARGS, '--out', str(out), '--json', '--cpu-layout', 'split',
+                '--cpu-dma-latency-us', '0', '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    return proc, out
+
+
+def test_lockstep_run_exits_clean_and_loses_nothing(lockstep_run):
+    proc, out = lockstep_run
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    for topic in STEP_TOPICS:
+        assert doc['counts'][topic] == 1500, topic
+    assert doc['counts']['/diagnostics'] > 0
+    assert _alive_with(doc['log_dir']) == []
+    run = read_run(out)
+    assert run.finished
+    meta = run.metadata['gear_hil']
+    cfg = json.loads(meta['config'])
+    assert cfg['runway']['seed'] == 5 and cfg['n_steps'] == 1500 and meta['timing'] == 'lockstep'
+    assert 'git_commit' in cfg and cfg['versions']['numpy'] and cfg['versions']['gear_hil']
+    assert run.metadata['gear_hil.counts']['/airframe/accel'] == '1500'
+
+
+def test_a_split_run_places_the_loop_on_one_cpu_and_holds_idle_latency(lockstep_run):
+    from gear_hil.base.cpus import LOOP_NODES, layout
+
+    proc, out = lockstep_run
+    cpus = layout(os.sched_getaffinity(0), 'split')
+    cfg = json.loads(read_run(out).metadata['gear_hil']['config'])
+    assert cfg['cpu_layout'] == 'split' and cfg['cpus'] == cpus  # {} on a 1-CPU machine
+    assert cfg['cpu_dma_latency_us'] == 0
+    logs = Path(json.loads(proc.stdout)['log_dir'])
+    for name in (*LOOP_NODES, 'runway_node', 'recorder_node'):
+        text = (logs / f'{name}.log').read_text()
+        if cpus:  # the node says where it runs, once
+            where = cpus['loop' if name in LOOP_NODES else 'other']
+            assert text.count(f'every thread on CPU {where}') == 1, name
+        else:
+            assert 'every thread on CPU' not in text, name
+    plant = (logs / 'plant_node.log').read_text()
+    assert ('idle CPUs held to a 0 us wake-up latency' in plant
+            or 'cpu_dma_latency_us not applied' in plant)
+
+
+def test_lockstep_equals_the_offline_simulator(lockstep_run, tmp_path):
+    proc, out = lockstep_run
+    assert proc.returncode == 0, proc.stderr
+    offline = tmp_path / 'offline.mcap'
+    sim = _cli('simulate', *ARGS, '--out', str(offline), '--json')
+    assert sim.returncode == 0, sim.stderr
+    a, b = load_run(out), load_run(offline)
+    assert set(a) == set(b) == set(STEP_TOPICS)
+    compared = 0
+    for topic in STEP_TOPICS:
+        np.testing.assert_array_equal(a[topic].stamp_ns, b[topic].stamp_ns)
+        for name, x in a[topic].fields.items():
+            y = b[topic][name]
+            assert x.shape == y.shape
+            if y.size:
+                scale = np.abs(y).max()
+                assert np.abs(x - y).max() <= 1e-9 * max(scale, 1e-300), (topic, name)
+                compared += 1
+    assert compared == 19  # every non-empty field of every step topic
+    dds, off = json.loads(proc.stdout)['rms'], json.loads(sim.stdout)['rms']
+    for key, value in dds.items():
+        if isinstance(value, dict):
+            assert value == pytest.approx(off[key], rel=1e-9), key
+        else:
+            assert value == pytest.approx(off[key], rel=1e-9), key
+
+
+def test_a_bump_run_over_dds_equals_the_offline_bump(tmp_path):
+    args = ['--duration', '1.0', '--settle', '0.2', '--bump', '0.03,0.5,2.0', '--quiet']
+    out, offline = tmp_path / 'bump.mcap', tmp_path / 'offline.mcap'
+    proc = _cli('run', *args, '--out', str(out), '--json',
+                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    assert proc.returncode == 0, proc.stderr
+    sim = _cli('simulate', *args, '--out', str(offline), '--json')
+    assert sim.returncode == 0, sim.stderr
+    doc = json.loads(proc.stdout)
+    bump = {'height_m': 0.03, 'length_m': 0.5, 'start_m': 2.0}
+    assert doc['config']['runway_source'] == {'bump': bump}
+    cfg = json.loads(read_run(out).metadata['gear_hil']['config'])
+    assert cfg['runway_source'] == {'bump': bump}
+    a, b = load_run(out), load_run(offline)
+    for topic in STEP_TOPICS:
+        # The bump is on every track, so roll is round-off: scale by the whole message.
+        scale = max([np.abs(v).max() for v in b[topic].fields.values() if v.size] + [1e-300])
+        for name, x in a[topic].fields.items():
+            y = b[topic][name]
+            assert x.shape == y.shape, (topic, name)
+            if y.size:
+                assert np.abs(x - y).max() <= 1e-9 * scale, (topic, name)
+    # The bump reached the nose (at 18 m/s it starts at 0.11 s): a real excitation.
+    assert np.abs(a['/runway/excitation']['position']).max() > 0.02
+    _assert_clean_exits(doc['log_dir'], proc.stderr)
+
+
+def test_a_profile_too_short_for_the_run_fails_before_any_process_starts(tmp_path):
+    csv = tmp_path / 'short.csv'
+    csv.write_text('distance_m,elevation_m\n0.0,0.0\n10.0,0.01\n')
+    proc = _cli('run', '--duration', '2', '--settle', '0.5', '--profile', str(csv),
+                '--quiet', '--out', str(tmp_path / 'never.mcap'))
+    assert proc.returncode == 2
+    assert proc.stderr.count('\n') == 1 and 'too short' in proc.stderr, proc.stderr
+    assert 'Traceback' not in proc.stderr and not (tmp_path / 'never.mcap').exists()
+
+
+def test_an_existing_recording_is_never_overwritten(tmp_path):
+    out = tmp_path / 'keep.mcap'
+    out.write_bytes(b'precious')
+    proc = _cli('run', *ARGS, '--out', str(out))
+    assert proc.returncode == 2 and out.read_bytes() == b'precious'
+    assert proc.stderr.strip().endswith('exists; recordings are never overwritten')
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['ctrl-c', 'sigterm'])
+def test_ctrl_c_leaves_no_process_and_a_valid_mcap(tmp_path, sig):
+    out = tmp_path / 'interrupted.mcap'
+    p = subprocess.Popen([sys.executable, '-m', 'gear_hil.cli.main', 'run', '--duration', '600',
+                          '--quiet', '--out', str(out), '--domain-id',
+                          os.environ['ROS_DOMAIN_ID']],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         env=os.environ.copy())
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (out.exists() and out.stat().st_size > 70000):
+            time.sleep(0.2)
+        assert out.exists(), 'the run never started recording'
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode != 0
+    assert 'interrupted; every process stopped' in err
+    run = read_run(out)
+    assert run.finished and run.counts['/airframe/state'] > 0
+    log_dir = err.rsplit('(logs: ', 1)[1].split(')')[0]
+    assert _alive_with(log_dir) == []
+    _assert_clean_exits(log_dir, err)
+
+
+def test_a_real_time_run_cut_short_by_the_timeout_fails(tmp_path):
+    out = tmp_path / 'short.mcap'
+    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '60', '--timeout', '6',
+                '--quiet', '--out', str(out), '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    assert proc.returncode == 1
+    assert 'timed out before the plant finished its steps' in proc.stderr
+    log_dir = proc.stderr.rsplit('(logs: ', 1)[1].split(')')[0]
+    assert _alive_with(log_dir) == []
+    _assert_clean_exits(log_dir, proc.stderr)
+    # Stopped mid-run, the stepping thread ends quietly: no step on a shut-down context.
+    assert 'stepping failed' not in (Path(log_dir) / 'plant_node.log').read_text()
+    assert read_run(out).finished
+
+
+def test_isolated_env_of_the_children(monkeypatch):
+    from gear_hil.stack.run import isolated_env
+
+    monkeypatch.delenv('OPENBLAS_NUM_THREADS', raising=False)
+    env = isolated_env(7)
+    assert (env['ROS_DOMAIN_ID'], env['ROS_AUTOMATIC_DISCOVERY_RANGE']) == ('7', 'LOCALHOST')
+    assert env['PYTHONUNBUFFERED'] == '1' and env['OPENBLAS_NUM_THREADS'] == '1'
+    assert 1 <= int(isolated_env(None)['ROS_DOMAIN_ID']) <= 101
+    monkeypatch.setenv('OPENBLAS_NUM_THREADS', '4')
+    assert isolated_env(7)['OPENBLAS_NUM_THREADS'] == '4'  # the caller's choice stands
+
+
+@pytest.mark.parametrize('flags, needle', [
+    (['--on-controller-loss', 'ignore'], "--on-controller-loss: invalid choice: 'ignore'"),
+    (['--controller-timeout', '-1'], '--controller-timeout: must be > 0'),
+    (['--controller-timeout', 'soon'], "--controller-timeout: invalid float value: 'soon'"),
+    (['--cpu-layout', 'spread'], "--cpu-layout: invalid choice: 'spread'"),
+    (['--cpu-dma-latency-us', '-2'], '--cpu-dma-latency-us: must be >= -1, got -2'),
+    (['--cpu-dma-latency-us', 'low'], "--cpu-dma-latency-us: invalid int value: 'low'"),
+])
+def test_bad_controller_loss_options_exit_2_with_one_line(tmp_path, flags, needle):
+    proc = _cli('run', *ARGS, *flags, '--out', str(tmp_path / 'never.mcap'))
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count('\n') == 1 and needle in proc.stderr, proc.stderr
+    assert 'Traceback' not in proc.stderr and not (tmp_path / 'never.mcap').exists()
+
+
+def test_controller_loss_options_reach_the_plant_parameters():
+    from gear_hil.contract.node_params import PlantNodeParams
+    from gear_hil.base.params import from_mapping
+    from gear_hil.stack.run import node_parameters
+    from gear_hil.sim.simulate import SimConfig
+
+    files = node_parameters(SimConfig(), False, Path('x.mcap'), {}, {
+        'controller_timeout_s': 0.5, 'on_controller_loss': 'passive',
+        'emulator': {'enabled': True, 'latency_steps': 2}})
+    plant = from_mapping(PlantNodeParams, files['plant_node']['ros__parameters'])
+    assert plant.controller_timeout_s == 0.5 and plant.on_controller_loss == 'passive'
+    assert plant.emulator.enabled and plant.emulator.latency_steps == 2
+    assert plant.recorders == 1 and plant.duration_s == SimConfig().duration_s
+    default = node_parameters(SimConfig(), False, Path('x.mcap'), {})
+    assert default['plant_node']['ros__parameters']['on_controller_loss'] == 'fail'
+
+
+def test_a_cpu_layout_reaches_every_node_and_the_fault_relay(tmp_path):
+    from gear_hil.stack.faults import Scenario
+    from gear_hil.stack.run import fault_node_parameters, node_parameters
+    from gear_hil.sim.simulate import SimConfig
+
+    cpus = {'loop': '0', 'other': '1-3'}
+    files = node_parameters(SimConfig(), False, Path('x.mcap'), {}, None, cpus)
+    got = {name: f['ros__parameters']['cpu_affinity'] for name, f in files.items()}
+    assert got == {'plant_node': '0', 'runway_node': '1-3', 'recorder_node': '1-3',
+                   'pid_nose': '0', 'pid_left_main': '0', 'pid_right_main': '0'}
+    assert files['plant_node']['ros__parameters']['cpu_dma_latency_us'] == -1  # none asked
+    plain = node_parameters(SimConfig(), False, Path('x.mcap'), {})
+    assert {f['ros__parameters']['cpu_affinity'] for f in plain.values()} == {''}
+    scenario = Scenario.from_mapping({'faults': [{'topic': '/gear/nose/strut',
+                                                  'action': 'drop', 'start_s': 0.1}]})
+    relay = fault_node_parameters(scenario, False, 0.001, tmp_path, cpus)
+    assert relay['ros__parameters']['cpu_affinity'] == '1-3'
+    assert 'cpu_affinity' not in fault_node_parameters(scenario, False, 0.001,
+                                                       tmp_path)['ros__parameters']
+
+
+def test_last_error_line_of_a_log(tmp_path):
+    from gear_hil.stack.run import last_error_line
+
+    log = tmp_path / 'plant_node.log'
+    log.write_text('[INFO] [1.0] [plant_node]: peers connected\n'
+                   '[ERROR] [2.0] [plant_node]: first\n'
+                   '[ERROR] [3.5] [plant_node]: no valve command from pid for gear nose at '
+                   'step 12 (t = 0.012 s) within 2 s\n[INFO] [4.0] [plant_node]: bye\n')
+    assert last_error_line(log) == ('no valve command from pid for gear nose at step 12 '
+                                    '(t = 0.012 s) within 2 s')
+    assert last_error_line(tmp_path / 'none.log') == ''
+    log.write_text('[INFO] [1.0] [plant_node]: fine\n')
+    assert last_error_line(log) == ''
+
+
+# --------------------------------------------------------------------------- fault scenarios
+
+def test_a_bad_scenario_exits_2_before_any_process_starts(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('faults:\n  - {node: pid_nose, action: explode, at_s: 1.0}\n')
+    proc = _cli('run', *ARGS, '--scenario', str(bad), '--out', str(tmp_path / 'never.mcap'))
+    assert proc.returncode == 2
+    assert proc.stderr.count('\n') == 1 and 'faults[0].action' in proc.stderr, proc.stderr
+    assert 'Traceback' not in proc.stderr and not (tmp_path / 'never.mcap').exists()
+    proc = _cli('run', *ARGS, '--scenario', str(tmp_path / 'missing.yaml'),
+                '--out', str(tmp_path / 'never.mcap'))
+    assert proc.returncode == 2 and 'cannot read scenario' in proc.stderr
+    assert not (tmp_path / 'never.mcap').exists()
+    late = tmp_path / 'late.yaml'  # a node fault the run would never reach
+    late.write_text('faults:\n  - {node: pid_nose, action: kill, at_s: 1000.0}\n')
+    proc = _cli('run', *ARGS, '--scenario', str(late), '--out', str(tmp_path / 'never.mcap'))
+    assert proc.returncode == 2 and "is after the run's last step (1.499 s)" in proc.stderr
+    assert not (tmp_path / 'never.mcap').exists()
+
+
+def test_sim_time_follows_clock_and_the_wall_while_the_plant_is_down():
+    from gear_hil.stack.run import SimTime
+
+    t = SimTime()
+    assert t.now(100.0) is None            # no /clock yet: no fault is due
+    t.on_clock(1.0)
+    t.on_clock(0.9)                        # never backwards
+    assert t.now(100.0) == 1.0
+    t.master_lost(100.0)
+    assert t.now(100.5) == pytest.approx(1.5)
+    t.on_clock(1.0)                        # readings still in flight from the dead plant,
+    t.on_clock(1.004)                      # even newer than the last one seen
+    assert t.now(101.0) == pytest.approx(2.0)
+    t.master_restarted(2.2)
+    t.on_clock(2.0)                        # still the old plant's
+    assert t.now(101.0) == pytest.approx(2.0)
+    t.on_clock(2.2)                        # the restarted plant's first step
+    assert t.now(200.0) == 2.2
+
+
+def test_fault_plan_orders_faults_and_restarts_continue_the_run(tmp_path):
+    import yaml
+
+    from gear_hil.stack.faults import Scenario
+    from gear_hil.stack.run import FaultPlan, ProcessEvent, recording_segment_path
+
+    scenario = Scenario.from_mapping({'faults': [
+        {'node': 'pid_nose', 'action': 'restart', 'at_s': 2.0},
+        {'node': 'pid_nose', 'action': 'kill', 'at_s': 1.0},
+        {'node': 'plant_node', 'action': 'restart', 'at_s': 3.0}]})
+    out = tmp_path / 'run.mcap'
+    plan = FaultPlan(scenario, 0.002, out)
+    assert plan.due(None) == [] and plan.due(0.99) == []
+    assert [(f.node, f.action) for f in plan.due(2.5)] == [('pid_nose', 'kill'),
+                                                           ('pid_nose', 'restart')]
+    assert plan.will_restart('plant_node') and not plan.will_restart('pid_nose')
+    # The restarted plant starts at the next whole step of the current time.
+    assert plan.plant_start_s(3.0031) == pytest.approx(3.004)
+    plan.record(ProcessEvent('recorder_node', 'killed', 2.5, -9), None)
+    params = {'recorder_node': {'ros__parameters': {
+        'output_path': str(out), 'expected_steps': 1500, 'run_config_json': '{"dt_s": 0.002}'}},
+        'plant_node': {'ros__parameters': {'dt_s': 0.002}}}
+    (tmp_path / 'run-2.mcap').write_bytes(b'taken')           # never overwritten
+    file = plan.recorder_restart_params(params, tmp_path, 2.6)
+    own = yaml.safe_load(file.read_text())['recorder_node']['ros__parameters']
+    assert own['output_path'] == str(tmp_path / 'run-2-1.mcap') and own['expected_steps'] == 0
+    story = json.loads(own['run_config_json'])
+    assert story['dt_s'] == 0.002 and story['recording']['segment'] == 2
+    assert story['recording']['previous'] == [str(out)]
+    assert story['recording']['events'] == [{'node': 'recorder_node', 'event': 'killed',
+                                             't_s': 2.5, 'code': -9}]
+    assert plan.recordings == [out, tmp_path / 'run-2-1.mcap']
+    assert recording_segment_path(out, 3) == tmp_path / 'run-3.mcap'
+
+
+def test_failures_say_which_process_failed_and_how(tmp_path):
+    from gear_hil.stack.run import ProcessEvent, RunOutcome
+
+    (tmp_path / 'plant_node.log').write_text('[ERROR] [1.0] [plant_node]: no valve command\n')
+    outcome = RunOutcome(tmp_path / 'r.mcap', {'pid_nose': 0, 'plant_node': 1, 'runway_node': 0,
+                                               'pid_left_main': -9},
+                         {}, 10, tmp_path, events=[
+                             ProcessEvent('pid_nose', 'killed', 4.0, -9),
+                             ProcessEvent('pid_nose', 'restarted', 5.0),
+                             ProcessEvent('pid_left_main', 'exited', 6.5, -9)])
+    lines = outcome.failures()
+    assert lines[0].startswith('gear-hil run: pid_nose was killed (SIGKILL) at t = 4.000 s by '
+                               'the scenario; restarted at t = 5.000 s (log: ')
+    assert lines[1].startswith('gear-hil run: pid_left_main was killed by signal SIGKILL at '
+                               't = 6.500 s')
+    assert lines[2].startswith('gear-hil run: plant_node exited with code 1: no valve command')
+    assert len(lines) == 3 and not outcome.ok
+
+
+def _diagnostics(run):
+    """(stamp s, name, level, message) of every /diagnostics status of a recording."""
+    out = []
+    for m in run.decode('/diagnostics'):
+        for s in m.status:
+            out.append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, s.name,
+                        s.level[0] if isinstance(s.level, bytes) else s.level, s.message))
+    return out
+
+
+def _real_time_scenario(tmp_path, name, faults, duration_s):
+    """Run ``gear-hil run --realtime`` at 500 Hz with node ``faults`` (kill/restart)."""
+    scenario = tmp_path / f'{name}.yaml'
+    scenario.write_text('faults:\n' + ''.join(
+        f'  - {{node: {node}, action: {action}, at_s: {at_s}}}\n'
+        for node, action, at_s in faults))
+    out = tmp_path / f'{name}.mcap'
+    proc = _cli('run', '--realtime', '--rate', '500', '--duration', str(duration_s),
+                '--settle', '0.5', '--quiet', '--scenario', str(scenario), '--out', str(out),
+                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    return proc, out
+
+
+def test_real_time_a_killed_plant_is_reported_by_the_controllers(tmp_path):
+    proc, out = _real_time_scenario(tmp_path, 'plant', [('plant_node', 'kill', 1.0)], 3)
+    err = proc.stderr
+    assert proc.returncode == 1, err
+    assert 'gear-hil run: plant_node was killed (SIGKILL) at t = 1.0' in err, err
+    assert 'timed out' not in err, err            # said only when the run timed out
+    # The three controllers ran on, went to the safe position and said so (recorded).
+    stale = {name for t, name, level, msg in _diagnostics(read_run(out))
+             if level == 2 and msg.startswith('stale: no strut sample') and t >= 1.0}
+    assert stale == {f'pid_node/{g}' for g in GEARS}, stale
+
+
+def test_real_time_a_restarted_plant_and_runway_rejoin(tmp_path):
+    proc, out = _real_time_scenario(tmp_path, 'master', [
+        ('plant_node', 'kill', 1.0), ('plant_node', 'restart', 1.5),
+        ('runway_node', 'kill', 5.0), ('runway_node', 'restart', 5.5)], 14)
+    err = proc.stderr
+    assert proc.returncode == 1, err
+    assert 'gear-hil run: plant_node was killed (SIGKILL) at t = 1.0' in err, err
+    assert 'gear-hil run: runway_node was killed (SIGKILL) at t = 5.0' in err, err
+    run = read_run(out)
+    clock = run['/clock'].log_time_ns * 1e-9
+    # The restarted plant continued the timeline (no step twice) to the end of the run,
+    # with the controllers answering it...
+    assert clock.max() == pytest.approx(13.998) and np.all(np.diff(clock) > 0)
+    assert (run['/gear/left_main/valve_cmd'].log_time_ns * 1e-9).max() > 13.0
+    # ... and the restarted runway publishing again after its restart. Meanwhile the plant
+    # held the last sample and counted the steps without one on /diagnostics. (A restart
+    # under the real-time stack's SCHED_FIFO load took up to about 5 s to load its modules
+    # on the 2-core machine: the run leaves it about 8 s.)
+    runway = run['/runway/excitation'].log_time_ns * 1e-9
+    assert (runway > 5.5).sum() > 100, runway
+    held = [float(kv.value) for m in run.decode('/diagnostics') for st in m.status
+            if st.name == 'plant_node' for kv in st.values if kv.key == 'stale_runway_steps']
+    assert held and max(held) > 0, held
+
+
+def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
+    from gear_hil.bag.recover import recover
+
+    proc, out = _real_time_scenario(tmp_path, 'rt', [
+        ('pid_nose', 'kill', 1.0), ('pid_nose', 'restart', 1.5),
+        ('recorder_node', 'kill', 2.0), ('recorder_node', 'restart', 2.4)], 13)
+    err = proc.stderr
+    # Non-zero, and it says which process failed and how.
+    assert proc.returncode == 1, err
+    assert 'gear-hil run: pid_nose was killed (SIGKILL) at t = 1.0' in err, err
+    assert 'by the scenario; restarted at t = 1.5' in err, err
+    assert 'gear-hil run: recorder_node was killed (SIGKILL) at t = 2.0' in err, err
+    second = tmp_path / 'rt-2.mcap'
+    assert f'the run is in {out}, {second}' in err, err
+    log_dir = err.rsplit('(log: ', 1)[1].split(')')[0].rsplit('/', 1)[0]
+    assert _alive_with(log_dir) == []
+    # Every child had the run's Fast DDS profile; the two restarts ids of their own.
+    profiles = sorted(p.name for p in Path(log_dir).glob('fastdds*.xml'))
+    assert profiles == ['fastdds-20.xml', 'fastdds-21.xml', 'fastdds.xml'], profiles
+    # The others kept running: the plant ran every step (its log), the other pids answered
+    # after the kill, and the loss is reported on /diagnostics.
+    assert 'finished 6500 steps' in (Path(log_dir) / 'plant_node.log').read_text()
+    first = read_run(out)
+    assert not first.finished                  # its recorder was SIGKILLed
+    clock = first['/clock'].log_time_ns * 1e-9
+    assert 1.0 <= clock[-1] <= 2.05           # readable up to within 1 s of the kill
+    assert (first['/gear/left_main/valve_cmd'].log_time_ns * 1e-9).max() > 1.1  # after 1.0
+    diags = _diagnostics(first)
+    assert any(name == 'gear-hil run' and level == 1 and msg.startswith(
+        'pid_nose was killed (SIGKILL) at t = 1.0') for _, name, level, msg in diags), diags
+    assert any(name == 'plant_node' and level == 2 and msg.startswith('nose: ')
+               and 'safe position' in msg and t >= 1.0 for t, name, level, msg in diags), diags
+    # The cut file is recovered to a complete one; the restarted recorder wrote a new file
+    # that says what happened before it.
+    fixed = recover(out, tmp_path / 'fixed.mcap')
+    assert read_run(fixed.out_path).finished and fixed.counts == first.counts
+    cfg = json.loads(first.metadata['gear_hil']['config'])
+    assert cfg['scenario']['faults'][0] == {'node': 'pid_nose', 'action': 'kill', 'at_s': 1.0}
+    later = read_run(second)
+    assert later.finished
+    # Both restarted processes rejoined (each takes about 1.6 s to load on a quiet machine,
+    # up to about 6 s under the real-time load, then is matched): the new recorder holds
+    # the plant's steps, and the restarted pid_nose's answers.
+    assert later.counts['/clock'] > 100
+    nose = later['/gear/nose/valve_cmd'].log_time_ns * 1e-9
+    assert nose.size > 100 and nose.min() > 2.4, nose
+    story = json.loads(later.metadata['gear_hil']['config'])['recording']
+    assert story['segment'] == 2 and story['previous'] == [str(out)]
+    assert [(e['node'], e['event']) for e in story['events']] == [
+        ('pid_nose', 'killed'), ('pid_nose', 'restarted'), ('recorder_node', 'killed')]
+
+
+@pytest.mark.parametrize('loss', ['fail', 'passive'])
+def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(tmp_path, loss):
+    scenario = tmp_path / 'kill.yaml'
+    scenario.write_text('faults:\n  - {node: pid_nose, action: kill, at_s: 0.5}\n')
+    out = tmp_path / f'{loss}.mcap'
+    proc = _cli('run', '--duration', '1.5', '--settle', '0.2', '--quiet', '--scenario',
+                str(scenario), '--controller-timeout', '1', '--on-controller-loss', loss,
+                '--out', str(out), '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    err = proc.stderr
+    assert proc.returncode == 1, err
+    # Lockstep runs faster than the wall clock: the kill lands when the supervisor has seen
+    # t >= 0.5 s, some steps later (measured up to 0.6 s with the whole suite running).
+    killed_at = float(err.split('pid_nose was killed (SIGKILL) at t = ')[1].split(' s')[0])
+    assert 0.5 <= killed_at < 1.0, err
+    run = read_run(out)
+    assert run.finished
+    if loss == 'fail':
+        assert 'gear-hil run: plant_node exited with code 1 at t = ' in err, err
+        assert 's: no valve command from pid for gear nose' in err, err
+        assert run.counts['/airframe/state'] < 1500
+    else:
+        assert 'plant_node' not in err, err      # the plant ran every step
+        assert run.counts['/airframe/state'] == 1500
+        assert run.counts['/gear/nose/valve_cmd'] < 1500 == run.counts[
+            '/gear/left_main/valve_cmd']
+
+
+def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(tmp_path):
+    scenario = tmp_path / 'nan.yaml'
+    scenario.write_text('faults:\n  - {topic: /gear/nose/strut, action: corrupt, start_s: 0.5, '
+                        'end_s: 1.0, field: position, value: nan}\n')
+    out = tmp_path / 'nan.mcap'
+    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '2', '--settle', '0.2',
+                '--quiet', '--scenario', str(scenario), '--out', str(out), '--json',
+                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    assert proc.returncode == 0, proc.stderr      # no process failed: the faults are expected
+    doc = json.loads(proc.stdout)
+    assert _alive_with(doc['log_dir']) == [] and doc['events'] == []
+    assert (Path(doc['log_dir']) / 'fault_node.log').exists()
+    run = read_run(out)
+    cfg = json.loads(run.metadata['gear_hil']['config'])
+    assert cfg['scenario']['faults'][0]['action'] == 'corrupt'
+    diags = _diagnostics(run)
+    assert any(name == 'fault_injector' and 'corrupt /gear/nose/strut started' in msg
+               for _, name, _, msg in diags), diags
+    assert any(name == 'pid_node/nose' and level == 2 for _, name, level, _ in diags), diags
+    # The recorder holds the stream the controller saw: NaN inside the window only.
+    stamps = run['/gear/nose/strut'].log_time_ns * 1e-9
+    pos = np.array([m.position[0] for m in run.decode('/gear/nose/strut')])
+    inside = (stamps >= 0.5) & (stamps < 1.0)
+    assert np.isnan(pos[inside]).all() and np.isfinite(pos[~inside]).all()
+
+
+def test_children_get_a_short_lease_and_restarts_an_id_of_their_own(tmp_path):
+    from gear_hil.stack.run import LEASE_S, RESTART_PARTICIPANT_IDS, fastdds_env
+
+    env = fastdds_env({'ROS_DOMAIN_ID': '7'}, tmp_path)
+    profile = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text()
+    assert f'<leaseDuration><sec>{int(LEASE_S)}</sec>' in profile and LEASE_S < 20.0
+    assert 'participantID' not in profile and env['ROS_DOMAIN_ID'] == '7'
+    env = fastdds_env({}, tmp_path, RESTART_PARTICIPANT_IDS[0])
+    profile = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text()
+    assert '<participantID>20</participantID>' in profile and '<leaseDuration>' in profile
+    # Inside the ids localhost discovery probes, above those of the run's first processes.
+    assert RESTART_PARTICIPANT_IDS[0] > 9 and RESTART_PARTICIPANT_IDS[-1] < 32
+    mine = {'FASTRTPS_DEFAULT_PROFILES_FILE': '/etc/my.xml'}
+    assert fastdds_env(mine, tmp_path, 21) == mine          # the user's profile is kept
