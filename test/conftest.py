@@ -8,7 +8,9 @@ traffic. The ``ros`` fixture gives each node-level test its own rclpy context.
 import os
 import time
 
-os.environ['ROS_DOMAIN_ID'] = str(110 + os.getpid() % 100)
+# GEAR_HIL_TEST_DOMAIN_ID pins it, for sessions run side by side on one machine.
+os.environ['ROS_DOMAIN_ID'] = os.environ.get('GEAR_HIL_TEST_DOMAIN_ID',
+                                             str(110 + os.getpid() % 100))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.pop('ROS_STATIC_PEERS', None)
 
