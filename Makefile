@@ -2,13 +2,14 @@
 #   make demo   create .venv, install, run the main job (offline over seeds, then over DDS,
 #               then a passive-vs-active report of the two recordings)
 #   make test   create .venv if missing, run every test
+#   make check  the fast unit tests only (no DDS, no six-process stack), under a minute
 
 PYTHON ?= python3.11
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test check bench clean
 
 $(STAMP): requirements.txt setup.py setup.cfg
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "error: $(PYTHON) not found; set PYTHON=..." >&2; exit 2; }
@@ -28,6 +29,9 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q test
+
+check: $(STAMP)
+	$(PY) -m pytest -q -m 'not ros and not slow' test
 
 bench: $(STAMP)
 	$(VENV)/bin/gear-hil bench

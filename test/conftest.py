@@ -1,8 +1,11 @@
-"""Test-session isolation, and the rclpy harness of the node-level tests.
+"""Test-session isolation, markers, and the rclpy harness of the node-level tests.
 
 The ROS domain (our own) and localhost-only discovery are set before anything imports
 rclpy, so every node and process started by the suite stays off other sessions' DDS
-traffic. The ``ros`` fixture gives each node-level test its own rclpy context.
+traffic. This file imports no rclpy: the ``ros`` fixture, which gives each node-level test
+its own rclpy context, imports it when a test asks for it, and marks that test ``ros``.
+Markers (pytest.ini): ``ros`` needs DDS, ``slow`` starts the six-process stack;
+``make check`` runs the rest.
 """
 
 import os
@@ -16,10 +19,6 @@ os.environ.pop('ROS_STATIC_PEERS', None)
 
 from hypothesis import HealthCheck, settings  # noqa: E402
 import pytest  # noqa: E402
-import rclpy  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
 
 DEADLINE_S = 10.0
 
@@ -54,6 +53,9 @@ class Ros:
     """One rclpy context with an executor; builds nodes and spins until a condition holds."""
 
     def __init__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx)
         self.executor = SingleThreadedExecutor(context=self.ctx)
@@ -67,6 +69,8 @@ class Ros:
 
     def build(self, cls, **params):
         """Build ``cls`` with ``params`` as overrides; a node that raises is still destroyed."""
+        from rclpy.parameter import Parameter
+
         built = []
 
         class Tracked(cls):
@@ -83,6 +87,8 @@ class Ros:
 
     def peer(self, name):
         """Return a plain test node in this context."""
+        from rclpy.node import Node
+
         return self.add(Node(name, context=self.ctx))
 
     def spin_until(self, cond, timeout_s=DEADLINE_S):
@@ -105,6 +111,13 @@ def ros():
     env = Ros()
     yield env
     env.close()
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark every test that uses the ``ros`` fixture ``ros`` (it needs DDS)."""
+    for item in items:
+        if 'ros' in getattr(item, 'fixturenames', ()):
+            item.add_marker(pytest.mark.ros)
 
 
 def _strays() -> list[str]:

@@ -1,4 +1,7 @@
-"""Architecture and packaging rules: pure cores, ament_python layout."""
+"""Architecture and packaging rules: the layers, no cycles, pure cores, ament_python layout.
+
+The layer order is written once, in .importlinter; docs/architecture.md draws it.
+"""
 
 import ast
 from pathlib import Path
@@ -9,15 +12,33 @@ import xml.etree.ElementTree as ET
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-CORES = ['gear_sim', 'gear_control', 'runway_gen']
-FORBIDDEN = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
-             'diagnostic_msgs', 'builtin_interfaces', 'rosidl_runtime_py')
-#: Thin rclpy shells and the contract module: the only files allowed to import ROS.
-SHELLS = {'gear_sim/node.py', 'gear_control/node.py', 'runway_gen/node.py',
-          'gear_hil/contract/messages.py', 'gear_hil/nodes/runner.py', 'gear_hil/contract/ros_params.py',
-          'gear_hil/nodes/recorder.py', 'gear_hil/nodes/export.py', 'gear_hil/nodes/pingpong.py',
-          'gear_hil/nodes/conformance.py', 'gear_hil/nodes/replay.py',
-          'gear_hil/nodes/fault.py', 'gear_hil/nodes/supervisor.py'}
+CORES = ('gear_sim', 'gear_control', 'runway_gen')
+PACKAGES = ('gear_hil', *CORES)
+ROS = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
+       'diagnostic_msgs', 'builtin_interfaces', 'rosidl_runtime_py', 'rcl_interfaces')
+#: The folders whose modules may import ROS; elsewhere only a core's node.py (its shell) may.
+ROS_FOLDERS = ('gear_hil/nodes', 'gear_hil/contract')
+#: The folders whose modules may read the clock (they run or time things); elsewhere only a
+#: core's node.py may. Cores, simulator, bags and analysis are functions of their inputs.
+CLOCK_FOLDERS = ('gear_hil/nodes', 'gear_hil/stack', 'gear_hil/cli')
+SHELL = 'node.py'
+#: The thin rclpy shells and how long they may be (lines).
+SHELL_LINES = 150
+
+
+def _modules():
+    for pkg in PACKAGES:
+        for path in sorted((ROOT / pkg).rglob('*.py')):
+            yield path, path.relative_to(ROOT)
+
+
+def _in(rel: Path, folders) -> bool:
+    return any(rel.parent == Path(f) or Path(f) in rel.parents for f in folders)
+
+
+def _may(rel: Path, folders) -> bool:
+    """Whether ``rel`` is in one of ``folders`` or is a core's node shell."""
+    return _in(rel, folders) or (rel.parts[0] in CORES and rel.name == SHELL)
 
 
 def _imports(path):
@@ -29,39 +50,123 @@ def _imports(path):
             yield node.module.split('.')[0]
 
 
-@pytest.mark.parametrize('core', CORES + ['gear_hil'])
-def test_cores_import_no_ros(core):
-    for path in sorted((ROOT / core).rglob('*.py')):
-        if str(path.relative_to(ROOT)) in SHELLS:
+def test_layers_hold_and_no_package_has_a_cycle():
+    lint = Path(sys.executable).with_name('lint-imports')
+    proc = subprocess.run([str(lint), '--config', str(ROOT / '.importlinter'), '--no-cache'],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-6000:] + proc.stderr[-2000:]
+    assert 'broken' not in proc.stdout.lower().split('contracts:')[-1].split('kept')[0]
+
+
+def test_no_import_cycle_between_any_two_modules():
+    import grimp
+
+    graph = grimp.build_graph(*PACKAGES)
+    ours = sorted(m for m in graph.modules if m.split('.')[0] in PACKAGES)
+    index, low, stack, on_stack, cycles = {}, {}, [], set(), []
+
+    def visit(m):  # Tarjan's strongly connected components, iterative
+        work = [(m, iter(sorted(graph.find_modules_directly_imported_by(m))))]
+        index[m] = low[m] = len(index)
+        stack.append(m)
+        on_stack.add(m)
+        while work:
+            v, children = work[-1]
+            for w in children:
+                if w.split('.')[0] not in PACKAGES:
+                    continue
+                if w not in index:
+                    index[w] = low[w] = len(index)
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(sorted(graph.find_modules_directly_imported_by(w)))))
+                    break
+                if w in on_stack:
+                    low[v] = min(low[v], index[w])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[v])
+                if low[v] == index[v]:
+                    scc = []
+                    while True:
+                        w = stack.pop()
+                        on_stack.discard(w)
+                        scc.append(w)
+                        if w == v:
+                            break
+                    if len(scc) > 1:
+                        cycles.append(sorted(scc))
+
+    for m in ours:
+        if m not in index:
+            visit(m)
+    # A package imports its own modules in __init__ (gear_sim, runway_gen): that is no cycle
+    # unless a module imports its package back.
+    assert not cycles, cycles
+
+
+def test_ros_only_in_the_nodes_and_contract_folders_and_the_core_shells():
+    for path, rel in _modules():
+        if _may(rel, ROS_FOLDERS):
             continue
-        bad = set(_imports(path)) & set(FORBIDDEN)
-        assert not bad, f'{path.relative_to(ROOT)} imports {sorted(bad)}'
+        bad = set(_imports(path)) & set(ROS)
+        assert not bad, f'{rel} imports {sorted(bad)} (ROS belongs in {ROS_FOLDERS} or node.py)'
 
 
-def test_importing_the_cores_and_simulator_loads_no_ros():
-    code = ('import sys, gear_sim, gear_control, runway_gen, gear_hil.sim.simulate, gear_hil.cli.main, '
-            'gear_hil.sim.theory, gear_hil.sim.stability; '
-            f'bad = [m for m in sys.modules if m.split(".")[0] in {FORBIDDEN!r}]; '
+def test_importing_the_pure_layers_loads_no_ros():
+    pure = ['gear_sim', 'gear_control', 'runway_gen', 'gear_hil.cli.main',
+            'gear_hil.contract.topics', 'gear_hil.contract.node_params']
+    for folder in ('base', 'sim', 'bag', 'analysis', 'stack', 'cli'):
+        pure += [f'gear_hil.{folder}.{p.stem}' for p in sorted((ROOT / 'gear_hil' / folder)
+                                                             .glob('*.py'))
+                 if p.stem != '__init__']
+    code = (f'import importlib, sys; [importlib.import_module(m) for m in {pure!r}]; '
+            f'bad = sorted(m for m in sys.modules if m.split(".")[0] in {ROS!r}); '
             'print(bad); sys.exit(1 if bad else 0)')
     proc = subprocess.run([sys.executable, '-c', code], cwd=ROOT, capture_output=True,
-                          text=True, timeout=60)
+                          text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
-#: gear_hil modules that run or time things (launchers, benchmarks, commands): besides the
-#: shells, the only ones allowed to read the clock.
-CLOCKED = {'gear_hil/stack/run.py', 'gear_hil/cli/bench.py', 'gear_hil/cli/analyze.py',
-           'gear_hil/stack/conformance_run.py'}
+def test_only_nodes_stack_and_cli_read_the_clock():
+    for path, rel in _modules():
+        if _may(rel, CLOCK_FOLDERS):
+            continue
+        text = path.read_text(encoding='utf-8')
+        for needle in ('time.time(', 'time.monotonic(', 'perf_counter(', 'datetime.now(',
+                       'time_ns(', 'monotonic_ns('):
+            assert needle not in text, f'{rel} reads the clock ({needle})'
 
 
-def test_cores_read_no_clock():
-    for core in CORES + ['gear_hil']:
-        for path in (ROOT / core).rglob('*.py'):
-            if str(path.relative_to(ROOT)) in SHELLS | CLOCKED:
-                continue  # a node shell may time its own loop
-            text = path.read_text(encoding='utf-8')
-            for needle in ('time.time(', 'time.monotonic(', 'perf_counter(', 'datetime.now('):
-                assert needle not in text, f'{path.relative_to(ROOT)} reads the clock'
+def test_node_shells_are_thin():
+    shells = [ROOT / core / SHELL for core in CORES]
+    shells += [p for p in sorted((ROOT / 'gear_hil' / 'nodes').glob('*.py'))
+               if 'def main(' in p.read_text(encoding='utf-8')
+               and '(Node)' in p.read_text(encoding='utf-8')]
+    long = {str(p.relative_to(ROOT)): n for p in shells
+            if (n := len(p.read_text(encoding='utf-8').splitlines())) > SHELL_LINES}
+    assert not long, f'node shells over {SHELL_LINES} lines: {long}'
+
+
+def test_tests_mirror_the_source_tree():
+    # Every module has test/<its folder>/test_<module>.py, and every such test names a module.
+    missing = []
+    for path, rel in _modules():
+        if path.name in ('__init__.py', 'errors.py'):
+            continue
+        test = ROOT / 'test' / rel.parent / f'test_{path.name}'
+        if not test.is_file():
+            missing.append(str(rel))
+    assert not missing, f'no test for {missing}'
+    orphans = []
+    for test in sorted((ROOT / 'test').rglob('test_*.py')):
+        rel = test.relative_to(ROOT / 'test')
+        if len(rel.parts) == 1:
+            continue  # repository-wide rules: test_architecture, test_lint, test_colcon_build
+        if not (ROOT / rel.parent / test.name.removeprefix('test_')).is_file():
+            orphans.append(str(rel))
+    assert not orphans, f'tests without a module: {orphans}'
 
 
 def test_package_xml_is_format_3_with_the_ros_dependencies():
@@ -81,18 +186,30 @@ def test_ament_python_layout():
     setup = (ROOT / 'setup.py').read_text()
     assert "'share/ament_index/resource_index/packages'" in setup
     assert "'package.xml'" in setup
-    for pkg in CORES + ['gear_hil']:
+    for pkg in PACKAGES:
         assert (ROOT / pkg / '__init__.py').is_file()
+    for pkg in (*CORES, 'gear_hil/base'):
         assert (ROOT / pkg / 'errors.py').is_file()
+    for folder in sorted(p for p in (ROOT / 'gear_hil').iterdir() if p.is_dir()
+                         and p.name != '__pycache__'):
+        assert (folder / '__init__.py').is_file(), f'{folder.name} is no package'
     assert (ROOT / 'bags' / '.gitignore').is_file()
 
 
-def test_tests_mirror_the_source_tree():
-    for pkg in CORES + ['gear_hil']:
-        for mod in (ROOT / pkg).glob('*.py'):
-            if mod.name in ('__init__.py', 'errors.py', 'paper.py', 'bench.py'):
-                continue
-            assert (ROOT / 'test' / pkg / f'test_{mod.name}').is_file(), f'no test for {pkg}/{mod.name}'
+def test_console_scripts_point_at_modules_with_main():
+    import importlib
+
+    setup = (ROOT / 'setup.py').read_text()
+    tree = ast.parse(setup)
+    scripts = [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
+               and isinstance(n.value, str) and ' = ' in n.value and ':' in n.value]
+    assert len(scripts) >= 6, scripts
+    for entry in scripts:
+        name, target = (s.strip() for s in entry.split('='))
+        module, func = target.split(':')
+        assert (ROOT / (module.replace('.', '/') + '.py')).is_file(), entry
+        if name == 'gear-hil':
+            assert callable(getattr(importlib.import_module(module), func))
 
 
 def test_requirements_are_pinned():
@@ -101,7 +218,8 @@ def test_requirements_are_pinned():
     assert reqs and all('==' in r for r in reqs)
     names = {r.split('==')[0].split('[')[0].lower() for r in reqs}
     assert {'ros-jazzy-rclpy', 'ros-jazzy-common-interfaces', 'numpy', 'scipy', 'mcap',
-            'mcap-ros2-support', 'matplotlib', 'rosbags'} <= names
+            'mcap-ros2-support', 'matplotlib', 'rosbags', 'import-linter',
+            'ros-jazzy-ament-flake8'} <= names
 
 
 def test_shipped_config_is_the_defaults_with_float_literals():
@@ -126,8 +244,8 @@ def test_shipped_config_is_the_defaults_with_float_literals():
 
 def test_shipped_node_params_file_is_the_defaults():
     from gear_hil.base.params import load_yaml
-    from gear_hil.stack.run import node_parameters
     from gear_hil.sim.simulate import SimConfig
+    from gear_hil.stack.run import node_parameters
 
     shipped = load_yaml(ROOT / 'config' / 'nodes.yaml')
     expected = node_parameters(SimConfig(), False, Path('bags/recording.mcap'), {})
@@ -135,10 +253,7 @@ def test_shipped_node_params_file_is_the_defaults():
     assert shipped == expected
 
 
-def test_docstrings_pass_ament_pep257():
-    # ament_pep257's settings: the pep257 convention less its default ignores.
-    ignore = 'D100,D101,D102,D103,D104,D105,D106,D107,D203,D212,D404'
-    proc = subprocess.run([sys.executable, '-m', 'pydocstyle', '--convention=pep257',
-                           f'--add-ignore={ignore}', *CORES, 'gear_hil', 'test'],
-                          cwd=ROOT, capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+@pytest.mark.parametrize('pattern', ['from gear_hil import *', 'import *'])
+def test_no_star_imports(pattern):
+    for path, rel in _modules():
+        assert pattern not in path.read_text(encoding='utf-8'), rel
