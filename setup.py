@@ -15,7 +15,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
-    package_data={'gear_hil': ['data/*.yaml']},
+    # The paper page's template (gear_hil.analysis.paper_page), read with importlib.resources.
+    package_data={'gear_hil.analysis': ['templates/*.tmpl']},
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='gear_hil maintainers',

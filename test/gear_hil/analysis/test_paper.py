@@ -1,31 +1,21 @@
-"""Tests of ``gear-hil paper``: the page, its numbers, its figures and its overwrite rule."""
+"""Tests of ``gear-hil paper`` (gear_hil.analysis.paper): the page it writes, end to end."""
 
 import argparse
 import re
 import subprocess
 import sys
 
-import numpy as np
-import pytest
-
 from gear_hil.analysis import published as paper
-from gear_hil.cli.main import main
-from gear_hil.analysis.paper import (FIGURE_NAMES, MARKER, SCENARIOS, ModeStats, PaperCommandError,
-                                check_targets, command_line, is_generated)
+from gear_hil.analysis.paper import command_line
+from gear_hil.analysis.paper_figures import FIGURE_NAMES
+from gear_hil.analysis.paper_page import MARKER, is_generated
+from gear_hil.analysis.study import SCENARIOS
 from gear_hil.base.params import from_mapping
+from gear_hil.cli.main import main
 from gear_hil.sim.simulate import SimConfig, simulate
 
+# As the ``page`` fixture (conftest.py) runs the command.
 ARGS = ['--seeds', '2', '--duration', '2', '--settle', '1', '--dt', '0.005', '--quiet']
-
-
-@pytest.fixture(scope='module')
-def page(tmp_path_factory):
-    """One small run of the whole command (2 seeds, 2 s, dt 5 ms)."""
-    d = tmp_path_factory.mktemp('paper')
-    out, figures = d / 'results.md', d / 'figures'
-    assert main(['paper', *ARGS, '--out', str(out), '--figures', str(figures)]) == 0
-    return {'dir': d, 'out': out, 'figures': figures,
-            'text': out.read_text(encoding='utf-8')}
 
 
 def test_the_page_starts_with_the_marker_and_names_its_command(page):
@@ -87,29 +77,6 @@ def test_every_figure_exists_and_is_embedded(page):
     assert total < 4_000_000
 
 
-def test_the_overwrite_rule(page, tmp_path):
-    # Its own page (marker line) may be replaced, with its figures; nothing else without
-    # --force.
-    check_targets(page['out'], page['figures'], force=False)
-    foreign = tmp_path / 'results.md'
-    foreign.write_text('# hand-written results\n')
-    with pytest.raises(PaperCommandError, match='no marker line'):
-        check_targets(foreign, tmp_path / 'figures', force=False)
-    check_targets(foreign, tmp_path / 'figures', force=True)
-    with pytest.raises(PaperCommandError, match='--figures: .*fig03_runway_profile.png exists'):
-        check_targets(tmp_path / 'new.md', page['figures'], force=False)
-    with pytest.raises(PaperCommandError, match='does not exist'):
-        check_targets(tmp_path / 'no' / 'r.md', tmp_path / 'figures', force=False)
-    # A generated page does not license replacing same-named files in another folder.
-    mine = tmp_path / 'my-figures'
-    mine.mkdir()
-    (mine / 'psd_accel.png').write_bytes(b'my own plot')
-    with pytest.raises(PaperCommandError, match='psd_accel.png exists and is not embedded'):
-        check_targets(page['out'], mine, force=False)
-    check_targets(page['out'], mine, force=True)
-    assert (mine / 'psd_accel.png').read_bytes() == b'my own plot'
-
-
 def test_refusals_exit_2_in_one_line_and_touch_nothing(capsys, tmp_path):
     foreign = tmp_path / 'results.md'
     foreign.write_text('# hand-written results\n')
@@ -130,11 +97,6 @@ def test_command_line_lists_non_default_options():
     assert command_line(ns) == 'gear-hil paper --seeds 10'
     ns.dt, ns.params = 0.002, 'p.yaml'
     assert command_line(ns) == 'gear-hil paper --seeds 10 --dt 0.002 --params p.yaml'
-
-
-def test_mode_stats_check_shapes():
-    with pytest.raises(ValueError):
-        ModeStats({}, {'nose': np.zeros(2), 'left_main': np.zeros(3)})
 
 
 def test_the_discussion_quotes_the_tables(page):
@@ -173,20 +135,6 @@ def test_the_whole_command_loads_no_ros(tmp_path):
     assert (tmp_path / 'figs' / 'psd_accel.png').is_file()
 
 
-def test_valve_at_limit_share_counts_clipped_commands_after_settling(page):
-    from gear_hil.analysis.paper import run_mode
-
-    cfg = from_mapping(SimConfig, {'mode': 'active', 'dt_s': 0.005, 'duration_s': 2.0,
-                                   'settle_s': 1.0})
-    share = run_mode(cfg, 2, at_limit=True).at_limit
-    res = simulate(cfg, batch=2, keep=True)
-    cmd = np.abs(res.valve_command_m[cfg.settle_steps:])        # (steps, seed, gear)
-    for i, g in enumerate(('nose', 'left_main', 'right_main')):
-        limit = min(getattr(cfg.controller, g).output_limit_m,
-                    cfg.plant.actuator.spool_limit_m)
-        by_hand = (cmd[:, :, i] >= limit * (1 - 1e-12)).sum(axis=0) / cmd.shape[0]
-        np.testing.assert_allclose(share[g], by_hand, rtol=0, atol=0)
-        assert ((0.0 <= share[g]) & (share[g] <= 1.0)).all()
-    assert run_mode(cfg, 2).at_limit is None  # only measured when asked (active runs)
+def test_the_page_lists_the_valves_at_their_limit(page):
     section = page['text'].split('### Valves at their limit')[1].split('##')[0]
     assert all(s.label in section for s in SCENARIOS) and ' %' in section

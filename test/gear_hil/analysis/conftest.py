@@ -1,0 +1,85 @@
+"""Fixtures of the paper tests: one small run of ``gear-hil paper``, and made-up studies.
+
+The made-up studies (no simulation) fill every table and phrase of the page; the pages in
+data/results_<case>.md are what the page's f-string code (before the page became a
+template, commit 1efbbcb) wrote for them.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gear_hil.analysis.figures import FigureFile
+from gear_hil.analysis.study import (FACTORS, SCENARIOS, SWEEP, ModeStats, PaperStudy,
+                                     ScenarioResult, SensitivityCase)
+from gear_hil.base.params import from_mapping
+from gear_hil.cli.main import main
+from gear_hil.sim.simulate import SimConfig
+
+PAPER_ARGS = ['--seeds', '2', '--duration', '2', '--settle', '1', '--dt', '0.005', '--quiet']
+KEYS = ('bounce_accel', 'pitch_accel', 'roll_accel', 'bounce_disp', 'pitch_disp', 'roll_disp')
+GEAR_NAMES = ('nose', 'left_main', 'right_main')
+#: Made-up studies: active RMS scale (above 1 the active gear raises everything), seeds,
+#: and the sweep settings that diverge; each takes other branches of the discussion.
+FAKE_CASES = {
+    'raises': dict(active_scale=1.6, seeds=2, diverge=(('ka', 10.0), ('ki', 0.1))),
+    'lowers': dict(active_scale=0.4, seeds=3, diverge=()),
+    'one_seed': dict(active_scale=1.0, seeds=1, diverge=(('travel', 0.1),)),
+}
+#: What the fake pages name: their command, version and folder.
+FAKE_COMMAND = 'gear-hil paper --seeds X'
+FAKE_VERSION = '0.0.test'
+FAKE_PAGE_DIR = Path('/fake/docs')
+
+
+@pytest.fixture(scope='session')
+def page(tmp_path_factory):
+    """One small run of the whole command (2 seeds, 2 s, dt 5 ms)."""
+    d = tmp_path_factory.mktemp('paper')
+    out, figures = d / 'results.md', d / 'figures'
+    assert main(['paper', *PAPER_ARGS, '--out', str(out), '--figures', str(figures)]) == 0
+    return {'dir': d, 'out': out, 'figures': figures,
+            'text': out.read_text(encoding='utf-8')}
+
+
+def _stats(rng, scale, seeds, at_limit):
+    rms = {k: scale * rng.uniform(0.5, 1.5, seeds) for k in KEYS}
+    rms['strut_travel'] = {g: scale * rng.uniform(0.001, 0.01, seeds) for g in GEAR_NAMES}
+    peak = {g: scale * rng.uniform(0.01, 0.05, seeds) for g in GEAR_NAMES}
+    share = {g: rng.uniform(0.0, 0.5, seeds) for g in GEAR_NAMES} if at_limit else None
+    return rms, peak, share
+
+
+def fake_study(active_scale, seeds=2, diverge=(), seed=0):
+    """Return a study of made-up numbers (no simulation) for every table of the page."""
+    rng = np.random.default_rng(seed)
+    base = from_mapping(SimConfig, {'mode': 'active', 'dt_s': 0.005, 'duration_s': 2.0,
+                                    'settle_s': 1.0})
+    results = []
+    for scenario in SCENARIOS:
+        p = ModeStats(*_stats(rng, 1.0, seeds, False))
+        a = ModeStats(*_stats(rng, active_scale, seeds, True))
+        results.append(ScenarioResult(scenario, p, a))
+    cases = []
+    for key in SWEEP:
+        for f in FACTORS:
+            stats = None if (key, f) in diverge else ModeStats(
+                *_stats(rng, active_scale * (1.0 + 0.1 * np.log10(f)), seeds, False))
+            cases.append(SensitivityCase(key, f, f'{f * 3:.3g} u', 2e4 * f, stats))
+    return PaperStudy(base, seeds, tuple(results), tuple(cases))
+
+
+def fake_figures(page_dir=FAKE_PAGE_DIR):
+    """Return two figures the fake pages embed (never drawn)."""
+    return [FigureFile(Path(page_dir) / 'figures' / 'fig03_runway_profile.png', 3, 'Runway.'),
+            FigureFile(Path(page_dir) / 'figures' / 'psd_accel.png', None, 'PSD.', 'PSD')]
+
+
+@pytest.fixture
+def fake():
+    """``fake(case)``: the made-up study of :data:`FAKE_CASES` ``case``, and its figures."""
+    def make(case):
+        return fake_study(**FAKE_CASES[case]), fake_figures()
+
+    return make

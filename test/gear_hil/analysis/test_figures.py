@@ -1,0 +1,73 @@
+"""Tests of gear_hil.analysis.figures: the report's PNG figures after the paper's."""
+
+from dataclasses import replace
+from pathlib import Path
+import struct
+
+import pytest
+
+from gear_hil.analysis.figures import (FigureFile, GRADE_FIGURES, TIME_FIGURES, has_psd,
+                                       write_grade_figures, write_pair_figures,
+                                       write_psd_figure)
+from gear_hil.analysis.runs import ReportError, ReportOptions, analysed, simulated_run
+from gear_hil.base.params import from_mapping
+from gear_hil.sim.simulate import SimConfig, simulate
+
+OPTIONS = ReportOptions(settle_s=1.0, window_s=1.0, dpi=30)
+
+
+def _pair():
+    recs = []
+    for mode in ('passive', 'active'):
+        cfg = from_mapping(SimConfig, {'mode': mode, 'dt_s': 0.005, 'duration_s': 2.0,
+                                       'settle_s': 1.0})
+        recs.append(analysed(simulated_run(cfg, simulate(cfg, keep=True)), 1.0))
+    return tuple(recs)
+
+
+@pytest.fixture(scope='module')
+def pair():
+    """A passive and an active offline run of the same runway, analysed after 1 s."""
+    return _pair()
+
+
+def _png_size(path):
+    data = path.read_bytes()
+    assert data[:8] == b'\x89PNG\r\n\x1a\n' and data[12:16] == b'IHDR'
+    return struct.unpack('>II', data[16:24])
+
+
+def test_a_pair_gives_figures_3_to_10_and_the_psds(pair, tmp_path):
+    assert has_psd(pair[0]) and has_psd(pair[1])
+    figures = write_pair_figures(*pair, tmp_path, OPTIONS)
+    assert [f.number for f in figures] == [3, *(f[1] for f in TIME_FIGURES), None]
+    assert [f.label for f in figures][-1] == 'PSD'
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f.path.name for f in figures)
+    for fig in figures:
+        width, height = _png_size(fig.path)
+        assert width >= 200 and height >= 100, fig.path
+    assert 'the same in both runs' in figures[0].caption and '1-2 s' in figures[0].caption
+    with pytest.raises(ReportError, match='exists; reports never overwrite files'):
+        write_pair_figures(*pair, tmp_path, OPTIONS)
+
+
+def test_grade_figures_have_one_panel_per_scenario(pair, tmp_path):
+    figures = write_grade_figures({'grade X': pair, 'grade Y': pair}, tmp_path, OPTIONS)
+    assert [f.number for f in figures] == [f[1] for f in GRADE_FIGURES]
+    assert all('(grade X; grade Y)' in f.caption for f in figures)
+    with pytest.raises(ValueError, match='at least one scenario'):
+        write_grade_figures({}, tmp_path, OPTIONS)
+
+
+def test_no_psd_figure_without_psds(pair, tmp_path):
+    # The analysis gives no PSD of samples that are not uniformly spaced.
+    no_psd = replace(pair[0], stats=replace(pair[0].stats, stats={}))
+    assert not has_psd(no_psd)
+    with pytest.raises(ReportError, match='no PSD'):
+        write_psd_figure(no_psd, pair[1], tmp_path, OPTIONS)
+
+
+def test_a_figure_is_labelled_by_its_paper_number_else_its_title():
+    assert FigureFile(Path('a.png'), 4, 'c').label == 'Figure 4'
+    assert FigureFile(Path('a.png'), None, 'c', 'PSD').label == 'PSD'
+    assert FigureFile(Path('a.png'), None, 'c').label == 'a'

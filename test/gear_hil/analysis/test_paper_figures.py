@@ -1,0 +1,25 @@
+"""Tests of gear_hil.analysis.paper_figures: the sweep figure and the page's figure names."""
+
+import pytest
+
+from gear_hil.analysis.figures import GRADE_FIGURES, TIME_FIGURES
+from gear_hil.analysis.paper_figures import (FIGURE_NAMES, SENSITIVITY_FIGURE,
+                                             write_sensitivity_figure)
+from gear_hil.analysis.runs import ReportError, ReportOptions
+
+
+def test_the_figure_names_are_every_figure_the_page_embeds():
+    assert FIGURE_NAMES[0] == 'fig03_runway_profile.png'
+    assert len(FIGURE_NAMES) == len(set(FIGURE_NAMES)) == \
+        1 + len(TIME_FIGURES) + 1 + len(GRADE_FIGURES) + 1
+    assert 'psd_accel.png' in FIGURE_NAMES and FIGURE_NAMES[-1] == f'{SENSITIVITY_FIGURE}.png'
+
+
+def test_the_sensitivity_figure_skips_diverged_points_and_never_overwrites(fake, tmp_path):
+    study, _ = fake('raises')                              # ka x10 and ki x0.1 diverged
+    fig = write_sensitivity_figure(study, tmp_path, ReportOptions(dpi=30))
+    assert fig.path == tmp_path / 'sensitivity_d18.png' and fig.number is None
+    assert fig.path.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    assert fig.label == 'Sensitivity' and 'over 2 seeds' in fig.caption
+    with pytest.raises(ReportError, match='exists; reports never overwrite files'):
+        write_sensitivity_figure(study, tmp_path, ReportOptions(dpi=30))

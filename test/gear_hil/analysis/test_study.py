@@ -1,0 +1,44 @@
+"""Tests of gear_hil.analysis.study: the per-seed statistics of the paper study."""
+
+import numpy as np
+import pytest
+
+from gear_hil.analysis.study import FACTORS, SCENARIOS, SWEEP, ModeStats, run_mode, run_study
+from gear_hil.base.params import from_mapping
+from gear_hil.sim.simulate import SimConfig, simulate
+
+
+def test_mode_stats_check_shapes():
+    with pytest.raises(ValueError):
+        ModeStats({}, {'nose': np.zeros(2), 'left_main': np.zeros(3)})
+
+
+def test_valve_at_limit_share_counts_clipped_commands_after_settling():
+    cfg = from_mapping(SimConfig, {'mode': 'active', 'dt_s': 0.005, 'duration_s': 2.0,
+                                   'settle_s': 1.0})
+    share = run_mode(cfg, 2, at_limit=True).at_limit
+    res = simulate(cfg, batch=2, keep=True)
+    cmd = np.abs(res.valve_command_m[cfg.settle_steps:])        # (steps, seed, gear)
+    for i, g in enumerate(('nose', 'left_main', 'right_main')):
+        limit = min(getattr(cfg.controller, g).output_limit_m,
+                    cfg.plant.actuator.spool_limit_m)
+        by_hand = (cmd[:, :, i] >= limit * (1 - 1e-12)).sum(axis=0) / cmd.shape[0]
+        np.testing.assert_allclose(share[g], by_hand, rtol=0, atol=0)
+        assert ((0.0 <= share[g]) & (share[g] <= 1.0)).all()
+    assert run_mode(cfg, 2).at_limit is None  # only measured when asked (active runs)
+
+
+def test_the_study_runs_every_scenario_and_sweep_point_and_counts_its_progress():
+    base = from_mapping(SimConfig, {'mode': 'active', 'dt_s': 0.005, 'duration_s': 1.0,
+                                    'settle_s': 0.5})
+    calls = []
+    study = run_study(base, 1, lambda done, total: calls.append((done, total)), extra_units=3)
+    assert [r.scenario for r in study.scenarios] == list(SCENARIOS)
+    assert [(c.constant, c.factor) for c in study.sensitivity] == \
+        [(k, f) for k in SWEEP for f in FACTORS]
+    runs = 2 * len(SCENARIOS) + len(SWEEP) * (len(FACTORS) - 1)
+    assert calls == [(i, runs + 3) for i in range(1, runs + 1)]
+    # The x1 point of every constant is the scenario's own active run, not simulated again.
+    d18 = study.scenario('D')
+    assert all(c.active is d18.active for c in study.sensitivity if c.factor == 1.0)
+    assert study.scenario('B').scenario.label == 'grade B, 5 m/s'
