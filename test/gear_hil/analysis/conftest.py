@@ -78,7 +78,7 @@ def fake_figures(page_dir=FAKE_PAGE_DIR):
 
 @pytest.fixture
 def fake():
-    """``fake(case)``: the made-up study of :data:`FAKE_CASES` ``case``, and its figures."""
+    """Return a maker of the made-up studies: called with a key of FAKE_CASES."""
     def make(case):
         return fake_study(**FAKE_CASES[case]), fake_figures()
 
