@@ -1,2 +1,1 @@
-"""Recordings: the MCAP writer, readers, recovery, the replay schedule (pure: no rclpy).
-"""
+"""Recordings: MCAP file format, definitions, QoS, writer, readers, CDR, columns, recovery, replay."""

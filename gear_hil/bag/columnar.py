@@ -24,18 +24,18 @@ Framing:
   a time into one reused buffer (fresh memory is slow to fault in on the development VM),
   with each chunk's size and CRC-32 checked (``check_crc``);
 - a file without a footer is read up to its last complete record, as
-  :func:`gear_hil.bag.recording.read_run` does.
+  :func:`gear_hil.bag.reader.read_run` does.
 
 Decoding. The contract's messages (sensor_msgs/JointState with fixed names,
 geometry_msgs/AccelStamped, rosgraph_msgs/Clock) have one CDR layout per topic. The layout
 (stamp, float64 arrays) is computed once from the first message by walking its CDR and
-checked against mcap_ros2's decoding of it; then each Message record of the topic is read
-as one row of a numpy structured array (one fancy-indexing copy per block). A row is used
-only if the record's opcode, length and channel and every byte of CDR content outside the
-stamp and the floats (encapsulation, frame_id, names, sequence lengths; not alignment
-padding, which rclpy leaves undefined) equal the first message's. Any other message
-(other names or lengths, big-endian CDR, another type) is decoded by mcap_ros2, in its
-place; :attr:`TopicColumns.decoders` counts both paths.
+checked against mcap_ros2's decoding of it (:mod:`gear_hil.bag.cdr`); then each Message
+record of the topic is read as one row of a numpy structured array (one fancy-indexing copy
+per block). A row is used only if the record's opcode, length and channel and every byte of
+CDR content outside the stamp and the floats (encapsulation, frame_id, names, sequence
+lengths; not alignment padding, which rclpy leaves undefined) equal the first message's.
+Any other message (other names or lengths, big-endian CDR, another type) is decoded by
+mcap_ros2, in its place; :attr:`TopicColumns.decoders` counts both paths.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ import os
 from pathlib import Path
 import struct
 from types import MappingProxyType
-from typing import Any, Callable, Iterable, Mapping
+from typing import Callable, Iterable, Mapping
 import zlib
 
 import lz4.frame
@@ -58,22 +58,16 @@ from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 import zstandard
 
+from gear_hil.bag.cdr import COLUMNAR_TYPES, Layout, message_values, record_layout
+from gear_hil.bag.mcapfile import (FOOTER_SIZE, MAGIC, MESSAGE_HEAD, OP_LEN, has_footer,
+                                   one_line)
 from gear_hil.base.errors import RecordingFormatError
 
-__all__ = ['BLOCK_BYTES', 'COLUMNAR_TYPES', 'ColumnarRun', 'TopicColumns', 'read_columns']
+__all__ = ['BLOCK_BYTES', 'ColumnarRun', 'TopicColumns', 'read_columns']
 
-#: Message types with a columnar layout; their fields in :attr:`TopicColumns.fields`.
-COLUMNAR_TYPES = {
-    'sensor_msgs/msg/JointState': ('position', 'velocity', 'effort'),
-    'geometry_msgs/msg/AccelStamped': ('linear', 'angular'),
-    'rosgraph_msgs/msg/Clock': (),
-}
 #: Uncompressed bytes of chunks decompressed and decoded together.
 BLOCK_BYTES = 4 * 1024 * 1024
 
-_MAGIC = b'\x89MCAP0\r\n'
-_FOOTER_SIZE = 1 + 8 + 20
-_OP_LEN = struct.Struct('<BQ')
 _CHUNK_HEAD = struct.Struct('<QQQII')  # start, end, uncompressed size, crc, len(compression)
 _CHUNK_FIXED = 9 + 32  # a Chunk record up to its compression string
 _CHUNK_DTYPE = np.dtype({'names': ['op', 'length', 'size', 'crc', 'clen'],
@@ -81,7 +75,6 @@ _CHUNK_DTYPE = np.dtype({'names': ['op', 'length', 'size', 'crc', 'clen'],
                          'offsets': [0, 1, 25, 33, 37], 'itemsize': _CHUNK_FIXED})
 _CHUNK_INDEX = struct.Struct('<Q8xI')  # chunk offset, (chunk length), map byte length
 _U64 = struct.Struct('<Q')
-_MSG_HEAD = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log and publish time
 _HEAD_DTYPE = np.dtype({'names': ['op', 'length', 'channel', 'log_time'],
                         'formats': ['u1', '<i8', '<u2', '<i8'],
                         'offsets': [0, 1, 9, 15], 'itemsize': 32})  # read as 4 words
@@ -92,7 +85,6 @@ _INDEX_OFFSET = np.dtype({'names': ['channel', 'offset'], 'formats': ['<u2', '<i
 _INDEX_HEAD = np.dtype({'names': ['op', 'length', 'channel', 'nbytes'],
                         'formats': ['u1', '<i8', '<u2', '<u4'], 'offsets': [0, 1, 9, 11],
                         'itemsize': 15})
-_CDR_LE = b'\x00\x01'
 
 
 @dataclass(frozen=True, eq=False)
@@ -181,141 +173,6 @@ def _gather(buf: np.ndarray, offsets: np.ndarray, dtype: np.dtype) -> np.ndarray
     return items[offsets].view(dtype)
 
 
-# --------------------------------------------------------------------------- CDR layout
-
-@dataclass(frozen=True)
-class _Layout:
-    """Where the varying values sit in every message of a fixed-layout topic."""
-
-    size: int  # of the whole Message record
-    dtype: np.dtype
-    arrays: tuple[tuple[str, int], ...]  # (field, count)
-    names: tuple[str, ...] | None
-    words: int  # the record size rounded up to 8-byte words
-    template: np.ndarray  # the first record in words, zero-padded
-    mask: np.ndarray  # bits that must equal the template's: all but stamp, floats, padding
-
-
-class _Cdr:
-    """Little-endian CDR walk of one message (alignment counted from byte 4).
-
-    It records the byte ranges that carry content other than float64 values (lengths,
-    counts, characters): alignment padding is not content (serialisers leave whatever was
-    in memory there), so only these ranges must repeat from message to message.
-
-    Two ends are tracked. The content follows the CDR rules (as mcap_ros2 reads them): an
-    empty float64 sequence is not aligned. Fast-CDR, rclpy's serialiser, sizes its buffer
-    as if it were (8-byte padding after every sequence length) and leaves the difference
-    as undefined bytes at the end: a valve command of rclpy is 68 bytes, 60 of content.
-    """
-
-    def __init__(self, data: bytes):
-        self.data = data
-        self.pos = 12  # after the encapsulation header (4) and header.stamp (int32, uint32)
-        self.sized = 12  # the same walk as Fast-CDR sizes it
-        self.content = [(0, 4)]
-
-    @staticmethod
-    def _aligned(pos: int, n: int) -> int:
-        return pos + -(pos - 4) % n
-
-    def u32(self) -> int:
-        self.pos = self._aligned(self.pos, 4)
-        self.sized = self._aligned(self.sized, 4) + 4
-        (value,) = struct.unpack_from('<I', self.data, self.pos)
-        self.content.append((self.pos, self.pos + 4))
-        self.pos += 4
-        return value
-
-    def string(self) -> str:
-        n = self.u32()
-        raw = self.data[self.pos:self.pos + n]
-        if len(raw) != n or (n and raw[-1:] != b'\x00'):
-            raise ValueError('bad string')
-        self.content.append((self.pos, self.pos + n))
-        self.pos += n
-        self.sized += n
-        return raw[:-1].decode('utf-8') if n else ''
-
-    def f64s(self, n: int) -> int:
-        if n:
-            self.pos = self._aligned(self.pos, 8)
-        self.sized = self._aligned(self.sized, 8) + 8 * n
-        off = self.pos
-        self.pos += 8 * n
-        if self.pos > len(self.data):
-            raise ValueError('past the end')
-        return off
-
-
-def _walk_layout(type_name: str, data: bytes):
-    """Return ([(field, offset, count)], names, content ranges) of one message."""
-    cdr = _Cdr(data)
-    arrays, names = [], None
-    if type_name != 'rosgraph_msgs/msg/Clock':
-        cdr.string()  # header.frame_id
-        if type_name == 'geometry_msgs/msg/AccelStamped':
-            arrays = [('linear', cdr.f64s(3), 3), ('angular', cdr.f64s(3), 3)]
-        else:
-            names = tuple(cdr.string() for _ in range(cdr.u32()))
-            for field in ('position', 'velocity', 'effort'):
-                n = cdr.u32()
-                arrays.append((field, cdr.f64s(n), n))
-    if len(data) not in (cdr.pos, cdr.sized):
-        raise ValueError('size does not fit the layout')
-    return arrays, names, cdr.content
-
-
-def _values_of(type_name: str, msg: Any) -> tuple[int, dict[str, list[float]], tuple | None]:
-    """Stamp (ns), float fields and names of a library-decoded message."""
-    if type_name == 'rosgraph_msgs/msg/Clock':
-        return msg.clock.sec * 1_000_000_000 + msg.clock.nanosec, {}, None
-    stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-    if type_name == 'geometry_msgs/msg/AccelStamped':
-        lin, ang = msg.accel.linear, msg.accel.angular
-        return stamp, {'linear': [lin.x, lin.y, lin.z], 'angular': [ang.x, ang.y, ang.z]}, None
-    return stamp, {f: list(getattr(msg, f)) for f in ('position', 'velocity', 'effort')}, tuple(
-        msg.name)
-
-
-def _layout(type_name: str, record: bytes, decoder) -> _Layout | None:
-    """Return the fixed layout of one Message record (header, CDR), checked by the library.
-
-    The row read per message is the whole record, so the record header is checked with the
-    CDR: opcode and length are part of the template, the channel is compared on its own.
-    Returns None when the message is not of a layout this module can view.
-    """
-    data = record[_MSG_HEAD:]
-    if type_name not in COLUMNAR_TYPES or data[:2] != _CDR_LE or len(data) < 12:
-        return None
-    try:
-        arrays, names, content = _walk_layout(type_name, data)
-        ref_stamp, ref_fields, ref_names = _values_of(type_name, decoder(data))
-    except Exception:  # not a layout we can view: leave it to the library
-        return None
-    head = _MSG_HEAD
-    words = -(-len(record) // 8)
-    dtype = np.dtype({
-        'names': ['op', 'length', 'channel', 'sec', 'nanosec', *[f for f, _, _ in arrays]],
-        'formats': ['u1', '<i8', '<u2', '<i4', '<u4', *[('<f8', (n,)) for _, _, n in arrays]],
-        'offsets': [0, 1, 9, head + 4, head + 8, *[head + off for _, off, _ in arrays]],
-        'itemsize': 8 * words})
-    padded = record + bytes(8 * words - len(record))
-    row = np.frombuffer(padded, dtype)[0]
-    if int(row['sec']) * 1_000_000_000 + int(row['nanosec']) != ref_stamp or names != ref_names:
-        return None
-    for field, _, _ in arrays:
-        if np.asarray(row[field]).tobytes() != np.asarray(ref_fields[field], '<f8').tobytes():
-            return None
-    mask = np.zeros(8 * words, np.uint8)
-    mask[:9] = 0xFF  # opcode and record length
-    for start, stop in content:
-        mask[head + start:head + stop] = 0xFF
-    return _Layout(size=len(record), dtype=dtype, arrays=tuple((f, n) for f, _, n in arrays),
-                   names=names, words=words, template=np.frombuffer(padded, '<u8'),
-                   mask=mask.view('<u8'))
-
-
 # --------------------------------------------------------------------------- per topic
 
 class _Topic:
@@ -326,7 +183,7 @@ class _Topic:
         self.topic, self.type_name = topic, type_name
         self.schema, self.encoding = schema, encoding
         self.keep, self.keep_log = keep, keep_log
-        self.layout: _Layout | None = None
+        self.layout: Layout | None = None
         self.layout_known = False
         self._decoder = None
         self.parts: list[tuple] = []  # (file position keys, {column: array})
@@ -348,7 +205,7 @@ class _Topic:
             except Exception as err:
                 raise RecordingFormatError(
                     f'{self.topic}: schema {self.type_name!r} does not parse '
-                    f'({_one_line(err)})') from err
+                    f'({one_line(err)})') from err
             if dec is None:
                 raise RecordingFormatError(
                     f'{self.topic}: cannot decode {self.encoding!r} messages with a '
@@ -369,7 +226,7 @@ class _Topic:
             return
         if not self.layout_known:
             first = self._record(buf, int(starts[0]), int(limit[0]), int(channel[0]))
-            self.layout = (_layout(self.type_name, first, self.decoder())
+            self.layout = (record_layout(self.type_name, first, self.decoder())
                            if self.encoding == 'cdr' else None)
             self.layout_known = True
         if key[0] < self.last_key:
@@ -412,7 +269,7 @@ class _Topic:
         if start + 9 > limit:
             raise RecordingFormatError(f'{self.topic}: a message index entry points past its '
                                        'chunk (corrupt MCAP file)')
-        op, length = _OP_LEN.unpack_from(buf, start)
+        op, length = OP_LEN.unpack_from(buf, start)
         if op != Opcode.MESSAGE or length < 22 or start + 9 + length > limit or int.from_bytes(
                 buf[start + 9:start + 11].tobytes(), 'little') != channel:
             raise RecordingFormatError(f'{self.topic}: a message index entry does not point '
@@ -477,11 +334,11 @@ class _Topic:
         for start, end, channel in zip(starts.tolist(), limit.tolist(), channels.tolist()):
             record = self._record(buf, start, end, channel)
             try:
-                msg = dec(record[_MSG_HEAD:])
+                msg = dec(record[MESSAGE_HEAD:])
             except Exception as err:
                 raise RecordingFormatError(
                     f'{self.topic}: a message is not a valid {self.type_name} '
-                    f'({_one_line(err)})') from err
+                    f'({one_line(err)})') from err
             if self.type_name not in COLUMNAR_TYPES:  # only the stamp
                 st = getattr(getattr(msg, 'header', None), 'stamp', None)
                 if st is None:
@@ -490,7 +347,7 @@ class _Topic:
                     st_ns = st.sec * 1_000_000_000 + st.nanosec
                 stamps.append(st_ns)
                 continue
-            stamp, fields, names = _values_of(self.type_name, msg)
+            stamp, fields, names = message_values(self.type_name, msg)
             stamps.append(stamp)
             self.names.add(names)
             for f in cols:
@@ -544,20 +401,6 @@ class _ChunkRef:
     crc: int
     index: list  # file offsets of its MessageIndex records (read while walking), or
     index_map: tuple[int, int] = (0, 0)  # where the summary's map of them is: (offset, n)
-
-
-def _has_footer(mm, size: int) -> bool:
-    if size < 2 * len(_MAGIC) + _FOOTER_SIZE:
-        return False
-    tail = mm[size - len(_MAGIC) - _FOOTER_SIZE:size]
-    return (tail[-len(_MAGIC):] == _MAGIC
-            and tail[:9] == _OP_LEN.pack(Opcode.FOOTER, _FOOTER_SIZE - 9))
-
-
-def _one_line(err: BaseException) -> str:
-    text = ' '.join(str(err).split())
-    return f'{type(err).__name__}: {text}' if text else type(err).__name__
-
 
 class _Reader:
     """One pass over a file: top-level walk, then chunks decoded a block at a time."""
@@ -620,19 +463,19 @@ class _Reader:
     def read(self) -> ColumnarRun:
         with open(self.path, 'rb') as f:
             size = os.fstat(f.fileno()).st_size
-            if f.read(len(_MAGIC)) != _MAGIC:
+            if f.read(len(MAGIC)) != MAGIC:
                 raise RecordingFormatError(
                     f'{self.path}: not an MCAP file (no MCAP magic at the start)')
             mm = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
         self._view = memoryview(mm)
         self.size = size
-        finished = _has_footer(mm, size)
+        finished = has_footer(mm, size)
         try:
             self._walk(mm, size, finished)
         except RecordingFormatError:
             raise
         except Exception as err:  # whatever a damaged file makes the parsers raise
-            raise self.corrupt(_one_line(err)) from err
+            raise self.corrupt(one_line(err)) from err
         topics = {t: top.result() for t, top in self.topics.items()
                   if self.wanted is None or t in self.wanted}
         return ColumnarRun(path=self.path, profile=self.profile, finished=finished,
@@ -701,8 +544,8 @@ class _Reader:
     def _data_section(self, mm, size: int, finished: bool):
         """Yield the chunks of the data section in order; register everything else."""
         chunk: _ChunkRef | None = None
-        pos = len(_MAGIC)
-        unpack = _OP_LEN.unpack_from
+        pos = len(MAGIC)
+        unpack = OP_LEN.unpack_from
         while pos + 9 <= size:
             op, length = unpack(mm, pos)
             body, end = pos + 9, pos + 9 + length
@@ -747,17 +590,17 @@ class _Reader:
         A summary with chunk and metadata indexes (what mcap and rosbag2 write) saves the
         walk over every top-level record; anything less and the data section is walked.
         """
-        footer = size - len(_MAGIC) - _FOOTER_SIZE
+        footer = size - len(MAGIC) - FOOTER_SIZE
         (start,) = _U64.unpack_from(mm, footer + 9)
-        if not len(_MAGIC) <= start < footer:
+        if not len(MAGIC) <= start < footer:
             return None
-        op, length = _OP_LEN.unpack_from(mm, len(_MAGIC))
+        op, length = OP_LEN.unpack_from(mm, len(MAGIC))
         if op != Opcode.HEADER:
             raise self.corrupt('the first record is not a header')
-        header = mm[len(_MAGIC) + 9:len(_MAGIC) + 9 + length]
+        header = mm[len(MAGIC) + 9:len(MAGIC) + 9 + length]
         chunks, metadata, channels, stats, pos = [], [], [], None, start
         while pos + 9 <= footer:
-            op, length = _OP_LEN.unpack_from(mm, pos)
+            op, length = OP_LEN.unpack_from(mm, pos)
             body, end = pos + 9, pos + 9 + length
             if end > footer:
                 raise self.corrupt('a summary record runs past the footer')
@@ -792,7 +635,7 @@ class _Reader:
                 topic.capacity = (topic.capacity or 0) + per_channel.get(channel, 0)
         self.profile = Header.read(ReadDataStream(io.BytesIO(header))).profile
         for offset in metadata:
-            op, length = _OP_LEN.unpack_from(mm, offset)
+            op, length = OP_LEN.unpack_from(mm, offset)
             if op != Opcode.METADATA or offset + 9 + length > start:
                 raise self.corrupt(f'the metadata index points at byte {offset}, no metadata')
             self._metadata(mm[offset + 9:offset + 9 + length])
@@ -801,7 +644,7 @@ class _Reader:
     def _indexed_chunks(self, mm, data_end: int, chunks: np.ndarray) -> list[_ChunkRef]:
         """Read the chunk records the summary's chunk indexes point at, all at once."""
         offset = chunks[:, 0]
-        if not np.all((offset >= len(_MAGIC)) & (offset + _CHUNK_FIXED <= data_end)):
+        if not np.all((offset >= len(MAGIC)) & (offset + _CHUNK_FIXED <= data_end)):
             raise self.corrupt('a chunk index points outside the data section')
         file = np.frombuffer(mm, np.uint8)
         head = _gather(file, offset, _CHUNK_DTYPE)
@@ -860,7 +703,7 @@ class _Reader:
                     '(zstd, lz4 or none)')
         except (zstandard.ZstdError, RuntimeError) as err:
             raise self.corrupt(f'chunk at byte {c.offset} does not decompress: '
-                               f'{_one_line(err)}') from err
+                               f'{one_line(err)}') from err
         if got != c.size or extra:
             raise self.corrupt(f'chunk at byte {c.offset} does not hold the {c.size} bytes '
                                'its header says')
@@ -906,7 +749,7 @@ class _Reader:
             which = np.repeat(at[:, 0], counts)
             cid = np.repeat(rec['channel'], counts)
             room = sizes[which]
-            inside = (off >= 0) & (off + _MSG_HEAD <= room)
+            inside = (off >= 0) & (off + MESSAGE_HEAD <= room)
             if self.trusted:
                 if not inside.all():
                     raise self.corrupt('a message index entry points past its chunk')
@@ -961,7 +804,7 @@ class _Reader:
         while pos < end:
             if pos + 9 > end:
                 raise self.corrupt(f'chunk at byte {c.offset}: a record runs past its end')
-            op, length = _OP_LEN.unpack_from(raw, pos)
+            op, length = OP_LEN.unpack_from(raw, pos)
             if pos + 9 + length > end:
                 raise self.corrupt(f'chunk at byte {c.offset}: a record runs past its end')
             if op == Opcode.MESSAGE:
@@ -1034,8 +877,9 @@ def read_columns(path: str | os.PathLike[str], topics: Iterable[str] | None = No
     topics : iterable of str, optional
         Decode only these topics (default all); others are framed but not decoded.
     fields : mapping of str to iterable of str, optional
-        Per topic, the float fields to keep (default all of :data:`COLUMNAR_TYPES`); the
-        whole message is still checked. Less kept is less memory and time.
+        Per topic, the float fields to keep (default all of
+        :data:`gear_hil.bag.cdr.COLUMNAR_TYPES`); the whole message is still checked. Less
+        kept is less memory and time.
     log_times : bool
         Keep the MCAP log times (default True; else ``log_time_ns`` is None).
     check_crc : bool
@@ -1062,3 +906,4 @@ def read_columns(path: str | os.PathLike[str], topics: Iterable[str] | None = No
     wanted = None if topics is None else {topics} if isinstance(topics, str) else set(topics)
     return _Reader(Path(path), wanted, check_crc, block_bytes, progress, fields,
                    log_times).read()
+

@@ -4,12 +4,13 @@ A recorder that is SIGKILLed (or a machine that loses power) leaves an MCAP file
 summary and footer: every chunk it completed is on disk (the recorder closes a chunk at
 least every 0.5 s), the open chunk is lost. :func:`recover` reads every intact record of such
 a file with the ``mcap`` library (CRCs checked, the torn tail ignored, as
-:mod:`gear_hil.bag.recording` does) and writes a new, finished file with the same header
-profile, schemas, channels (topic, encoding, metadata), metadata records and messages
-(log and publish times, sequence numbers), plus one metadata record ``gear_hil.recovered``
-saying where it came from. If the source has no ``gear_hil.counts`` record (the recorder
-writes it on a clean stop only), one is added with the counts recovered. The output is
-never an existing file; on any error no output is left behind.
+:mod:`gear_hil.bag.reader` does: :func:`gear_hil.bag.mcapfile.records`) and writes a new,
+finished file with the same header profile, schemas, channels (topic, encoding, metadata),
+metadata records and messages (log and publish times, sequence numbers), plus one metadata
+record ``gear_hil.recovered`` saying where it came from. If the source has no
+``gear_hil.counts`` record (the recorder writes it on a clean stop only), one is added with
+the counts recovered. The output is never an existing file; on any error no output is left
+behind.
 """
 
 from __future__ import annotations
@@ -75,8 +76,9 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
     from mcap.records import Channel, Header, Message, Metadata, Schema
     from mcap.writer import CompressionType, Writer
 
+    from gear_hil.bag.mcapfile import has_footer, records
+    from gear_hil.bag.writer import DEFAULT_CHUNK_SIZE, LIBRARY
     from gear_hil.base.errors import RecordingExistsError
-    from gear_hil.bag.recording import DEFAULT_CHUNK_SIZE, LIBRARY, _has_footer, _records
 
     broken, out = Path(broken), Path(out)
     if not broken.is_file():
@@ -87,7 +89,7 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
         raise RecordingFormatError(f'{out}: directory {out.parent} does not exist')
     total = broken.stat().st_size
     with open(broken, 'rb') as f:
-        finished = _has_footer(f, total)
+        finished = has_footer(f, total)
     try:
         fh = open(out, 'xb')
     except FileExistsError:
@@ -103,7 +105,7 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
             names: set[str] = set()
             started = False
             source = []
-            for record in _records(broken, source.append):
+            for record in records(broken, source.append):
                 if isinstance(record, Header):
                     writer.start(profile=record.profile, library=LIBRARY)
                     started = True

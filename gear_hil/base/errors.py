@@ -29,7 +29,7 @@ class ParamsFileError(GearHilError, OSError):
 
 
 class RecordingError(GearHilError):
-    """Base class of the errors of MCAP recording and reading (``gear_hil.bag.recording``)."""
+    """Base class of the errors of MCAP recording and reading (``gear_hil.bag``)."""
 
 
 class RecordingExistsError(RecordingError, FileExistsError):

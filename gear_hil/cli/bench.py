@@ -145,7 +145,7 @@ def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
 
     The placement defaults are ``gear-hil run``'s; ``'none', -1`` runs without any.
     """
-    from gear_hil.bag.recording import read_run
+    from gear_hil.bag.reader import read_run
     from gear_hil.stack.run import run_distributed
 
     cfg = from_mapping(SimConfig, {'dt_s': 1.0 / rate_hz, 'duration_s': duration_s,

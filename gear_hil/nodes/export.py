@@ -15,7 +15,8 @@ from rclpy.serialization import serialize_message
 
 from gear_hil import __version__
 from gear_hil.contract import messages as itf
-from gear_hil.bag.recording import McapWriter, qos_profiles_yaml
+from gear_hil.bag.qos import qos_profiles_yaml
+from gear_hil.bag.writer import McapWriter
 from gear_hil.sim.simulate import SimConfig, SimResult
 from gear_sim import OUTPUTS
 from gear_hil.base.gears import GEARS

@@ -20,11 +20,11 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from gear_hil.contract import messages as itf
+from gear_hil.bag.cdr import cdr_stamp_ns
 from gear_hil.base.errors import ParameterError, ScenarioError
 from gear_hil.stack.faults import Scenario, TopicInjector, apply_corrupt, in_topic, restamp
 from gear_hil.contract.node_params import FaultNodeParams
 from gear_hil.nodes.runner import lean, run_node
-from gear_hil.nodes.recorder import cdr_stamp_ns
 from gear_hil.contract.ros_params import declare_params
 
 STATUS = 'fault_injector'

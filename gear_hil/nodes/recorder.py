@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-import struct
 
 from rclpy.node import Node
 from rclpy.task import Future
@@ -19,16 +18,11 @@ from gear_hil import __version__
 from gear_hil.contract import messages as itf
 from gear_hil.base.errors import ParameterError
 from gear_hil.nodes.runner import lean, run_node
-from gear_hil.bag.recording import McapWriter, qos_profiles_yaml
+from gear_hil.bag.cdr import cdr_stamp_ns
+from gear_hil.bag.qos import qos_profiles_yaml
+from gear_hil.bag.writer import McapWriter
 from gear_hil.contract.node_params import RecorderParams
 from gear_hil.contract.ros_params import declare_params
-
-
-def cdr_stamp_ns(data: bytes) -> int:
-    """Return the leading builtin_interfaces/Time of a CDR message, in nanoseconds."""
-    endian = '<' if data[1] & 1 else '>'
-    sec, nsec = struct.unpack_from(endian + 'iI', data, 4)
-    return sec * 1_000_000_000 + nsec
 
 
 class RecorderNode(Node):

@@ -38,7 +38,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def load_schedule(path: str, topics, speed: float):
     """Read ``path`` and return (Schedule, recording); GearHilError on a bad file or topic."""
     from gear_hil.base.errors import RecordingFormatError
-    from gear_hil.bag.recording import read_run
+    from gear_hil.bag.reader import read_run
     from gear_hil.bag.replay import build_schedule, check_speed, select_topics
 
     check_speed(speed)
@@ -66,7 +66,7 @@ def message_class(type_name: str):
     import importlib
 
     from gear_hil.base.errors import GearHilError, RecordingFormatError
-    from gear_hil.bag.recording import normalize_type_name
+    from gear_hil.bag.definitions import normalize_type_name
 
     try:
         pkg, ns, name = normalize_type_name(type_name).split('/')

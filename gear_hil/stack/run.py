@@ -737,7 +737,7 @@ def last_error_line(log_path: Path) -> str:
 def _check_counts(out_path: Path, n_steps: int, realtime: bool):
     """Return (counts, missing per step topic, surplus per step topic) of a recording."""
     from gear_hil.base.errors import RecordingError
-    from gear_hil.bag.recording import read_run
+    from gear_hil.bag.reader import read_run
     from gear_hil.contract.topics import STEP_TOPICS
 
     try:

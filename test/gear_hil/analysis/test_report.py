@@ -12,7 +12,7 @@ from gear_hil.cli.main import main
 from gear_hil.base.errors import ParameterError
 from gear_hil.nodes.export import write_offline_mcap
 from gear_hil.base.params import from_mapping
-from gear_hil.bag.recording import McapWriter
+from gear_hil.bag.writer import McapWriter
 from gear_hil.analysis.report import (MARKDOWN_NAME, SIGNAL_OUTPUTS, ReportError, ReportOptions,
                              TableRow, analysed, comparability, comparison_table,
                              default_out_dir, read_recording, recording_table, reduction_pct,

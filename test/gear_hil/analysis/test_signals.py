@@ -14,7 +14,7 @@ from gear_hil.contract import topics
 from gear_hil.base.errors import GearHilError, RecordingFormatError
 from gear_hil.nodes.export import write_offline_mcap
 from gear_hil.base.params import from_mapping
-from gear_hil.bag.recording import McapWriter
+from gear_hil.bag.writer import McapWriter
 from gear_hil.sim.simulate import SimConfig, simulate
 
 GEARS = ('nose', 'left_main', 'right_main')

@@ -10,11 +10,14 @@ from rclpy.serialization import serialize_message
 
 from gear_hil.contract import messages as itf
 from gear_hil.contract import topics as names
-from gear_hil.bag.columnar import COLUMNAR_TYPES, read_columns
+from gear_hil.bag.cdr import COLUMNAR_TYPES
+from gear_hil.bag.columnar import read_columns
 from gear_hil.base.errors import RecordingFormatError
 from gear_hil.nodes.export import write_offline_mcap
 from gear_hil.base.params import from_mapping
-from gear_hil.bag.recording import McapWriter, message_definition, read_run
+from gear_hil.bag.definitions import message_definition
+from gear_hil.bag.reader import read_run
+from gear_hil.bag.writer import McapWriter
 from gear_hil.sim.simulate import SimConfig, simulate
 
 JOINT = 'sensor_msgs/msg/JointState'

@@ -7,8 +7,9 @@ from rclpy.serialization import serialize_message
 from gear_hil.contract import messages as itf
 from gear_hil.contract import topics
 from gear_hil.cli.main import main
-from gear_hil.bag.recording import McapWriter, read_run
+from gear_hil.bag.reader import read_run
 from gear_hil.bag.recover import recover
+from gear_hil.bag.writer import McapWriter
 
 N = 3000
 

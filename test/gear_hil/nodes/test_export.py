@@ -13,7 +13,7 @@ from gear_hil.contract import topics
 from gear_hil.base.errors import RecordingExistsError
 from gear_hil.nodes.export import write_offline_mcap
 from gear_hil.base.params import from_mapping
-from gear_hil.bag.recording import read_run
+from gear_hil.bag.reader import read_run
 from gear_hil.sim.simulate import SimConfig, simulate
 
 GEARS = ('nose', 'left_main', 'right_main')

@@ -249,7 +249,7 @@ def test_the_faulted_stream_and_each_fault_are_in_the_recording(ros, tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray
 
     from gear_hil.nodes.recorder import RecorderNode
-    from gear_hil.bag.recording import read_run
+    from gear_hil.bag.reader import read_run
 
     node = build(ros, tmp_path, f"""faults:
   - {{topic: {STRUT}, action: drop, start_s: 0.001, end_s: 0.002}}

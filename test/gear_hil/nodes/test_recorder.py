@@ -1,7 +1,6 @@
 """Tests of gear_hil.nodes.recorder: every contract topic to one MCAP file, stamps as log time."""
 
 import json
-import struct
 
 import numpy as np
 import pytest
@@ -10,8 +9,10 @@ from rclpy.serialization import deserialize_message, serialize_message
 from gear_hil import __version__
 from gear_hil.contract import messages as itf
 from gear_hil.base.errors import GearHilError, ParameterError, RecordingExistsError
-from gear_hil.nodes.recorder import RecorderNode, cdr_stamp_ns
-from gear_hil.bag.recording import qos_profiles_yaml, read_run
+from gear_hil.nodes.recorder import RecorderNode
+from gear_hil.bag.cdr import cdr_stamp_ns
+from gear_hil.bag.qos import qos_profiles_yaml
+from gear_hil.bag.reader import read_run
 from gear_hil.base.gears import GEARS
 
 DT = 0.7        # s: stamps cross whole seconds, so sec and nanosec both matter
@@ -82,18 +83,6 @@ class KeepingRecorder(RecorderNode):
     def has_status(self, name):
         """Return whether a /diagnostics status called ``name`` was handed over."""
         return any(st.name == name for m in self.diagnostics for st in m.status)
-
-
-def test_cdr_stamp_ns_reads_the_leading_time_of_every_contract_type():
-    t = 12 * 1_000_000_000 + 345_678_901
-    for topic in itf.TOPICS:
-        data = serialize_message(message(topic, 0).__class__())  # zero stamp
-        assert cdr_stamp_ns(data) == 0
-    for msg in (itf.clock_msg(t), itf.runway_msg(t, [0.0] * 3, [0.0] * 3),
-                itf.accel_msg(t, 1.0, 2.0, 3.0), itf.diagnostics_msg(t, 'x', itf.OK, 'ok')):
-        assert cdr_stamp_ns(serialize_message(msg)) == t
-    big_endian = b'\x00\x00\x00\x00' + struct.pack('>iI', 12, 345_678_901)
-    assert cdr_stamp_ns(big_endian) == t
 
 
 def test_records_every_topic_until_expected_steps_then_reads_back(ros, tmp_path):

@@ -12,7 +12,7 @@ import pytest
 from sensor_msgs.msg import JointState
 
 from gear_hil.contract import messages as itf
-from gear_hil.bag.recording import read_run
+from gear_hil.bag.reader import read_run
 from gear_hil.contract.topics import strut_topic, valve_topic
 from gear_hil.base.gears import GEARS
 

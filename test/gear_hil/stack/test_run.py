@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from gear_hil.analysis.signals import load_run
-from gear_hil.bag.recording import read_run
+from gear_hil.bag.reader import read_run
 from gear_hil.contract.topics import STEP_TOPICS
 from gear_hil.base.gears import GEARS
 
