@@ -1,1 +1,1 @@
-"""Recordings: MCAP file format, definitions, QoS, writer, readers, CDR, columns, recovery, replay."""
+"""Recordings: MCAP format, writer, readers, CDR layouts, columns, recovery, replay (pure)."""
