@@ -1,2 +1,1 @@
-"""Recordings: the MCAP writer, readers, recovery, the replay schedule (pure: no rclpy).
-"""
+"""Recordings: MCAP format, writer, readers, CDR layouts, columns, recovery, replay (pure)."""

@@ -11,7 +11,7 @@ from gear_hil.analysis.report import (MARKDOWN_NAME, TableRow, comparison_table,
 from gear_hil.analysis.rows import ROWS, get as _get
 from gear_hil.analysis.runs import analysed, read_recording
 from gear_hil.analysis.signals import PSD_SEGMENT_S, analyze, load, rms_table
-from gear_hil.bag.recording import McapWriter
+from gear_hil.bag.writer import McapWriter
 from gear_hil.base.params import from_mapping
 from gear_hil.cli.main import main
 from gear_hil.nodes.export import write_offline_mcap
