@@ -51,7 +51,7 @@ def test_importing_the_cores_and_simulator_loads_no_ros():
 #: gear_hil modules that run or time things (launchers, benchmarks, commands): besides the
 #: shells, the only ones allowed to read the clock.
 CLOCKED = {'gear_hil/stack/run.py', 'gear_hil/cli/bench.py', 'gear_hil/cli/analyze.py',
-           'gear_hil/stack/conformance_run.py'}
+           'gear_hil/stack/conformance_run.py', 'gear_hil/stack/supervision.py'}
 
 
 def test_cores_read_no_clock():

@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
     from gear_hil.nodes.runner import (_rcl_message, check_startup, default_to_localhost, lean,
                                     wait_for_acks)
     from gear_hil.base.progress import progress_bar
-    from gear_hil.stack.run import restore_handlers, terminate_as_interrupt
+    from gear_hil.stack.processes import restore_handlers, terminate_as_interrupt
 
     if args.domain_id is not None:
         os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)

@@ -3,11 +3,12 @@
 COMMAND (split like a shell would, :func:`shlex.split`; not run through a shell) starts
 the plant under test: a rig's hardware bridge, or e.g. ``python -m gear_sim.node --ros-args
 -p realtime:=true -p dt_s:=0.002 -p duration_s:=60``. It runs on an isolated ROS domain
-with localhost discovery (:func:`gear_hil.stack.run.isolated_env`) beside the real controllers
-(three pid_node, real time) and runway_node, and the kit's node
+with localhost discovery (:func:`gear_hil.stack.fastdds.isolated_env`) beside the real
+controllers (three pid_node, real time) and runway_node, and the kit's node
 (:mod:`gear_hil.nodes.conformance`), which relays the controllers' commands and, for one
 gear, overrides and withholds them. At the end every process started is stopped by its
-process group (SIGINT, SIGKILL after a grace period) and the record is checked
+process group (SIGINT, SIGKILL after a grace period; :mod:`gear_hil.stack.processes`) and
+the record is checked
 (:func:`gear_hil.stack.conformance.check`). Exit 0: every check passed; 1: any failed; 2: bad
 input. docs/hardware.md describes the contract and the checks.
 """
@@ -22,7 +23,6 @@ from pathlib import Path
 import shlex
 import shutil
 import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -114,24 +114,6 @@ def plan_of(args: argparse.Namespace):
                          f'{str(exc).split(": ", 1)[-1]}') from None
 
 
-def _stop(popen: subprocess.Popen, grace_s: float = GRACE_S) -> int:
-    """SIGINT the process group (each child leads its own), wait, SIGKILL; return the code."""
-    if popen.poll() is None:
-        try:
-            os.killpg(popen.pid, signal.SIGINT)
-            popen.wait(grace_s)
-        except subprocess.TimeoutExpired:
-            os.killpg(popen.pid, signal.SIGKILL)
-            popen.wait()
-        except ProcessLookupError:
-            popen.wait()
-    try:  # whatever the group left behind (a shell wrapper's children)
-        os.killpg(popen.pid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError):
-        pass
-    return popen.returncode
-
-
 def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: float,
             progress=None) -> KitOutcome:
     """Start the kit, controllers, runway and the plant; stop them all; check the record."""
@@ -142,7 +124,11 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     from gear_hil.stack.conformance import (Collected, Collector, check, kit_backlog_s,
                                       kit_valve_topic)
     from gear_hil.contract.node_params import ConformanceNodeParams
-    from gear_hil.stack.run import MODULES, restore_handlers, terminate_as_interrupt, isolated_env
+    from gear_hil.stack import processes
+    from gear_hil.stack.fastdds import isolated_env
+    from gear_hil.stack.processes import (Child, restore_handlers, signals_blocked,
+                                          terminate_as_interrupt)
+    from gear_hil.stack.run import MODULES
     from gear_hil.contract.topics import valve_topic
     from gear_hil.base.gears import GEARS
 
@@ -154,14 +140,12 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     params_file.write_text(yaml.safe_dump({'conformance': {'ros__parameters':
                                                            params.to_dict()}}))
     env = isolated_env(domain_id)
-    started: dict[str, subprocess.Popen] = {}
+    started: dict[str, Child] = {}
 
-    def start(name: str, cmd: list[str]) -> subprocess.Popen:
-        with open(log_dir / f'{name}.log', 'wb') as fh:
-            p = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT,
-                                 stdin=subprocess.DEVNULL, start_new_session=True)
-        started[name] = p
-        return p
+    def start(name: str, cmd: list[str]) -> Child:
+        # Each leads a process group of its own: stopped with whatever it started.
+        started[name] = processes.start(name, cmd, log_dir / f'{name}.log', env, group=True)
+        return started[name]
 
     py = [sys.executable, '-m']
     rt = ['-p', 'realtime:=true', '-p', f'dt_s:={plan.dt_s!r}']
@@ -195,15 +179,15 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
                 progress(int(time.monotonic() - begin), int(plan.duration_s) + 5)
             time.sleep(0.1)
     finally:
-        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
         try:
-            # The plant first, the kit last (it writes the record when it stops).
-            for name in ['plant', *[n for n in started if n not in ('plant', 'conformance')],
-                         'conformance']:
-                if name in started:
-                    codes[name] = _stop(started[name])
+            with signals_blocked({signal.SIGINT, signal.SIGTERM}):
+                # The plant first, the kit last (it writes the record when it stops).
+                for name in ['plant', *[n for n in started
+                                        if n not in ('plant', 'conformance')],
+                             'conformance']:
+                    if name in started:
+                        codes[name] = started[name].stop(GRACE_S)
         finally:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
             restore_handlers(previous)
     notes = []
     try:

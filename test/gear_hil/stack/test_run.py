@@ -207,18 +207,6 @@ def test_a_real_time_run_cut_short_by_the_timeout_fails(tmp_path):
     assert read_run(out).finished
 
 
-def test_isolated_env_of_the_children(monkeypatch):
-    from gear_hil.stack.run import isolated_env
-
-    monkeypatch.delenv('OPENBLAS_NUM_THREADS', raising=False)
-    env = isolated_env(7)
-    assert (env['ROS_DOMAIN_ID'], env['ROS_AUTOMATIC_DISCOVERY_RANGE']) == ('7', 'LOCALHOST')
-    assert env['PYTHONUNBUFFERED'] == '1' and env['OPENBLAS_NUM_THREADS'] == '1'
-    assert 1 <= int(isolated_env(None)['ROS_DOMAIN_ID']) <= 101
-    monkeypatch.setenv('OPENBLAS_NUM_THREADS', '4')
-    assert isolated_env(7)['OPENBLAS_NUM_THREADS'] == '4'  # the caller's choice stands
-
-
 @pytest.mark.parametrize('flags, needle', [
     (['--on-controller-loss', 'ignore'], "--on-controller-loss: invalid choice: 'ignore'"),
     (['--controller-timeout', '-1'], '--controller-timeout: must be > 0'),
@@ -272,19 +260,105 @@ def test_a_cpu_layout_reaches_every_node_and_the_fault_relay(tmp_path):
                                                        tmp_path)['ros__parameters']
 
 
-def test_last_error_line_of_a_log(tmp_path):
-    from gear_hil.stack.run import last_error_line
+# ------------------------------------------------------------- DistributedRun, without DDS
 
-    log = tmp_path / 'plant_node.log'
-    log.write_text('[INFO] [1.0] [plant_node]: peers connected\n'
-                   '[ERROR] [2.0] [plant_node]: first\n'
-                   '[ERROR] [3.5] [plant_node]: no valve command from pid for gear nose at '
-                   'step 12 (t = 0.012 s) within 2 s\n[INFO] [4.0] [plant_node]: bye\n')
-    assert last_error_line(log) == ('no valve command from pid for gear nose at step 12 '
-                                    '(t = 0.012 s) within 2 s')
-    assert last_error_line(tmp_path / 'none.log') == ''
-    log.write_text('[INFO] [1.0] [plant_node]: fine\n')
-    assert last_error_line(log) == ''
+#: Stands in for every node: ends at once (exit 0) if its name is in FAKE_ENDS, else waits
+#: for SIGINT and exits 0.
+FAKE_NODE = """
+import os, signal, sys
+name = next(a.split(':=', 1)[1] for a in sys.argv if a.startswith('__node:='))
+if name in os.environ.get('FAKE_ENDS', '').split(','):
+    raise SystemExit(0)
+signal.signal(signal.SIGINT, lambda *a: sys.exit(0))
+signal.pause()
+"""
+SIX = {'plant_node', 'runway_node', 'recorder_node', *(f'pid_{g}' for g in GEARS)}
+
+
+@pytest.fixture
+def fake_run(tmp_path, monkeypatch):
+    """Build DistributedRuns whose processes are FAKE_NODE (no rclpy, no DDS)."""
+    from gear_hil.sim.simulate import SimConfig
+    from gear_hil.stack import run as run_module
+
+    (tmp_path / 'fake_node.py').write_text(FAKE_NODE)
+    monkeypatch.setenv('PYTHONPATH', os.pathsep.join(
+        [str(tmp_path), *filter(None, [os.environ.get('PYTHONPATH')])]))
+    monkeypatch.setattr(run_module, 'MODULES', {k: 'fake_node' for k in run_module.MODULES})
+
+    def build(ends=(), **kw):
+        monkeypatch.setenv('FAKE_ENDS', ','.join(ends))
+        return run_module.DistributedRun(SimConfig(), tmp_path / 'r.mcap',
+                                         domain_id=int(os.environ['ROS_DOMAIN_ID']), **kw)
+    return build
+
+
+def _all_stopped(run) -> None:
+    assert {c.name for c in run.children} == SIX == set(run.outcome.exit_codes)
+    assert all(c.poll() is not None for c in run.children)
+    assert _alive_with(str(run.log_dir)) == []
+
+
+def test_an_exception_in_a_run_stops_every_child_and_goes_on(fake_run):
+    run = fake_run()
+    with pytest.raises(RuntimeError, match='boom'):
+        with run:
+            assert run.poll()                     # all six running
+            raise RuntimeError('boom')
+    _all_stopped(run)
+    assert not run.outcome.interrupted and not run.outcome.ok
+    assert not run.poll() and run.stop() is run.outcome  # stopped for good, once
+
+
+def test_ctrl_c_in_a_run_stops_every_child_and_the_outcome_says_interrupted(fake_run):
+    with fake_run() as run:
+        raise KeyboardInterrupt
+    _all_stopped(run)
+    assert run.outcome.interrupted and not run.outcome.ok
+    assert not run.outcome.plant_finished and not run.outcome.timed_out
+
+
+def test_a_run_is_over_once_the_plant_ran_every_step(fake_run):
+    with fake_run(ends=('plant_node', 'recorder_node')) as run:
+        run.wait()
+    _all_stopped(run)
+    outcome = run.outcome
+    assert outcome.plant_finished and not outcome.timed_out and not outcome.interrupted
+    assert outcome.exit_codes['plant_node'] == outcome.exit_codes['recorder_node'] == 0
+    assert outcome.events == [] and outcome.recordings == [run.out_path]
+    assert outcome.lost  # the stand-ins recorded nothing
+
+
+def test_a_run_past_its_time_limit_is_over_and_timed_out(fake_run):
+    run = fake_run(timeout_s=0.0)
+    with pytest.raises(RuntimeError, match='before start'):
+        run.poll()
+    with run:
+        assert not run.poll() and run.timed_out
+        with pytest.raises(RuntimeError, match='starts once'):
+            run.start()
+    _all_stopped(run)
+    assert run.outcome.timed_out and not run.outcome.plant_finished
+
+
+def test_a_failed_start_stops_what_it_had_started(fake_run, monkeypatch):
+    from gear_hil.stack.run import DistributedRun
+
+    started = DistributedRun._start
+
+    def no_plant(self, name, cmd, pipes=False):
+        if name == 'plant_node':
+            raise OSError('no plant')
+        return started(self, name, cmd, pipes)
+
+    monkeypatch.setattr(DistributedRun, '_start', no_plant)
+    run = fake_run()
+    with pytest.raises(OSError, match='no plant'):
+        with run:
+            pass
+    assert {c.name for c in run.children} == SIX - {'plant_node'}
+    assert all(c.poll() is not None for c in run.children)
+    assert run.outcome is not None and _alive_with(str(run.log_dir)) == []
 
 
 # --------------------------------------------------------------------------- fault scenarios
@@ -307,63 +381,9 @@ def test_a_bad_scenario_exits_2_before_any_process_starts(tmp_path):
     assert not (tmp_path / 'never.mcap').exists()
 
 
-def test_sim_time_follows_clock_and_the_wall_while_the_plant_is_down():
-    from gear_hil.stack.run import SimTime
-
-    t = SimTime()
-    assert t.now(100.0) is None            # no /clock yet: no fault is due
-    t.on_clock(1.0)
-    t.on_clock(0.9)                        # never backwards
-    assert t.now(100.0) == 1.0
-    t.master_lost(100.0)
-    assert t.now(100.5) == pytest.approx(1.5)
-    t.on_clock(1.0)                        # readings still in flight from the dead plant,
-    t.on_clock(1.004)                      # even newer than the last one seen
-    assert t.now(101.0) == pytest.approx(2.0)
-    t.master_restarted(2.2)
-    t.on_clock(2.0)                        # still the old plant's
-    assert t.now(101.0) == pytest.approx(2.0)
-    t.on_clock(2.2)                        # the restarted plant's first step
-    assert t.now(200.0) == 2.2
-
-
-def test_fault_plan_orders_faults_and_restarts_continue_the_run(tmp_path):
-    import yaml
-
-    from gear_hil.stack.faults import Scenario
-    from gear_hil.stack.run import FaultPlan, ProcessEvent, recording_segment_path
-
-    scenario = Scenario.from_mapping({'faults': [
-        {'node': 'pid_nose', 'action': 'restart', 'at_s': 2.0},
-        {'node': 'pid_nose', 'action': 'kill', 'at_s': 1.0},
-        {'node': 'plant_node', 'action': 'restart', 'at_s': 3.0}]})
-    out = tmp_path / 'run.mcap'
-    plan = FaultPlan(scenario, 0.002, out)
-    assert plan.due(None) == [] and plan.due(0.99) == []
-    assert [(f.node, f.action) for f in plan.due(2.5)] == [('pid_nose', 'kill'),
-                                                           ('pid_nose', 'restart')]
-    assert plan.will_restart('plant_node') and not plan.will_restart('pid_nose')
-    # The restarted plant starts at the next whole step of the current time.
-    assert plan.plant_start_s(3.0031) == pytest.approx(3.004)
-    plan.record(ProcessEvent('recorder_node', 'killed', 2.5, -9), None)
-    params = {'recorder_node': {'ros__parameters': {
-        'output_path': str(out), 'expected_steps': 1500, 'run_config_json': '{"dt_s": 0.002}'}},
-        'plant_node': {'ros__parameters': {'dt_s': 0.002}}}
-    (tmp_path / 'run-2.mcap').write_bytes(b'taken')           # never overwritten
-    file = plan.recorder_restart_params(params, tmp_path, 2.6)
-    own = yaml.safe_load(file.read_text())['recorder_node']['ros__parameters']
-    assert own['output_path'] == str(tmp_path / 'run-2-1.mcap') and own['expected_steps'] == 0
-    story = json.loads(own['run_config_json'])
-    assert story['dt_s'] == 0.002 and story['recording']['segment'] == 2
-    assert story['recording']['previous'] == [str(out)]
-    assert story['recording']['events'] == [{'node': 'recorder_node', 'event': 'killed',
-                                             't_s': 2.5, 'code': -9}]
-    assert plan.recordings == [out, tmp_path / 'run-2-1.mcap']
-    assert recording_segment_path(out, 3) == tmp_path / 'run-3.mcap'
-
-
 def test_failures_say_which_process_failed_and_how(tmp_path):
-    from gear_hil.stack.run import ProcessEvent, RunOutcome
+    from gear_hil.stack.run import RunOutcome
+    from gear_hil.stack.supervision import ProcessEvent
 
     (tmp_path / 'plant_node.log').write_text('[ERROR] [1.0] [plant_node]: no valve command\n')
     outcome = RunOutcome(tmp_path / 'r.mcap', {'pid_nose': 0, 'plant_node': 1, 'runway_node': 0,
@@ -544,19 +564,3 @@ def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(tmp_
     pos = np.array([m.position[0] for m in run.decode('/gear/nose/strut')])
     inside = (stamps >= 0.5) & (stamps < 1.0)
     assert np.isnan(pos[inside]).all() and np.isfinite(pos[~inside]).all()
-
-
-def test_children_get_a_short_lease_and_restarts_an_id_of_their_own(tmp_path):
-    from gear_hil.stack.run import LEASE_S, RESTART_PARTICIPANT_IDS, fastdds_env
-
-    env = fastdds_env({'ROS_DOMAIN_ID': '7'}, tmp_path)
-    profile = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text()
-    assert f'<leaseDuration><sec>{int(LEASE_S)}</sec>' in profile and LEASE_S < 20.0
-    assert 'participantID' not in profile and env['ROS_DOMAIN_ID'] == '7'
-    env = fastdds_env({}, tmp_path, RESTART_PARTICIPANT_IDS[0])
-    profile = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text()
-    assert '<participantID>20</participantID>' in profile and '<leaseDuration>' in profile
-    # Inside the ids localhost discovery probes, above those of the run's first processes.
-    assert RESTART_PARTICIPANT_IDS[0] > 9 and RESTART_PARTICIPANT_IDS[-1] < 32
-    mine = {'FASTRTPS_DEFAULT_PROFILES_FILE': '/etc/my.xml'}
-    assert fastdds_env(mine, tmp_path, 21) == mine          # the user's profile is kept

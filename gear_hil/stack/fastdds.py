@@ -1,0 +1,90 @@
+"""The DDS environment of the run's children: own domain, localhost discovery, Fast DDS profile.
+
+:func:`isolated_env` is the environment every child of ``gear-hil run`` and ``gear-hil
+conformance`` starts with; :func:`fastdds_env` adds the run's Fast DDS profile (a short
+participant lease, and for a restarted process a participant id of its own). docs/faults.md,
+"Rejoining after a restart", has the measurements behind both.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import random
+
+#: Participant ids of restarted processes: above those Fast DDS hands out to the run's
+#: first processes (0, 1, ... in start order; at most 9) and inside the range of ids
+#: that localhost discovery probes (measured: ids 20 and 21, 30 and 31 find each other;
+#: 40 and 41, 101 and 102 never do). After 12 restarts the ids are used again.
+RESTART_PARTICIPANT_IDS = range(20, 32)
+#: Participant lease (what each process announces): a process that dies without saying so
+#: is dropped by the others after this long, not after Fast DDS's 20 s, so that it no longer
+#: holds their writers' history for a reader that will never acknowledge it.
+LEASE_S = 2.0
+LEASE_ANNOUNCEMENT_S = 0.5
+_PROFILE_XML = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="gear_hil_run" is_default_profile="true">
+    <rtps>{participant_id}
+      <builtin>
+        <discovery_config>
+          <leaseDuration><sec>{lease_s}</sec><nanosec>{lease_ns}</nanosec></leaseDuration>
+          <leaseAnnouncement><sec>{ann_s}</sec><nanosec>{ann_ns}</nanosec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
+</profiles>
+"""
+
+
+def isolated_env(domain_id: int | None) -> dict[str, str]:
+    """Return the environment of the children: own domain, localhost discovery, unbuffered.
+
+    The nodes' numpy work is a few values per step, so OpenBLAS gets one thread (unless the
+    caller chose otherwise): no idle worker threads per process, none under SCHED_FIFO.
+    """
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 101) if domain_id is None
+                               else domain_id)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    env.setdefault('OPENBLAS_NUM_THREADS', '1')
+    return env
+
+
+def restart_participant_id(restarts: int) -> int:
+    """Return the participant id of a run's ``restarts``-th restart (1, 2, ...).
+
+    Each restart takes the next of :data:`RESTART_PARTICIPANT_IDS`, from the first again
+    after the last.
+    """
+    return RESTART_PARTICIPANT_IDS[(restarts - 1) % len(RESTART_PARTICIPANT_IDS)]
+
+
+def _sec_ns(t_s: float) -> tuple[int, int]:
+    ns = int(round(t_s * 1e9))
+    return ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def fastdds_env(env: dict[str, str], log_dir: Path,
+                participant_id: int | None = None) -> dict[str, str]:
+    """Return a child's environment with the run's Fast DDS profile (lease, and an id).
+
+    Every process announces a short lease (:data:`LEASE_S`). A restarted process also gets
+    a participant id of its own: Fast DDS gives a new participant the lowest free id, which
+    after a SIGKILL is the dead process's, and the others match a newcomer at the dead one's
+    locators only seconds later (docs/faults.md, "Rejoining after a restart", measured). A
+    profiles file the user set is kept as it is (and with it Fast DDS's 20 s lease).
+    """
+    if env.get('FASTRTPS_DEFAULT_PROFILES_FILE'):  # the variable Fast DDS 2.x reads
+        return env
+    name = 'fastdds.xml' if participant_id is None else f'fastdds-{participant_id}.xml'
+    path = log_dir / name
+    if not path.exists():
+        (lease_s, lease_ns), (ann_s, ann_ns) = _sec_ns(LEASE_S), _sec_ns(LEASE_ANNOUNCEMENT_S)
+        pid = ('' if participant_id is None else
+               f'\n      <participantID>{participant_id}</participantID>')
+        path.write_text(_PROFILE_XML.format(participant_id=pid, lease_s=lease_s,
+                                            lease_ns=lease_ns, ann_s=ann_s, ann_ns=ann_ns))
+    return {**env, 'FASTRTPS_DEFAULT_PROFILES_FILE': str(path)}

@@ -1,0 +1,271 @@
+"""Node faults and supervision of a run: what to kill or restart when, and what happened.
+
+:class:`FaultPlan` holds a scenario's node faults (gear_hil.stack.faults.NodeFault) still
+to apply, the :class:`ProcessEvent` of every kill, restart and unplanned end so far, and
+the run's recordings (a restarted recorder writes a new file,
+:func:`recording_segment_path`). :class:`Supervisor` talks to the supervisor node
+(gear_hil.nodes.supervisor) over its pipes: the simulation time in (:class:`SimTime`),
+``gear-hil run``'s statuses out, to /diagnostics. docs/faults.md, "Process faults and
+recovery", has the rules.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import json
+import math
+from pathlib import Path
+import signal
+import threading
+import time
+
+import yaml
+
+from gear_hil.contract.topics import ERROR as ERROR_LEVEL, WARN as WARN_LEVEL
+from gear_hil.stack.processes import Child
+
+#: A restarted recorder's first status is sent this long after its start (wall seconds),
+#: so that it is matched by then; its file's metadata has the restart in any case.
+RECORDER_ANNOUNCE_S = 2.0
+
+
+@dataclass(frozen=True)
+class ProcessEvent:
+    """Something that happened to one process during a run.
+
+    ``kind``: ``killed`` (SIGKILL by the scenario), ``restarted`` (started again by the
+    scenario), ``skipped`` (a kill of a process that was not running) or ``exited`` (it
+    ended by itself with a non-zero code, or was killed from outside: ``code`` < 0 is the
+    signal). ``t_s`` is the simulation time (None before the first /clock).
+    """
+
+    name: str
+    kind: str
+    t_s: float | None
+    code: int | None = None
+    detail: str = ''
+
+    @property
+    def expected(self) -> bool:
+        """Whether the scenario asked for it."""
+        return self.kind in ('killed', 'restarted', 'skipped')
+
+    def text(self) -> str:
+        """Return the event as a phrase, e.g. ``killed (SIGKILL) at t = 4.000 s``."""
+        at = '' if self.t_s is None else f' at t = {self.t_s:.3f} s'
+        if self.kind == 'killed':
+            return f'was killed (SIGKILL){at} by the scenario'
+        if self.kind == 'restarted':
+            return f'restarted{at}'
+        if self.kind == 'skipped':
+            return f'was not running{at}: nothing to kill'
+        how = (f'was killed by signal {signal.Signals(-self.code).name}' if self.code < 0
+               else f'exited with code {self.code}')
+        return how + at + (f': {self.detail}' if self.detail else '')
+
+
+class SimTime:
+    """Simulation time as the supervisor knows it.
+
+    The newest /clock, or, while the time master (the plant) is down, the last one plus the
+    wall time since it went down.
+    """
+
+    def __init__(self):
+        self.t_s: float | None = None
+        self._lost: tuple[float, float] | None = None  # (t_s, wall) when the plant went down
+        self._resume_s: float | None = None  # the restarted plant's first step time
+
+    def on_clock(self, t_s: float) -> None:
+        """Take a /clock reading.
+
+        While the plant is down, readings still in flight from it are ignored (they may be
+        newer than the last one seen); the first reading of the restarted plant, at or after
+        its start time, ends the outage.
+        """
+        if self._lost is not None:
+            if self._resume_s is None or t_s < self._resume_s - 1e-9:
+                return
+            self._lost = self._resume_s = None
+        self.t_s = t_s if self.t_s is None else max(self.t_s, t_s)
+
+    def master_lost(self, wall_s: float) -> None:
+        """Note that the plant went down at wall time ``wall_s``."""
+        if self._lost is None and self.t_s is not None:
+            self._lost = (self.t_s, wall_s)
+            self._resume_s = None
+
+    def master_restarted(self, start_s: float) -> None:
+        """Note that a plant was started again, its first step at ``start_s``."""
+        if self._lost is not None:
+            self._resume_s = start_s
+
+    def now(self, wall_s: float) -> float | None:
+        """Return the simulation time at wall time ``wall_s``."""
+        lost = self._lost  # read once: the supervisor's reader thread may clear it
+        if lost is None:
+            return self.t_s
+        t_s, since = lost
+        return t_s + max(0.0, wall_s - since)
+
+
+def recording_segment_path(out_path: Path, segment: int) -> Path:
+    """Return the file of a restarted recorder: ``run.mcap`` -> ``run-2.mcap``, ``run-3``...
+
+    A taken name moves on to the next free one (``run-2-1.mcap``...): nothing is overwritten.
+    """
+    path = out_path.with_name(f'{out_path.stem}-{segment}{out_path.suffix}')
+    n = 1
+    while path.exists():
+        path = out_path.with_name(f'{out_path.stem}-{segment}-{n}{out_path.suffix}')
+        n += 1
+    return path
+
+
+def last_error_line(log_path: Path) -> str:
+    """Return the last ERROR line of a node's log (without rclpy's prefix), or ''."""
+    try:
+        lines = Path(log_path).read_text(errors='replace').splitlines()
+    except OSError:
+        return ''
+    for line in reversed(lines):
+        if '[ERROR]' in line:
+            return line.split(']: ', 1)[-1].strip()
+    return ''
+
+
+def _stepping(plant: Child) -> bool:
+    """Whether the plant has started stepping (its log says its peers are connected)."""
+    try:
+        return 'peers connected' in plant.log_path.read_text(errors='replace')
+    except OSError:
+        return False
+
+
+class FaultPlan:
+    """The node faults still to apply, what happened so far, and the run's recordings."""
+
+    def __init__(self, scenario, dt_s: float, out_path: Path):
+        self.faults = sorted(scenario.node_faults, key=lambda f: f.at_s) if scenario else []
+        self.dt_s = dt_s
+        self.out_path = out_path
+        self.events: list[ProcessEvent] = []
+        self.recordings: list[Path] = [out_path]
+        self.accounted: set[int] = set()  # pids whose end is an event already
+
+    @property
+    def pending(self) -> bool:
+        """Whether node faults are still to come."""
+        return bool(self.faults)
+
+    def due(self, t_s: float | None) -> list:
+        """Pop and return the faults whose time has come (none before the first /clock)."""
+        out = []
+        while self.faults and t_s is not None and t_s >= self.faults[0].at_s:
+            out.append(self.faults.pop(0))
+        return out
+
+    def will_restart(self, node: str) -> bool:
+        """Whether a restart of ``node`` is still to come."""
+        return any(f.node == node and f.action == 'restart' for f in self.faults)
+
+    def record(self, event: ProcessEvent, supervisor) -> None:
+        """Keep ``event`` and report it on /diagnostics (WARN if planned, else ERROR)."""
+        self.events.append(event)
+        if supervisor is not None:
+            delay = (RECORDER_ANNOUNCE_S if (event.name, event.kind) ==
+                     ('recorder_node', 'restarted') else 0.0)
+            values = {'node': event.name, 'event': event.kind,
+                      't_s': '' if event.t_s is None else f'{event.t_s:.6f}'}
+            if event.code is not None:
+                values['exit_code'] = event.code
+            supervisor.report(WARN_LEVEL if event.expected else ERROR_LEVEL,
+                              f'{event.name} {event.text()}', values, delay_s=delay)
+
+    def plant_start_s(self, t_s: float) -> float:
+        """Return the first step time of a plant restarted at ``t_s``: the next whole step."""
+        return math.ceil(t_s / self.dt_s - 1e-9) * self.dt_s
+
+    def recorder_restart_params(self, params: dict, log_dir: Path, t_s: float) -> Path:
+        """Write the params file of a restarted recorder: a new file, the story so far."""
+        segment = len(self.recordings) + 1
+        path = recording_segment_path(self.out_path, segment)
+        self.recordings.append(path)
+        own = dict(params['recorder_node']['ros__parameters'])
+        config = json.loads(own['run_config_json'])
+        config['recording'] = {
+            'segment': segment, 'restarted_at_s': t_s,
+            'previous': [str(p) for p in self.recordings[:-1]],
+            'events': [{'node': e.name, 'event': e.kind, 't_s': e.t_s, 'code': e.code}
+                       for e in self.events]}
+        own.update(output_path=str(path), expected_steps=0, run_config_json=json.dumps(config))
+        file = log_dir / f'params-recorder-{segment}.yaml'
+        file.write_text(yaml.safe_dump({**params, 'recorder_node': {'ros__parameters': own}},
+                                       sort_keys=False))
+        return file
+
+    def check_deaths(self, current: dict[str, Child], t_s: float | None, supervisor,
+                     realtime: bool) -> bool:
+        """Record processes other than the plant that ended; return whether the run is over.
+
+        Real time goes on without them once the plant steps (the others report the loss);
+        in lockstep, or before the first step, an unplanned end is the end of the run.
+        """
+        over = False
+        for name, child in current.items():
+            code = child.popen.poll()
+            if name == 'plant_node' or code is None or child.popen.pid in self.accounted:
+                continue
+            self.accounted.add(child.popen.pid)
+            if code == 0:
+                continue  # a clean end by itself (the lockstep recorder holds every step)
+            self.record(ProcessEvent(name, 'exited', t_s, code,
+                                     last_error_line(child.log_path)), supervisor)
+            over = over or not realtime or not _stepping(current['plant_node'])
+        return over
+
+
+class Supervisor:
+    """The supervisor node's pipes: simulation time in, /diagnostics statuses out."""
+
+    def __init__(self, child: Child):
+        self.child = child
+        self.time = SimTime()
+        self.matched = 0
+        self._queue: list[tuple[float, str]] = []  # (not before, JSON line)
+        self._lock = threading.Lock()
+        threading.Thread(target=self._read, name='supervisor-stdout', daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self.child.popen.stdout:
+            word, _, value = line.strip().partition(' ')
+            with self._lock:
+                if word == 'clock' and int(value) >= 0:
+                    self.time.on_clock(int(value) / 1e9)
+                elif word == 'matched':
+                    self.matched = int(value)
+
+    def wait_matched(self, timeout_s: float) -> bool:
+        """Wait until a /diagnostics reader (the recorder) is matched, up to ``timeout_s``."""
+        end = time.monotonic() + timeout_s
+        while self.matched < 1 and time.monotonic() < end and self.child.popen.poll() is None:
+            time.sleep(0.02)
+        return self.matched >= 1
+
+    def report(self, level: int, message: str, values: dict | None = None,
+               delay_s: float = 0.0) -> None:
+        """Queue one ``gear-hil run`` status for /diagnostics, sent ``delay_s`` from now."""
+        line = json.dumps({'level': level, 'message': message, 'values': values or {}})
+        self._queue.append((time.monotonic() + delay_s, line))
+        self.flush(time.monotonic())
+
+    def flush(self, now: float) -> None:
+        """Send the statuses that are due."""
+        due = [q for q in self._queue if q[0] <= now]
+        self._queue = [q for q in self._queue if q[0] > now]
+        for _, line in due:
+            try:
+                self.child.popen.stdin.write(line + '\n')
+                self.child.popen.stdin.flush()
+            except (OSError, ValueError):
+                return  # the supervisor is gone; the run's summary still says it all

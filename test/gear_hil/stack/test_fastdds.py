@@ -1,0 +1,44 @@
+"""The DDS environment of the run's children: domain, localhost discovery, Fast DDS profile."""
+
+from pathlib import Path
+
+from gear_hil.stack.fastdds import (LEASE_S, RESTART_PARTICIPANT_IDS, fastdds_env, isolated_env,
+                                    restart_participant_id)
+
+
+def test_isolated_env_of_the_children(monkeypatch):
+    monkeypatch.delenv('OPENBLAS_NUM_THREADS', raising=False)
+    env = isolated_env(7)
+    assert (env['ROS_DOMAIN_ID'], env['ROS_AUTOMATIC_DISCOVERY_RANGE']) == ('7', 'LOCALHOST')
+    assert env['PYTHONUNBUFFERED'] == '1' and env['OPENBLAS_NUM_THREADS'] == '1'
+    assert 1 <= int(isolated_env(None)['ROS_DOMAIN_ID']) <= 101
+    monkeypatch.setenv('OPENBLAS_NUM_THREADS', '4')
+    assert isolated_env(7)['OPENBLAS_NUM_THREADS'] == '4'  # the caller's choice stands
+
+
+def test_children_get_a_short_lease_and_restarts_an_id_of_their_own(tmp_path):
+    env = fastdds_env({'ROS_DOMAIN_ID': '7'}, tmp_path)
+    profile = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text()
+    assert f'<leaseDuration><sec>{int(LEASE_S)}</sec>' in profile and LEASE_S < 20.0
+    assert 'participantID' not in profile and env['ROS_DOMAIN_ID'] == '7'
+    env = fastdds_env({}, tmp_path, RESTART_PARTICIPANT_IDS[0])
+    profile = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text()
+    assert '<participantID>20</participantID>' in profile and '<leaseDuration>' in profile
+    # Inside the ids localhost discovery probes, above those of the run's first processes.
+    assert RESTART_PARTICIPANT_IDS[0] > 9 and RESTART_PARTICIPANT_IDS[-1] < 32
+    mine = {'FASTRTPS_DEFAULT_PROFILES_FILE': '/etc/my.xml'}
+    assert fastdds_env(mine, tmp_path, 21) == mine          # the user's profile is kept
+
+
+def test_each_restart_takes_the_next_id_and_wraps_after_the_last():
+    ids = [restart_participant_id(n) for n in range(1, 2 * len(RESTART_PARTICIPANT_IDS) + 1)]
+    assert ids[:3] == [20, 21, 22] and ids[11] == 31
+    assert ids == list(RESTART_PARTICIPANT_IDS) * 2
+
+
+def test_a_profile_is_written_once_per_id(tmp_path):
+    path = Path(fastdds_env({}, tmp_path, 22)['FASTRTPS_DEFAULT_PROFILES_FILE'])
+    assert path == tmp_path / 'fastdds-22.xml'
+    path.write_text('kept')                                   # an existing file is reused
+    assert fastdds_env({}, tmp_path, 22)['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(path)
+    assert path.read_text() == 'kept'
