@@ -15,12 +15,21 @@ class ParameterError(GearHilError, ValueError):
     field : str
         Dotted name of the offending field, e.g. ``airframe.nose.strut_stiffness_n_per_m``.
     message : str
-        What is wrong with it.
+        What is wrong with it; kept as :attr:`reason`.
+
+    Attributes
+    ----------
+    field : str
+        As given.
+    reason : str
+        The message without the field: what a caller that names the field its own way
+        (a command-line flag, a prefixed parameter) puts after that name.
 
     """
 
     def __init__(self, field: str, message: str):
         self.field = field
+        self.reason = message
         super().__init__(f'{field}: {message}' if field else message)
 
 
@@ -97,6 +106,7 @@ class ReplayError(GearHilError, ValueError):
 class CommandLineError(GearHilError, ValueError):
     """A command-line value is wrong (reported in one line, exit 2).
 
-    ``gear_hil.cli.main.UsageError`` is this class (defined here, so that it is one class also
-    when the CLI runs as ``python -m gear_hil.cli.main``).
+    Raised by the verbs of ``gear-hil`` (:mod:`gear_hil.cli`) and by the functions they call
+    with a flag's value; defined here, so that it is one class also when the CLI runs as
+    ``python -m gear_hil.cli.main``.
     """

@@ -169,7 +169,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any] | None, where: str = '',
     try:
         return dataclasses.replace(base, **changes)
     except ParameterError as exc:
-        raise ParameterError(f'{where}{exc.field}', str(exc).split(': ', 1)[-1]) from None
+        raise ParameterError(f'{where}{exc.field}', exc.reason) from None
 
 
 _FLOAT_1_2 = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?

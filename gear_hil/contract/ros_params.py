@@ -64,7 +64,7 @@ def declare_params(node: Node, cls: type[Params], prefix: str = '',
     try:
         values = from_mapping(cls, mapping, base=defaults)
     except ParameterError as exc:
-        raise ParameterError(prefix + exc.field, str(exc).split(': ', 1)[-1]) from None
+        raise ParameterError(prefix + exc.field, exc.reason) from None
     unknown = undeclared_overrides(node) if complete else []
     if unknown:
         raise ParameterError(unknown[0], 'unknown parameter (this node does not declare it; '
