@@ -2,10 +2,14 @@
 
 The ROS domain (our own) and localhost-only discovery are set before anything imports
 rclpy, so every node and process started by the suite stays off other sessions' DDS
-traffic. The ``ros`` fixture gives each node-level test its own rclpy context.
+traffic. The ``ros`` fixture gives each node-level test its own rclpy context;
+``gear_hil_cli`` runs the command line in a subprocess.
 """
 
 import os
+from pathlib import Path
+import subprocess
+import sys
 import time
 
 # GEAR_HIL_TEST_DOMAIN_ID pins it, for sessions run side by side on one machine.
@@ -22,6 +26,7 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 DEADLINE_S = 10.0
+ROOT = Path(__file__).resolve().parents[1]
 
 # Property-based tests: a fixed, modest number of examples, the same every run (CI
 # stability), no per-example deadline (no wall-clock assertion) and no example database
@@ -48,6 +53,20 @@ def _run_folders_under_pytest_tmp(tmp_path_factory):
         os.environ.pop('TMPDIR', None)
     else:
         os.environ['TMPDIR'] = old
+
+
+@pytest.fixture(scope='session')
+def gear_hil_cli():
+    """Return a function running ``gear-hil ARGS...`` in a subprocess (``-m gear_hil.cli.main``).
+
+    It returns the CompletedProcess (text output captured), run from the repository root;
+    ``env`` holds variables set on top of this process's environment.
+    """
+    def run(*args, timeout=240, env=None):
+        return subprocess.run([sys.executable, '-m', 'gear_hil.cli.main', *map(str, args)],
+                              cwd=ROOT, capture_output=True, text=True, timeout=timeout,
+                              env={**os.environ, **(env or {})})
+    return run
 
 
 class Ros:

@@ -19,18 +19,16 @@ opened in exclusive-creation mode.
 
 from __future__ import annotations
 
-import argparse
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 import math
 from pathlib import Path
-import sys
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Callable, Mapping, Sequence
 
 import numpy as np
 
 from gear_hil.contract import topics as names
-from gear_hil.base.errors import GearHilError, ParameterError
+from gear_hil.base.errors import GearHilError
 from gear_hil.base.params import Params, param
 from gear_hil.analysis.rows import ROWS, get
 
@@ -654,66 +652,3 @@ def write_report(passive: str | Path | Run, active: str | Path | Run, out_dir: s
                                           out_dir))
     tick(steps, steps)
     return Report(out_dir, markdown, table, figures, problems)
-
-
-def add_parser(sub) -> None:
-    """Add ``gear-hil report`` to the argparse subparsers ``sub``."""
-    p = sub.add_parser('report', help='passive vs active from two recordings: Table 3 style '
-                       'table, figures after the paper, report.md')
-    p.add_argument('--passive', required=True, metavar='A.mcap', help='the passive recording')
-    p.add_argument('--active', required=True, metavar='B.mcap', help='the active recording')
-    p.add_argument('--out', metavar='DIR', help='new (or empty) folder for report.md and the '
-                   'figures (default: <active stem>-report next to the active file)')
-    p.add_argument('--settle', type=float, help='initial time left out of the statistics, s '
-                   '(default: the settle_s stored in the active recording, else 5)')
-    p.add_argument('--window', type=float, default=10.0,
-                   help='length of the plotted time histories, s (default 10, as the paper)')
-    p.add_argument('--quiet', action='store_true', help='no progress bar')
-
-
-def run(args: argparse.Namespace) -> int:
-    """Handle ``gear-hil report``; returns the exit code."""
-    from gear_hil.cli.main import UsageError
-    from gear_hil.base.progress import progress_bar
-
-    paths = {}
-    for flag in ('passive', 'active'):
-        path = Path(getattr(args, flag))
-        if not path.is_file():
-            raise UsageError(f'--{flag}: {path}: '
-                             f'{"not a file" if path.exists() else "no such file"}')
-        paths[flag] = path
-    out_dir = Path(args.out) if args.out else default_out_dir(paths['active'])
-    try:
-        check_out_dir(out_dir)
-    except ReportError as exc:
-        raise UsageError(f'--out: {exc}') from None
-    try:
-        options = ReportOptions(settle_s=5.0 if args.settle is None else args.settle,
-                                window_s=args.window)
-    except ParameterError as exc:
-        flag = {'settle_s': '--settle', 'window_s': '--window'}.get(exc.field, exc.field)
-        raise UsageError(f'{flag}: {str(exc).split(": ", 1)[-1]}') from None
-    with progress_bar('report', args.quiet) as bar:
-        tick = bar or (lambda done, total: None)
-        passive = read_recording(paths['passive'])
-        tick(1, 6)
-        active = read_recording(paths['active'])
-        tick(2, 6)
-        if args.settle is None:  # the active recording's own settling time, else 5 s
-            try:
-                options = replace(options, settle_s=active.settle_s)
-            except ParameterError as exc:
-                raise ReportError(f'{paths["active"]}: stored settle_s: '
-                                  f'{str(exc).split(": ", 1)[-1]}') from None
-        report = write_report(passive, active, out_dir, options, bar)
-    if report.problems:
-        print('gear-hil report: warning: the runs are not comparable: '
-              + '; '.join(report.problems), file=sys.stderr)
-    print(f'passive {paths["passive"]} vs active {paths["active"]}, RMS after '
-          f'{options.settle_s:g} s')
-    for row in report.table:
-        print(f'  {row.label:<28} {row.passive:12.6g} {row.active:12.6g} '
-              f'{row.reduction_pct:8.1f} %  [{row.unit}]')
-    print(f'wrote {report.markdown} and {len(report.figures)} figures', file=sys.stderr)
-    return 0

@@ -14,12 +14,11 @@ never an existing file; on any error no output is left behind.
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass
 import os
 from pathlib import Path
 
-from gear_hil.base.errors import RecordingError, RecordingFormatError
+from gear_hil.base.errors import RecordingFormatError
 
 COUNTS = 'gear_hil.counts'
 RECOVERED = 'gear_hil.recovered'
@@ -36,16 +35,6 @@ class Recovered:
     counts: dict
     source_finished: bool
     last_log_time_ns: int
-
-
-def add_parser(sub) -> argparse.ArgumentParser:
-    """Add the ``recover`` subcommand to the subparsers ``sub``."""
-    p = sub.add_parser('recover', help='write a complete MCAP from a recording whose writer '
-                       'was killed (no footer); never overwrites')
-    p.add_argument('broken', metavar='BROKEN.mcap', help='the recording cut short')
-    p.add_argument('out', metavar='OUT.mcap', help='the file to create (must not exist)')
-    p.add_argument('--quiet', action='store_true', help='no progress bar')
-    return p
 
 
 def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
@@ -155,21 +144,3 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
         out.unlink(missing_ok=True)
         raise
     return Recovered(out, n, counts, finished, last)
-
-
-def run(args: argparse.Namespace) -> int:
-    """Recover one recording; print what was written."""
-    from gear_hil.base.progress import progress_bar
-
-    with progress_bar('recover', args.quiet) as bar:
-        try:
-            res = recover(args.broken, args.out, bar)
-        except OSError as exc:
-            if isinstance(exc, RecordingError):
-                raise
-            raise RecordingFormatError(f'{exc.filename or args.broken}: '
-                                       f'{exc.strerror or exc}') from None
-    state = 'was already complete' if res.source_finished else 'had no footer'
-    print(f'recovered {res.messages} messages up to t = {res.last_log_time_ns / 1e9:.3f} s '
-          f'into {res.out_path} ({args.broken} {state})')
-    return 0

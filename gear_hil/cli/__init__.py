@@ -1,2 +1,6 @@
-"""The ``gear-hil`` command: :mod:`~gear_hil.cli.main` and one module per verb (no rclpy at import).
+"""The ``gear-hil`` command (no rclpy at import).
+
+:mod:`~gear_hil.cli.main` builds the parser from its registry of verb modules, one per verb
+(each with ``add_arguments(parser)`` and ``main(args)``); :mod:`~gear_hil.cli.api` holds what
+the verbs share.
 """

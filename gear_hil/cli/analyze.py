@@ -24,10 +24,11 @@ _COLUMNS = ('response', 'unit', 'rms', 'peak', 'crest', 'psd_peak_hz', 'iso_weig
             'iso_rms', 'iso_vdv', 'iso_mtvv')
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
-    """Add the ``analyze`` subcommand to the subparsers ``sub``."""
-    p = sub.add_parser('analyze', help='statistics of a recording: RMS, peak, crest, PSD, '
-                       'ISO 2631-1 ride comfort')
+HELP = 'statistics of a recording: RMS, peak, crest, PSD, ISO 2631-1 ride comfort'
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options of ``gear-hil analyze`` to ``p``."""
     p.add_argument('run', metavar='RUN', help='an .mcap file or a rosbag2 directory')
     out = p.add_mutually_exclusive_group()
     out.add_argument('--json', action='store_true', help='print one JSON object')
@@ -39,7 +40,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument('--partial', action='store_true',
                    help='analyse a recording without its footer (writer killed or file cut)')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
-    return p
 
 
 def _finite(value):
@@ -180,13 +180,13 @@ def analyse(path: str, settle_s: float | None, partial: bool, progress=None):
         raise RecordingFormatError(f'{path}: {exc}') from None
 
 
-def run(args: argparse.Namespace) -> int:
+def main(args: argparse.Namespace) -> int:
     """Print the statistics table of one recording."""
-    from gear_hil.cli.main import UsageError
+    from gear_hil.base.errors import CommandLineError
     from gear_hil.base.progress import progress_bar
 
     if args.settle is not None and not (math.isfinite(args.settle) and args.settle >= 0):
-        raise UsageError(f'--settle: must be a finite number >= 0, got {args.settle:g}')
+        raise CommandLineError(f'--settle: must be a finite number >= 0, got {args.settle:g}')
     with progress_bar('analyze', args.quiet) as bar:
         loaded, table = analyse(args.run, args.settle, args.partial, bar)
     if args.json:
@@ -289,10 +289,10 @@ def main_bench(path: str) -> int:
     """Print :func:`bench_lines` (for ``gear-hil bench --analysis``)."""
     from pathlib import Path
 
-    from gear_hil.cli.main import UsageError
+    from gear_hil.base.errors import CommandLineError
 
     if not Path(path).is_file():
-        raise UsageError(f'--analysis: {path} is not a file (give an .mcap recording)')
+        raise CommandLineError(f'--analysis: {path} is not a file (give an .mcap recording)')
     analyse(path, None, False)  # not MCAP, corrupt or no contract topic: one line, exit 2
     for line in bench_lines(path):
         print(line, flush=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import os
 from pathlib import Path
 import platform
@@ -13,8 +14,42 @@ import tempfile
 import time
 from typing import Iterator
 
+from gear_hil.base.errors import CommandLineError
 from gear_hil.base.params import from_mapping
+from gear_hil.cli.analyze import main_bench
 from gear_hil.sim.simulate import SimConfig, simulate
+
+HELP = 'measure plant steps per second'
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``gear-hil bench`` to ``parser``."""
+    parser.add_argument('--steps', type=int, default=200_000, help='steps per measurement')
+    parser.add_argument('--batch', type=int, default=1000, help='seeds in the batched run')
+    parser.add_argument('--offline-only', action='store_true',
+                        help='skip the DDS measurements')
+    parser.add_argument('--lockstep-seconds', type=float, default=10.0,
+                        help='simulated seconds of the lockstep run (default 10)')
+    parser.add_argument('--realtime-seconds', type=float, default=60.0,
+                        help='length of the 500 Hz real-time run, s (0 skips it; default 60)')
+    parser.add_argument('--analysis', metavar='FILE.mcap',
+                        help='instead: time loading and analysing this recording')
+
+
+def main(args: argparse.Namespace) -> int:
+    """Measure offline plant steps per second."""
+    if args.analysis:
+        return main_bench(args.analysis)
+    for flag, value in (('--steps', args.steps), ('--batch', args.batch)):
+        if value < 1:
+            raise CommandLineError(f'{flag}: must be >= 1, got {value}')
+
+    for line in run_bench(args.steps, args.batch):
+        print(line, flush=True)
+    if not args.offline_only:
+        for line in run_dds_bench(args.lockstep_seconds, args.realtime_seconds):
+            print(line, flush=True)
+    return 0
 
 
 def _rate(mode: str, steps: int, batch: int | None) -> float:

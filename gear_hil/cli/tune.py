@@ -14,9 +14,11 @@ GEAR_CHOICES = ('nose', 'left_main', 'right_main', 'all')
 SECTIONS = ('airframe', 'actuator', 'controller', 'tuning')
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
-    """Add the ``tune`` subcommand to the argparse subparsers ``sub``."""
-    p = sub.add_parser('tune', help='Ziegler-Nichols ultimate gain per gear, vs the paper')
+HELP = 'Ziegler-Nichols ultimate gain per gear, vs the paper'
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options of ``gear-hil tune`` to ``p``."""
     p.add_argument('--gear', choices=GEAR_CHOICES, default='all',
                    help='gear to tune (default all three)')
     p.add_argument('--json', action='store_true', help='print one JSON object')
@@ -27,7 +29,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument('--amplitude', type=float, metavar='FRACTION',
                    help='stated spool amplitude as a fraction of the travel, 0..1 (default 1)')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
-    return p
 
 
 def config_from_args(args: argparse.Namespace):
@@ -50,7 +51,7 @@ def config_from_args(args: argparse.Namespace):
         return from_mapping(TuneConfig, mapping)
     except ParameterError as exc:
         if exc.field == 'tuning.spool_amplitude_fraction' and args.amplitude is not None:
-            raise ParameterError('', f'--amplitude: {str(exc).split(": ", 1)[-1]}') from None
+            raise ParameterError('', f'--amplitude: {exc.reason}') from None
         raise
 
 
@@ -95,7 +96,7 @@ def print_table(table) -> None:
           'is amplitude-free. Discussion: docs/model.md, "Ziegler-Nichols tuning on the model".')
 
 
-def run(args: argparse.Namespace) -> int:
+def main(args: argparse.Namespace) -> int:
     """Run ``gear-hil tune``; returns the exit code."""
     from gear_hil.base.progress import progress_bar
     from gear_hil.sim.tuning import tune

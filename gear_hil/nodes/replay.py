@@ -11,28 +11,9 @@ unless ROS_AUTOMATIC_DISCOVERY_RANGE says otherwise (docs/hardware.md).
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
-
-
-def add_parser(sub) -> argparse.ArgumentParser:
-    """Add the ``replay`` subcommand to the subparsers ``sub``."""
-    p = sub.add_parser('replay', help='republish recorded topics with their original timing')
-    p.add_argument('run', metavar='RUN.mcap', help='a recording (.mcap)')
-    p.add_argument('--topics', nargs='+', metavar='T',
-                   help='topics to replay (default: every recorded topic with messages)')
-    p.add_argument('--speed', type=float, default=1.0, metavar='X',
-                   help='time scale: 2 plays twice as fast (default 1)')
-    p.add_argument('--domain-id', type=int, metavar='N',
-                   help='ROS domain to publish on (default: ROS_DOMAIN_ID, else 0)')
-    p.add_argument('--wait', type=float, default=10.0, metavar='S',
-                   help='wait up to S s for a subscriber on every topic first (default 10; '
-                   '0: start at once)')
-    p.add_argument('--loop', action='store_true', help='start again at the end, until Ctrl-C')
-    p.add_argument('--quiet', action='store_true', help='no progress bar')
-    return p
 
 
 def load_schedule(path: str, topics, speed: float):
@@ -119,15 +100,16 @@ def play(schedule, pubs, progress=None) -> float:
     return worst
 
 
-def run(args: argparse.Namespace) -> int:
-    """Republish the recording; 0 when every message was sent."""
-    from gear_hil.base.errors import CommandLineError as UsageError, ParameterError
-    from gear_hil.base.params import check_domain_id
+def replay_recording(path: str, topics, speed: float, domain_id: int | None, wait_s: float,
+                     loop: bool, quiet: bool) -> int:
+    """Republish the recording ``path``; 0 when every message was sent.
 
-    if args.domain_id is not None:
-        check_domain_id(args.domain_id, '--domain-id')  # as gear-hil run
-    if not args.wait >= 0:
-        raise UsageError(f'--wait: must be >= 0, got {args.wait:g}')
+    ``topics`` None replays every recorded topic with messages; ``domain_id`` (checked
+    already) replaces ROS_DOMAIN_ID; ``wait_s`` >= 0 (0: start at once); ``loop``: again
+    until Ctrl-C; ``quiet``: no progress bar. A bad file, topic or speed, or ROS refusing
+    to start, raises a GearHilError (CommandLineError, ParameterError, RecordingError).
+    """
+    from gear_hil.base.errors import CommandLineError, ParameterError
 
     import rclpy
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -139,13 +121,13 @@ def run(args: argparse.Namespace) -> int:
     from gear_hil.base.progress import progress_bar
     from gear_hil.stack.run import restore_handlers, terminate_as_interrupt
 
-    if args.domain_id is not None:
-        os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
+    if domain_id is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(domain_id)
     try:
         check_startup([])  # ROS_DOMAIN_ID, which rcl would refuse with a traceback
     except ParameterError as exc:
-        raise UsageError(str(exc)) from None
-    schedule, _ = load_schedule(args.run, args.topics, args.speed)
+        raise CommandLineError(str(exc)) from None
+    schedule, _ = load_schedule(path, topics, speed)
     default_to_localhost()
 
     ctx = rclpy.Context()
@@ -154,27 +136,27 @@ def run(args: argparse.Namespace) -> int:
     try:
         rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
     except _rclpy.RCLError as exc:  # e.g. ROS_SECURITY_ENABLE without a usable keystore
-        raise UsageError(f'cannot start ROS: {_rcl_message(exc)}') from None
+        raise CommandLineError(f'cannot start ROS: {_rcl_message(exc)}') from None
     previous = terminate_as_interrupt()
     node = None
     try:
         try:
             node = Node('replay', context=ctx, **lean({}))
         except _rclpy.RCLError as exc:
-            raise UsageError(f'cannot start ROS: {_rcl_message(exc)}') from None
+            raise CommandLineError(f'cannot start ROS: {_rcl_message(exc)}') from None
         pubs = _publishers(node, schedule)
-        missing = _wait_for_subscribers(pubs, args.wait) if args.wait > 0 else []
+        missing = _wait_for_subscribers(pubs, wait_s) if wait_s > 0 else []
         if missing:
             print(f'gear-hil replay: no subscriber on {", ".join(missing)} after '
-                  f'{args.wait:g} s; replaying anyway', file=sys.stderr)
-        with progress_bar('replay', args.quiet) as bar:
+                  f'{wait_s:g} s; replaying anyway', file=sys.stderr)
+        with progress_bar('replay', quiet) as bar:
             while True:
                 worst = play(schedule, pubs, bar)
-                if not args.loop:
+                if not loop:
                     break
         wait_for_acks(node, list(pubs.values()), 5.0)
         print(f'replayed {len(schedule)} messages on {len(pubs)} topics '
-              f'({schedule.duration_s:.3f} s at speed {args.speed:g}); worst delay '
+              f'({schedule.duration_s:.3f} s at speed {speed:g}); worst delay '
               f'{1e3 * worst:.1f} ms')
         return 0
     finally:

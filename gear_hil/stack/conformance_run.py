@@ -14,13 +14,9 @@ input. docs/hardware.md describes the contract and the checks.
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass
-import json
 import os
 from pathlib import Path
-import shlex
-import shutil
 import signal
 import subprocess
 import sys
@@ -35,37 +31,6 @@ AFTER_PLANT_S = 1.0
 KIT_BACKLOG_S = 0.1
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
-    """Add the ``conformance`` subcommand to the subparsers ``sub``."""
-    p = sub.add_parser('conformance', help='check a plant or hardware bridge against the '
-                       'interface contract, with the real controllers')
-    p.add_argument('--plant', required=True, metavar='COMMAND',
-                   help='command starting the plant under test (quoted; shlex-split)')
-    p.add_argument('--duration', type=float, default=6.0, metavar='S',
-                   help='plant time observed, s (default 6; the phases need 4.5)')
-    p.add_argument('--rate', type=float, default=100.0, metavar='HZ',
-                   help="the plant's step rate 1/dt; the controllers run at it (default 100)")
-    p.add_argument('--gear', default='left_main', choices=['nose', 'left_main', 'right_main'],
-                   help='the gear the kit overrides and withholds (default left_main)')
-    p.add_argument('--step', type=float, default=0.0005, metavar='M',
-                   help='spool displacement of the valve steps, m (default 0.0005)')
-    p.add_argument('--response-time', type=float, default=0.1, metavar='S',
-                   help='limit for the effort to follow a valve step, s (default 0.1)')
-    p.add_argument('--fallback-time', type=float, default=0.1, metavar='S',
-                   help='limit for the effort to reach ~0 N once commands stop, s '
-                   '(default 0.1)')
-    p.add_argument('--startup-timeout', type=float, default=30.0, metavar='S',
-                   help='wall time allowed for the first strut sample, s (default 30)')
-    p.add_argument('--domain-id', type=int, metavar='N',
-                   help='ROS domain of the test (default: a random free-looking one, 1-101)')
-    p.add_argument('--json', action='store_true', help='print the report as one JSON object')
-    p.add_argument('--out', metavar='REPORT',
-                   help='also write the report to this new file (JSON if it ends in .json, '
-                   'else the table); never overwritten')
-    p.add_argument('--quiet', action='store_true', help='no progress bar')
-    return p
-
-
 @dataclass(frozen=True)
 class KitOutcome:
     """What one conformance run produced."""
@@ -74,44 +39,6 @@ class KitOutcome:
     collected: object  # gear_hil.stack.conformance.Collected
     exit_codes: dict
     log_dir: Path
-
-
-def plant_argv(command: str) -> list[str]:
-    """Split COMMAND and check that its program exists; raise UsageError otherwise."""
-    from gear_hil.base.errors import CommandLineError as UsageError  # = gear_hil.cli.main.UsageError
-
-    try:
-        argv = shlex.split(command)
-    except ValueError as exc:
-        raise UsageError(f'--plant: cannot split {command!r}: {exc}') from None
-    if not argv:
-        raise UsageError('--plant: empty command')
-    exe = argv[0]
-    found = shutil.which(exe) if os.sep not in exe else (
-        exe if os.path.isfile(exe) and os.access(exe, os.X_OK) else None)
-    if found is None:
-        raise UsageError(f'--plant: command not found: {exe}')
-    return argv
-
-
-def plan_of(args: argparse.Namespace):
-    """Build the kit's Plan from the options; a bad value names its flag."""
-    from gear_hil.base.errors import CommandLineError as UsageError  # = gear_hil.cli.main.UsageError
-    from gear_hil.stack.conformance import Plan
-    from gear_hil.base.errors import ParameterError
-    from gear_hil.base.params import from_mapping
-
-    flags = {'duration_s': '--duration', 'rate_hz': '--rate', 'step_m': '--step',
-             'limits.response_time_s': '--response-time',
-             'limits.fallback_time_s': '--fallback-time'}
-    try:
-        return from_mapping(Plan, {
-            'duration_s': args.duration, 'rate_hz': args.rate, 'gear': args.gear,
-            'step_m': args.step, 'limits': {'response_time_s': args.response_time,
-                                            'fallback_time_s': args.fallback_time}})
-    except ParameterError as exc:
-        raise UsageError(f'{flags.get(exc.field, exc.field)}: '
-                         f'{str(exc).split(": ", 1)[-1]}') from None
 
 
 def _stop(popen: subprocess.Popen, grace_s: float = GRACE_S) -> int:
@@ -138,7 +65,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     import numpy as np
     import yaml
 
-    from gear_hil.base.errors import CommandLineError as UsageError  # = gear_hil.cli.main.UsageError
+    from gear_hil.base.errors import CommandLineError
     from gear_hil.stack.conformance import (Collected, Collector, check, kit_backlog_s,
                                       kit_valve_topic)
     from gear_hil.contract.node_params import ConformanceNodeParams
@@ -180,8 +107,8 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
         try:
             plant = start('plant', argv)
         except OSError as exc:
-            raise UsageError(f'--plant: cannot start {argv[0]}: '
-                             f'{exc.strerror or exc}') from None
+            raise CommandLineError(f'--plant: cannot start {argv[0]}: '
+                                   f'{exc.strerror or exc}') from None
         begin = time.monotonic()
         deadline = begin + startup_timeout_s + 2.0 * plan.duration_s + 30.0
         plant_end = None
@@ -247,36 +174,3 @@ def text(outcome: KitOutcome, command: str) -> str:
              '', outcome.report.table()]
     lines += [f'note: {n}' for n in c.notes]
     return '\n'.join(lines)
-
-
-def run(args: argparse.Namespace) -> int:
-    """Run the kit against ``--plant``; print the report; 0 pass, 1 fail."""
-    from gear_hil.base.errors import CommandLineError as UsageError  # = gear_hil.cli.main.UsageError
-    from gear_hil.base.progress import progress_bar
-
-    argv = plant_argv(args.plant)
-    plan = plan_of(args)
-    if args.domain_id is not None:
-        from gear_hil.base.params import check_domain_id
-
-        check_domain_id(args.domain_id, '--domain-id')  # as gear-hil run
-    if not (args.startup_timeout > 0):
-        raise UsageError(f'--startup-timeout: must be > 0, got {args.startup_timeout:g}')
-    out = Path(args.out) if args.out else None
-    if out is not None and (out.exists() or not out.parent.is_dir()):
-        raise UsageError(f'--out: {out} ' + ('exists; reports are never overwritten'
-                                            if out.exists() else 'is in no existing folder'))
-    with progress_bar('conformance', args.quiet) as bar:
-        outcome = run_kit(plan, argv, args.domain_id, args.startup_timeout, bar)
-    body = (json.dumps(document(outcome, args.plant), indent=2) if args.json
-            else text(outcome, args.plant))
-    print(body)
-    if out is not None:
-        content = (json.dumps(document(outcome, args.plant), indent=2)
-                   if out.suffix == '.json' else text(outcome, args.plant))
-        try:
-            with open(out, 'x', encoding='utf-8') as fh:
-                fh.write(content + '\n')
-        except FileExistsError:
-            raise UsageError(f'--out: {out} exists; reports are never overwritten') from None
-    return 0 if outcome.report.passed else 1

@@ -1,29 +1,19 @@
-"""Tests of gear_hil.analysis.report and ``gear-hil report``: table, figures, report.md, bad input."""
+"""Tests of gear_hil.analysis.report: the table, the analysis of each file, comparability."""
 
 from pathlib import Path
-import re
-import struct
 
 import numpy as np
 import pytest
 
-from gear_hil.analysis.signals import PSD_SEGMENT_S, Run, Signal, analyze, load, rms_table
-from gear_hil.cli.main import main
+from gear_hil.analysis.signals import Run, Signal, analyze, load, rms_table
 from gear_hil.base.errors import ParameterError
 from gear_hil.nodes.export import write_offline_mcap
 from gear_hil.base.params import from_mapping
-from gear_hil.bag.recording import McapWriter
-from gear_hil.analysis.report import (MARKDOWN_NAME, SIGNAL_OUTPUTS, ReportError, ReportOptions,
-                             TableRow, analysed, comparability, comparison_table,
-                             default_out_dir, read_recording, recording_table, reduction_pct,
-                             simulated_run)
+from gear_hil.analysis.report import (SIGNAL_OUTPUTS, ReportError, ReportOptions, TableRow,
+                                      analysed, comparability, comparison_table, read_recording,
+                                      recording_table, reduction_pct, simulated_run)
 from gear_hil.analysis.rows import ROWS, get as _get
 from gear_hil.sim.simulate import SimConfig, simulate
-
-SETTLE = '1'
-FIGURES = ['fig03_runway_profile', 'fig04_bounce_accel', 'fig05_pitch_accel',
-           'fig06_roll_accel', 'fig07_bounce_disp', 'fig08_pitch_disp', 'fig09_roll_disp',
-           'fig10_strut_travel', 'psd_accel']
 
 
 def _record(path, mode, seed=0):
@@ -35,37 +25,10 @@ def _record(path, mode, seed=0):
 
 @pytest.fixture(scope='module')
 def runs(tmp_path_factory):
-    """A passive and an active recording of the same runway, reported once by the CLI."""
+    """A passive and an active recording of the same runway."""
     d = tmp_path_factory.mktemp('report')
     passive, active = _record(d / 'passive.mcap', 'passive'), _record(d / 'active.mcap', 'active')
-    code = main(['report', '--passive', str(passive), '--active', str(active),
-                 '--settle', SETTLE, '--quiet'])
-    assert code == 0
-    return {'dir': d, 'passive': passive, 'active': active, 'out': default_out_dir(active)}
-
-
-def _one_line_error(capsys, argv, needle):
-    code = main(argv)
-    out, err = capsys.readouterr()
-    assert code == 2 and out == ''
-    assert err.count('\n') == 1 and err.startswith('gear-hil: error: ')
-    assert needle in err
-
-
-def test_default_folder_is_next_to_the_active_file(runs):
-    assert runs['out'] == runs['dir'] / 'active-report'
-    assert (runs['out'] / MARKDOWN_NAME).is_file()
-
-
-def test_table_values_are_rms_table_of_each_file(runs):
-    text = (runs['out'] / MARKDOWN_NAME).read_text(encoding='utf-8')
-    pas, act = rms_table(runs['passive'], 1.0), rms_table(runs['active'], 1.0)
-    rows = dict(re.findall(r'^\| ([a-z ,]+) \([^)]*\) \| (.+) \|$', text, re.M))
-    for key, label, _ in ROWS:
-        p, a = _get(pas, key), _get(act, key)
-        assert rows[label].split(' | ') == [f'{p:.4g}', f'{a:.4g}',
-                                            f'{100.0 * (1.0 - a / p):.1f} %']
-    assert pas['bounce_accel'] != act['bounce_accel']  # the active gear does something
+    return {'dir': d, 'passive': passive, 'active': active}
 
 
 def test_table_is_the_analysis_of_each_file(runs):
@@ -95,25 +58,6 @@ def test_reduction_formula_by_hand():
     assert by_key['strut_travel.left_main'].reduction_pct == 75.0
     assert np.isnan(TableRow('x', 'x', 'm', 0.0, 1.0).reduction_pct)
     np.testing.assert_allclose(reduction_pct([1.0, 2.0], [0.5, 3.0]), [50.0, -50.0])
-
-
-def _png_size(path):
-    data = path.read_bytes()
-    assert data[:8] == b'\x89PNG\r\n\x1a\n' and data[12:16] == b'IHDR'
-    return struct.unpack('>II', data[16:24]), len(data)
-
-
-def test_every_figure_is_a_valid_png_referenced_by_the_page(runs):
-    text = (runs['out'] / MARKDOWN_NAME).read_text(encoding='utf-8')
-    files = sorted(p.stem for p in runs['out'].glob('*.png'))
-    assert files == sorted(FIGURES)
-    for stem in FIGURES:
-        (width, height), size = _png_size(runs['out'] / f'{stem}.png')
-        assert width >= 600 and height >= 300 and 20_000 < size < 400_000
-        assert f']({stem}.png)' in text
-    for n in range(3, 11):
-        assert f'*Figure {n}.*' in text
-    assert f'{PSD_SEGMENT_S:g} s segments, 50 % overlap' in text  # the PSD settings used
 
 
 def test_simulated_run_equals_its_recording(runs):
@@ -160,17 +104,6 @@ def test_comparability_names_every_difference():
     assert any('no gear_hil run configuration' in x for x in comparability(p, _rec('x.mcap')))
 
 
-def test_swapped_files_warn_in_one_line(runs, capsys):
-    out = runs['dir'] / 'swapped'
-    code = main(['report', '--passive', str(runs['active']), '--active', str(runs['passive']),
-                 '--out', str(out), '--settle', SETTLE, '--quiet', '--window', '1'])
-    stdout, err = capsys.readouterr()
-    assert code == 0 and 'bounce acceleration' in stdout
-    warnings = [ln for ln in err.splitlines() if 'warning' in ln]
-    assert len(warnings) == 1 and 'the --passive recording is a active run' in warnings[0]
-    assert 'not comparable' in (out / MARKDOWN_NAME).read_text(encoding='utf-8')
-
-
 def test_options_are_checked():
     with pytest.raises(ParameterError):
         ReportOptions(window_s=0.0)
@@ -178,30 +111,6 @@ def test_options_are_checked():
         ReportOptions(settle_s=-1.0)
     with pytest.raises(ReportError, match='leaves fewer than two'):
         analysed(_rec('short.mcap', n=100), 0.995)
-
-
-def test_bad_input_exits_2_with_one_line(runs, capsys, tmp_path):
-    p, a = str(runs['passive']), str(runs['active'])
-    _one_line_error(capsys, ['report', '--passive', str(tmp_path / 'no.mcap'), '--active', a],
-                    '--passive: ')
-    _one_line_error(capsys, ['report', '--passive', p, '--active', str(tmp_path)],
-                    '--active: ')
-    _one_line_error(capsys, ['report', '--passive', p, '--active', a], 'is not empty')
-    junk = tmp_path / 'junk.mcap'
-    junk.write_text('not a recording')
-    _one_line_error(capsys, ['report', '--passive', str(junk), '--active', a,
-                             '--out', str(tmp_path / 'r1')], 'not an MCAP file')
-    empty = tmp_path / 'empty.mcap'
-    with McapWriter(empty):
-        pass
-    _one_line_error(capsys, ['report', '--passive', p, '--active', str(empty),
-                             '--out', str(tmp_path / 'r2')], 'no messages on')
-    _one_line_error(capsys, ['report', '--passive', p, '--active', a, '--out',
-                             str(tmp_path / 'r3'), '--settle', '9'], 'leaves fewer than two')
-    _one_line_error(capsys, ['report', '--passive', p, '--active', a, '--out',
-                             str(tmp_path / 'r4'), '--window', '0'], '--window: must be > 0')
-    _one_line_error(capsys, ['report', '--active', a], '--passive')
-    assert not any((tmp_path / f'r{i}').exists() for i in range(1, 5))  # nothing half-written
 
 
 def test_read_recording_errors_name_the_file(tmp_path):

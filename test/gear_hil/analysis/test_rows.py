@@ -4,7 +4,7 @@ import pytest
 
 from gear_hil.analysis import signals as analysis
 
-from gear_hil.cli import main as cli
+from gear_hil.cli import simulate as cli
 from gear_hil.analysis.rows import ROWS, get
 
 

@@ -1,4 +1,4 @@
-"""Tests of ``gear-hil recover``: a recording cut short becomes a complete, readable MCAP."""
+"""Tests of gear_hil.bag.recover: a recording cut short becomes a complete, readable MCAP."""
 
 from mcap.reader import make_reader
 import pytest
@@ -6,7 +6,6 @@ from rclpy.serialization import serialize_message
 
 from gear_hil.contract import messages as itf
 from gear_hil.contract import topics
-from gear_hil.cli.main import main
 from gear_hil.bag.recording import McapWriter, read_run
 from gear_hil.bag.recover import recover
 
@@ -93,41 +92,3 @@ def test_progress_follows_the_source_read_position_up_to_the_end(tmp_path, kille
     done = [d for d, _ in calls]
     assert done == sorted(done) and done[-1] == total
     assert 0 < done[0] < total  # a read position of the source, not the bytes written
-
-
-def test_cli_recover_then_analyze(tmp_path, killed, capsys):
-    out = tmp_path / 'fixed.mcap'
-    assert main(['recover', str(killed), str(out), '--quiet']) == 0
-    text, err = capsys.readouterr()
-    assert text.startswith('recovered ') and 'had no footer' in text and str(out) in text
-    assert read_run(out).finished
-
-
-def _one_line_exit_2(capsys, argv, needle):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    assert code == 2 and out == ''
-    assert err.startswith('gear-hil: error: ') and err.count('\n') == 1, err
-    assert needle in err and 'Traceback' not in err
-
-
-def test_bad_input_exits_2_and_nothing_is_overwritten(tmp_path, killed, capsys):
-    taken = tmp_path / 'taken.mcap'
-    taken.write_bytes(b'precious')
-    _one_line_exit_2(capsys, ['recover', killed, taken], 'never overwritten')
-    assert taken.read_bytes() == b'precious'
-    _one_line_exit_2(capsys, ['recover', tmp_path / 'missing.mcap', tmp_path / 'o.mcap'],
-                     'no such file')
-    notes = tmp_path / 'notes.mcap'
-    notes.write_text('not a recording\n')
-    _one_line_exit_2(capsys, ['recover', notes, tmp_path / 'o.mcap'], 'not an MCAP file')
-    _one_line_exit_2(capsys, ['recover', killed, tmp_path / 'nodir' / 'o.mcap'],
-                     'does not exist')
-    # A file damaged before its tail (a flipped byte inside a chunk) is refused, not copied.
-    bad = tmp_path / 'bad.mcap'
-    data = bytearray(killed.read_bytes())
-    data[len(data) // 3] ^= 0xFF
-    bad.write_bytes(bytes(data))
-    _one_line_exit_2(capsys, ['recover', bad, tmp_path / 'o.mcap'], 'corrupt')
-    assert not (tmp_path / 'o.mcap').exists()
-    _one_line_exit_2(capsys, ['recover', killed], 'OUT.mcap')

@@ -10,18 +10,13 @@ from rclpy.serialization import serialize_message
 from gear_hil.cli import analyze as analyze_cmd
 from gear_hil.contract import messages as itf
 from gear_hil.contract import topics
-from gear_hil.cli.main import ROWS, main
+from gear_hil.analysis.rows import ROWS
+from gear_hil.cli.main import main
 from gear_hil.bag.recording import McapWriter
 
 RUN_ARGS = ['--duration', '1.5', '--settle', '0.5', '--mode', 'active', '--seed', '3',
             '--grade', 'C', '--quiet']
 SIM_ONLY = ('n_steps', 'settle_steps', 'runway_source')  # derived, not in the recording
-
-
-def _run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope='module')
@@ -44,9 +39,9 @@ def _get(table, key):
     return table
 
 
-def test_json_has_simulates_keys_and_values(capsys, simulated):
+def test_json_has_simulates_keys_and_values(cli, simulated):
     path, sim = simulated
-    code, out, err = _run(capsys, 'analyze', path, '--json')
+    code, out, err = cli('analyze', path, '--json')
     assert code == 0 and err == ''
     doc = json.loads(out)
     assert set(sim) <= set(doc)
@@ -78,18 +73,18 @@ def test_json_has_simulates_keys_and_values(capsys, simulated):
     assert 0 < iso['bounce_accel']['rms'] < doc['rms']['bounce_accel']
 
 
-def test_settle_flag_changes_the_window(capsys, simulated):
+def test_settle_flag_changes_the_window(cli, simulated):
     path, _ = simulated
-    _, out, _ = _run(capsys, 'analyze', path, '--json', '--settle', '0')
+    _, out, _ = cli('analyze', path, '--json', '--settle', '0')
     doc = json.loads(out)
     assert doc['analysis']['settle_s'] == 0.0 and doc['analysis']['samples'] == 1500
 
 
-def test_csv_and_markdown_have_one_row_per_response(capsys, simulated):
+def test_csv_and_markdown_have_one_row_per_response(cli, simulated):
     path, _ = simulated
-    _, out, _ = _run(capsys, 'analyze', path, '--json')
+    _, out, _ = cli('analyze', path, '--json')
     doc = json.loads(out)
-    code, out, _ = _run(capsys, 'analyze', path, '--csv')
+    code, out, _ = cli('analyze', path, '--csv')
     assert code == 0
     rows = list(csv.DictReader(io.StringIO(out)))
     keys = [k for k, _, _ in ROWS] + [f'active_force.{g}' for g in topics.GEARS]
@@ -97,56 +92,48 @@ def test_csv_and_markdown_have_one_row_per_response(capsys, simulated):
     for r in rows:
         assert float(r['rms']) == pytest.approx(_get(doc['rms'], r['response']), rel=1e-5)
     assert rows[0]['iso_weighting'] == 'Wk' and rows[3]['iso_weighting'] == ''
-    code, out, _ = _run(capsys, 'analyze', path, '--markdown')
+    code, out, _ = cli('analyze', path, '--markdown')
     table = [ln for ln in out.splitlines() if ln.startswith('|')]
     assert code == 0 and len(table) == 2 + len(keys)
     assert table[0].startswith('| response | unit | rms |')
-    code, out, _ = _run(capsys, 'analyze', path)
+    code, out, _ = cli('analyze', path)
     assert code == 0 and 'ISO 2631-1' in out and 'strut_travel.left_main' in out
 
 
-def test_output_formats_exclude_each_other(capsys, simulated):
-    code, _, err = _run(capsys, 'analyze', simulated[0], '--json', '--csv')
+def test_output_formats_exclude_each_other(cli, simulated):
+    code, _, err = cli('analyze', simulated[0], '--json', '--csv')
     assert code == 2 and err.count('\n') == 1 and 'not allowed with' in err
 
 
-def _one_line_exit_2(capsys, argv, needle):
-    code, out, err = _run(capsys, *argv)
-    assert code == 2 and out == ''
-    assert err.startswith('gear-hil: error: ') and err.count('\n') == 1, err
-    assert needle in err, err
-    assert 'Traceback' not in err
-
-
-def test_bad_files_exit_2_with_one_line(capsys, tmp_path, simulated):
-    _one_line_exit_2(capsys, ['analyze', tmp_path / 'missing.mcap'], 'no such file')
+def test_bad_files_exit_2_with_one_line(cli, one_line_error, tmp_path, simulated):
+    one_line_error(['analyze', tmp_path / 'missing.mcap'], 'no such file')
     text = tmp_path / 'notes.mcap'
     text.write_text('not a recording\n')
-    _one_line_exit_2(capsys, ['analyze', text], 'not an MCAP file')
+    one_line_error(['analyze', text], 'not an MCAP file')
     cut = tmp_path / 'cut.mcap'
     data = simulated[0].read_bytes()
     cut.write_bytes(data[:len(data) // 2])
-    _one_line_exit_2(capsys, ['analyze', cut], 'unfinished')
-    _one_line_exit_2(capsys, ['analyze', cut], f'gear-hil recover {cut} OUT.mcap')
-    code, out, _ = _run(capsys, 'analyze', cut, '--partial', '--json')
+    one_line_error(['analyze', cut], 'unfinished')
+    one_line_error(['analyze', cut], f'gear-hil recover {cut} OUT.mcap')
+    code, out, _ = cli('analyze', cut, '--partial', '--json')
     assert code == 0 and json.loads(out)['analysis']['finished'] is False
     clock_only = tmp_path / 'clock.mcap'
     with McapWriter(clock_only) as w:
         w.add_channel(topics.CLOCK, topics.TOPICS[topics.CLOCK])
         w.write(topics.CLOCK, serialize_message(itf.clock_msg(0)), 0)
-    _one_line_exit_2(capsys, ['analyze', clock_only], 'no messages on the contract topics')
+    one_line_error(['analyze', clock_only], 'no messages on the contract topics')
     (tmp_path / 'dir').mkdir()
-    _one_line_exit_2(capsys, ['analyze', tmp_path / 'dir'], 'without metadata.yaml')
+    one_line_error(['analyze', tmp_path / 'dir'], 'without metadata.yaml')
 
 
-def test_bad_settle_exits_2(capsys, simulated):
-    _one_line_exit_2(capsys, ['analyze', simulated[0], '--settle', '-1'], '--settle')
-    _one_line_exit_2(capsys, ['analyze', simulated[0], '--settle', '9'], 'no sample at or after')
-    _one_line_exit_2(capsys, ['analyze', simulated[0], '--settle', 'x'], '--settle')
+def test_bad_settle_exits_2(one_line_error, simulated):
+    one_line_error(['analyze', simulated[0], '--settle', '-1'], '--settle')
+    one_line_error(['analyze', simulated[0], '--settle', '9'], 'no sample at or after')
+    one_line_error(['analyze', simulated[0], '--settle', 'x'], '--settle')
 
 
-def test_bench_flag_checks_its_file(capsys, tmp_path):
-    _one_line_exit_2(capsys, ['bench', '--analysis', tmp_path / 'none.mcap'], '--analysis')
+def test_bench_flag_checks_its_file(one_line_error, tmp_path):
+    one_line_error(['bench', '--analysis', tmp_path / 'none.mcap'], '--analysis')
 
 
 def test_bench_lines_report_the_message_count(simulated):

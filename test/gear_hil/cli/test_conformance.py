@@ -3,7 +3,6 @@
 import json
 import os
 from pathlib import Path
-import subprocess
 import sys
 
 import pytest
@@ -63,17 +62,12 @@ raise SystemExit(run_node(Broken))
 '''
 
 
-def _cli(*args, timeout=180):
-    return subprocess.run([sys.executable, '-m', 'gear_hil.cli.main', *map(str, args)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=timeout)
-
-
-def _kit(plant_cmd, *extra):
+def _kit(gear_hil_cli, plant_cmd, *extra):
     # Limits of 0.3 s instead of 0.1 s: the kit's relay shares two cores with the suite
-    # (the defaults are exercised on exact data in test_conformance.py).
-    proc = _cli('conformance', '--plant', plant_cmd, '--rate', RATE, '--json', '--quiet',
-                '--domain-id', os.environ['ROS_DOMAIN_ID'], '--response-time', 0.3,
-                '--fallback-time', 0.3, *extra)
+    # (the defaults are exercised on exact data in test/gear_hil/stack/test_conformance.py).
+    proc = gear_hil_cli('conformance', '--plant', plant_cmd, '--rate', RATE, '--json',
+                        '--quiet', '--domain-id', os.environ['ROS_DOMAIN_ID'],
+                        '--response-time', 0.3, '--fallback-time', 0.3, *extra)
     assert proc.returncode in (0, 1), proc.stderr
     doc = json.loads(proc.stdout)
     assert doc['passed'] == (proc.returncode == 0)
@@ -93,8 +87,8 @@ def _assert_behaviour(checks):
         assert checks[name]['passed'], (name, checks[name])
 
 
-def test_the_real_plant_node_passes_the_kit():
-    proc, doc, checks = _kit(f'{PLANT} -p realtime:=true {PLANT_ARGS}')
+def test_the_real_plant_node_passes_the_kit(gear_hil_cli):
+    proc, doc, checks = _kit(gear_hil_cli, f'{PLANT} -p realtime:=true {PLANT_ARGS}')
     _assert_behaviour(checks)
     assert '(median -5000 N)' in checks['response to a +valve step']['measured']
     assert '(median 5000 N)' in checks['response to a -valve step']['measured']
@@ -105,19 +99,20 @@ def test_the_real_plant_node_passes_the_kit():
                                       'pid_right_main', 'runway_node'}
 
 
-def test_the_hardware_emulator_passes_the_kit():
+def test_the_hardware_emulator_passes_the_kit(gear_hil_cli):
     emulator = ROOT / 'config' / 'emulator.yaml'
-    proc, doc, checks = _kit(f'{PLANT} --params-file {emulator} {PLANT_ARGS}')
+    proc, doc, checks = _kit(gear_hil_cli, f'{PLANT} --params-file {emulator} {PLANT_ARGS}')
     _assert_behaviour(checks)
     for name in ('fallback when commands are lost', 'command loss reported'):
         assert checks[name]['passed'], (name, checks[name])
 
 
-def test_a_broken_plant_fails_the_right_named_checks(tmp_path):
+def test_a_broken_plant_fails_the_right_named_checks(gear_hil_cli, tmp_path):
     script = tmp_path / 'broken_plant.py'
     script.write_text(BROKEN_PLANT)
     out = tmp_path / 'report.json'
-    proc, doc, checks = _kit(f'{sys.executable} {script} {1 / RATE!r}', '--out', out)
+    proc, doc, checks = _kit(gear_hil_cli, f'{sys.executable} {script} {1 / RATE!r}', '--out',
+                             out)
     assert proc.returncode == 1
     assert not checks['stamps on the step grid']['passed']
     assert '1500000 ns off' in checks['stamps on the step grid']['measured']
@@ -127,7 +122,7 @@ def test_a_broken_plant_fails_the_right_named_checks(tmp_path):
                  'response to a +valve step', 'response to a -valve step'):
         assert checks[name]['passed'], (name, checks[name])
     assert json.loads(out.read_text())['checks'] == doc['checks']
-    again = _cli('conformance', '--plant', 'true', '--out', out)  # never overwritten
+    again = gear_hil_cli('conformance', '--plant', 'true', '--out', out)  # never overwritten
     assert again.returncode == 2 and 'exists' in again.stderr
     assert json.loads(out.read_text())['checks'] == doc['checks']
 
@@ -144,8 +139,8 @@ def test_a_broken_plant_fails_the_right_named_checks(tmp_path):
     (['--plant', 'true', '--gear', 'tail'], "invalid choice: 'tail'"),
     (['--duration', '5'], 'the following arguments are required: --plant'),
 ])
-def test_bad_input_exits_2_with_one_line(args, needle):
-    proc = _cli('conformance', *args, timeout=60)
+def test_bad_input_exits_2_with_one_line(gear_hil_cli, args, needle):
+    proc = gear_hil_cli('conformance', *args, timeout=60)
     assert proc.returncode == 2, proc.stdout + proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('gear-hil: error: ')
@@ -153,9 +148,9 @@ def test_bad_input_exits_2_with_one_line(args, needle):
     assert proc.stdout == ''
 
 
-def test_a_plant_that_exits_at_once_fails_and_says_so():
-    proc = _cli('conformance', '--plant', 'false', '--quiet', '--domain-id',
-                os.environ['ROS_DOMAIN_ID'])
+def test_a_plant_that_exits_at_once_fails_and_says_so(gear_hil_cli):
+    proc = gear_hil_cli('conformance', '--plant', 'false', '--quiet', '--domain-id',
+                        os.environ['ROS_DOMAIN_ID'])
     assert proc.returncode == 1, proc.stderr
     assert '0/22 checks passed: FAIL' in proc.stdout
     assert 'the plant exited by itself, before the kit had finished, with code 1' in proc.stdout

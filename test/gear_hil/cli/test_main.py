@@ -1,66 +1,76 @@
-"""Tests of the gear-hil command line: JSON output, tables and bad input (exit 2)."""
+"""Tests of gear_hil.cli.main: the one registry of verbs, the dispatch and bad input (exit 2)."""
 
-import json
-import subprocess
-import sys
+import ast
+import importlib
+from pathlib import Path
+import pkgutil
 
-import numpy as np
 import pytest
 
-from gear_hil.cli.main import main
+import gear_hil.cli
+from gear_hil.cli.main import VERBS, build_parser, main
+
+CLI_DIR = Path(gear_hil.cli.__file__).parent
+#: The modules of gear_hil.cli that are not verbs.
+NOT_VERBS = {'main', 'api'}
 
 
-def _run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
+def test_every_verb_module_has_add_arguments_main_and_help():
+    names = {m.name for m in pkgutil.iter_modules([str(CLI_DIR)])} - NOT_VERBS
+    assert names == set(VERBS)  # every module of gear_hil.cli but main and api is a verb
+    for name, verb in VERBS.items():
+        assert verb is importlib.import_module(f'gear_hil.cli.{name}')
+        assert callable(verb.add_arguments) and callable(verb.main), name
+        assert isinstance(verb.HELP, str) and '\n' not in verb.HELP, name
 
 
-def test_simulate_json_has_the_documented_keys(capsys):
-    code, out, err = _run(capsys, 'simulate', '--duration', '3', '--settle', '1', '--json',
-                          '--mode', 'passive', '--seed', '4')
-    assert code == 0 and err == ''
-    doc = json.loads(out)
-    rms = doc['rms']
-    for key in ('bounce_accel', 'pitch_accel', 'roll_accel', 'bounce_disp', 'pitch_disp',
-                'roll_disp'):
-        assert rms[key] > 0.0
-    assert set(rms['strut_travel']) == {'nose', 'left_main', 'right_main'}
-    cfg = doc['config']
-    assert cfg['mode'] == 'passive' and cfg['runway']['seed'] == 4
-    assert cfg['runway']['grade'] == 'D' and cfg['runway']['speed_m_per_s'] == 18.0
-    assert cfg['settle_s'] == 1.0 and cfg['n_steps'] == 3000
-    assert cfg['plant']['airframe']['fuselage_mass_kg'] == 22000.0
-    assert doc['units']['bounce_accel'] == 'm/s^2'
+def test_the_help_lists_the_verbs_in_the_registry_order():
+    sub = next(a for a in build_parser()._actions if a.dest == 'command')
+    assert list(sub.choices) == list(VERBS) == [
+        'simulate', 'run', 'demo', 'bench', 'report', 'paper', 'tune', 'analyze', 'recover',
+        'conformance', 'replay']
 
 
-def test_simulate_options_reach_the_config(capsys, tmp_path):
-    f = tmp_path / 'p.yaml'
-    f.write_text('airframe:\n  fuselage_mass_kg: 25000.0\nactuator:\n  spool_limit_m: 0.002\n'
-                 'controller:\n  nose:\n    gains:\n      kp: 0.2\n')
-    code, out, _ = _run(capsys, 'simulate', '--duration', '2', '--settle', '0.5', '--json',
-                        '--grade', 'custom', '--sigma', '0.01', '--alpha', '0.2',
-                        '--speed', '5', '--dt', '0.002', '--tracks', 'delayed',
-                        '--coherence', '0.5', '--params', str(f), '--quiet')
-    assert code == 0
-    cfg = json.loads(out)['config']
-    assert cfg['runway'] == {'grade': 'custom', 'sigma_m': 0.01, 'alpha_rad_per_m': 0.2,
-                             'speed_m_per_s': 5.0, 'tracks': 'delayed', 'coherence': 0.5,
-                             'seed': 0}
-    assert cfg['dt_s'] == 0.002 and cfg['n_steps'] == 1000
-    assert cfg['plant']['airframe']['fuselage_mass_kg'] == 25000.0
-    assert cfg['plant']['actuator']['spool_limit_m'] == 0.002
-    assert cfg['controller']['nose']['gains']['kp'] == 0.2
+def _imported(path):
+    """Return the modules that ``path`` imports (absolute names), anywhere in the file."""
+    tree = ast.parse(path.read_text(encoding='utf-8'))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            yield from (a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            yield node.module
+            yield from (f'{node.module}.{a.name}' for a in node.names)
 
 
-def test_simulate_table_and_demo(capsys):
-    code, out, _ = _run(capsys, 'simulate', '--duration', '2', '--settle', '1')
-    assert code == 0 and 'bounce acceleration' in out and 'strut travel, left main' in out
-    code, out, _ = _run(capsys, 'demo', '--duration', '2', '--settle', '1')
-    assert code == 0
-    assert 'passive' in out and 'reduction' in out and '0.8551' in out
-    code, out, _ = _run(capsys, 'demo', '--duration', '2', '--settle', '1', '--seeds', '3')
-    assert code == 0 and 'seeds 0..2 (mean +/- sd)' in out and '+/-' in out
+def test_the_registry_of_main_is_the_only_registration():
+    # Only main builds subparsers; no module of the package imports it, and no module
+    # below the CLI adds a verb or imports the CLI.
+    for path in sorted(CLI_DIR.glob('*.py')):
+        text = path.read_text(encoding='utf-8')
+        if path.stem != 'main':
+            assert 'gear_hil.cli.main' not in set(_imported(path)), path.name
+            assert 'from . import' not in text and 'from .main' not in text, path.name
+            assert 'add_subparsers' not in text and 'add_parser(' not in text, path.name
+    for path in sorted(CLI_DIR.parent.rglob('*.py')):
+        if path.parent != CLI_DIR:
+            assert 'add_parser(' not in path.read_text(encoding='utf-8'), path
+            assert not any(m.startswith('gear_hil.cli') for m in _imported(path)), path
+
+
+def test_a_verb_is_dispatched_with_its_parsed_options(monkeypatch):
+    seen = []
+    monkeypatch.setattr(VERBS['tune'], 'main', lambda args: seen.append(args) or 7)
+    assert main(['tune', '--gear', 'nose', '--json']) == 7
+    assert seen[0].command == 'tune' and seen[0].gear == 'nose' and seen[0].json
+
+
+def test_keyboard_interrupt_exits_130(monkeypatch, capsys):
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(VERBS['simulate'], 'main', interrupted)
+    assert main(['simulate']) == 130
+    assert capsys.readouterr().err == 'gear-hil: interrupted\n'
 
 
 @pytest.mark.parametrize('argv, needle', [
@@ -76,8 +86,8 @@ def test_simulate_table_and_demo(capsys):
     (['frobnicate'], 'invalid choice'),
     (['demo', '--seeds', '0'], '--seeds: must be >= 1'),
 ])
-def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
-    code, out, err = _run(capsys, *argv)
+def test_bad_input_exits_2_with_one_line(cli, argv, needle):
+    code, out, err = cli(*argv)
     assert code == 2 and out == ''
     assert err.count('\n') == 1 and err.startswith('gear-hil: error: ')
     assert needle in err
@@ -92,99 +102,29 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
     ('- 1\n- 2\n', 'must hold a mapping'),
     ('engines: 2\n', 'unknown section'),
 ])
-def test_bad_params_file_exits_2(capsys, tmp_path, text, needle):
+def test_bad_params_file_exits_2(cli, tmp_path, text, needle):
     f = tmp_path / 'bad.yaml'
     f.write_text(text)
-    code, _, err = _run(capsys, 'simulate', '--params', str(f))
+    code, _, err = cli('simulate', '--params', str(f))
     assert code == 2 and err.count('\n') == 1 and needle in err
 
 
-def test_console_script_has_no_traceback():
+def test_console_script_has_no_traceback(gear_hil_cli):
     # The real entry point, in a subprocess: exit code 2 and a single line.
-    proc = subprocess.run([sys.executable, '-m', 'gear_hil.cli.main', 'simulate', '--speed', '-3'],
-                          capture_output=True, text=True, timeout=60)
+    proc = gear_hil_cli('simulate', '--speed', '-3', timeout=60)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == ['gear-hil: error: --speed: must be > 0, got -3.0']
     assert 'Traceback' not in proc.stderr
-
-
-def test_runway_section_of_params_is_used_and_flags_win(capsys, tmp_path):
-    f = tmp_path / 'p.yaml'
-    f.write_text('runway:\n  seed: 7\n  tracks: delayed\n  grade: custom\n  sigma_m: 0.01\n')
-    code, out, _ = _run(capsys, 'simulate', '--duration', '2', '--settle', '1', '--json',
-                        '--params', str(f))
-    assert code == 0
-    rw = json.loads(out)['config']['runway']
-    assert (rw['seed'], rw['tracks'], rw['grade'], rw['sigma_m']) == (7, 'delayed', 'custom', 0.01)
-    code, out, _ = _run(capsys, 'simulate', '--duration', '2', '--settle', '1', '--json',
-                        '--params', str(f), '--seed', '3')
-    assert json.loads(out)['config']['runway']['seed'] == 3
 
 
 @pytest.mark.parametrize('argv, needle', [
     (['simulate', '--duration', '2', '--settle', '1.9996'], '--settle: leaves no step'),
     (['simulate', '--duration', '0.0004', '--settle', '0'], '--settle: leaves no step'),
     (['simulate', '--dt', '1e-300'], '--dt: must be >= 1e-06'),
-    (['bench', '--batch', '0'], '--batch: must be >= 1'),
-    (['bench', '--steps', '0'], '--steps: must be >= 1'),
 ])
-def test_more_bad_input(capsys, argv, needle):
-    code, out, err = _run(capsys, *argv)
+def test_more_bad_input(cli, argv, needle):
+    code, out, err = cli(*argv)
     assert code == 2 and err.count('\n') == 1 and needle in err
-
-
-def test_diverging_active_run_and_odd_files_exit_2(capsys, tmp_path):
-    f = tmp_path / 'p.yaml'
-    f.write_text('airframe:\n  nose:\n    strut_stiffness_n_per_m: 1.0e+300\n')
-    code, _, err = _run(capsys, 'simulate', '--duration', '2', '--settle', '1', '--params', str(f))
-    assert code == 2 and err.count('\n') == 1 and 'diverged' in err
-    g = tmp_path / 'latin1.yaml'
-    g.write_bytes(b'airframe:\n  # \xe9\n')
-    code, _, err = _run(capsys, 'simulate', '--params', str(g))
-    assert code == 2 and 'not UTF-8' in err
-    h = tmp_path / 'delay.yaml'
-    h.write_text('actuator:\n  transport_delay_s: 1.0e+12\n')
-    code, _, err = _run(capsys, 'simulate', '--params', str(h))
-    assert code == 2 and 'actuator.transport_delay_s: must be <= 1' in err
-
-
-def test_simulate_a_bump_and_a_measured_profile(capsys, tmp_path):
-    # A 5 cm bump 20 m ahead at 10 m/s: flat until the nose reaches it, then a response.
-    code, out, _ = _run(capsys, 'simulate', '--bump', '0.05,2,20', '--speed', '10',
-                        '--duration', '6', '--settle', '0', '--json', '--mode', 'passive')
-    assert code == 0
-    doc = json.loads(out)
-    assert doc['config']['runway_source'] == {'bump': {'height_m': 0.05, 'length_m': 2.0,
-                                                       'start_m': 20.0}}
-    assert doc['rms']['bounce_accel'] > 0.0
-    f = tmp_path / 'runway.csv'
-    f.write_text('distance_m,elevation_m\n0,0\n30,0.01\n200,0\n')
-    code, out, _ = _run(capsys, 'simulate', '--profile', str(f), '--speed', '5',
-                        '--duration', '4', '--settle', '1', '--json')
-    assert code == 0 and json.loads(out)['config']['runway_source'] == {'profile_csv': str(f)}
-    g = tmp_path / 'short.csv'
-    g.write_text('distance_m,elevation_m\n0,0\n3,0.01\n')
-    code, _, err = _run(capsys, 'simulate', '--profile', str(g), '--duration', '4',
-                        '--settle', '1')
-    assert code == 2 and err.count('\n') == 1
-    code, _, err = _run(capsys, 'simulate', '--bump', '0.05,2')
-    assert code == 2 and '--bump: expected H,L,X0' in err
-
-
-def test_bump_response_starts_when_the_nose_meets_the_bump():
-    from gear_hil.base.params import from_mapping
-    from gear_hil.sim.simulate import SimConfig, simulate
-    from runway_gen import ProfileRunway, bump_profile
-
-    cfg = from_mapping(SimConfig, {'mode': 'passive', 'duration_s': 4.0, 'settle_s': 0.0,
-                                   'runway': {'speed_m_per_s': 10.0}})
-    runway = ProfileRunway(bump_profile(0.05, 2.0, 20.0, end_m=100.0), 10.0, cfg.dt_s,
-                           cfg.plant.airframe.wheelbase_m)
-    sig = simulate(cfg, keep=True, runway=runway).signals
-    t = np.arange(cfg.n_steps) * cfg.dt_s
-    moving = np.abs(sig['nose_strut_m']) > 1e-9
-    assert t[moving][0] == pytest.approx(2.0, abs=2e-3)   # the nose reaches x = 20 m at 2 s
-    assert np.all(sig['bounce_m'][t < 1.99] == 0.0)
 
 
 # --- The bad-input audit (issue 5, item 6): every subcommand, every kind of bad file. ------
@@ -224,6 +164,7 @@ _YAML = {
     'nested too deeply': ('a: ' + '[' * 1500 + ']' * 1500 + '\n', 'nested too deeply'),
 }
 
+
 _CSV = {
     'missing column': ('distance_m\n0\n1\n', 'columns distance_m'),
     'non-numeric': ('distance_m,elevation_m\n0,0\n1,abc\n', "line 3 column elevation_m: not a "
@@ -241,6 +182,7 @@ _CSV = {
     'UTF-16': ('distance_m,elevation_m\n0,0\n1,0\n'.encode('utf-16'), 'not UTF-8'),
     'a directory': (None, 'cannot read runway profile'),
 }
+
 
 _MCAP = {
     'empty file': (b'', 'not an MCAP file'),
@@ -338,14 +280,14 @@ def _materialise(content, path, good):
 
 
 @pytest.mark.parametrize('case', _audit_cases(), ids=lambda c: c[0])
-def test_bad_input_audit(capsys, tmp_path, good_recording, case):
+def test_bad_input_audit(cli, tmp_path, good_recording, case):
     _, content, argv, needle = case
     bad = tmp_path / 'bad.input'
     _materialise(content, bad, good_recording)
     argv = [a.replace('FILE', str(bad)).replace('GOOD', str(good_recording))
             .replace('TMP', str(tmp_path)) for a in argv]
     before = sorted(p.name for p in tmp_path.iterdir())
-    code, out, err = _run(capsys, *argv)
+    code, out, err = cli(*argv)
     assert code == 2, err
     assert out == '' and 'Traceback' not in err
     assert err.count('\n') == 1 and err.startswith('gear-hil: error: '), err
@@ -359,13 +301,13 @@ def test_bad_input_audit(capsys, tmp_path, good_recording, case):
     ['report', '--passive', 'GOOD', '--active', 'GOOD', '--out', 'EXISTING'],
     ['paper', '--seeds', '1', '--out', 'EXISTING', '--figures', 'TMP/fig'],
 ], ids=lambda c: c[0])
-def test_an_existing_file_is_never_clobbered(capsys, tmp_path, good_recording, command):
+def test_an_existing_file_is_never_clobbered(cli, tmp_path, good_recording, command):
     existing = tmp_path / 'precious.mcap'
     existing.write_bytes(b'\x89MCAP0\r\nprecious user data\n')
     before = existing.read_bytes()
     argv = [a.replace('EXISTING', str(existing)).replace('GOOD', str(good_recording))
             .replace('TMP', str(tmp_path)) for a in command]
-    code, out, err = _run(capsys, *argv)
+    code, out, err = cli(*argv)
     assert code == 2 and out == '' and err.count('\n') == 1 and 'Traceback' not in err
     assert 'exist' in err
     assert existing.read_bytes() == before

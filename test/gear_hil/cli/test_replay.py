@@ -20,20 +20,14 @@ ROOT = Path(__file__).resolve().parents[3]
 DT = 0.002
 
 
-def _cli(*args, timeout=120, env=None):
-    return subprocess.run([sys.executable, '-m', 'gear_hil.cli.main', *map(str, args)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=timeout,
-                          env=None if env is None else {**os.environ, **env})
-
-
 @pytest.fixture(scope='module')
-def recording(tmp_path_factory):
+def recording(gear_hil_cli, tmp_path_factory):
     # A lockstep run of the real nodes: the recorded strut messages are exactly the
     # controllers' inputs (simulate --out recomputes the struts from the airframe state,
     # which can differ from the controller's input in the last bit).
     path = tmp_path_factory.mktemp('replay') / 'run.mcap'
-    proc = _cli('run', '--duration', 1, '--dt', DT, '--settle', 0, '--out', path,
-                '--domain-id', os.environ['ROS_DOMAIN_ID'], '--quiet', timeout=180)
+    proc = gear_hil_cli('run', '--duration', 1, '--dt', DT, '--settle', 0, '--out', path,
+                        '--domain-id', os.environ['ROS_DOMAIN_ID'], '--quiet', timeout=180)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     return path
 
@@ -48,7 +42,8 @@ def _stop(p):
             p.wait()
 
 
-def test_replayed_struts_make_the_controllers_repeat_the_recorded_commands(recording, ros):
+def test_replayed_struts_make_the_controllers_repeat_the_recorded_commands(gear_hil_cli, recording,
+                                                                          ros):
     rec = read_run(recording)
     expected = {g: [(itf.from_stamp(m.header.stamp), m.position[0])
                     for m in rec.decode(valve_topic(g))] for g in GEARS}
@@ -66,8 +61,8 @@ def test_replayed_struts_make_the_controllers_repeat_the_recorded_commands(recor
         stderr=subprocess.DEVNULL, start_new_session=True) for g in GEARS]
     try:
         assert ros.spin_until(lambda: all(s.get_publisher_count() >= 1 for s in subs), 30)
-        proc = _cli('replay', recording, '--topics', *(strut_topic(g) for g in GEARS),
-                    '--quiet', '--wait', 30)
+        proc = gear_hil_cli('replay', recording, '--topics', *(strut_topic(g) for g in GEARS),
+                            '--quiet', '--wait', 30)
         assert proc.returncode == 0, proc.stderr
         assert 'replayed 1500 messages on 3 topics' in proc.stdout
         ros.spin_until(lambda: all(len(got[g]) >= 500 for g in GEARS), 30)
@@ -78,7 +73,7 @@ def test_replayed_struts_make_the_controllers_repeat_the_recorded_commands(recor
         assert got[g] == expected[g], g  # bit for bit: same samples, same PID
 
 
-def test_replay_paces_on_the_recorded_timing(recording, ros):
+def test_replay_paces_on_the_recorded_timing(gear_hil_cli, recording, ros):
     # 1 s of recording at speed 2: 0.5 s of offsets; sent all at once they arrive in far less.
     arrivals = []
     node = ros.peer('replay_timing')
@@ -87,7 +82,7 @@ def test_replay_paces_on_the_recorded_timing(recording, ros):
                                                         itf.from_stamp(m.header.stamp))),
                              itf.LOCKSTEP_QOS)
     result = {}
-    th = threading.Thread(target=lambda: result.setdefault('proc', _cli(
+    th = threading.Thread(target=lambda: result.setdefault('proc', gear_hil_cli(
         'replay', recording, '--topics', strut_topic('nose'), '--speed', 2, '--quiet',
         '--wait', 30)))
     th.start()
@@ -121,28 +116,8 @@ def test_loop_replays_again_until_ctrl_c(recording, ros):
     assert seen[:500] == seen[500:1000] if len(seen) >= 1000 else seen[500] == seen[0]
 
 
-def test_play_publishes_each_message_no_earlier_than_its_offset():
-    from gear_hil.bag.replay import build_schedule
-    from gear_hil.nodes.replay import play
-
-    times = {'/a': [0, 100_000_000, 300_000_000], '/b': [200_000_000]}
-    data = {'/a': [b'0', b'1', b'3'], '/b': [b'2']}
-    schedule = build_schedule(times, data, {'/a': 'x/msg/A', '/b': 'x/msg/B'}, ['/a', '/b'])
-    sent = []
-
-    class Pub:
-        def publish(self, payload):
-            sent.append((time.monotonic(), payload))
-
-    start = time.monotonic()
-    play(schedule, {'/a': Pub(), '/b': Pub()})
-    assert [p for _, p in sent] == [b'0', b'1', b'2', b'3']
-    for (t, _), offset in zip(sent, (0.0, 0.1, 0.2, 0.3)):
-        assert t - start >= offset - 1e-3
-
-
-def test_unknown_topic_exits_2_naming_it_and_listing_the_file(recording):
-    proc = _cli('replay', recording, '--topics', '/gear/tail/strut', '--wait', 0)
+def test_unknown_topic_exits_2_naming_it_and_listing_the_file(gear_hil_cli, recording):
+    proc = gear_hil_cli('replay', recording, '--topics', '/gear/tail/strut', '--wait', 0)
     assert proc.returncode == 2
     line = proc.stderr.strip()
     assert line.startswith('gear-hil: error: unknown topic /gear/tail/strut')
@@ -154,38 +129,40 @@ def test_unknown_topic_exits_2_naming_it_and_listing_the_file(recording):
     (b'not an mcap at all', 'not an MCAP file'),
     (None, 'no such file'),
 ])
-def test_bad_file_exits_2_in_one_line(tmp_path, content, expect):
+def test_bad_file_exits_2_in_one_line(gear_hil_cli, tmp_path, content, expect):
     path = tmp_path / 'bad.mcap'
     if content is not None:
         path.write_bytes(content)
-    proc = _cli('replay', path, '--wait', 0)
+    proc = gear_hil_cli('replay', path, '--wait', 0)
     assert proc.returncode == 2
     assert expect in proc.stderr and 'Traceback' not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
 
 
-def test_bad_speed_or_domain_exits_2(recording):
-    proc = _cli('replay', recording, '--speed', 0, '--wait', 0)
+def test_bad_speed_or_domain_exits_2(gear_hil_cli, recording):
+    proc = gear_hil_cli('replay', recording, '--speed', 0, '--wait', 0)
     assert proc.returncode == 2 and '--speed' in proc.stderr
-    proc = _cli('replay', recording, '--domain-id', 233, '--wait', 0)
+    proc = gear_hil_cli('replay', recording, '--domain-id', 233, '--wait', 0)
     assert proc.returncode == 2 and '--domain-id: must be an integer in 0..232' in proc.stderr
 
 
 @pytest.mark.parametrize('domain', ['abc', '500'])
-def test_a_bad_ros_domain_id_in_the_environment_exits_2_in_one_line(tmp_path, domain):
-    proc = _cli('replay', tmp_path / 'any.mcap', '--wait', 0, env={'ROS_DOMAIN_ID': domain})
+def test_a_bad_ros_domain_id_in_the_environment_exits_2_in_one_line(gear_hil_cli, tmp_path,
+                                                                    domain):
+    proc = gear_hil_cli('replay', tmp_path / 'any.mcap', '--wait', 0,
+                        env={'ROS_DOMAIN_ID': domain})
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr.startswith('gear-hil: error: ROS_DOMAIN_ID: must be an integer')
     assert 'Traceback' not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     # --domain-id replaces the environment's value: the file is the next problem
-    proc = _cli('replay', tmp_path / 'any.mcap', '--wait', 0, '--domain-id', 1,
-                env={'ROS_DOMAIN_ID': domain})
+    proc = gear_hil_cli('replay', tmp_path / 'any.mcap', '--wait', 0, '--domain-id', 1,
+                        env={'ROS_DOMAIN_ID': domain})
     assert proc.returncode == 2 and 'no such file' in proc.stderr, proc.stderr
 
 
-def test_rcl_refusing_to_start_exits_2_in_one_line(recording, tmp_path):
+def test_rcl_refusing_to_start_exits_2_in_one_line(gear_hil_cli, recording, tmp_path):
     # security enforced without a keystore: rclpy.init raises RCLError
-    proc = _cli('replay', recording, '--wait', 0, '--quiet', env={
+    proc = gear_hil_cli('replay', recording, '--wait', 0, '--quiet', env={
         'ROS_SECURITY_ENABLE': 'true', 'ROS_SECURITY_STRATEGY': 'Enforce',
         'ROS_SECURITY_KEYSTORE': str(tmp_path / 'no-keystore')})
     assert proc.returncode == 2, proc.stderr
@@ -195,10 +172,10 @@ def test_rcl_refusing_to_start_exits_2_in_one_line(recording, tmp_path):
 
 
 def test_replay_command_is_wired_in_the_cli():
-    from gear_hil.cli.main import COMMANDS, build_parser
-    from gear_hil.nodes.replay import run
+    from gear_hil.cli import replay
+    from gear_hil.cli.main import VERBS, build_parser
 
-    assert COMMANDS['replay'] is run
+    assert VERBS['replay'] is replay
     args = build_parser().parse_args(['replay', 'x.mcap', '--topics', '/a', '/b', '--loop'])
     assert args.topics == ['/a', '/b'] and args.loop and args.speed == 1.0
     assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'

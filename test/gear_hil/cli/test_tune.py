@@ -4,7 +4,6 @@ import json
 
 import pytest
 
-from gear_hil.cli.main import main
 
 #: A quicker experiment (the search starts at kp = 10, trials of 0.4 s); same physics.
 FAST = 'tuning:\n  kp_min: 10.0\n  duration_s: 0.4\n'
@@ -17,15 +16,9 @@ def fast(tmp_path):
     return str(f)
 
 
-def _run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_json_holds_both_methods_the_zn_table_and_the_paper(capsys, fast):
-    code, out, err = _run(capsys, 'tune', '--gear', 'nose', '--json', '--quiet',
-                          '--params', fast)
+def test_json_holds_both_methods_the_zn_table_and_the_paper(cli, fast):
+    code, out, err = cli('tune', '--gear', 'nose', '--json', '--quiet',
+                         '--params', fast)
     assert code == 0 and err == ''
     doc = json.loads(out)
     assert list(doc['gears']) == ['nose']
@@ -48,9 +41,9 @@ def test_json_holds_both_methods_the_zn_table_and_the_paper(capsys, fast):
     assert doc['units']['loop_stiffness_n_per_m'] == 'N/m'
 
 
-def test_amplitude_and_dt_reach_the_config(capsys, fast):
-    code, out, _ = _run(capsys, 'tune', '--gear', 'left_main', '--json', '--quiet',
-                        '--params', fast, '--amplitude', '0.5', '--dt', '0.0005')
+def test_amplitude_and_dt_reach_the_config(cli, fast):
+    code, out, _ = cli('tune', '--gear', 'left_main', '--json', '--quiet',
+                       '--params', fast, '--amplitude', '0.5', '--dt', '0.0005')
     assert code == 0
     doc = json.loads(out)
     assert doc['config']['dt_s'] == 0.0005
@@ -58,8 +51,8 @@ def test_amplitude_and_dt_reach_the_config(capsys, fast):
     assert doc['gears']['left_main']['linear']['spool_amplitude_m'] == pytest.approx(0.5e-3)
 
 
-def test_table_shows_gains_side_by_side(capsys, fast):
-    code, out, _ = _run(capsys, 'tune', '--gear', 'left_main', '--params', fast, '--quiet')
+def test_table_shows_gains_side_by_side(cli, fast):
+    code, out, _ = cli('tune', '--gear', 'left_main', '--params', fast, '--quiet')
     assert code == 0
     for text in ('left_main', 'simulation', 'linear (DF)', 'ZN P ', 'ZN PI ', 'ZN PID (sim)',
                  'ZN PID (linear)', 'paper PID', 'Tcr 0.006316 s (from ki)'):
@@ -73,8 +66,8 @@ def test_table_shows_gains_side_by_side(capsys, fast):
     (['--dt', '0'], '--dt: must be >= 1e-06'),
     (['--params', '/nonexistent/p.yaml'], 'cannot read params file /nonexistent/p.yaml'),
 ])
-def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
-    code, out, err = _run(capsys, 'tune', '--quiet', *argv)
+def test_bad_input_exits_2_with_one_line(cli, argv, needle):
+    code, out, err = cli('tune', '--quiet', *argv)
     assert code == 2 and out == ''
     assert err.startswith('gear-hil: error: ') and err.count('\n') == 1
     assert needle in err and 'Traceback' not in err
@@ -86,10 +79,10 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
     ('tuning:\n  bogus: 1\n', 'tuning.bogus: unknown parameter'),
     ('tuning:\n  kp_max: 1.0\n', 'no sustained oscillation for kp up to kp_max = 1'),
 ])
-def test_bad_params_exit_2_with_one_line(capsys, tmp_path, text, needle):
+def test_bad_params_exit_2_with_one_line(cli, tmp_path, text, needle):
     f = tmp_path / 'p.yaml'
     f.write_text(text)
-    code, out, err = _run(capsys, 'tune', '--gear', 'nose', '--quiet', '--params', str(f))
+    code, out, err = cli('tune', '--gear', 'nose', '--quiet', '--params', str(f))
     assert code == 2 and out == ''
     assert err.startswith('gear-hil: error: ') and err.count('\n') == 1
     assert needle in err

@@ -19,11 +19,6 @@ from gear_hil.base.gears import GEARS
 ARGS = ['--duration', '1.5', '--settle', '0.5', '--seed', '5', '--grade', 'C', '--quiet']
 
 
-def _cli(*argv, timeout=240):
-    return subprocess.run([sys.executable, '-m', 'gear_hil.cli.main', *argv], capture_output=True,
-                          text=True, timeout=timeout, env=os.environ.copy())
-
-
 def _alive_with(marker: str) -> list[int]:
     """Pids of processes whose command line mentions ``marker`` (a unique run folder)."""
     pids = []
@@ -45,13 +40,13 @@ def _assert_clean_exits(log_dir: str, stderr: str) -> None:
 
 
 @pytest.fixture(scope='module')
-def lockstep_run(tmp_path_factory):
+def lockstep_run(gear_hil_cli, tmp_path_factory):
     d = tmp_path_factory.mktemp('run')
     out = d / 'run.mcap'
     # Split CPUs and idle CPUs held to 0 us here (neither is the default): placement must
     # not change a result.
-    proc = _cli('run', *ARGS, '--out', str(out), '--json', '--cpu-layout', 'split',
-                '--cpu-dma-latency-us', '0', '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    proc = gear_hil_cli('run', *ARGS, '--out', str(out), '--json', '--cpu-layout', 'split',
+                        '--cpu-dma-latency-us', '0', '--domain-id', os.environ['ROS_DOMAIN_ID'])
     return proc, out
 
 
@@ -93,11 +88,11 @@ def test_a_split_run_places_the_loop_on_one_cpu_and_holds_idle_latency(lockstep_
             or 'cpu_dma_latency_us not applied' in plant)
 
 
-def test_lockstep_equals_the_offline_simulator(lockstep_run, tmp_path):
+def test_lockstep_equals_the_offline_simulator(gear_hil_cli, lockstep_run, tmp_path):
     proc, out = lockstep_run
     assert proc.returncode == 0, proc.stderr
     offline = tmp_path / 'offline.mcap'
-    sim = _cli('simulate', *ARGS, '--out', str(offline), '--json')
+    sim = gear_hil_cli('simulate', *ARGS, '--out', str(offline), '--json')
     assert sim.returncode == 0, sim.stderr
     a, b = load_run(out), load_run(offline)
     assert set(a) == set(b) == set(STEP_TOPICS)
@@ -120,13 +115,13 @@ def test_lockstep_equals_the_offline_simulator(lockstep_run, tmp_path):
             assert value == pytest.approx(off[key], rel=1e-9), key
 
 
-def test_a_bump_run_over_dds_equals_the_offline_bump(tmp_path):
+def test_a_bump_run_over_dds_equals_the_offline_bump(gear_hil_cli, tmp_path):
     args = ['--duration', '1.0', '--settle', '0.2', '--bump', '0.03,0.5,2.0', '--quiet']
     out, offline = tmp_path / 'bump.mcap', tmp_path / 'offline.mcap'
-    proc = _cli('run', *args, '--out', str(out), '--json',
-                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    proc = gear_hil_cli('run', *args, '--out', str(out), '--json',
+                        '--domain-id', os.environ['ROS_DOMAIN_ID'])
     assert proc.returncode == 0, proc.stderr
-    sim = _cli('simulate', *args, '--out', str(offline), '--json')
+    sim = gear_hil_cli('simulate', *args, '--out', str(offline), '--json')
     assert sim.returncode == 0, sim.stderr
     doc = json.loads(proc.stdout)
     bump = {'height_m': 0.03, 'length_m': 0.5, 'start_m': 2.0}
@@ -147,20 +142,20 @@ def test_a_bump_run_over_dds_equals_the_offline_bump(tmp_path):
     _assert_clean_exits(doc['log_dir'], proc.stderr)
 
 
-def test_a_profile_too_short_for_the_run_fails_before_any_process_starts(tmp_path):
+def test_a_profile_too_short_for_the_run_fails_before_any_process_starts(gear_hil_cli, tmp_path):
     csv = tmp_path / 'short.csv'
     csv.write_text('distance_m,elevation_m\n0.0,0.0\n10.0,0.01\n')
-    proc = _cli('run', '--duration', '2', '--settle', '0.5', '--profile', str(csv),
-                '--quiet', '--out', str(tmp_path / 'never.mcap'))
+    proc = gear_hil_cli('run', '--duration', '2', '--settle', '0.5', '--profile', str(csv),
+                        '--quiet', '--out', str(tmp_path / 'never.mcap'))
     assert proc.returncode == 2
     assert proc.stderr.count('\n') == 1 and 'too short' in proc.stderr, proc.stderr
     assert 'Traceback' not in proc.stderr and not (tmp_path / 'never.mcap').exists()
 
 
-def test_an_existing_recording_is_never_overwritten(tmp_path):
+def test_an_existing_recording_is_never_overwritten(gear_hil_cli, tmp_path):
     out = tmp_path / 'keep.mcap'
     out.write_bytes(b'precious')
-    proc = _cli('run', *ARGS, '--out', str(out))
+    proc = gear_hil_cli('run', *ARGS, '--out', str(out))
     assert proc.returncode == 2 and out.read_bytes() == b'precious'
     assert proc.stderr.strip().endswith('exists; recordings are never overwritten')
 
@@ -193,10 +188,10 @@ def test_ctrl_c_leaves_no_process_and_a_valid_mcap(tmp_path, sig):
     _assert_clean_exits(log_dir, err)
 
 
-def test_a_real_time_run_cut_short_by_the_timeout_fails(tmp_path):
+def test_a_real_time_run_cut_short_by_the_timeout_fails(gear_hil_cli, tmp_path):
     out = tmp_path / 'short.mcap'
-    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '60', '--timeout', '6',
-                '--quiet', '--out', str(out), '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    proc = gear_hil_cli('run', '--realtime', '--rate', '500', '--duration', '60', '--timeout', '6',
+                        '--quiet', '--out', str(out), '--domain-id', os.environ['ROS_DOMAIN_ID'])
     assert proc.returncode == 1
     assert 'timed out before the plant finished its steps' in proc.stderr
     log_dir = proc.stderr.rsplit('(logs: ', 1)[1].split(')')[0]
@@ -227,8 +222,8 @@ def test_isolated_env_of_the_children(monkeypatch):
     (['--cpu-dma-latency-us', '-2'], '--cpu-dma-latency-us: must be >= -1, got -2'),
     (['--cpu-dma-latency-us', 'low'], "--cpu-dma-latency-us: invalid int value: 'low'"),
 ])
-def test_bad_controller_loss_options_exit_2_with_one_line(tmp_path, flags, needle):
-    proc = _cli('run', *ARGS, *flags, '--out', str(tmp_path / 'never.mcap'))
+def test_bad_controller_loss_options_exit_2_with_one_line(gear_hil_cli, tmp_path, flags, needle):
+    proc = gear_hil_cli('run', *ARGS, *flags, '--out', str(tmp_path / 'never.mcap'))
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr.count('\n') == 1 and needle in proc.stderr, proc.stderr
     assert 'Traceback' not in proc.stderr and not (tmp_path / 'never.mcap').exists()
@@ -289,20 +284,22 @@ def test_last_error_line_of_a_log(tmp_path):
 
 # --------------------------------------------------------------------------- fault scenarios
 
-def test_a_bad_scenario_exits_2_before_any_process_starts(tmp_path):
+def test_a_bad_scenario_exits_2_before_any_process_starts(gear_hil_cli, tmp_path):
     bad = tmp_path / 'bad.yaml'
     bad.write_text('faults:\n  - {node: pid_nose, action: explode, at_s: 1.0}\n')
-    proc = _cli('run', *ARGS, '--scenario', str(bad), '--out', str(tmp_path / 'never.mcap'))
+    proc = gear_hil_cli('run', *ARGS, '--scenario', str(bad),
+                        '--out', str(tmp_path / 'never.mcap'))
     assert proc.returncode == 2
     assert proc.stderr.count('\n') == 1 and 'faults[0].action' in proc.stderr, proc.stderr
     assert 'Traceback' not in proc.stderr and not (tmp_path / 'never.mcap').exists()
-    proc = _cli('run', *ARGS, '--scenario', str(tmp_path / 'missing.yaml'),
-                '--out', str(tmp_path / 'never.mcap'))
+    proc = gear_hil_cli('run', *ARGS, '--scenario', str(tmp_path / 'missing.yaml'),
+                        '--out', str(tmp_path / 'never.mcap'))
     assert proc.returncode == 2 and 'cannot read scenario' in proc.stderr
     assert not (tmp_path / 'never.mcap').exists()
     late = tmp_path / 'late.yaml'  # a node fault the run would never reach
     late.write_text('faults:\n  - {node: pid_nose, action: kill, at_s: 1000.0}\n')
-    proc = _cli('run', *ARGS, '--scenario', str(late), '--out', str(tmp_path / 'never.mcap'))
+    proc = gear_hil_cli('run', *ARGS, '--scenario', str(late),
+                        '--out', str(tmp_path / 'never.mcap'))
     assert proc.returncode == 2 and "is after the run's last step (1.499 s)" in proc.stderr
     assert not (tmp_path / 'never.mcap').exists()
 
@@ -391,21 +388,22 @@ def _diagnostics(run):
     return out
 
 
-def _real_time_scenario(tmp_path, name, faults, duration_s):
+def _real_time_scenario(gear_hil_cli, tmp_path, name, faults, duration_s):
     """Run ``gear-hil run --realtime`` at 500 Hz with node ``faults`` (kill/restart)."""
     scenario = tmp_path / f'{name}.yaml'
     scenario.write_text('faults:\n' + ''.join(
         f'  - {{node: {node}, action: {action}, at_s: {at_s}}}\n'
         for node, action, at_s in faults))
     out = tmp_path / f'{name}.mcap'
-    proc = _cli('run', '--realtime', '--rate', '500', '--duration', str(duration_s),
-                '--settle', '0.5', '--quiet', '--scenario', str(scenario), '--out', str(out),
-                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    proc = gear_hil_cli('run', '--realtime', '--rate', '500', '--duration', str(duration_s),
+                        '--settle', '0.5', '--quiet', '--scenario', str(scenario),
+                        '--out', str(out), '--domain-id', os.environ['ROS_DOMAIN_ID'])
     return proc, out
 
 
-def test_real_time_a_killed_plant_is_reported_by_the_controllers(tmp_path):
-    proc, out = _real_time_scenario(tmp_path, 'plant', [('plant_node', 'kill', 1.0)], 3)
+def test_real_time_a_killed_plant_is_reported_by_the_controllers(gear_hil_cli, tmp_path):
+    proc, out = _real_time_scenario(gear_hil_cli, tmp_path, 'plant',
+                                    [('plant_node', 'kill', 1.0)], 3)
     err = proc.stderr
     assert proc.returncode == 1, err
     assert 'gear-hil run: plant_node was killed (SIGKILL) at t = 1.0' in err, err
@@ -416,8 +414,8 @@ def test_real_time_a_killed_plant_is_reported_by_the_controllers(tmp_path):
     assert stale == {f'pid_node/{g}' for g in GEARS}, stale
 
 
-def test_real_time_a_restarted_plant_and_runway_rejoin(tmp_path):
-    proc, out = _real_time_scenario(tmp_path, 'master', [
+def test_real_time_a_restarted_plant_and_runway_rejoin(gear_hil_cli, tmp_path):
+    proc, out = _real_time_scenario(gear_hil_cli, tmp_path, 'master', [
         ('plant_node', 'kill', 1.0), ('plant_node', 'restart', 1.5),
         ('runway_node', 'kill', 5.0), ('runway_node', 'restart', 5.5)], 14)
     err = proc.stderr
@@ -441,10 +439,10 @@ def test_real_time_a_restarted_plant_and_runway_rejoin(tmp_path):
     assert held and max(held) > 0, held
 
 
-def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
+def test_real_time_kills_and_restarts_a_pid_and_the_recorder(gear_hil_cli, tmp_path):
     from gear_hil.bag.recover import recover
 
-    proc, out = _real_time_scenario(tmp_path, 'rt', [
+    proc, out = _real_time_scenario(gear_hil_cli, tmp_path, 'rt', [
         ('pid_nose', 'kill', 1.0), ('pid_nose', 'restart', 1.5),
         ('recorder_node', 'kill', 2.0), ('recorder_node', 'restart', 2.4)], 13)
     err = proc.stderr
@@ -494,13 +492,13 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(tmp_path):
 
 
 @pytest.mark.parametrize('loss', ['fail', 'passive'])
-def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(tmp_path, loss):
+def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(gear_hil_cli, tmp_path, loss):
     scenario = tmp_path / 'kill.yaml'
     scenario.write_text('faults:\n  - {node: pid_nose, action: kill, at_s: 0.5}\n')
     out = tmp_path / f'{loss}.mcap'
-    proc = _cli('run', '--duration', '1.5', '--settle', '0.2', '--quiet', '--scenario',
-                str(scenario), '--controller-timeout', '1', '--on-controller-loss', loss,
-                '--out', str(out), '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    proc = gear_hil_cli('run', '--duration', '1.5', '--settle', '0.2', '--quiet', '--scenario',
+                        str(scenario), '--controller-timeout', '1', '--on-controller-loss', loss,
+                        '--out', str(out), '--domain-id', os.environ['ROS_DOMAIN_ID'])
     err = proc.stderr
     assert proc.returncode == 1, err
     # Lockstep runs faster than the wall clock: the kill lands when the supervisor has seen
@@ -520,14 +518,15 @@ def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(tmp_path, l
             '/gear/left_main/valve_cmd']
 
 
-def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(tmp_path):
+def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(gear_hil_cli,
+                                                                           tmp_path):
     scenario = tmp_path / 'nan.yaml'
     scenario.write_text('faults:\n  - {topic: /gear/nose/strut, action: corrupt, start_s: 0.5, '
                         'end_s: 1.0, field: position, value: nan}\n')
     out = tmp_path / 'nan.mcap'
-    proc = _cli('run', '--realtime', '--rate', '500', '--duration', '2', '--settle', '0.2',
-                '--quiet', '--scenario', str(scenario), '--out', str(out), '--json',
-                '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    proc = gear_hil_cli('run', '--realtime', '--rate', '500', '--duration', '2', '--settle', '0.2',
+                        '--quiet', '--scenario', str(scenario), '--out', str(out), '--json',
+                        '--domain-id', os.environ['ROS_DOMAIN_ID'])
     assert proc.returncode == 0, proc.stderr      # no process failed: the faults are expected
     doc = json.loads(proc.stdout)
     assert _alive_with(doc['log_dir']) == [] and doc['events'] == []

@@ -1,0 +1,144 @@
+"""What the verbs of ``gear-hil`` share: option groups, the run configuration, the summary.
+
+Bad input exits with code :data:`EXIT_BAD_INPUT` and one line on stderr that names the
+problem; :func:`flag_message` names the flag of a configuration field.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+import time
+
+from gear_hil.analysis.rows import ROWS
+from gear_hil.base.errors import CommandLineError, ParameterError
+from gear_hil.base.params import from_mapping, load_sections
+from gear_hil.sim.simulate import SimConfig, SimResult
+
+EXIT_BAD_INPUT = 2
+
+#: Config field -> the command-line flag that sets it, for error messages.
+FLAGS = {
+    'runway.grade': '--grade', 'runway.speed_m_per_s': '--speed', 'duration_s': '--duration',
+    'dt_s': '--dt', 'runway.seed': '--seed', 'mode': '--mode', 'runway.tracks': '--tracks',
+    'runway.coherence': '--coherence', 'runway.sigma_m': '--sigma',
+    'runway.alpha_rad_per_m': '--alpha', 'settle_s': '--settle',
+    'controller_timeout_s': '--controller-timeout', 'on_controller_loss': '--on-controller-loss',
+    'cpu_dma_latency_us': '--cpu-dma-latency-us',
+}
+
+
+def add_run_options(p: argparse.ArgumentParser) -> None:
+    """Add the options of one run (runway, times, params file) to ``p``."""
+    p.add_argument('--grade', choices=['A', 'B', 'C', 'D', 'E', 'custom'],
+                   help='runway roughness grade of Table 1 (default D); custom needs --sigma')
+    p.add_argument('--sigma', type=float, help='custom roughness sigma, m (with --grade custom)')
+    p.add_argument('--alpha', type=float, help='shaping-filter alpha, rad/m (default 0.127)')
+    p.add_argument('--speed', type=float, help='taxi speed V, m/s (default 18)')
+    p.add_argument('--duration', type=float, default=30.0, help='simulated time, s (default 30)')
+    p.add_argument('--settle', type=float, default=5.0,
+                   help='initial time left out of the statistics, s (default 5)')
+    p.add_argument('--dt', type=float, default=0.001, help='step, s (default 0.001)')
+    p.add_argument('--seed', type=int, help='runway random seed (default 0)')
+    p.add_argument('--tracks', choices=['independent', 'delayed'],
+                   help='three independent tracks, or mains on the nose track (a+b)/V later')
+    p.add_argument('--coherence', type=float,
+                   help='left/right main-track coherence, 0..1 (default 0)')
+    p.add_argument('--params', metavar='FILE',
+                   help='YAML with airframe / actuator / controller / runway sections')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
+
+
+def add_runway_source(p: argparse.ArgumentParser) -> None:
+    """Add ``--profile`` / ``--bump`` (a measured or a bump runway) to ``p``."""
+    source = p.add_mutually_exclusive_group()
+    source.add_argument('--profile', metavar='FILE.csv',
+                        help='measured runway: distance_m plus elevation_m or nose_m, '
+                        'left_main_m, right_main_m columns (replaces the random runway)')
+    source.add_argument('--bump', metavar='H,L,X0',
+                        help='a 1-cos bump of height H and length L starting at X0 (m) on '
+                        'every track (replaces the random runway)')
+
+
+def sim_config(params: str | None, mode: str, dt: float, duration: float, settle: float,
+               grade: str | None = None, speed: float | None = None, seed: int | None = None,
+               tracks: str | None = None, coherence: float | None = None,
+               sigma: float | None = None, alpha: float | None = None) -> SimConfig:
+    """Build the validated run configuration from the options' values.
+
+    ``params`` is the YAML file of ``--params`` (or None); a runway value that is not None
+    wins over the file's runway section.
+    """
+    data = load_sections(params, ('airframe', 'actuator', 'controller', 'runway'))
+    runway = dict(data.get('runway') or {})
+    flags = {'grade': grade, 'speed_m_per_s': speed, 'seed': seed,
+             'tracks': tracks, 'coherence': coherence, 'sigma_m': sigma,
+             'alpha_rad_per_m': alpha}
+    runway.update({k: v for k, v in flags.items() if v is not None})  # flags win over the file
+    plant = {k: data[k] for k in ('airframe', 'actuator') if k in data}
+    mapping = {'plant': plant, 'runway': runway, 'mode': mode, 'dt_s': dt,
+               'duration_s': duration, 'settle_s': settle}
+    if 'controller' in data:
+        mapping['controller'] = data['controller']
+    return from_mapping(SimConfig, mapping)
+
+
+def config_from_args(args: argparse.Namespace, mode: str) -> SimConfig:
+    """Build the validated run configuration from parsed options (:func:`add_run_options`)."""
+    return sim_config(args.params, mode, args.dt, args.duration, args.settle, grade=args.grade,
+                      speed=args.speed, seed=args.seed, tracks=args.tracks,
+                      coherence=args.coherence, sigma=args.sigma, alpha=args.alpha)
+
+
+def summary_config(config: SimConfig) -> dict:
+    """Return the configuration as reported in JSON output."""
+    return {**config.to_dict(), 'n_steps': config.n_steps, 'settle_steps': config.settle_steps}
+
+
+def summary(config: SimConfig, result: SimResult) -> dict:
+    """Return the JSON document of one run: RMS table and configuration."""
+    return {'rms': result.rms(), 'units': {k: u for k, _, u in ROWS},
+            'config': summary_config(config)}
+
+
+def new_output(path: str | None, stem: str) -> Path:
+    """Return the recording to create: ``path``, else ``bags/<stem>-<time>.mcap``.
+
+    Raises CommandLineError (``--out``) when it exists or its folder does not.
+    """
+    if path is None:
+        path = Path('bags') / f'{stem}-{time.strftime("%Y%m%d-%H%M%S")}.mcap'
+    path = Path(path)
+    if path.exists():
+        raise CommandLineError(f'--out: {path} exists; recordings are never overwritten')
+    if not path.parent.is_dir():
+        raise CommandLineError(f'--out: directory {path.parent} does not exist')
+    return path
+
+
+def runway_source(args: argparse.Namespace, config: SimConfig):
+    """Return (runway source or None, its description) from --profile / --bump."""
+    from runway_gen import Profile, ProfileRunway, bump_profile
+
+    speed, dt = config.runway.speed_m_per_s, config.dt_s
+    wheelbase = config.plant.airframe.wheelbase_m
+    if args.profile:
+        profile = Profile.from_csv(args.profile)
+        return ProfileRunway(profile, speed, dt, wheelbase), {'profile_csv': args.profile}
+    if args.bump:
+        try:
+            height, length, start = (float(v) for v in args.bump.split(','))
+        except ValueError:
+            raise CommandLineError(f'--bump: expected H,L,X0 in metres, got {args.bump!r}'
+                                   ) from None
+        end = max(start + length, speed * (config.duration_s + 2 * dt))
+        profile = bump_profile(height, length, start, end_m=end)
+        return ProfileRunway(profile, speed, dt, wheelbase), {
+            'bump': {'height_m': height, 'length_m': length, 'start_m': start}}
+    return None, {'random': config.runway.grade}
+
+
+def flag_message(exc: ParameterError) -> str:
+    """Return the error line of ``exc``, naming the flag (:data:`FLAGS`) of its field."""
+    flag = FLAGS.get(exc.field)
+    return f'{flag}: {exc.reason}' if flag else str(exc)

@@ -1,0 +1,88 @@
+"""``gear-hil paper``: the study of :mod:`gear_hil.analysis.paper`, written to docs/results.md."""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+from pathlib import Path
+import sys
+import tempfile
+
+from gear_hil.analysis.paper import (DEFAULT_FIGURES, DEFAULT_OUT, FACTORS, SCENARIOS, SWEEP,
+                                     _replace_with, check_targets, results_markdown, run_study,
+                                     write_figures)
+from gear_hil.analysis.report import ReportOptions
+from gear_hil.base.errors import CommandLineError
+from gear_hil.base.progress import progress_bar
+from gear_hil.cli.api import sim_config
+
+HELP = ('every scenario of the paper over N seeds, with the sensitivity sweep and figures, to '
+        'docs/results.md')
+
+
+def command_line(args: argparse.Namespace) -> str:
+    """Return the command that reproduces this run (non-default options only, plus --seeds)."""
+    parts = ['gear-hil paper', f'--seeds {args.seeds}']
+    for flag, value, default in (('--duration', args.duration, 30.0),
+                                 ('--settle', args.settle, 5.0), ('--dt', args.dt, 0.001),
+                                 ('--params', args.params, None),
+                                 ('--out', args.out, str(DEFAULT_OUT)),
+                                 ('--figures', args.figures, str(DEFAULT_FIGURES))):
+        if value is not None and value != default:
+            parts.append(f'{flag} {value:g}' if isinstance(value, float) else f'{flag} {value}')
+    return ' '.join(parts)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options of ``gear-hil paper`` to ``p``."""
+    p.add_argument('--seeds', type=int, default=10, help='runs per scenario and mode, seeds '
+                   '0..N-1 (default 10)')
+    p.add_argument('--out', default=str(DEFAULT_OUT), metavar='FILE.md',
+                   help=f'page to write (default {DEFAULT_OUT}); replaced only if it starts '
+                   'with the generated-by marker line, or with --force')
+    p.add_argument('--figures', default=str(DEFAULT_FIGURES), metavar='DIR',
+                   help=f'folder for the PNG figures (default {DEFAULT_FIGURES})')
+    p.add_argument('--force', action='store_true',
+                   help='replace the page and figures even without the marker line')
+    p.add_argument('--duration', type=float, default=30.0, help='simulated time, s (default 30)')
+    p.add_argument('--settle', type=float, default=5.0,
+                   help='initial time left out of the statistics, s (default 5)')
+    p.add_argument('--dt', type=float, default=0.001, help='step, s (default 0.001)')
+    p.add_argument('--params', metavar='FILE',
+                   help='YAML with airframe / actuator / controller / runway sections')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
+
+
+def main(args: argparse.Namespace) -> int:
+    """Handle ``gear-hil paper``; returns the exit code."""
+    if args.seeds < 1:
+        raise CommandLineError(f'--seeds: must be >= 1, got {args.seeds}')
+    out, figures_dir = Path(args.out), Path(args.figures)
+    check_targets(out, figures_dir, args.force)
+    base = sim_config(args.params, 'active', args.dt, args.duration, args.settle, grade='D',
+                      speed=18.0, seed=0)
+    options = ReportOptions(settle_s=base.settle_s)
+    figure_units = 2 * len(SCENARIOS) + 1
+    with progress_bar('paper', args.quiet) as bar:
+        study = run_study(base, args.seeds, bar, extra_units=figure_units)
+        done = [2 * len(SCENARIOS) + len(SWEEP) * (len(FACTORS) - 1)]
+        total = done[0] + figure_units
+
+        def tick() -> None:
+            done[0] += 1
+            if bar is not None:
+                bar(done[0], total)
+
+        with tempfile.TemporaryDirectory(prefix='gear-hil-figures-') as staging:
+            staged = write_figures(study, Path(staging), options, tick)
+            check_targets(out, figures_dir, args.force)  # again: the study took a while
+            figures_dir.mkdir(exist_ok=True)
+            figures = []
+            for fig in staged:
+                target = figures_dir / fig.path.name
+                _replace_with(target, fig.path.read_bytes())
+                figures.append(replace(fig, path=target))
+    text = results_markdown(study, figures, out.parent, command_line(args))
+    _replace_with(out, text.encode('utf-8'))
+    print(f'wrote {out} and {len(figures)} figures in {figures_dir}', file=sys.stderr)
+    return 0

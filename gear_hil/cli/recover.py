@@ -1,0 +1,35 @@
+"""``gear-hil recover BROKEN.mcap OUT.mcap``: :func:`gear_hil.bag.recover.recover` of one file."""
+
+from __future__ import annotations
+
+import argparse
+
+from gear_hil.bag.recover import recover
+from gear_hil.base.errors import RecordingError, RecordingFormatError
+from gear_hil.base.progress import progress_bar
+
+HELP = ('write a complete MCAP from a recording whose writer was killed (no footer); never '
+        'overwrites')
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the arguments of ``gear-hil recover`` to ``p``."""
+    p.add_argument('broken', metavar='BROKEN.mcap', help='the recording cut short')
+    p.add_argument('out', metavar='OUT.mcap', help='the file to create (must not exist)')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
+
+
+def main(args: argparse.Namespace) -> int:
+    """Recover one recording; print what was written."""
+    with progress_bar('recover', args.quiet) as bar:
+        try:
+            res = recover(args.broken, args.out, bar)
+        except OSError as exc:
+            if isinstance(exc, RecordingError):
+                raise
+            raise RecordingFormatError(f'{exc.filename or args.broken}: '
+                                       f'{exc.strerror or exc}') from None
+    state = 'was already complete' if res.source_finished else 'had no footer'
+    print(f'recovered {res.messages} messages up to t = {res.last_log_time_ns / 1e9:.3f} s '
+          f'into {res.out_path} ({args.broken} {state})')
+    return 0

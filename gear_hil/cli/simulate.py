@@ -1,0 +1,50 @@
+"""``gear-hil simulate``: one offline simulation; its RMS table, or JSON, or a recording."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from gear_hil.analysis.rows import ROWS, get as _get
+from gear_hil.base.progress import progress_bar
+from gear_hil.cli.api import (add_run_options, add_runway_source, config_from_args, new_output,
+                              runway_source, summary)
+from gear_hil.sim.simulate import simulate
+
+HELP = 'offline simulation, prints the RMS table'
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``gear-hil simulate`` to ``parser``."""
+    add_run_options(parser)
+    parser.add_argument('--mode', default='active', choices=['passive', 'active'])
+    parser.add_argument('--json', action='store_true', help='print one JSON object')
+    parser.add_argument('--out', metavar='FILE.mcap',
+                        help='also write the run as the DDS recorder would (never overwrites)')
+    add_runway_source(parser)
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run one offline simulation and print its RMS table."""
+    config = config_from_args(args, args.mode)
+    out = new_output(args.out, 'simulate') if args.out else None
+    runway, source = runway_source(args, config)
+    with progress_bar(f'simulate {config.mode}', args.quiet) as bar:
+        result = simulate(config, keep=out is not None, progress=bar, runway=runway)
+    if out is not None:
+        from gear_hil.nodes.export import write_offline_mcap
+        write_offline_mcap(out, config, result)
+        print(f'wrote {out}', file=sys.stderr)
+    if args.json:
+        doc = summary(config, result)
+        doc['config']['runway_source'] = source
+        print(json.dumps(doc, indent=2))
+        return 0
+    rms = result.rms()
+    rp = config.runway
+    print(f'grade {rp.grade}, {rp.speed_m_per_s:g} m/s, {config.mode}, seed {rp.seed}: RMS over '
+          f'{config.settle_s:g}-{config.duration_s:g} s, dt {config.dt_s * 1e3:g} ms')
+    for key, label, unit in ROWS:
+        print(f'  {label:<28} {_get(rms, key):12.6g} {unit}')
+    return 0

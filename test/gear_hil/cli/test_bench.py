@@ -1,0 +1,21 @@
+"""Tests of ``gear-hil bench`` (gear_hil.cli.bench): option checks (the runs are benchmarks)."""
+
+import pytest
+
+from gear_hil.cli import bench
+
+
+@pytest.mark.parametrize('argv, needle', [
+    (['bench', '--batch', '0'], '--batch: must be >= 1'),
+    (['bench', '--steps', '0'], '--steps: must be >= 1'),
+])
+def test_more_bad_input(cli, argv, needle):
+    code, out, err = cli(*argv)
+    assert code == 2 and err.count('\n') == 1 and needle in err
+
+
+def test_run_bench_yields_a_markdown_table():
+    lines = list(bench.run_bench(steps=2000, batch=2))
+    assert lines[0].startswith('gear-hil bench: 2000 steps per run')
+    assert lines[2] == '| run | mode | plant steps/s |'
+    assert len(lines) == 4 + 4 and all(ln.startswith('| ') for ln in lines[2:])

@@ -1,0 +1,108 @@
+"""Tests of ``gear-hil report`` (gear_hil.cli.report): the command's table, figures, bad input."""
+
+import re
+import struct
+
+import pytest
+
+from gear_hil.analysis.report import MARKDOWN_NAME, default_out_dir
+from gear_hil.analysis.rows import ROWS, get as _get
+from gear_hil.analysis.signals import PSD_SEGMENT_S, rms_table
+from gear_hil.bag.recording import McapWriter
+from gear_hil.base.params import from_mapping
+from gear_hil.cli.main import main
+from gear_hil.nodes.export import write_offline_mcap
+from gear_hil.sim.simulate import SimConfig, simulate
+
+SETTLE = '1'
+FIGURES = ['fig03_runway_profile', 'fig04_bounce_accel', 'fig05_pitch_accel',
+           'fig06_roll_accel', 'fig07_bounce_disp', 'fig08_pitch_disp', 'fig09_roll_disp',
+           'fig10_strut_travel', 'psd_accel']
+
+
+def _record(path, mode, seed=0):
+    cfg = from_mapping(SimConfig, {'mode': mode, 'dt_s': 0.005, 'duration_s': 3.0,
+                                   'settle_s': 1.0, 'runway': {'seed': seed}})
+    write_offline_mcap(path, cfg, simulate(cfg, keep=True))
+    return path
+
+
+@pytest.fixture(scope='module')
+def runs(tmp_path_factory):
+    """A passive and an active recording of the same runway, reported once by the CLI."""
+    d = tmp_path_factory.mktemp('report')
+    passive, active = _record(d / 'passive.mcap', 'passive'), _record(d / 'active.mcap', 'active')
+    code = main(['report', '--passive', str(passive), '--active', str(active),
+                 '--settle', SETTLE, '--quiet'])
+    assert code == 0
+    return {'dir': d, 'passive': passive, 'active': active, 'out': default_out_dir(active)}
+
+
+def test_default_folder_is_next_to_the_active_file(runs):
+    assert runs['out'] == runs['dir'] / 'active-report'
+    assert (runs['out'] / MARKDOWN_NAME).is_file()
+
+
+def test_table_values_are_rms_table_of_each_file(runs):
+    text = (runs['out'] / MARKDOWN_NAME).read_text(encoding='utf-8')
+    pas, act = rms_table(runs['passive'], 1.0), rms_table(runs['active'], 1.0)
+    rows = dict(re.findall(r'^\| ([a-z ,]+) \([^)]*\) \| (.+) \|$', text, re.M))
+    for key, label, _ in ROWS:
+        p, a = _get(pas, key), _get(act, key)
+        assert rows[label].split(' | ') == [f'{p:.4g}', f'{a:.4g}',
+                                            f'{100.0 * (1.0 - a / p):.1f} %']
+    assert pas['bounce_accel'] != act['bounce_accel']  # the active gear does something
+
+
+def _png_size(path):
+    data = path.read_bytes()
+    assert data[:8] == b'\x89PNG\r\n\x1a\n' and data[12:16] == b'IHDR'
+    return struct.unpack('>II', data[16:24]), len(data)
+
+
+def test_every_figure_is_a_valid_png_referenced_by_the_page(runs):
+    text = (runs['out'] / MARKDOWN_NAME).read_text(encoding='utf-8')
+    files = sorted(p.stem for p in runs['out'].glob('*.png'))
+    assert files == sorted(FIGURES)
+    for stem in FIGURES:
+        (width, height), size = _png_size(runs['out'] / f'{stem}.png')
+        assert width >= 600 and height >= 300 and 20_000 < size < 400_000
+        assert f']({stem}.png)' in text
+    for n in range(3, 11):
+        assert f'*Figure {n}.*' in text
+    assert f'{PSD_SEGMENT_S:g} s segments, 50 % overlap' in text  # the PSD settings used
+
+
+def test_swapped_files_warn_in_one_line(runs, capsys):
+    out = runs['dir'] / 'swapped'
+    code = main(['report', '--passive', str(runs['active']), '--active', str(runs['passive']),
+                 '--out', str(out), '--settle', SETTLE, '--quiet', '--window', '1'])
+    stdout, err = capsys.readouterr()
+    assert code == 0 and 'bounce acceleration' in stdout
+    warnings = [ln for ln in err.splitlines() if 'warning' in ln]
+    assert len(warnings) == 1 and 'the --passive recording is a active run' in warnings[0]
+    assert 'not comparable' in (out / MARKDOWN_NAME).read_text(encoding='utf-8')
+
+
+def test_bad_input_exits_2_with_one_line(runs, one_line_error, tmp_path):
+    p, a = str(runs['passive']), str(runs['active'])
+    one_line_error(['report', '--passive', str(tmp_path / 'no.mcap'), '--active', a],
+                   '--passive: ')
+    one_line_error(['report', '--passive', p, '--active', str(tmp_path)],
+                   '--active: ')
+    one_line_error(['report', '--passive', p, '--active', a], 'is not empty')
+    junk = tmp_path / 'junk.mcap'
+    junk.write_text('not a recording')
+    one_line_error(['report', '--passive', str(junk), '--active', a,
+                   '--out', str(tmp_path / 'r1')], 'not an MCAP file')
+    empty = tmp_path / 'empty.mcap'
+    with McapWriter(empty):
+        pass
+    one_line_error(['report', '--passive', p, '--active', str(empty),
+                   '--out', str(tmp_path / 'r2')], 'no messages on')
+    one_line_error(['report', '--passive', p, '--active', a, '--out',
+                   str(tmp_path / 'r3'), '--settle', '9'], 'leaves fewer than two')
+    one_line_error(['report', '--passive', p, '--active', a, '--out',
+                   str(tmp_path / 'r4'), '--window', '0'], '--window: must be > 0')
+    one_line_error(['report', '--active', a], '--passive')
+    assert not any((tmp_path / f'r{i}').exists() for i in range(1, 5))  # nothing half-written

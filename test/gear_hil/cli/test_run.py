@@ -1,0 +1,28 @@
+"""Tests of ``gear-hil run`` (gear_hil.cli.run): option checks before any process starts.
+
+The distributed runs themselves are tested end to end in test/gear_hil/stack/test_run.py.
+"""
+
+import pytest
+
+
+@pytest.mark.parametrize('flags, needle', [
+    (['--rate', '0'], '--rate: must be > 0, got 0'),
+    (['--domain-id', '999'], '--domain-id: must be an integer in 0..232'),
+    (['--controller-timeout', '0'], '--controller-timeout: must be > 0, got 0.0'),
+    (['--cpu-dma-latency-us', '-5'], '--cpu-dma-latency-us: must be >= -1, got -5'),
+    (['--cpu-layout', 'tight'], "--cpu-layout: invalid choice: 'tight'"),
+])
+def test_bad_options_exit_2_and_write_nothing(one_line_error, tmp_path, flags, needle):
+    one_line_error(['run', '--duration', '1', '--settle', '0', '--out', tmp_path / 'r.mcap',
+                    *flags], needle)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_options_parse_to_the_run_defaults():
+    from gear_hil.cli.main import build_parser
+
+    args = build_parser().parse_args(['run'])
+    assert (args.mode, args.cpu_layout, args.cpu_dma_latency_us) == ('active', 'none', -1)
+    assert args.duration == 30.0 and args.settle == 5.0 and args.dt == 0.001
+    assert args.profile is None and args.bump is None and not args.realtime

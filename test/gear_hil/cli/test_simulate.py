@@ -1,0 +1,115 @@
+"""Tests of ``gear-hil simulate`` (gear_hil.cli.simulate): JSON output, table, runway sources."""
+
+import json
+
+import numpy as np
+import pytest
+
+
+def test_simulate_json_has_the_documented_keys(cli):
+    code, out, err = cli('simulate', '--duration', '3', '--settle', '1', '--json',
+                         '--mode', 'passive', '--seed', '4')
+    assert code == 0 and err == ''
+    doc = json.loads(out)
+    rms = doc['rms']
+    for key in ('bounce_accel', 'pitch_accel', 'roll_accel', 'bounce_disp', 'pitch_disp',
+                'roll_disp'):
+        assert rms[key] > 0.0
+    assert set(rms['strut_travel']) == {'nose', 'left_main', 'right_main'}
+    cfg = doc['config']
+    assert cfg['mode'] == 'passive' and cfg['runway']['seed'] == 4
+    assert cfg['runway']['grade'] == 'D' and cfg['runway']['speed_m_per_s'] == 18.0
+    assert cfg['settle_s'] == 1.0 and cfg['n_steps'] == 3000
+    assert cfg['plant']['airframe']['fuselage_mass_kg'] == 22000.0
+    assert doc['units']['bounce_accel'] == 'm/s^2'
+
+
+def test_simulate_options_reach_the_config(cli, tmp_path):
+    f = tmp_path / 'p.yaml'
+    f.write_text('airframe:\n  fuselage_mass_kg: 25000.0\nactuator:\n  spool_limit_m: 0.002\n'
+                 'controller:\n  nose:\n    gains:\n      kp: 0.2\n')
+    code, out, _ = cli('simulate', '--duration', '2', '--settle', '0.5', '--json',
+                       '--grade', 'custom', '--sigma', '0.01', '--alpha', '0.2',
+                       '--speed', '5', '--dt', '0.002', '--tracks', 'delayed',
+                       '--coherence', '0.5', '--params', str(f), '--quiet')
+    assert code == 0
+    cfg = json.loads(out)['config']
+    assert cfg['runway'] == {'grade': 'custom', 'sigma_m': 0.01, 'alpha_rad_per_m': 0.2,
+                             'speed_m_per_s': 5.0, 'tracks': 'delayed', 'coherence': 0.5,
+                             'seed': 0}
+    assert cfg['dt_s'] == 0.002 and cfg['n_steps'] == 1000
+    assert cfg['plant']['airframe']['fuselage_mass_kg'] == 25000.0
+    assert cfg['plant']['actuator']['spool_limit_m'] == 0.002
+    assert cfg['controller']['nose']['gains']['kp'] == 0.2
+
+
+def test_simulate_table(cli):
+    code, out, _ = cli('simulate', '--duration', '2', '--settle', '1')
+    assert code == 0 and 'bounce acceleration' in out and 'strut travel, left main' in out
+
+
+def test_runway_section_of_params_is_used_and_flags_win(cli, tmp_path):
+    f = tmp_path / 'p.yaml'
+    f.write_text('runway:\n  seed: 7\n  tracks: delayed\n  grade: custom\n  sigma_m: 0.01\n')
+    code, out, _ = cli('simulate', '--duration', '2', '--settle', '1', '--json',
+                       '--params', str(f))
+    assert code == 0
+    rw = json.loads(out)['config']['runway']
+    assert (rw['seed'], rw['tracks'], rw['grade'], rw['sigma_m']) == (7, 'delayed', 'custom', 0.01)
+    code, out, _ = cli('simulate', '--duration', '2', '--settle', '1', '--json',
+                       '--params', str(f), '--seed', '3')
+    assert json.loads(out)['config']['runway']['seed'] == 3
+
+
+def test_diverging_active_run_and_odd_files_exit_2(cli, tmp_path):
+    f = tmp_path / 'p.yaml'
+    f.write_text('airframe:\n  nose:\n    strut_stiffness_n_per_m: 1.0e+300\n')
+    code, _, err = cli('simulate', '--duration', '2', '--settle', '1', '--params', str(f))
+    assert code == 2 and err.count('\n') == 1 and 'diverged' in err
+    g = tmp_path / 'latin1.yaml'
+    g.write_bytes(b'airframe:\n  # \xe9\n')
+    code, _, err = cli('simulate', '--params', str(g))
+    assert code == 2 and 'not UTF-8' in err
+    h = tmp_path / 'delay.yaml'
+    h.write_text('actuator:\n  transport_delay_s: 1.0e+12\n')
+    code, _, err = cli('simulate', '--params', str(h))
+    assert code == 2 and 'actuator.transport_delay_s: must be <= 1' in err
+
+
+def test_simulate_a_bump_and_a_measured_profile(cli, tmp_path):
+    # A 5 cm bump 20 m ahead at 10 m/s: flat until the nose reaches it, then a response.
+    code, out, _ = cli('simulate', '--bump', '0.05,2,20', '--speed', '10',
+                       '--duration', '6', '--settle', '0', '--json', '--mode', 'passive')
+    assert code == 0
+    doc = json.loads(out)
+    assert doc['config']['runway_source'] == {'bump': {'height_m': 0.05, 'length_m': 2.0,
+                                                       'start_m': 20.0}}
+    assert doc['rms']['bounce_accel'] > 0.0
+    f = tmp_path / 'runway.csv'
+    f.write_text('distance_m,elevation_m\n0,0\n30,0.01\n200,0\n')
+    code, out, _ = cli('simulate', '--profile', str(f), '--speed', '5',
+                       '--duration', '4', '--settle', '1', '--json')
+    assert code == 0 and json.loads(out)['config']['runway_source'] == {'profile_csv': str(f)}
+    g = tmp_path / 'short.csv'
+    g.write_text('distance_m,elevation_m\n0,0\n3,0.01\n')
+    code, _, err = cli('simulate', '--profile', str(g), '--duration', '4',
+                       '--settle', '1')
+    assert code == 2 and err.count('\n') == 1
+    code, _, err = cli('simulate', '--bump', '0.05,2')
+    assert code == 2 and '--bump: expected H,L,X0' in err
+
+
+def test_bump_response_starts_when_the_nose_meets_the_bump():
+    from gear_hil.base.params import from_mapping
+    from gear_hil.sim.simulate import SimConfig, simulate
+    from runway_gen import ProfileRunway, bump_profile
+
+    cfg = from_mapping(SimConfig, {'mode': 'passive', 'duration_s': 4.0, 'settle_s': 0.0,
+                                   'runway': {'speed_m_per_s': 10.0}})
+    runway = ProfileRunway(bump_profile(0.05, 2.0, 20.0, end_m=100.0), 10.0, cfg.dt_s,
+                           cfg.plant.airframe.wheelbase_m)
+    sig = simulate(cfg, keep=True, runway=runway).signals
+    t = np.arange(cfg.n_steps) * cfg.dt_s
+    moving = np.abs(sig['nose_strut_m']) > 1e-9
+    assert t[moving][0] == pytest.approx(2.0, abs=2e-3)   # the nose reaches x = 20 m at 2 s
+    assert np.all(sig['bounce_m'][t < 1.99] == 0.0)
