@@ -5,10 +5,14 @@ rclpy, so every node and process started by the suite stays off other sessions' 
 traffic. This file imports no rclpy: the ``ros`` fixture, which gives each node-level test
 its own rclpy context, imports it when a test asks for it, and marks that test ``ros``.
 Markers (pytest.ini): ``ros`` needs DDS, ``slow`` starts the six-process stack;
-``make check`` runs the rest.
+``make check`` runs the rest. ``gear_hil_cli`` runs the command line in a subprocess, and
+``page`` is one small run of ``gear-hil paper`` for the tests of its page.
 """
 
 import os
+from pathlib import Path
+import subprocess
+import sys
 import time
 
 # GEAR_HIL_TEST_DOMAIN_ID pins it, for sessions run side by side on one machine.
@@ -21,6 +25,7 @@ from hypothesis import HealthCheck, settings  # noqa: E402
 import pytest  # noqa: E402
 
 DEADLINE_S = 10.0
+ROOT = Path(__file__).resolve().parents[1]
 
 # Property-based tests: a fixed, modest number of examples, the same every run (CI
 # stability), no per-example deadline (no wall-clock assertion) and no example database
@@ -47,6 +52,20 @@ def _run_folders_under_pytest_tmp(tmp_path_factory):
         os.environ.pop('TMPDIR', None)
     else:
         os.environ['TMPDIR'] = old
+
+
+@pytest.fixture(scope='session')
+def gear_hil_cli():
+    """Return a function running ``gear-hil ARGS...`` in a subprocess (``-m gear_hil.cli.main``).
+
+    It returns the CompletedProcess (text output captured), run from the repository root;
+    ``env`` holds variables set on top of this process's environment.
+    """
+    def run(*args, timeout=240, env=None):
+        return subprocess.run([sys.executable, '-m', 'gear_hil.cli.main', *map(str, args)],
+                              cwd=ROOT, capture_output=True, text=True, timeout=timeout,
+                              env={**os.environ, **(env or {})})
+    return run
 
 
 class Ros:
@@ -118,6 +137,22 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if 'ros' in getattr(item, 'fixturenames', ()):
             item.add_marker(pytest.mark.ros)
+
+
+#: The options of the ``page`` fixture's run of ``gear-hil paper``.
+PAPER_ARGS = ['--seeds', '2', '--duration', '2', '--settle', '1', '--dt', '0.005', '--quiet']
+
+
+@pytest.fixture(scope='session')
+def page(tmp_path_factory):
+    """One small run of the whole command (2 seeds, 2 s, dt 5 ms)."""
+    from gear_hil.cli.main import main
+
+    d = tmp_path_factory.mktemp('paper')
+    out, figures = d / 'results.md', d / 'figures'
+    assert main(['paper', *PAPER_ARGS, '--out', str(out), '--figures', str(figures)]) == 0
+    return {'dir': d, 'out': out, 'figures': figures,
+            'text': out.read_text(encoding='utf-8')}
 
 
 def _strays() -> list[str]:

@@ -333,7 +333,7 @@ def check_targets(out: Path, figures_dir: Path, force: bool) -> None:
                                 'pass --force to replace it')
 
 
-def _replace_with(path: Path, data: bytes) -> None:
+def replace_file(path: Path, data: bytes) -> None:
     """Write ``data`` to a new temporary file beside ``path``, then rename it onto ``path``.
 
     The temporary name is unique (never an existing file), and the rename replaces a link

@@ -14,10 +14,8 @@ from gear_hil.analysis.figures import FigureFile
 from gear_hil.analysis.study import (FACTORS, SCENARIOS, SWEEP, ModeStats, PaperStudy,
                                      ScenarioResult, SensitivityCase)
 from gear_hil.base.params import from_mapping
-from gear_hil.cli.main import main
 from gear_hil.sim.simulate import SimConfig
 
-PAPER_ARGS = ['--seeds', '2', '--duration', '2', '--settle', '1', '--dt', '0.005', '--quiet']
 KEYS = ('bounce_accel', 'pitch_accel', 'roll_accel', 'bounce_disp', 'pitch_disp', 'roll_disp')
 GEAR_NAMES = ('nose', 'left_main', 'right_main')
 #: Made-up studies: active RMS scale (above 1 the active gear raises everything), seeds,
@@ -31,16 +29,6 @@ FAKE_CASES = {
 FAKE_COMMAND = 'gear-hil paper --seeds X'
 FAKE_VERSION = '0.0.test'
 FAKE_PAGE_DIR = Path('/fake/docs')
-
-
-@pytest.fixture(scope='session')
-def page(tmp_path_factory):
-    """One small run of the whole command (2 seeds, 2 s, dt 5 ms)."""
-    d = tmp_path_factory.mktemp('paper')
-    out, figures = d / 'results.md', d / 'figures'
-    assert main(['paper', *PAPER_ARGS, '--out', str(out), '--figures', str(figures)]) == 0
-    return {'dir': d, 'out': out, 'figures': figures,
-            'text': out.read_text(encoding='utf-8')}
 
 
 def _stats(rng, scale, seeds, at_limit):

@@ -1,18 +1,4 @@
-"""``gear-hil paper``: every scenario of the paper over N seeds, written to docs/results.md.
-
-The study is gear_hil.analysis.study (grade D at 18 m/s and grades B, C and E at 5 m/s,
-passive and active on the same runways, seeds 0..N-1, and the sensitivity sweep), the
-figures gear_hil.analysis.paper_figures (drawn from the seed-0 offline simulations
-directly: no recording is written), the page and its overwrite rule
-gear_hil.analysis.paper_page; this module is the command.
-
-Overwriting: the page starts with :data:`gear_hil.analysis.paper_page.MARKER`. The command
-replaces an existing page (and the figures of fixed names it embeds) only when that page
-starts with the marker, or with ``--force``; anything else is refused (exit 2) before any
-work is done.
-
-Pure: numpy, scipy and matplotlib, no rclpy or message packages.
-"""
+"""``gear-hil paper``: the study of :mod:`gear_hil.analysis.study`, written to docs/results.md."""
 
 from __future__ import annotations
 
@@ -23,12 +9,18 @@ import sys
 import tempfile
 
 from gear_hil.analysis.paper_figures import write_figures
-from gear_hil.analysis.paper_page import _replace_with, check_targets, results_markdown
+from gear_hil.analysis.paper_page import check_targets, replace_file, results_markdown
 from gear_hil.analysis.runs import ReportOptions
 from gear_hil.analysis.study import FACTORS, SCENARIOS, SWEEP, run_study
+from gear_hil.base.errors import CommandLineError
+from gear_hil.base.progress import progress_bar
+from gear_hil.cli.api import sim_config
 
 DEFAULT_OUT = Path('docs/results.md')
 DEFAULT_FIGURES = Path('docs/figures')
+
+HELP = ('every scenario of the paper over N seeds, with the sensitivity sweep and figures, to '
+        'docs/results.md')
 
 
 def command_line(args: argparse.Namespace) -> str:
@@ -44,10 +36,8 @@ def command_line(args: argparse.Namespace) -> str:
     return ' '.join(parts)
 
 
-def add_parser(sub) -> None:
-    """Add ``gear-hil paper`` to the argparse subparsers ``sub``."""
-    p = sub.add_parser('paper', help='every scenario of the paper over N seeds, with the '
-                       'sensitivity sweep and figures, to docs/results.md')
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options of ``gear-hil paper`` to ``p``."""
     p.add_argument('--seeds', type=int, default=10, help='runs per scenario and mode, seeds '
                    '0..N-1 (default 10)')
     p.add_argument('--out', default=str(DEFAULT_OUT), metavar='FILE.md',
@@ -66,19 +56,14 @@ def add_parser(sub) -> None:
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
-def run(args: argparse.Namespace) -> int:
+def main(args: argparse.Namespace) -> int:
     """Handle ``gear-hil paper``; returns the exit code."""
-    from gear_hil.cli.main import UsageError, config_from_args
-    from gear_hil.base.progress import progress_bar
-
     if args.seeds < 1:
-        raise UsageError(f'--seeds: must be >= 1, got {args.seeds}')
+        raise CommandLineError(f'--seeds: must be >= 1, got {args.seeds}')
     out, figures_dir = Path(args.out), Path(args.figures)
     check_targets(out, figures_dir, args.force)
-    base = config_from_args(argparse.Namespace(
-        params=args.params, grade='D', speed=18.0, seed=0, tracks=None, coherence=None,
-        sigma=None, alpha=None, dt=args.dt, duration=args.duration, settle=args.settle),
-        'active')
+    base = sim_config(args.params, 'active', args.dt, args.duration, args.settle, grade='D',
+                      speed=18.0, seed=0)
     options = ReportOptions(settle_s=base.settle_s)
     figure_units = 2 * len(SCENARIOS) + 1
     with progress_bar('paper', args.quiet) as bar:
@@ -98,9 +83,9 @@ def run(args: argparse.Namespace) -> int:
             figures = []
             for fig in staged:
                 target = figures_dir / fig.path.name
-                _replace_with(target, fig.path.read_bytes())
+                replace_file(target, fig.path.read_bytes())
                 figures.append(replace(fig, path=target))
     text = results_markdown(study, figures, out.parent, command_line(args))
-    _replace_with(out, text.encode('utf-8'))
+    replace_file(out, text.encode('utf-8'))
     print(f'wrote {out} and {len(figures)} figures in {figures_dir}', file=sys.stderr)
     return 0

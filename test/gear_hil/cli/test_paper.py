@@ -1,4 +1,4 @@
-"""Tests of ``gear-hil paper`` (gear_hil.analysis.paper): the page it writes, end to end."""
+"""Tests of ``gear-hil paper`` (gear_hil.cli.paper): the page it writes, end to end."""
 
 import argparse
 import re
@@ -6,12 +6,12 @@ import subprocess
 import sys
 
 from gear_hil.analysis import published as paper
-from gear_hil.analysis.paper import command_line
 from gear_hil.analysis.paper_figures import FIGURE_NAMES
 from gear_hil.analysis.paper_page import MARKER, is_generated
 from gear_hil.analysis.study import SCENARIOS
 from gear_hil.base.params import from_mapping
 from gear_hil.cli.main import main
+from gear_hil.cli.paper import command_line
 from gear_hil.sim.simulate import SimConfig, simulate
 
 # As the ``page`` fixture (conftest.py) runs the command.
