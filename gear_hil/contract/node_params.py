@@ -11,10 +11,10 @@ from typing import Any
 
 from gear_control.params import PidParams
 from gear_control.safety import SafetyParams
-from gear_hil.stack.conformance import Plan
 from gear_hil.base.cpus import cpu_list_text, parse_cpu_list
 from gear_hil.base.params import Params, param
 from gear_hil.base.errors import ParameterError
+from gear_hil.contract.conformance_plan import Plan
 from gear_sim.emulator import EmulatorParams
 from gear_sim.params import AirframeParams, PlantParams
 from runway_gen.params import RunwayParams

@@ -2,7 +2,8 @@
 
 The kit (gear_hil.nodes.conformance) relays the real controllers' valve commands to the
 plant under test and, for one gear, follows a :class:`Plan` of phases in plant time
-(stamps, relative to the first strut sample it saw):
+(stamps, relative to the first strut sample it saw; the plan and its limits are the kit
+node's parameters, gear_hil.contract.conformance_plan):
 
 ========  ===============================  ================================================
 phase     what the kit sends that gear     what is checked
@@ -31,7 +32,7 @@ from typing import Mapping
 import numpy as np
 
 from gear_hil.base.errors import ParameterError
-from gear_hil.base.params import Params, param
+from gear_hil.contract.conformance_plan import Plan
 from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS, TOPICS, WARN, strut_topic, valve_topic)
 from gear_hil.base.gears import GEARS
 
@@ -44,109 +45,6 @@ MEASURED_TOPICS = PLANT_TOPICS[:-1]
 KIT_STATUS_PREFIXES = ('pid_node', 'runway_node', 'conformance')
 #: The kit's controllers publish their commands under this prefix; the kit relays them.
 KIT_PREFIX = '/conformance'
-PHASES = ('warmup', 'plus', 'minus', 'hold', 'loss', 'recover', 'relay')
-
-
-@dataclass(frozen=True)
-class Limits(Params):
-    """Pass/fail limits of the checks."""
-
-    rate_tolerance: float = param(0.05, 'allowed relative error of the message rate against '
-                                  '1/dt', min=0.0, max=1.0, min_exclusive=True)
-    grid_tolerance_ns: int = param(1000, 'allowed distance of a stamp from the step grid '
-                                   'round(k dt)', min=0)
-    wall_spread_s: float = param(0.5, 'allowed drift of receive time minus stamp (its '
-                                 'smallest value per second of plant time): stamps track '
-                                 'the wall clock', unit='s', min=0.0, min_exclusive=True)
-    response_time_s: float = param(0.1, 'time for the strut effort to follow a valve step '
-                                   'with the contract sign', unit='s', min=0.0,
-                                   min_exclusive=True)
-    min_force_n: float = param(100.0, '|effort| that counts as following a valve step',
-                               unit='N', min=0.0, min_exclusive=True)
-    hold_fraction: float = param(0.9, 'share of the samples, from the first that follows a '
-                                 'valve step to its end, that must follow it (gaps: e.g. '
-                                 'the plant falling back on a late command)', min=0.0,
-                                 max=1.0, min_exclusive=True)
-    fallback_time_s: float = param(0.1, 'time for the effort to reach ~0 N (safe position) '
-                                   'after the commands stop', unit='s', min=0.0,
-                                   min_exclusive=True)
-    zero_fraction: float = param(0.05, '~0 N means |effort| below this fraction of the '
-                                 'median |effort| of the +step response', min=0.0, max=1.0,
-                                 min_exclusive=True)
-    report_time_s: float = param(2.0, 'the plant reports the lost commands on /diagnostics '
-                                 '(level WARN or ERROR) within this time of the loss '
-                                 'window', unit='s', min=0.0, min_exclusive=True)
-    force_sign: float = param(-1.0, "contract porting: sign of the effort for a positive "
-                              "spool command (docs/interfaces.md: -1)", choices=(-1.0, 1.0))
-
-
-@dataclass(frozen=True)
-class Plan(Params):
-    """The kit's timeline in plant time (s from the first strut sample) and its limits."""
-
-    duration_s: float = param(6.0, 'plant time the kit observes', unit='s', min=0.0,
-                              min_exclusive=True, max=3600.0)
-    rate_hz: float = param(100.0, 'expected step rate 1/dt of the plant', unit='Hz',
-                           min=1.0, max=10000.0)
-    gear: str = param('left_main', 'the gear whose commands the kit overrides and withholds',
-                      choices=GEARS)
-    step_m: float = param(0.0005, 'spool displacement of the valve steps (within the valve '
-                          'limits)', unit='m', min=0.0, min_exclusive=True, max=0.01)
-    warmup_s: float = param(1.0, 'controllers only, before the first step', unit='s',
-                            min=0.0)
-    step_s: float = param(0.5, 'length of the +step and of the -step', unit='s', min=0.0,
-                          min_exclusive=True)
-    hold_s: float = param(0.5, '+step held before the commands stop', unit='s', min=0.0,
-                          min_exclusive=True)
-    loss_s: float = param(1.0, 'commands withheld for this long', unit='s', min=0.0,
-                          min_exclusive=True)
-    recover_s: float = param(0.5, '+step after the commands return', unit='s', min=0.0,
-                             min_exclusive=True)
-    limits: Limits = param(Limits(), 'pass/fail limits')
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.duration_s < self.bounds()[-1] + 0.5:
-            raise ParameterError('duration_s', f'must be >= {self.bounds()[-1] + 0.5:g} s '
-                                 f'(the phases end at {self.bounds()[-1]:g} s), '
-                                 f'got {self.duration_s:g}')
-
-    @property
-    def dt_s(self) -> float:
-        """The step, 1/rate."""
-        return 1.0 / self.rate_hz
-
-    def bounds(self) -> tuple[float, ...]:
-        """Start times of the phases warmup .. relay (s)."""
-        out = [0.0]
-        for length in (self.warmup_s, self.step_s, self.step_s, self.hold_s, self.loss_s,
-                       self.recover_s):
-            out.append(out[-1] + length)
-        return tuple(out)
-
-    def window(self, phase: str) -> tuple[float, float]:
-        """Return (start, end) of a phase in plant time (s)."""
-        b = self.bounds() + (self.duration_s,)
-        i = PHASES.index(phase)
-        return b[i], b[i + 1]
-
-    def phase_at(self, t_s: float) -> str:
-        """Return the phase at plant time ``t_s`` (s from the first sample)."""
-        b = self.bounds()
-        i = int(np.searchsorted(b, t_s, side='right')) - 1
-        return PHASES[max(i, 0)]
-
-    def command(self, t_s: float) -> float | None:
-        """Return what the kit sends the tested gear at ``t_s``: spool (m), or None: relay.
-
-        Returns ``math.nan`` during the loss window: nothing is sent.
-        """
-        phase = self.phase_at(t_s)
-        if phase in ('warmup', 'relay'):
-            return None
-        if phase == 'loss':
-            return math.nan
-        return -self.step_m if phase == 'minus' else self.step_m
 
 
 @dataclass(frozen=True)
@@ -609,5 +507,5 @@ def check(c: Collected) -> Report:
 
 
 __all__ = ['Check', 'Collected', 'Collector', 'Diagnostic', 'KIT_PREFIX', 'KIT_STATUS_PREFIXES',
-           'Limits', 'MEASURED_TOPICS', 'PHASES', 'PLANT_TOPICS', 'Plan', 'Report', 'Series',
-           'check', 'kit_backlog_s', 'kit_valve_topic', 'lag_drift_s', 'settle_time']
+           'MEASURED_TOPICS', 'PLANT_TOPICS', 'Report', 'Series', 'check', 'kit_backlog_s',
+           'kit_valve_topic', 'lag_drift_s', 'settle_time']

@@ -97,7 +97,7 @@ def plant_argv(command: str) -> list[str]:
 def plan_of(args: argparse.Namespace):
     """Build the kit's Plan from the options; a bad value names its flag."""
     from gear_hil.base.errors import CommandLineError as UsageError  # = gear_hil.cli.main.UsageError
-    from gear_hil.stack.conformance import Plan
+    from gear_hil.contract.conformance_plan import Plan
     from gear_hil.base.errors import ParameterError
     from gear_hil.base.params import from_mapping
 

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from gear_hil.stack.conformance import (PHASES, PLANT_TOPICS, Collected, Collector, Limits, Plan,
-                                  check, kit_valve_topic, lag_drift_s, settle_time)
-from gear_hil.base.errors import ParameterError
+from gear_hil.contract.conformance_plan import Limits, Plan
+from gear_hil.stack.conformance import (PLANT_TOPICS, Collected, Collector, check,
+                                        kit_valve_topic, lag_drift_s, settle_time)
 from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS, TOPICS, strut_topic)
 from gear_hil.base.gears import GEARS
 
@@ -158,33 +158,8 @@ def test_the_record_round_trips_through_plain_arrays():
         Collected.from_arrays({'x': np.zeros(1)})
 
 
-def test_plan_phases_and_commands():
-    plan = Plan(rate_hz=RATE, warmup_s=1.0, step_s=0.5, hold_s=0.5, loss_s=1.0,
-                recover_s=0.5, step_m=0.0005)
-    assert plan.bounds() == (0.0, 1.0, 1.5, 2.0, 2.5, 3.5, 4.0)
-    assert [plan.phase_at(t) for t in (0.0, 1.0, 1.6, 2.1, 3.0, 3.9, 5.0)] == list(PHASES)
-    assert plan.command(0.5) is None and plan.command(4.5) is None
-    assert plan.command(1.2) == 0.0005 and plan.command(1.7) == -0.0005
-    assert math.isnan(plan.command(3.0))
-    assert plan.window('loss') == (2.5, 3.5) and plan.window('relay') == (4.0, 6.0)
-    assert plan.dt_s == 0.005
+def test_kit_valve_topic_is_under_the_kit_prefix():
     assert kit_valve_topic('nose') == '/conformance/gear/nose/valve_cmd'
-
-
-@pytest.mark.parametrize('data, field', [
-    ({'duration_s': 4.0}, 'duration_s'),  # the phases need 4.5 s
-    ({'gear': 'tail'}, 'gear'),
-    ({'rate_hz': 0.0}, 'rate_hz'),
-    ({'step_m': -0.001}, 'step_m'),
-    ({'limits': {'force_sign': 0.5}}, 'limits.force_sign'),
-    ({'limits': {'fallback_time_s': 'soon'}}, 'limits.fallback_time_s'),
-])
-def test_bad_plans_name_the_field(data, field):
-    from gear_hil.base.params import from_mapping
-
-    with pytest.raises(ParameterError) as info:
-        from_mapping(Plan, data)
-    assert info.value.field == field
 
 
 def test_settle_time_is_from_the_window_start_to_the_last_failure():
