@@ -17,7 +17,7 @@ SHELLS = {'gear_sim/node.py', 'gear_control/node.py', 'runway_gen/node.py',
           'gear_hil/contract/messages.py', 'gear_hil/nodes/runner.py', 'gear_hil/contract/ros_params.py',
           'gear_hil/nodes/recorder.py', 'gear_hil/nodes/export.py', 'gear_hil/nodes/pingpong.py',
           'gear_hil/nodes/conformance.py', 'gear_hil/nodes/replay.py',
-          'gear_hil/nodes/fault.py', 'gear_hil/nodes/supervisor.py'}
+          'gear_hil/nodes/fault.py', 'gear_hil/nodes/supervisor.py', 'gear_hil/nodes/peers.py'}
 
 
 def _imports(path):

@@ -72,14 +72,15 @@ def _warn_incompatible(node, topic: str):
 
 
 def publisher_factory(node, realtime: bool):
-    """Return ``pub(topic)`` creating a contract publisher with its type and QoS.
+    """Return ``pub(topic, matched=None)`` creating a contract publisher with its type and QoS.
 
-    Only the incompatible-QoS event is watched (a warning in the log): rclpy's other default
-    event handlers cost the executor time on every wake-up.
+    Only the incompatible-QoS event is watched (a warning in the log), and the matched
+    event when ``matched`` is given (gear_hil.nodes.peers): rclpy's other default event
+    handlers cost the executor time on every wake-up.
     """
-    def pub(topic: str):
+    def pub(topic: str, matched=None):
         events = PublisherEventCallbacks(incompatible_qos=_warn_incompatible(node, topic),
-                                         use_default_callbacks=False)
+                                         matched=matched, use_default_callbacks=False)
         return node.create_publisher(MESSAGE_TYPES[TOPICS[topic]], topic,
                                      topic_qos(topic, realtime), event_callbacks=events)
     return pub
@@ -93,16 +94,17 @@ NEWEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 
 
 def subscription_factory(node, realtime: bool, raw: bool = False):
-    """Return ``sub(topic, callback, as_topic=None, qos=None)`` creating a subscription.
+    """Return ``sub(topic, callback, as_topic=None, qos=None, matched=None)``: a subscription.
 
     The type and QoS are those of contract topic ``as_topic`` (default ``topic``), so a
     relay's input (``/fault_injection/in/clock``) is read as the topic it carries; ``qos``
-    replaces the contract QoS.
+    replaces the contract QoS. Events as for :func:`publisher_factory`.
     """
-    def sub(topic: str, callback, as_topic: str | None = None, qos: QoSProfile | None = None):
+    def sub(topic: str, callback, as_topic: str | None = None, qos: QoSProfile | None = None,
+            matched=None):
         contract = as_topic or topic
         events = SubscriptionEventCallbacks(incompatible_qos=_warn_incompatible(node, topic),
-                                            use_default_callbacks=False)
+                                            matched=matched, use_default_callbacks=False)
         return node.create_subscription(MESSAGE_TYPES[TOPICS[contract]], topic, callback,
                                         qos or topic_qos(contract, realtime), raw=raw,
                                         event_callbacks=events)

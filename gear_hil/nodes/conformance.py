@@ -25,6 +25,7 @@ from gear_hil.contract import messages as itf
 from gear_hil.stack.conformance import PLANT_TOPICS, Collector, kit_valve_topic
 from gear_hil.base.errors import ParameterError
 from gear_hil.contract.node_params import ConformanceNodeParams
+from gear_hil.nodes.peers import PeerGate
 from gear_hil.nodes.runner import lean, run_node
 from gear_hil.contract.ros_params import declare_params
 
@@ -48,15 +49,18 @@ class ConformanceNode(Node):
         self.notes: list[str] = []
         self._start = time.monotonic()
         self._last_sample = None
+        self.peers = PeerGate()  # the loop: the plant reads each gear, each pid writes
         pub = itf.publisher_factory(self, True)
-        self.pub_valve = {g: pub(itf.valve_topic(g)) for g in itf.GEARS}
+        self.pub_valve = {g: pub(itf.valve_topic(g), matched=self.peers.matched(g))
+                          for g in itf.GEARS}
         sub = itf.subscription_factory(self, True)
         self.sub_cmd = []
         for g in itf.GEARS:
             sub(itf.strut_topic(g), lambda m, g=g: self._on_strut(g, m))
             self.sub_cmd.append(self.create_subscription(
                 JointState, kit_valve_topic(g), lambda m, g=g: self._on_command(g, m),
-                itf.REALTIME_QOS))
+                itf.REALTIME_QOS,
+                event_callbacks=self.peers.subscription_events(kit_valve_topic(g))))
         sub(itf.CLOCK, lambda m: self._add(itf.CLOCK, m.clock, ()))
         sub(itf.AIRFRAME_STATE, self._on_state)
         sub(itf.AIRFRAME_ACCEL, self._on_accel)
@@ -110,8 +114,7 @@ class ConformanceNode(Node):
 
     def _watch(self) -> None:
         if not self.rec.ready:  # the plant hears the kit, every controller talks to it
-            self.rec.ready = (all(p.get_subscription_count() for p in self.pub_valve.values())
-                              and all(s.get_publisher_count() for s in self.sub_cmd))
+            self.rec.ready = self.peers.ready()
         for topic in PLANT_TOPICS:
             self.rec.add_publishers(topic, [
                 (i.node_name, i.topic_type) for i in self.get_publishers_info_by_topic(topic)
@@ -122,7 +125,7 @@ class ConformanceNode(Node):
             self._stop(f'no sample on {itf.strut_topic(self.plan.gear)} within '
                        f'{self.cfg.startup_timeout_s:g} s')
         elif not self.rec.ready and late:
-            deaf = [t for t, p in self.pub_valve.items() if not p.get_subscription_count()]
+            deaf = [g for g in self.pub_valve if g in self.peers.missing()]
             self._stop(f'loop not closed within {self.cfg.startup_timeout_s:g} s: '
                        + (f'nobody subscribes to {", ".join(map(itf.valve_topic, deaf))}'
                           if deaf else 'a controller does not publish'))

@@ -17,6 +17,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 
 from gear_hil.contract import messages as itf
+from gear_hil.nodes.peers import PeerGate
 
 
 def main(argv=None) -> int:
@@ -38,17 +39,15 @@ def main(argv=None) -> int:
                 executor.spin_once(timeout_sec=0.2)
             return 0
         n = int(argv[1])
-        pub = node.create_publisher(js, '/gear_hil_bench/ping', itf.LOCKSTEP_QOS)
+        peers = PeerGate(node, hold_s=0.5)  # matched for 0.5 s: both writers know
+        pub = node.create_publisher(js, '/gear_hil_bench/ping', itf.LOCKSTEP_QOS,
+                                    event_callbacks=peers.publisher_events('ping'))
         got = []
-        node.create_subscription(js, '/gear_hil_bench/pong', got.append, itf.LOCKSTEP_QOS)
-        deadline = time.monotonic() + 30
-        while pub.get_subscription_count() < 1 or \
-                node.count_publishers('/gear_hil_bench/pong') < 1:
-            executor.spin_once(timeout_sec=0.05)
-            if time.monotonic() > deadline:
-                print('pong never connected', file=sys.stderr)
-                return 1
-        time.sleep(0.5)
+        node.create_subscription(js, '/gear_hil_bench/pong', got.append, itf.LOCKSTEP_QOS,
+                                 event_callbacks=peers.subscription_events('pong'))
+        if not peers.wait(executor, 30):
+            print('pong never connected', file=sys.stderr)
+            return 1
         msg = itf.valve_msg('nose', 0, 0.0)
         rtt = []
         start = time.perf_counter()

@@ -18,6 +18,7 @@ from rclpy.task import Future
 from gear_hil import __version__
 from gear_hil.contract import messages as itf
 from gear_hil.base.errors import ParameterError
+from gear_hil.nodes.peers import PeerGate
 from gear_hil.nodes.runner import lean, run_node
 from gear_hil.bag.recording import McapWriter, qos_profiles_yaml
 from gear_hil.contract.node_params import RecorderParams
@@ -54,10 +55,13 @@ class RecorderNode(Node):
         self.last_stamp_ns = 0
         sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
         self.subs = {}
+        self.peers = PeerGate()  # ready: a publisher on every step topic
         for topic, type_name in itf.TOPICS.items():
             qos = qos_profiles_yaml([itf.topic_qos(topic, self.cfg.realtime)])
             self.writer.add_channel(topic, type_name, metadata={'offered_qos_profiles': qos})
-            self.subs[topic] = sub(topic, lambda data, t=topic: self._on_message(t, data))
+            matched = self.peers.matched(topic) if topic in itf.STEP_TOPICS else None
+            self.subs[topic] = sub(topic, lambda data, t=topic: self._on_message(t, data),
+                                   matched=matched)
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
         self.create_timer(self.cfg.flush_period_s, self._tick)
 
@@ -71,7 +75,7 @@ class RecorderNode(Node):
         if self.writer.finished:
             return
         self.writer.flush()
-        ready = all(self.subs[t].get_publisher_count() >= 1 for t in itf.STEP_TOPICS)
+        ready = self.peers.ready()
         name, text = itf.RECORDER_READY
         statuses = []
         counts = self.writer.counts

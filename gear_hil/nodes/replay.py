@@ -75,27 +75,27 @@ def message_class(type_name: str):
         raise RecordingFormatError(f'message type {type_name!r} is not installed') from None
 
 
-def _publishers(node, schedule):
+def _publishers(node, schedule, peers):
     from gear_hil.contract import messages as itf
 
     return {topic: node.create_publisher(message_class(type_name), topic,
-                                         itf.topic_qos(topic, True))
+                                         itf.topic_qos(topic, True),
+                                         event_callbacks=peers.publisher_events(topic))
             for topic, type_name in schedule.types.items()}
 
 
-def _wait_for_subscribers(pubs, wait_s: float) -> list[str]:
-    """Wait until every publisher is matched for 0.5 s, at most ``wait_s``; the unmatched."""
-    end = time.monotonic() + wait_s
-    matched_since = None
-    while time.monotonic() < end:
-        if all(p.get_subscription_count() >= 1 for p in pubs.values()):
-            matched_since = matched_since or time.monotonic()
-            if time.monotonic() - matched_since >= 0.5:
-                return []
-        else:
-            matched_since = None
-        time.sleep(0.05)
-    return [t for t, p in pubs.items() if p.get_subscription_count() < 1]
+def _wait_for_subscribers(node, peers, wait_s: float) -> list[str]:
+    """Wait until ``peers`` held (every publisher matched), at most ``wait_s``; the unmatched."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor(context=node.context)  # for the matched events
+    executor.add_node(node)
+    try:
+        peers.wait(executor, wait_s)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+    return peers.missing()
 
 
 def play(schedule, pubs, progress=None) -> float:
@@ -134,6 +134,7 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
+    from gear_hil.nodes.peers import PeerGate
     from gear_hil.nodes.runner import (_rcl_message, check_startup, default_to_localhost, lean,
                                     wait_for_acks)
     from gear_hil.base.progress import progress_bar
@@ -162,8 +163,9 @@ def run(args: argparse.Namespace) -> int:
             node = Node('replay', context=ctx, **lean({}))
         except _rclpy.RCLError as exc:
             raise UsageError(f'cannot start ROS: {_rcl_message(exc)}') from None
-        pubs = _publishers(node, schedule)
-        missing = _wait_for_subscribers(pubs, args.wait) if args.wait > 0 else []
+        peers = PeerGate(node, hold_s=0.5)  # each publisher matched for 0.5 s
+        pubs = _publishers(node, schedule, peers)
+        missing = _wait_for_subscribers(node, peers, args.wait) if args.wait > 0 else []
         if missing:
             print(f'gear-hil replay: no subscriber on {", ".join(missing)} after '
                   f'{args.wait:g} s; replaying anyway', file=sys.stderr)

@@ -26,6 +26,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 
 from gear_hil.contract import messages as itf
+from gear_hil.nodes.peers import PeerGate
 from gear_hil.nodes.runner import lean, run_node
 
 NAME = 'gear-hil run'
@@ -67,7 +68,9 @@ class SupervisorNode(Node):
         self.t_ns = -1
         self._said_ns = -1
         self._matched = -1
-        self.pub_diag = itf.publisher_factory(self, options.realtime)(itf.DIAGNOSTICS)
+        self.peers = PeerGate()  # the /diagnostics readers, reported as 'matched <n>'
+        self.pub_diag = itf.publisher_factory(self, options.realtime)(
+            itf.DIAGNOSTICS, matched=self.peers.matched(itf.DIAGNOSTICS))
         # Only the newest time matters: no backlog when lockstep runs faster than the wall.
         itf.subscription_factory(self, options.realtime)(options.clock_topic, self._on_clock,
                                                          as_topic=itf.CLOCK, qos=itf.NEWEST_QOS)
@@ -82,7 +85,7 @@ class SupervisorNode(Node):
         if self.t_ns != self._said_ns:
             self._said_ns = self.t_ns
             lines.append(f'clock {self.t_ns}')
-        matched = self.pub_diag.get_subscription_count()
+        matched = self.peers.count(itf.DIAGNOSTICS)
         if matched != self._matched:
             self._matched = matched
             lines.append(f'matched {matched}')

@@ -184,6 +184,21 @@ def test_subscription_factory_uses_contract_type_qos_and_callback(realtime, raw)
         assert kwargs['event_callbacks'].incompatible_qos is not None
 
 
+def test_factories_watch_the_matched_event_only_when_asked():
+    node = FakeNode()
+
+    def matched(info):
+        return info
+
+    itf.publisher_factory(node, False)(itf.CLOCK)
+    itf.publisher_factory(node, False)(itf.CLOCK, matched=matched)
+    itf.subscription_factory(node, False)(itf.CLOCK, print)
+    itf.subscription_factory(node, False)(itf.CLOCK, print, matched=matched)
+    events = [kwargs['event_callbacks'] for *_, kwargs in node.calls]
+    assert [e.matched for e in events] == [None, matched, None, matched]
+    assert all(e.incompatible_qos is not None and not e.use_default_callbacks for e in events)
+
+
 def test_factories_refuse_a_topic_outside_the_contract():
     node = FakeNode()
     with pytest.raises(KeyError):
