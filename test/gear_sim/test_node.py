@@ -19,15 +19,11 @@ OFFSET = (2e-4, -1e-4, 3e-4)
 
 
 class CountingPlant(PlantNode):
-    """A plant_node that counts the peer checks and the inputs it has handled."""
+    """A plant_node that counts the inputs it has handled."""
 
     def __init__(self, **kwargs):
-        self.wait_calls = self.runways_seen = self.valves_seen = 0
+        self.runways_seen = self.valves_seen = 0
         super().__init__(**kwargs)
-
-    def _wait_for_peers(self):
-        self.wait_calls += 1
-        super()._wait_for_peers()
 
     def _on_runway(self, msg):
         self.runways_seen += 1
@@ -130,18 +126,18 @@ def test_plant_waits_for_every_peer_then_publishes_t0(ros):
                 and plant.pub_clock.get_subscription_count() >= 1)
 
     assert ros.spin_until(others_connected)
-    calls = plant.wait_calls
-    assert ros.spin_until(lambda: plant.wait_calls >= calls + 2)
-    assert not plant.started and peer.clock == [] and peer.strut['nose'] == []
+    # The plant's matched events name the one endpoint without its peer: it does not start.
+    assert ros.spin_until(lambda: plant.peers.missing() == [itf.valve_topic(GEARS[2])])
+    assert not plant.loop.started and peer.clock == [] and peer.strut['nose'] == []
 
     peer.add_valve(GEARS[2])
     assert ros.spin_until(lambda: peer.clock and all(peer.strut[g] for g in GEARS))
-    assert plant.started
+    assert plant.loop.started
     assert peer.clock == [0]
     for g in GEARS:
         assert peer.strut[g] == [(0, 0.0, 0.0, 0.0)]
     # Nothing to step on: no runway sample and no command yet.
-    assert plant.core.step_index == 0 and peer.state == []
+    assert plant.loop.core.step_index == 0 and peer.state == []
 
 
 def test_lockstep_run_matches_the_offline_plant(ros):
@@ -155,7 +151,7 @@ def test_lockstep_run_matches_the_offline_plant(ros):
     assert ros.spin_until(lambda: plant.runways_seen == N_STEPS
                           and plant.valves_seen == 3 * 3 + 2 + 1
                           and len(peer.state) == 3 and len(peer.accel) == 3)
-    assert plant.core.step_index == 3 and plant.gate.missing() == ['command 2']
+    assert plant.loop.core.step_index == 3 and plant.loop.gate.missing() == ['command 2']
     assert peer.state_stamps() == stamps(3)
     assert peer.clock == stamps(4)
     assert not plant.done.done()
@@ -164,11 +160,11 @@ def test_lockstep_run_matches_the_offline_plant(ros):
     assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == N_STEPS
                           and len(peer.accel) == N_STEPS)
     assert plant.done.result() is True
-    assert plant.core.step_index == N_STEPS
+    assert plant.loop.core.step_index == N_STEPS
     assert peer.clock == stamps(N_STEPS)       # no sample published past the end
     assert peer.state_stamps() == stamps(N_STEPS)
     assert [itf.from_stamp(m.header.stamp) for m in peer.accel] == stamps(N_STEPS)
-    assert plant.gate.duplicates == 1 and plant.gate.stale == 0
+    assert plant.loop.gate.duplicates == 1 and plant.loop.gate.stale == 0
 
     ref = AirframePlant(PlantParams(), DT)
     row = np.zeros(ROW)
@@ -225,14 +221,14 @@ def test_real_time_steps_on_its_own_thread_to_absolute_deadlines(ros):
     peer = Peer(ros)
     assert ros.spin_until(peer.matched)
     peer.send_runway(n)
-    assert ros.spin_until(lambda: plant.started)
+    assert ros.spin_until(lambda: plant.loop.started)
     stepper = plant._stepper
     assert stepper is not None and stepper.name == 'plant-step'
     assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == n)
     assert plant.done.result() is True and getattr(plant, 'exit_code', 0) == 0
-    assert plant.core.step_index == n
+    assert plant.loop.core.step_index == n
     assert peer.state_stamps() == stamps(n)
-    timing = plant.telemetry.summary()
+    timing = plant.loop.telemetry.summary()
     assert timing['steps'] == n
     # Deadlines are absolute: step n - 1 cannot start before start + (n - 1) dt.
     assert stepper.deadlines.step == n
@@ -250,7 +246,7 @@ def test_a_failure_in_real_time_stepping_ends_the_node_with_code_1(ros):
     def broken(*args, **kwargs):
         raise FloatingPointError('state went non-finite')
 
-    plant.core.step = broken
+    plant.loop.core.step = broken
     assert ros.spin_until(lambda: plant.done.done())
     assert plant.done.result() is False and plant.exit_code == 1
     plant.close()
@@ -285,7 +281,7 @@ def test_real_time_silent_and_stale_controllers_get_the_safe_position(ros):
     assert ros.spin_until(peer.matched)
     assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == n)
     assert plant.done.result() is True
-    counts = plant.guard.counts
+    counts = plant.loop.guard.counts
     # right_main never had a command: the safe position, no active force, every step.
     assert counts['missing'][2] == n
     assert _efforts(peer, 'right_main') == [0.0] * n
@@ -320,7 +316,7 @@ def test_lockstep_non_finite_command_is_the_safe_position_for_that_step(ros):
     assert left[4] == 0.0                        # the force held over step 3
     assert all(left[k] != 0.0 for k in (1, 2, 3, 5, 6))
     assert all(e != 0.0 for e in _efforts(peer, 'nose')[1:])
-    assert plant.guard.counts['non_finite'].tolist() == [0, 1, 0]
+    assert plant.loop.guard.counts['non_finite'].tolist() == [0, 1, 0]
     assert all(np.isfinite(m.position).all() for m in peer.state)
     assert ros.spin_until(lambda: len(_statuses(peer)) >= 3)
     st = _statuses(peer)
@@ -364,9 +360,9 @@ def test_lockstep_malformed_messages_are_counted_not_fatal(ros, capfd):
     assert plant.done.result() is True
     # The malformed runway samples were dropped: the good ones that followed are no
     # duplicates, and step 4 ran on its own excitation.
-    assert plant.gate.duplicates == 0 and plant.inputs.malformed == 4
+    assert plant.loop.gate.duplicates == 0 and plant.loop.inputs.malformed == 4
     # A malformed command is a non-finite one: the safe position for that step.
-    assert plant.guard.counts['non_finite'].tolist() == [0, 1, 1]
+    assert plant.loop.guard.counts['non_finite'].tolist() == [0, 1, 1]
     assert _efforts(peer, 'left_main')[4] == 0.0 and _efforts(peer, 'right_main')[6] == 0.0
     assert ros.spin_until(lambda: any(v.get('step') == str(N_STEPS)
                                       for _, _, v in _statuses(peer)))
@@ -389,7 +385,7 @@ def test_real_time_malformed_valve_message_is_a_non_finite_command(ros):
     assert ros.spin_until(peer.matched)
     assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == n)
     assert plant.done.result() is True
-    assert plant.inputs.malformed > 0 and plant.guard.counts['non_finite'][1] > 0
+    assert plant.loop.inputs.malformed > 0 and plant.loop.guard.counts['non_finite'][1] > 0
     assert _efforts(peer, 'left_main') == [0.0] * n
     plant.close()
 
@@ -403,7 +399,7 @@ def test_lockstep_runway_timeout_ends_the_run_with_one_clear_error(ros, capfd, o
     peer.send_runway(5)                     # runway_node stops after step 4
     assert ros.spin_until(lambda: plant.done.done())
     assert plant.done.result() is False and plant.exit_code == 1
-    assert plant.core.step_index == 5 and plant.gate.missing() == ['runway']
+    assert plant.loop.core.step_index == 5 and plant.loop.gate.missing() == ['runway']
     text = 'no runway sample from runway_node at step 5 (t = 0.005 s) within 0.3 s'
     assert ros.spin_until(lambda: any(s[1] == text for s in _statuses(peer)))
     assert [(s[0], s[2]) for s in _statuses(peer) if s[1] == text] == [
@@ -426,7 +422,7 @@ def test_lockstep_controller_timeout_ends_the_run_with_one_clear_error(ros, capf
     peer.send_runway(N_STEPS)
     assert ros.spin_until(lambda: plant.done.done())
     assert plant.done.result() is False and plant.exit_code == 1
-    assert plant.core.step_index == 5 and len(peer.state) <= 5
+    assert plant.loop.core.step_index == 5 and len(peer.state) <= 5
     text = ('no valve command from pid for gear right_main at step 5 (t = 0.005 s) '
             'within 0.3 s')
     assert ros.spin_until(lambda: any(s[1] == text for s in _statuses(peer)))
@@ -452,8 +448,8 @@ def test_lockstep_controller_loss_passive_finishes_every_step_with_that_gear_pas
     right = _efforts(peer, 'right_main')
     assert all(right[k] != 0.0 for k in range(1, 6))
     assert right[6:] == [0.0] * (N_STEPS - 6)                # passive from step 5 on
-    assert plant.guard.counts['lost'].tolist() == [0, 0, N_STEPS - 5]
-    assert set(plant.gate.passive) == {2}
+    assert plant.loop.guard.counts['lost'].tolist() == [0, 0, N_STEPS - 5]
+    assert set(plant.loop.gate.passive) == {2}
     assert ros.spin_until(lambda: any(s[1].startswith('no valve command from pid for gear '
                                                       'right_main at step 5')
                                       for s in _statuses(peer)))
@@ -474,8 +470,8 @@ def test_lockstep_a_controller_that_answers_again_is_taken_back(ros):
     peer.send_runway(N_STEPS)
     assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == N_STEPS)
     assert plant.done.result() is True
-    assert plant.gate.passive == {} and plant.gate.resumed == 1
-    lost = plant.guard.counts['lost'][0]
+    assert plant.loop.gate.passive == {} and plant.loop.gate.resumed == 1
+    lost = plant.loop.guard.counts['lost'][0]
     assert 1 <= lost <= 2                  # step 4, and step 5 if its answer came late
     nose = _efforts(peer, 'nose')
     assert nose[5] == 0.0 and all(e != 0.0 for e in nose[4 + lost + 1:])
@@ -493,7 +489,7 @@ def test_start_time_continues_the_timeline(ros):
     assert peer.clock == [itf.step_time_ns(k, DT) for k in range(k0, n)]
     assert peer.state_stamps() == [itf.step_time_ns(k, DT) for k in range(k0, n)]
     assert [t for t, *_ in peer.strut['nose']] == peer.clock
-    assert plant.core.step_index == n
+    assert plant.loop.core.step_index == n
 
 
 def test_emulator_publishes_quantised_noisy_and_late_measurements(ros):
@@ -509,9 +505,9 @@ def test_emulator_publishes_quantised_noisy_and_late_measurements(ros):
     assert plant.done.result() is True
     # Lockstep holds a dropped sample instead of losing it: every step is answered.
     assert all(len(peer.strut[g]) == N_STEPS for g in GEARS)
-    assert plant.emulator.dropouts.sum() > 0
+    assert plant.loop.emulator.dropouts.sum() > 0
     # The exact strut travel and rate at each step, from the state the plant published.
-    g_t = plant.core._g_t
+    g_t = plant.loop.core._g_t
     exact_s = np.array([np.asarray(m.position) @ g_t for m in peer.state])
     exact_sd = np.array([np.asarray(m.velocity) @ g_t for m in peer.state])
     held, noise = 0, []
@@ -539,7 +535,7 @@ def test_emulator_in_real_time_does_not_publish_dropped_samples(ros):
     peer = Peer(ros, answer=False)
     assert ros.spin_until(peer.matched)
     assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == n)
-    dropped = plant.emulator.dropouts
+    dropped = plant.loop.emulator.dropouts
     assert dropped.min() > 0                      # seed 11 drops some of every gear's
     assert ros.spin_until(lambda: all(len(peer.strut[g]) == n - dropped[i]
                                       for i, g in enumerate(GEARS)))
