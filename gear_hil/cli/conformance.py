@@ -67,7 +67,7 @@ def plant_argv(command: str) -> list[str]:
 
 def plan_of(args: argparse.Namespace):
     """Build the kit's Plan from the options; a bad value names its flag."""
-    from gear_hil.stack.conformance import Plan
+    from gear_hil.contract.conformance_plan import Plan
 
     flags = {'duration_s': '--duration', 'rate_hz': '--rate', 'step_m': '--step',
              'limits.response_time_s': '--response-time',
