@@ -64,22 +64,17 @@ def _rate(mode: str, steps: int, batch: int | None) -> float:
 
 def pingpong(n: int = 3000, executor: str = 'events') -> tuple[float, float, float]:
     """Round trips/s, p50 and p99 (us) of a bare two-process rclpy ping-pong."""
+    from gear_hil.stack import processes
     from gear_hil.stack.fastdds import isolated_env
 
     env = isolated_env(None)
     cmd = [sys.executable, '-m', 'gear_hil.nodes.pingpong']
-    pong = subprocess.Popen(cmd + ['pong', '0', executor], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    pong = processes.start('pong', cmd + ['pong', '0', executor], None, env)
     try:
         out = subprocess.run(cmd + ['ping', str(n), executor], env=env, capture_output=True,
                              text=True, timeout=120).stdout.split()
     finally:
-        pong.send_signal(signal.SIGINT)
-        try:
-            pong.wait(10)
-        except subprocess.TimeoutExpired:
-            pong.kill()
-            pong.wait()
+        pong.stop(10.0)
     rate, p50, p99 = (float(v) for v in out)
     return rate, p50, p99
 

@@ -10,7 +10,8 @@ from rclpy.serialization import serialize_message
 from gear_hil.cli import analyze as analyze_cmd
 from gear_hil.contract import messages as itf
 from gear_hil.contract import topics
-from gear_hil.cli.main import ROWS, main
+from gear_hil.analysis.rows import ROWS
+from gear_hil.cli.main import main
 from gear_hil.bag.writer import McapWriter
 
 RUN_ARGS = ['--duration', '1.5', '--settle', '0.5', '--mode', 'active', '--seed', '3',
