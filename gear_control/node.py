@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """pid_node: one gear's PID controller over DDS (a thin shell over SafeController).
 
 One process per gear, chosen by the parameter ``gear:=nose|left_main|right_main``. Each
@@ -12,20 +26,19 @@ from __future__ import annotations
 import math
 import time
 
+from gear_control.params import ControllerParams
+from gear_control.pid import DiscretePid
+from gear_control.safety import (Decision, end_of_run_step, FAULT_REPORT, RESUMED_REPORT,
+                                 SafeController)
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.gears import GEARS
+from gear_hil.contract import messages as itf
+from gear_hil.contract.node_params import PidNodeParams
+from gear_hil.contract.ros_params import declare_params
+from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-
-from gear_control.params import ControllerParams
-from gear_hil.base.gears import GEARS
-from gear_control.pid import DiscretePid
-from gear_control.safety import (FAULT_REPORT, RESUMED_REPORT, Decision, SafeController,
-                                  end_of_run_step)
-from gear_hil.contract import messages as itf
-from gear_hil.base.errors import ParameterError
-from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
-from gear_hil.contract.node_params import PidNodeParams
-from gear_hil.contract.ros_params import declare_params
 
 
 class PidNode(Node):

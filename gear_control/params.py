@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Parameters of the per-gear PID controllers (model spec section 3, eqs. 17-21).
 
 Each of the three gears (:data:`GEARS`) has its own PID controller acting on its own
@@ -14,8 +28,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gear_hil.base.params import Params, param
 from gear_hil.base.gears import GEARS
+from gear_hil.base.params import param, Params
 
 #: Gear names, in the order of the trailing axis of a controller bank.
 

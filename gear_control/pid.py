@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Discrete PID controller for one gear, or a vectorised bank of gears (pure numpy).
 
 The control law, per gear, at sample k (period h = ``dt_s``; the plant samples the
@@ -45,11 +59,10 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-import numpy as np
-
 from gear_control.errors import MeasurementError, ShapeMismatchError
 from gear_control.params import ControllerParams, PidParams
 from gear_hil.base.errors import ParameterError
+import numpy as np
 
 
 def _coefficients(p: PidParams, dt_s: float) -> tuple[float, ...]:

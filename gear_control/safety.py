@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Controller safety: one gear's PID guarded against bad, stale and jumping strut data.
 
 Pure: no rclpy and no clock reads. The node passes in each strut sample with its stamp
@@ -46,8 +60,8 @@ import math
 
 from gear_control.pid import DiscretePid
 from gear_hil.base.errors import ParameterError
-from gear_hil.base.params import Params, param
 from gear_hil.base.gears import SAFE_VALVE_M
+from gear_hil.base.params import param, Params
 from gear_hil.base.steps import step_of, step_time_ns
 
 #: The default stale timeout, in control periods (``strut_timeout_s`` = 0).

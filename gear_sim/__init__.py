@@ -1,9 +1,23 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """gear_sim: the 6-DOF airframe plant core (numpy/scipy only, no rclpy)."""
 
 from gear_sim.actuator import ServoValve
-from gear_sim.model import DOF, StateSpace, geometry_matrix, state_space
+from gear_sim.model import DOF, geometry_matrix, state_space, StateSpace
 from gear_sim.params import ActuatorParams, AirframeParams, GearParams, PlantParams
-from gear_sim.plant import OUTPUTS, ROW, AirframePlant, DiscreteModel, Signals, discretise
+from gear_sim.plant import AirframePlant, DiscreteModel, discretise, OUTPUTS, ROW, Signals
 
 __all__ = ['ActuatorParams', 'AirframeParams', 'AirframePlant', 'DOF', 'DiscreteModel',
            'GearParams', 'OUTPUTS', 'PlantParams', 'ROW', 'ServoValve', 'Signals', 'StateSpace',

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Servo-valve active force (model.md §3): travel limit, optional lag and transport delay.
 
 The valve is sampled at t_k with the controller's command l_k, which is held over
@@ -16,9 +30,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from gear_sim.params import ActuatorParams
+import numpy as np
 
 
 class ServoValve:

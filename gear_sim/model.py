@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Equations of motion of the 6-DOF taxiing airframe (model.md §1-2), as matrices.
 
 Generalised coordinates ``q = [u, theta, beta, u1, u2, u3]`` (bounce, pitch, roll and the
@@ -11,9 +25,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from gear_sim.params import AirframeParams
+import numpy as np
 
 DOF = ('bounce', 'pitch', 'roll', 'nose_unsprung', 'left_main_unsprung', 'right_main_unsprung')
 STATES = tuple(f'{d}_position' for d in DOF) + tuple(f'{d}_velocity' for d in DOF)

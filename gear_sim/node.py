@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """plant_node: the airframe plant over DDS (a thin shell over gear_sim.AirframePlant).
 
 Lockstep (default): the time master. It publishes /clock and the strut samples of t_k and
@@ -12,9 +26,6 @@ from __future__ import annotations
 
 import time
 
-from rclpy.node import Node
-from rclpy.task import Future
-
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
 from gear_hil.contract.node_params import PlantNodeParams
@@ -22,6 +33,8 @@ from gear_hil.contract.ros_params import declare_params
 from gear_hil.nodes.peers import PeerGate
 from gear_hil.nodes.plant_loop import PlantLoop
 from gear_hil.nodes.runner import lean, run_node, stepping_priority, wait_for_acks
+from rclpy.node import Node
+from rclpy.task import Future
 
 ACK_WAIT_S = 3.0  # at the end of a run, wait at most this long for every reader's acks
 

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The discrete-time plant: one step function for the offline simulator and plant_node.
 
 Stepping is an exact zero-order-hold discretisation of the continuous model:
@@ -16,14 +30,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-from scipy.linalg import expm
-
+from gear_hil.base.gears import GEARS
 from gear_sim.actuator import ServoValve
 from gear_sim.errors import UnstableError
-from gear_sim.model import DOF, N_DOF, N_INPUT, N_STATE, StateSpace, geometry_matrix, state_space
+from gear_sim.model import DOF, geometry_matrix, N_DOF, N_INPUT, N_STATE, state_space, StateSpace
 from gear_sim.params import PlantParams
-from gear_hil.base.gears import GEARS
+import numpy as np
+from scipy.linalg import expm
 
 ROW = N_STATE + N_INPUT  # length of a sample row [x, w]
 

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What every runway source returns: ``RunwayBlock``, and the ``RunwaySource`` protocol."""
 
 from __future__ import annotations
@@ -6,9 +20,9 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 from gear_hil.base.errors import ParameterError
+from gear_hil.base.gears import GEARS
 import numpy as np
 from numpy.typing import NDArray
-from gear_hil.base.gears import GEARS
 
 #: Order of the last axis of every runway array.
 

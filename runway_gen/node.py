@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """runway_node: runway excitation over DDS (a thin shell over RunwayGenerator).
 
 With ``profile_csv`` it plays a measured profile (or a bump) instead (ProfileRunway).
@@ -16,14 +30,12 @@ from __future__ import annotations
 
 import os
 
-
-from rclpy.node import Node
-
-from gear_hil.contract import messages as itf
 from gear_hil.base.errors import ParameterError
-from gear_hil.nodes.runner import lean, run_node
+from gear_hil.contract import messages as itf
 from gear_hil.contract.node_params import RunwayNodeParams
 from gear_hil.contract.ros_params import declare_params
+from gear_hil.nodes.runner import lean, run_node
+from rclpy.node import Node
 from runway_gen.errors import ProfileError
 from runway_gen.generator import RunwayGenerator
 from runway_gen.profile import Profile, ProfileRunway

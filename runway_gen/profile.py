@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Deterministic runway profiles: CSV files and 1 - cos bumps, read like the random runway.
 
 Runway coordinate: distance x along the runway, m. At time t the nose tyre is at
@@ -18,10 +32,10 @@ from pathlib import Path
 from typing import Sequence, TextIO
 
 from gear_hil.base.errors import ParameterError
+from gear_hil.base.gears import GEARS
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from runway_gen.base import check_n_steps, check_positive, RunwayBlock
-from gear_hil.base.gears import GEARS
 from runway_gen.errors import ProfileError
 
 SINGLE_COLUMNS = ('distance_m', 'elevation_m')

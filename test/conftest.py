@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Test-session isolation, markers, and the rclpy harness of the node-level tests.
 
 The ROS domain (our own) and localhost-only discovery are set before anything imports
@@ -132,6 +146,20 @@ def ros():
     env.close()
 
 
+@pytest.fixture(autouse=True)
+def _no_process_left_behind(request):
+    """After a test that talks DDS, stop what it left in the domain and fail it for that.
+
+    A test that times out or fails part-way can leave ``gear-hil run``'s children (each in
+    a session of its own) running; they would talk to every later test in this domain.
+    """
+    yield
+    if not any(request.node.get_closest_marker(m) for m in ('ros', 'slow')):
+        return
+    left = _stop_strays()
+    assert not left, 'processes left behind, stopped by pid:\n  ' + '\n  '.join(left)
+
+
 def pytest_collection_modifyitems(config, items):
     """Mark every test that uses the ``ros`` fixture ``ros`` (it needs DDS)."""
     for item in items:
@@ -177,6 +205,27 @@ def _strays() -> list[str]:
         except OSError:
             pass
     return found
+
+
+def _stop_strays(grace_s: float = 10.0) -> list[str]:
+    """Stop this domain's stray processes by pid (SIGINT, then SIGKILL); return them."""
+    import signal
+
+    strays = _strays()
+    for line in strays:
+        try:
+            os.kill(int(line.split(':', 1)[0]), signal.SIGINT)
+        except ProcessLookupError:
+            pass
+    deadline = time.monotonic() + grace_s
+    while _strays() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    for line in _strays():
+        try:
+            os.kill(int(line.split(':', 1)[0]), signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    return strays
 
 
 def pytest_sessionfinish(session, exitstatus):

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Architecture and packaging rules: the layers, no cycles, pure cores, ament_python layout.
 
 The layer order is written once, in .importlinter; docs/architecture.md draws it.
@@ -135,7 +149,7 @@ def test_only_nodes_stack_and_cli_read_the_clock():
             continue
         text = path.read_text(encoding='utf-8')
         for needle in ('time.time(', 'time.monotonic(', 'perf_counter(', 'datetime.now(',
-                       'time_ns(', 'monotonic_ns('):
+                       'time.time_ns(', 'time.monotonic_ns(', 'perf_counter_ns('):
             assert needle not in text, f'{rel} reads the clock ({needle})'
 
 

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The report's figures, after the paper's Figures 3-13, drawn with matplotlib (pure: no rclpy).
 
 Runway profile, fuselage accelerations and displacements, strut travel (passive and active
@@ -11,11 +25,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Mapping
-
-import numpy as np
+from typing import Mapping, TYPE_CHECKING
 
 from gear_hil.analysis.runs import GEARS, ReportError, ReportOptions
+import numpy as np
 
 if TYPE_CHECKING:
     from gear_hil.analysis.runs import Recording

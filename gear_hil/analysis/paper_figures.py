@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The figures of the paper page: seed 0 of every scenario and the sensitivity sweep.
 
 Seed 0 of each scenario is simulated again and kept in memory
@@ -10,14 +24,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
-
 from gear_hil.analysis import published as paper
-from gear_hil.analysis.figures import GRADE_FIGURES, TIME_FIGURES, FigureFile
+from gear_hil.analysis.figures import FigureFile, GRADE_FIGURES, TIME_FIGURES
 from gear_hil.analysis.report import reduction_pct
 from gear_hil.analysis.runs import ReportOptions
-from gear_hil.analysis.study import SCENARIOS, SWEEP, PaperStudy, scenario_config
+from gear_hil.analysis.study import PaperStudy, scenario_config, SCENARIOS, SWEEP
 from gear_hil.sim.simulate import simulate
+import numpy as np
 
 SENSITIVITY_FIGURE = 'sensitivity_d18'
 #: Every figure the page embeds (fixed names: a rerun replaces exactly these).
@@ -36,9 +49,8 @@ def _sweep_reductions(study: PaperStudy, constant: str, key: str):
 def write_sensitivity_figure(study: PaperStudy, out_dir: Path,
                              options: ReportOptions) -> FigureFile:
     """Bounce-acceleration reduction against the scale factor of each swept constant."""
-    from matplotlib.figure import Figure
-
     from gear_hil.analysis.figures import _save
+    from matplotlib.figure import Figure
 
     fig = Figure(figsize=(7.0, 4.0), dpi=options.dpi, layout='constrained')
     ax = fig.subplots()

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Every table of the paper page (gear_hil.analysis.paper_page), as markdown.
 
 The paper's own values (Table 3), ours against the paper per scenario, the reductions side
@@ -8,13 +22,12 @@ sensitivity sweep; each cell is a mean ± sd over the seeds of a
 
 from __future__ import annotations
 
-import numpy as np
-
 from gear_hil.analysis import published as paper
 from gear_hil.analysis.report import reduction_pct
-from gear_hil.analysis.study import SWEEP, PaperStudy, Scenario, ScenarioResult
+from gear_hil.analysis.study import PaperStudy, Scenario, ScenarioResult, SWEEP
 from gear_hil.base.tables import markdown_table
 from gear_hil.sim.simulate import SimConfig
+import numpy as np
 
 
 def _ms(values, spec: str = '.4g', pct: bool = False) -> str:

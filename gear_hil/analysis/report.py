@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil report``: passive against active from two recordings (pure: no rclpy).
 
 Reads two MCAP recordings (``gear-hil simulate --out`` or ``gear-hil run``) and writes,
@@ -18,16 +32,15 @@ import argparse
 from dataclasses import dataclass, replace
 from pathlib import Path
 import sys
-from typing import TYPE_CHECKING, Callable, Mapping, Sequence
-
-import numpy as np
+from typing import Callable, Mapping, Sequence, TYPE_CHECKING
 
 from gear_hil.analysis.figures import FigureFile, has_psd, write_pair_figures
-from gear_hil.analysis.rows import ROWS, get
-from gear_hil.analysis.runs import (Recording, ReportError, ReportOptions, analysed,
-                                    comparability, read_recording)
+from gear_hil.analysis.rows import get, ROWS
+from gear_hil.analysis.runs import (analysed, comparability, read_recording, Recording,
+                                    ReportError, ReportOptions)
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.tables import markdown_table
+import numpy as np
 
 if TYPE_CHECKING:
     from gear_hil.analysis.signals import Run

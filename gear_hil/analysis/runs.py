@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The two runs a report compares: read, simulated or analysed (pure: no rclpy).
 
 A run comes from an MCAP recording (:func:`read_recording`: each file decoded once, by
@@ -16,13 +30,12 @@ from dataclasses import dataclass
 import math
 from pathlib import Path
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Mapping
-
-import numpy as np
+from typing import Mapping, TYPE_CHECKING
 
 from gear_hil.base.errors import GearHilError
-from gear_hil.base.params import Params, param
+from gear_hil.base.params import param, Params
 from gear_hil.contract import topics as names
+import numpy as np
 
 if TYPE_CHECKING:
     from gear_hil.analysis.signals import Analysis, Run, Signal
@@ -140,7 +153,7 @@ def read_recording(path: str | Path) -> Run:
         Not MCAP, or corrupt.
 
     """
-    from gear_hil.analysis.signals import SIGNALS, load
+    from gear_hil.analysis.signals import load, SIGNALS
 
     path = Path(path)
     if not path.is_file():
@@ -174,7 +187,7 @@ def simulated_run(config: SimConfig, result: SimResult) -> Run:
         ``result`` is a batch, or was not simulated with ``keep=True``.
 
     """
-    from gear_hil.analysis.signals import SIGNALS, Run, Signal
+    from gear_hil.analysis.signals import Run, Signal, SIGNALS
 
     if result.rows is None or result.batch is not None:
         raise ValueError('simulated_run needs a single run simulated with keep=True')

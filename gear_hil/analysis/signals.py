@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Recorded runs as named signals, their statistics and ISO 2631-1 ride metrics (pure).
 
 Loading. :func:`load` reads an ``.mcap`` file or a rosbag2 directory (``metadata.yaml``
@@ -39,14 +53,13 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Callable, Iterable, Mapping
 
+from gear_hil.analysis import iso2631
+from gear_hil.bag.columnar import ColumnarRun, read_columns, TopicColumns
+from gear_hil.base.errors import RecordingError, RecordingFormatError
+from gear_hil.contract import topics as names
 import numpy as np
 from scipy import signal as sps
 import yaml
-
-from gear_hil.analysis import iso2631
-from gear_hil.contract import topics as names
-from gear_hil.bag.columnar import ColumnarRun, TopicColumns, read_columns
-from gear_hil.base.errors import RecordingError, RecordingFormatError
 
 __all__ = ['DEFAULT_SETTLE_S', 'RESPONSES', 'SIGNALS', 'Analysis', 'Run', 'RunNotFoundError',
            'Signal', 'Stats', 'TopicArrays', 'analyze', 'load', 'load_run', 'rms_table',

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The paper study: every scenario of the paper over N seeds, and the sensitivity sweep.
 
 Runs grade D at 18 m/s and grades B, C and E at 5 m/s, passive and active on the same
@@ -13,11 +27,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
-import numpy as np
-
 from gear_hil.analysis import published as paper
 from gear_hil.analysis.report import reduction_pct
 from gear_hil.sim.simulate import SimConfig, simulate
+import numpy as np
 
 FACTORS = (0.1, 0.3, 1.0, 3.0, 10.0)
 
@@ -119,8 +132,8 @@ def run_mode(config: SimConfig, seeds: int, at_limit: bool = False) -> ModeStats
     With ``at_limit`` (active runs), the valve commands are kept to measure how often each
     valve sits at its limit after settling.
     """
-    from gear_sim import OUTPUTS
     from gear_hil.base.gears import GEARS
+    from gear_sim import OUTPUTS
 
     res = simulate(config, batch=None if seeds == 1 else seeds, keep=at_limit)
     peak = np.asarray(res.moments.peak)

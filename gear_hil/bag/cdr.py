@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """CDR bytes of the contract's messages: their leading stamp, and fixed record layouts (pure).
 
 :func:`cdr_stamp_ns` reads the builtin_interfaces/Time every contract type starts with
@@ -15,9 +29,8 @@ from dataclasses import dataclass
 import struct
 from typing import Any
 
-import numpy as np
-
 from gear_hil.bag.mcapfile import MESSAGE_HEAD
+import numpy as np
 
 __all__ = ['COLUMNAR_TYPES', 'Layout', 'cdr_stamp_ns', 'message_values', 'record_layout']
 

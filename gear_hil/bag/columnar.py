@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Columnar MCAP reading: each topic's messages decoded at once into numpy arrays (pure).
 
 The messages come from :class:`gear_hil.bag.framing.Framer`: a file's Message records
@@ -25,15 +39,14 @@ import struct
 from types import MappingProxyType
 from typing import Callable, Iterable, Mapping
 
+from gear_hil.bag.cdr import COLUMNAR_TYPES, Layout, message_values, record_layout
+from gear_hil.bag.framing import Framer, gather
+from gear_hil.bag.mcapfile import MESSAGE_HEAD, one_line, OP_LEN
+from gear_hil.base.errors import RecordingFormatError
 from mcap.opcode import Opcode
 from mcap.records import Channel, Schema
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
-
-from gear_hil.bag.cdr import COLUMNAR_TYPES, Layout, message_values, record_layout
-from gear_hil.bag.framing import Framer, gather
-from gear_hil.bag.mcapfile import MESSAGE_HEAD, OP_LEN, one_line
-from gear_hil.base.errors import RecordingFormatError
 
 __all__ = ['BLOCK_BYTES', 'ColumnarRun', 'TopicColumns', 'read_columns']
 

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Fast MCAP framing: a file's Message records located with numpy, a block at a time (pure).
 
 Why not the mcap library's reader: it makes one Python object per message. Measured on a
@@ -40,15 +54,14 @@ from types import MappingProxyType
 from typing import Any, Callable, Iterable, Mapping
 import zlib
 
+from gear_hil.bag.mcapfile import FOOTER_SIZE, has_footer, MAGIC, MESSAGE_HEAD, one_line, OP_LEN
+from gear_hil.base.errors import RecordingFormatError
 import lz4.frame
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Header, Metadata, Schema
 import numpy as np
 import zstandard
-
-from gear_hil.bag.mcapfile import FOOTER_SIZE, MAGIC, MESSAGE_HEAD, OP_LEN, has_footer, one_line
-from gear_hil.base.errors import RecordingFormatError
 
 __all__ = ['Framer', 'gather']
 

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The MCAP file format as both readers frame it: magic, footer, record heads, whole records.
 
 One place for what :mod:`gear_hil.bag.reader`, :mod:`gear_hil.bag.columnar` and
@@ -14,11 +28,10 @@ from pathlib import Path
 import struct
 from typing import Any, BinaryIO, Callable, Iterator
 
+from gear_hil.base.errors import RecordingFormatError
 from mcap.exceptions import EndOfFile
 from mcap.opcode import Opcode
 from mcap.stream_reader import StreamReader
-
-from gear_hil.base.errors import RecordingFormatError
 
 __all__ = ['FOOTER_SIZE', 'MAGIC', 'MESSAGE_HEAD', 'OP_LEN', 'has_footer', 'one_line', 'records']
 

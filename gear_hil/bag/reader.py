@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Reading recordings back with the mcap library: message by message, or a whole run.
 
 :func:`read_messages` iterates over ``(topic, log_time_ns, data)``; :func:`read_run` reads a
@@ -16,12 +30,11 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Iterable, Iterator, Mapping, NamedTuple
 
+from gear_hil.bag.mcapfile import one_line, records
+from gear_hil.base.errors import RecordingFormatError
 from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
-
-from gear_hil.bag.mcapfile import one_line, records
-from gear_hil.base.errors import RecordingFormatError
 
 __all__ = ['RecordedMessage', 'RunRecording', 'TopicRecording', 'read_messages', 'read_run']
 

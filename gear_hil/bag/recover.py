@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil recover BROKEN.mcap OUT.mcap``: a complete MCAP from a recording cut short.
 
 A recorder that is SIGKILLed (or a machine that loses power) leaves an MCAP file without its
@@ -62,12 +76,11 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
         ``broken`` is missing, not MCAP or corrupt before its torn tail; ``out`` exists.
 
     """
-    from mcap.records import Channel, Header, Message, Metadata, Schema
-    from mcap.writer import CompressionType, Writer
-
     from gear_hil.bag.mcapfile import has_footer, records
     from gear_hil.bag.writer import DEFAULT_CHUNK_SIZE, LIBRARY
     from gear_hil.base.errors import RecordingExistsError
+    from mcap.records import Channel, Header, Message, Metadata, Schema
+    from mcap.writer import CompressionType, Writer
 
     broken, out = Path(broken), Path(out)
     if not broken.is_file():

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The schedule of ``gear-hil replay`` (pure: no rclpy, no clock).
 
 A recording's messages on the chosen topics, merged in log-time order (the stamps our
@@ -11,9 +25,8 @@ from dataclasses import dataclass
 import math
 from typing import Mapping, Sequence
 
-import numpy as np
-
 from gear_hil.base.errors import ReplayError
+import numpy as np
 
 
 @dataclass(frozen=True, eq=False)

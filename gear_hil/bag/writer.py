@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The MCAP writer, rosbag2's layout, shared by the recorder node and the offline simulator.
 
 Both writers hand over CDR bytes: the recorder node the raw bytes of a
@@ -31,12 +45,11 @@ from pathlib import Path
 import threading
 from typing import Any, BinaryIO, Mapping
 
-from mcap.writer import CompressionType, LIBRARY_IDENTIFIER, Writer
-
 from gear_hil import __version__
 from gear_hil.bag.definitions import message_definition, normalize_type_name, type_hash
 from gear_hil.bag.qos import NO_QOS_PROFILES
 from gear_hil.base.errors import RecordingExistsError, RecordingUsageError
+from mcap.writer import CompressionType, LIBRARY_IDENTIFIER, Writer
 
 __all__ = ['COMPRESSIONS', 'DEFAULT_CHUNK_SIZE', 'LIBRARY', 'McapWriter']
 

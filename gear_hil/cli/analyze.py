@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil analyze RUN``: the statistics table of a recording, as text, JSON, CSV or markdown.
 
 RUN is an ``.mcap`` file or a rosbag2 directory. The JSON has the keys of ``gear-hil
@@ -48,8 +62,8 @@ def _finite(value):
 
 def document(run, table) -> dict:
     """Return the JSON document of an analysed run (``run``: Run, ``table``: Analysis)."""
-    from gear_hil.analysis.signals import RESPONSES
     from gear_hil.analysis.rows import ROWS
+    from gear_hil.analysis.signals import RESPONSES
 
     def clean(tree):
         if isinstance(tree, dict):
@@ -160,7 +174,7 @@ def analyse(path: str, settle_s: float | None, partial: bool, progress=None):
         Missing, not MCAP, corrupt, unfinished (unless ``partial``), or no contract topic.
 
     """
-    from gear_hil.analysis.signals import RESPONSES, analyze, load
+    from gear_hil.analysis.signals import analyze, load, RESPONSES
     from gear_hil.base.errors import RecordingFormatError
 
     run = load(path, signals=RESPONSES.values(), progress=progress)
@@ -241,7 +255,7 @@ def bench_lines(path: str, repeats: int = 3, library_messages: int = 200_000
     import platform
     import time
 
-    from gear_hil.analysis.signals import RESPONSES, analyze, load
+    from gear_hil.analysis.signals import analyze, load, RESPONSES
     from gear_hil.bag.columnar import read_columns
 
     size = os.path.getsize(path)

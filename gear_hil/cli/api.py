@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What the verbs of ``gear-hil`` share: option groups, the run configuration, the summary.
 
 Bad input exits with code :data:`EXIT_BAD_INPUT` and one line on stderr that names the
@@ -118,7 +132,7 @@ def new_output(path: str | None, stem: str) -> Path:
 
 def runway_source(args: argparse.Namespace, config: SimConfig):
     """Return (runway source or None, its description) from --profile / --bump."""
-    from runway_gen import Profile, ProfileRunway, bump_profile
+    from runway_gen import bump_profile, Profile, ProfileRunway
 
     speed, dt = config.runway.speed_m_per_s, config.dt_s
     wheelbase = config.plant.airframe.wheelbase_m

@@ -1,10 +1,24 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil demo``: passive and active on the same runways, beside the paper's values."""
 
 from __future__ import annotations
 
 import argparse
 
-from gear_hil.analysis.rows import ROWS, get as _get
+from gear_hil.analysis.rows import get as _get, ROWS
 from gear_hil.base.errors import CommandLineError
 from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import add_run_options, config_from_args
@@ -22,10 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Passive and active on the same runways, side by side with the paper."""
-    import numpy as np
-
     from gear_hil.analysis import published as paper
     from gear_hil.analysis.report import reduction_pct
+    import numpy as np
 
     n = args.seeds
     if n < 1:

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil paper``: the study of :mod:`gear_hil.analysis.study`, written to docs/results.md."""
 
 from __future__ import annotations
@@ -11,7 +25,7 @@ import tempfile
 from gear_hil.analysis.paper_figures import write_figures
 from gear_hil.analysis.paper_page import check_targets, replace_file, results_markdown
 from gear_hil.analysis.runs import ReportOptions
-from gear_hil.analysis.study import FACTORS, SCENARIOS, SWEEP, run_study
+from gear_hil.analysis.study import FACTORS, run_study, SCENARIOS, SWEEP
 from gear_hil.base.errors import CommandLineError
 from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import sim_config

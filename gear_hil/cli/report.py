@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil report``: passive vs active from two recordings (gear_hil.analysis.report)."""
 
 from __future__ import annotations
@@ -8,7 +22,7 @@ from pathlib import Path
 import sys
 
 from gear_hil.analysis.report import check_out_dir, default_out_dir, write_report
-from gear_hil.analysis.runs import ReportError, ReportOptions, read_recording
+from gear_hil.analysis.runs import read_recording, ReportError, ReportOptions
 from gear_hil.base.errors import CommandLineError, ParameterError
 from gear_hil.base.progress import progress_bar
 

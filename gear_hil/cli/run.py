@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil run``: the distributed HIL (six processes over DDS), recorded; its RMS table."""
 
 from __future__ import annotations
@@ -7,8 +21,8 @@ import json
 import os
 import sys
 
-from gear_hil.analysis.rows import ROWS, get as _get
-from gear_hil.base.cpus import LAYOUTS, layout
+from gear_hil.analysis.rows import get as _get, ROWS
+from gear_hil.base.cpus import layout, LAYOUTS
 from gear_hil.base.errors import CommandLineError
 from gear_hil.base.params import check_domain_id, from_mapping
 from gear_hil.base.progress import progress_bar

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil simulate``: one offline simulation; its RMS table, or JSON, or a recording."""
 
 from __future__ import annotations
@@ -6,7 +20,7 @@ import argparse
 import json
 import sys
 
-from gear_hil.analysis.rows import ROWS, get as _get
+from gear_hil.analysis.rows import get as _get, ROWS
 from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import (add_run_options, add_runway_source, config_from_args, new_output,
                               runway_source, summary)

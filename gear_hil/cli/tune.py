@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil tune``: the Ziegler-Nichols ultimate-gain procedure on the model, per gear.
 
 Prints, per gear, the ultimate gain kcr and period Tcr from the simulated experiment and
@@ -98,9 +112,9 @@ def print_table(table) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run ``gear-hil tune``; returns the exit code."""
+    from gear_hil.base.gears import GEARS
     from gear_hil.base.progress import progress_bar
     from gear_hil.sim.tuning import tune
-    from gear_hil.base.gears import GEARS
 
     config = config_from_args(args)
     gears = GEARS if args.gear == 'all' else (args.gear,)

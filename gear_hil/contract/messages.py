@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Interface contract v1: topic names, types, QoS and message <-> array conversion.
 
 This is the one module that knows how the stack talks over DDS (docs/interfaces.md). The
@@ -12,21 +26,19 @@ from __future__ import annotations
 from array import array
 from typing import Sequence
 
-import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from gear_hil.base.gears import GEARS
+from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, check_gear,  # noqa: F401
+                                      CLOCK, DIAGNOSTICS, ERROR, OK, RUNWAY, step_of, step_time_ns,
+                                      STEP_TOPICS, strut_topic, TOPICS, valve_topic, VERSION, WARN)
+from gear_sim.model import DOF
 from geometry_msgs.msg import AccelStamped
+import numpy as np
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-
-from gear_sim.model import DOF
-from gear_hil.base.gears import GEARS
-
-from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS,  # noqa: F401
-                             ERROR, OK, RUNWAY, STEP_TOPICS, TOPICS, VERSION, WARN,
-                             check_gear, step_of, step_time_ns, strut_topic, valve_topic)
 
 MESSAGE_TYPES = {'rosgraph_msgs/msg/Clock': Clock, 'sensor_msgs/msg/JointState': JointState,
                  'geometry_msgs/msg/AccelStamped': AccelStamped,

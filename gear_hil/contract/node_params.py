@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Parameters of the four nodes, declared once (pure: no rclpy).
 
 Each node declares its class as ROS parameters (gear_hil.contract.ros_params); ``gear-hil run`` and
@@ -12,8 +26,8 @@ from typing import Any
 from gear_control.params import PidParams
 from gear_control.safety import SafetyParams
 from gear_hil.base.cpus import cpu_list_text, parse_cpu_list
-from gear_hil.base.params import Params, param
 from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import param, Params
 from gear_hil.contract.conformance_plan import Plan
 from gear_sim.emulator import EmulatorParams
 from gear_sim.params import AirframeParams, PlantParams

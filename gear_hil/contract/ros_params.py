@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """ROS parameters declared from the parameter dataclasses (rclpy side of gear_hil.base.params).
 
 Every leaf of a :class:`gear_hil.base.params.Params` class becomes one ROS parameter with the
@@ -10,13 +24,11 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import describe_values, from_mapping, INT64_MAX, INT64_MIN, Params
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
-
-from gear_hil.base.errors import ParameterError
-from gear_hil.base.params import INT64_MAX, INT64_MIN, Params, describe_values, from_mapping
-
 
 
 def _descriptor(row: dict[str, Any], read_only: bool) -> ParameterDescriptor:

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Interface contract v1, the names: topics and their ROS types (pure: no rclpy).
 
 :mod:`gear_hil.contract.messages` adds QoS and message conversion; docs/interfaces.md documents it.
@@ -5,7 +19,7 @@
 
 from __future__ import annotations
 
-from gear_hil.base.gears import GEARS, SAFE_VALVE_M, check_gear
+from gear_hil.base.gears import check_gear, GEARS, SAFE_VALVE_M
 from gear_hil.base.steps import step_of, step_time_ns
 
 __all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'GEARS', 'RUNWAY',

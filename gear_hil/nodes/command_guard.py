@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Plant-side valve-command guard (pure): the safe position for a command it cannot trust.
 
 A real gear must stay safe when its controller misbehaves. Before each step the plant
@@ -23,9 +37,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
+from gear_hil.contract.topics import (ERROR, OK, SAFE_VALVE_M,  # noqa: F401 (levels, re-exported)
+                                      WARN)
 import numpy as np
-
-from gear_hil.contract.topics import ERROR, OK, SAFE_VALVE_M, WARN  # noqa: F401 (levels, re-exported)
 
 CAUSES = ('missing', 'stale', 'non_finite', 'lost')
 

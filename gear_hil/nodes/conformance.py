@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The kit's node of ``gear-hil conformance`` (a thin shell over gear_hil.stack.conformance).
 
 It sits between the real controllers and the plant under test: the pid_nodes publish on
@@ -16,18 +30,17 @@ import math
 import os
 import time
 
+from gear_hil.base.errors import ParameterError
+from gear_hil.contract import messages as itf
+from gear_hil.contract.node_params import ConformanceNodeParams
+from gear_hil.contract.ros_params import declare_params
+from gear_hil.nodes.peers import PeerGate
+from gear_hil.nodes.runner import lean, run_node
+from gear_hil.stack.conformance import Collector, kit_valve_topic, PLANT_TOPICS
 import numpy as np
 from rclpy.node import Node
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
-
-from gear_hil.contract import messages as itf
-from gear_hil.stack.conformance import PLANT_TOPICS, Collector, kit_valve_topic
-from gear_hil.base.errors import ParameterError
-from gear_hil.contract.node_params import ConformanceNodeParams
-from gear_hil.nodes.peers import PeerGate
-from gear_hil.nodes.runner import lean, run_node
-from gear_hil.contract.ros_params import declare_params
 
 STALL_S = 5.0  # wall seconds without a tested-gear sample, once started: stop
 

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil simulate --out``: an offline run written as the DDS stack records it.
 
 Same topics, same stamps (t_k), same messages (built by gear_hil.contract.messages) and the same
@@ -10,16 +24,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-from rclpy.serialization import serialize_message
-
 from gear_hil import __version__
-from gear_hil.contract import messages as itf
 from gear_hil.bag.qos import qos_profiles_yaml
 from gear_hil.bag.writer import McapWriter
+from gear_hil.base.gears import GEARS
+from gear_hil.contract import messages as itf
 from gear_hil.sim.simulate import SimConfig, SimResult
 from gear_sim import OUTPUTS
-from gear_hil.base.gears import GEARS
+import numpy as np
+from rclpy.serialization import serialize_message
 
 
 def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,

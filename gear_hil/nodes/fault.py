@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """fault_node: relays faulted contract topics, applying a scenario's faults (docs/faults.md).
 
 For each faulted topic it subscribes ``/fault_injection/in<topic>`` (the real publisher is
@@ -13,19 +27,18 @@ from __future__ import annotations
 from array import array
 import heapq
 
+from gear_hil.bag.cdr import cdr_stamp_ns
+from gear_hil.base.errors import ParameterError, ScenarioError
+from gear_hil.contract import messages as itf
+from gear_hil.contract.node_params import FaultNodeParams
+from gear_hil.contract.ros_params import declare_params
+from gear_hil.nodes.runner import lean, run_node
+from gear_hil.stack.faults import apply_corrupt, in_topic, restamp, Scenario, TopicInjector
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
-
-from gear_hil.contract import messages as itf
-from gear_hil.bag.cdr import cdr_stamp_ns
-from gear_hil.base.errors import ParameterError, ScenarioError
-from gear_hil.stack.faults import Scenario, TopicInjector, apply_corrupt, in_topic, restamp
-from gear_hil.contract.node_params import FaultNodeParams
-from gear_hil.nodes.runner import lean, run_node
-from gear_hil.contract.ros_params import declare_params
 
 STATUS = 'fault_injector'
 _JOINT_FIELDS = ('position', 'velocity', 'effort')

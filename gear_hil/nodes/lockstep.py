@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Lockstep bookkeeping (pure): which inputs of step k have arrived.
 
 The plant advances step k only when it holds the runway excitation and every gear's valve
@@ -18,10 +32,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from gear_hil.nodes.command_guard import (CommandGuard, ERROR, GuardedCommands, running_status,
+                                          SAFE_VALVE_M, Status, timeout_steps)
 import numpy as np
-
-from gear_hil.nodes.command_guard import (ERROR, SAFE_VALVE_M, CommandGuard, GuardedCommands,
-                                   Status, running_status, timeout_steps)
 
 
 class StepGate:

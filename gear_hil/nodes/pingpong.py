@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """A bare rclpy ping-pong between two processes: the DDS round-trip baseline of the bench.
 
 ``python -m gear_hil.nodes.pingpong pong`` echoes /gear_hil_bench/ping on /gear_hil_bench/pong;
@@ -11,13 +25,12 @@ from __future__ import annotations
 import sys
 import time
 
+from gear_hil.contract import messages as itf
+from gear_hil.nodes.peers import PeerGate
 import numpy as np
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
-
-from gear_hil.contract import messages as itf
-from gear_hil.nodes.peers import PeerGate
 
 
 def main(argv=None) -> int:

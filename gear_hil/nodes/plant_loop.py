@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The plant's run (pure): the airframe core, its inputs, and what each step sends.
 
 plant_node (gear_sim.node) is the ROS shell around :class:`PlantLoop`: it hands the loop
@@ -14,17 +28,16 @@ import math
 import threading
 from typing import Callable, Protocol
 
-import numpy as np
-
 from gear_hil.base.gears import GEARS
 from gear_hil.contract.node_params import PlantNodeParams
 from gear_hil.contract.topics import step_of
 from gear_hil.nodes.command_guard import Status, transition_status
 from gear_hil.nodes.deadlines import SteppingThread
 from gear_hil.nodes.lockstep import PlantInputs, StepInputs
-from gear_hil.nodes.telemetry import TimingTelemetry, finish_message
-from gear_sim import OUTPUTS, ROW, AirframePlant
+from gear_hil.nodes.telemetry import finish_message, TimingTelemetry
+from gear_sim import AirframePlant, OUTPUTS, ROW
 from gear_sim.emulator import emulator_for, sensed
+import numpy as np
 
 
 class Outbox(Protocol):

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """recorder_node: every contract topic to one MCAP file, raw CDR, stamps as log time.
 
 Subscriptions are raw (serialized): no message is deserialised. The log time of each message
@@ -11,19 +25,18 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from rclpy.node import Node
-from rclpy.task import Future
-
 from gear_hil import __version__
-from gear_hil.contract import messages as itf
-from gear_hil.base.errors import ParameterError
-from gear_hil.nodes.peers import PeerGate
-from gear_hil.nodes.runner import lean, run_node
 from gear_hil.bag.cdr import cdr_stamp_ns
 from gear_hil.bag.qos import qos_profiles_yaml
 from gear_hil.bag.writer import McapWriter
+from gear_hil.base.errors import ParameterError
+from gear_hil.contract import messages as itf
 from gear_hil.contract.node_params import RecorderParams
 from gear_hil.contract.ros_params import declare_params
+from gear_hil.nodes.peers import PeerGate
+from gear_hil.nodes.runner import lean, run_node
+from rclpy.node import Node
+from rclpy.task import Future
 
 
 class RecorderNode(Node):

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil replay RUN.mcap [--topics T ...]``: republish a recording with its timing.
 
 The messages of the chosen topics (default: every recorded topic with messages) are
@@ -18,9 +32,9 @@ import time
 
 def load_schedule(path: str, topics, speed: float):
     """Read ``path`` and return (Schedule, recording); GearHilError on a bad file or topic."""
-    from gear_hil.base.errors import RecordingFormatError
     from gear_hil.bag.reader import read_run
     from gear_hil.bag.replay import build_schedule, check_speed, select_topics
+    from gear_hil.base.errors import RecordingFormatError
 
     check_speed(speed)
     if not os.path.isfile(path):
@@ -46,8 +60,8 @@ def message_class(type_name: str):
     """Return the Python class of ``pkg/msg/Name``; RecordingFormatError if not installed."""
     import importlib
 
-    from gear_hil.base.errors import GearHilError, RecordingFormatError
     from gear_hil.bag.definitions import normalize_type_name
+    from gear_hil.base.errors import GearHilError, RecordingFormatError
 
     try:
         pkg, ns, name = normalize_type_name(type_name).split('/')
@@ -110,17 +124,15 @@ def replay_recording(path: str, topics, speed: float, domain_id: int | None, wai
     to start, raises a GearHilError (CommandLineError, ParameterError, RecordingError).
     """
     from gear_hil.base.errors import CommandLineError, ParameterError
-
+    from gear_hil.base.progress import progress_bar
+    from gear_hil.nodes.peers import PeerGate
+    from gear_hil.nodes.runner import (_rcl_message, check_startup, default_to_localhost, lean,
+                                       wait_for_acks)
+    from gear_hil.stack.processes import restore_handlers, terminate_as_interrupt
     import rclpy
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
-
-    from gear_hil.nodes.peers import PeerGate
-    from gear_hil.nodes.runner import (_rcl_message, check_startup, default_to_localhost, lean,
-                                    wait_for_acks)
-    from gear_hil.base.progress import progress_bar
-    from gear_hil.stack.processes import restore_handlers, terminate_as_interrupt
 
     if domain_id is not None:
         os.environ['ROS_DOMAIN_ID'] = str(domain_id)

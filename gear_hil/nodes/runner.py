@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What every gear_hil node shell shares: the main() pattern and diagnostics."""
 
 from __future__ import annotations
@@ -9,6 +23,10 @@ import sys
 import time
 from typing import Callable
 
+from gear_hil.base.cpus import format_cpu_list, parse_cpu_list
+from gear_hil.base.errors import GearHilError, ParameterError, ParamsFileError
+from gear_hil.base.params import check_domain_id, load_yaml
+from gear_hil.contract.ros_params import undeclared_overrides
 import rclpy
 from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -18,11 +36,6 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.task import Future
-
-from gear_hil.base.cpus import format_cpu_list, parse_cpu_list
-from gear_hil.base.errors import GearHilError, ParameterError, ParamsFileError
-from gear_hil.base.params import check_domain_id, load_yaml
-from gear_hil.contract.ros_params import undeclared_overrides
 
 #: What a node started without ROS_AUTOMATIC_DISCOVERY_RANGE uses (docs/security.md).
 DEFAULT_DISCOVERY_RANGE = 'LOCALHOST'

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The eyes and voice of ``gear-hil run`` on the run's ROS domain (a child process of it).
 
 ``gear-hil run`` itself imports no rclpy (gear_hil/stack/run.py is pure); when a scenario has node
@@ -22,12 +36,11 @@ import json
 import sys
 import threading
 
-from rclpy.node import Node
-from rclpy.task import Future
-
 from gear_hil.contract import messages as itf
 from gear_hil.nodes.peers import PeerGate
 from gear_hil.nodes.runner import lean, run_node
+from rclpy.node import Node
+from rclpy.task import Future
 
 NAME = 'gear-hil run'
 

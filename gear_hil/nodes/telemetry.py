@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Real-time timing telemetry (pure): step-period jitter, command age, late steps."""
 
 from __future__ import annotations
@@ -6,7 +20,6 @@ import bisect
 import math
 
 import numpy as np
-
 
 #: Jitter percentiles are read from a histogram of whole microseconds (bin i holds the
 #: jitters in [i, i + 1) us), so that a status costs the same at step 10 as at step

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The offline simulator: runway, plant and controllers in one process.
 
 The step order is the one the DDS stack uses, for every step k:
@@ -17,16 +31,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-import numpy as np
-
 from gear_control import ControllerParams, DiscretePid
 from gear_control.errors import MeasurementError
 from gear_hil.base.errors import ParameterError
-from gear_hil.base.params import Params, param
-from gear_hil.sim.stats import RunningMoments
-from gear_sim import OUTPUTS, ROW, AirframePlant, PlantParams, Signals
 from gear_hil.base.gears import GEARS
+from gear_hil.base.params import param, Params
+from gear_hil.sim.stats import RunningMoments
+from gear_sim import AirframePlant, OUTPUTS, PlantParams, ROW, Signals
 from gear_sim.errors import UnstableError
+import numpy as np
 from runway_gen import RunwayGenerator, RunwayParams, RunwaySource
 
 CHUNK_STEPS = 4096

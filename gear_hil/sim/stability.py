@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Closed-loop stability of the active gear, linearised about a valve operating point.
 
 The force law Q = sign K l |l| has slope dQ/dl = 2 sign K |l0| at spool position l0, from 0
@@ -14,12 +28,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
+from gear_control import ControllerParams, DiscretePid
+from gear_sim import discretise, geometry_matrix, PlantParams, state_space
+from gear_sim.model import N_DOF, N_STATE
 import numpy as np
 from scipy.linalg import block_diag
-
-from gear_control import ControllerParams, DiscretePid
-from gear_sim import PlantParams, discretise, geometry_matrix, state_space
-from gear_sim.model import N_DOF, N_STATE
 
 
 def closed_loop_matrix(plant: PlantParams, controller: ControllerParams, dt_s: float,

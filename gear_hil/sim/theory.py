@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Exact stationary statistics of the passive model (Lyapunov equations).
 
 The passive airframe is linear and the runway tracks are Ornstein-Uhlenbeck processes
@@ -18,12 +32,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-from scipy.linalg import solve_continuous_lyapunov, solve_discrete_lyapunov
-
-from gear_sim import OUTPUTS, PlantParams, discretise, state_space
+from gear_sim import discretise, OUTPUTS, PlantParams, state_space
 from gear_sim.model import N_STATE
 from gear_sim.plant import output_matrix
+import numpy as np
+from scipy.linalg import solve_continuous_lyapunov, solve_discrete_lyapunov
 
 
 def track_mixing(coherence: float) -> np.ndarray:

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Ziegler-Nichols ultimate-gain tuning of the three gear controllers, on the model.
 
 The paper (spec section 3) tuned each PID by the ultimate-gain method: ki = kd = 0, kp
@@ -41,17 +55,16 @@ from dataclasses import dataclass
 import math
 from typing import Callable, Generic, TypeVar
 
-import numpy as np
-from scipy import signal
-
 from gear_control import ControllerParams, DiscretePid, PidGains, PidParams
 from gear_control.params import MAIN_GAINS, NOSE_GAINS
-from gear_hil.base.gears import GEARS
 from gear_hil.base.errors import GearHilError, ParameterError
-from gear_hil.base.params import Params, param
+from gear_hil.base.gears import GEARS
+from gear_hil.base.params import param, Params
 from gear_hil.sim.stability import closed_loop_matrix
 from gear_sim import AirframePlant, PlantParams
 from gear_sim.model import N_STATE
+import numpy as np
+from scipy import signal
 
 T = TypeVar('T')
 

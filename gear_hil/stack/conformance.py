@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The checks of ``gear-hil conformance`` on collected arrays (pure: numpy only, no clock).
 
 The kit (gear_hil.nodes.conformance) relays the real controllers' valve commands to the
@@ -29,12 +43,12 @@ import json
 import math
 from typing import Mapping
 
-import numpy as np
-
 from gear_hil.base.errors import ParameterError
-from gear_hil.contract.conformance_plan import Plan
-from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS, TOPICS, WARN, strut_topic, valve_topic)
 from gear_hil.base.gears import GEARS
+from gear_hil.contract.conformance_plan import Plan
+from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS,
+                                      strut_topic, TOPICS, valve_topic, WARN)
+import numpy as np
 
 #: Topics a plant (or hardware bridge) must publish, with their types.
 PLANT_TOPICS = (CLOCK, *(strut_topic(g) for g in GEARS), AIRFRAME_STATE, AIRFRAME_ACCEL,

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil conformance --plant "COMMAND"``: the hardware-swap kit's contract test.
 
 COMMAND (split like a shell would, :func:`shlex.split`; not run through a shell) starts
@@ -46,20 +60,19 @@ class KitOutcome:
 def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: float,
             progress=None) -> KitOutcome:
     """Start the kit, controllers, runway and the plant; stop them all; check the record."""
-    import numpy as np
-    import yaml
-
     from gear_hil.base.errors import CommandLineError
-    from gear_hil.stack.conformance import (Collected, Collector, check, kit_backlog_s,
-                                      kit_valve_topic)
+    from gear_hil.base.gears import GEARS
     from gear_hil.contract.node_params import ConformanceNodeParams
+    from gear_hil.contract.topics import valve_topic
     from gear_hil.stack import processes
+    from gear_hil.stack.conformance import (check, Collected, Collector, kit_backlog_s,
+                                            kit_valve_topic)
     from gear_hil.stack.fastdds import isolated_env
     from gear_hil.stack.processes import (Child, restore_handlers, signals_blocked,
                                           terminate_as_interrupt)
     from gear_hil.stack.run import MODULES
-    from gear_hil.contract.topics import valve_topic
-    from gear_hil.base.gears import GEARS
+    import numpy as np
+    import yaml
 
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-conformance-'))
     record = log_dir / 'record.npz'

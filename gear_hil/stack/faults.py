@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Fault-injection scenarios and the per-message fault logic (pure: no rclpy, no clock).
 
 A scenario YAML (docs/faults.md) lists topic faults (drop, delay, duplicate, corrupt,
@@ -23,11 +37,11 @@ from pathlib import Path
 import struct
 from typing import Any, Mapping
 
-import numpy as np
-
 from gear_hil.base.errors import ScenarioError
-from gear_hil.contract.topics import (AIRFRAME_STATE, DIAGNOSTICS, RUNWAY, TOPICS, strut_topic, valve_topic)
 from gear_hil.base.gears import GEARS
+from gear_hil.contract.topics import (AIRFRAME_STATE, DIAGNOSTICS, RUNWAY, strut_topic, TOPICS,
+                                      valve_topic)
+import numpy as np
 
 __all__ = ['FAULT_PREFIX', 'MAX_TIME_S', 'NODES', 'NODE_ACTIONS', 'TOPIC_ACTIONS', 'Decision',
            'FaultEvent', 'NodeFault', 'Scenario', 'TopicFault', 'TopicInjector', 'apply_corrupt',

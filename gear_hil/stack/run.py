@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """``gear-hil run``: the six processes of the distributed HIL, started and stopped cleanly.
 
 runway_node, plant_node, three pid_node (one per gear) and recorder_node run as separate OS
@@ -30,17 +44,16 @@ import tempfile
 import time
 from typing import Callable
 
-import yaml
-
 from gear_hil import __version__
-from gear_hil.base.cpus import LOOP_NODES, layout
+from gear_hil.base.cpus import layout, LOOP_NODES
 from gear_hil.base.gears import GEARS
 from gear_hil.sim.simulate import SimConfig
 from gear_hil.stack import processes
 from gear_hil.stack.fastdds import fastdds_env, isolated_env, restart_participant_id
 from gear_hil.stack.processes import (Child, restore_handlers, signals_blocked,
                                       terminate_as_interrupt)
-from gear_hil.stack.supervision import FaultPlan, ProcessEvent, Supervisor, last_error_line
+from gear_hil.stack.supervision import FaultPlan, last_error_line, ProcessEvent, Supervisor
+import yaml
 
 MODULES = {'runway_node': 'runway_gen.node', 'plant_node': 'gear_sim.node',
            'pid_node': 'gear_control.node', 'recorder_node': 'gear_hil.nodes.recorder',
@@ -133,67 +146,9 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
     ``on_controller_loss``, ``cpu_dma_latency_us``). ``cpus``: a layout of
     :func:`gear_hil.base.cpus.layout` (each node's ``cpu_affinity``); None or ``{}`` pins nothing.
     """
-    from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
-                                      RunwayNodeParams)
     from gear_hil.base.params import from_mapping
-
-    common = {'dt_s': config.dt_s, 'realtime': realtime}
-    params = {
-        'plant_node': from_mapping(PlantNodeParams, plant_options, base=PlantNodeParams(
-            plant=config.plant, duration_s=config.duration_s, recorders=1, **common)),
-        'runway_node': RunwayNodeParams(runway=config.runway, duration_s=config.duration_s,
-                                        wheelbase_m=config.plant.airframe.wheelbase_m,
-                                        **common),
-        'recorder_node': RecorderParams(output_path=str(out_path), realtime=realtime,
-                                        expected_steps=0 if realtime else config.n_steps,
-                                        run_config_json=json.dumps(run_config)),
-    }
-    for g in GEARS:
-        params[f'pid_{g}'] = PidNodeParams(pid=getattr(config.controller, g),
-                                           passive=config.mode == 'passive', **common)
-    if cpus:
-        params = {name: p.replace(cpu_affinity=cpus['loop' if name in LOOP_NODES else 'other'])
-                  for name, p in params.items()}
-    out = {name: {'ros__parameters': p.to_dict()} for name, p in params.items()}
-    for g in GEARS:
-        out[f'pid_{g}']['ros__parameters'] = {'gear': g, **out[f'pid_{g}']['ros__parameters']}
-    return out
-
-
-def versions() -> dict[str, str]:
-    """Return the versions of the packages a run depends on."""
-    from importlib import metadata
-
-    out = {'gear_hil': __version__, 'python': sys.version.split()[0]}
-    for dist in ('ros-jazzy-rclpy', 'ros-rmw-fastrtps-cpp', 'numpy', 'scipy', 'mcap'):
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[dist] = 'not installed'
-    return out
-
-
-def git_commit() -> str:
-    """Return the commit of the source tree, or '' outside a git checkout."""
-    try:
-        return subprocess.run(['git', 'rev-parse', 'HEAD'], cwd=Path(__file__).parent,
-                              capture_output=True, text=True, timeout=5).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return ''
-
-
-def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
-                    run_config: dict, plant_options: dict | None = None,
-                    cpus: dict[str, str] | None = None) -> dict:
-    """Return the ROS params file of every node, built from one run configuration.
-
-    ``plant_options``: more PlantNodeParams fields (e.g. ``controller_timeout_s``,
-    ``on_controller_loss``, ``cpu_dma_latency_us``). ``cpus``: a layout of
-    :func:`gear_hil.base.cpus.layout` (each node's ``cpu_affinity``); None or ``{}`` pins nothing.
-    """
     from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
-                                      RunwayNodeParams)
-    from gear_hil.base.params import from_mapping
+                                               RunwayNodeParams)
 
     common = {'dt_s': config.dt_s, 'realtime': realtime}
     params = {
@@ -553,8 +508,8 @@ def _progress_of(log_path: Path) -> int:
 
 def _check_counts(out_path: Path, n_steps: int, realtime: bool):
     """Return (counts, missing per step topic, surplus per step topic) of a recording."""
-    from gear_hil.base.errors import RecordingError
     from gear_hil.bag.reader import read_run
+    from gear_hil.base.errors import RecordingError
     from gear_hil.contract.topics import STEP_TOPICS
 
     try:

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Node faults and supervision of a run: what to kill or restart when, and what happened.
 
 :class:`FaultPlan` holds a scenario's node faults (gear_hil.stack.faults.NodeFault) still
@@ -19,10 +33,9 @@ import signal
 import threading
 import time
 
-import yaml
-
 from gear_hil.contract.topics import ERROR as ERROR_LEVEL, WARN as WARN_LEVEL
 from gear_hil.stack.processes import Child
+import yaml
 
 #: A restarted recorder's first status is sent this long after its start (wall seconds),
 #: so that it is matched by then; its file's metadata has the restart in any case.

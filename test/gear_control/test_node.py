@@ -1,15 +1,28 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_control.node: pid_node answers each strut sample with one valve command."""
 
 import math
 
-import pytest
-
 from gear_control.node import PidNode
-from gear_control.params import MAIN_GAINS, NOSE_GAINS, ControllerParams
+from gear_control.params import ControllerParams, MAIN_GAINS, NOSE_GAINS
 from gear_control.pid import DiscretePid
-from gear_hil.contract import messages as itf
 from gear_hil.base.errors import ParameterError
+from gear_hil.contract import messages as itf
 from gear_hil.contract.topics import SAFE_VALVE_M
+import pytest
 
 DT = 0.001
 DEADLINE_S = 10.0

@@ -1,16 +1,29 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_control.pid.DiscretePid against the documented discrete law."""
 
 import math
 import subprocess
 import sys
 
-import numpy as np
-import pytest
-
 from gear_control.errors import ControlError, MeasurementError, ShapeMismatchError
 from gear_control.params import ControllerParams, MAIN_GAINS, NOSE_GAINS, PidGains, PidParams
 from gear_control.pid import DiscretePid
 from gear_hil.base.errors import ParameterError
+import numpy as np
+import pytest
 
 DT = 0.001
 BIG = 1.0e3  # an output limit that is never reached

@@ -1,18 +1,31 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_control.safety: input checks, stale data, clock jumps and recovery."""
 
 import math
 
-import numpy as np
-import pytest
-
 from gear_control.params import ControllerParams, NOSE_GAINS, PidParams
 from gear_control.pid import DiscretePid
-from gear_control.safety import (BAD_SAMPLE, CLOCK_JUMP, DUPLICATE, FAULT_REPORT, IDLE, OK,
-                                 PERIODIC_REPORT, RECOVERING, RESUMED_REPORT, STALE,
-                                 STALE_PERIODS, SafeController, SafetyParams, end_of_run_step)
+from gear_control.safety import (BAD_SAMPLE, CLOCK_JUMP, DUPLICATE, end_of_run_step, FAULT_REPORT,
+                                 IDLE, OK, PERIODIC_REPORT, RECOVERING, RESUMED_REPORT,
+                                 SafeController, SafetyParams, STALE, STALE_PERIODS)
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import from_mapping
 from gear_hil.contract.topics import SAFE_VALVE_M
+import numpy as np
+import pytest
 
 DT = 0.001
 MS = 1_000_000  # ns

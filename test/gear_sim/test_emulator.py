@@ -1,14 +1,27 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_sim.emulator: emulated strut measurements (noise, quantum, latency, dropouts)."""
 
 import math
 from pathlib import Path
 
-import numpy as np
-import pytest
-
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import from_mapping, load_yaml
-from gear_sim.emulator import EmulatorParams, SensorEmulator, emulator_for, quantise, sensed
+from gear_sim.emulator import emulator_for, EmulatorParams, quantise, sensed, SensorEmulator
+import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 N = 20000

@@ -1,11 +1,24 @@
-"""Tests of gear_sim.model: the matrices of model.md §1-2, entry by entry."""
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-import numpy as np
-import pytest
+"""Tests of gear_sim.model: the matrices of model.md §1-2, entry by entry."""
 
 from gear_sim.model import (damping_matrix, force_vector, geometry_matrix, input_matrix,
                             mass_matrix, state_space, stiffness_matrix)
 from gear_sim.params import AirframeParams, GearParams
+import numpy as np
+import pytest
 
 P = AirframeParams()
 A, B, D, E = 7.76, 1.94, 3.8425, 3.8425

@@ -1,16 +1,29 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_sim.node: plant_node against the offline AirframePlant, and its safety."""
 
 import math
 import time
 
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.gears import GEARS
+from gear_hil.contract import messages as itf
+from gear_sim import AirframePlant, OUTPUTS, PlantParams, ROW
+from gear_sim.node import PlantNode
 import numpy as np
 import pytest
-
-from gear_hil.contract import messages as itf
-from gear_hil.base.errors import ParameterError
-from gear_sim import OUTPUTS, ROW, AirframePlant, PlantParams
-from gear_hil.base.gears import GEARS
-from gear_sim.node import PlantNode
 
 DT = 0.001
 N_STEPS = 10

@@ -1,12 +1,25 @@
-"""Tests of gear_sim.plant: exact ZOH stepping, outputs, batches."""
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-import numpy as np
-import pytest
-from scipy.integrate import solve_ivp
+"""Tests of gear_sim.plant: exact ZOH stepping, outputs, batches."""
 
 from gear_sim.model import damping_matrix, force_vector, mass_matrix, state_space, stiffness_matrix
 from gear_sim.params import PlantParams
-from gear_sim.plant import OUTPUTS, ROW, AirframePlant, discretise
+from gear_sim.plant import AirframePlant, discretise, OUTPUTS, ROW
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
 
 P = PlantParams()
 

@@ -1,10 +1,23 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of runway_gen.base: the RunwayBlock result object and argument checks."""
 
+from gear_hil.base.errors import ParameterError
 import numpy as np
 import pytest
-
-from gear_hil.base.errors import ParameterError
-from runway_gen.base import RunwayBlock, RunwaySource, check_n_steps, check_positive
+from runway_gen.base import check_n_steps, check_positive, RunwayBlock, RunwaySource
 from runway_gen.generator import RunwayGenerator
 from runway_gen.params import RunwayParams
 

@@ -1,12 +1,25 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of runway_gen.node: runway_node publishes the offline excitation ahead of /clock."""
 
 
+from gear_hil.base.errors import ParameterError
+from gear_hil.contract import messages as itf
+from gear_sim.params import AirframeParams
 import numpy as np
 import pytest
-
-from gear_hil.contract import messages as itf
-from gear_hil.base.errors import ParameterError
-from gear_sim.params import AirframeParams
 from runway_gen.generator import RunwayGenerator
 from runway_gen.node import RunwayNode
 from runway_gen.params import RunwayParams
@@ -128,7 +141,7 @@ def test_bad_parameter_is_a_parameter_error_naming_it(ros, name, value):
 
 
 def test_profile_csv_replaces_the_random_runway(ros, tmp_path):
-    from runway_gen import ProfileRunway, bump_profile, write_profile_csv
+    from runway_gen import bump_profile, ProfileRunway, write_profile_csv
 
     speed, n = 18.0, 12
     wheelbase = AirframeParams().wheelbase_m

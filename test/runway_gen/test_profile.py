@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of runway_gen.profile: CSV parsing, bumps, and the deterministic runway source."""
 
 import math
@@ -268,11 +282,10 @@ def test_check_covers_accepts_a_profile_ending_exactly_at_the_run_and_no_shorter
 
 # --- Property-based: the CSV parser never fails but with a ProfileError (issue 5 item 6) --
 
-import tempfile  # noqa: E402
 from pathlib import Path  # noqa: E402
+import tempfile  # noqa: E402
 
 from hypothesis import example, given, strategies as st  # noqa: E402
-
 from runway_gen.profile import SINGLE_COLUMNS, TRACK_COLUMNS, write_profile_csv  # noqa: E402
 
 _FIELD = st.one_of(

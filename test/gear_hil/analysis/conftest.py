@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Fixtures of the paper tests: one small run of ``gear-hil paper``, and made-up studies.
 
 The made-up studies (no simulation) fill every table and phrase of the page; the pages in
@@ -7,14 +21,13 @@ template, commit 1efbbcb) wrote for them.
 
 from pathlib import Path
 
-import numpy as np
-import pytest
-
 from gear_hil.analysis.figures import FigureFile
-from gear_hil.analysis.study import (FACTORS, SCENARIOS, SWEEP, ModeStats, PaperStudy,
-                                     ScenarioResult, SensitivityCase)
+from gear_hil.analysis.study import (FACTORS, ModeStats, PaperStudy, ScenarioResult, SCENARIOS,
+                                     SensitivityCase, SWEEP)
 from gear_hil.base.params import from_mapping
 from gear_hil.sim.simulate import SimConfig
+import numpy as np
+import pytest
 
 KEYS = ('bounce_accel', 'pitch_accel', 'roll_accel', 'bounce_disp', 'pitch_disp', 'roll_disp')
 GEAR_NAMES = ('nose', 'left_main', 'right_main')

@@ -1,17 +1,29 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.analysis.figures: the report's PNG figures after the paper's."""
 
 from dataclasses import replace
 from pathlib import Path
 import struct
 
-import pytest
-
-from gear_hil.analysis.figures import (FigureFile, GRADE_FIGURES, TIME_FIGURES, has_psd,
-                                       write_grade_figures, write_pair_figures,
-                                       write_psd_figure)
-from gear_hil.analysis.runs import ReportError, ReportOptions, analysed, simulated_run
+from gear_hil.analysis.figures import (FigureFile, GRADE_FIGURES, has_psd, TIME_FIGURES,
+                                       write_grade_figures, write_pair_figures, write_psd_figure)
+from gear_hil.analysis.runs import analysed, ReportError, ReportOptions, simulated_run
 from gear_hil.base.params import from_mapping
 from gear_hil.sim.simulate import SimConfig, simulate
+import pytest
 
 OPTIONS = ReportOptions(settle_s=1.0, window_s=1.0, dpi=30)
 

@@ -1,13 +1,26 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.analysis.iso2631: Wk and We against the standard's tables, and the ride metrics."""
 
 import math
 
+from gear_hil.analysis.iso2631 import (analog_response, comfort, digital_sos, WE, weigh, Weighting,
+                                       WK)
 import numpy as np
 import pytest
 from scipy import signal
-
-from gear_hil.analysis.iso2631 import (WE, WK, Weighting, analog_response, comfort, digital_sos,
-                              weigh)
 
 # ISO 2631-1:1997 Table 3 (Wk) and Table 4 (We): weighting factor x 1000 at the nominal
 # one-third-octave centre frequencies. Wk 0.1-80 Hz and We 0.1-80 Hz as restated in a

@@ -1,11 +1,24 @@
-"""Tests of gear_hil.analysis.paper_figures: the sweep figure and the page's figure names."""
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-import pytest
+"""Tests of gear_hil.analysis.paper_figures: the sweep figure and the page's figure names."""
 
 from gear_hil.analysis.figures import GRADE_FIGURES, TIME_FIGURES
 from gear_hil.analysis.paper_figures import (FIGURE_NAMES, SENSITIVITY_FIGURE,
                                              write_sensitivity_figure)
 from gear_hil.analysis.runs import ReportError, ReportOptions
+import pytest
 
 
 def test_the_figure_names_are_every_figure_the_page_embeds():

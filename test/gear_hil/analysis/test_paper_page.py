@@ -1,15 +1,27 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.analysis.paper_page: the page's template, its text, its overwrite rule."""
 
 from pathlib import Path
 import re
 import string
 
-import pytest
-
 import gear_hil
-from gear_hil.analysis.paper_page import (MARKER, PaperCommandError, TEMPLATE, check_targets,
-                                          is_generated, page_phrases, results_markdown,
-                                          template)
+from gear_hil.analysis.paper_page import (check_targets, is_generated, MARKER, page_phrases,
+                                          PaperCommandError, results_markdown, TEMPLATE, template)
+import pytest
 
 DATA = Path(__file__).parent / 'data'
 CASES = ('raises', 'lowers', 'one_seed')

@@ -1,21 +1,34 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.analysis.report and ``gear-hil report``: table, report.md, bad input."""
 
 import re
 import struct
 
-import numpy as np
-import pytest
-
-from gear_hil.analysis.report import (MARKDOWN_NAME, TableRow, comparison_table,
-                                      default_out_dir, recording_table, reduction_pct)
-from gear_hil.analysis.rows import ROWS, get as _get
+from gear_hil.analysis.report import (comparison_table, default_out_dir, MARKDOWN_NAME,
+                                      recording_table, reduction_pct, TableRow)
+from gear_hil.analysis.rows import get as _get, ROWS
 from gear_hil.analysis.runs import analysed, read_recording
-from gear_hil.analysis.signals import PSD_SEGMENT_S, analyze, load, rms_table
+from gear_hil.analysis.signals import analyze, load, PSD_SEGMENT_S, rms_table
 from gear_hil.bag.writer import McapWriter
 from gear_hil.base.params import from_mapping
 from gear_hil.cli.main import main
 from gear_hil.nodes.export import write_offline_mcap
 from gear_hil.sim.simulate import SimConfig, simulate
+import numpy as np
+import pytest
 
 
 def _record(path, mode, seed=0):

@@ -1,11 +1,23 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.analysis.rows: the shared RMS table rows and the dotted-key lookup."""
 
-import pytest
-
 from gear_hil.analysis import signals as analysis
-
+from gear_hil.analysis.rows import get, ROWS
 from gear_hil.cli import simulate as cli
-from gear_hil.analysis.rows import ROWS, get
+import pytest
 
 
 def test_rows_name_analysis_responses_with_their_units():

@@ -1,17 +1,30 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.analysis.runs: the runs a report reads, simulates and compares."""
 
 from pathlib import Path
 
-import numpy as np
-import pytest
-
-from gear_hil.analysis.runs import (SIGNAL_OUTPUTS, ReportError, ReportOptions, analysed,
-                                    comparability, read_recording, simulated_run)
+from gear_hil.analysis.runs import (analysed, comparability, read_recording, ReportError,
+                                    ReportOptions, SIGNAL_OUTPUTS, simulated_run)
 from gear_hil.analysis.signals import Run, Signal
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import from_mapping
 from gear_hil.nodes.export import write_offline_mcap
 from gear_hil.sim.simulate import SimConfig, simulate
+import numpy as np
+import pytest
 
 
 def _record(path, mode, seed=0):

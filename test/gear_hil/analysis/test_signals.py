@@ -1,21 +1,33 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.analysis.signals: recordings as arrays and signals, statistics, RMS table."""
 
 import json
 import math
 
+from gear_hil.analysis import signals as analysis
+from gear_hil.bag.writer import McapWriter
+from gear_hil.base.errors import GearHilError, RecordingFormatError
+from gear_hil.base.params import from_mapping
+from gear_hil.contract import messages as itf, topics
+from gear_hil.nodes.export import write_offline_mcap
+from gear_hil.sim.simulate import SimConfig, simulate
 from geometry_msgs.msg import AccelStamped
 import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
-
-from gear_hil.analysis import signals as analysis
-from gear_hil.contract import messages as itf
-from gear_hil.contract import topics
-from gear_hil.base.errors import GearHilError, RecordingFormatError
-from gear_hil.nodes.export import write_offline_mcap
-from gear_hil.base.params import from_mapping
-from gear_hil.bag.writer import McapWriter
-from gear_hil.sim.simulate import SimConfig, simulate
 
 GEARS = ('nose', 'left_main', 'right_main')
 POSITIONS = ['bounce_m', 'pitch_rad', 'roll_rad', 'nose_unsprung_m', 'left_main_unsprung_m',

@@ -1,9 +1,25 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Shared by the bag tests: a recording of four message types, compared field by field."""
 
 import array
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from gear_hil.bag.qos import qos_profiles_yaml
+from gear_hil.bag.writer import McapWriter
 from geometry_msgs.msg import Accel, AccelStamped, Vector3
 import numpy as np
 import pytest
@@ -12,9 +28,6 @@ from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
-
-from gear_hil.bag.qos import qos_profiles_yaml
-from gear_hil.bag.writer import McapWriter
 
 TYPES = {'/joint_states': 'sensor_msgs/msg/JointState',
          '/accel': 'geometry_msgs/msg/AccelStamped',

@@ -1,16 +1,29 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.bag.cdr: the leading stamp of CDR bytes, fixed layouts of Message records."""
 
 import struct
 
+from gear_hil.bag.cdr import cdr_stamp_ns, COLUMNAR_TYPES, message_values, record_layout
+from gear_hil.bag.definitions import message_definition
+from gear_hil.bag.mcapfile import MESSAGE_HEAD
+from gear_hil.contract import messages as itf
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 from rclpy.serialization import serialize_message
-
-from gear_hil.bag.cdr import COLUMNAR_TYPES, cdr_stamp_ns, message_values, record_layout
-from gear_hil.bag.definitions import message_definition
-from gear_hil.bag.mcapfile import MESSAGE_HEAD
-from gear_hil.contract import messages as itf
 
 
 def test_cdr_stamp_ns_reads_the_leading_time_of_every_contract_type():

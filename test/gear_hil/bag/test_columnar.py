@@ -1,24 +1,36 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.bag.columnar: columns equal the library decoder, on every topic and path."""
 
 import os
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from gear_hil.bag.cdr import COLUMNAR_TYPES
+from gear_hil.bag.columnar import read_columns
+from gear_hil.bag.definitions import message_definition
+from gear_hil.bag.reader import read_run
+from gear_hil.bag.writer import McapWriter
+from gear_hil.base.errors import RecordingFormatError
+from gear_hil.base.params import from_mapping
+from gear_hil.contract import messages as itf, topics as names
+from gear_hil.nodes.export import write_offline_mcap
+from gear_hil.sim.simulate import SimConfig, simulate
 from mcap.writer import CompressionType, IndexType, Writer
 import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
-
-from gear_hil.contract import messages as itf
-from gear_hil.contract import topics as names
-from gear_hil.bag.cdr import COLUMNAR_TYPES
-from gear_hil.bag.columnar import read_columns
-from gear_hil.base.errors import RecordingFormatError
-from gear_hil.nodes.export import write_offline_mcap
-from gear_hil.base.params import from_mapping
-from gear_hil.bag.definitions import message_definition
-from gear_hil.bag.reader import read_run
-from gear_hil.bag.writer import McapWriter
-from gear_hil.sim.simulate import SimConfig, simulate
 
 JOINT = 'sensor_msgs/msg/JointState'
 

@@ -1,13 +1,26 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.bag.definitions: complete ros2msg definitions, as rosbag2 writes them."""
 
 from pathlib import Path
 import sys
 
-import pytest
-from rosbags.typesys import get_types_from_msg
-
 from gear_hil.bag.definitions import message_definition
 from gear_hil.base.errors import GearHilError, MessageDefinitionError
+import pytest
+from rosbags.typesys import get_types_from_msg
 
 SHARE = Path(sys.prefix) / 'share'
 SEP = '\n' + '=' * 80 + '\n'

@@ -1,5 +1,24 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.bag.framing: every Message record reaches its channel's consumer, in order."""
 
+from gear_hil.bag.definitions import message_definition
+from gear_hil.bag.framing import Framer, gather
+from gear_hil.bag.writer import McapWriter
+from gear_hil.base.errors import RecordingFormatError
+from gear_hil.contract import messages as itf
 from mcap.reader import make_reader
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
@@ -7,12 +26,6 @@ from mcap.writer import IndexType, Writer
 import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
-
-from gear_hil.bag.definitions import message_definition
-from gear_hil.bag.framing import Framer, gather
-from gear_hil.bag.writer import McapWriter
-from gear_hil.base.errors import RecordingFormatError
-from gear_hil.contract import messages as itf
 
 
 class _Log:

@@ -1,15 +1,28 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.bag.mcapfile: the footer, and the records of finished and cut files."""
 
 import mmap
-
-from mcap.records import Footer, Header, Message
-import pytest
-from rclpy.serialization import serialize_message
 
 from gear_hil.bag.mcapfile import has_footer, MAGIC, one_line, OP_LEN, records
 from gear_hil.bag.writer import McapWriter
 from gear_hil.base.errors import RecordingFormatError
 from gear_hil.contract import messages as itf
+from mcap.records import Footer, Header, Message
+import pytest
+from rclpy.serialization import serialize_message
 
 
 @pytest.fixture

@@ -1,9 +1,22 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.bag.qos: rosbag2's offered_qos_profiles YAML."""
 
+from gear_hil.bag.qos import NO_QOS_PROFILES, qos_profiles_yaml
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 import yaml
-
-from gear_hil.bag.qos import NO_QOS_PROFILES, qos_profiles_yaml
 
 
 def test_no_profiles_is_an_empty_list():

@@ -1,13 +1,26 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.bag.reader: read_run and read_messages, on good and on damaged files."""
 
 import struct
 
+from gear_hil.bag.reader import read_messages, read_run
+from gear_hil.base.errors import RecordingFormatError
 import numpy as np
 import pytest
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
-
-from gear_hil.bag.reader import read_messages, read_run
-from gear_hil.base.errors import RecordingFormatError
 
 
 def test_rosbags_decodes_raw_bytes_with_the_schema_text(tmp_path, four):

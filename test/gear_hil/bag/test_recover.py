@@ -1,15 +1,27 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.bag.recover: a recording cut short becomes a complete, readable MCAP."""
 
-from mcap.reader import make_reader
-import pytest
-from rclpy.serialization import serialize_message
-
-from gear_hil.contract import messages as itf
-from gear_hil.contract import topics
-from gear_hil.cli.main import main
 from gear_hil.bag.reader import read_run
 from gear_hil.bag.recover import recover
 from gear_hil.bag.writer import McapWriter
+from gear_hil.cli.main import main
+from gear_hil.contract import messages as itf, topics
+from mcap.reader import make_reader
+import pytest
+from rclpy.serialization import serialize_message
 
 N = 3000
 

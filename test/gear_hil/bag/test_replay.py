@@ -1,10 +1,23 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.bag.replay: the pure schedule of ``gear-hil replay``."""
 
+from gear_hil.bag.replay import build_schedule, check_speed, Schedule, select_topics
+from gear_hil.base.errors import GearHilError, ReplayError
 import numpy as np
 import pytest
-
-from gear_hil.base.errors import GearHilError, ReplayError
-from gear_hil.bag.replay import Schedule, build_schedule, check_speed, select_topics
 
 
 def _two_topics():

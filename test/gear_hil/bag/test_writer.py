@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.bag.writer: rosbag2-style MCAP files, read back by three readers."""
 
 import os
@@ -8,6 +22,10 @@ import struct
 import subprocess
 import sys
 
+from gear_hil.bag.definitions import message_definition, type_hash
+from gear_hil.bag.reader import read_messages, read_run
+from gear_hil.bag.writer import McapWriter
+from gear_hil.base.errors import GearHilError, RecordingExistsError, RecordingUsageError
 from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
 from mcap.records import Message
@@ -18,11 +36,6 @@ import pytest
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
-
-from gear_hil.bag.definitions import message_definition, type_hash
-from gear_hil.bag.reader import read_messages, read_run
-from gear_hil.bag.writer import McapWriter
-from gear_hil.base.errors import GearHilError, RecordingExistsError, RecordingUsageError
 
 ROOT = Path(__file__).resolve().parents[3]
 MAGIC = b'\x89MCAP0\r\n'

@@ -1,11 +1,24 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """CPU lists and the run's CPU layout."""
 
 import array
 
+from gear_hil.base.cpus import cpu_list_text, format_cpu_list, layout, LOOP_NODES, parse_cpu_list
 from hypothesis import given, settings, strategies as st
 import pytest
-
-from gear_hil.base.cpus import LOOP_NODES, cpu_list_text, format_cpu_list, layout, parse_cpu_list
 
 
 @pytest.mark.parametrize('text, cpus', [
@@ -69,8 +82,8 @@ def test_a_cpu_number_or_a_list_of_them_reads_as_a_cpu_list(value, text):
 
 def test_a_negative_cpu_is_named_by_the_parameter_check():
     from gear_hil.base.errors import ParameterError
-    from gear_hil.contract.node_params import PidNodeParams
     from gear_hil.base.params import from_mapping
+    from gear_hil.contract.node_params import PidNodeParams
 
     assert from_mapping(PidNodeParams, {'cpu_affinity': [1, 0]}).cpu_affinity == '1,0'
     assert from_mapping(PidNodeParams, {'cpu_affinity': 1}).cpu_affinity == '1'

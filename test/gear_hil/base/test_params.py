@@ -1,13 +1,25 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.base.params: declarative validation and YAML loading."""
 
+import dataclasses
 from dataclasses import dataclass
 
-import dataclasses
-
-import pytest
-
 from gear_hil.base.errors import ParameterError, ParamsFileError
-from gear_hil.base.params import Params, from_mapping, load_sections, load_yaml, param
+from gear_hil.base.params import from_mapping, load_sections, load_yaml, param, Params
+import pytest
 
 
 @dataclass(frozen=True)
@@ -187,19 +199,18 @@ def test_check_domain_id(value, ok):
 # --- Property-based (issue 5 item 6): arbitrary YAML-like input never raises anything but a
 # ParameterError / ParamsFileError, and valid parameters round-trip. ------------------------
 
-import tempfile  # noqa: E402
 from pathlib import Path  # noqa: E402
-
-from hypothesis import example, given, reject, strategies as st  # noqa: E402
-import yaml  # noqa: E402
+import tempfile  # noqa: E402
 
 from gear_control.params import ControllerParams  # noqa: E402
-from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,  # noqa: E402
-                                  RunwayNodeParams)
 from gear_hil.base.params import _FLOAT_1_2  # noqa: E402
+from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams,  # noqa: E402
+                                           RecorderParams, RunwayNodeParams)
 from gear_hil.sim.simulate import SimConfig  # noqa: E402
 from gear_sim.params import PlantParams  # noqa: E402
+from hypothesis import example, given, reject, strategies as st  # noqa: E402
 from runway_gen.params import RunwayParams  # noqa: E402
+import yaml  # noqa: E402
 
 CLASSES = [SimConfig, PlantParams, ControllerParams, RunwayParams, PlantNodeParams,
            PidNodeParams, RunwayNodeParams, RecorderParams]

@@ -1,13 +1,26 @@
-"""Tests of gear_hil.cli.api: the run configuration from plain values, flags, outputs."""
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-import pytest
+"""Tests of gear_hil.cli.api: the run configuration from plain values, flags, outputs."""
 
 from gear_hil.base.errors import CommandLineError, ParameterError
 from gear_hil.base.params import from_mapping
-from gear_hil.cli.api import (FLAGS, config_from_args, flag_message, new_output, runway_source,
+from gear_hil.cli.api import (config_from_args, flag_message, FLAGS, new_output, runway_source,
                               sim_config)
 from gear_hil.cli.main import build_parser
 from gear_hil.sim.simulate import SimConfig
+import pytest
 
 
 def test_config_from_args_is_sim_config_of_the_option_values():

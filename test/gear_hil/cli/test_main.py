@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.cli.main: the one registry of verbs, the dispatch and bad input (exit 2)."""
 
 import ast
@@ -5,10 +19,9 @@ import importlib
 from pathlib import Path
 import pkgutil
 
-import pytest
-
 import gear_hil.cli
-from gear_hil.cli.main import VERBS, build_parser, main
+from gear_hil.cli.main import build_parser, main, VERBS
+import pytest
 
 CLI_DIR = Path(gear_hil.cli.__file__).parent
 #: The modules of gear_hil.cli that are not verbs.

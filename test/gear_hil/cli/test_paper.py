@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of ``gear-hil paper`` (gear_hil.cli.paper): the page it writes, end to end."""
 
 import argparse
@@ -7,7 +21,7 @@ import sys
 
 from gear_hil.analysis import published as paper
 from gear_hil.analysis.paper_figures import FIGURE_NAMES
-from gear_hil.analysis.paper_page import MARKER, is_generated
+from gear_hil.analysis.paper_page import is_generated, MARKER
 from gear_hil.analysis.study import SCENARIOS
 from gear_hil.base.params import from_mapping
 from gear_hil.cli.main import main

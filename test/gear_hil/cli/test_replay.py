@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of ``gear-hil replay``: recorded strut data drives the real controllers open loop."""
 
 import os
@@ -8,13 +22,14 @@ import sys
 import threading
 import time
 
+from gear_hil.bag.reader import read_run
+from gear_hil.base.gears import GEARS
+from gear_hil.contract import messages as itf
+from gear_hil.contract.topics import strut_topic, valve_topic
 import pytest
 from sensor_msgs.msg import JointState
 
-from gear_hil.contract import messages as itf
-from gear_hil.bag.reader import read_run
-from gear_hil.contract.topics import strut_topic, valve_topic
-from gear_hil.base.gears import GEARS
+pytestmark = pytest.mark.slow  # starts the six-process stack
 
 ROOT = Path(__file__).resolve().parents[3]
 DT = 0.002
@@ -173,7 +188,7 @@ def test_rcl_refusing_to_start_exits_2_in_one_line(gear_hil_cli, recording, tmp_
 
 def test_replay_command_is_wired_in_the_cli():
     from gear_hil.cli import replay
-    from gear_hil.cli.main import VERBS, build_parser
+    from gear_hil.cli.main import build_parser, VERBS
 
     assert VERBS['replay'] is replay
     args = build_parser().parse_args(['replay', 'x.mcap', '--topics', '/a', '/b', '--loop'])

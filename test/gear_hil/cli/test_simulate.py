@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of ``gear-hil simulate`` (gear_hil.cli.simulate): JSON output, table, runway sources."""
 
 import json
@@ -102,7 +116,7 @@ def test_simulate_a_bump_and_a_measured_profile(cli, tmp_path):
 def test_bump_response_starts_when_the_nose_meets_the_bump():
     from gear_hil.base.params import from_mapping
     from gear_hil.sim.simulate import SimConfig, simulate
-    from runway_gen import ProfileRunway, bump_profile
+    from runway_gen import bump_profile, ProfileRunway
 
     cfg = from_mapping(SimConfig, {'mode': 'passive', 'duration_s': 4.0, 'settle_s': 0.0,
                                    'runway': {'speed_m_per_s': 10.0}})

@@ -1,7 +1,22 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.contract.messages: QoS, factories and message <-> array conversion."""
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from gear_hil.contract import messages as itf, topics
 from geometry_msgs.msg import AccelStamped
 import numpy as np
 import pytest
@@ -9,9 +24,6 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-
-from gear_hil.contract import messages as itf
-from gear_hil.contract import topics
 
 GEARS = ('nose', 'left_main', 'right_main')
 DOF = ['bounce', 'pitch', 'roll', 'nose_unsprung', 'left_main_unsprung',

@@ -1,14 +1,28 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.contract.node_params: one declaration for each node and for its launcher."""
 
 from pathlib import Path
 
-import pytest
-
 from gear_hil.base.errors import ParameterError
-from gear_hil.contract.node_params import PidNodeParams, PlantNodeParams, RecorderParams, RunwayNodeParams
 from gear_hil.base.params import from_mapping
-from gear_hil.stack.run import node_parameters
+from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
+                                           RunwayNodeParams)
 from gear_hil.sim.simulate import SimConfig
+from gear_hil.stack.run import node_parameters
+import pytest
 
 CLASSES = {'plant_node': PlantNodeParams, 'runway_node': RunwayNodeParams,
            'recorder_node': RecorderParams, 'pid_nose': PidNodeParams,

@@ -1,18 +1,31 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.contract.ros_params: ROS parameters declared from the parameter dataclasses."""
 
 from dataclasses import dataclass
 import math
 
-import pytest
-import rclpy
-from rcl_interfaces.msg import ParameterType
-from rclpy.node import Node
-from rclpy.parameter import Parameter
-
 from gear_control.params import NOSE_GAINS, PidParams
 from gear_hil.base.errors import ParameterError
-from gear_hil.base.params import Params, param
+from gear_hil.base.params import param, Params
 from gear_hil.contract.ros_params import declare_params
+import pytest
+from rcl_interfaces.msg import ParameterType
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
 from runway_gen.params import RunwayParams
 
 INT_LIMIT = 2 ** 63 - 1  # an open integer range ends at int64's limit
@@ -201,11 +214,10 @@ def test_complete_false_leaves_room_for_later_declarations(ctx):
 # --- Property-based (issue 5 item 6): any override values never raise anything but a
 # ParameterError, and valid parameters round-trip through ROS parameters. -----------------
 
-from hypothesis import given, reject, strategies as st  # noqa: E402
-
-from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,  # noqa: E402
-                                  RunwayNodeParams)
 from gear_hil.base.params import describe_values, from_mapping  # noqa: E402
+from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams,  # noqa: E402
+                                           RecorderParams, RunwayNodeParams)
+from hypothesis import given, reject, strategies as st  # noqa: E402
 
 NODE_CLASSES = [PlantNodeParams, PidNodeParams, RunwayNodeParams, RecorderParams]
 _INT64 = st.integers(-2 ** 63, 2 ** 63 - 1)

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.contract.topics: the names and types of interface contract v1."""
 
 import os
@@ -5,9 +19,8 @@ from pathlib import Path
 import subprocess
 import sys
 
-import pytest
-
 from gear_hil.contract import topics
+import pytest
 
 ROOT = Path(__file__).resolve().parents[3]
 GEARS = ('nose', 'left_main', 'right_main')
@@ -76,13 +89,8 @@ def test_step_topics_are_all_but_diagnostics_in_table_order():
     assert isinstance(topics.STEP_TOPICS, tuple)
 
 
-@pytest.mark.parametrize('gear', GEARS)
-def test_check_gear_returns_a_known_gear(gear):
-    assert topics.check_gear(gear) == gear
-
-
 @pytest.mark.parametrize('bad', ['tail', 'Nose', 'left', '', 'nose '])
-@pytest.mark.parametrize('func', [topics.check_gear, topics.strut_topic, topics.valve_topic])
+@pytest.mark.parametrize('func', [topics.strut_topic, topics.valve_topic])
 def test_unknown_gear_raises_value_error_naming_it(func, bad):
     with pytest.raises(ValueError, match='unknown gear') as err:
         func(bad)

@@ -1,13 +1,26 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.nodes.command_guard: the plant's safe position for untrusted valve commands."""
 
 import math
 
+from gear_hil.nodes.command_guard import (CAUSES, CommandGuard, ERROR, OK, running_status,
+                                          SAFE_VALVE_M, timeout_steps, Transition,
+                                          transition_status, WARN)
 import numpy as np
 import pytest
-
-from gear_hil.nodes.command_guard import (CAUSES, ERROR, OK, SAFE_VALVE_M, WARN, CommandGuard,
-                                    Transition, running_status, timeout_steps,
-                                    transition_status)
 
 GEARS = ('nose', 'left_main', 'right_main')
 LIMIT = 1e-3

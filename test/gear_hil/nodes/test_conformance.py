@@ -1,14 +1,27 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of the kit node: it relays, overrides and withholds commands, and records."""
 
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.gears import GEARS
+from gear_hil.contract import messages as itf
+from gear_hil.nodes.conformance import ConformanceNode
+from gear_hil.stack.conformance import Collected, kit_valve_topic
 import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
-
-from gear_hil.contract import messages as itf
-from gear_hil.stack.conformance import Collected, kit_valve_topic
-from gear_hil.nodes.conformance import ConformanceNode
-from gear_hil.base.errors import ParameterError
-from gear_hil.base.gears import GEARS
 
 PLAN = {'plan.rate_hz': 100.0, 'plan.gear': 'nose', 'plan.step_m': 0.0004,
         'plan.warmup_s': 0.05, 'plan.step_s': 0.05, 'plan.hold_s': 0.05, 'plan.loss_s': 0.05,

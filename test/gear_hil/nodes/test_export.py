@@ -1,20 +1,33 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.nodes.export.write_offline_mcap: an offline run recorded as the DDS stack would."""
 
 import json
 from pathlib import Path
 
+from gear_hil import __version__
+from gear_hil.bag.reader import read_run
+from gear_hil.base.errors import RecordingExistsError
+from gear_hil.base.params import from_mapping
+from gear_hil.contract import topics
+from gear_hil.nodes.export import write_offline_mcap
+from gear_hil.sim.simulate import SimConfig, simulate
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
-
-from gear_hil import __version__
-from gear_hil.contract import topics
-from gear_hil.base.errors import RecordingExistsError
-from gear_hil.nodes.export import write_offline_mcap
-from gear_hil.base.params import from_mapping
-from gear_hil.bag.reader import read_run
-from gear_hil.sim.simulate import SimConfig, simulate
 
 GEARS = ('nose', 'left_main', 'right_main')
 DOF = ['bounce', 'pitch', 'roll', 'nose_unsprung', 'left_main_unsprung',

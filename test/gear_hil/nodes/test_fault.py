@@ -1,16 +1,31 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.nodes.fault: the relay applies a scenario's faults on the contract topic."""
 
 import math
 import time
 
+from gear_hil.base.errors import ParameterError
+from gear_hil.contract import messages as itf
+from gear_hil.nodes.fault import FaultNode, STATUS
+from gear_hil.stack.faults import in_topic
 import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from gear_hil.contract import messages as itf
-from gear_hil.base.errors import ParameterError
-from gear_hil.nodes.fault import STATUS, FaultNode
-from gear_hil.stack.faults import in_topic
+pytestmark = pytest.mark.ros  # starts node processes over DDS
 
 DT = 0.001
 STRUT = '/gear/nose/strut'
@@ -197,9 +212,8 @@ def test_standalone_process_with_a_remapped_publisher(ros, tmp_path):
     import subprocess
     import sys
 
+    from gear_hil.stack.faults import remaps_for, Scenario
     from rclpy.node import Node
-
-    from gear_hil.stack.faults import Scenario, remaps_for
 
     path = tmp_path / 'scenario.yaml'
     path.write_text(f'faults: [{{topic: {STRUT}, action: drop, start_s: 0.002, '
@@ -247,9 +261,8 @@ def test_standalone_bad_scenario_exits_2_with_one_line(tmp_path):
 
 def test_the_faulted_stream_and_each_fault_are_in_the_recording(ros, tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray
-
-    from gear_hil.nodes.recorder import RecorderNode
     from gear_hil.bag.reader import read_run
+    from gear_hil.nodes.recorder import RecorderNode
 
     node = build(ros, tmp_path, f"""faults:
   - {{topic: {STRUT}, action: drop, start_s: 0.001, end_s: 0.002}}

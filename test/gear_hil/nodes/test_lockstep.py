@@ -1,13 +1,26 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.nodes.lockstep.StepGate: which inputs of a step have arrived."""
 
 import itertools
 
+from gear_hil.nodes.command_guard import ERROR, SAFE_VALVE_M
+from gear_hil.nodes.lockstep import (controller_loss_message, PlantInputs, runway_loss_message,
+                                     StepGate)
 import numpy as np
 import pytest
-
-from gear_hil.nodes.command_guard import ERROR, SAFE_VALVE_M
-from gear_hil.nodes.lockstep import (PlantInputs, StepGate, controller_loss_message,
-                               runway_loss_message)
 
 ELEV = np.array([0.01, 0.02, 0.03])
 RATE = np.array([-0.1, -0.2, -0.3])

@@ -1,9 +1,22 @@
-"""Tests of gear_hil.nodes.peers: the peer gate follows rclpy's matched events over DDS."""
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+"""Tests of gear_hil.nodes.peers: the peer gate follows rclpy's matched events over DDS."""
 
 from gear_hil.contract import messages as itf
 from gear_hil.nodes.peers import PeerGate
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 
 
 def _gated(ros, name, **gate_args):

@@ -1,15 +1,28 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.nodes.plant_loop: the plant's run without ROS (outbox, clock faked)."""
 
 import math
-
-import numpy as np
-import pytest
 
 from gear_hil.base.gears import GEARS
 from gear_hil.contract.node_params import PlantNodeParams
 from gear_hil.contract.topics import ERROR, step_time_ns
 from gear_hil.nodes.plant_loop import PlantLoop
-from gear_sim import OUTPUTS, ROW, AirframePlant, PlantParams
+from gear_sim import AirframePlant, OUTPUTS, PlantParams, ROW
+import numpy as np
+import pytest
 
 DT = 0.001
 

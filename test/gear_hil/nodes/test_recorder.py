@@ -1,19 +1,32 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.nodes.recorder: every contract topic to one MCAP file, stamps as log time."""
 
 import json
 
-import numpy as np
-import pytest
-from rclpy.serialization import deserialize_message, serialize_message
-
 from gear_hil import __version__
-from gear_hil.contract import messages as itf
-from gear_hil.base.errors import GearHilError, ParameterError, RecordingExistsError
-from gear_hil.nodes.recorder import RecorderNode
 from gear_hil.bag.cdr import cdr_stamp_ns
 from gear_hil.bag.qos import qos_profiles_yaml
 from gear_hil.bag.reader import read_run
+from gear_hil.base.errors import GearHilError, ParameterError, RecordingExistsError
 from gear_hil.base.gears import GEARS
+from gear_hil.contract import messages as itf
+from gear_hil.nodes.recorder import RecorderNode
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
 
 DT = 0.7        # s: stamps cross whole seconds, so sec and nanosec both matter
 N = 3

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.nodes.runner.run_node: init, spin until done, exit code, clean shutdown."""
 
 import os
@@ -5,14 +19,13 @@ import signal
 import subprocess
 import sys
 
+from gear_hil.base.errors import GearHilError, ParameterError
+from gear_hil.nodes.runner import run_node
 import pytest
 import rclpy
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.task import Future
-
-from gear_hil.base.errors import GearHilError, ParameterError
-from gear_hil.nodes.runner import run_node
 
 
 @pytest.fixture(autouse=True)
@@ -181,9 +194,8 @@ def test_other_gear_hil_error_returns_1_and_one_line(capfd):
 
 
 def test_lean_node_options_keep_explicit_ones():
-    from rclpy.parameter import Parameter
-
     from gear_hil.nodes.runner import lean
+    from rclpy.parameter import Parameter
 
     out = lean({'parameter_overrides': [Parameter('gear', value='nose')]})
     assert out['start_parameter_services'] is False and out['enable_rosout'] is False
@@ -511,6 +523,8 @@ def test_stepping_priority_puts_the_stepping_thread_one_above_the_rest():
     code = '''
 import os, threading
 from gear_hil.nodes.runner import stepping_priority
+
+pytestmark = pytest.mark.ros  # starts node processes over DDS
 class Log:
     def info(self, m): print('info', m)
     def warning(self, m): print('warning', m)

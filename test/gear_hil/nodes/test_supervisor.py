@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.nodes.supervisor: simulation time out, ``gear-hil run`` statuses in."""
 
 import io
@@ -5,10 +19,11 @@ import json
 import os
 import threading
 
+from gear_hil.contract import messages as itf
+from gear_hil.nodes.supervisor import NAME, parse_options, parse_request, SupervisorNode
 import pytest
 
-from gear_hil.contract import messages as itf
-from gear_hil.nodes.supervisor import NAME, SupervisorNode, parse_options, parse_request
+pytestmark = pytest.mark.ros  # starts node processes over DDS
 
 
 def test_parse_request_takes_level_message_and_values():

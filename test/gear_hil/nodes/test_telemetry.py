@@ -1,12 +1,24 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.nodes.telemetry.TimingTelemetry: jitter, late and missed steps, command age."""
 
 import math
 
-import pytest
-
-import numpy as np
-
 from gear_hil.nodes.telemetry import JITTER_BIN_S, JITTER_BINS, TimingTelemetry
+import numpy as np
+import pytest
 
 DT = 0.001
 BASE_KEYS = {'steps', 'late_steps', 'missed_steps', 'late_fraction', 'command_age_p50_steps',

@@ -1,13 +1,26 @@
-"""Tests of gear_hil.sim.simulate: the documented step order, chunking, batches, statistics."""
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-import numpy as np
-import pytest
+"""Tests of gear_hil.sim.simulate: the documented step order, chunking, batches, statistics."""
 
 from gear_control import DiscretePid
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import from_mapping
 from gear_hil.sim.simulate import CHUNK_STEPS, SimConfig, simulate
-from gear_sim import OUTPUTS, AirframePlant
+from gear_sim import AirframePlant, OUTPUTS
+import numpy as np
+import pytest
 from runway_gen import RunwayGenerator
 
 

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Proof (f): the closed-loop check of the active gear, and what it predicts.
 
 The check is exact for each linearisation: it is compared with a step-by-step simulation of
@@ -6,12 +20,11 @@ amplitudes and unstable in a band near neutral (where dQ/dl -> 0), which predict
 sustained oscillation; the nonlinear simulation shows it, bounded, in the band.
 """
 
-import numpy as np
-import pytest
-
 from gear_control import ControllerParams, DiscretePid
 from gear_hil.sim.stability import closed_loop_matrix, stability_sweep
 from gear_sim import ActuatorParams, AirframePlant, PlantParams
+import numpy as np
+import pytest
 
 DT = 0.001
 P, C = PlantParams(), ControllerParams()

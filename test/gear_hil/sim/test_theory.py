@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Proof (a): the passive simulator against the exact stationary covariance.
 
 Tolerances come from the runs themselves: each run of a batch of independent seeds gives
@@ -9,13 +23,12 @@ standard error to be small, so a tolerance can never be loose enough to pass any
 
 import math
 
-import numpy as np
-import pytest
-
 from gear_hil.base.params import from_mapping
 from gear_hil.sim.simulate import SimConfig, simulate
 from gear_hil.sim.theory import continuous_rms, discrete_rms
 from gear_sim import OUTPUTS, PlantParams
+import numpy as np
+import pytest
 
 Z = 4.5  # standard errors: a false failure about once in 10^5 per signal
 P = PlantParams()

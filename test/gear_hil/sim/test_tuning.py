@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The Ziegler-Nichols ultimate-gain procedure: proven on a known plant, then on the model.
 
 On G(s) = 1/(s+1)^3 (kcr = 8, wcr = sqrt(3) exactly) both the simulated experiment and the
@@ -10,20 +24,20 @@ transport delay slows the oscillation to about 15 samples per cycle.
 
 import math
 
-import numpy as np
-import pytest
-from scipy import integrate, signal
-
 from gear_control import PidGains
 from gear_control.params import MAIN_GAINS, NOSE_GAINS
 from gear_hil.base.errors import GearHilError, ParameterError
 from gear_hil.base.params import from_mapping
-from gear_hil.sim.tuning import (TuneConfig, TuningError, TuningParams, describing_function_n_per_m,
-                             linear_crossing, linear_ultimate_gain, measure_oscillation,
-                             p_loop_matrix, search_ultimate_gain, simulated_ultimate_gain,
-                             strut_response, tune, valve_amplitude_gain, zn_implied, zn_table)
-from gear_sim import ActuatorParams, PlantParams, ServoValve, discretise, geometry_matrix
-from gear_sim import state_space
+from gear_hil.sim.tuning import (describing_function_n_per_m, linear_crossing,
+                                 linear_ultimate_gain, measure_oscillation, p_loop_matrix,
+                                 search_ultimate_gain, simulated_ultimate_gain, strut_response,
+                                 tune, TuneConfig, TuningError, TuningParams, valve_amplitude_gain,
+                                 zn_implied, zn_table)
+from gear_sim import (ActuatorParams, discretise, geometry_matrix, PlantParams, ServoValve,
+                      state_space)
+import numpy as np
+import pytest
+from scipy import integrate, signal
 
 CFG = TuneConfig()
 K = CFG.plant.actuator.force_per_spool_squared_n_per_m2

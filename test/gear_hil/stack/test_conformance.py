@@ -1,15 +1,29 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.stack.conformance: the kit's pass/fail checks on collected arrays."""
 
 import math
 
+from gear_hil.base.gears import GEARS
+from gear_hil.contract.conformance_plan import Limits, Plan
+from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS,
+                                      strut_topic, TOPICS)
+from gear_hil.stack.conformance import (check, Collected, Collector, kit_valve_topic, lag_drift_s,
+                                        PLANT_TOPICS, settle_time)
 import numpy as np
 import pytest
-
-from gear_hil.contract.conformance_plan import Limits, Plan
-from gear_hil.stack.conformance import (PLANT_TOPICS, Collected, Collector, check,
-                                        kit_valve_topic, lag_drift_s, settle_time)
-from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS, TOPICS, strut_topic)
-from gear_hil.base.gears import GEARS
 
 RATE = 200.0
 K = 2e10  # N/m^2: 0.5 mm -> 5 kN, as the default actuator

@@ -1,9 +1,23 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The DDS environment of the run's children: domain, localhost discovery, Fast DDS profile."""
 
 from pathlib import Path
 
-from gear_hil.stack.fastdds import (LEASE_S, RESTART_PARTICIPANT_IDS, fastdds_env, isolated_env,
-                                    restart_participant_id)
+from gear_hil.stack.fastdds import (fastdds_env, isolated_env, LEASE_S, restart_participant_id,
+                                    RESTART_PARTICIPANT_IDS)
 
 
 def test_isolated_env_of_the_children(monkeypatch):

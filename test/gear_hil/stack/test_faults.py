@@ -1,14 +1,27 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Tests of gear_hil.stack.faults: the scenario schema and the per-message fault logic."""
 
 import math
 import struct
 
+from gear_hil.base.errors import GearHilError, ScenarioError
+from gear_hil.stack.faults import (apply_corrupt, in_topic, NodeFault, NODES, remaps_for, restamp,
+                                   Scenario, TopicFault, TopicInjector)
 import numpy as np
 import pytest
-
-from gear_hil.base.errors import GearHilError, ScenarioError
-from gear_hil.stack.faults import (NODES, NodeFault, Scenario, TopicFault, TopicInjector,
-                             apply_corrupt, in_topic, remaps_for, restamp)
 
 STRUT = '/gear/nose/strut'
 MS = 1_000_000  # ns
@@ -222,8 +235,8 @@ def test_unreadable_files_are_scenario_errors(tmp_path):
 def test_times_up_to_the_longest_run_convert_to_int64_nanoseconds():
     import dataclasses
 
-    from gear_hil.stack.faults import MAX_TIME_S
     from gear_hil.sim.simulate import SimConfig
+    from gear_hil.stack.faults import MAX_TIME_S
 
     duration = next(f for f in dataclasses.fields(SimConfig) if f.name == 'duration_s')
     assert MAX_TIME_S == duration.metadata['max']  # the longest run gear-hil accepts
@@ -403,6 +416,7 @@ JUNK = [None, True, 0, -1, 1, 2.5, -0.0, 1e400, float('nan'), '', 'nan', 'x', '/
 def test_fuzzed_scenarios_either_parse_or_raise_one_line_scenario_errors():
     """Random mutations of valid entries: never another exception, never a bad object."""
     import random
+
     import yaml
 
     rng = random.Random(5)

@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Starting and stopping child processes by their pid: logs, exit status, grace, no leftover."""
 
 import os
@@ -6,11 +20,10 @@ import signal
 import sys
 import threading
 
-import pytest
-
 from gear_hil.stack import processes
-from gear_hil.stack.processes import (STOP_SIGNALS, restore_handlers, signals_blocked,
+from gear_hil.stack.processes import (restore_handlers, signals_blocked, STOP_SIGNALS,
                                       terminate_as_interrupt)
+import pytest
 
 PY = sys.executable
 #: Says it is ready (its SIGINT handler in place) on stdout, then waits for a signal.

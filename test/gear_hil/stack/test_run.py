@@ -1,3 +1,17 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """End to end: ``gear-hil run`` (six processes over DDS) against the offline simulator."""
 
 import json
@@ -8,15 +22,16 @@ import subprocess
 import sys
 import time
 
+from gear_hil.analysis.signals import load_run
+from gear_hil.bag.reader import read_run
+from gear_hil.base.gears import GEARS
+from gear_hil.contract.topics import STEP_TOPICS
 import numpy as np
 import pytest
 
-from gear_hil.analysis.signals import load_run
-from gear_hil.bag.reader import read_run
-from gear_hil.contract.topics import STEP_TOPICS
-from gear_hil.base.gears import GEARS
-
 ARGS = ['--duration', '1.5', '--settle', '0.5', '--seed', '5', '--grade', 'C', '--quiet']
+
+pytestmark = pytest.mark.slow  # starts the six-process stack
 
 
 def _alive_with(marker: str) -> list[int]:
@@ -68,7 +83,7 @@ def test_lockstep_run_exits_clean_and_loses_nothing(lockstep_run):
 
 
 def test_a_split_run_places_the_loop_on_one_cpu_and_holds_idle_latency(lockstep_run):
-    from gear_hil.base.cpus import LOOP_NODES, layout
+    from gear_hil.base.cpus import layout, LOOP_NODES
 
     proc, out = lockstep_run
     cpus = layout(os.sched_getaffinity(0), 'split')
@@ -218,10 +233,10 @@ def test_bad_controller_loss_options_exit_2_with_one_line(gear_hil_cli, tmp_path
 
 
 def test_controller_loss_options_reach_the_plant_parameters():
-    from gear_hil.contract.node_params import PlantNodeParams
     from gear_hil.base.params import from_mapping
-    from gear_hil.stack.run import node_parameters
+    from gear_hil.contract.node_params import PlantNodeParams
     from gear_hil.sim.simulate import SimConfig
+    from gear_hil.stack.run import node_parameters
 
     files = node_parameters(SimConfig(), False, Path('x.mcap'), {}, {
         'controller_timeout_s': 0.5, 'on_controller_loss': 'passive',
@@ -235,9 +250,9 @@ def test_controller_loss_options_reach_the_plant_parameters():
 
 
 def test_a_cpu_layout_reaches_every_node_and_the_fault_relay(tmp_path):
+    from gear_hil.sim.simulate import SimConfig
     from gear_hil.stack.faults import Scenario
     from gear_hil.stack.run import fault_node_parameters, node_parameters
-    from gear_hil.sim.simulate import SimConfig
 
     cpus = {'loop': '0', 'other': '1-3'}
     files = node_parameters(SimConfig(), False, Path('x.mcap'), {}, None, cpus)

@@ -1,16 +1,30 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Node faults and supervision of a run: the plan, its events, the supervisor's pipes."""
 
 import json
 import sys
 
-import pytest
-import yaml
-
 from gear_hil.contract.topics import ERROR, WARN
 from gear_hil.stack import processes
 from gear_hil.stack.faults import Scenario
-from gear_hil.stack.supervision import (RECORDER_ANNOUNCE_S, FaultPlan, ProcessEvent, SimTime,
-                                        Supervisor, last_error_line, recording_segment_path)
+from gear_hil.stack.supervision import (FaultPlan, last_error_line, ProcessEvent,
+                                        RECORDER_ANNOUNCE_S, recording_segment_path, SimTime,
+                                        Supervisor)
+import pytest
+import yaml
 
 
 def test_last_error_line_of_a_log(tmp_path):
