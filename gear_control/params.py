@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gear_hil.base.gears import GEARS
+from gear_hil.base.gears import GEARS  # noqa: F401
 from gear_hil.base.params import param, Params
 
 #: Gear names, in the order of the trailing axis of a controller bank.

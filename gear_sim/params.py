@@ -24,7 +24,6 @@ from dataclasses import dataclass
 import math
 
 from gear_hil.base.errors import ParameterError
-from gear_hil.base.gears import GEARS
 from gear_hil.base.params import param, Params
 
 

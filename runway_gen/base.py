@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 from gear_hil.base.errors import ParameterError
-from gear_hil.base.gears import GEARS
 import numpy as np
 from numpy.typing import NDArray
 

@@ -12,5 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Recordings to named signals, ride comfort, the passive-vs-active report, the paper study (pure).
-"""
+"""Recordings to signals, ride comfort, the passive-vs-active report, the paper study (pure)."""

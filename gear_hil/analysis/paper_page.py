@@ -246,7 +246,7 @@ def discussion_phrases(study: PaperStudy) -> dict[str, str]:
         'paper_strut_a': f'{ref["strut_travel"][1]:.3g}',
         'rms_p_mm': f'{rms_p * 1e3:.3g}', 'rms_a_mm': f'{rms_a * 1e3:.3g}',
         'peak_p_mm': f'{peak_p * 1e3:.3g}', 'peak_a_mm': f'{peak_a * 1e3:.3g}',
-        'below': ', still well below the paper\'s values.' if below else '.',
+        'below': ", still well below the paper's values." if below else '.',
         'slow_strut_mm': strut5,
         'slow_strut_ratio_min': f'{min(strut5_ratio):.0f}',
         'slow_strut_ratio_max': f'{max(strut5_ratio):.0f}',

@@ -28,17 +28,14 @@ opened in exclusive-creation mode.
 
 from __future__ import annotations
 
-import argparse
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
-import sys
 from typing import Callable, Mapping, Sequence, TYPE_CHECKING
 
 from gear_hil.analysis.figures import FigureFile, has_psd, write_pair_figures
 from gear_hil.analysis.rows import get, ROWS
 from gear_hil.analysis.runs import (analysed, comparability, read_recording, Recording,
                                     ReportError, ReportOptions)
-from gear_hil.base.errors import ParameterError
 from gear_hil.base.tables import markdown_table
 import numpy as np
 
@@ -157,7 +154,7 @@ def report_markdown(passive: Recording, active: Recording, table: Sequence[Table
     if problems:
         lines += ['**Warning: the two runs are not comparable:** ' + '; '.join(problems) + '.',
                   '']
-    lines += ['## RMS values (after the paper\'s Table 3)', '', table_markdown(table), '',
+    lines += ["## RMS values (after the paper's Table 3)", '', table_markdown(table), '',
               'reduction = 100 (1 - active / passive); a negative reduction is an increase.',
               '', '## Figures', '', figures_markdown(figures, out_dir), '']
     return '\n'.join(lines)

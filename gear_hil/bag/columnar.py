@@ -430,4 +430,3 @@ def read_columns(path: str | os.PathLike[str], topics: Iterable[str] | None = No
     wanted = None if topics is None else {topics} if isinstance(topics, str) else set(topics)
     return _Reader(Path(path), wanted, check_crc, block_bytes, progress, fields,
                    log_times).read()
-

@@ -106,6 +106,7 @@ class _ChunkRef:
     index: list  # file offsets of its MessageIndex records (read while walking), or
     index_map: tuple[int, int] = (0, 0)  # where the summary's map of them is: (offset, n)
 
+
 class Framer:
     """One pass over a file: top-level walk, then chunks framed a block at a time.
 
@@ -130,7 +131,7 @@ class Framer:
         self.loose: list[tuple[int, int, int, bytes]] = []  # top-level message records
         self._zstd = zstandard.ZstdDecompressor()
         self._buf: np.ndarray | None = None  # reused: fresh memory is slow to fault in
-        self._view = memoryview(b"")  # of the mapped file, while reading
+        self._view = memoryview(b'')  # of the mapped file, while reading
         self.messages = 0  # messages found, on every channel
         self.expected_messages: int | None = None  # the summary's statistics
         self.trusted = False  # reading the chunks a summary lists, its statistics to check

@@ -47,7 +47,6 @@ class RecordedMessage(NamedTuple):
     data: bytes
 
 
-
 def read_messages(path: str | os.PathLike[str],
                   topics: str | Iterable[str] | None = None) -> Iterator[RecordedMessage]:
     """Iterate over the messages of a recording in file (write) order, CRCs checked.
@@ -251,4 +250,3 @@ def read_run(path: str | os.PathLike[str]) -> RunRecording:
         schemas=MappingProxyType({s.name: s.data.decode('utf-8', 'replace')
                                   for s in schemas.values()}),
         finished=finished)
-

@@ -339,4 +339,3 @@ class McapWriter:
                 self._writer.finish()
             finally:
                 self._stream.close()
-

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Foundations: gears, step times, the parameter schema and YAML reading, errors, progress, CPU lists.
+"""Foundations: gears, step times, parameter schema and YAML reading, errors, progress, CPU lists.
 
 Pure Python and numpy; imports nothing else of gear_hil. The cores may import this layer.
 """

@@ -47,8 +47,9 @@ INT64_MIN, INT64_MAX = -2 ** 63, 2 ** 63 - 1
 DOMAIN_ID_MAX = 232
 
 
-def param(default: Any, description: str, *, unit: str = '', min: float | None = None,
-          max: float | None = None, min_exclusive: bool = False,
+def param(default: Any, description: str, *, unit: str = '',
+          min: float | None = None, max: float | None = None,  # noqa: A002
+          min_exclusive: bool = False,
           choices: tuple | None = None, check: Callable[[Any], object] | None = None,
           coerce: Callable[[Any], Any] | None = None) -> Any:
     """Declare a parameter field with its default, description, unit and range.

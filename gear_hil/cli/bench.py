@@ -21,7 +21,6 @@ import os
 from pathlib import Path
 import platform
 import re
-import signal
 import subprocess
 import sys
 import tempfile

@@ -106,7 +106,8 @@ def main(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else None
     if out is not None and (out.exists() or not out.parent.is_dir()):
         raise CommandLineError(f'--out: {out} ' + ('exists; reports are never overwritten'
-                                                  if out.exists() else 'is in no existing folder'))
+                                                   if out.exists()
+                                                   else 'is in no existing folder'))
     with progress_bar('conformance', args.quiet) as bar:
         outcome = run_kit(plan, argv, args.domain_id, args.startup_timeout, bar)
     body = (json.dumps(document(outcome, args.plant), indent=2) if args.json

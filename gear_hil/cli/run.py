@@ -87,7 +87,7 @@ def main(args: argparse.Namespace) -> int:
         late = [f for f in scenario.node_faults if f.at_s > last_s + 1e-9]
         if late:  # it would never happen: say so now rather than run without it
             raise CommandLineError(f'--scenario: {late[0].action} {late[0].node} at '
-                                   f'{late[0].at_s:g} s is after the run\'s last step '
+                                   f"{late[0].at_s:g} s is after the run's last step "
                                    f'({last_s:g} s)')
     out = new_output(args.out, 'run')
     runway, source = runway_source(args, config)

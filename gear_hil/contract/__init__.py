@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Interface contract v1: topic names and types, QoS, message <-> array conversion, node parameters.
+"""Interface contract v1: topic names and types, QoS, message <-> array conversion, node params.
 
 :mod:`~gear_hil.contract.topics` and :mod:`~gear_hil.contract.node_params` are pure;
 :mod:`~gear_hil.contract.messages` and :mod:`~gear_hil.contract.ros_params` use rclpy.

@@ -63,8 +63,8 @@ class Limits(Params):
     report_time_s: float = param(2.0, 'the plant reports the lost commands on /diagnostics '
                                  '(level WARN or ERROR) within this time of the loss '
                                  'window', unit='s', min=0.0, min_exclusive=True)
-    force_sign: float = param(-1.0, "contract porting: sign of the effort for a positive "
-                              "spool command (docs/interfaces.md: -1)", choices=(-1.0, 1.0))
+    force_sign: float = param(-1.0, 'contract porting: sign of the effort for a positive '
+                              'spool command (docs/interfaces.md: -1)', choices=(-1.0, 1.0))
 
 
 @dataclass(frozen=True)

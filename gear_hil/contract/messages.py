@@ -211,6 +211,12 @@ def airframe_state_msg(t_ns: int, position, velocity, out: JointState | None = N
     return _joint_state(t_ns, AIRFRAME_JOINTS, position, velocity, out=out)
 
 
+def airframe_state_values(msg: JointState) -> tuple[float, ...]:
+    """Return the six positions then the six velocities of an /airframe/state message."""
+    _check(msg, AIRFRAME_JOINTS, ('position', 'velocity'), AIRFRAME_STATE)
+    return (*msg.position, *msg.velocity)
+
+
 def accel_msg(t_ns: int, bounce_m_per_s2: float, pitch_rad_per_s2: float,
               roll_rad_per_s2: float, out: AccelStamped | None = None) -> AccelStamped:
     """/airframe/accel: linear.z bounce, angular.y pitch, angular.x roll (paper signs)."""
@@ -221,6 +227,23 @@ def accel_msg(t_ns: int, bounce_m_per_s2: float, pitch_rad_per_s2: float,
     msg.accel.angular.y = float(pitch_rad_per_s2)
     msg.accel.angular.x = float(roll_rad_per_s2)
     return msg
+
+
+def accel_values(msg: AccelStamped) -> tuple[float, float, float]:
+    """Return (bounce, pitch, roll) accelerations of an /airframe/accel message."""
+    if msg.header.frame_id != 'fuselage_cg':
+        raise ValueError(f'{AIRFRAME_ACCEL}: expected frame_id fuselage_cg, got '
+                         f'{msg.header.frame_id!r}')
+    a = msg.accel
+    return a.linear.z, a.angular.y, a.angular.x
+
+
+def values_or_none(convert, *args):
+    """Return ``convert(*args)`` (a ``*_values`` function), or None for a bad layout."""
+    try:
+        return convert(*args)
+    except ValueError:
+        return None
 
 
 def clock_msg(t_ns: int, out: Clock | None = None) -> Clock:

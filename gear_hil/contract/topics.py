@@ -20,7 +20,7 @@
 from __future__ import annotations
 
 from gear_hil.base.gears import check_gear, GEARS, SAFE_VALVE_M
-from gear_hil.base.steps import step_of, step_time_ns
+from gear_hil.base.steps import step_of, step_time_ns  # noqa: F401
 
 __all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'GEARS', 'RUNWAY',
            'SAFE_VALVE_M', 'STEP_TOPICS', 'TOPICS', 'VERSION', 'check_gear', 'strut_topic',
@@ -32,6 +32,7 @@ AIRFRAME_STATE = '/airframe/state'
 AIRFRAME_ACCEL = '/airframe/accel'
 CLOCK = '/clock'
 DIAGNOSTICS = '/diagnostics'
+
 
 def strut_topic(gear: str) -> str:
     """Return ``/gear/<gear>/strut``."""
@@ -59,4 +60,3 @@ STEP_TOPICS = tuple(t for t in TOPICS if t != DIAGNOSTICS)
 #: /diagnostics levels (diagnostic_msgs/DiagnosticStatus OK, WARN, ERROR), for the pure
 #: modules; gear_hil.contract.messages re-exports them (a test checks them against the message).
 OK, WARN, ERROR = 0, 1, 2
-

@@ -12,5 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The rclpy nodes of gear_hil and what every node shell shares: the runner, the peer gate, real-time helpers.
-"""
+"""The rclpy nodes and what every node shell shares: runner, peer gate, real-time helpers."""

@@ -14,14 +14,11 @@
 
 """The kit's node of ``gear-hil conformance`` (a thin shell over gear_hil.stack.conformance).
 
-It sits between the real controllers and the plant under test: the pid_nodes publish on
-``/conformance/gear/<gear>/valve_cmd`` (remapped), the kit relays each command to
-``/gear/<gear>/valve_cmd``, except for the tested gear, where it follows the plan (valve
-steps, then no command at all for a window). It records every plant topic
-(:class:`gear_hil.stack.conformance.Collector`) and writes the record (``numpy.savez``) to
-``output_path`` when it stops: at the end of the plan, after a startup or stall timeout, or
-on SIGINT. ``output_path`` is created, never overwritten: an existing file is refused at
-startup, and one that appears meanwhile is kept as it is (the record is not written).
+The pid_nodes publish on ``/conformance/gear/<gear>/valve_cmd`` (remapped); the kit relays
+each command to ``/gear/<gear>/valve_cmd``, except for the tested gear, where it follows the
+plan (valve steps, then no command for a window). It records every plant topic and writes
+the record to ``output_path`` (created, never overwritten) when it stops: at the end of the
+plan, after a startup or stall timeout (``stop_reason``), or on SIGINT.
 """
 
 from __future__ import annotations
@@ -36,14 +33,11 @@ from gear_hil.contract.node_params import ConformanceNodeParams
 from gear_hil.contract.ros_params import declare_params
 from gear_hil.nodes.peers import PeerGate
 from gear_hil.nodes.runner import lean, run_node
-from gear_hil.stack.conformance import Collector, kit_valve_topic, PLANT_TOPICS
-import numpy as np
+from gear_hil.stack.conformance import (Collector, kit_valve_topic, PLANT_TOPICS,
+                                        stop_reason, write_record)
 from rclpy.node import Node
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
-
-STALL_S = 5.0  # wall seconds without a tested-gear sample, once started: stop
-
 
 class ConformanceNode(Node):
     """Relays, overrides and withholds valve commands; records the plant's topics."""
@@ -60,8 +54,7 @@ class ConformanceNode(Node):
         self.rec = Collector(self.plan, ready=False)  # _watch: once the loop is closed
         self.done = Future()
         self.notes: list[str] = []
-        self._start = time.monotonic()
-        self._last_sample = None
+        self._start, self._last_sample = time.monotonic(), None
         self.peers = PeerGate()  # the loop: the plant reads each gear, each pid writes
         pub = itf.publisher_factory(self, True)
         self.pub_valve = {g: pub(itf.valve_topic(g), matched=self.peers.matched(g))
@@ -85,10 +78,7 @@ class ConformanceNode(Node):
         self.rec.add(topic, itf.from_stamp(stamp), time.monotonic_ns(), values)
 
     def _on_strut(self, gear: str, msg) -> None:
-        try:
-            values = itf.strut_values(gear, msg)
-        except ValueError:
-            values = None
+        values = itf.values_or_none(itf.strut_values, gear, msg)
         self._add(itf.strut_topic(gear), msg.header.stamp, values)
         if gear != self.plan.gear or values is None:
             return
@@ -109,16 +99,10 @@ class ConformanceNode(Node):
         self.pub_valve[gear].publish(msg)
 
     def _on_state(self, msg) -> None:
-        ok = (list(msg.name) == itf.AIRFRAME_JOINTS and len(msg.position) == 6
-              and len(msg.velocity) == 6)
-        self._add(itf.AIRFRAME_STATE, msg.header.stamp,
-                  (*msg.position, *msg.velocity) if ok else None)
+        self._add(itf.AIRFRAME_STATE, msg.header.stamp, itf.values_or_none(itf.airframe_state_values, msg))
 
     def _on_accel(self, msg) -> None:
-        a = msg.accel
-        self._add(itf.AIRFRAME_ACCEL, msg.header.stamp,
-                  (a.linear.z, a.angular.y, a.angular.x)
-                  if msg.header.frame_id == 'fuselage_cg' else None)
+        self._add(itf.AIRFRAME_ACCEL, msg.header.stamp, itf.values_or_none(itf.accel_values, msg))
 
     def _on_diagnostics(self, msg) -> None:
         for s in msg.status:
@@ -133,18 +117,12 @@ class ConformanceNode(Node):
                 (i.node_name, i.topic_type) for i in self.get_publishers_info_by_topic(topic)
                 if i.node_name != self.get_name()])
         now = time.monotonic()
-        late = now - self._start > self.cfg.startup_timeout_s
-        if self._last_sample is None and late:
-            self._stop(f'no sample on {itf.strut_topic(self.plan.gear)} within '
-                       f'{self.cfg.startup_timeout_s:g} s')
-        elif not self.rec.ready and late:
-            deaf = [g for g in self.pub_valve if g in self.peers.missing()]
-            self._stop(f'loop not closed within {self.cfg.startup_timeout_s:g} s: '
-                       + (f'nobody subscribes to {", ".join(map(itf.valve_topic, deaf))}'
-                          if deaf else 'a controller does not publish'))
-        elif self._last_sample is not None and now - self._last_sample > STALL_S:
-            self._stop(f'{itf.strut_topic(self.plan.gear)} stopped for {STALL_S:g} s at '
-                       f'{self.rec.last_t_s:.2f} s of plant time')
+        note = stop_reason(self.plan, self.cfg.startup_timeout_s, now - self._start,
+                           None if self._last_sample is None else now - self._last_sample,
+                           self.rec.ready, [g for g in self.pub_valve
+                                            if g in self.peers.missing()], self.rec.last_t_s)
+        if note is not None:
+            self._stop(note)
 
     def _stop(self, note: str) -> None:
         if not self.done.done():
@@ -153,31 +131,14 @@ class ConformanceNode(Node):
             self.done.set_result(False)
 
     def close(self) -> bool:
-        """Write the record (also after Ctrl-C): the launcher checks it.
-
-        The file is created (mode ``xb``): one that exists already is left alone, and any
-        error is logged in one line. Returns True when the record was written.
-        """
+        """Write the record (also after Ctrl-C; ``write_record``); True when written."""
         path = self.cfg.output_path
         if not path:
             return False
-        arrays = self.rec.collected(tuple(self.notes)).to_arrays()
-        try:
-            with open(path, 'xb') as fh:
-                try:
-                    np.savez(fh, **arrays)
-                except BaseException:
-                    os.unlink(path)  # no half-written record is left behind
-                    raise
-        except FileExistsError:
-            self.get_logger().error(f'{path} exists; the record never overwrites a file, '
-                                    'it was not written')
-            return False
-        except OSError as exc:
-            self.get_logger().error(f'cannot write the record to {path}: '
-                                    f'{exc.strerror or exc}')
-            return False
-        return True
+        error = write_record(path, self.rec.collected(tuple(self.notes)))
+        if error is not None:
+            self.get_logger().error(error)
+        return error is None
 
 
 def main(args=None):

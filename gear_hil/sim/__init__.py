@@ -12,5 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The offline simulator and what checks it: theory, closed-loop stability, statistics, tuning (pure).
-"""
+"""Offline simulator and its checks: theory, closed-loop stability, statistics, tuning (pure)."""

@@ -12,5 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Running the stack: processes, the Fast DDS environment, run orchestration, faults, conformance (pure).
-"""
+"""Running the stack: processes, Fast DDS setup, run orchestration, faults, conformance (pure)."""

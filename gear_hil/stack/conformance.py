@@ -523,3 +523,51 @@ def check(c: Collected) -> Report:
 __all__ = ['Check', 'Collected', 'Collector', 'Diagnostic', 'KIT_PREFIX', 'KIT_STATUS_PREFIXES',
            'MEASURED_TOPICS', 'PLANT_TOPICS', 'Report', 'Series', 'check', 'kit_backlog_s',
            'kit_valve_topic', 'lag_drift_s', 'settle_time']
+
+
+#: Wall seconds without a tested-gear sample, once started, after which the kit stops.
+STALL_S = 5.0
+
+
+def stop_reason(plan: Plan, startup_timeout_s: float, running_s: float,
+                since_sample_s: float | None, ready: bool, deaf: list[str],
+                last_t_s: float) -> str | None:
+    """Return why the kit's node stops now (its note), or None to go on.
+
+    ``running_s``: wall time since the node started; ``since_sample_s``: since the last
+    sample of the tested gear (None: none yet); ``ready``: the loop is closed; ``deaf``: the
+    gears whose valve topic nobody subscribes to.
+    """
+    late = running_s > startup_timeout_s
+    if since_sample_s is None and late:
+        return (f'no sample on {strut_topic(plan.gear)} within {startup_timeout_s:g} s')
+    if not ready and late:
+        return (f'loop not closed within {startup_timeout_s:g} s: '
+                + (f'nobody subscribes to {", ".join(map(valve_topic, deaf))}'
+                   if deaf else 'a controller does not publish'))
+    if since_sample_s is not None and since_sample_s > STALL_S:
+        return (f'{strut_topic(plan.gear)} stopped for {STALL_S:g} s at {last_t_s:.2f} s of '
+                'plant time')
+    return None
+
+
+def write_record(path: str, collected: Collected) -> str | None:
+    """Write ``collected`` to ``path`` (``numpy.savez``); return None, or why it was not.
+
+    The file is created (mode ``xb``): one that exists already is left alone, and a
+    half-written one is removed.
+    """
+    import os
+
+    try:
+        with open(path, 'xb') as fh:
+            try:
+                np.savez(fh, **collected.to_arrays())
+            except BaseException:
+                os.unlink(path)
+                raise
+    except FileExistsError:
+        return f'{path} exists; the record never overwrites a file, it was not written'
+    except OSError as exc:
+        return f'cannot write the record to {path}: {exc.strerror or exc}'
+    return None

@@ -30,7 +30,6 @@ input. docs/hardware.md describes the contract and the checks.
 from __future__ import annotations
 
 from dataclasses import dataclass
-import os
 from pathlib import Path
 import signal
 import sys
@@ -53,7 +52,6 @@ class KitOutcome:
     collected: object  # gear_hil.stack.conformance.Collected
     exit_codes: dict
     log_dir: Path
-
 
 
 
@@ -146,7 +144,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
                      f'finished (log: {log_dir}/conformance.log)')
     backlog = kit_backlog_s(collected)
     if backlog > KIT_BACKLOG_S:
-        notes.append(f'the kit fell up to {1e3 * backlog:.0f} ms behind the plant\'s stamps: '
+        notes.append(f"the kit fell up to {1e3 * backlog:.0f} ms behind the plant's stamps: "
                      'on a loaded machine the timing checks may blame the plant for the '
                      "kit's own delay (try a lower --rate or a quieter machine)")
     collected = collected.replace(plant_exit=codes.get('plant'),

@@ -16,7 +16,6 @@
 
 import math
 
-from gear_hil.base.gears import GEARS
 from gear_hil.contract.node_params import PlantNodeParams
 from gear_hil.contract.topics import ERROR, step_time_ns
 from gear_hil.nodes.plant_loop import PlantLoop
