@@ -412,3 +412,16 @@ def test_the_pure_diagnostic_levels_are_the_message_constants():
     assert (itf.OK, itf.WARN, itf.ERROR) == tuple(
         int.from_bytes(x, 'little') for x in (DiagnosticStatus.OK, DiagnosticStatus.WARN,
                                                DiagnosticStatus.ERROR))
+
+
+def test_airframe_values_and_bad_layouts():
+    msg = itf.airframe_state_msg(5, [1.0, 2, 3, 4, 5, 6], [7.0, 8, 9, 10, 11, 12])
+    assert itf.airframe_state_values(msg) == tuple(float(v) for v in range(1, 13))
+    msg.name = msg.name[:5]
+    assert itf.values_or_none(itf.airframe_state_values, msg) is None
+    accel = itf.accel_msg(5, 1.5, -0.25, 0.125)
+    assert itf.accel_values(accel) == (1.5, -0.25, 0.125)
+    accel.header.frame_id = 'base_link'
+    with pytest.raises(ValueError, match="expected frame_id fuselage_cg, got 'base_link'"):
+        itf.accel_values(accel)
+    assert itf.values_or_none(itf.accel_values, accel) is None

@@ -241,3 +241,35 @@ def test_a_short_gap_in_a_step_response_passes_a_long_one_fails():
     late = with_gap(1.0, 1.2)     # first follows 200 ms after the step
     assert late.failed() == ['response to a +valve step']
     assert '200 ms' in late['response to a +valve step'].measured
+
+
+def test_the_kit_stops_for_a_missing_sample_an_open_loop_or_a_stall():
+    from gear_hil.contract.conformance_plan import Plan
+    from gear_hil.stack.conformance import STALL_S, stop_reason
+
+    plan = Plan(gear='nose')
+    assert stop_reason(plan, 10.0, 5.0, None, False, [], 0.0) is None      # still starting
+    assert stop_reason(plan, 10.0, 11.0, None, False, [], 0.0) == (
+        'no sample on /gear/nose/strut within 10 s')
+    assert stop_reason(plan, 10.0, 11.0, 0.1, False, ['nose'], 0.0) == (
+        'loop not closed within 10 s: nobody subscribes to /gear/nose/valve_cmd')
+    assert stop_reason(plan, 10.0, 11.0, 0.1, False, [], 0.0).endswith(
+        'a controller does not publish')
+    assert stop_reason(plan, 10.0, 11.0, 0.1, True, [], 3.0) is None
+    assert stop_reason(plan, 10.0, 11.0, STALL_S + 0.1, True, [], 3.25) == (
+        f'/gear/nose/strut stopped for {STALL_S:g} s at 3.25 s of plant time')
+
+
+def test_the_record_is_created_never_overwritten(tmp_path):
+    from gear_hil.contract.conformance_plan import Plan
+    from gear_hil.stack.conformance import write_record
+
+    collected = Collected(plan=Plan(), series={}, publishers={})
+    path = tmp_path / 'kit.npz'
+    assert write_record(str(path), collected) is None and path.stat().st_size > 0
+    before = path.read_bytes()
+    assert write_record(str(path), collected) == (
+        f'{path} exists; the record never overwrites a file, it was not written')
+    assert path.read_bytes() == before
+    assert write_record(str(tmp_path / 'no' / 'kit.npz'), collected).startswith(
+        'cannot write the record to ')
