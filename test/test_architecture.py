@@ -132,9 +132,8 @@ def test_importing_the_pure_layers_loads_no_ros():
     pure = ['gear_sim', 'gear_control', 'runway_gen', 'gear_hil.cli.main',
             'gear_hil.contract.topics', 'gear_hil.contract.node_params']
     for folder in ('base', 'sim', 'bag', 'analysis', 'stack', 'cli'):
-        pure += [f'gear_hil.{folder}.{p.stem}' for p in sorted((ROOT / 'gear_hil' / folder)
-                                                             .glob('*.py'))
-                 if p.stem != '__init__']
+        modules = sorted((ROOT / 'gear_hil' / folder).glob('*.py'))
+        pure += [f'gear_hil.{folder}.{p.stem}' for p in modules if p.stem != '__init__']
     code = (f'import importlib, sys; [importlib.import_module(m) for m in {pure!r}]; '
             f'bad = sorted(m for m in sys.modules if m.split(".")[0] in {ROS!r}); '
             'print(bad); sys.exit(1 if bad else 0)')
@@ -227,7 +226,8 @@ def test_console_scripts_point_at_modules_with_main():
 
 
 def test_requirements_are_pinned():
-    lines = [ln.split('#')[0].strip() for ln in (ROOT / 'requirements.txt').read_text().splitlines()]
+    text = (ROOT / 'requirements.txt').read_text()
+    lines = [ln.split('#')[0].strip() for ln in text.splitlines()]
     reqs = [ln for ln in lines if ln]
     assert reqs and all('==' in r for r in reqs)
     names = {r.split('==')[0].split('[')[0].lower() for r in reqs}
@@ -242,7 +242,8 @@ def test_shipped_config_is_the_defaults_with_float_literals():
     from gear_sim import PlantParams
 
     data = load_yaml(ROOT / 'config' / 'gear_hil.yaml')
-    assert from_mapping(PlantParams, {k: data[k] for k in ('airframe', 'actuator')}) == PlantParams()
+    plant = {k: data[k] for k in ('airframe', 'actuator')}
+    assert from_mapping(PlantParams, plant) == PlantParams()
     assert from_mapping(ControllerParams, data['controller']) == ControllerParams()
 
     def floats_are_floats(node, spec):

@@ -55,7 +55,8 @@ def test_colcon_build_installs_an_ament_python_package(tmp_path):
     # The paper page's template is package data (setup.py package_data).
     assert (site / 'gear_hil/analysis/templates/results.md.tmpl').is_file()
     run = subprocess.run([str(inst / 'lib/gear_hil/pid_node'), '--ros-args', '-p', 'gear:=tail'],
-                         env={**env, 'PYTHONPATH': str(site), 'ROS_DOMAIN_ID': os.environ['ROS_DOMAIN_ID'],
+                         env={**env, 'PYTHONPATH': str(site),
+                              'ROS_DOMAIN_ID': os.environ['ROS_DOMAIN_ID'],
                               'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'},
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 2

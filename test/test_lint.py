@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SOURCES = ('gear_hil', 'gear_sim', 'gear_control', 'runway_gen', 'test', 'setup.py')
 #: The Apache-2.0 header every source file starts with (after a shebang line, if any), in
 #: the form ament_copyright recognises.
-HEADER = '''\
+HEADER = """\
 # Copyright 2026 gear_hil maintainers
 #
 # Licensed under the Apache License, Version 2.0 (the "License");
@@ -37,7 +37,7 @@ HEADER = '''\
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-'''
+"""
 
 
 def _python_files():

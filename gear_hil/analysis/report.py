@@ -148,7 +148,7 @@ def report_markdown(passive: Recording, active: Recording, table: Sequence[Table
         lines.append(f'- PSD as `gear-hil analyze` computes it: '
                      f'{psd_settings(active.stats.psd_segment_s)}')
     else:
-        lines.append('- no PSD figure: a recording\'s samples are not uniformly spaced (lost or '
+        lines.append("- no PSD figure: a recording's samples are not uniformly spaced (lost or "
                      'repeated messages)')
     lines.append('')
     if problems:

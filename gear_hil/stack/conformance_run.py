@@ -54,7 +54,6 @@ class KitOutcome:
     log_dir: Path
 
 
-
 def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: float,
             progress=None) -> KitOutcome:
     """Start the kit, controllers, runway and the plant; stop them all; check the record."""

@@ -209,7 +209,7 @@ def test_stale_data_in_real_time_gives_newer_safe_commands_then_resumes(ros):
         peer.send(k, 0.0005)
     assert ros.spin_until(lambda: (itf.step_time_ns(8, DT), ) in {a[:1] for a in peer.answers}
                           and peer.levels()[-1] == (itf.OK, 'running'))
-    answers = {t: v for t, v in peer.answers[n:]}
+    answers = dict(peer.answers[n:])
     fresh = DiscretePid(ControllerParams().left_main, DT)
     assert [answers[itf.step_time_ns(k, DT)] for k in range(5, 9)] == [
         SAFE_VALVE_M, SAFE_VALVE_M, fresh.update(0.0005), fresh.update(0.0005)]

@@ -24,7 +24,8 @@ import pytest
 
 def test_defaults_are_table_2():
     p = AirframeParams()
-    assert (p.fuselage_mass_kg, p.pitch_inertia_kg_m2, p.roll_inertia_kg_m2) == (22000.0, 1e5, 65e3)
+    assert (p.fuselage_mass_kg, p.pitch_inertia_kg_m2, p.roll_inertia_kg_m2) == (
+        22000.0, 1e5, 65e3)
     assert (p.cg_to_nose_m, p.cg_to_main_m, p.cg_to_left_main_m, p.cg_to_right_main_m) == (
         7.76, 1.94, 3.8425, 3.8425)
     assert p.nose_lateral_offset_m == 0.0
@@ -38,8 +39,10 @@ def test_defaults_are_table_2():
 
 @pytest.mark.parametrize('data, field', [
     ({'airframe': {'fuselage_mass_kg': -1.0}}, 'airframe.fuselage_mass_kg'),
-    ({'airframe': {'nose': {'strut_stiffness_n_per_m': 0.0}}}, 'airframe.nose.strut_stiffness_n_per_m'),
-    ({'airframe': {'left_main': {'unsprung_mass_kg': math.nan}}}, 'airframe.left_main.unsprung_mass_kg'),
+    ({'airframe': {'nose': {'strut_stiffness_n_per_m': 0.0}}},
+     'airframe.nose.strut_stiffness_n_per_m'),
+    ({'airframe': {'left_main': {'unsprung_mass_kg': math.nan}}},
+     'airframe.left_main.unsprung_mass_kg'),
     ({'airframe': {'right_main': {'tyre_damping_n_s_per_m': -4.0}}},
      'airframe.right_main.tyre_damping_n_s_per_m'),
     ({'airframe': {'cg_to_nose_m': 'far'}}, 'airframe.cg_to_nose_m'),

@@ -54,7 +54,8 @@ def test_plant_step_is_the_discrete_model_and_records_the_sample_at_tk():
     rec = np.empty(ROW)
     for k in range(20):
         cmd, ug, ugd = rng.normal(0, 5e-4, 3), rng.normal(0, 0.01, 3), rng.normal(0, 0.1, 3)
-        q = plant.valves.gain_n_per_m2 * np.clip(cmd, -1e-3, 1e-3) * np.abs(np.clip(cmd, -1e-3, 1e-3))
+        q = (plant.valves.gain_n_per_m2 * np.clip(cmd, -1e-3, 1e-3)
+             * np.abs(np.clip(cmd, -1e-3, 1e-3)))
         plant.step(cmd, ug, ugd, record=rec)
         np.testing.assert_allclose(rec[:12], x, atol=1e-15)
         np.testing.assert_allclose(rec[12:], np.concatenate([ug, ugd, q]), rtol=1e-14)
@@ -104,7 +105,8 @@ def test_batch_equals_separate_runs():
     batch = AirframePlant(P, 0.001, batch=4)
     singles = [AirframePlant(P, 0.001) for _ in range(4)]
     for _ in range(50):
-        cmd, ug, ugd = rng.normal(0, 5e-4, (4, 3)), rng.normal(0, .01, (4, 3)), rng.normal(0, .1, (4, 3))
+        cmd, ug, ugd = (rng.normal(0, 5e-4, (4, 3)), rng.normal(0, .01, (4, 3)),
+                        rng.normal(0, .1, (4, 3)))
         batch.step(cmd, ug, ugd)
         for i, s in enumerate(singles):
             s.step(cmd[i], ug[i], ugd[i])

@@ -36,7 +36,7 @@ WHEELBASE_M = 9.70  # a + b of Table 2
 
 
 def sigma_rel_se(phi, n_samples, n_runs):
-    """Standard error of sqrt(mean z^2) / sigma for n_runs independent AR(1) runs."""
+    """Return the standard error of sqrt(mean z^2) / sigma for n_runs independent AR(1) runs."""
     var_rel = 2.0 * (1.0 + phi ** 2) / ((1.0 - phi ** 2) * n_samples * n_runs)
     return 0.5 * math.sqrt(var_rel)
 

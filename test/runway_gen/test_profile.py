@@ -15,12 +15,16 @@
 """Tests of runway_gen.profile: CSV parsing, bumps, and the deterministic runway source."""
 
 import math
+from pathlib import Path
+import tempfile
 
 from gear_hil.base.errors import ParameterError
+from hypothesis import example, given, strategies as st
 import numpy as np
 import pytest
 from runway_gen import (bump_profile, Profile, ProfileError, ProfileRunway, RunwayError,
                         RunwaySource)
+from runway_gen.profile import SINGLE_COLUMNS, TRACK_COLUMNS, write_profile_csv
 
 WHEELBASE_M = 9.70
 
@@ -282,12 +286,6 @@ def test_check_covers_accepts_a_profile_ending_exactly_at_the_run_and_no_shorter
 
 # --- Property-based: the CSV parser never fails but with a ProfileError (issue 5 item 6) --
 
-from pathlib import Path  # noqa: E402
-import tempfile  # noqa: E402
-
-from hypothesis import example, given, strategies as st  # noqa: E402
-from runway_gen.profile import SINGLE_COLUMNS, TRACK_COLUMNS, write_profile_csv  # noqa: E402
-
 _FIELD = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
     st.integers(-10 ** 30, 10 ** 30).map(str),
@@ -338,7 +336,7 @@ _FINITE = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False, allow_subn
 
 @st.composite
 def _profiles(draw):
-    """A valid profile: strictly increasing distances, any finite elevations."""
+    """Draw a valid profile: strictly increasing distances, any finite elevations."""
     n = draw(st.integers(2, 30))
     start = draw(_FINITE)
     steps = draw(st.lists(st.floats(1e-6, 1e3), min_size=n - 1, max_size=n - 1))

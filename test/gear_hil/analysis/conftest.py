@@ -34,9 +34,9 @@ GEAR_NAMES = ('nose', 'left_main', 'right_main')
 #: Made-up studies: active RMS scale (above 1 the active gear raises everything), seeds,
 #: and the sweep settings that diverge; each takes other branches of the discussion.
 FAKE_CASES = {
-    'raises': dict(active_scale=1.6, seeds=2, diverge=(('ka', 10.0), ('ki', 0.1))),
-    'lowers': dict(active_scale=0.4, seeds=3, diverge=()),
-    'one_seed': dict(active_scale=1.0, seeds=1, diverge=(('travel', 0.1),)),
+    'raises': {'active_scale': 1.6, 'seeds': 2, 'diverge': (('ka', 10.0), ('ki', 0.1))},
+    'lowers': {'active_scale': 0.4, 'seeds': 3, 'diverge': ()},
+    'one_seed': {'active_scale': 1.0, 'seeds': 1, 'diverge': (('travel', 0.1),)},
 }
 #: What the fake pages name: their command, version and folder.
 FAKE_COMMAND = 'gear-hil paper --seeds X'

@@ -39,7 +39,7 @@ def _pair():
 
 @pytest.fixture(scope='module')
 def pair():
-    """A passive and an active offline run of the same runway, analysed after 1 s."""
+    """Return a passive and an active offline run of the same runway, analysed after 1 s."""
     return _pair()
 
 

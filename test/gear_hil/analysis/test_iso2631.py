@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of gear_hil.analysis.iso2631: Wk and We against the standard's tables, and the ride metrics."""
+"""Tests of gear_hil.analysis.iso2631: Wk and We against the standard's tables; ride metrics."""
 
 import math
 

@@ -83,7 +83,7 @@ def test_cells_the_paper_does_not_give_are_empty_or_named(fake):
 
 def test_a_diverged_sweep_point_is_named_in_every_column(fake):
     study, _ = fake('raises')
-    rows = [ln for ln in sensitivity_table(study).splitlines()[2:]]
+    rows = list(sensitivity_table(study).splitlines()[2:])
     ka_10 = next(r for r in rows if r.startswith('| valve force gain ka | ×10 |'))
     assert ka_10.count('| diverged') == 5
     assert sum('diverged' in r for r in rows) == 2

@@ -14,35 +14,21 @@
 
 """Tests of gear_hil.analysis.report and ``gear-hil report``: table, report.md, bad input."""
 
-import re
-import struct
 
-from gear_hil.analysis.report import (comparison_table, default_out_dir, MARKDOWN_NAME,
-                                      recording_table, reduction_pct, TableRow)
+from gear_hil.analysis.report import comparison_table, recording_table, reduction_pct, TableRow
 from gear_hil.analysis.rows import get as _get, ROWS
 from gear_hil.analysis.runs import analysed, read_recording
-from gear_hil.analysis.signals import analyze, load, PSD_SEGMENT_S, rms_table
-from gear_hil.bag.writer import McapWriter
-from gear_hil.base.params import from_mapping
-from gear_hil.cli.main import main
-from gear_hil.nodes.export import write_offline_mcap
-from gear_hil.sim.simulate import SimConfig, simulate
+from gear_hil.analysis.signals import analyze, load, rms_table
 import numpy as np
 import pytest
 
 
-def _record(path, mode, seed=0):
-    cfg = from_mapping(SimConfig, {'mode': mode, 'dt_s': 0.005, 'duration_s': 3.0,
-                                   'settle_s': 1.0, 'runway': {'seed': seed}})
-    write_offline_mcap(path, cfg, simulate(cfg, keep=True))
-    return path
-
-
 @pytest.fixture(scope='module')
-def runs(tmp_path_factory):
-    """A passive and an active recording of the same runway."""
+def runs(tmp_path_factory, offline_mcap):
+    """Return a passive and an active recording of the same runway."""
     d = tmp_path_factory.mktemp('report')
-    passive, active = _record(d / 'passive.mcap', 'passive'), _record(d / 'active.mcap', 'active')
+    passive = offline_mcap(d / 'passive.mcap', 'passive')
+    active = offline_mcap(d / 'active.mcap', 'active')
     return {'dir': d, 'passive': passive, 'active': active}
 
 
@@ -73,11 +59,3 @@ def test_reduction_formula_by_hand():
     assert by_key['strut_travel.left_main'].reduction_pct == 75.0
     assert np.isnan(TableRow('x', 'x', 'm', 0.0, 1.0).reduction_pct)
     np.testing.assert_allclose(reduction_pct([1.0, 2.0], [0.5, 3.0]), [50.0, -50.0])
-
-
-
-
-
-
-
-

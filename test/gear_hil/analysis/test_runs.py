@@ -21,24 +21,16 @@ from gear_hil.analysis.runs import (analysed, comparability, read_recording, Rep
 from gear_hil.analysis.signals import Run, Signal
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import from_mapping
-from gear_hil.nodes.export import write_offline_mcap
 from gear_hil.sim.simulate import SimConfig, simulate
 import numpy as np
 import pytest
 
 
-def _record(path, mode, seed=0):
-    cfg = from_mapping(SimConfig, {'mode': mode, 'dt_s': 0.005, 'duration_s': 3.0,
-                                   'settle_s': 1.0, 'runway': {'seed': seed}})
-    write_offline_mcap(path, cfg, simulate(cfg, keep=True))
-    return path
-
-
 @pytest.fixture(scope='module')
-def runs(tmp_path_factory):
-    """An active recording (as test_report.py's)."""
+def runs(tmp_path_factory, offline_mcap):
+    """Return an active recording (as test_report.py's)."""
     d = tmp_path_factory.mktemp('runs')
-    return {'dir': d, 'active': _record(d / 'active.mcap', 'active')}
+    return {'dir': d, 'active': offline_mcap(d / 'active.mcap', 'active')}
 
 
 def test_simulated_run_equals_its_recording(runs):
@@ -76,7 +68,7 @@ def test_comparability_names_every_difference():
     a = _rec('a.mcap', config={'mode': 'active', 'runway': rw})
     assert comparability(p, a) == ()
     other = _rec('b.mcap', dt=0.02, n=50, config={'mode': 'passive',
-                                                 'runway': {**rw, 'seed': 1, 'grade': 'C'}})
+                                                  'runway': {**rw, 'seed': 1, 'grade': 'C'}})
     problems = comparability(p, other)
     assert 'dt 10 ms vs 20 ms' in problems
     assert 'runway seed 0 vs 1' in problems and 'runway grade D vs C' in problems

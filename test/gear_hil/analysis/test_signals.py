@@ -41,7 +41,7 @@ TOL = 1e-12
 
 @pytest.fixture(scope='module')
 def run(tmp_path_factory):
-    """A short active run (0.6 s, settle 0.2 s), written once and loaded with load_run."""
+    """Write a short active run of 0.6 s (settle 0.2 s) once and load it with load_run."""
     cfg = from_mapping(SimConfig, {'mode': 'active', 'duration_s': 0.6, 'settle_s': SETTLE_S,
                                    'runway': {'grade': 'D', 'speed_m_per_s': 18.0,
                                               'seed': 11}})

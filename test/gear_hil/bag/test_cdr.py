@@ -45,7 +45,7 @@ def _decoder(type_name):
 
 
 def _record(data, channel=3):
-    """A Message record around ``data`` (sequence 0, log and publish time 0)."""
+    """Return a Message record around ``data`` (sequence 0, log and publish time 0)."""
     return struct.pack('<BQHIqq', 0x05, MESSAGE_HEAD - 9 + len(data), channel, 0, 0, 0) + data
 
 

@@ -37,7 +37,7 @@ JOINT = 'sensor_msgs/msg/JointState'
 
 @pytest.fixture(scope='module')
 def recording(tmp_path_factory):
-    """A 1.2 s active run written by the offline exporter (about 20 chunks)."""
+    """Return a 1.2 s active run written by the offline exporter (about 20 chunks)."""
     cfg = from_mapping(SimConfig, {'mode': 'active', 'duration_s': 1.2, 'settle_s': 0.2,
                                    'runway': {'seed': 5}})
     path = tmp_path_factory.mktemp('columnar') / 'run.mcap'
@@ -46,7 +46,7 @@ def recording(tmp_path_factory):
 
 
 def _library_columns(rec):
-    """What mcap_ros2 decodes, as the columns read_columns gives."""
+    """Return what mcap_ros2 decodes, as the columns read_columns gives."""
     msgs = rec.decode()
     if rec.type_name == 'rosgraph_msgs/msg/Clock':
         return [m.clock.sec * 10**9 + m.clock.nanosec for m in msgs], {}, None
@@ -169,7 +169,7 @@ def test_arrays_of_varying_length_cannot_be_one_column(tmp_path):
 
 
 def _raw_writer(path, **kwargs):
-    """An mcap Writer with our schemas, for layouts McapWriter does not write."""
+    """Return an mcap Writer with our schemas, for layouts McapWriter does not write."""
     stream = open(path, 'wb')
     w = Writer(stream, compression=kwargs.pop('compression', CompressionType.ZSTD), **kwargs)
     w.start(profile='ros2')

@@ -27,7 +27,7 @@ from rclpy.serialization import serialize_message
 
 @pytest.fixture
 def finished(tmp_path):
-    """A finished recording of 2000 /clock messages in small chunks."""
+    """Return a finished recording of 2000 /clock messages in small chunks."""
     path = tmp_path / 'run.mcap'
     with McapWriter(path, chunk_size=2048) as w:
         w.add_channel(itf.CLOCK, itf.TOPICS[itf.CLOCK])

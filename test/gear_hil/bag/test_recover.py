@@ -16,44 +16,10 @@
 
 from gear_hil.bag.reader import read_run
 from gear_hil.bag.recover import recover
-from gear_hil.bag.writer import McapWriter
-from gear_hil.cli.main import main
-from gear_hil.contract import messages as itf, topics
 from mcap.reader import make_reader
 import pytest
-from rclpy.serialization import serialize_message
 
-N = 3000
-
-
-def _recording(path, finish=True):
-    """A recording like the recorder's: metadata first, then /clock and a strut per step."""
-    w = McapWriter(path, chunk_size=4096, metadata={'gear_hil': {'config': '{"dt_s": 0.001}'}})
-    w.add_channel(topics.CLOCK, topics.TOPICS[topics.CLOCK], metadata={'offered_qos_profiles':
-                                                                          '- depth: 1000'})
-    strut = topics.strut_topic('nose')
-    w.add_channel(strut, topics.TOPICS[strut])
-    for k in range(N):
-        t = k * 1_000_000
-        w.write(topics.CLOCK, serialize_message(itf.clock_msg(t)), t)
-        w.write(strut, serialize_message(itf.strut_msg('nose', t, 0.01 * k, 0.0, 1.0)), t)
-    if finish:
-        w.finish()
-    return w
-
-
-@pytest.fixture
-def killed(tmp_path):
-    """The file a SIGKILLed recorder leaves: no summary, no footer, a torn last chunk."""
-    whole = tmp_path / 'whole.mcap'
-    _recording(whole)
-    data = whole.read_bytes()
-    with open(whole, 'rb') as f:
-        assert make_reader(f).get_summary() is not None  # the whole file is finished
-    cut = tmp_path / 'killed.mcap'
-    # Cut in the middle of the data section: the last chunk is torn, the summary gone.
-    cut.write_bytes(data[:int(len(data) * 0.6)])
-    return cut
+N = 3000  # the steps of the recorder_like fixture (test/gear_hil/conftest.py)
 
 
 def test_a_killed_recording_is_recovered_up_to_its_last_whole_chunk(tmp_path, killed):
@@ -83,9 +49,9 @@ def test_a_killed_recording_is_recovered_up_to_its_last_whole_chunk(tmp_path, ki
         assert sum(1 for _ in reader.iter_messages()) == res.messages
 
 
-def test_a_finished_recording_keeps_its_counts_record(tmp_path):
+def test_a_finished_recording_keeps_its_counts_record(recorder_like, tmp_path):
     src = tmp_path / 'done.mcap'
-    w = _recording(src, finish=False)
+    w = recorder_like(src, finish=False)
     w.add_metadata('gear_hil.counts', {'expected_steps': str(N), '/clock': str(N)})
     w.finish()
     res = recover(src, tmp_path / 'copy.mcap')

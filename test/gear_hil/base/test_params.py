@@ -16,10 +16,20 @@
 
 import dataclasses
 from dataclasses import dataclass
+from pathlib import Path
+import tempfile
 
+from gear_control.params import ControllerParams
 from gear_hil.base.errors import ParameterError, ParamsFileError
-from gear_hil.base.params import from_mapping, load_sections, load_yaml, param, Params
+from gear_hil.base.params import _FLOAT_1_2, from_mapping, load_sections, load_yaml, param, Params
+from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
+                                           RunwayNodeParams)
+from gear_hil.sim.simulate import SimConfig
+from gear_sim.params import PlantParams
+from hypothesis import example, given, reject, strategies as st
 import pytest
+from runway_gen.params import RunwayParams
+import yaml
 
 
 @dataclass(frozen=True)
@@ -129,6 +139,7 @@ def test_read_yaml_names_the_file_as_its_caller_says_and_raises_its_error(tmp_pa
     with pytest.raises(ParamsFileError, match=f'^cannot read params file {tmp_path}/no.yaml: '):
         read_yaml(tmp_path / 'no.yaml')
 
+
 def test_yaml_exponents_without_a_dot_or_sign_are_floats(tmp_path):
     f = tmp_path / 'p.yaml'
     f.write_text('a: 5.8e9\nb: 1e-3\nc: 2\nd: .inf\ne: 1.0\nf: text\n')
@@ -199,19 +210,6 @@ def test_check_domain_id(value, ok):
 # --- Property-based (issue 5 item 6): arbitrary YAML-like input never raises anything but a
 # ParameterError / ParamsFileError, and valid parameters round-trip. ------------------------
 
-from pathlib import Path  # noqa: E402
-import tempfile  # noqa: E402
-
-from gear_control.params import ControllerParams  # noqa: E402
-from gear_hil.base.params import _FLOAT_1_2  # noqa: E402
-from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams,  # noqa: E402
-                                           RecorderParams, RunwayNodeParams)
-from gear_hil.sim.simulate import SimConfig  # noqa: E402
-from gear_sim.params import PlantParams  # noqa: E402
-from hypothesis import example, given, reject, strategies as st  # noqa: E402
-from runway_gen.params import RunwayParams  # noqa: E402
-import yaml  # noqa: E402
-
 CLASSES = [SimConfig, PlantParams, ControllerParams, RunwayParams, PlantNodeParams,
            PidNodeParams, RunwayNodeParams, RecorderParams]
 SECTIONS = ('airframe', 'actuator', 'controller', 'runway')
@@ -254,7 +252,7 @@ def test_arbitrary_mappings_raise_only_parameter_errors(cls, data):
 
 @st.composite
 def _mutated(draw):
-    """A class and its defaults with some leaves replaced by arbitrary values or keys added."""
+    """Draw a class and its defaults, some leaves replaced by arbitrary values or keys added."""
     cls = draw(st.sampled_from(CLASSES))
     names = [row['name'] for row in cls.describe()]
     tree = cls().to_dict()
@@ -279,7 +277,7 @@ _Dumper.add_implicit_resolver('tag:yaml.org,2002:float', _FLOAT_1_2, list('-+012
 
 
 def _leaf_value(row):
-    """A strategy of valid values for one described leaf (its type, range and choices)."""
+    """Return a strategy of valid values for one described leaf (its type, range, choices)."""
     if row.get('choices'):
         return st.sampled_from(row['choices'])
     if row['type'] == 'bool':
@@ -298,7 +296,7 @@ def _leaf_value(row):
 
 @st.composite
 def _valid(draw):
-    """A class and a mapping of some of its leaves, each leaf valid on its own."""
+    """Draw a class and a mapping of some of its leaves, each leaf valid on its own."""
     cls = draw(st.sampled_from(CLASSES))
     rows = cls.describe()
     tree = {}

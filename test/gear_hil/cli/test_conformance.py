@@ -33,7 +33,7 @@ BEHAVIOUR = ('topic /clock', 'topic /gear/nose/strut', 'topic /gear/left_main/st
 
 #: A plant with two faults: stamps 1.5 ms off the step grid, and it holds the last valve
 #: command for ever (no fallback). Otherwise it follows the contract (effort -K l|l|).
-BROKEN_PLANT = '''
+BROKEN_PLANT = """
 import sys
 from rclpy.node import Node
 
@@ -75,7 +75,7 @@ class Broken(Node):
 
 
 raise SystemExit(run_node(Broken))
-'''
+"""
 
 
 def _kit(gear_hil_cli, plant_cmd, *extra):

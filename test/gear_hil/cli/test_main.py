@@ -180,7 +180,7 @@ _YAML = {
 
 _CSV = {
     'missing column': ('distance_m\n0\n1\n', 'columns distance_m'),
-    'non-numeric': ('distance_m,elevation_m\n0,0\n1,abc\n', "line 3 column elevation_m: not a "
+    'non-numeric': ('distance_m,elevation_m\n0,0\n1,abc\n', 'line 3 column elevation_m: not a '
                     "number: 'abc'"),
     'empty': ('', 'is empty'),
     'header only': ('distance_m,elevation_m\n', '0 data row(s)'),
@@ -259,7 +259,7 @@ def _audit_cases():
 
 @pytest.fixture(scope='module')
 def good_recording(tmp_path_factory):
-    """A short valid recording, written by ``simulate --out``."""
+    """Return a short valid recording, written by ``simulate --out``."""
     path = tmp_path_factory.mktemp('good') / 'good.mcap'
     assert main(['simulate', '--duration', '1.5', '--settle', '0.5', '--quiet',
                  '--out', str(path)]) == 0

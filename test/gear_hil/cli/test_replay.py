@@ -57,8 +57,8 @@ def _stop(p):
             p.wait()
 
 
-def test_replayed_struts_make_the_controllers_repeat_the_recorded_commands(gear_hil_cli, recording,
-                                                                          ros):
+def test_replayed_struts_make_the_controllers_repeat_the_recorded_commands(
+        gear_hil_cli, recording, ros):
     rec = read_run(recording)
     expected = {g: [(itf.from_stamp(m.header.stamp), m.position[0])
                     for m in rec.decode(valve_topic(g))] for g in GEARS}

@@ -21,10 +21,7 @@ from gear_hil.analysis.report import default_out_dir, MARKDOWN_NAME
 from gear_hil.analysis.rows import get as _get, ROWS
 from gear_hil.analysis.signals import PSD_SEGMENT_S, rms_table
 from gear_hil.bag.writer import McapWriter
-from gear_hil.base.params import from_mapping
 from gear_hil.cli.main import main
-from gear_hil.nodes.export import write_offline_mcap
-from gear_hil.sim.simulate import SimConfig, simulate
 import pytest
 
 SETTLE = '1'
@@ -33,18 +30,12 @@ FIGURES = ['fig03_runway_profile', 'fig04_bounce_accel', 'fig05_pitch_accel',
            'fig10_strut_travel', 'psd_accel']
 
 
-def _record(path, mode, seed=0):
-    cfg = from_mapping(SimConfig, {'mode': mode, 'dt_s': 0.005, 'duration_s': 3.0,
-                                   'settle_s': 1.0, 'runway': {'seed': seed}})
-    write_offline_mcap(path, cfg, simulate(cfg, keep=True))
-    return path
-
-
 @pytest.fixture(scope='module')
-def runs(tmp_path_factory):
-    """A passive and an active recording of the same runway, reported once by the CLI."""
+def runs(tmp_path_factory, offline_mcap):
+    """Return a passive and an active recording of the same runway, reported once."""
     d = tmp_path_factory.mktemp('report')
-    passive, active = _record(d / 'passive.mcap', 'passive'), _record(d / 'active.mcap', 'active')
+    passive = offline_mcap(d / 'passive.mcap', 'passive')
+    active = offline_mcap(d / 'active.mcap', 'active')
     code = main(['report', '--passive', str(passive), '--active', str(active),
                  '--settle', SETTLE, '--quiet'])
     assert code == 0

@@ -296,7 +296,7 @@ def test_strut_and_valve_refuse_an_unknown_gear():
 
 def test_strut_message_of_another_gear_is_refused():
     msg = itf.strut_msg('nose', 0, 0.01, 0.02, 3.0)
-    with pytest.raises(ValueError, match=r"/gear/left_main/strut: expected joint names "
+    with pytest.raises(ValueError, match=r'/gear/left_main/strut: expected joint names '
                                          r"\['left_main'\], got \['nose'\]"):
         itf.strut_values('left_main', msg)
 
@@ -312,7 +312,7 @@ def test_strut_wrong_lengths(field):
 
 
 def test_valve_wrong_names_and_lengths():
-    with pytest.raises(ValueError, match=r"/gear/nose/valve_cmd: expected joint names "
+    with pytest.raises(ValueError, match=r'/gear/nose/valve_cmd: expected joint names '
                                          r"\['nose'\], got \['nose', 'left_main'\]"):
         itf.valve_value('nose', _joint(['nose', 'left_main'], [0.0, 0.0]))
     with pytest.raises(ValueError, match='/gear/nose/valve_cmd: position must have 1 values, '
@@ -411,7 +411,7 @@ def test_the_pure_diagnostic_levels_are_the_message_constants():
 
     assert (itf.OK, itf.WARN, itf.ERROR) == tuple(
         int.from_bytes(x, 'little') for x in (DiagnosticStatus.OK, DiagnosticStatus.WARN,
-                                               DiagnosticStatus.ERROR))
+                                              DiagnosticStatus.ERROR))
 
 
 def test_airframe_values_and_bad_layouts():

@@ -12,15 +12,18 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of gear_hil.contract.ros_params: ROS parameters declared from the parameter dataclasses."""
+"""Tests of gear_hil.contract.ros_params: ROS parameters declared from parameter dataclasses."""
 
 from dataclasses import dataclass
 import math
 
 from gear_control.params import NOSE_GAINS, PidParams
 from gear_hil.base.errors import ParameterError
-from gear_hil.base.params import param, Params
+from gear_hil.base.params import describe_values, from_mapping, param, Params
+from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
+                                           RunwayNodeParams)
 from gear_hil.contract.ros_params import declare_params
+from hypothesis import given, reject, strategies as st
 import pytest
 from rcl_interfaces.msg import ParameterType
 import rclpy
@@ -214,11 +217,6 @@ def test_complete_false_leaves_room_for_later_declarations(ctx):
 # --- Property-based (issue 5 item 6): any override values never raise anything but a
 # ParameterError, and valid parameters round-trip through ROS parameters. -----------------
 
-from gear_hil.base.params import describe_values, from_mapping  # noqa: E402
-from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams,  # noqa: E402
-                                           RecorderParams, RunwayNodeParams)
-from hypothesis import given, reject, strategies as st  # noqa: E402
-
 NODE_CLASSES = [PlantNodeParams, PidNodeParams, RunwayNodeParams, RecorderParams]
 _INT64 = st.integers(-2 ** 63, 2 ** 63 - 1)
 _ROS_SCALARS = [st.booleans(), _INT64, st.floats(), st.text(max_size=6)]
@@ -246,7 +244,7 @@ def _declare(context, cls, overrides):
 
 @st.composite
 def _overrides(draw):
-    """A node class and overrides: mostly its own leaf names, sometimes others."""
+    """Draw a node class and overrides: mostly its own leaf names, sometimes others."""
     cls = draw(st.sampled_from(NODE_CLASSES))
     leaves = [row['name'] for row in cls.describe()]
     names = st.one_of(st.sampled_from(leaves), st.from_regex(r'[a-z][a-z_.]{0,8}[a-z]',
@@ -267,7 +265,7 @@ def test_any_overrides_raise_only_parameter_errors(shared_context, case):
 
 
 def _leaf_value(row):
-    """A strategy of valid values for one described leaf (its type, range and choices)."""
+    """Return a strategy of valid values for one described leaf (its type, range, choices)."""
     if row.get('choices'):
         return st.sampled_from(row['choices'])
     if row['type'] == 'bool':
@@ -284,7 +282,7 @@ def _leaf_value(row):
 
 @st.composite
 def _valid_overrides(draw):
-    """A node class and valid values for some of its leaves."""
+    """Draw a node class and valid values for some of its leaves."""
     cls = draw(st.sampled_from(NODE_CLASSES))
     rows = draw(st.lists(st.sampled_from(cls.describe()), max_size=5,
                          unique_by=lambda r: r['name']))

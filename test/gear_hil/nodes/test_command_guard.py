@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of gear_hil.nodes.command_guard: the plant's safe position for untrusted valve commands."""
+"""Tests of gear_hil.nodes.command_guard: plant's safe position for untrusted valve commands."""
 
 import math
 

@@ -12,7 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of gear_hil.nodes.export.write_offline_mcap: an offline run recorded as the DDS stack would."""
+"""Tests of gear_hil.nodes.export.write_offline_mcap.
+
+An offline run recorded as the DDS stack would.
+"""
 
 import json
 from pathlib import Path
@@ -48,7 +51,7 @@ def _config(**kw):
 
 @pytest.fixture(scope='module')
 def run(tmp_path_factory):
-    """A short active run, kept and written once for the whole module."""
+    """Return a short active run, kept and written once for the whole module."""
     cfg = _config()
     res = simulate(cfg, keep=True)
     path = tmp_path_factory.mktemp('export') / 'run.mcap'

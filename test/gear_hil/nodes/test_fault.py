@@ -255,7 +255,7 @@ def test_standalone_bad_scenario_exits_2_with_one_line(tmp_path):
                           f'scenario_yaml:={path}'], capture_output=True, text=True, timeout=60)
     assert run.returncode == 2
     assert run.stderr.strip().splitlines() == [
-        f"[fault_node] invalid parameter scenario_yaml: {path}: faults[0].action: unknown "
+        f'[fault_node] invalid parameter scenario_yaml: {path}: faults[0].action: unknown '
         "topic action 'melt' (expected one of drop, delay, duplicate, corrupt, freeze)"]
 
 

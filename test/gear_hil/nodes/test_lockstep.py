@@ -401,7 +401,7 @@ def test_plant_inputs_watchdog_controller_loss_ends_the_run_unless_passive():
         inp.add_command(0, 0, 1e-4)
         report, end = inp.watchdog(2.1, 2.0, passive, gears, 0.001)
         assert end is not passive and report.values == {'step': 0,
-                                                         'lost': 'left_main right_main'}
+                                                        'lost': 'left_main right_main'}
 
 
 def test_plant_inputs_watchdog_is_off_in_real_time():

@@ -170,7 +170,7 @@ def test_parameter_error_returns_2_and_one_line_on_stderr(capfd):
     assert run_node(BadParameter, args=['bad']) == 2
     assert not rclpy.ok()
     err = capfd.readouterr().err
-    assert err == ("[bad_node] invalid parameter gear: must be one of nose, left_main, "
+    assert err == ('[bad_node] invalid parameter gear: must be one of nose, left_main, '
                    "right_main, got 'tail'\n")
 
 
@@ -211,7 +211,7 @@ def test_lean_node_options_keep_explicit_ones():
 
 def test_realtime_priority_covers_every_thread_and_later_ones():
     # In a child interpreter, so that this test process keeps its normal scheduling.
-    code = '''
+    code = """
 import os, threading, time
 from gear_hil.nodes.runner import realtime_priority
 t = threading.Thread(target=time.sleep, args=(2,), daemon=True)
@@ -228,7 +228,7 @@ else:
     t2.start()
     t2.join()
     print('granted', len(tids) >= 2 and fifo, later == [os.SCHED_FIFO])
-'''
+"""
     proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 0, proc.stderr
@@ -277,7 +277,7 @@ def test_realtime_priority_refused_part_way_leaves_no_thread_switched(monkeypatc
     ('unknown -p', None, ['-p', 'cdoe:=5'], 'invalid parameter cdoe: unknown parameter'),
     ('unknown key in a params file', 'tiny_node:\n  ros__parameters:\n    code: 1\n'
      '    wings: 2\n', ['--params-file', 'FILE'], 'invalid parameter wings: unknown parameter'),
-    ('string for an int', None, ['-p', 'code:=abc'], "invalid parameter code: Trying to set "
+    ('string for an int', None, ['-p', 'code:=abc'], 'invalid parameter code: Trying to set '
      "parameter 'code' to 'abc' of type 'STRING', expecting type 'INTEGER'"),
     ('list for an int', None, ['-p', 'code:=[1,2]'], "of type 'INTEGER_ARRAY', expecting "
      "type 'INTEGER'"),
@@ -294,7 +294,7 @@ def test_realtime_priority_refused_part_way_leaves_no_thread_switched(monkeypatc
     ('unknown ROS argument', None, ['--bogus'], 'cannot start: unknown ROS argument(s) --bogus'),
 ])
 def test_bad_start_up_input_returns_2_and_one_line(capfd, tmp_path, name, content, ros_args,
-                                                    needle):
+                                                   needle):
     path = tmp_path / 'p.yaml'
     if isinstance(content, bytes):
         path.write_bytes(content)
@@ -402,7 +402,7 @@ def test_sros2_enforced_without_usable_keys_refuses_to_start(monkeypatch, capfd,
     args = ['tiny', '--ros-args', '--enclave', '/gear_hil/tiny_node']
     assert run_node(Tiny, args=args) == 2
     err = capfd.readouterr().err.strip().splitlines()
-    assert err == [f"[tiny_node] cannot start: failed to initialize rcl: SECURITY ERROR: "
+    assert err == [f'[tiny_node] cannot start: failed to initialize rcl: SECURITY ERROR: '
                    f"directory '{tmp_path}/keystore/enclaves/gear_hil/tiny_node' does not exist."]
     enclave = tmp_path / 'keystore' / 'enclaves' / 'gear_hil' / 'tiny_node'
     enclave.mkdir(parents=True)
@@ -434,7 +434,7 @@ def test_a_list_for_a_bool_is_refused_naming_the_parameter(tmp_path, how):
 
 def test_pin_to_cpus_covers_every_thread_and_later_ones():
     # In a child interpreter, so that this test process keeps every CPU.
-    code = '''
+    code = """
 import os, threading, time
 from gear_hil.base.errors import ParameterError
 from gear_hil.nodes.runner import pin_to_cpus
@@ -455,7 +455,7 @@ t2.start()
 t2.join()
 print('pinned', len(tids) >= 2, all(os.sched_getaffinity(x) == {cpu} for x in tids),
       later == [{cpu}])
-'''
+"""
     proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 0, proc.stderr
@@ -520,7 +520,7 @@ def test_a_bad_cpu_affinity_is_refused_in_one_line(value, says):
 
 def test_stepping_priority_puts_the_stepping_thread_one_above_the_rest():
     # In a child interpreter, so that this test process keeps its normal scheduling.
-    code = '''
+    code = """
 import os, threading
 from gear_hil.nodes.runner import stepping_priority
 
@@ -539,7 +539,7 @@ if raise_it is not None:
     t.start()
     t.join()
     print('stepping', got[0], 'main', os.sched_getparam(0).sched_priority)
-'''
+"""
     proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 0, proc.stderr

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of gear_hil.nodes.telemetry.TimingTelemetry: jitter, late and missed steps, command age."""
+"""Tests of gear_hil.nodes.telemetry.TimingTelemetry: jitter, late/missed steps, command age."""
 
 import math
 

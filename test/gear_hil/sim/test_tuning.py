@@ -82,8 +82,8 @@ def test_the_paper_gains_as_zn_results():
 
 @pytest.mark.parametrize('amp', [0.2e-3, 1e-3, 1.075e-3, 2e-3, 10e-3])
 def test_describing_function_is_the_fundamental_of_the_clipped_square_law(amp):
-    def q(l):
-        c = np.clip(l, -L, L)
+    def q(x):
+        c = np.clip(x, -L, L)
         return K * c * abs(c)
 
     ref = integrate.quad(lambda th: q(amp * math.sin(th)) * math.sin(th), 0.0, 2 * math.pi,

@@ -12,8 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The kit's JSON document and text table (gear_hil.stack.conformance_run); the end-to-end runs
-of the kit are in test/gear_hil/cli/test_conformance.py."""
+"""The kit's JSON document and text table (gear_hil.stack.conformance_run).
+
+The end-to-end runs of the kit are in test/gear_hil/cli/test_conformance.py.
+"""
 
 import json
 from pathlib import Path

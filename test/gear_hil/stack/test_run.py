@@ -553,8 +553,8 @@ def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(gear_hil_cl
             '/gear/left_main/valve_cmd']
 
 
-def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(gear_hil_cli,
-                                                                           tmp_path):
+def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(
+        gear_hil_cli, tmp_path):
     scenario = tmp_path / 'nan.yaml'
     scenario.write_text('faults:\n  - {topic: /gear/nose/strut, action: corrupt, start_s: 0.5, '
                         'end_s: 1.0, field: position, value: nan}\n')

@@ -120,7 +120,7 @@ def test_planned_events_are_warnings_unplanned_ones_errors(tmp_path):
 
 
 def _ended(tmp_path, name, code, log=''):
-    """A child ``name`` that wrote ``log`` and exited with ``code``, reaped."""
+    """Return a child ``name`` that wrote ``log`` and exited with ``code``, reaped."""
     child = processes.start(name, [sys.executable, '-c', f'print({log!r}); '
                                    f'raise SystemExit({code})'], tmp_path / f'{name}.log')
     assert child.wait() == code
@@ -131,7 +131,7 @@ def _ended(tmp_path, name, code, log=''):
     (False, True, True), (True, False, True), (True, True, False)],
     ids=['lockstep', 'real-time-before-the-first-step', 'real-time-stepping'])
 def test_an_unplanned_end_is_recorded_once_and_may_end_the_run(tmp_path, realtime, stepping,
-                                                                over):
+                                                               over):
     plant = _ended(tmp_path, 'plant_node', 0,
                    '[INFO] [1.0] [plant_node]: peers connected' if stepping else '')
     current = {'plant_node': plant,
@@ -146,14 +146,14 @@ def test_an_unplanned_end_is_recorded_once_and_may_end_the_run(tmp_path, realtim
 
 #: A supervisor node's stand-in: says the time and that the recorder matched it, then
 #: writes each status line it gets to its log (stderr) until its input ends.
-FAKE_SUPERVISOR = '''
+FAKE_SUPERVISOR = """
 import sys
 print('clock 1500000000')
 print('clock -1')
 print('matched 1', flush=True)
 for line in sys.stdin:
     sys.stderr.write(line)
-'''
+"""
 
 
 def test_the_supervisor_pipes_carry_the_time_in_and_statuses_out(tmp_path):
