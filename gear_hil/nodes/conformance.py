@@ -39,6 +39,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
+
 class ConformanceNode(Node):
     """Relays, overrides and withholds valve commands; records the plant's topics."""
 
@@ -99,7 +100,8 @@ class ConformanceNode(Node):
         self.pub_valve[gear].publish(msg)
 
     def _on_state(self, msg) -> None:
-        self._add(itf.AIRFRAME_STATE, msg.header.stamp, itf.values_or_none(itf.airframe_state_values, msg))
+        self._add(itf.AIRFRAME_STATE, msg.header.stamp,
+                  itf.values_or_none(itf.airframe_state_values, msg))
 
     def _on_accel(self, msg) -> None:
         self._add(itf.AIRFRAME_ACCEL, msg.header.stamp, itf.values_or_none(itf.accel_values, msg))

@@ -20,8 +20,8 @@ import pytest
 
 
 @pytest.mark.parametrize('k, dt_s, t_ns', [(0, 0.001, 0), (1, 0.001, 1_000_000),
-                                            (3, 0.002, 6_000_000), (1000, 0.001, 10**9),
-                                            (7, 1e-6, 7000)])
+                                           (3, 0.002, 6_000_000), (1000, 0.001, 10**9),
+                                           (7, 1e-6, 7000)])
 def test_stamps_are_whole_nanoseconds(k, dt_s, t_ns):
     assert step_time_ns(k, dt_s) == t_ns and isinstance(step_time_ns(k, dt_s), int)
 
