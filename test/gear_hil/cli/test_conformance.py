@@ -23,6 +23,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[3]
 RATE = 50.0  # little CPU: the suite shares two cores with other work
+pytestmark = pytest.mark.slow  # starts the six-process stack
+
 #: Checks of behaviour (not of this machine's timing): asserted on the real plant.
 BEHAVIOUR = ('topic /clock', 'topic /gear/nose/strut', 'topic /gear/left_main/strut',
              'topic /gear/right_main/strut', 'topic /airframe/state', 'topic /airframe/accel',
@@ -40,7 +42,7 @@ from rclpy.node import Node
 from gear_hil.contract import messages as itf
 from gear_hil.nodes.runner import lean, run_node
 
-pytestmark = pytest.mark.slow  # starts the six-process stack
+
 
 DT = float(sys.argv[1])
 

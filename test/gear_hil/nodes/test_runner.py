@@ -27,6 +27,8 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.task import Future
 
+pytestmark = pytest.mark.ros  # starts node processes over DDS
+
 
 @pytest.fixture(autouse=True)
 def default_context():
@@ -524,7 +526,6 @@ def test_stepping_priority_puts_the_stepping_thread_one_above_the_rest():
 import os, threading
 from gear_hil.nodes.runner import stepping_priority
 
-pytestmark = pytest.mark.ros  # starts node processes over DDS
 class Log:
     def info(self, m): print('info', m)
     def warning(self, m): print('warning', m)
