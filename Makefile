@@ -2,7 +2,7 @@
 #   make demo   create .venv, install, run the main job (offline over seeds, then over DDS,
 #               then a passive-vs-active report of the two recordings)
 #   make test   create .venv if missing, run every test
-#   make check  the fast unit tests only (no DDS, no six-process stack), under a minute
+#   make check  the unit tests only (no DDS, no six-process stack): about 2.5 min on 2 cores
 
 PYTHON ?= python3.11
 VENV   ?= .venv

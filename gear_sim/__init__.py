@@ -14,11 +14,43 @@
 
 """gear_sim: the 6-DOF airframe plant core (numpy/scipy only, no rclpy)."""
 
-from gear_sim.actuator import ServoValve
-from gear_sim.model import DOF, geometry_matrix, state_space, StateSpace
-from gear_sim.params import ActuatorParams, AirframeParams, GearParams, PlantParams
-from gear_sim.plant import AirframePlant, DiscreteModel, discretise, OUTPUTS, ROW, Signals
+import importlib
 
-__all__ = ['ActuatorParams', 'AirframeParams', 'AirframePlant', 'DOF', 'DiscreteModel',
-           'GearParams', 'OUTPUTS', 'PlantParams', 'ROW', 'ServoValve', 'Signals', 'StateSpace',
-           'discretise', 'geometry_matrix', 'state_space']
+#: Where each public name lives; a submodule is imported on first use of one of its names
+#: (PEP 562), so that importing ``gear_sim.params`` alone (every node does, for its parameter
+#: set) does not load scipy.linalg.
+_EXPORTS = {
+    'ActuatorParams': 'gear_sim.params',
+    'AirframeParams': 'gear_sim.params',
+    'AirframePlant': 'gear_sim.plant',
+    'DOF': 'gear_sim.model',
+    'DiscreteModel': 'gear_sim.plant',
+    'GearParams': 'gear_sim.params',
+    'OUTPUTS': 'gear_sim.plant',
+    'PlantParams': 'gear_sim.params',
+    'ROW': 'gear_sim.plant',
+    'ServoValve': 'gear_sim.actuator',
+    'Signals': 'gear_sim.plant',
+    'StateSpace': 'gear_sim.model',
+    'discretise': 'gear_sim.plant',
+    'geometry_matrix': 'gear_sim.model',
+    'state_space': 'gear_sim.model',
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    """Import the submodule that defines ``name`` on first use."""
+    try:
+        module = _EXPORTS[name]
+    except KeyError:
+        raise AttributeError(f'module {__name__!r} has no attribute {name!r}') from None
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    """List the public names with the module's own."""
+    return sorted(set(globals()) | set(_EXPORTS))

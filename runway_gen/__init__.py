@@ -21,17 +21,47 @@ bumps) come from :mod:`runway_gen.profile`. Both return :class:`RunwayBlock` arr
 time-major, last axis [nose, left_main, right_main].
 """
 
-from runway_gen.base import RunwayBlock, RunwaySource
-from runway_gen.errors import ProfileError, RunwayError
-from runway_gen.generator import RunwayGenerator
-from runway_gen.params import ALPHA_RAD_PER_M, GRADES, RoadGrade, RunwayParams
-from runway_gen.profile import bump_profile, Profile, ProfileRunway, write_profile_csv
-from runway_gen.shaping import (autocorrelation, ou_coefficients, ou_propagate,
-                                psd_one_sided_per_hz, psd_two_sided, simulate_unit_ou)
+import importlib
 
-__all__ = [
-    'ALPHA_RAD_PER_M', 'GRADES', 'Profile', 'ProfileError', 'ProfileRunway',
-    'RoadGrade', 'RunwayBlock', 'RunwayError', 'RunwayGenerator', 'RunwayParams',
-    'RunwaySource', 'autocorrelation', 'bump_profile', 'ou_coefficients', 'ou_propagate',
-    'psd_one_sided_per_hz', 'psd_two_sided', 'simulate_unit_ou', 'write_profile_csv',
-]
+#: Where each public name lives; a submodule is imported on first use of one of its names
+#: (PEP 562), so that importing ``runway_gen.params`` alone (every node does, for its parameter
+#: set) does not load scipy.signal.
+_EXPORTS = {
+    'ALPHA_RAD_PER_M': 'runway_gen.params',
+    'GRADES': 'runway_gen.params',
+    'Profile': 'runway_gen.profile',
+    'ProfileError': 'runway_gen.errors',
+    'ProfileRunway': 'runway_gen.profile',
+    'RoadGrade': 'runway_gen.params',
+    'RunwayBlock': 'runway_gen.base',
+    'RunwayError': 'runway_gen.errors',
+    'RunwayGenerator': 'runway_gen.generator',
+    'RunwayParams': 'runway_gen.params',
+    'RunwaySource': 'runway_gen.base',
+    'autocorrelation': 'runway_gen.shaping',
+    'bump_profile': 'runway_gen.profile',
+    'ou_coefficients': 'runway_gen.shaping',
+    'ou_propagate': 'runway_gen.shaping',
+    'psd_one_sided_per_hz': 'runway_gen.shaping',
+    'psd_two_sided': 'runway_gen.shaping',
+    'simulate_unit_ou': 'runway_gen.shaping',
+    'write_profile_csv': 'runway_gen.profile',
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    """Import the submodule that defines ``name`` on first use."""
+    try:
+        module = _EXPORTS[name]
+    except KeyError:
+        raise AttributeError(f'module {__name__!r} has no attribute {name!r}') from None
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    """List the public names with the module's own."""
+    return sorted(set(globals()) | set(_EXPORTS))

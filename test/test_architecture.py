@@ -142,6 +142,34 @@ def test_importing_the_pure_layers_loads_no_ros():
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
+def test_a_node_that_needs_no_filter_loads_no_scipy_signal():
+    """Nodes import the cores' parameter modules; the packages load the rest on first use.
+
+    scipy.signal took 1.2 s of a node's 2.5 s start (python -X importtime), and a restarted
+    process loads under the real-time stack's load (docs/faults.md).
+    """
+    nodes = ['gear_control.node', 'gear_hil.nodes.recorder', 'gear_hil.nodes.fault',
+             'gear_hil.nodes.supervisor']
+    code = (f'import importlib, sys; [importlib.import_module(m) for m in {nodes!r}]; '
+            'print(sorted(m for m in ("scipy.signal", "scipy.stats") if m in sys.modules))')
+    proc = subprocess.run([sys.executable, '-c', code], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.strip() == '[]', proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize('package', ['gear_sim', 'runway_gen'])
+def test_a_lazy_package_gives_every_name_it_lists(package):
+    import importlib
+
+    module = importlib.import_module(package)
+    for name in module.__all__:
+        assert getattr(module, name) is getattr(
+            importlib.import_module(module._EXPORTS[name]), name)
+    assert set(module.__all__) <= set(dir(module))
+    with pytest.raises(AttributeError, match=f"module '{package}' has no attribute 'nope'"):
+        module.nope
+
+
 def test_only_nodes_stack_and_cli_read_the_clock():
     for path, rel in _modules():
         if _may(rel, CLOCK_FOLDERS):
@@ -158,8 +186,21 @@ def test_node_shells_are_thin():
                if 'def main(' in p.read_text(encoding='utf-8')
                and '(Node)' in p.read_text(encoding='utf-8')]
     long = {str(p.relative_to(ROOT)): n for p in shells
-            if (n := len(p.read_text(encoding='utf-8').splitlines())) > SHELL_LINES}
-    assert not long, f'node shells over {SHELL_LINES} lines: {long}'
+            if (n := _lines_below_the_licence(p)) > SHELL_LINES}
+    assert not long, f'node shells over {SHELL_LINES} lines (below the licence): {long}'
+
+
+def _lines_below_the_licence(path: Path) -> int:
+    """Count the lines of ``path`` after its leading comment block (the licence header)."""
+    lines = path.read_text(encoding='utf-8').splitlines()
+    top = next((i for i, line in enumerate(lines) if not line.startswith('#')), len(lines))
+    return len(lines) - top
+
+
+def test_the_shell_line_count_skips_only_the_licence(tmp_path):
+    shell = tmp_path / 'shell.py'
+    shell.write_text('# Copyright\n#\n# Licence\n\n"""Doc."""\n# a comment\nx = 1\n')
+    assert _lines_below_the_licence(shell) == 4
 
 
 def test_tests_mirror_the_source_tree():

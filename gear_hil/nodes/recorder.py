@@ -60,6 +60,7 @@ class RecorderNode(Node):
             'timing': 'realtime' if self.cfg.realtime else 'lockstep'}})
         self.done = Future()
         self.last_stamp_ns = 0
+        self.said_recording = False
         sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
         self.subs = {}
         self.peers = PeerGate()  # ready: a publisher on every step topic
@@ -87,6 +88,10 @@ class RecorderNode(Node):
         statuses = []
         counts = self.writer.counts
         if counts.get(itf.CLOCK):  # received against expected, per topic
+            if not self.said_recording:  # once; gear-hil run waits for it after a restart
+                self.said_recording = True
+                self.get_logger().info(f'recording to {self.cfg.output_path} '
+                                       f'(t = {self.last_stamp_ns * 1e-9:.3f} s)')
             n = self.cfg.expected_steps
             short = [t for t in itf.STEP_TOPICS if n and counts.get(t, 0) < n]
             statuses.append((itf.OK, 'recording', {

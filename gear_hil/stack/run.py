@@ -52,7 +52,8 @@ from gear_hil.stack import processes
 from gear_hil.stack.fastdds import fastdds_env, isolated_env, restart_participant_id
 from gear_hil.stack.processes import (Child, restore_handlers, signals_blocked,
                                       terminate_as_interrupt)
-from gear_hil.stack.supervision import FaultPlan, last_error_line, ProcessEvent, Supervisor
+from gear_hil.stack.supervision import (FaultPlan, last_error_line, ProcessEvent, recording,
+                                        Supervisor)
 import yaml
 
 MODULES = {'runway_node': 'runway_gen.node', 'plant_node': 'gear_sim.node',
@@ -204,6 +205,11 @@ class DistributedRun:
             run_config['runway_source'] = runway_source
         if scenario is not None:
             run_config['scenario'] = scenario.to_dict()
+        # A lockstep scenario that SIGKILLs processes runs over UDPv4 only: a SIGKILL can
+        # leave a peer's shared-memory port stuck for a second (fastdds.fastdds_env).
+        self.udp_only = not realtime and scenario is not None and any(
+            f.action in ('kill', 'restart') for f in scenario.node_faults)
+        run_config['dds_transport'] = 'udpv4' if self.udp_only else 'fast dds default'
         cpus = layout(os.sched_getaffinity(0), cpu_layout)
         run_config.update(cpu_layout=cpu_layout, cpus=cpus,
                           cpu_dma_latency_us=cpu_dma_latency_us)
@@ -263,7 +269,8 @@ class DistributedRun:
             participant_id = restart_participant_id(sum(self._starts.values())
                                                     - len(self._starts))
         child = processes.start(name, cmd, log,
-                                fastdds_env(self.env, self.log_dir, participant_id),
+                                fastdds_env(self.env, self.log_dir, participant_id,
+                                            self.udp_only),
                                 nice=NICE if name in OFF_CRITICAL_PATH else 0, pipes=pipes)
         self.children.append(child)
         return child
@@ -337,10 +344,14 @@ class DistributedRun:
                 elif fault.node == 'recorder_node':
                     cmd = self.command(fault.node, faults.recorder_restart_params(
                         self.params, self.log_dir, t_s))
-                current[fault.node] = self._start(fault.node, cmd)
-                faults.record(ProcessEvent(fault.node, 'restarted', t_s), supervisor)
+                child = current[fault.node] = self._start(fault.node, cmd)
+                # A restarted recorder's restart is reported once it records: loading may
+                # take seconds under the real-time stack (docs/faults.md).
+                faults.record(ProcessEvent(fault.node, 'restarted', t_s), supervisor,
+                              when=((lambda c=child: recording(c))
+                                    if fault.node == 'recorder_node' else None))
         if supervisor is not None:
-            supervisor.flush(now)
+            supervisor.flush()
         plant = current['plant_node']
         code = plant.poll()
         if code == 0:
@@ -386,6 +397,12 @@ class DistributedRun:
         if self.outcome is not None:
             return self.outcome
         codes: dict[str, int] = {}
+        recorder = self.current.get('recorder_node')
+        if len(self.faults.recordings) > 1 and recorder is not None and not recording(recorder):
+            # Restarted but not recording yet (still loading, or no plant): said, not unsaid.
+            self.faults.record(ProcessEvent('recorder_node', 'not_recording',
+                                            self.supervisor.time.now(time.monotonic())),
+                               self.supervisor)
         try:
             if finish and not self.interrupted and 'plant_node' in self.current:
                 # all steps, by itself

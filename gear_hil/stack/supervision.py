@@ -25,6 +25,7 @@ recovery", has the rules.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 import json
 import math
@@ -37,19 +38,16 @@ from gear_hil.contract.topics import ERROR as ERROR_LEVEL, WARN as WARN_LEVEL
 from gear_hil.stack.processes import Child
 import yaml
 
-#: A restarted recorder's first status is sent this long after its start (wall seconds),
-#: so that it is matched by then; its file's metadata has the restart in any case.
-RECORDER_ANNOUNCE_S = 2.0
-
 
 @dataclass(frozen=True)
 class ProcessEvent:
     """Something that happened to one process during a run.
 
     ``kind``: ``killed`` (SIGKILL by the scenario), ``restarted`` (started again by the
-    scenario), ``skipped`` (a kill of a process that was not running) or ``exited`` (it
+    scenario), ``skipped`` (a kill of a process that was not running), ``exited`` (it
     ended by itself with a non-zero code, or was killed from outside: ``code`` < 0 is the
-    signal). ``t_s`` is the simulation time (None before the first /clock).
+    signal) or ``not_recording`` (a restarted recorder that had recorded no /clock yet
+    when the run ended). ``t_s`` is the simulation time (None before the first /clock).
     """
 
     name: str
@@ -72,6 +70,8 @@ class ProcessEvent:
             return f'restarted{at}'
         if self.kind == 'skipped':
             return f'was not running{at}: nothing to kill'
+        if self.kind == 'not_recording':
+            return f'was not recording yet{at}, when the run ended'
         how = (f'was killed by signal {signal.Signals(-self.code).name}' if self.code < 0
                else f'exited with code {self.code}')
         return how + at + (f': {self.detail}' if self.detail else '')
@@ -147,6 +147,14 @@ def last_error_line(log_path: Path) -> str:
     return ''
 
 
+def recording(recorder: Child) -> bool:
+    """Return whether the recorder records: its log says so once it holds a /clock."""
+    try:
+        return 'recording to ' in recorder.log_path.read_text(errors='replace')
+    except OSError:
+        return False
+
+
 def _stepping(plant: Child) -> bool:
     """Whether the plant has started stepping (its log says its peers are connected)."""
     try:
@@ -182,18 +190,21 @@ class FaultPlan:
         """Whether a restart of ``node`` is still to come."""
         return any(f.node == node and f.action == 'restart' for f in self.faults)
 
-    def record(self, event: ProcessEvent, supervisor) -> None:
-        """Keep ``event`` and report it on /diagnostics (WARN if planned, else ERROR)."""
+    def record(self, event: ProcessEvent, supervisor,
+               when: Callable[[], bool] | None = None) -> None:
+        """Keep ``event`` and report it on /diagnostics (WARN if planned, else ERROR).
+
+        ``when``: the report waits until it returns True (a restarted recorder's own
+        restart is sent once it records, so that it is in its file).
+        """
         self.events.append(event)
         if supervisor is not None:
-            delay = (RECORDER_ANNOUNCE_S if (event.name, event.kind) ==
-                     ('recorder_node', 'restarted') else 0.0)
             values = {'node': event.name, 'event': event.kind,
                       't_s': '' if event.t_s is None else f'{event.t_s:.6f}'}
             if event.code is not None:
                 values['exit_code'] = event.code
             supervisor.report(WARN_LEVEL if event.expected else ERROR_LEVEL,
-                              f'{event.name} {event.text()}', values, delay_s=delay)
+                              f'{event.name} {event.text()}', values, when=when)
 
     def plant_start_s(self, t_s: float) -> float:
         """Return the first step time of a plant restarted at ``t_s``: the next whole step."""
@@ -245,7 +256,7 @@ class Supervisor:
         self.child = child
         self.time = SimTime()
         self.matched = 0
-        self._queue: list[tuple[float, str]] = []  # (not before, JSON line)
+        self._queue: list[tuple[Callable[[], bool] | None, str]] = []  # (when, JSON line)
         self._lock = threading.Lock()
         threading.Thread(target=self._read, name='supervisor-stdout', daemon=True).start()
 
@@ -266,16 +277,18 @@ class Supervisor:
         return self.matched >= 1
 
     def report(self, level: int, message: str, values: dict | None = None,
-               delay_s: float = 0.0) -> None:
-        """Queue one ``gear-hil run`` status for /diagnostics, sent ``delay_s`` from now."""
+               when: Callable[[], bool] | None = None) -> None:
+        """Queue one ``gear-hil run`` status for /diagnostics, sent once ``when()`` holds."""
         line = json.dumps({'level': level, 'message': message, 'values': values or {}})
-        self._queue.append((time.monotonic() + delay_s, line))
-        self.flush(time.monotonic())
+        self._queue.append((when, line))
+        self.flush()
 
-    def flush(self, now: float) -> None:
-        """Send the statuses that are due."""
-        due = [q for q in self._queue if q[0] <= now]
-        self._queue = [q for q in self._queue if q[0] > now]
+    def flush(self) -> None:
+        """Send the statuses that are due (``when`` is None or returns True)."""
+        due, held = [], []
+        for q in self._queue:
+            (due if q[0] is None or q[0]() else held).append(q)
+        self._queue = held
         for _, line in due:
             try:
                 self.child.popen.stdin.write(line + '\n')

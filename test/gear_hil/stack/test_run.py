@@ -17,6 +17,7 @@
 import json
 import os
 from pathlib import Path
+import re
 import signal
 import subprocess
 import sys
@@ -449,43 +450,151 @@ def test_real_time_a_killed_plant_is_reported_by_the_controllers(gear_hil_cli, t
     assert stale == {f'pid_node/{g}' for g in GEARS}, stale
 
 
-def test_real_time_a_restarted_plant_and_runway_rejoin(gear_hil_cli, tmp_path):
-    proc, out = _real_time_scenario(gear_hil_cli, tmp_path, 'master', [
+def _real_time_scenario_until(ros, tmp_path, name, faults, done):
+    """Run node ``faults`` in real time until the stack reports ``done``, then stop it.
+
+    How long a restarted process takes to load is the machine's, not the test's: it gets
+    what the real-time stack (SCHED_FIFO where allowed) leaves of the CPUs. A restarted
+    recorder took from 4 s to 25 s to import on the quiet 2-core machine at 500 Hz, and
+    about 115 s with its load average at 22, where a fixed 13 s run had left it 10.6 s.
+    So the run's length is an upper bound only (300 s at :data:`FAULT_RATE_HZ`), and it
+    is stopped like Ctrl-C (SIGINT, by pid) once ``done(statuses)`` holds. ``statuses``
+    are (stamp s, name, level, message, values) of every /diagnostics status seen so far,
+    in arrival order, and are returned too.
+    """
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    scenario = tmp_path / f'{name}.yaml'
+    scenario.write_text('faults:\n' + ''.join(
+        f'  - {{node: {node}, action: {action}, at_s: {at_s}}}\n'
+        for node, action, at_s in faults))
+    out = tmp_path / f'{name}.mcap'
+    seen = []
+
+    def on_diagnostics(msg):
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        seen.extend((t, s.name, s.level[0] if isinstance(s.level, bytes) else s.level,
+                     s.message, {kv.key: kv.value for kv in s.values}) for s in msg.status)
+    ros.peer('test_watcher').create_subscription(
+        DiagnosticArray, '/diagnostics', on_diagnostics,
+        QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    p = subprocess.Popen([sys.executable, '-m', 'gear_hil.cli.main', 'run', '--realtime',
+                          '--rate', str(FAULT_RATE_HZ), '--duration', '300', '--settle', '0.5',
+                          '--quiet', '--scenario', str(scenario), '--out', str(out),
+                          '--domain-id', os.environ['ROS_DOMAIN_ID']],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        # Bounded by the run itself: its plant ends after 300 s of steps if nothing came.
+        ended = ros.spin_until(lambda: p.poll() is not None or done(seen), timeout_s=1200)
+        reached = done(seen)
+        if reached or not ended:  # like Ctrl-C, by pid: every process stopped, files finished
+            p.send_signal(signal.SIGINT)
+        # Its stop is bounded (each child SIGKILLed after a grace): SIGKILLing gear-hil run
+        # itself would orphan its children.
+        stdout, stderr = p.communicate(timeout=900)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    said = [s for s in seen if s[1] == 'gear-hil run'] + [
+        s for s in seen if s[1] == 'recorder_node'][-3:]
+    assert reached, f'the run ended before the stack reported it (seen: {said}):\n{stderr}'
+    return subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr), out, seen
+
+
+#: The rate of the node-fault runs, Hz. Kills and restarts do not depend on it; at a lower
+#: rate the stack leaves a restarted process more of the CPUs to load with.
+FAULT_RATE_HZ = 100
+#: Steps the restarted processes must be seen through (one second of the run).
+REJOINED_STEPS = FAULT_RATE_HZ
+
+
+def _killed_and_restarted(err, node):
+    """Return the simulation times at which ``node`` was killed and restarted (its line).
+
+    A fault lands at the first time the supervisor sees at or after its ``at_s``: late by
+    its period and the run loop's, more on a loaded machine.
+    """
+    m = re.search(rf'gear-hil run: {node} was killed \(SIGKILL\) at t = ([0-9.]+) s by the '
+                  r'scenario; restarted at t = ([0-9.]+) s', err)
+    assert m, err
+    return float(m.group(1)), float(m.group(2))
+
+
+def _status(statuses, name, prefix):
+    """Return the first status of ``name`` whose message starts with ``prefix``, or None."""
+    return next((s for s in statuses if s[1] == name and s[3].startswith(prefix)), None)
+
+
+def test_real_time_a_restarted_plant_and_runway_rejoin(ros, tmp_path):
+    def runway_back(statuses):
+        """Say whether the recorder holds REJOINED_STEPS samples of the restarted runway.
+
+        Counted from the recorder's first status past the restart: it holds every sample
+        of the killed runway by then (they came before that /clock), so what comes after
+        is the new runway's.
+        """
+        restart = _status(statuses, 'gear-hil run', 'runway_node restarted')
+        counts = [int(s[4]['/runway/excitation']) for s in statuses if restart and s[1] ==
+                  'recorder_node' and s[3] == 'recording' and s[0] >= float(restart[4]['t_s'])]
+        return len(counts) > 1 and counts[-1] >= counts[0] + REJOINED_STEPS
+
+    proc, out, seen = _real_time_scenario_until(ros, tmp_path, 'master', [
         ('plant_node', 'kill', 1.0), ('plant_node', 'restart', 1.5),
-        ('runway_node', 'kill', 5.0), ('runway_node', 'restart', 5.5)], 14)
+        ('runway_node', 'kill', 5.0), ('runway_node', 'restart', 5.5)], runway_back)
     err = proc.stderr
     assert proc.returncode == 1, err
-    assert 'gear-hil run: plant_node was killed (SIGKILL) at t = 1.0' in err, err
-    assert 'gear-hil run: runway_node was killed (SIGKILL) at t = 5.0' in err, err
+    assert 'interrupted; every process stopped' in err, err
+    plant_killed, plant_restarted = _killed_and_restarted(err, 'plant_node')
+    runway_killed, runway_restarted = _killed_and_restarted(err, 'runway_node')
+    assert 1.0 <= plant_killed <= plant_restarted and 1.5 <= plant_restarted, err
+    assert 5.0 <= runway_killed <= runway_restarted and 5.5 <= runway_restarted, err
     run = read_run(out)
     clock = run['/clock'].log_time_ns * 1e-9
-    # The restarted plant continued the timeline (no step twice) to the end of the run,
+    # The restarted plant continued the timeline (no step twice) past the runway's restart,
     # with the controllers answering it...
-    assert clock.max() == pytest.approx(13.998) and np.all(np.diff(clock) > 0)
-    assert (run['/gear/left_main/valve_cmd'].log_time_ns * 1e-9).max() > 13.0
-    # ... and the restarted runway publishing again after its restart. Meanwhile the plant
-    # held the last sample and counted the steps without one on /diagnostics. (A restart
-    # under the real-time stack's SCHED_FIFO load took up to about 5 s to load its modules
-    # on the 2-core machine: the run leaves it about 8 s.)
+    assert clock.max() > runway_restarted and np.all(np.diff(clock) > 0)
+    valve = run['/gear/left_main/valve_cmd'].log_time_ns * 1e-9
+    assert (valve > plant_restarted).sum() >= REJOINED_STEPS, valve
+    # ... and the restarted runway publishing again (however long it took to load).
+    # Meanwhile the plant held the last sample and counted the steps without one on
+    # /diagnostics.
     runway = run['/runway/excitation'].log_time_ns * 1e-9
-    assert (runway > 5.5).sum() > 100, runway
-    held = [float(kv.value) for m in run.decode('/diagnostics') for st in m.status
-            if st.name == 'plant_node' for kv in st.values if kv.key == 'stale_runway_steps']
+    assert (runway >= runway_restarted).sum() >= REJOINED_STEPS, runway
+    held = [float(v['stale_runway_steps']) for _, name, _, _, v in seen
+            if name == 'plant_node' and 'stale_runway_steps' in v]
     assert held and max(held) > 0, held
 
 
-def test_real_time_kills_and_restarts_a_pid_and_the_recorder(gear_hil_cli, tmp_path):
+def test_real_time_kills_and_restarts_a_pid_and_the_recorder(ros, tmp_path):
     from gear_hil.bag.recover import recover
 
-    proc, out = _real_time_scenario(gear_hil_cli, tmp_path, 'rt', [
+    def rejoined(statuses):
+        """Say whether the restarted recorder holds REJOINED_STEPS steps, two pids' answers.
+
+        gear-hil run reports the recorder's restart once the new recorder records; every
+        recorder status after that one is the new recorder's. One of the pids is the
+        restarted pid_nose.
+        """
+        restart = _status(statuses, 'gear-hil run', 'recorder_node restarted')
+        return restart is not None and any(
+            name == 'recorder_node' and msg == 'recording' and min(
+                int(v[t]) for t in ('/clock', '/gear/nose/valve_cmd',
+                                    '/gear/left_main/valve_cmd')) >= REJOINED_STEPS
+            for _, name, _, msg, v in statuses[statuses.index(restart):])
+
+    proc, out, seen = _real_time_scenario_until(ros, tmp_path, 'rt', [
         ('pid_nose', 'kill', 1.0), ('pid_nose', 'restart', 1.5),
-        ('recorder_node', 'kill', 2.0), ('recorder_node', 'restart', 2.4)], 13)
+        ('recorder_node', 'kill', 2.0), ('recorder_node', 'restart', 2.4)], rejoined)
     err = proc.stderr
     # Non-zero, and it says which process failed and how.
     assert proc.returncode == 1, err
-    assert 'gear-hil run: pid_nose was killed (SIGKILL) at t = 1.0' in err, err
-    assert 'by the scenario; restarted at t = 1.5' in err, err
-    assert 'gear-hil run: recorder_node was killed (SIGKILL) at t = 2.0' in err, err
+    nose_killed, nose_restarted = _killed_and_restarted(err, 'pid_nose')
+    recorder_killed, recorder_restarted = _killed_and_restarted(err, 'recorder_node')
+    assert 1.0 <= nose_killed <= nose_restarted and 1.5 <= nose_restarted, err
+    assert 2.0 <= recorder_killed <= recorder_restarted and 2.4 <= recorder_restarted, err
+    assert 'not recording yet' not in err, err    # it was: the run was stopped after that
     second = tmp_path / 'rt-2.mcap'
     assert f'the run is in {out}, {second}' in err, err
     log_dir = err.rsplit('(log: ', 1)[1].split(')')[0].rsplit('/', 1)[0]
@@ -493,33 +602,37 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(gear_hil_cli, tmp_p
     # Every child had the run's Fast DDS profile; the two restarts ids of their own.
     profiles = sorted(p.name for p in Path(log_dir).glob('fastdds*.xml'))
     assert profiles == ['fastdds-20.xml', 'fastdds-21.xml', 'fastdds.xml'], profiles
-    # The others kept running: the plant ran every step (its log), the other pids answered
-    # after the kill, and the loss is reported on /diagnostics.
-    assert 'finished 6500 steps' in (Path(log_dir) / 'plant_node.log').read_text()
+    # Stopped once both had rejoined, like Ctrl-C. The others kept running, and the loss is
+    # reported on /diagnostics.
+    assert 'interrupted; every process stopped' in err, err
+    killed = _status(seen, 'gear-hil run', 'pid_nose was killed (SIGKILL) at t = ')
+    assert killed is not None and killed[2] == 1, killed  # WARN: the scenario asked for it
+    assert any(name == 'plant_node' and level == 2 and msg.startswith('nose: ')
+               and 'safe position' in msg and t >= 1.0 for t, name, level, msg, _ in seen)
+    # The killed recorder's file holds every chunk it had closed: at least what its last
+    # status seen said it held (it runs at nice 10 and may be seconds behind, so how far
+    # the file reaches depends on the machine's load).
     first = read_run(out)
     assert not first.finished                  # its recorder was SIGKILLed
-    clock = first['/clock'].log_time_ns * 1e-9
-    assert 1.0 <= clock[-1] <= 2.05           # readable up to within 1 s of the kill
-    assert (first['/gear/left_main/valve_cmd'].log_time_ns * 1e-9).max() > 1.1  # after 1.0
-    diags = _diagnostics(first)
-    assert any(name == 'gear-hil run' and level == 1 and msg.startswith(
-        'pid_nose was killed (SIGKILL) at t = 1.0') for _, name, level, msg in diags), diags
-    assert any(name == 'plant_node' and level == 2 and msg.startswith('nose: ')
-               and 'safe position' in msg and t >= 1.0 for t, name, level, msg in diags), diags
+    said = [v for t, name, _, msg, v in seen if name == 'recorder_node' and msg == 'recording'
+            and t < recorder_killed]
+    for topic in STEP_TOPICS:
+        assert first.counts[topic] >= max([int(v[topic]) for v in said] + [0]), topic
     # The cut file is recovered to a complete one; the restarted recorder wrote a new file
     # that says what happened before it.
     fixed = recover(out, tmp_path / 'fixed.mcap')
     assert read_run(fixed.out_path).finished and fixed.counts == first.counts
     cfg = json.loads(first.metadata['gear_hil']['config'])
     assert cfg['scenario']['faults'][0] == {'node': 'pid_nose', 'action': 'kill', 'at_s': 1.0}
+    assert cfg['dds_transport'] == 'fast dds default'  # real time keeps shared memory
     later = read_run(second)
     assert later.finished
-    # Both restarted processes rejoined (each takes about 1.6 s to load on a quiet machine,
-    # up to about 6 s under the real-time load, then is matched): the new recorder holds
-    # the plant's steps, and the restarted pid_nose's answers.
-    assert later.counts['/clock'] > 100
+    # Both restarted processes rejoined (however long they took to load): the new recorder
+    # holds the plant's steps, the other pids' and the restarted pid_nose's answers.
+    assert later.counts['/clock'] >= REJOINED_STEPS
+    assert later.counts['/gear/left_main/valve_cmd'] >= REJOINED_STEPS
     nose = later['/gear/nose/valve_cmd'].log_time_ns * 1e-9
-    assert nose.size > 100 and nose.min() > 2.4, nose
+    assert nose.size >= REJOINED_STEPS and nose.min() > nose_restarted, nose
     story = json.loads(later.metadata['gear_hil']['config'])['recording']
     assert story['segment'] == 2 and story['previous'] == [str(out)]
     assert [(e['node'], e['event']) for e in story['events']] == [
@@ -542,6 +655,9 @@ def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(gear_hil_cl
     assert 0.5 <= killed_at < 1.0, err
     run = read_run(out)
     assert run.finished
+    # Over UDPv4 only: a SIGKILL mid-write can leave the plant's shared-memory port stuck
+    # for a second, and the other gears' commands with it (docs/faults.md).
+    assert json.loads(run.metadata['gear_hil']['config'])['dds_transport'] == 'udpv4'
     if loss == 'fail':
         assert 'gear-hil run: plant_node exited with code 1 at t = ' in err, err
         assert 's: no valve command from pid for gear nose' in err, err

@@ -20,9 +20,8 @@ import sys
 from gear_hil.contract.topics import ERROR, WARN
 from gear_hil.stack import processes
 from gear_hil.stack.faults import Scenario
-from gear_hil.stack.supervision import (FaultPlan, last_error_line, ProcessEvent,
-                                        RECORDER_ANNOUNCE_S, recording_segment_path, SimTime,
-                                        Supervisor)
+from gear_hil.stack.supervision import (FaultPlan, last_error_line, ProcessEvent, recording,
+                                        recording_segment_path, SimTime, Supervisor)
 import pytest
 import yaml
 
@@ -99,24 +98,36 @@ class _Reports:
     def __init__(self):
         self.sent = []
 
-    def report(self, level, message, values=None, delay_s=0.0):
-        self.sent.append((level, message, values, delay_s))
+    def report(self, level, message, values=None, when=None):
+        self.sent.append((level, message, values, when))
 
 
 def test_planned_events_are_warnings_unplanned_ones_errors(tmp_path):
     plan, sup = FaultPlan(None, 0.001, tmp_path / 'r.mcap'), _Reports()
     plan.record(ProcessEvent('pid_nose', 'killed', 1.0, -9), sup)
-    plan.record(ProcessEvent('recorder_node', 'restarted', 2.0), sup)
+    plan.record(ProcessEvent('recorder_node', 'restarted', 2.0), sup, when=bool)
     plan.record(ProcessEvent('runway_node', 'exited', None, 1, 'boom'), sup)
+    plan.record(ProcessEvent('recorder_node', 'not_recording', 13.0), sup)
     assert sup.sent == [
         (WARN, 'pid_nose was killed (SIGKILL) at t = 1.000 s by the scenario',
-         {'node': 'pid_nose', 'event': 'killed', 't_s': '1.000000', 'exit_code': -9}, 0.0),
+         {'node': 'pid_nose', 'event': 'killed', 't_s': '1.000000', 'exit_code': -9}, None),
         (WARN, 'recorder_node restarted at t = 2.000 s',
-         {'node': 'recorder_node', 'event': 'restarted', 't_s': '2.000000'},
-         RECORDER_ANNOUNCE_S),
+         {'node': 'recorder_node', 'event': 'restarted', 't_s': '2.000000'}, bool),
         (ERROR, 'runway_node exited with code 1: boom',
-         {'node': 'runway_node', 'event': 'exited', 't_s': '', 'exit_code': 1}, 0.0)]
-    assert [e.kind for e in plan.events] == ['killed', 'restarted', 'exited']
+         {'node': 'runway_node', 'event': 'exited', 't_s': '', 'exit_code': 1}, None),
+        (ERROR, 'recorder_node was not recording yet at t = 13.000 s, when the run ended',
+         {'node': 'recorder_node', 'event': 'not_recording', 't_s': '13.000000'}, None)]
+    assert [e.kind for e in plan.events] == ['killed', 'restarted', 'exited', 'not_recording']
+
+
+def test_a_recorder_is_recording_once_its_log_says_so(tmp_path):
+    recorder = _ended(tmp_path, 'recorder_node', 0, '[INFO] [1.0] [recorder_node]: ready')
+    assert not recording(recorder)
+    recorder.log_path.write_text('[INFO] [2.0] [recorder_node]: recording to r.mcap '
+                                 '(t = 0.002 s)\n')
+    assert recording(recorder)
+    recorder.log_path.unlink()
+    assert not recording(recorder)                # no log (yet): not recording
 
 
 def _ended(tmp_path, name, code, log=''):
@@ -164,11 +175,14 @@ def test_the_supervisor_pipes_carry_the_time_in_and_statuses_out(tmp_path):
         assert sup.wait_matched(60.0)
         assert sup.time.t_s == 1.5                # the negative reading is no time
         sup.report(WARN, 'pid_nose restarted', {'node': 'pid_nose'})
-        sup.report(ERROR, 'later', delay_s=3600.0)  # queued, not yet due
-        sup.flush(0.0)
+        due = []
+        sup.report(ERROR, 'later', when=lambda: bool(due))  # queued, not yet due
+        sup.flush()
+        sup.report(WARN, 'due now', when=lambda: True)
     finally:
         assert child.end_input(60.0) == 0
     sent = [json.loads(line) for line in (tmp_path / 'supervisor.log').read_text().splitlines()]
     assert sent == [{'level': WARN, 'message': 'pid_nose restarted',
-                     'values': {'node': 'pid_nose'}}]
+                     'values': {'node': 'pid_nose'}},
+                    {'level': WARN, 'message': 'due now', 'values': {}}]
     sup.report(ERROR, 'gone')                     # the supervisor has ended: nothing raised
