@@ -2,7 +2,8 @@
 #   make demo   create .venv, install, run the main job (offline over seeds, then over DDS,
 #               then a passive-vs-active report of the two recordings)
 #   make test   create .venv if missing, run every test
-#   make check  the unit tests only (no DDS, no six-process stack): about 2.5 min on 2 cores
+#   make check  the fast unit part (no DDS, no six-process stack, no whole-tree linters or
+#               colcon build), under a minute
 
 PYTHON ?= python3.11
 VENV   ?= .venv
@@ -27,11 +28,18 @@ demo: $(STAMP)
 	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2 --out $(DEMO)-active.mcap
 	$(VENV)/bin/gear-hil report --passive $(DEMO)-passive.mcap --active $(DEMO)-active.mcap --settle 2 --out $(DEMO)-report
 
+# Bytecode is cached (git ignores __pycache__): each of the hundreds of node processes the
+# suite starts would otherwise compile the package again.
+export PYTHONDONTWRITEBYTECODE :=
+
+# Every test: the unit part on both cores (pytest-xdist), then the DDS and stack tests one
+# at a time (real-time runs would share the cores with each other).
 test: $(STAMP)
-	$(PY) -m pytest -q test
+	$(PY) -m pytest -q -n 2 --dist worksteal -m 'not ros and not slow' test
+	$(PY) -m pytest -q -m 'ros or slow' test
 
 check: $(STAMP)
-	$(PY) -m pytest -q -m 'not ros and not slow' test
+	$(PY) -m pytest -q -n 2 --dist worksteal -m 'not ros and not slow and not lint' test
 
 bench: $(STAMP)
 	$(VENV)/bin/gear-hil bench

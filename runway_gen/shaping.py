@@ -41,7 +41,6 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import lfilter
 
 
 def ou_coefficients(alpha_rad_per_m: float, speed_m_per_s: float,
@@ -100,6 +99,10 @@ def ou_propagate(z_prev: ArrayLike, noise: ArrayLike, phi: float,
     if noise.shape[0] == 0:
         return noise.copy()
     zi = (phi * np.broadcast_to(z_prev, noise.shape[1:]))[np.newaxis]
+    # Imported here: scipy.signal costs about 1 s to load, and most importers of this
+    # module (the CLI, the simulator's configuration) never filter.
+    from scipy.signal import lfilter
+
     z, _ = lfilter([gain], [1.0, -phi], noise, axis=0, zi=zi)
     return z
 

@@ -29,9 +29,15 @@ import subprocess
 import sys
 import time
 
-# GEAR_HIL_TEST_DOMAIN_ID pins it, for sessions run side by side on one machine.
-os.environ['ROS_DOMAIN_ID'] = os.environ.get('GEAR_HIL_TEST_DOMAIN_ID',
-                                             str(110 + os.getpid() % 100))
+# GEAR_HIL_TEST_DOMAIN_ID pins it, for sessions run side by side on one machine. Under
+# pytest-xdist (``make check`` runs ``-n 2``) each worker takes a domain of its own after
+# the controller's, which it inherits: no worker sees another's processes as its strays.
+_WORKER = os.environ.get('PYTEST_XDIST_WORKER')  # gw0, gw1, ...
+if _WORKER and os.environ.get('ROS_DOMAIN_ID', '').isdigit():
+    os.environ['ROS_DOMAIN_ID'] = str(int(os.environ['ROS_DOMAIN_ID']) + 1 + int(_WORKER[2:]))
+else:
+    os.environ['ROS_DOMAIN_ID'] = os.environ.get('GEAR_HIL_TEST_DOMAIN_ID',
+                                                 str(110 + os.getpid() % 100))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.pop('ROS_STATIC_PEERS', None)
 

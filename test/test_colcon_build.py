@@ -20,7 +20,11 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.lint  # a whole-tree check: builds the package
+
 NODES = ('runway_node', 'plant_node', 'pid_node', 'recorder_node', 'fault_node')
 
 

@@ -18,6 +18,8 @@ from pathlib import Path
 import subprocess
 import sys
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 #: What the linters read: every Python file of the package, its tests and its build files.
 SOURCES = ('gear_hil', 'gear_sim', 'gear_control', 'runway_gen', 'test', 'setup.py')
@@ -46,6 +48,7 @@ def _python_files():
         yield from ([path] if path.is_file() else sorted(path.rglob('*.py')))
 
 
+@pytest.mark.lint
 def test_flake8_with_ament_config():
     from ament_flake8.main import main_with_errors
 
@@ -53,6 +56,7 @@ def test_flake8_with_ament_config():
     assert rc == 0, f'{len(errors)} flake8 errors:\n' + '\n'.join(errors[:50])
 
 
+@pytest.mark.lint
 def test_docstrings_pass_ament_pep257():
     # ament_pep257's settings: the pep257 convention less its default ignores.
     ignore = 'D100,D101,D102,D103,D104,D105,D106,D107,D203,D212,D404'

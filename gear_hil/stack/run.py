@@ -209,7 +209,9 @@ class DistributedRun:
         # leave a peer's shared-memory port stuck for a second (fastdds.fastdds_env).
         self.udp_only = not realtime and scenario is not None and any(
             f.action in ('kill', 'restart') for f in scenario.node_faults)
-        run_config['dds_transport'] = 'udpv4' if self.udp_only else 'fast dds default'
+        mine = os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE')  # kept as it is
+        run_config['dds_transport'] = (f'your profile {mine}' if mine else
+                                       'udpv4' if self.udp_only else 'fast dds default')
         cpus = layout(os.sched_getaffinity(0), cpu_layout)
         run_config.update(cpu_layout=cpu_layout, cpus=cpus,
                           cpu_dma_latency_us=cpu_dma_latency_us)
@@ -397,8 +399,11 @@ class DistributedRun:
         if self.outcome is not None:
             return self.outcome
         codes: dict[str, int] = {}
+        if self.supervisor is not None:
+            self.supervisor.flush()  # a restarted recorder may have begun since the last poll
         recorder = self.current.get('recorder_node')
-        if len(self.faults.recordings) > 1 and recorder is not None and not recording(recorder):
+        if (len(self.faults.recordings) > 1 and recorder is not None
+                and recorder.poll() is None and not recording(recorder)):
             # Restarted but not recording yet (still loading, or no plant): said, not unsaid.
             self.faults.record(ProcessEvent('recorder_node', 'not_recording',
                                             self.supervisor.time.now(time.monotonic())),

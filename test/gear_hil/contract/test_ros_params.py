@@ -31,6 +31,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from runway_gen.params import RunwayParams
 
+pytestmark = pytest.mark.ros  # every test builds rclpy nodes (DDS participants)
+
 INT_LIMIT = 2 ** 63 - 1  # an open integer range ends at int64's limit
 
 

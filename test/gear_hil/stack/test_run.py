@@ -460,7 +460,9 @@ def _real_time_scenario_until(ros, tmp_path, name, faults, done):
     So the run's length is an upper bound only (300 s at :data:`FAULT_RATE_HZ`), and it
     is stopped like Ctrl-C (SIGINT, by pid) once ``done(statuses)`` holds. ``statuses``
     are (stamp s, name, level, message, values) of every /diagnostics status seen so far,
-    in arrival order, and are returned too.
+    in arrival order, and are returned too. (The watcher is a /diagnostics reader too,
+    so the supervisor may count it as the recorder it waits for: these tests take the
+    statuses from the watcher, not from the recording.)
     """
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -478,7 +480,7 @@ def _real_time_scenario_until(ros, tmp_path, name, faults, done):
                      s.message, {kv.key: kv.value for kv in s.values}) for s in msg.status)
     ros.peer('test_watcher').create_subscription(
         DiagnosticArray, '/diagnostics', on_diagnostics,
-        QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE))  # none dropped
     p = subprocess.Popen([sys.executable, '-m', 'gear_hil.cli.main', 'run', '--realtime',
                           '--rate', str(FAULT_RATE_HZ), '--duration', '300', '--settle', '0.5',
                           '--quiet', '--scenario', str(scenario), '--out', str(out),
@@ -494,9 +496,13 @@ def _real_time_scenario_until(ros, tmp_path, name, faults, done):
         # itself would orphan its children.
         stdout, stderr = p.communicate(timeout=900)
     finally:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
+        if p.poll() is None:  # an error above: stop it as Ctrl-C would, SIGKILL only last
+            p.send_signal(signal.SIGINT)
+            try:
+                p.communicate(timeout=300)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.communicate()
     said = [s for s in seen if s[1] == 'gear-hil run'] + [
         s for s in seen if s[1] == 'recorder_node'][-3:]
     assert reached, f'the run ended before the stack reported it (seen: {said}):\n{stderr}'
@@ -529,27 +535,35 @@ def _status(statuses, name, prefix):
 
 def test_real_time_a_restarted_plant_and_runway_rejoin(ros, tmp_path):
     def runway_back(statuses):
-        """Say whether the recorder holds REJOINED_STEPS samples of the restarted runway.
+        """Say whether the restarted runway sent REJOINED_STEPS samples, and they are held.
 
-        Counted from the recorder's first status past the restart: it holds every sample
-        of the killed runway by then (they came before that /clock), so what comes after
-        is the new runway's.
+        A runway status stamped after the restart is the new runway's (the old one was
+        dead by then); the recorder's count past the restart grows by what came after.
         """
         restart = _status(statuses, 'gear-hil run', 'runway_node restarted')
-        counts = [int(s[4]['/runway/excitation']) for s in statuses if restart and s[1] ==
-                  'recorder_node' and s[3] == 'recording' and s[0] >= float(restart[4]['t_s'])]
-        return len(counts) > 1 and counts[-1] >= counts[0] + REJOINED_STEPS
+        if restart is None:
+            return False
+        after = [s for s in statuses if s[0] >= float(restart[4]['t_s'])]
+        sent = [int(v['published_up_to_step']) for _, name, _, msg, v in after
+                if name == 'runway_node' and msg == 'running']
+        held = [int(v['/runway/excitation']) for _, name, _, msg, v in after
+                if name == 'recorder_node' and msg == 'recording']
+        return (len(sent) > 1 and sent[-1] >= sent[0] + REJOINED_STEPS
+                and len(held) > 1 and held[-1] >= held[0] + REJOINED_STEPS)
 
+    # The runway publishes lookahead_steps (200) ahead of /clock, 2 s at 100 Hz: restarted
+    # 3 s after its kill, every sample stamped after the restart is the new runway's, and
+    # the plant runs short of runway before it (held, below).
     proc, out, seen = _real_time_scenario_until(ros, tmp_path, 'master', [
         ('plant_node', 'kill', 1.0), ('plant_node', 'restart', 1.5),
-        ('runway_node', 'kill', 5.0), ('runway_node', 'restart', 5.5)], runway_back)
+        ('runway_node', 'kill', 5.0), ('runway_node', 'restart', 8.0)], runway_back)
     err = proc.stderr
     assert proc.returncode == 1, err
     assert 'interrupted; every process stopped' in err, err
     plant_killed, plant_restarted = _killed_and_restarted(err, 'plant_node')
     runway_killed, runway_restarted = _killed_and_restarted(err, 'runway_node')
     assert 1.0 <= plant_killed <= plant_restarted and 1.5 <= plant_restarted, err
-    assert 5.0 <= runway_killed <= runway_restarted and 5.5 <= runway_restarted, err
+    assert 5.0 <= runway_killed <= runway_restarted and 8.0 <= runway_restarted, err
     run = read_run(out)
     clock = run['/clock'].log_time_ns * 1e-9
     # The restarted plant continued the timeline (no step twice) past the runway's restart,
