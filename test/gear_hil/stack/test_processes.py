@@ -26,14 +26,17 @@ from gear_hil.stack.processes import (restore_handlers, signals_blocked, STOP_SI
 import pytest
 
 PY = sys.executable
-#: Says it is ready (its SIGINT handler in place) on stdout, then waits for a signal.
-POLITE = ('import signal, sys\n'
+#: Says it is ready (its SIGINT handler in place) on stdout, then waits for a signal. (In
+#: short sleeps, not signal.pause(): a signal that comes between the print and the pause
+#: would leave the pause waiting for another, and the test waiting for the SIGKILL.)
+POLITE = ('import signal, sys, time\n'
           'def bye(*a):\n'
           '    print("bye", file=sys.stderr, flush=True)\n'
           '    raise SystemExit(0)\n'
           'signal.signal(signal.SIGINT, bye)\n'
           'print("ready", flush=True)\n'
-          'signal.pause()\n')
+          'while True:\n'
+          '    time.sleep(0.05)\n')
 #: The same, but deaf to SIGINT: only SIGKILL ends it.
 DEAF = ('import signal\n'
         'signal.signal(signal.SIGINT, signal.SIG_IGN)\n'
@@ -126,12 +129,13 @@ def test_a_child_that_ends_on_end_of_input(tmp_path):
 
 
 #: Starts a grandchild deaf to SIGINT in its own process group and prints its pid.
-WRAPPER = ('import signal, subprocess, sys\n'
+WRAPPER = ('import subprocess, sys, time\n'
            f'g = subprocess.Popen([sys.executable, "-c", {DEAF!r}], stdout=subprocess.PIPE,'
            ' text=True)\n'
            'assert g.stdout.readline() == "ready\\n"\n'
            'print("ready", g.pid, flush=True)\n'
-           'signal.pause()\n')
+           'while True:\n'
+           '    time.sleep(0.05)\n')  # no signal.pause(): see POLITE
 
 
 def test_a_group_is_stopped_with_what_its_leader_started(tmp_path):

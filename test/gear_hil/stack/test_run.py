@@ -274,14 +274,16 @@ def test_a_cpu_layout_reaches_every_node_and_the_fault_relay(tmp_path):
 # ------------------------------------------------------------- DistributedRun, without DDS
 
 #: Stands in for every node: ends at once (exit 0) if its name is in FAKE_ENDS, else waits
-#: for SIGINT and exits 0.
+#: for SIGINT and exits 0. (It waits in short sleeps, not signal.pause(), which would miss
+#: a SIGINT that came just before it.)
 FAKE_NODE = """
-import os, signal, sys
+import os, signal, sys, time
 name = next(a.split(':=', 1)[1] for a in sys.argv if a.startswith('__node:='))
 if name in os.environ.get('FAKE_ENDS', '').split(','):
     raise SystemExit(0)
 signal.signal(signal.SIGINT, lambda *a: sys.exit(0))
-signal.pause()
+while True:
+    time.sleep(0.05)
 """
 SIX = {'plant_node', 'runway_node', 'recorder_node', *(f'pid_{g}' for g in GEARS)}
 
