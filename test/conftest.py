@@ -25,6 +25,7 @@ Markers (pytest.ini): ``ros`` needs DDS, ``slow`` starts the six-process stack;
 
 import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
 import time
@@ -40,6 +41,11 @@ else:
                                                  str(110 + os.getpid() % 100))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.pop('ROS_STATIC_PEERS', None)
+# As from a terminal: a script that runs the suite in the background hands it SIGINT
+# ignored, and every stand-in process the tests start (and stop by SIGINT) would inherit
+# that. A handled signal is reset to its default action at exec.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 from hypothesis import HealthCheck, settings  # noqa: E402
 import pytest  # noqa: E402

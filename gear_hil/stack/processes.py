@@ -145,13 +145,23 @@ def start(name: str, argv: Sequence[str], log_path: Path | None,
 
 
 def terminate_as_interrupt() -> dict:
-    """Make SIGTERM and SIGHUP stop a run like Ctrl-C; return the handlers replaced."""
+    """Make SIGTERM and SIGHUP stop a run like Ctrl-C; return the handlers replaced.
+
+    An ignored SIGINT is handled again too (a script that starts the command in the
+    background, or nohup under a non-interactive shell, hands it over ignored): the run
+    stops on SIGINT as documented, and the children it starts from here get SIGINT's
+    default action (exec resets a handled signal, but keeps an ignored one ignored), so
+    that stopping them by SIGINT works.
+    """
     def interrupt(signum, frame):
         raise KeyboardInterrupt
     previous = {}
-    for sig in (signal.SIGTERM, signal.SIGHUP):
+    wanted = {signal.SIGTERM: interrupt, signal.SIGHUP: interrupt}
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        wanted[signal.SIGINT] = signal.default_int_handler
+    for sig, handler in wanted.items():
         try:
-            previous[sig] = signal.signal(sig, interrupt)
+            previous[sig] = signal.signal(sig, handler)
         except ValueError:  # not the main thread: leave the handlers alone
             pass
     return previous

@@ -166,6 +166,34 @@ def test_sigterm_and_sighup_become_ctrl_c_until_restored():
     assert {s: signal.getsignal(s) for s in before} == before
 
 
+def _ignores_sigint(pid: int) -> bool:
+    """Whether process ``pid`` ignores SIGINT (its SigIgn mask in /proc)."""
+    line = next(x for x in open(f'/proc/{pid}/status') if x.startswith('SigIgn:'))
+    return bool(int(line.split()[1], 16) & (1 << (signal.SIGINT - 1)))
+
+
+def test_an_ignored_sigint_is_handled_during_a_run_and_its_children_get_the_default(tmp_path):
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a background job gets it
+    try:
+        ignored = processes.start('ignored', [PY, '-c', DEAF.replace(
+            'signal.signal(signal.SIGINT, signal.SIG_IGN)', 'pass')], None, pipes=True)
+        previous = terminate_as_interrupt()
+        try:
+            assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+            polite = processes.start('polite', [PY, '-c', POLITE.replace(
+                'signal.signal(signal.SIGINT, bye)', 'pass')], tmp_path / 'p.log', pipes=True)
+            _ready(polite)
+            _ready(ignored)
+            assert _ignores_sigint(ignored.pid) and not _ignores_sigint(polite.pid)
+            assert polite.stop(60.0) == -signal.SIGINT    # the default action: it ends
+            assert ignored.stop(0.5) == -signal.SIGKILL   # inherited the ignore
+        finally:
+            restore_handlers(previous)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
 def test_signals_blocked_holds_a_signal_until_the_end():
     got = []
     previous = signal.signal(signal.SIGUSR1, lambda signum, frame: got.append(signum))
