@@ -39,6 +39,9 @@ from rclpy.node import Node
 from runway_gen.errors import ProfileError
 from runway_gen.generator import RunwayGenerator
 from runway_gen.profile import Profile, ProfileRunway
+# The filter's module, loaded now rather than at the first /clock (runway_gen.shaping loads
+# it on first use, about 1 s): the plant waits for step 0's sample only so long.
+import scipy.signal  # noqa: F401
 
 BLOCK_STEPS = 500
 

@@ -37,9 +37,9 @@ RESTART_PARTICIPANT_IDS = range(20, 32)
 LEASE_S = 2.0
 LEASE_ANNOUNCEMENT_S = 0.5
 _PROFILE_XML = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">{transports}
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <participant profile_name="gear_hil_run" is_default_profile="true">
-    <rtps>{participant_id}{user_transports}
+    <rtps>{participant_id}
       <builtin>
         <discovery_config>
           <leaseDuration><sec>{lease_s}</sec><nanosec>{lease_ns}</nanosec></leaseDuration>
@@ -50,18 +50,6 @@ _PROFILE_XML = """<?xml version="1.0" encoding="UTF-8" ?>
   </participant>
 </profiles>
 """
-
-#: UDPv4 only, no shared memory: for lockstep runs that SIGKILL processes (:func:`fastdds_env`).
-_UDP_TRANSPORTS_XML = """
-  <transport_descriptors>
-    <transport_descriptor>
-      <transport_id>gear_hil_udpv4</transport_id>
-      <type>UDPv4</type>
-    </transport_descriptor>
-  </transport_descriptors>"""
-_UDP_USER_TRANSPORTS_XML = """
-      <userTransports><transport_id>gear_hil_udpv4</transport_id></userTransports>
-      <useBuiltinTransports>false</useBuiltinTransports>"""
 
 
 def isolated_env(domain_id: int | None) -> dict[str, str]:
@@ -93,19 +81,15 @@ def _sec_ns(t_s: float) -> tuple[int, int]:
     return ns // 1_000_000_000, ns % 1_000_000_000
 
 
-def fastdds_env(env: dict[str, str], log_dir: Path, participant_id: int | None = None,
-                udp_only: bool = False) -> dict[str, str]:
+def fastdds_env(env: dict[str, str], log_dir: Path,
+                participant_id: int | None = None) -> dict[str, str]:
     """Return a child's environment with the run's Fast DDS profile (lease, and an id).
 
     Every process announces a short lease (:data:`LEASE_S`). A restarted process also gets
     a participant id of its own: Fast DDS gives a new participant the lowest free id, which
     after a SIGKILL is the dead process's, and the others match a newcomer at the dead one's
-    locators only seconds later (docs/faults.md, "Rejoining after a restart", measured).
-    ``udp_only``: UDPv4 over loopback instead of Fast DDS's shared memory, for lockstep runs
-    that SIGKILL processes: a process killed while it writes into a reader's shared-memory
-    port can leave that port stuck for about a second (docs/faults.md, "Shared memory and
-    SIGKILL"). Every process of a run must get the same ``udp_only``. A profiles file the
-    user set is kept as it is (and with it Fast DDS's 20 s lease and transports).
+    locators only seconds later (docs/faults.md, "Rejoining after a restart", measured). A
+    profiles file the user set is kept as it is (and with it Fast DDS's 20 s lease).
     """
     if env.get('FASTRTPS_DEFAULT_PROFILES_FILE'):  # the variable Fast DDS 2.x reads
         return env
@@ -115,8 +99,6 @@ def fastdds_env(env: dict[str, str], log_dir: Path, participant_id: int | None =
         (lease_s, lease_ns), (ann_s, ann_ns) = _sec_ns(LEASE_S), _sec_ns(LEASE_ANNOUNCEMENT_S)
         pid = ('' if participant_id is None else
                f'\n      <participantID>{participant_id}</participantID>')
-        path.write_text(_PROFILE_XML.format(
-            participant_id=pid, lease_s=lease_s, lease_ns=lease_ns, ann_s=ann_s, ann_ns=ann_ns,
-            transports=_UDP_TRANSPORTS_XML if udp_only else '',
-            user_transports=_UDP_USER_TRANSPORTS_XML if udp_only else ''))
+        path.write_text(_PROFILE_XML.format(participant_id=pid, lease_s=lease_s,
+                                            lease_ns=lease_ns, ann_s=ann_s, ann_ns=ann_ns))
     return {**env, 'FASTRTPS_DEFAULT_PROFILES_FILE': str(path)}

@@ -205,13 +205,6 @@ class DistributedRun:
             run_config['runway_source'] = runway_source
         if scenario is not None:
             run_config['scenario'] = scenario.to_dict()
-        # A lockstep scenario that SIGKILLs processes runs over UDPv4 only: a SIGKILL can
-        # leave a peer's shared-memory port stuck for a second (fastdds.fastdds_env).
-        self.udp_only = not realtime and scenario is not None and any(
-            f.action in ('kill', 'restart') for f in scenario.node_faults)
-        mine = os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE')  # kept as it is
-        run_config['dds_transport'] = (f'your profile {mine}' if mine else
-                                       'udpv4' if self.udp_only else 'fast dds default')
         cpus = layout(os.sched_getaffinity(0), cpu_layout)
         run_config.update(cpu_layout=cpu_layout, cpus=cpus,
                           cpu_dma_latency_us=cpu_dma_latency_us)
@@ -271,8 +264,7 @@ class DistributedRun:
             participant_id = restart_participant_id(sum(self._starts.values())
                                                     - len(self._starts))
         child = processes.start(name, cmd, log,
-                                fastdds_env(self.env, self.log_dir, participant_id,
-                                            self.udp_only),
+                                fastdds_env(self.env, self.log_dir, participant_id),
                                 nice=NICE if name in OFF_CRITICAL_PATH else 0, pipes=pipes)
         self.children.append(child)
         return child

@@ -56,25 +56,3 @@ def test_a_profile_is_written_once_per_id(tmp_path):
     path.write_text('kept')                                   # an existing file is reused
     assert fastdds_env({}, tmp_path, 22)['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(path)
     assert path.read_text() == 'kept'
-
-
-def test_a_run_that_kills_gets_udpv4_only_and_a_well_formed_profile(tmp_path):
-    import xml.etree.ElementTree as ET
-
-    ns = {'p': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
-    for udp_only in (False, True):
-        folder = tmp_path / str(udp_only)
-        folder.mkdir()
-        root = ET.parse(fastdds_env({}, folder, 20, udp_only)['FASTRTPS_DEFAULT_PROFILES_FILE'])
-        rtps = root.find('p:participant/p:rtps', ns)
-        assert rtps.findtext('p:participantID', namespaces=ns) == '20'
-        builtin = rtps.findtext('p:useBuiltinTransports', namespaces=ns)
-        kinds = [d.findtext('p:type', namespaces=ns)
-                 for d in root.findall('p:transport_descriptors/p:transport_descriptor', ns)]
-        if udp_only:  # the user transport is the one descriptor, shared memory is off
-            assert builtin == 'false' and kinds == ['UDPv4']
-            assert rtps.findtext('p:userTransports/p:transport_id', namespaces=ns) == (
-                root.findtext('p:transport_descriptors/p:transport_descriptor/p:transport_id',
-                              namespaces=ns))
-        else:         # Fast DDS's defaults: shared memory and UDPv4
-            assert builtin is None and kinds == []

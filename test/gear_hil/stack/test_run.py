@@ -640,7 +640,6 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(ros, tmp_path):
     assert read_run(fixed.out_path).finished and fixed.counts == first.counts
     cfg = json.loads(first.metadata['gear_hil']['config'])
     assert cfg['scenario']['faults'][0] == {'node': 'pid_nose', 'action': 'kill', 'at_s': 1.0}
-    assert cfg['dds_transport'] == 'fast dds default'  # real time keeps shared memory
     later = read_run(second)
     assert later.finished
     # Both restarted processes rejoined (however long they took to load): the new recorder
@@ -671,12 +670,13 @@ def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(gear_hil_cl
     assert 0.5 <= killed_at < 1.0, err
     run = read_run(out)
     assert run.finished
-    # Over UDPv4 only: a SIGKILL mid-write can leave the plant's shared-memory port stuck
-    # for a second, and the other gears' commands with it (docs/faults.md).
-    assert json.loads(run.metadata['gear_hil']['config'])['dds_transport'] == 'udpv4'
     if loss == 'fail':
         assert 'gear-hil run: plant_node exited with code 1 at t = ' in err, err
-        assert 's: no valve command from pid for gear nose' in err, err
+        # The silent nose is named. The SIGKILL may stall the plant's shared-memory port
+        # for about a second, and with it the other gears' commands: then they are named
+        # too (docs/faults.md, "Shared memory and SIGKILL").
+        silent = re.search(r'no valve command from pid for gears? ([a-z_, ]+) at step', err)
+        assert silent and 'nose' in silent.group(1).split(', '), err
         assert run.counts['/airframe/state'] < 1500
     else:
         assert 'plant_node' not in err, err      # the plant ran every step
