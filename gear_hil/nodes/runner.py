@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import struct
 import sys
 import time
@@ -288,6 +289,23 @@ def _rcl_message(exc: Exception) -> str:
     return re.sub(r', at [^ ,]+:\d+', '', text)
 
 
+def quiet_interrupts() -> None:
+    """Let rclpy alone stop the node on SIGINT and SIGTERM: Python raises nothing.
+
+    rclpy's handler (installed by ``rclpy.init``) shuts the context down, which ends the
+    spin, and then calls the handler it replaced. Were that Python's own, a
+    KeyboardInterrupt would land at any point, also inside a pybind11 call of the
+    executor, where it turns into a RuntimeError that ends the node with a traceback and
+    exit code 1 (seen once in a suite run, on SIGTERM). Called just before ``rclpy.init``.
+    """
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _no_interrupt)
+
+
+def _no_interrupt(signum, frame) -> None:
+    """Do nothing: rclpy's own handler has shut the context down by now."""
+
+
 def run_node(factory: Callable[[], Node], args=None) -> int:
     """Init, build the node, spin (until ``node.done`` if it has one), clean up.
 
@@ -301,6 +319,7 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
     localhost = default_to_localhost()
     try:
         check_startup(args)
+        quiet_interrupts()
         rclpy.init(args=args)
     except _rclpy.UnknownROSArgsError as exc:
         unknown = ' '.join(re.findall(r"'([^']*)'", str(exc))) or str(exc)

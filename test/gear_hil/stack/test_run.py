@@ -439,17 +439,26 @@ def _real_time_scenario(gear_hil_cli, tmp_path, name, faults, duration_s):
     return proc, out
 
 
-def test_real_time_a_killed_plant_is_reported_by_the_controllers(gear_hil_cli, tmp_path):
-    proc, out = _real_time_scenario(gear_hil_cli, tmp_path, 'plant',
-                                    [('plant_node', 'kill', 1.0)], 3)
+def test_real_time_a_killed_plant_is_reported_by_the_controllers(ros, tmp_path):
+    """The three controllers run on, go to the safe position and say so on /diagnostics.
+
+    Seen live, not in the recording: the recorder runs at nice 10 and was once a second
+    behind at the kill, and the run ends 2 s after it (PLANT_LOSS_GRACE_S).
+    """
+    def all_stale(statuses):
+        return {name for t, name, level, msg, _ in statuses if level == 2 and
+                msg.startswith('stale: no strut sample') and t >= 1.0} == {
+                    f'pid_node/{g}' for g in GEARS}
+
+    proc, out, seen = _real_time_scenario_until(ros, tmp_path, 'plant',
+                                                [('plant_node', 'kill', 1.0)], all_stale)
     err = proc.stderr
     assert proc.returncode == 1, err
-    assert 'gear-hil run: plant_node was killed (SIGKILL) at t = 1.0' in err, err
+    killed = re.search(r'gear-hil run: plant_node was killed \(SIGKILL\) at t = ([0-9.]+) s',
+                       err)
+    assert killed and float(killed.group(1)) >= 1.0, err
     assert 'timed out' not in err, err            # said only when the run timed out
-    # The three controllers ran on, went to the safe position and said so (recorded).
-    stale = {name for t, name, level, msg in _diagnostics(read_run(out))
-             if level == 2 and msg.startswith('stale: no strut sample') and t >= 1.0}
-    assert stale == {f'pid_node/{g}' for g in GEARS}, stale
+    assert read_run(out).counts['/clock'] > 0     # and it was recorded up to the kill
 
 
 def _real_time_scenario_until(ros, tmp_path, name, faults, done):
