@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import os
 import re
-import signal
 import struct
 import sys
 import time
@@ -289,21 +288,17 @@ def _rcl_message(exc: Exception) -> str:
     return re.sub(r', at [^ ,]+:\d+', '', text)
 
 
-def quiet_interrupts() -> None:
-    """Let rclpy alone stop the node on SIGINT and SIGTERM: Python raises nothing.
-
-    rclpy's handler (installed by ``rclpy.init``) shuts the context down, which ends the
-    spin, and then calls the handler it replaced. Were that Python's own, a
-    KeyboardInterrupt would land at any point, also inside a pybind11 call of the
-    executor, where it turns into a RuntimeError that ends the node with a traceback and
-    exit code 1 (seen once in a suite run, on SIGTERM). Called just before ``rclpy.init``.
-    """
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, _no_interrupt)
+#: How long a RuntimeError out of the executor may precede the context's shutdown by
+#: rclpy's signal handler, which runs on a thread of its own (wall seconds).
+INTERRUPT_S = 2.0
 
 
-def _no_interrupt(signum, frame) -> None:
-    """Do nothing: rclpy's own handler has shut the context down by now."""
+def _shut_down_within(context, timeout_s: float) -> bool:
+    """Wait until ``context`` is shut down (a signal's doing), up to ``timeout_s``."""
+    end = time.monotonic() + timeout_s
+    while context.ok() and time.monotonic() < end:
+        time.sleep(0.01)
+    return not context.ok()
 
 
 def run_node(factory: Callable[[], Node], args=None) -> int:
@@ -319,7 +314,6 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
     localhost = default_to_localhost()
     try:
         check_startup(args)
-        quiet_interrupts()
         rclpy.init(args=args)
     except _rclpy.UnknownROSArgsError as exc:
         unknown = ' '.join(re.findall(r"'([^']*)'", str(exc))) or str(exc)
@@ -365,12 +359,14 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         pass
     except RuntimeError as exc:
         # A Ctrl-C or SIGTERM that lands inside a callback reaches us from rclpy's
-        # EventsExecutor as a pybind11 RuntimeError, after the context was shut down.
+        # EventsExecutor as a pybind11 RuntimeError, around the time rclpy's handler shuts
+        # the context down: once seen before it (the plant exited 1 on SIGTERM), so the
+        # shutdown is waited for before the error counts as one.
         if node is None and isinstance(exc, _rclpy.RCLError):
             # rcl refused the node itself, e.g. SROS2 asked of a Fast DDS without security
             print(f'[{name}] cannot start: {_rcl_message(exc)}', file=sys.stderr)
             code = 2
-        elif node is None or node.context.ok():
+        elif node is None or not _shut_down_within(node.context, INTERRUPT_S):
             raise
     finally:
         if latency_fd is not None:
