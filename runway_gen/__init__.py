@@ -21,7 +21,7 @@ bumps) come from :mod:`runway_gen.profile`. Both return :class:`RunwayBlock` arr
 time-major, last axis [nose, left_main, right_main].
 """
 
-import importlib
+from gear_hil.base.lazy import lazy_exports
 
 #: Where each public name lives; a submodule is imported on first use of one of its names
 #: (PEP 562), so that importing ``runway_gen.params`` alone (every node does, for its parameter
@@ -50,18 +50,4 @@ _EXPORTS = {
 
 __all__ = sorted(_EXPORTS)
 
-
-def __getattr__(name):
-    """Import the submodule that defines ``name`` on first use."""
-    try:
-        module = _EXPORTS[name]
-    except KeyError:
-        raise AttributeError(f'module {__name__!r} has no attribute {name!r}') from None
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    """List the public names with the module's own."""
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
