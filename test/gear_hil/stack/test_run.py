@@ -439,19 +439,15 @@ def _real_time_scenario(gear_hil_cli, tmp_path, name, faults, duration_s):
     return proc, out
 
 
-def test_real_time_a_killed_plant_is_reported_by_the_controllers(ros, tmp_path):
-    """The three controllers run on, go to the safe position and say so on /diagnostics.
+def test_real_time_a_killed_plant_is_reported_by_the_controllers(gear_hil_cli, tmp_path):
+    """The three controllers run on, go to the safe position and say so (their logs).
 
-    Seen live, not in the recording: the recorder runs at nice 10 and was once a second
-    behind at the kill, and the run ends 2 s after it (PLANT_LOSS_GRACE_S).
+    The logs, not the recording or a live watcher: the nice-10 recorder was once a second
+    behind at the kill, and the run ends 2 s after it (PLANT_LOSS_GRACE_S); a watcher
+    matched late would miss a volatile status.
     """
-    def all_stale(statuses):
-        return {name for t, name, level, msg, _ in statuses if level == 2 and
-                msg.startswith('stale: no strut sample') and t >= 1.0} == {
-                    f'pid_node/{g}' for g in GEARS}
-
-    proc, out, seen = _real_time_scenario_until(ros, tmp_path, 'plant',
-                                                [('plant_node', 'kill', 1.0)], all_stale)
+    proc, out = _real_time_scenario(gear_hil_cli, tmp_path, 'plant',
+                                    [('plant_node', 'kill', 1.0)], 3)
     err = proc.stderr
     assert proc.returncode == 1, err
     killed = re.search(r'gear-hil run: plant_node was killed \(SIGKILL\) at t = ([0-9.]+) s',
@@ -459,6 +455,10 @@ def test_real_time_a_killed_plant_is_reported_by_the_controllers(ros, tmp_path):
     assert killed and float(killed.group(1)) >= 1.0, err
     assert 'timed out' not in err, err            # said only when the run timed out
     assert read_run(out).counts['/clock'] > 0     # and it was recorded up to the kill
+    log_dir = Path(err.rsplit('(log: ', 1)[1].split(')')[0]).parent
+    for g in GEARS:
+        log = (log_dir / f'pid_{g}.log').read_text()
+        assert 'stale: no strut sample' in log and 'commanding the safe position' in log, g
 
 
 def _real_time_scenario_until(ros, tmp_path, name, faults, done):
@@ -632,8 +632,12 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(ros, tmp_path):
     assert 'interrupted; every process stopped' in err, err
     killed = _status(seen, 'gear-hil run', 'pid_nose was killed (SIGKILL) at t = ')
     assert killed is not None and killed[2] == 1, killed  # WARN: the scenario asked for it
-    assert any(name == 'plant_node' and level == 2 and msg.startswith('nose: ')
-               and 'safe position' in msg and t >= 1.0 for t, name, level, msg, _ in seen)
+    # The plant's log, not a live status: its /diagnostics writer may match the test's
+    # watcher only after the kill (volatile statuses).
+    held = [float(t) for t in re.findall(
+        r'gear nose at the safe position from step \d+ \(t = ([0-9.]+) s\): stale valve command',
+        (Path(log_dir) / 'plant_node.log').read_text())]
+    assert any(t >= nose_killed for t in held), held
     # The killed recorder's file holds every chunk it had closed: at least what its last
     # status seen said it held (it runs at nice 10 and may be seconds behind, so how far
     # the file reaches depends on the machine's load).
