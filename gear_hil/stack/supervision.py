@@ -147,20 +147,22 @@ def last_error_line(log_path: Path) -> str:
     return ''
 
 
-def recording(recorder: Child) -> bool:
-    """Return whether the recorder records: its log says so once it holds a /clock."""
+def _log_says(child: Child, text: str) -> bool:
+    """Return whether ``child``'s log holds ``text`` (False while there is no log)."""
     try:
-        return 'recording to ' in recorder.log_path.read_text(errors='replace')
+        return text in child.log_path.read_text(errors='replace')
     except OSError:
         return False
+
+
+def recording(recorder: Child) -> bool:
+    """Return whether the recorder records: its log says so once it holds a /clock."""
+    return _log_says(recorder, 'recording to ')
 
 
 def _stepping(plant: Child) -> bool:
     """Whether the plant has started stepping (its log says its peers are connected)."""
-    try:
-        return 'peers connected' in plant.log_path.read_text(errors='replace')
-    except OSError:
-        return False
+    return _log_says(plant, 'peers connected')
 
 
 class FaultPlan:
