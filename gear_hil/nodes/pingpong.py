@@ -77,6 +77,7 @@ def main(argv=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     finally:
+        executor.shutdown()  # before the node goes: see gear_hil.nodes.runner.run_node
         node.destroy_node()
         rclpy.try_shutdown()
 

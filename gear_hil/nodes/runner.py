@@ -301,6 +301,14 @@ def _shut_down_within(context, timeout_s: float) -> bool:
     return not context.ok()
 
 
+def _quietly(call: Callable[[], object]) -> None:
+    """Call ``call`` during teardown, where a second signal or a context gone down is normal."""
+    try:
+        call()
+    except (KeyboardInterrupt, ExternalShutdownException, _rclpy.RCLError):
+        pass
+
+
 def run_node(factory: Callable[[], Node], args=None) -> int:
     """Init, build the node, spin (until ``node.done`` if it has one), clean up.
 
@@ -327,6 +335,7 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
             'ROS_AUTOMATIC_DISCOVERY_RANGE was unset: discovery stays on LOCALHOST; set it to '
             'SUBNET (and ROS_STATIC_PEERS if needed) to reach other machines')
     node = None
+    executor = None
     latency_fd = None
     code = 0
     try:
@@ -369,15 +378,18 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         elif node is None or not _shut_down_within(node.context, INTERRUPT_S):
             raise
     finally:
+        if executor is not None:
+            # The executor lets go of the node's entities before they are destroyed: its
+            # C++ side aborts the process ("Destroying callback manager with callbacks
+            # remaining") if it is freed while it still holds callbacks, which a Ctrl-C
+            # during its first spin left it doing (measured: 8 runs in 40 under load).
+            _quietly(executor.shutdown)
         if latency_fd is not None:
             os.close(latency_fd)  # the PM QoS request ends with the node
         if node is not None:
             close = getattr(node, 'close', None)
             if close is not None:
-                try:
-                    close()
-                except (KeyboardInterrupt, ExternalShutdownException, _rclpy.RCLError):
-                    pass  # a second signal, or the context went down, while closing
+                _quietly(close)
             node.destroy_node()
         try:
             rclpy.try_shutdown()

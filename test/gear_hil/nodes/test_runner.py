@@ -574,7 +574,10 @@ def test_a_node_given_a_cpu_as_an_integer_pins_every_thread_to_it():
         assert all(os.sched_getaffinity(t) == {cpu} for t in tids)
     finally:
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(30) == 0
+        rc = proc.wait(30)
+        while not got.empty():
+            lines.append(got.get())
+    assert rc == 0, ''.join(lines)
 
 
 class _Log:
