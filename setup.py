@@ -47,7 +47,7 @@ setup(
             'pid_node = gear_control.node:main',
             'recorder_node = gear_hil.nodes.recorder:main',
             'fault_node = gear_hil.nodes.fault:main',
-            # Command-line tool: simulate, run, demo, bench
+            # Command-line tool: one verb per module of gear_hil.cli (gear-hil --help)
             'gear-hil = gear_hil.cli.main:main',
         ],
     },

@@ -14,8 +14,9 @@
 
 """Parameters of the per-gear PID controllers (model spec section 3, eqs. 17-21).
 
-Each of the three gears (:data:`GEARS`) has its own PID controller acting on its own
-shock-strut deflection ``s`` (m) and commanding a servo-valve spool displacement ``l`` (m)::
+Each of the three gears (:data:`~gear_hil.base.gears.GEARS`) has its own PID controller
+acting on its own shock-strut deflection ``s`` (m) and commanding a servo-valve spool
+displacement ``l`` (m)::
 
     e = r - s,   l = kp e + ki * integral(e dt) + kd de_f/dt
 
@@ -28,10 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gear_hil.base.gears import GEARS  # noqa: F401
 from gear_hil.base.params import param, Params
-
-#: Gear names, in the order of the trailing axis of a controller bank.
 
 #: Anti-windup strategies understood by :class:`~gear_control.pid.DiscretePid`.
 ANTI_WINDUP_CHOICES: tuple[str, str] = ('conditional_integration', 'none')
@@ -134,5 +132,5 @@ class ControllerParams(Params):
                                   'right-main-gear PID controller')
 
     def per_gear(self) -> tuple[PidParams, PidParams, PidParams]:
-        """Return the three gears' parameters in :data:`GEARS` order (bank order)."""
+        """Return the three gears' parameters in bank order (:data:`GEARS` of gear_hil.base)."""
         return (self.nose, self.left_main, self.right_main)

@@ -111,7 +111,7 @@ class DiscretePid:
         ----------
         params : sequence of PidParams or ControllerParams
             One entry per gear (the trailing state axis); a :class:`ControllerParams`
-            gives the three gears in :data:`~gear_control.params.GEARS` order.
+            gives the three gears in :data:`~gear_hil.base.gears.GEARS` order.
         dt_s : float
             Sample period h (s), > 0.
         batch : int or tuple of int, optional

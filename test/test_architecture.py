@@ -75,7 +75,7 @@ def test_layers_hold_and_no_package_has_a_cycle():
 def test_no_import_cycle_between_any_two_modules():
     import grimp
 
-    graph = grimp.build_graph(*PACKAGES)
+    graph = grimp.build_graph(*PACKAGES, cache_dir=None)  # no cache folder in the tree
     ours = sorted(m for m in graph.modules if m.split('.')[0] in PACKAGES)
     index, low, stack, on_stack, cycles = {}, {}, [], set(), []
 
@@ -160,11 +160,14 @@ def test_a_node_that_needs_no_filter_loads_no_scipy_signal():
 @pytest.mark.parametrize('package', ['gear_sim', 'runway_gen'])
 def test_a_lazy_package_gives_every_name_it_lists(package):
     import importlib
+    import pkgutil
 
     module = importlib.import_module(package)
-    for name in module.__all__:
-        assert getattr(module, name) is getattr(
-            importlib.import_module(module._EXPORTS[name]), name)
+    submodules = [importlib.import_module(f'{package}.{m.name}')
+                  for m in pkgutil.iter_modules(module.__path__) if m.name != 'node']
+    for name in module.__all__:  # each name is the object one of its modules defines
+        value = getattr(module, name)
+        assert any(getattr(m, name, None) is value for m in submodules), name
     assert set(module.__all__) <= set(dir(module))
     with pytest.raises(AttributeError, match=f"module '{package}' has no attribute 'nope'"):
         module.nope
@@ -313,3 +316,20 @@ def test_shipped_node_params_file_is_the_defaults():
 def test_no_star_imports(pattern):
     for path, rel in _modules():
         assert pattern not in path.read_text(encoding='utf-8'), rel
+
+
+def test_the_architecture_map_names_every_module_in_its_layer():
+    rows = {line.split('`')[1]: line for line in
+            (ROOT / 'docs' / 'architecture.md').read_text().splitlines()
+            if line.startswith('| `gear_hil/')}
+    unnamed = []
+    for layer in sorted(p for p in (ROOT / 'gear_hil').iterdir() if (p / '__init__.py').exists()):
+        row = rows.get(f'gear_hil/{layer.name}', '')
+        assert row, f'docs/architecture.md has no row for gear_hil/{layer.name}'
+        for module in sorted(layer.glob('*.py')):
+            text = module.read_text()
+            verb = layer.name == 'cli' and '\ndef add_arguments(' in text  # "a module per verb"
+            if module.stem not in ('__init__', 'main') and not verb \
+                    and f'`{module.stem}`' not in row:
+                unnamed.append(f'{layer.name}/{module.name}')
+    assert not unnamed, f'docs/architecture.md does not name {unnamed}'

@@ -42,10 +42,24 @@ HEADER = """\
 """
 
 
+#: Files besides the Python ones that carry the header too: the build and CI scripts.
+SCRIPTS = ('Makefile', '.ci/run')
+
+
 def _python_files():
     for entry in SOURCES:
         path = ROOT / entry
         yield from ([path] if path.is_file() else sorted(path.rglob('*.py')))
+
+
+@pytest.mark.lint
+@pytest.mark.parametrize('linter', ['ament_copyright', 'ament_pep257'])
+def test_aments_own_linter_passes_where_ros_has_it(linter):
+    # package.xml declares these two, as ament_python packages do; they come with a ROS
+    # install (colcon test), not on PyPI, where the checks above stand in for them.
+    main = pytest.importorskip(f'{linter}.main', reason=f'{linter} is not on PyPI; it '
+                               'runs under colcon test on a ROS install').main
+    assert main(argv=[str(ROOT / s) for s in SOURCES]) == 0
 
 
 @pytest.mark.lint
@@ -68,7 +82,7 @@ def test_docstrings_pass_ament_pep257():
 
 def test_every_source_file_has_the_copyright_header():
     missing = []
-    for path in _python_files():
+    for path in [*_python_files(), *(ROOT / s for s in SCRIPTS)]:
         text = path.read_text(encoding='utf-8')
         if text.startswith('#!'):
             text = text.split('\n', 1)[1]

@@ -27,7 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, TYPE_CHECKING
 
-from gear_hil.analysis.runs import GEARS, ReportError, ReportOptions
+from gear_hil.analysis.runs import ReportError, ReportOptions
+from gear_hil.base.gears import GEARS
 import numpy as np
 
 if TYPE_CHECKING:
@@ -108,7 +109,8 @@ def _new_figure(n_panels: int, options: ReportOptions, width_in: float = 8.0):
     return fig, axes
 
 
-def _save(fig, path: Path, dpi: int) -> None:
+def save_figure(fig, path: Path, dpi: int) -> None:
+    """Write ``fig`` as a PNG at ``path``, never over an existing file (ReportError)."""
     try:
         with open(path, 'xb') as f:
             fig.savefig(f, format='png', dpi=dpi)
@@ -157,7 +159,7 @@ def write_runway_figure(passive: Recording, active: Recording, out_dir: Path,
     ax.legend(loc='upper right', fontsize='small')
     fig.suptitle(f'Figure 3 - Runway profile ({passive.describe()})')
     path = out_dir / f'{stem}.png'
-    _save(fig, path, options.dpi)
+    save_figure(fig, path, options.dpi)
     note = ('the same in both runs' if same else
             'of the passive run; the active run had a different runway')
     return FigureFile(path, 3, f'Runway elevation under the three gears, {t0:g}-{t1:g} s '
@@ -179,7 +181,7 @@ def write_time_figures(passive: Recording, active: Recording, out_dir: Path,
         axes[-1].set_xlabel('time (s)')
         fig.suptitle(f'Figure {number} - {title} ({passive.describe()})')
         path = out_dir / f'{stem}.png'
-        _save(fig, path, options.dpi)
+        save_figure(fig, path, options.dpi)
         out.append(FigureFile(path, number, f'{title}, passive and active, {t0:g}-{t1:g} s.'))
     return tuple(out)
 
@@ -221,7 +223,7 @@ def write_psd_figure(passive: Recording, active: Recording, out_dir: Path,
     axes[-1].set_xlim(1.0 / segment_s, min(100.0, f_max))
     fig.suptitle(f'PSD of the fuselage accelerations ({passive.describe()})')
     path = out_dir / f'{stem}.png'
-    _save(fig, path, options.dpi)
+    save_figure(fig, path, options.dpi)
     return FigureFile(path, None, f'Welch PSD of the fuselage accelerations after '
                       f'{passive.stats.settle_s:g} s ({segment_s:g} s Hann segments, 50 % '
                       'overlap, as `gear-hil analyze`), passive and active.', 'PSD')
@@ -243,7 +245,7 @@ def write_grade_figures(pairs: Mapping[str, tuple[Recording, Recording]], out_di
         axes[-1].set_xlabel('time (s)')
         fig.suptitle(f'Figure {number} - {title}')
         path = out_dir / f'{stem}.png'
-        _save(fig, path, options.dpi)
+        save_figure(fig, path, options.dpi)
         out.append(FigureFile(path, number, f'{title} ({"; ".join(pairs)}), passive and '
                               f'active, {t0:g}-{t1:g} s.'))
     return tuple(out)

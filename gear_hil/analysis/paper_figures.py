@@ -49,7 +49,7 @@ def _sweep_reductions(study: PaperStudy, constant: str, key: str):
 def write_sensitivity_figure(study: PaperStudy, out_dir: Path,
                              options: ReportOptions) -> FigureFile:
     """Bounce-acceleration reduction against the scale factor of each swept constant."""
-    from gear_hil.analysis.figures import _save
+    from gear_hil.analysis.figures import save_figure
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(7.0, 4.0), dpi=options.dpi, layout='constrained')
@@ -71,7 +71,7 @@ def write_sensitivity_figure(study: PaperStudy, out_dir: Path,
     ax.legend(fontsize='small')
     fig.suptitle('Sensitivity of the bounce-acceleration reduction, grade D, 18 m/s')
     path = out_dir / f'{SENSITIVITY_FIGURE}.png'
-    _save(fig, path, options.dpi)
+    save_figure(fig, path, options.dpi)
     return FigureFile(path, None, f'Bounce-acceleration reduction (mean ± sd over '
                       f'{study.seeds} seeds) as each constant is scaled; negative is an '
                       'increase.', 'Sensitivity')

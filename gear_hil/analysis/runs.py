@@ -33,6 +33,7 @@ from types import MappingProxyType
 from typing import Mapping, TYPE_CHECKING
 
 from gear_hil.base.errors import GearHilError
+from gear_hil.base.gears import GEARS
 from gear_hil.base.params import param, Params
 from gear_hil.contract import topics as names
 import numpy as np
@@ -40,8 +41,6 @@ import numpy as np
 if TYPE_CHECKING:
     from gear_hil.analysis.signals import Analysis, Run, Signal
     from gear_hil.sim.simulate import SimConfig, SimResult
-
-GEARS = names.GEARS
 
 #: Topics a report needs, all with one message per step.
 TOPICS = (names.AIRFRAME_ACCEL, names.AIRFRAME_STATE, names.RUNWAY,

@@ -28,7 +28,7 @@ from pathlib import Path
 import struct
 from typing import Any, BinaryIO, Callable, Iterator
 
-from gear_hil.base.errors import RecordingFormatError
+from gear_hil.base.errors import RecordingFormatError, single_line
 from mcap.exceptions import EndOfFile
 from mcap.opcode import Opcode
 from mcap.stream_reader import StreamReader
@@ -85,7 +85,7 @@ def _complete_end(f: BinaryIO, size: int) -> int:
 
 def one_line(err: BaseException) -> str:
     """Return ``Type: message`` of an exception on one line (``Type`` alone if it says nothing)."""
-    text = ' '.join(str(err).split())
+    text = single_line(err)
     return f'{type(err).__name__}: {text}' if text else type(err).__name__
 
 

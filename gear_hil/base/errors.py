@@ -17,6 +17,11 @@
 import errno
 
 
+def single_line(text: object) -> str:
+    """Return ``str(text)`` on one line: each run of whitespace (newlines too) as one space."""
+    return ' '.join(str(text).split())
+
+
 class GearHilError(Exception):
     """Base class of every gear_hil error."""
 

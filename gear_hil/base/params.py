@@ -35,7 +35,7 @@ import re
 import typing
 from typing import Any, Callable, Mapping, Sequence, TypeVar
 
-from gear_hil.base.errors import ParameterError, ParamsFileError
+from gear_hil.base.errors import ParameterError, ParamsFileError, single_line
 
 T = TypeVar('T', bound='Params')
 
@@ -187,7 +187,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any] | None, where: str = '',
         raise ParameterError(f'{where}{exc.field}', exc.reason) from None
 
 
-_FLOAT_1_2 = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+YAML_1_2_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
     |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
     |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
     |[-+]?\.(?:inf|Inf|INF)
@@ -203,7 +203,7 @@ def _loader() -> type:
 
     Loader.yaml_implicit_resolvers = {k: list(v) for k, v in
                                       yaml.SafeLoader.yaml_implicit_resolvers.items()}
-    Loader.add_implicit_resolver('tag:yaml.org,2002:float', _FLOAT_1_2, list('-+0123456789.'))
+    Loader.add_implicit_resolver('tag:yaml.org,2002:float', YAML_1_2_FLOAT, list('-+0123456789.'))
 
     def mapping(loader, node, deep=False):
         # PyYAML keeps the last of two equal keys; a params file with both is ambiguous.
@@ -256,12 +256,12 @@ def read_yaml(path: str | Path, what: str = '',
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         at = f' at line {mark.line + 1}' if mark is not None else ''
-        problem = ' '.join(str(getattr(exc, 'problem', None) or exc).split())  # one line
+        problem = single_line(getattr(exc, 'problem', None) or exc)
         raise error(f'cannot parse {what}{at}: {problem}') from None
     except RecursionError:
         raise error(f'cannot parse {what}: nested too deeply') from None
     except ValueError as exc:  # a tagged or timestamp-like scalar its constructor refuses
-        raise error(f'cannot parse {what}: {" ".join(str(exc).split())}') from None
+        raise error(f'cannot parse {what}: {single_line(exc)}') from None
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:

@@ -28,7 +28,8 @@ import csv
 import io
 import json
 import math
-from typing import Iterator
+
+from gear_hil.cli.api import analyse
 
 #: Units of the ISO 2631-1 metrics per input unit.
 _ISO_UNITS = {'m/s^2': {'rms': 'm/s^2', 'vdv': 'm/s^1.75', 'mtvv': 'm/s^2', 'peak': 'm/s^2'},
@@ -161,39 +162,6 @@ def _csv(run, table) -> str:
     return buf.getvalue().rstrip('\n')
 
 
-def analyse(path: str, settle_s: float | None, partial: bool, progress=None):
-    """Load ``path`` for the table and analyse it; the checks of the command line.
-
-    Returns
-    -------
-    (analysis.Run, analysis.Analysis)
-
-    Raises
-    ------
-    GearHilError
-        Missing, not MCAP, corrupt, unfinished (unless ``partial``), or no contract topic.
-
-    """
-    from gear_hil.analysis.signals import analyze, load, RESPONSES
-    from gear_hil.base.errors import RecordingFormatError
-
-    run = load(path, signals=RESPONSES.values(), progress=progress)
-    if not run.finished and not partial:
-        raise RecordingFormatError(
-            f'{path}: the recording is unfinished (no MCAP footer: its writer was killed or '
-            f'the file is cut short); gear-hil recover {path} OUT.mcap writes a complete '
-            'copy, or --partial analyses what it holds')
-    present = [name for name in RESPONSES.values() if len(run.signals.get(name, ())) > 0]
-    if not present:
-        raise RecordingFormatError(
-            f'{path}: no messages on the contract topics /airframe/accel, /airframe/state, '
-            '/gear/<gear>/strut; not a gear_hil recording?')
-    try:
-        return run, analyze(run, settle_s)
-    except ValueError as exc:
-        raise RecordingFormatError(f'{path}: {exc}') from None
-
-
 def main(args: argparse.Namespace) -> int:
     """Print the statistics table of one recording."""
     from gear_hil.base.errors import CommandLineError
@@ -211,103 +179,4 @@ def main(args: argparse.Namespace) -> int:
         print(markdown(loaded, table))
     else:
         print(text(loaded, table))
-    return 0
-
-
-def _library_rate(path: str, n: int) -> tuple[int, float]:
-    """Messages/s of the mcap library framing and mcap_ros2 decoding the first ``n`` messages.
-
-    mcap's StreamReader (framing, decompression, CRCs) and one mcap_ros2 decoder per
-    channel: the per-message path this project's readers used before ``gear_hil.bag.columnar``.
-    """
-    import time
-
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
-    from mcap_ros2.decoder import DecoderFactory
-
-    schemas, decoders, count = {}, {}, 0
-    with open(path, 'rb') as f:
-        start = time.perf_counter()
-        for record in StreamReader(f, validate_crcs=True).records:
-            if isinstance(record, Schema):
-                schemas[record.id] = record
-            elif isinstance(record, Channel):
-                decoders[record.id] = DecoderFactory().decoder_for(
-                    record.message_encoding, schemas[record.schema_id])
-            elif isinstance(record, Message):
-                decoders[record.channel_id](record.data)
-                count += 1
-                if count >= n:
-                    break
-        return count, count / (time.perf_counter() - start)
-
-
-def bench_lines(path: str, repeats: int = 3, library_messages: int = 200_000
-                ) -> Iterator[str]:
-    """Yield markdown lines: analysis throughput on one recording (a benchmark, not a test).
-
-    Per repeat: decoding every message of every topic (messages/s), loading the table's
-    signals, and the table (statistics and ISO 2631-1); then, once, the mcap library
-    reading and decoding the first ``library_messages`` messages, for comparison.
-    """
-    import os
-    import platform
-    import time
-
-    from gear_hil.analysis.signals import analyze, load, RESPONSES
-    from gear_hil.bag.columnar import read_columns
-
-    size = os.path.getsize(path)
-    yield (f'gear-hil bench --analysis {path}: {size / 1e6:,.0f} MB; python '
-           f'{platform.python_version()}, {os.cpu_count()} cores; {repeats} repeats in one '
-           'process (the first also faults in fresh memory)')
-    yield ''
-    every, table_load, table_calc, messages, duration = [], [], [], 0, 0.0
-    for _ in range(repeats):
-        start = time.perf_counter()
-        cols = read_columns(path, log_times=False)
-        every.append(time.perf_counter() - start)
-        messages = sum(cols.counts.values())
-        del cols
-        start = time.perf_counter()
-        loaded = load(path, signals=RESPONSES.values())
-        mid = time.perf_counter()
-        analyze(loaded)
-        table_load.append(mid - start)
-        table_calc.append(time.perf_counter() - mid)
-        sig = loaded.signals.get('bounce_accel')
-        duration = (sig.stamp_ns[-1] - sig.stamp_ns[0]) * 1e-9 if sig is not None and len(
-            sig) else 0.0
-        del loaded
-
-    def each(values):
-        return ', '.join(f'{v:.2f}' for v in values) + ' s'
-
-    yield '| measurement | each repeat | best |'
-    yield '| --- | ---: | ---: |'
-    yield (f'| decode all {messages:,} messages, every topic | {each(every)} | '
-           f'{messages / min(every):,.0f} msg/s |')
-    totals = [a + b for a, b in zip(table_load, table_calc)]
-    for label, values in ((f"load the table's signals ({duration:,.0f} s of run)", table_load),
-                          ('statistics table and ISO 2631-1', table_calc),
-                          ('load + table', totals)):
-        yield f'| {label} | {each(values)} | {min(values):.2f} s |'
-    if library_messages > 0:
-        count, rate = _library_rate(path, library_messages)
-        yield (f'| mcap library (StreamReader, mcap_ros2 decoder), first {count:,} messages '
-               f'| | {rate:,.0f} msg/s |')
-
-
-def main_bench(path: str) -> int:
-    """Print :func:`bench_lines` (for ``gear-hil bench --analysis``)."""
-    from pathlib import Path
-
-    from gear_hil.base.errors import CommandLineError
-
-    if not Path(path).is_file():
-        raise CommandLineError(f'--analysis: {path} is not a file (give an .mcap recording)')
-    analyse(path, None, False)  # not MCAP, corrupt or no contract topic: one line, exit 2
-    for line in bench_lines(path):
-        print(line, flush=True)
     return 0

@@ -156,3 +156,36 @@ def flag_message(exc: ParameterError) -> str:
     """Return the error line of ``exc``, naming the flag (:data:`FLAGS`) of its field."""
     flag = FLAGS.get(exc.field)
     return f'{flag}: {exc.reason}' if flag else str(exc)
+
+
+def analyse(path: str, settle_s: float | None, partial: bool, progress=None):
+    """Load ``path`` for the table and analyse it; the checks of the command line.
+
+    Returns
+    -------
+    (analysis.Run, analysis.Analysis)
+
+    Raises
+    ------
+    GearHilError
+        Missing, not MCAP, corrupt, unfinished (unless ``partial``), or no contract topic.
+
+    """
+    from gear_hil.analysis.signals import analyze, load, RESPONSES
+    from gear_hil.base.errors import RecordingFormatError
+
+    run = load(path, signals=RESPONSES.values(), progress=progress)
+    if not run.finished and not partial:
+        raise RecordingFormatError(
+            f'{path}: the recording is unfinished (no MCAP footer: its writer was killed or '
+            f'the file is cut short); gear-hil recover {path} OUT.mcap writes a complete '
+            'copy, or --partial analyses what it holds')
+    present = [name for name in RESPONSES.values() if len(run.signals.get(name, ())) > 0]
+    if not present:
+        raise RecordingFormatError(
+            f'{path}: no messages on the contract topics /airframe/accel, /airframe/state, '
+            '/gear/<gear>/strut; not a gear_hil recording?')
+    try:
+        return run, analyze(run, settle_s)
+    except ValueError as exc:
+        raise RecordingFormatError(f'{path}: {exc}') from None

@@ -21,7 +21,6 @@ import os
 from pathlib import Path
 import platform
 import re
-import subprocess
 import sys
 import tempfile
 import time
@@ -29,7 +28,7 @@ from typing import Iterator
 
 from gear_hil.base.errors import CommandLineError
 from gear_hil.base.params import from_mapping
-from gear_hil.cli.analyze import main_bench
+from gear_hil.cli.api import analyse
 from gear_hil.sim.simulate import SimConfig, simulate
 
 HELP = 'measure plant steps per second'
@@ -52,7 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     """Measure offline plant steps per second."""
     if args.analysis:
-        return main_bench(args.analysis)
+        return analysis_bench(args.analysis)
     for flag, value in (('--steps', args.steps), ('--batch', args.batch)):
         if value < 1:
             raise CommandLineError(f'{flag}: must be >= 1, got {value}')
@@ -82,12 +81,20 @@ def pingpong(n: int = 3000, executor: str = 'events') -> tuple[float, float, flo
 
     env = isolated_env(None)
     cmd = [sys.executable, '-m', 'gear_hil.nodes.pingpong']
-    pong = processes.start('pong', cmd + ['pong', '0', executor], None, env)
-    try:
-        out = subprocess.run(cmd + ['ping', str(n), executor], env=env, capture_output=True,
-                             text=True, timeout=120).stdout.split()
-    finally:
-        pong.stop(10.0)
+    with tempfile.TemporaryDirectory(prefix='gear_hil_pingpong_') as tmp:
+        log = Path(tmp) / 'ping.log'
+        pong = processes.start('pong', cmd + ['pong', '0', executor], None, env)
+        ping = None
+        try:
+            ping = processes.start('ping', cmd + ['ping', str(n), executor], log, env)
+            code = ping.wait(120.0)
+        finally:
+            if ping is not None:
+                ping.stop(10.0)
+            pong.stop(10.0)
+        out = log.read_text().split()
+    if code != 0 or len(out) != 3:
+        raise RuntimeError(f'ping-pong failed (exit {code}): {" ".join(out)[-200:]}')
     rate, p50, p99 = (float(v) for v in out)
     return rate, p50, p99
 
@@ -302,3 +309,102 @@ def run_bench(steps: int = 200_000, batch: int = 1000) -> Iterator[str]:
         n = max(steps // batch, 1000)
         rate = _rate(mode, n, batch)
         yield f'| batch of {batch} seeds ({n} steps each) | {mode} | {rate:,.0f} |'
+
+
+def _library_rate(path: str, n: int) -> tuple[int, float]:
+    """Messages/s of the mcap library framing and mcap_ros2 decoding the first ``n`` messages.
+
+    mcap's StreamReader (framing, decompression, CRCs) and one mcap_ros2 decoder per
+    channel: the per-message path this project's readers used before ``gear_hil.bag.columnar``.
+    """
+    import time
+
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap_ros2.decoder import DecoderFactory
+
+    schemas, decoders, count = {}, {}, 0
+    with open(path, 'rb') as f:
+        start = time.perf_counter()
+        for record in StreamReader(f, validate_crcs=True).records:
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                decoders[record.id] = DecoderFactory().decoder_for(
+                    record.message_encoding, schemas[record.schema_id])
+            elif isinstance(record, Message):
+                decoders[record.channel_id](record.data)
+                count += 1
+                if count >= n:
+                    break
+        return count, count / (time.perf_counter() - start)
+
+
+def bench_lines(path: str, repeats: int = 3, library_messages: int = 200_000
+                ) -> Iterator[str]:
+    """Yield markdown lines: analysis throughput on one recording (a benchmark, not a test).
+
+    Per repeat: decoding every message of every topic (messages/s), loading the table's
+    signals, and the table (statistics and ISO 2631-1); then, once, the mcap library
+    reading and decoding the first ``library_messages`` messages, for comparison.
+    """
+    import os
+    import platform
+    import time
+
+    from gear_hil.analysis.signals import analyze, load, RESPONSES
+    from gear_hil.bag.columnar import read_columns
+
+    size = os.path.getsize(path)
+    yield (f'gear-hil bench --analysis {path}: {size / 1e6:,.0f} MB; python '
+           f'{platform.python_version()}, {os.cpu_count()} cores; {repeats} repeats in one '
+           'process (the first also faults in fresh memory)')
+    yield ''
+    every, table_load, table_calc, messages, duration = [], [], [], 0, 0.0
+    for _ in range(repeats):
+        start = time.perf_counter()
+        cols = read_columns(path, log_times=False)
+        every.append(time.perf_counter() - start)
+        messages = sum(cols.counts.values())
+        del cols
+        start = time.perf_counter()
+        loaded = load(path, signals=RESPONSES.values())
+        mid = time.perf_counter()
+        analyze(loaded)
+        table_load.append(mid - start)
+        table_calc.append(time.perf_counter() - mid)
+        sig = loaded.signals.get('bounce_accel')
+        duration = (sig.stamp_ns[-1] - sig.stamp_ns[0]) * 1e-9 if sig is not None and len(
+            sig) else 0.0
+        del loaded
+
+    def each(values):
+        return ', '.join(f'{v:.2f}' for v in values) + ' s'
+
+    yield '| measurement | each repeat | best |'
+    yield '| --- | ---: | ---: |'
+    yield (f'| decode all {messages:,} messages, every topic | {each(every)} | '
+           f'{messages / min(every):,.0f} msg/s |')
+    totals = [a + b for a, b in zip(table_load, table_calc)]
+    for label, values in ((f"load the table's signals ({duration:,.0f} s of run)", table_load),
+                          ('statistics table and ISO 2631-1', table_calc),
+                          ('load + table', totals)):
+        yield f'| {label} | {each(values)} | {min(values):.2f} s |'
+    if library_messages > 0:
+        count, rate = _library_rate(path, library_messages)
+        yield (f'| mcap library (StreamReader, mcap_ros2 decoder), first {count:,} messages '
+               f'| | {rate:,.0f} msg/s |')
+
+
+def analysis_bench(path: str) -> int:
+    """Print :func:`bench_lines` (for ``gear-hil bench --analysis``)."""
+    from pathlib import Path
+
+    from gear_hil.base.errors import CommandLineError
+
+    if not Path(path).is_file():
+        raise CommandLineError(f'--analysis: {path} is not a file (give an .mcap recording)')
+    analyse(path, None, False)  # not MCAP, corrupt or no contract topic: one line, exit 2
+    for line in bench_lines(path):
+        print(line, flush=True)
+    return 0

@@ -45,7 +45,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
-def config_from_args(args: argparse.Namespace):
+def tune_config(args: argparse.Namespace):
     """Build the validated :class:`~gear_hil.sim.tuning.TuneConfig` from parsed options."""
     from gear_hil.base.errors import ParameterError
     from gear_hil.base.params import from_mapping, load_sections
@@ -116,7 +116,7 @@ def main(args: argparse.Namespace) -> int:
     from gear_hil.base.progress import progress_bar
     from gear_hil.sim.tuning import tune
 
-    config = config_from_args(args)
+    config = tune_config(args)
     gears = GEARS if args.gear == 'all' else (args.gear,)
     with progress_bar('tune', args.quiet) as bar:
         table = tune(config, gears, progress=bar)

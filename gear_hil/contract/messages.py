@@ -29,6 +29,7 @@ from typing import Sequence
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from gear_hil.base.gears import GEARS
+# The contract's names, re-exported: shells need this one module (see the docstring).
 from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, check_gear,  # noqa: F401
                                       CLOCK, DIAGNOSTICS, ERROR, OK, RUNWAY, step_of, step_time_ns,
                                       STEP_TOPICS, strut_topic, TOPICS, valve_topic, VERSION, WARN)

@@ -20,11 +20,13 @@
 from __future__ import annotations
 
 from gear_hil.base.gears import check_gear, GEARS, SAFE_VALVE_M
-from gear_hil.base.steps import step_of, step_time_ns  # noqa: F401
+from gear_hil.base.steps import step_of, step_time_ns
 
-__all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'GEARS', 'RUNWAY',
-           'SAFE_VALVE_M', 'STEP_TOPICS', 'TOPICS', 'VERSION', 'check_gear', 'strut_topic',
-           'valve_topic']
+# The gear names and the step clock belong to the contract too (every topic and stamp uses
+# them); they are defined in gear_hil.base, where the cores read them.
+__all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'ERROR', 'GEARS', 'OK',
+           'RUNWAY', 'SAFE_VALVE_M', 'STEP_TOPICS', 'TOPICS', 'VERSION', 'WARN', 'check_gear',
+           'step_of', 'step_time_ns', 'strut_topic', 'valve_topic']
 
 VERSION = 1
 RUNWAY = '/runway/excitation'

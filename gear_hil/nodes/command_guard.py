@@ -37,8 +37,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
-from gear_hil.contract.topics import (ERROR, OK, SAFE_VALVE_M,  # noqa: F401 (levels, re-exported)
-                                      WARN)
+from gear_hil.contract.topics import ERROR, OK, SAFE_VALVE_M, WARN
 import numpy as np
 
 CAUSES = ('missing', 'stale', 'non_finite', 'lost')

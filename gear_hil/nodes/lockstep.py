@@ -32,8 +32,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gear_hil.nodes.command_guard import (CommandGuard, ERROR, GuardedCommands, running_status,
-                                          SAFE_VALVE_M, Status, timeout_steps)
+from gear_hil.contract.topics import ERROR, SAFE_VALVE_M
+from gear_hil.nodes.command_guard import (CommandGuard, GuardedCommands, running_status, Status,
+                                          timeout_steps)
 import numpy as np
 
 

@@ -126,7 +126,7 @@ def replay_recording(path: str, topics, speed: float, domain_id: int | None, wai
     from gear_hil.base.errors import CommandLineError, ParameterError
     from gear_hil.base.progress import progress_bar
     from gear_hil.nodes.peers import PeerGate
-    from gear_hil.nodes.runner import (_rcl_message, check_startup, default_to_localhost, lean,
+    from gear_hil.nodes.runner import (rcl_message, check_startup, default_to_localhost, lean,
                                        wait_for_acks)
     from gear_hil.stack.processes import restore_handlers, terminate_as_interrupt
     import rclpy
@@ -149,14 +149,14 @@ def replay_recording(path: str, topics, speed: float, domain_id: int | None, wai
     try:
         rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
     except _rclpy.RCLError as exc:  # e.g. ROS_SECURITY_ENABLE without a usable keystore
-        raise CommandLineError(f'cannot start ROS: {_rcl_message(exc)}') from None
+        raise CommandLineError(f'cannot start ROS: {rcl_message(exc)}') from None
     previous = terminate_as_interrupt()
     node = None
     try:
         try:
             node = Node('replay', context=ctx, **lean({}))
         except _rclpy.RCLError as exc:
-            raise CommandLineError(f'cannot start ROS: {_rcl_message(exc)}') from None
+            raise CommandLineError(f'cannot start ROS: {rcl_message(exc)}') from None
         peers = PeerGate(node, hold_s=0.5)  # each publisher matched for 0.5 s
         pubs = _publishers(node, schedule, peers)
         missing = _wait_for_subscribers(node, peers, wait_s) if wait_s > 0 else []

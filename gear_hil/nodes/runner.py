@@ -24,7 +24,7 @@ import time
 from typing import Callable
 
 from gear_hil.base.cpus import format_cpu_list, parse_cpu_list
-from gear_hil.base.errors import GearHilError, ParameterError, ParamsFileError
+from gear_hil.base.errors import GearHilError, ParameterError, ParamsFileError, single_line
 from gear_hil.base.params import check_domain_id, load_yaml
 from gear_hil.contract.ros_params import undeclared_overrides
 import rclpy
@@ -282,10 +282,9 @@ def check_startup(args) -> None:
         load_yaml(path)
 
 
-def _rcl_message(exc: Exception) -> str:
+def rcl_message(exc: Exception) -> str:
     """Return rcl's error as one line, without its source locations."""
-    text = ' '.join(str(exc).split())
-    return re.sub(r', at [^ ,]+:\d+', '', text)
+    return re.sub(r', at [^ ,]+:\d+', '', single_line(exc))
 
 
 #: How long a RuntimeError out of the executor may precede the context's shutdown by
@@ -328,7 +327,7 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         print(f'[{name}] cannot start: unknown ROS argument(s) {unknown}', file=sys.stderr)
         return 2
     except (ParameterError, ParamsFileError, _rclpy.RCLError) as exc:
-        print(f'[{name}] cannot start: {_rcl_message(exc)}', file=sys.stderr)
+        print(f'[{name}] cannot start: {rcl_message(exc)}', file=sys.stderr)
         return 2
     if localhost:
         get_logger(name).info(
@@ -358,7 +357,7 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         code = 2
     except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
         # a parameter declared by hand, not through declare_params: rclpy's own check
-        text, _, param = _rcl_message(exc).rpartition(': ')  # rclpy puts the name last
+        text, _, param = rcl_message(exc).rpartition(': ')  # rclpy puts the name last
         print(f'[{name}] invalid parameter {param}: {text}', file=sys.stderr)
         code = 2
     except GearHilError as exc:
@@ -373,7 +372,7 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         # shutdown is waited for before the error counts as one.
         if node is None and isinstance(exc, _rclpy.RCLError):
             # rcl refused the node itself, e.g. SROS2 asked of a Fast DDS without security
-            print(f'[{name}] cannot start: {_rcl_message(exc)}', file=sys.stderr)
+            print(f'[{name}] cannot start: {rcl_message(exc)}', file=sys.stderr)
             code = 2
         elif node is None or not _shut_down_within(node.context, INTERRUPT_S):
             raise

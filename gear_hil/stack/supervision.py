@@ -32,7 +32,6 @@ import math
 from pathlib import Path
 import signal
 import threading
-import time
 
 from gear_hil.contract.topics import ERROR as ERROR_LEVEL, WARN as WARN_LEVEL
 from gear_hil.stack.processes import Child
@@ -260,23 +259,33 @@ class Supervisor:
         self.matched = 0
         self._queue: list[tuple[Callable[[], bool] | None, str]] = []  # (when, JSON line)
         self._lock = threading.Lock()
+        self._changed = threading.Condition(self._lock)  # a match, or the pipe closed
+        self._closed = False
         threading.Thread(target=self._read, name='supervisor-stdout', daemon=True).start()
 
     def _read(self) -> None:
-        for line in self.child.popen.stdout:
-            word, _, value = line.strip().partition(' ')
+        try:
+            for line in self.child.popen.stdout:
+                word, _, value = line.strip().partition(' ')
+                with self._lock:
+                    if word == 'clock' and int(value) >= 0:
+                        self.time.on_clock(int(value) / 1e9)
+                    elif word == 'matched':
+                        self.matched = int(value)
+                        self._changed.notify_all()
+        finally:
             with self._lock:
-                if word == 'clock' and int(value) >= 0:
-                    self.time.on_clock(int(value) / 1e9)
-                elif word == 'matched':
-                    self.matched = int(value)
+                self._closed = True  # the node ended: nothing will match any more
+                self._changed.notify_all()
 
     def wait_matched(self, timeout_s: float) -> bool:
-        """Wait until a /diagnostics reader (the recorder) is matched, up to ``timeout_s``."""
-        end = time.monotonic() + timeout_s
-        while self.matched < 1 and time.monotonic() < end and self.child.popen.poll() is None:
-            time.sleep(0.02)
-        return self.matched >= 1
+        """Wait until a /diagnostics reader (the recorder) is matched, up to ``timeout_s``.
+
+        Woken by the node's ``matched`` line, or by its end.
+        """
+        with self._changed:
+            self._changed.wait_for(lambda: self.matched >= 1 or self._closed, timeout_s)
+            return self.matched >= 1
 
     def report(self, level: int, message: str, values: dict | None = None,
                when: Callable[[], bool] | None = None) -> None:

@@ -21,7 +21,8 @@ import tempfile
 
 from gear_control.params import ControllerParams
 from gear_hil.base.errors import ParameterError, ParamsFileError
-from gear_hil.base.params import _FLOAT_1_2, from_mapping, load_sections, load_yaml, param, Params
+from gear_hil.base.params import (from_mapping, load_sections, load_yaml, param, Params,
+                                  YAML_1_2_FLOAT)
 from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
                                            RunwayNodeParams)
 from gear_hil.sim.simulate import SimConfig
@@ -273,7 +274,7 @@ class _Dumper(yaml.SafeDumper):
     """A dumper that quotes strings load_yaml would read as YAML 1.2 floats ('0E0')."""
 
 
-_Dumper.add_implicit_resolver('tag:yaml.org,2002:float', _FLOAT_1_2, list('-+0123456789.'))
+_Dumper.add_implicit_resolver('tag:yaml.org,2002:float', YAML_1_2_FLOAT, list('-+0123456789.'))
 
 
 def _leaf_value(row):

@@ -14,6 +14,9 @@
 
 """Fixtures of the command-line tests: ``gear-hil`` run in this process."""
 
+import io
+import json
+
 from gear_hil.cli.main import main
 import pytest
 
@@ -38,3 +41,22 @@ def one_line_error(cli):
         assert needle in err, err
         assert 'Traceback' not in err
     return check
+
+
+#: The recording of the `simulated` fixture: 1.5 s of active gear, grade C.
+RUN_ARGS = ['--duration', '1.5', '--settle', '0.5', '--mode', 'active', '--seed', '3',
+            '--grade', 'C', '--quiet']
+
+
+@pytest.fixture(scope='module')
+def simulated(tmp_path_factory):
+    """``simulate --json --out`` once per test module: (the recording, its JSON)."""
+    path = tmp_path_factory.mktemp('analyze') / 'run.mcap'
+    capture = pytest.MonkeyPatch()
+    out = io.StringIO()
+    capture.setattr('sys.stdout', out)
+    try:
+        assert main(['simulate', *RUN_ARGS, '--json', '--out', str(path)]) == 0
+    finally:
+        capture.undo()
+    return path, json.loads(out.getvalue())

@@ -20,29 +20,11 @@ import json
 
 from gear_hil.analysis.rows import ROWS
 from gear_hil.bag.writer import McapWriter
-from gear_hil.cli import analyze as analyze_cmd
-from gear_hil.cli.main import main
 from gear_hil.contract import messages as itf, topics
 import pytest
 from rclpy.serialization import serialize_message
 
-RUN_ARGS = ['--duration', '1.5', '--settle', '0.5', '--mode', 'active', '--seed', '3',
-            '--grade', 'C', '--quiet']
 SIM_ONLY = ('n_steps', 'settle_steps', 'runway_source')  # derived, not in the recording
-
-
-@pytest.fixture(scope='module')
-def simulated(tmp_path_factory):
-    """``simulate --json --out`` once; its JSON and the recording."""
-    path = tmp_path_factory.mktemp('analyze') / 'run.mcap'
-    capture = pytest.MonkeyPatch()
-    out = io.StringIO()
-    capture.setattr('sys.stdout', out)
-    try:
-        assert main(['simulate', *RUN_ARGS, '--json', '--out', str(path)]) == 0
-    finally:
-        capture.undo()
-    return path, json.loads(out.getvalue())
 
 
 def _get(table, key):
@@ -142,14 +124,3 @@ def test_bad_settle_exits_2(one_line_error, simulated):
     one_line_error(['analyze', simulated[0], '--settle', '-1'], '--settle')
     one_line_error(['analyze', simulated[0], '--settle', '9'], 'no sample at or after')
     one_line_error(['analyze', simulated[0], '--settle', 'x'], '--settle')
-
-
-def test_bench_flag_checks_its_file(one_line_error, tmp_path):
-    one_line_error(['bench', '--analysis', tmp_path / 'none.mcap'], '--analysis')
-
-
-def test_bench_lines_report_the_message_count(simulated):
-    lines = list(analyze_cmd.bench_lines(str(simulated[0]), repeats=1, library_messages=100))
-    assert any('decode all 15,000 messages' in ln for ln in lines)  # 10 topics x 1500 steps
-    assert lines[2] == '| measurement | each repeat | best |'
-    assert 'first 100 messages' in lines[-1]

@@ -32,3 +32,14 @@ def test_run_bench_yields_a_markdown_table():
     assert lines[0].startswith('gear-hil bench: 2000 steps per run')
     assert lines[2] == '| run | mode | plant steps/s |'
     assert len(lines) == 4 + 4 and all(ln.startswith('| ') for ln in lines[2:])
+
+
+def test_bench_flag_checks_its_file(one_line_error, tmp_path):
+    one_line_error(['bench', '--analysis', tmp_path / 'none.mcap'], '--analysis')
+
+
+def test_bench_lines_report_the_message_count(simulated):
+    lines = list(bench.bench_lines(str(simulated[0]), repeats=1, library_messages=100))
+    assert any('decode all 15,000 messages' in ln for ln in lines)  # 10 topics x 1500 steps
+    assert lines[2] == '| measurement | each repeat | best |'
+    assert 'first 100 messages' in lines[-1]

@@ -16,9 +16,9 @@
 
 import math
 
-from gear_hil.nodes.command_guard import (CAUSES, CommandGuard, ERROR, OK, running_status,
-                                          SAFE_VALVE_M, timeout_steps, Transition,
-                                          transition_status, WARN)
+from gear_hil.contract.topics import ERROR, OK, SAFE_VALVE_M, WARN
+from gear_hil.nodes.command_guard import (CAUSES, CommandGuard, running_status, timeout_steps,
+                                          Transition, transition_status)
 import numpy as np
 import pytest
 

@@ -16,7 +16,7 @@
 
 import itertools
 
-from gear_hil.nodes.command_guard import ERROR, SAFE_VALVE_M
+from gear_hil.contract.topics import ERROR, SAFE_VALVE_M
 from gear_hil.nodes.lockstep import (controller_loss_message, PlantInputs, runway_loss_message,
                                      StepGate)
 import numpy as np

@@ -167,6 +167,15 @@ for line in sys.stdin:
 """
 
 
+def test_waiting_for_a_match_ends_when_the_supervisor_ends_unmatched(tmp_path):
+    child = processes.start('supervisor', [sys.executable, '-c', 'print("clock 0")'],
+                            tmp_path / 'supervisor.log', pipes=True)
+    try:
+        assert not Supervisor(child).wait_matched(600.0)  # woken by the closed pipe
+    finally:
+        assert child.end_input(60.0) == 0
+
+
 def test_the_supervisor_pipes_carry_the_time_in_and_statuses_out(tmp_path):
     child = processes.start('supervisor', [sys.executable, '-c', FAKE_SUPERVISOR],
                             tmp_path / 'supervisor.log', pipes=True)
