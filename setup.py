@@ -29,7 +29,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
-    # The paper page's template (gear_hil.analysis.paper_page), read with importlib.resources.
+    # The paper page's template and phrases (gear_hil.analysis.paper_page), read with
+    # importlib.resources.
     package_data={'gear_hil.analysis': ['templates/*.tmpl']},
     install_requires=['setuptools'],
     zip_safe=True,

@@ -56,8 +56,9 @@ def test_colcon_build_installs_an_ament_python_package(tmp_path):
         assert path.is_file() and path.stat().st_mode & 0o111, exe
     # The installed pid_node runs (from the install tree) and rejects a bad gear cleanly.
     site = next((inst / 'lib').glob('python3*/site-packages'))
-    # The paper page's template is package data (setup.py package_data).
+    # The paper page's template and phrases are package data (setup.py package_data).
     assert (site / 'gear_hil/analysis/templates/results.md.tmpl').is_file()
+    assert (site / 'gear_hil/analysis/templates/results_phrases.tmpl').is_file()
     run = subprocess.run([str(inst / 'lib/gear_hil/pid_node'), '--ros-args', '-p', 'gear:=tail'],
                          env={**env, 'PYTHONPATH': str(site),
                               'ROS_DOMAIN_ID': os.environ['ROS_DOMAIN_ID'],

@@ -14,9 +14,11 @@
 
 """Fixtures of the paper tests: one small run of ``gear-hil paper``, and made-up studies.
 
-The made-up studies (no simulation) fill every table and phrase of the page; the pages in
-data/results_<case>.md are what the page's f-string code (before the page became a
-template, commit 1efbbcb) wrote for them.
+The made-up studies (no simulation) fill every table and phrase of the page; between them
+they take every alternative of every phrase. The pages in data/results_<case>.md are what
+the page's f-string code wrote for them (before the page became a template, commit 1efbbcb;
+results_stiffer.md before its phrases left the code, commit c454be8), with one sentence
+corrected since: the one naming the modules that draw the figures.
 """
 
 from pathlib import Path
@@ -32,11 +34,14 @@ import pytest
 KEYS = ('bounce_accel', 'pitch_accel', 'roll_accel', 'bounce_disp', 'pitch_disp', 'roll_disp')
 GEAR_NAMES = ('nose', 'left_main', 'right_main')
 #: Made-up studies: active RMS scale (above 1 the active gear raises everything), seeds,
-#: and the sweep settings that diverge; each takes other branches of the discussion.
+#: the sweep settings that diverge and the seed of the made-up numbers; each takes other
+#: branches of the discussion ('stiffer': ka ×10 the stiffer-gear trend, and most of the
+#: effect left with ki ×0.1).
 FAKE_CASES = {
     'raises': {'active_scale': 1.6, 'seeds': 2, 'diverge': (('ka', 10.0), ('ki', 0.1))},
     'lowers': {'active_scale': 0.4, 'seeds': 3, 'diverge': ()},
     'one_seed': {'active_scale': 1.0, 'seeds': 1, 'diverge': (('travel', 0.1),)},
+    'stiffer': {'active_scale': 1.1, 'seeds': 3, 'diverge': (), 'seed': 1},
 }
 #: What the fake pages name: their command, version and folder.
 FAKE_COMMAND = 'gear-hil paper --seeds X'

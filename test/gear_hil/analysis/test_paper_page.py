@@ -14,17 +14,20 @@
 
 """Tests of gear_hil.analysis.paper_page: the page's template, its text, its overwrite rule."""
 
+import ast
 from pathlib import Path
 import re
 import string
 
 import gear_hil
+from gear_hil.analysis import paper_page
 from gear_hil.analysis.paper_page import (check_targets, is_generated, MARKER, page_phrases,
-                                          PaperCommandError, results_markdown, TEMPLATE, template)
+                                          PaperCommandError, parse_phrases, PHRASES, phrases,
+                                          results_markdown, TEMPLATE, template)
 import pytest
 
 DATA = Path(__file__).parent / 'data'
-CASES = ('raises', 'lowers', 'one_seed')
+CASES = ('raises', 'lowers', 'one_seed', 'stiffer')
 # As conftest.py's FAKE_COMMAND and FAKE_PAGE_DIR.
 COMMAND = 'gear-hil paper --seeds X'
 PAGE_DIR = Path('/fake/docs')
@@ -53,19 +56,71 @@ def test_the_template_fills_every_placeholder_and_nothing_else(fake, case):
 @pytest.mark.parametrize('case', CASES)
 def test_the_page_is_what_the_f_string_code_wrote(fake, case, monkeypatch):
     # data/results_<case>.md: the page of the same made-up study, written by the
-    # f-string code the template replaced; the template gives it byte for byte.
+    # f-string code the template and its phrases replaced (one sentence corrected since,
+    # conftest.py); the template and the phrases give it byte for byte.
     monkeypatch.setattr(gear_hil, '__version__', '0.0.test')
     study, figures = fake(case)
     expected = (DATA / f'results_{case}.md').read_text(encoding='utf-8')
     assert results_markdown(study, figures, PAGE_DIR, COMMAND) == expected
 
 
+def test_every_phrase_is_used_and_the_cases_take_every_alternative(fake, monkeypatch):
+    # Each alternative the page can say is a phrase of its own, so the made-up studies
+    # between them take every branch of every choice when they use every phrase.
+    used = set()
+    real = paper_page.phrase
+
+    def recording(name, **fields):
+        used.add(name)
+        return real(name, **fields)
+
+    monkeypatch.setattr(paper_page, 'phrase', recording)
+    for case in CASES:
+        results_markdown(*fake(case), PAGE_DIR, COMMAND)
+    assert used == set(phrases())
+
+
+def test_the_phrases_are_templates():
+    for name, phrase in phrases().items():
+        _placeholders(phrase.template)                    # no invalid $
+        assert not phrase.template.endswith('\n'), name
+    assert phrases()['spread.seeds'].template.startswith(' One draw')
+    assert phrases()['peaks.not_below'].template == ''
+
+
+def test_no_prose_is_left_in_the_code_that_writes_the_page():
+    # Its strings (docstrings aside) are phrase names, keys, separators and number formats:
+    # none holds two words in a row.
+    tree = ast.parse(Path(paper_page.__file__).read_text(encoding='utf-8'))
+    writers = [f for f in tree.body if isinstance(f, ast.FunctionDef) and f.name in (
+        '_raise_or_cut', '_range_phrase', '_setting', 'discussion_phrases', 'page_phrases',
+        'results_markdown')]
+    assert len(writers) == 6
+    docstrings = {id(f.body[0].value) for w in writers for f in ast.walk(w)
+                  if isinstance(f, ast.FunctionDef) and isinstance(f.body[0], ast.Expr)}
+    strings = [n.value for w in writers for n in ast.walk(w) if isinstance(n, ast.Constant)
+               and isinstance(n.value, str) and id(n) not in docstrings]
+    assert 'direction.some_raise' in strings and '; ' in strings
+    prose = [s for s in strings if re.search(r'[A-Za-z]{2,} +[A-Za-z]{2,}', s)]
+    assert not prose
+
+
+def test_parse_phrases():
+    text = ('Commentary [not.a.section]\n\n[a]\nfirst ${x}\n\n[b]\n\n[c]\n  two\n\n lines\n'
+            '[d]')
+    found = {k: v.template for k, v in parse_phrases(text).items()}
+    assert found == {'a': 'first ${x}', 'b': '', 'c': '  two\n\n lines', 'd': ''}
+    with pytest.raises(ValueError, match=r'\[a\] is defined twice'):
+        parse_phrases('[a]\none\n[a]\ntwo\n')
+
+
 def test_the_template_is_package_data():
     # setup.py ships gear_hil/analysis/templates/*.tmpl (package_data), and MANIFEST.in
-    # puts it in an sdist.
+    # puts them in an sdist: the page's template and its phrases.
     root = Path(__file__).parents[3]
-    path = Path(gear_hil.__file__).parent / 'analysis' / Path(*TEMPLATE)
-    assert path.is_file() and path.name.endswith('.tmpl')
+    for parts in (TEMPLATE, PHRASES):
+        path = Path(gear_hil.__file__).parent / 'analysis' / Path(*parts)
+        assert path.is_file() and path.name.endswith('.tmpl')
     setup = (root / 'setup.py').read_text(encoding='utf-8')
     assert "package_data={'gear_hil.analysis': ['templates/*.tmpl']}" in setup
     assert 'recursive-include gear_hil/analysis/templates *.tmpl' in \
