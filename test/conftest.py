@@ -50,6 +50,7 @@ if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
 from hypothesis import HealthCheck, settings  # noqa: E402
 import pytest  # noqa: E402
 
+#: How long ``ros.spin_until`` waits by default (the node-level tests rely on it).
 DEADLINE_S = 10.0
 ROOT = Path(__file__).resolve().parents[1]
 

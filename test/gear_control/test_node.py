@@ -25,7 +25,6 @@ from gear_hil.contract.topics import SAFE_VALVE_M
 import pytest
 
 DT = 0.001
-DEADLINE_S = 10.0
 
 
 class StrutPeer:

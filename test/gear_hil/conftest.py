@@ -12,9 +12,16 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Recordings the tests of several gear_hil layers share (made here, not copied)."""
+"""What the tests of several gear_hil layers share (made here, not copied).
+
+Recordings (an offline run, a recorder-like file, a killed one, a passive/active pair) and
+checks: arrays equal to 1e-12, a PNG's size.
+"""
+
+import struct
 
 from mcap.reader import make_reader
+import numpy as np
 import pytest
 
 #: Steps of the ``recorder_like`` recording.
@@ -77,3 +84,37 @@ def killed(tmp_path):
     # Cut in the middle of the data section: the last chunk is torn, the summary gone.
     cut.write_bytes(data[:int(len(data) * 0.6)])
     return cut
+
+
+@pytest.fixture(scope='module')
+def runs(tmp_path_factory, offline_mcap):
+    """Return a passive and an active recording of the same runway, made once per module.
+
+    ``{'dir': their folder, 'passive': path, 'active': path}``. A module whose tests need
+    more (``gear-hil report`` run on them) overrides ``runs``, asking for this one.
+    """
+    d = tmp_path_factory.mktemp('pair')
+    return {'dir': d, 'passive': offline_mcap(d / 'passive.mcap', 'passive'),
+            'active': offline_mcap(d / 'active.mcap', 'active')}
+
+
+@pytest.fixture(scope='session')
+def assert_close():
+    """Return a check: ACTUAL equals EXPECTED (as float arrays) to ``atol`` (1e-12), rtol 0."""
+    def check(actual, expected, atol=1e-12):
+        np.testing.assert_allclose(np.asarray(actual, float), np.asarray(expected, float),
+                                   rtol=0, atol=atol)
+    return check
+
+
+@pytest.fixture(scope='session')
+def png_size():
+    """Return a reader of a PNG file: ``((width, height), size in bytes)``.
+
+    It asserts that the file is a PNG (its signature, then the IHDR chunk).
+    """
+    def read(path):
+        data = path.read_bytes()
+        assert data[:8] == b'\x89PNG\r\n\x1a\n' and data[12:16] == b'IHDR'
+        return struct.unpack('>II', data[16:24]), len(data)
+    return read

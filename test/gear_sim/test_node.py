@@ -27,7 +27,6 @@ import pytest
 
 DT = 0.001
 N_STEPS = 10
-DEADLINE_S = 10.0
 OFFSET = (2e-4, -1e-4, 3e-4)
 
 

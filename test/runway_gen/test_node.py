@@ -25,7 +25,6 @@ from runway_gen.node import RunwayNode
 from runway_gen.params import RunwayParams
 
 DT = 0.001
-DEADLINE_S = 10.0
 
 
 class CountingRunway(RunwayNode):

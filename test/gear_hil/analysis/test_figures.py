@@ -16,7 +16,6 @@
 
 from dataclasses import replace
 from pathlib import Path
-import struct
 
 from gear_hil.analysis.figures import (FigureFile, GRADE_FIGURES, has_psd, TIME_FIGURES,
                                        write_grade_figures, write_pair_figures, write_psd_figure)
@@ -43,20 +42,14 @@ def pair():
     return _pair()
 
 
-def _png_size(path):
-    data = path.read_bytes()
-    assert data[:8] == b'\x89PNG\r\n\x1a\n' and data[12:16] == b'IHDR'
-    return struct.unpack('>II', data[16:24])
-
-
-def test_a_pair_gives_figures_3_to_10_and_the_psds(pair, tmp_path):
+def test_a_pair_gives_figures_3_to_10_and_the_psds(pair, tmp_path, png_size):
     assert has_psd(pair[0]) and has_psd(pair[1])
     figures = write_pair_figures(*pair, tmp_path, OPTIONS)
     assert [f.number for f in figures] == [3, *(f[1] for f in TIME_FIGURES), None]
     assert [f.label for f in figures][-1] == 'PSD'
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f.path.name for f in figures)
     for fig in figures:
-        width, height = _png_size(fig.path)
+        (width, height), _ = png_size(fig.path)
         assert width >= 200 and height >= 100, fig.path
     assert 'the same in both runs' in figures[0].caption and '1-2 s' in figures[0].caption
     with pytest.raises(ReportError, match='exists; reports never overwrite files'):

@@ -23,15 +23,6 @@ import numpy as np
 import pytest
 
 
-@pytest.fixture(scope='module')
-def runs(tmp_path_factory, offline_mcap):
-    """Return a passive and an active recording of the same runway."""
-    d = tmp_path_factory.mktemp('report')
-    passive = offline_mcap(d / 'passive.mcap', 'passive')
-    active = offline_mcap(d / 'active.mcap', 'active')
-    return {'dir': d, 'passive': passive, 'active': active}
-
-
 def test_table_is_the_analysis_of_each_file(runs):
     # One decode per file: the table's RMS are gear_hil.analysis.signals's statistics of that
     # file (what `gear-hil analyze --settle 1` reports), and agree with rms_table.

@@ -26,13 +26,6 @@ import numpy as np
 import pytest
 
 
-@pytest.fixture(scope='module')
-def runs(tmp_path_factory, offline_mcap):
-    """Return an active recording (as test_report.py's)."""
-    d = tmp_path_factory.mktemp('runs')
-    return {'dir': d, 'active': offline_mcap(d / 'active.mcap', 'active')}
-
-
 def test_simulated_run_equals_its_recording(runs):
     # The figures of `gear-hil paper` come from simulated_run; a report of the recorded
     # file sees the same stamps, values and configuration.

@@ -36,7 +36,6 @@ VELOCITIES = ['bounce_velocity_m_per_s', 'pitch_velocity_rad_per_s', 'roll_veloc
               'nose_unsprung_velocity_m_per_s', 'left_main_unsprung_velocity_m_per_s',
               'right_main_unsprung_velocity_m_per_s']
 SETTLE_S = 0.2
-TOL = 1e-12
 
 
 @pytest.fixture(scope='module')
@@ -50,10 +49,6 @@ def run(tmp_path_factory):
     write_offline_mcap(path, cfg, res)
     return {'cfg': cfg, 'res': res, 'sig': res.signals, 'path': path,
             'arrays': analysis.load_run(path), 'table': analysis.rms_table(path, SETTLE_S)}
-
-
-def _close(actual, expected):
-    np.testing.assert_allclose(actual, expected, rtol=0, atol=TOL)
 
 
 def test_load_run_returns_every_step_topic_in_contract_order(run):
@@ -83,49 +78,49 @@ def test_field_shapes(run):
         arrays[topics.AIRFRAME_ACCEL]['yaw']
 
 
-def test_airframe_arrays_equal_the_simulator_signals(run):
+def test_airframe_arrays_equal_the_simulator_signals(run, assert_close):
     st, sig = run['arrays'][topics.AIRFRAME_STATE], run['sig']
     for j in range(6):
-        _close(st['position'][:, j], sig[POSITIONS[j]])
-        _close(st['velocity'][:, j], sig[VELOCITIES[j]])
+        assert_close(st['position'][:, j], sig[POSITIONS[j]])
+        assert_close(st['velocity'][:, j], sig[VELOCITIES[j]])
 
 
-def test_acceleration_arrays_equal_the_simulator_signals(run):
+def test_acceleration_arrays_equal_the_simulator_signals(run, assert_close):
     acc, sig = run['arrays'][topics.AIRFRAME_ACCEL], run['sig']
-    _close(acc['bounce'], sig['bounce_accel_m_per_s2'])
-    _close(acc['pitch'], sig['pitch_accel_rad_per_s2'])
-    _close(acc['roll'], sig['roll_accel_rad_per_s2'])
+    assert_close(acc['bounce'], sig['bounce_accel_m_per_s2'])
+    assert_close(acc['pitch'], sig['pitch_accel_rad_per_s2'])
+    assert_close(acc['roll'], sig['roll_accel_rad_per_s2'])
     assert np.abs(acc['bounce']).max() > 0.1  # a real signal, not zeros
 
 
 @pytest.mark.parametrize('gear', GEARS)
-def test_strut_arrays_equal_the_simulator_signals(run, gear):
+def test_strut_arrays_equal_the_simulator_signals(run, gear, assert_close):
     st, sig = run['arrays'][topics.strut_topic(gear)], run['sig']
-    _close(st['position'][:, 0], sig[f'{gear}_strut_m'])
-    _close(st['velocity'][:, 0], sig[f'{gear}_strut_rate_m_per_s'])
+    assert_close(st['position'][:, 0], sig[f'{gear}_strut_m'])
+    assert_close(st['velocity'][:, 0], sig[f'{gear}_strut_rate_m_per_s'])
 
 
 @pytest.mark.parametrize('gear', GEARS)
-def test_strut_effort_is_the_active_force_of_the_previous_step(run, gear):
+def test_strut_effort_is_the_active_force_of_the_previous_step(run, gear, assert_close):
     effort = run['arrays'][topics.strut_topic(gear)]['effort'][:, 0]
     force = run['sig'][f'{gear}_active_force_n']
     assert effort[0] == 0.0
-    _close(effort[1:], force[:-1])
+    assert_close(effort[1:], force[:-1])
     assert np.abs(force).max() > 100.0
 
 
 @pytest.mark.parametrize('i, gear', list(enumerate(GEARS)))
-def test_valve_arrays_equal_the_simulator_commands(run, i, gear):
+def test_valve_arrays_equal_the_simulator_commands(run, i, gear, assert_close):
     cmd = run['arrays'][topics.valve_topic(gear)]['position'][:, 0]
-    _close(cmd, run['res'].valve_command_m[:, i])
+    assert_close(cmd, run['res'].valve_command_m[:, i])
     assert np.abs(cmd).max() > 0.0
 
 
-def test_runway_arrays_equal_the_simulator_signals(run):
+def test_runway_arrays_equal_the_simulator_signals(run, assert_close):
     rw, sig = run['arrays'][topics.RUNWAY], run['sig']
     for i, g in enumerate(GEARS):
-        _close(rw['position'][:, i], sig[f'{g}_elevation_m'])
-        _close(rw['velocity'][:, i], sig[f'{g}_elevation_rate_m_per_s'])
+        assert_close(rw['position'][:, i], sig[f'{g}_elevation_m'])
+        assert_close(rw['velocity'][:, i], sig[f'{g}_elevation_rate_m_per_s'])
 
 
 def test_rms_table_equals_the_simulator_rms(run):
@@ -207,7 +202,7 @@ def test_accel_type_is_read_field_by_field(tmp_path):
 
 # --------------------------------------------------------------------------- named signals
 
-def test_run_has_named_signals_equal_to_the_simulator(run):
+def test_run_has_named_signals_equal_to_the_simulator(run, assert_close):
     loaded = analysis.load(run['path'])
     sig, n = run['sig'], run['cfg'].n_steps
     assert loaded.finished and loaded.path == run['path']
@@ -219,14 +214,14 @@ def test_run_has_named_signals_equal_to_the_simulator(run):
                       ('unsprung_disp.nose', 'nose_unsprung_m')):
         s = loaded[name]
         assert isinstance(s, analysis.Signal) and len(s) == n
-        _close(s.values, sig[ref])
+        assert_close(s.values, sig[ref])
         np.testing.assert_allclose(s.time_s, np.arange(n) * 1e-3, rtol=1e-15, atol=0)
     assert loaded['bounce_accel'].unit == 'm/s^2' and loaded['pitch_accel'].unit == 'rad/s^2'
-    _close(loaded['valve_cmd.right_main'].values, run['res'].valve_command_m[:, 2])
+    assert_close(loaded['valve_cmd.right_main'].values, run['res'].valve_command_m[:, 2])
     # force: the effort of the strut sample at t_k is Q_{k-1}; the signal is Q_k at t_k
     force = loaded['force.nose']
     assert len(force) == n - 1 and force.stamp_ns[-1] == (n - 2) * 1_000_000
-    _close(force.values, sig['nose_active_force_n'][:-1])
+    assert_close(force.values, sig['nose_active_force_n'][:-1])
     assert loaded.config['settle_s'] == SETTLE_S and loaded.settle_s == SETTLE_S
     assert set(loaded.metadata) == {'gear_hil', 'gear_hil.counts'}
     assert all(d['library'] == 0 for d in loaded.decoders.values())

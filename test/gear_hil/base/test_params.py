@@ -28,6 +28,7 @@ from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, Recor
 from gear_hil.sim.simulate import SimConfig
 from gear_sim.params import PlantParams
 from hypothesis import example, given, reject, strategies as st
+from param_strategies import leaf_value  # test/support/ (pytest.ini pythonpath)
 import pytest
 from runway_gen.params import RunwayParams
 import yaml
@@ -277,24 +278,6 @@ class _Dumper(yaml.SafeDumper):
 _Dumper.add_implicit_resolver('tag:yaml.org,2002:float', YAML_1_2_FLOAT, list('-+0123456789.'))
 
 
-def _leaf_value(row):
-    """Return a strategy of valid values for one described leaf (its type, range, choices)."""
-    if row.get('choices'):
-        return st.sampled_from(row['choices'])
-    if row['type'] == 'bool':
-        return st.booleans()
-    if row['type'] == 'str':
-        return st.text(max_size=10)
-    lo = row.get('min')
-    hi = row.get('max')
-    if row['type'] == 'int':
-        return st.integers(0 if lo is None else int(lo), 2 ** 40 if hi is None else int(hi))
-    lo = -1e9 if lo is None else float(lo)
-    hi = 1e9 if hi is None else float(hi)
-    return st.floats(lo, hi, exclude_min=bool(row.get('min_exclusive')), allow_nan=False,
-                     allow_infinity=False)
-
-
 @st.composite
 def _valid(draw):
     """Draw a class and a mapping of some of its leaves, each leaf valid on its own."""
@@ -302,7 +285,7 @@ def _valid(draw):
     rows = cls.describe()
     tree = {}
     for row in draw(st.lists(st.sampled_from(rows), max_size=6, unique_by=lambda r: r['name'])):
-        _set(tree, row['name'], draw(_leaf_value(row)))
+        _set(tree, row['name'], draw(leaf_value(row)))
     return cls, tree
 
 

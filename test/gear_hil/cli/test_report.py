@@ -15,8 +15,8 @@
 """Tests of ``gear-hil report`` (gear_hil.cli.report): the command's table, figures, bad input."""
 
 import re
-import struct
 
+from gear_hil.analysis.figures import TIME_FIGURES
 from gear_hil.analysis.report import default_out_dir, MARKDOWN_NAME
 from gear_hil.analysis.rows import get as _get, ROWS
 from gear_hil.analysis.signals import PSD_SEGMENT_S, rms_table
@@ -25,21 +25,21 @@ from gear_hil.cli.main import main
 import pytest
 
 SETTLE = '1'
-FIGURES = ['fig03_runway_profile', 'fig04_bounce_accel', 'fig05_pitch_accel',
-           'fig06_roll_accel', 'fig07_bounce_disp', 'fig08_pitch_disp', 'fig09_roll_disp',
-           'fig10_strut_travel', 'psd_accel']
+#: The report's figures: the runway (the stem write_runway_figure defaults to), the time
+#: histories of gear_hil.analysis.figures, the PSDs (write_psd_figure's default stem).
+FIGURES = ['fig03_runway_profile', *(f[0] for f in TIME_FIGURES), 'psd_accel']
 
 
 @pytest.fixture(scope='module')
-def runs(tmp_path_factory, offline_mcap):
-    """Return a passive and an active recording of the same runway, reported once."""
-    d = tmp_path_factory.mktemp('report')
-    passive = offline_mcap(d / 'passive.mcap', 'passive')
-    active = offline_mcap(d / 'active.mcap', 'active')
-    code = main(['report', '--passive', str(passive), '--active', str(active),
+def runs(runs):
+    """Return the passive and active recordings (test/gear_hil/conftest.py), reported once.
+
+    As there, with ``'out'``: the report's default folder, next to the active file.
+    """
+    code = main(['report', '--passive', str(runs['passive']), '--active', str(runs['active']),
                  '--settle', SETTLE, '--quiet'])
     assert code == 0
-    return {'dir': d, 'passive': passive, 'active': active, 'out': default_out_dir(active)}
+    return {**runs, 'out': default_out_dir(runs['active'])}
 
 
 def test_default_folder_is_next_to_the_active_file(runs):
@@ -58,18 +58,12 @@ def test_table_values_are_rms_table_of_each_file(runs):
     assert pas['bounce_accel'] != act['bounce_accel']  # the active gear does something
 
 
-def _png_size(path):
-    data = path.read_bytes()
-    assert data[:8] == b'\x89PNG\r\n\x1a\n' and data[12:16] == b'IHDR'
-    return struct.unpack('>II', data[16:24]), len(data)
-
-
-def test_every_figure_is_a_valid_png_referenced_by_the_page(runs):
+def test_every_figure_is_a_valid_png_referenced_by_the_page(runs, png_size):
     text = (runs['out'] / MARKDOWN_NAME).read_text(encoding='utf-8')
     files = sorted(p.stem for p in runs['out'].glob('*.png'))
     assert files == sorted(FIGURES)
     for stem in FIGURES:
-        (width, height), size = _png_size(runs['out'] / f'{stem}.png')
+        (width, height), size = png_size(runs['out'] / f'{stem}.png')
         assert width >= 600 and height >= 300 and 20_000 < size < 400_000
         assert f']({stem}.png)' in text
     for n in range(3, 11):

@@ -24,6 +24,7 @@ from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, Recor
                                            RunwayNodeParams)
 from gear_hil.contract.ros_params import declare_params
 from hypothesis import given, reject, strategies as st
+from param_strategies import leaf_value  # test/support/ (pytest.ini pythonpath)
 import pytest
 from rcl_interfaces.msg import ParameterType
 import rclpy
@@ -266,29 +267,13 @@ def test_any_overrides_raise_only_parameter_errors(shared_context, case):
     assert _declare(shared_context, cls, {}) == cls() and isinstance(built, cls)
 
 
-def _leaf_value(row):
-    """Return a strategy of valid values for one described leaf (its type, range, choices)."""
-    if row.get('choices'):
-        return st.sampled_from(row['choices'])
-    if row['type'] == 'bool':
-        return st.booleans()
-    if row['type'] == 'str':
-        return st.text(max_size=10)
-    lo, hi = row.get('min'), row.get('max')
-    if row['type'] == 'int':
-        return st.integers(0 if lo is None else int(lo), 2 ** 40 if hi is None else int(hi))
-    return st.floats(-1e9 if lo is None else float(lo), 1e9 if hi is None else float(hi),
-                     exclude_min=bool(row.get('min_exclusive')), allow_nan=False,
-                     allow_infinity=False)
-
-
 @st.composite
 def _valid_overrides(draw):
     """Draw a node class and valid values for some of its leaves."""
     cls = draw(st.sampled_from(NODE_CLASSES))
     rows = draw(st.lists(st.sampled_from(cls.describe()), max_size=5,
                          unique_by=lambda r: r['name']))
-    return cls, {row['name']: draw(_leaf_value(row)) for row in rows}
+    return cls, {row['name']: draw(leaf_value(row)) for row in rows}
 
 
 @given(case=_valid_overrides())

@@ -40,7 +40,6 @@ POSITIONS = ['bounce_m', 'pitch_rad', 'roll_rad', 'nose_unsprung_m', 'left_main_
 VELOCITIES = ['bounce_velocity_m_per_s', 'pitch_velocity_rad_per_s', 'roll_velocity_rad_per_s',
               'nose_unsprung_velocity_m_per_s', 'left_main_unsprung_velocity_m_per_s',
               'right_main_unsprung_velocity_m_per_s']
-TOL = 1e-12
 
 
 def _config(**kw):
@@ -58,11 +57,6 @@ def run(tmp_path_factory):
     counts = write_offline_mcap(path, cfg, res)
     return {'cfg': cfg, 'res': res, 'sig': res.signals, 'path': path, 'counts': counts,
             'rec': read_run(path)}
-
-
-def _close(actual, expected):
-    np.testing.assert_allclose(np.asarray(actual, float), np.asarray(expected, float),
-                               rtol=0, atol=TOL)
 
 
 def _stamp(m):
@@ -121,52 +115,52 @@ def test_metadata(run):
     assert {t: int(counts[t]) for t in topics.TOPICS} == run['counts']
 
 
-def test_runway_messages(run):
+def test_runway_messages(run, assert_close):
     msgs, sig = run['rec'].decode(topics.RUNWAY), run['sig']
     assert all(list(m.name) == list(GEARS) for m in msgs)
     for i, g in enumerate(GEARS):
-        _close([m.position[i] for m in msgs], sig[f'{g}_elevation_m'])
-        _close([m.velocity[i] for m in msgs], sig[f'{g}_elevation_rate_m_per_s'])
+        assert_close([m.position[i] for m in msgs], sig[f'{g}_elevation_m'])
+        assert_close([m.velocity[i] for m in msgs], sig[f'{g}_elevation_rate_m_per_s'])
     assert all(len(m.effort) == 0 for m in msgs)
 
 
 @pytest.mark.parametrize('gear', GEARS)
-def test_strut_messages_carry_s_s_dot_and_the_force_held_until_t_k(run, gear):
+def test_strut_messages_carry_s_s_dot_and_the_force_held_until_t_k(run, gear, assert_close):
     msgs, sig = run['rec'].decode(topics.strut_topic(gear)), run['sig']
     assert all(list(m.name) == [gear] for m in msgs)
-    _close([m.position[0] for m in msgs], sig[f'{gear}_strut_m'])
-    _close([m.velocity[0] for m in msgs], sig[f'{gear}_strut_rate_m_per_s'])
+    assert_close([m.position[0] for m in msgs], sig[f'{gear}_strut_m'])
+    assert_close([m.velocity[0] for m in msgs], sig[f'{gear}_strut_rate_m_per_s'])
     effort = np.array([m.effort[0] for m in msgs])
     force = sig[f'{gear}_active_force_n']
     assert effort[0] == 0.0
-    _close(effort[1:], force[:-1])
+    assert_close(effort[1:], force[:-1])
 
 
 @pytest.mark.parametrize('i, gear', list(enumerate(GEARS)))
-def test_valve_messages_are_the_simulator_commands(run, i, gear):
+def test_valve_messages_are_the_simulator_commands(run, i, gear, assert_close):
     msgs = run['rec'].decode(topics.valve_topic(gear))
     assert all(list(m.name) == [gear] for m in msgs)
     assert all(len(m.velocity) == len(m.effort) == 0 for m in msgs)
-    _close([m.position[0] for m in msgs], run['res'].valve_command_m[:, i])
+    assert_close([m.position[0] for m in msgs], run['res'].valve_command_m[:, i])
 
 
-def test_airframe_state_messages(run):
+def test_airframe_state_messages(run, assert_close):
     msgs, sig = run['rec'].decode(topics.AIRFRAME_STATE), run['sig']
     assert all(list(m.name) == DOF for m in msgs)
     for j in range(6):
-        _close([m.position[j] for m in msgs], sig[POSITIONS[j]])
-        _close([m.velocity[j] for m in msgs], sig[VELOCITIES[j]])
+        assert_close([m.position[j] for m in msgs], sig[POSITIONS[j]])
+        assert_close([m.velocity[j] for m in msgs], sig[VELOCITIES[j]])
 
 
-def test_airframe_accel_messages(run):
+def test_airframe_accel_messages(run, assert_close):
     msgs, sig = run['rec'].decode(topics.AIRFRAME_ACCEL), run['sig']
     assert all(m.header.frame_id == 'fuselage_cg' for m in msgs)
-    _close([m.accel.linear.z for m in msgs], sig['bounce_accel_m_per_s2'])
-    _close([m.accel.angular.y for m in msgs], sig['pitch_accel_rad_per_s2'])
-    _close([m.accel.angular.x for m in msgs], sig['roll_accel_rad_per_s2'])
+    assert_close([m.accel.linear.z for m in msgs], sig['bounce_accel_m_per_s2'])
+    assert_close([m.accel.angular.y for m in msgs], sig['pitch_accel_rad_per_s2'])
+    assert_close([m.accel.angular.x for m in msgs], sig['roll_accel_rad_per_s2'])
 
 
-def test_rosbags_reads_the_file_with_the_same_values(run):
+def test_rosbags_reads_the_file_with_the_same_values(run, assert_close):
     sig = run['sig']
     with AnyReader([Path(run['path'])]) as reader:
         conns = {c.topic: c for c in reader.connections}
@@ -189,20 +183,20 @@ def test_rosbags_reads_the_file_with_the_same_values(run):
             vel.append(m.velocity[0])
             eff.append(m.effort[0])
     assert stamps == [k * 1_000_000 for k in range(run['cfg'].n_steps)]
-    _close(pos, sig['left_main_strut_m'])
-    _close(vel, sig['left_main_strut_rate_m_per_s'])
-    _close(eff, np.r_[0.0, sig['left_main_active_force_n'][:-1]])
+    assert_close(pos, sig['left_main_strut_m'])
+    assert_close(vel, sig['left_main_strut_rate_m_per_s'])
+    assert_close(eff, np.r_[0.0, sig['left_main_active_force_n'][:-1]])
 
 
-def test_rosbags_typestore_decodes_with_the_stored_schema(run):
+def test_rosbags_typestore_decodes_with_the_stored_schema(run, assert_close):
     rec = run['rec'][topics.AIRFRAME_ACCEL]
     store = get_typestore(Stores.EMPTY)
     store.register(get_types_from_msg(rec.definition, rec.type_name))
     msgs = [store.deserialize_cdr(data, rec.type_name) for data in rec.data]
     sig = run['sig']
-    _close([m.accel.linear.z for m in msgs], sig['bounce_accel_m_per_s2'])
-    _close([m.accel.angular.y for m in msgs], sig['pitch_accel_rad_per_s2'])
-    _close([m.accel.angular.x for m in msgs], sig['roll_accel_rad_per_s2'])
+    assert_close([m.accel.linear.z for m in msgs], sig['bounce_accel_m_per_s2'])
+    assert_close([m.accel.angular.y for m in msgs], sig['pitch_accel_rad_per_s2'])
+    assert_close([m.accel.angular.x for m in msgs], sig['roll_accel_rad_per_s2'])
 
 
 def test_run_config_overrides_the_config_metadata(tmp_path):

@@ -32,14 +32,9 @@ STRUT = '/gear/nose/strut'
 LEFT = '/gear/left_main/strut'
 
 
-def t_ns(k):
-    """Return the stamp of step k."""
-    return itf.step_time_ns(k, DT)
-
-
 def strut(k, gear='nose'):
     """Return the strut sample of step k (distinct values per step)."""
-    return itf.strut_msg(gear, t_ns(k), 0.001 * k, 0.01 * k, 100.0 * k)
+    return itf.strut_msg(gear, itf.step_time_ns(k, DT), 0.001 * k, 0.01 * k, 100.0 * k)
 
 
 class Peer:
@@ -154,7 +149,8 @@ def test_corrupt_writes_the_value_into_the_field(ros, tmp_path, value, check):
     assert [x.effort[0] for x in (m[0], m[2])] == [0.0, 200.0]
     assert check(m[1].effort[0])
     assert m[1].position[0] == 0.001 and m[1].velocity[0] == 0.01
-    assert itf.from_stamp(m[1].header.stamp) == t_ns(1) and list(m[1].name) == ['nose']
+    assert itf.from_stamp(m[1].header.stamp) == itf.step_time_ns(1, DT)
+    assert list(m[1].name) == ['nose']
 
 
 def test_freeze_holds_the_values_with_fresh_stamps(ros, tmp_path):
@@ -280,7 +276,7 @@ def test_the_faulted_stream_and_each_fault_are_in_the_recording(ros, tmp_path):
     ros.spin_until(lambda: False, 0.3)
     recorder.close()
     run = read_run(path)
-    assert list(run[STRUT].log_time_ns) == [t_ns(k) for k in (0, 2, 3)]
+    assert list(run[STRUT].log_time_ns) == [itf.step_time_ns(k, DT) for k in (0, 2, 3)]
     statuses = [s for d in run[itf.DIAGNOSTICS].data
                 for s in deserialize_message(d, DiagnosticArray).status if s.name == STATUS]
     edges = [s for s in statuses if s.message.endswith(('started', 'ended'))]

@@ -30,13 +30,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 DT = 0.7        # s: stamps cross whole seconds, so sec and nanosec both matter
 N = 3
-DEADLINE_S = 10.0
 CONFIG = {'mode': 'active', 'runway': {'grade': 'D', 'seed': 4}}
-
-
-def t_ns(k):
-    """Return the stamp of step k."""
-    return itf.step_time_ns(k, DT)
 
 
 def runway_values(k):
@@ -46,7 +40,7 @@ def runway_values(k):
 
 def message(topic, k):
     """Return the contract message of ``topic`` at step k (interface helpers)."""
-    t = t_ns(k)
+    t = itf.step_time_ns(k, DT)
     if topic == itf.CLOCK:
         return itf.clock_msg(t)
     if topic == itf.RUNWAY:
@@ -136,7 +130,7 @@ def test_records_every_topic_until_expected_steps_then_reads_back(ros, tmp_path)
         assert list(rec.publish_time_ns) == list(rec.log_time_ns)
         assert [cdr_stamp_ns(d) for d in rec.data] == list(rec.log_time_ns)
         if topic != itf.DIAGNOSTICS:
-            assert list(rec.log_time_ns) == [t_ns(k) for k in range(N)]
+            assert list(rec.log_time_ns) == [itf.step_time_ns(k, DT) for k in range(N)]
     # The recorded bytes are the published messages.
     for topic in itf.STEP_TOPICS:
         cls = itf.MESSAGE_TYPES[itf.TOPICS[topic]]
@@ -188,7 +182,7 @@ def test_messages_after_close_are_ignored(ros, tmp_path):
         peer.send(topic, 0)
     assert ros.spin_until(lambda: node.done.done())
     node.close()
-    node._on_message(itf.CLOCK, serialize_message(itf.clock_msg(t_ns(1))))
+    node._on_message(itf.CLOCK, serialize_message(itf.clock_msg(itf.step_time_ns(1, DT))))
     run = read_run(path)
     assert run.finished and run.counts[itf.CLOCK] == 1
 
