@@ -43,3 +43,9 @@ def test_bench_lines_report_the_message_count(simulated):
     assert any('decode all 15,000 messages' in ln for ln in lines)  # 10 topics x 1500 steps
     assert lines[2] == '| measurement | each repeat | best |'
     assert 'first 100 messages' in lines[-1]
+
+
+@pytest.mark.ros
+def test_pingpong_measures_round_trips_between_two_processes():
+    rate, p50_us, p99_us = bench.pingpong(100)  # its ping and pong started by stack.processes
+    assert rate > 0.0 and 0.0 < p50_us <= p99_us
