@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import struct
 import sys
+import threading
 import time
 from typing import Callable
 
@@ -35,6 +37,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.logging import get_logger
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 #: What a node started without ROS_AUTOMATIC_DISCOVERY_RANGE uses (docs/security.md).
@@ -287,25 +290,30 @@ def rcl_message(exc: Exception) -> str:
     return re.sub(r', at [^ ,]+:\d+', '', single_line(exc))
 
 
-#: How long a RuntimeError out of the executor may precede the context's shutdown by
-#: rclpy's signal handler, which runs on a thread of its own (wall seconds).
-INTERRUPT_S = 2.0
-
-
-def _shut_down_within(context, timeout_s: float) -> bool:
-    """Wait until ``context`` is shut down (a signal's doing), up to ``timeout_s``."""
-    end = time.monotonic() + timeout_s
-    while context.ok() and time.monotonic() < end:
-        time.sleep(0.01)
-    return not context.ok()
-
-
 def _quietly(call: Callable[[], object]) -> None:
     """Call ``call`` during teardown, where a second signal or a context gone down is normal."""
     try:
         call()
     except (KeyboardInterrupt, ExternalShutdownException, _rclpy.RCLError):
         pass
+
+
+#: What ends a node's spin, as Ctrl-C does.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def _stop_on_signals(stop: threading.Event) -> dict:
+    """Make SIGINT and SIGTERM set ``stop``; return the handlers replaced ({} off the main thread).
+
+    rclpy's own handlers end in a KeyboardInterrupt, which Python raises in whatever code
+    runs next: when that is code the C++ EventsExecutor called (registering a QoS event
+    handler in its first spin), the exception cannot pass through C++ and the process
+    aborts ("terminate called after throwing ... KeyboardInterrupt"; measured: 4 to 6 of
+    60 Ctrl-Cs sent as a node started). A flag raises nothing anywhere.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {sig: signal.signal(sig, lambda signum, frame: stop.set()) for sig in STOP_SIGNALS}
 
 
 def run_node(factory: Callable[[], Node], args=None) -> int:
@@ -317,11 +325,27 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
     spin quietly. The node's ``cpu_affinity`` and ``cpu_dma_latency_us`` are applied once it
     is built (:func:`place`). Returns the node's ``exit_code`` (0 unless it set one).
     """
+    stop = threading.Event()
+    previous = _stop_on_signals(stop)  # from the start: a Ctrl-C never raises in here
+    try:
+        return _run_node(factory, args, stop, previous)
+    finally:
+        _restore(previous)
+
+
+def _restore(previous: dict) -> None:
+    for sig, handler in previous.items():
+        signal.signal(sig, handler)
+
+
+def _run_node(factory: Callable[[], Node], args, stop: threading.Event, previous: dict) -> int:
+    """:func:`run_node`, once SIGINT and SIGTERM set ``stop``."""
     name = getattr(factory, 'NODE_NAME', 'node')
     localhost = default_to_localhost()
     try:
         check_startup(args)
-        rclpy.init(args=args)
+        # Signals are this function's: see _stop_on_signals (rclpy's would raise).
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except _rclpy.UnknownROSArgsError as exc:
         unknown = ' '.join(re.findall(r"'([^']*)'", str(exc))) or str(exc)
         print(f'[{name}] cannot start: unknown ROS argument(s) {unknown}', file=sys.stderr)
@@ -349,9 +373,10 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         executor = EventsExecutor(context=node.context)
         executor.add_node(node)
         done = getattr(node, 'done', None) or Future()
-        while node.context.ok() and not done.done():
-            executor.spin_until_future_complete(done, timeout_sec=0.2)
-        code = getattr(node, 'exit_code', 0)
+        while node.context.ok() and not done.done() and not stop.is_set():
+            executor.spin_until_future_complete(done, timeout_sec=0.2)  # a signal: <= 0.2 s
+        # Stopped by a signal before it was done: 0, as a KeyboardInterrupt would give.
+        code = 0 if stop.is_set() and not done.done() else getattr(node, 'exit_code', 0)
     except ParameterError as exc:
         print(f'[{name}] invalid parameter {exc}', file=sys.stderr)
         code = 2
@@ -365,18 +390,14 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         code = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError as exc:
-        # A Ctrl-C or SIGTERM that lands inside a callback reaches us from rclpy's
-        # EventsExecutor as a pybind11 RuntimeError, around the time rclpy's handler shuts
-        # the context down: once seen before it (the plant exited 1 on SIGTERM), so the
-        # shutdown is waited for before the error counts as one.
-        if node is None and isinstance(exc, _rclpy.RCLError):
-            # rcl refused the node itself, e.g. SROS2 asked of a Fast DDS without security
-            print(f'[{name}] cannot start: {rcl_message(exc)}', file=sys.stderr)
-            code = 2
-        elif node is None or not _shut_down_within(node.context, INTERRUPT_S):
+    except _rclpy.RCLError as exc:
+        if node is not None:
             raise
+        # rcl refused the node itself, e.g. SROS2 asked of a Fast DDS without security
+        print(f'[{name}] cannot start: {rcl_message(exc)}', file=sys.stderr)
+        code = 2
     finally:
+        _restore(previous)  # a second Ctrl-C interrupts the teardown
         if executor is not None:
             # The executor lets go of the node's entities before they are destroyed: its
             # C++ side aborts the process ("Destroying callback manager with callbacks

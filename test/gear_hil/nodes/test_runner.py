@@ -144,7 +144,7 @@ class Terminated(Tiny):
     """SIGTERM arrives during the spin."""
 
     def finish(self):
-        """Signal this process; rclpy's handler shuts the context down."""
+        """Signal this process: run_node's handler ends the spin."""
         os.kill(os.getpid(), signal.SIGTERM)
 
 
@@ -156,6 +156,38 @@ def test_sigterm_ends_the_spin_quietly(capfd):
     assert_destroyed(built[0])
     err = capfd.readouterr().err
     assert 'Traceback' not in err and 'Exception' not in err
+
+
+#: A node that sends itself a signal from inside a timer callback, then goes on running
+#: Python code there: where rclpy's handlers would raise a KeyboardInterrupt (inside a C++
+#: EventsExecutor callback, which aborted the process when it was registering entities).
+SIGNAL_IN_A_CALLBACK = """
+import os, signal, sys
+from gear_hil.nodes.runner import run_node
+from rclpy.node import Node
+
+class SignalledNode(Node):
+    def __init__(self):
+        super().__init__('signalled')
+        self.timer = self.create_timer(0.01, self.on_timer)
+
+    def on_timer(self):
+        os.kill(os.getpid(), getattr(signal, sys.argv[1]))
+        total = sum(i * i for i in range(100_000))  # a KeyboardInterrupt would land here
+        print('callback finished', total > 0, flush=True)
+        self.timer.cancel()  # once
+
+sys.exit(run_node(SignalledNode, []))
+"""
+
+
+@pytest.mark.parametrize('sig', ['SIGINT', 'SIGTERM'])
+def test_a_signal_inside_a_callback_raises_nothing_and_ends_the_spin(sig):
+    proc = subprocess.run([sys.executable, '-c', SIGNAL_IN_A_CALLBACK, sig],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout == 'callback finished True\n', proc.stdout + proc.stderr
+    assert 'Traceback' not in proc.stderr and 'Exception' not in proc.stderr, proc.stderr
 
 
 class BadParameter(Node):
