@@ -317,8 +317,6 @@ def _library_rate(path: str, n: int) -> tuple[int, float]:
     mcap's StreamReader (framing, decompression, CRCs) and one mcap_ros2 decoder per
     channel: the per-message path this project's readers used before ``gear_hil.bag.columnar``.
     """
-    import time
-
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
     from mcap_ros2.decoder import DecoderFactory
@@ -348,10 +346,6 @@ def bench_lines(path: str, repeats: int = 3, library_messages: int = 200_000
     signals, and the table (statistics and ISO 2631-1); then, once, the mcap library
     reading and decoding the first ``library_messages`` messages, for comparison.
     """
-    import os
-    import platform
-    import time
-
     from gear_hil.analysis.signals import analyze, load, RESPONSES
     from gear_hil.bag.columnar import read_columns
 
@@ -398,10 +392,6 @@ def bench_lines(path: str, repeats: int = 3, library_messages: int = 200_000
 
 def analysis_bench(path: str) -> int:
     """Print :func:`bench_lines` (for ``gear-hil bench --analysis``)."""
-    from pathlib import Path
-
-    from gear_hil.base.errors import CommandLineError
-
     if not Path(path).is_file():
         raise CommandLineError(f'--analysis: {path} is not a file (give an .mcap recording)')
     analyse(path, None, False)  # not MCAP, corrupt or no contract topic: one line, exit 2

@@ -29,6 +29,7 @@ from gear_hil.base.cpus import format_cpu_list, parse_cpu_list
 from gear_hil.base.errors import GearHilError, ParameterError, ParamsFileError, single_line
 from gear_hil.base.params import check_domain_id, load_yaml
 from gear_hil.contract.ros_params import undeclared_overrides
+from gear_hil.stack.processes import restore_handlers
 import rclpy
 from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -330,12 +331,7 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
     try:
         return _run_node(factory, args, stop, previous)
     finally:
-        _restore(previous)
-
-
-def _restore(previous: dict) -> None:
-    for sig, handler in previous.items():
-        signal.signal(sig, handler)
+        restore_handlers(previous)
 
 
 def _run_node(factory: Callable[[], Node], args, stop: threading.Event, previous: dict) -> int:
@@ -397,12 +393,11 @@ def _run_node(factory: Callable[[], Node], args, stop: threading.Event, previous
         print(f'[{name}] cannot start: {rcl_message(exc)}', file=sys.stderr)
         code = 2
     finally:
-        _restore(previous)  # a second Ctrl-C interrupts the teardown
+        restore_handlers(previous)  # a second Ctrl-C interrupts the teardown
         if executor is not None:
-            # The executor lets go of the node's entities before they are destroyed: its
-            # C++ side aborts the process ("Destroying callback manager with callbacks
-            # remaining") if it is freed while it still holds callbacks, which a Ctrl-C
-            # during its first spin left it doing (measured: 8 runs in 40 under load).
+            # The executor unregisters its callbacks while the node's entities still exist
+            # (its destructor would do it too, but only after destroy_node). The aborts
+            # once blamed on this order came from KeyboardInterrupts: see _stop_on_signals.
             _quietly(executor.shutdown)
         if latency_fd is not None:
             os.close(latency_fd)  # the PM QoS request ends with the node
