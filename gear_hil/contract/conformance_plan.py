@@ -50,10 +50,10 @@ class Limits(Params):
                                    min_exclusive=True)
     min_force_n: float = param(100.0, '|effort| that counts as following a valve step',
                                unit='N', min=0.0, min_exclusive=True)
-    hold_fraction: float = param(0.9, 'share of the samples, from the first that follows a '
-                                 'valve step to its end, that must follow it (gaps: e.g. '
-                                 'the plant falling back on a late command)', min=0.0,
-                                 max=1.0, min_exclusive=True)
+    hold_fraction: float = param(0.9, 'share of the samples commanded in time (the kit '
+                                 'answered the one before in time), from the first that '
+                                 'follows a valve step to its end, that must follow it',
+                                 min=0.0, max=1.0, min_exclusive=True)
     fallback_time_s: float = param(0.1, 'time for the effort to reach ~0 N (safe position) '
                                    'after the commands stop', unit='s', min=0.0,
                                    min_exclusive=True)

@@ -41,7 +41,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import json
 import math
-from typing import Mapping
+from typing import Mapping, NamedTuple
 
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
@@ -59,6 +59,15 @@ MEASURED_TOPICS = PLANT_TOPICS[:-1]
 KIT_STATUS_PREFIXES = ('pid_node', 'runway_node', 'conformance')
 #: The kit's controllers publish their commands under this prefix; the kit relays them.
 KIT_PREFIX = '/conformance'
+#: A sample read less than this many steps later than the loop's best (:func:`lateness_s`)
+#: was answered in time for the plant's next step (:func:`commanded_in_time`).
+ON_TIME_STEPS = 0.5
+#: The best lag is looked for among the samples stamped within this time of each one (s).
+LATE_WINDOW_S = 0.5
+#: A step response is judged on at least this share of its samples, and this many,
+#: commanded in time; fewer: it fails as too few to judge (the loop ran late).
+ON_TIME_MIN_SHARE = 0.25
+ON_TIME_MIN_SAMPLES = 3
 
 
 @dataclass(frozen=True)
@@ -393,13 +402,66 @@ def _finite(c: Collected) -> Check:
                  or f'0 of {total} values non-finite', '0 NaN or Inf')
 
 
-def _effort(c: Collected) -> tuple[np.ndarray, np.ndarray]:
-    """Plant time (s from t0) and effort (N) of the tested gear."""
+def lateness_s(stamp_ns: np.ndarray, wall_ns: np.ndarray, window_s: float = LATE_WINDOW_S
+               ) -> np.ndarray:
+    """How late each message was read (s): its lag beyond the smallest within ``window_s``.
+
+    lag = (wall - wall[0]) - (stamp - stamp[0]). A receiver only ever adds delay, so the
+    smallest lag among the messages stamped within ``window_s`` of one is the loop on time;
+    the excess is how late that message reached the kit, and so how late the kit answered
+    it: a stall of the plant (its catch-up publishes a burst) or of the kit (its queue is
+    read in a burst) alike.
+    """
+    stamp = np.asarray(stamp_ns, np.int64)
+    if not len(stamp):
+        return np.zeros(0)
+    order = np.argsort(stamp, kind='stable')
+    t = stamp[order]
+    lag = (np.asarray(wall_ns, np.int64)[order] - int(wall_ns[0])) - (t - int(stamp[0]))
+    w = int(round(window_s * 1e9))
+    lo, hi = np.searchsorted(t, t - w, 'left'), np.searchsorted(t, t + w, 'right')
+    out = np.empty(len(t))
+    out[order] = (lag - np.array([lag[a:b].min() for a, b in zip(lo, hi)])) * 1e-9
+    return out
+
+
+def commanded_in_time(stamp_ns: np.ndarray, wall_ns: np.ndarray, dt_s: float) -> np.ndarray:
+    """Per sample: True if the kit answered the sample one step before it in time.
+
+    The effort of sample k is the force of the step the plant took after sample k-1 (one
+    step later, late perhaps but never early), with the newest command it held. The kit
+    answers a sample as it reads it: its answer to sample k-1 reached the plant before
+    that step if it read sample k-1 less than ``ON_TIME_STEPS`` steps later than the
+    loop's best (:func:`lateness_s`). Otherwise, or if sample k-1 is missing, the plant may
+    have had no fresh command for that step, and falling back on the safe position is its
+    duty: such samples are left out of the step responses.
+    """
+    stamp = np.asarray(stamp_ns, np.int64)
+    out = np.zeros(len(stamp), bool)
+    if len(stamp) < 2:
+        return out
+    dt_ns = dt_s * 1e9
+    previous = np.abs(np.diff(stamp) - dt_ns) <= dt_ns / 2
+    out[1:] = previous & (lateness_s(stamp, wall_ns)[:-1] < ON_TIME_STEPS * dt_s)
+    return out
+
+
+class _Effort(NamedTuple):
+    """The tested gear's samples: plant time and receive time (s), effort (N), in time."""
+
+    t: np.ndarray
+    wall: np.ndarray
+    q: np.ndarray
+    commanded: np.ndarray  # commanded_in_time
+
+
+def _effort(c: Collected) -> _Effort:
     s = c.series.get(strut_topic(c.plan.gear))
     if s is None or not len(s) or c.t0_ns is None or s.values.ndim != 2 or \
             s.values.shape[1] < 3:
-        return np.zeros(0), np.zeros(0)
-    return (s.stamp_ns - c.t0_ns) * 1e-9, s.values[:, 2]
+        return _Effort(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, bool))
+    return _Effort((s.stamp_ns - c.t0_ns) * 1e-9, (s.wall_ns - s.wall_ns[0]) * 1e-9,
+                   s.values[:, 2], commanded_in_time(s.stamp_ns, s.wall_ns, c.plan.dt_s))
 
 
 def kit_valve_topic(gear: str) -> str:
@@ -425,43 +487,60 @@ def settle_time(t_s: np.ndarray, ok: np.ndarray, start_s: float, end_s: float
     return float(t_in[first] - start_s)
 
 
-def _response(c: Collected, t: np.ndarray, q: np.ndarray, phase: str, sign: float,
-              name: str) -> Check:
+def _response(c: Collected, e: _Effort, phase: str, sign: float, name: str) -> Check:
     lim = c.plan.limits
     start, end = c.plan.window(phase)
     expect = lim.force_sign * sign
-    inside = (t >= start) & (t < end)
-    t_in, q_in = t[inside], q[inside]
+    inside = (e.t >= start) & (e.t < end)
+    t_in, q_in, on_in = e.t[inside], e.q[inside], e.commanded[inside]
     ok = expect * q_in >= lim.min_force_n
     sent = f'{"+" if sign > 0 else "-"}{c.plan.step_m * 1e3:g} mm'
     limit = (f'effort {"<= -" if expect < 0 else ">= +"}{lim.min_force_n:g} N within '
              f'{1e3 * lim.response_time_s:g} ms, then on >= {100 * lim.hold_fraction:g} % '
-             'of the samples to the end of the step')
+             'of the samples commanded in time to the end of the step')
     if not np.any(ok):
         got = f'median {np.median(q_in):.4g} N' if len(q_in) else 'no samples'
         return Check(name, False, f'{sent}: never followed ({got})', limit)
     first = int(np.argmax(ok))
-    after = float(t_in[first] - start)
-    held = float(np.mean(ok[first:]))
+    # Both bound the plant's own response: plant time from the step, and receive time from
+    # the kit's first step command (its answer to the window's first sample) to the first
+    # sample that follows. A stall of the loop as the step begins delays the command, not
+    # the plant's response: the second is then the shorter.
+    wall_in = e.wall[inside]
+    after = float(min(t_in[first] - start, max(0.0, wall_in[first] - wall_in[0])))
+    counted = on_in[first:]
+    n, total = int(np.sum(counted)), len(counted)
+    if n < max(ON_TIME_MIN_SAMPLES, ON_TIME_MIN_SHARE * total):
+        return Check(name, False, f'{sent}: only {n} of {total} samples commanded in time, '
+                     'too few to judge: the loop ran late (see the notes)', limit)
+    held = float(np.mean(ok[first:][counted]))
+    left_out = f' of the {n} commanded in time' if n < total else ''
     return Check(name, after <= lim.response_time_s and held >= lim.hold_fraction,
-                 f'{sent}: {1e3 * after:.0f} ms, then held on {100 * held:.1f} % '
-                 f'(median {np.median(q_in[first:]):.4g} N)', limit)
+                 f'{sent}: {1e3 * after:.0f} ms, then held on {100 * held:.1f} %{left_out} '
+                 f'(median {np.median(q_in[first:][counted]):.4g} N)', limit)
 
 
-def _plus_magnitude(c: Collected, t: np.ndarray, q: np.ndarray) -> float | None:
-    start, end = c.plan.window('plus')
-    late = q[(t >= start + c.plan.limits.response_time_s) & (t < end)]
+def _plus_magnitude(c: Collected, e: _Effort) -> float | None:
+    """Median |effort| of the +step (the plus and hold phases, each after the response time)."""
+    late = np.zeros(len(e.t), bool)
+    for phase in ('plus', 'hold'):
+        start, end = c.plan.window(phase)
+        late |= (e.t >= start + c.plan.limits.response_time_s) & (e.t < end)
+    late = e.q[late & e.commanded]
     return float(np.median(np.abs(late))) if len(late) else None
 
 
-def _fallback(c: Collected, t: np.ndarray, q: np.ndarray) -> Check:
+def _fallback(c: Collected, e: _Effort) -> Check:
     lim = c.plan.limits
     start, end = c.plan.window('loss')
-    mag = _plus_magnitude(c, t, q)
+    t, q = e.t, e.q
+    mag = _plus_magnitude(c, e)
     tol = lim.zero_fraction * mag if mag else lim.min_force_n
     limit = (f'|effort| <= {tol:.4g} N ({100 * lim.zero_fraction:g} % of the step response) '
              f'within {1e3 * lim.fallback_time_s:g} ms, to the end of the loss')
-    hold = q[(t >= c.plan.window('hold')[1] - 0.1) & (t < start)]
+    # The effort just before the loss: the hold's last 0.1 s of samples commanded in time.
+    hold = q[(t >= c.plan.window('hold')[0]) & (t < start) & e.commanded][
+        -max(1, int(round(0.1 / c.plan.dt_s))):]
     if not mag or mag < lim.min_force_n or not len(hold) or \
             np.median(np.abs(hold)) < lim.min_force_n:
         return Check('fallback when commands are lost', False,
@@ -511,18 +590,18 @@ def check(c: Collected) -> Report:
     checks += [_fields(c), _increasing(c), _grid(c)]
     checks += _rate(c)
     checks += [_real_time(c), _finite(c)]
-    t, q = _effort(c)
-    checks.append(_response(c, t, q, 'plus', +1.0, 'response to a +valve step'))
-    checks.append(_response(c, t, q, 'minus', -1.0, 'response to a -valve step'))
-    checks.append(_fallback(c, t, q))
-    checks.append(_response(c, t, q, 'recover', +1.0, 'recovery when commands return'))
+    effort = _effort(c)
+    checks.append(_response(c, effort, 'plus', +1.0, 'response to a +valve step'))
+    checks.append(_response(c, effort, 'minus', -1.0, 'response to a -valve step'))
+    checks.append(_fallback(c, effort))
+    checks.append(_response(c, effort, 'recover', +1.0, 'recovery when commands return'))
     checks += _diagnostics(c)
     return Report(tuple(checks))
 
 
 __all__ = ['Check', 'Collected', 'Collector', 'Diagnostic', 'KIT_PREFIX', 'KIT_STATUS_PREFIXES',
-           'MEASURED_TOPICS', 'PLANT_TOPICS', 'Report', 'Series', 'check', 'kit_backlog_s',
-           'kit_valve_topic', 'lag_drift_s', 'settle_time']
+           'MEASURED_TOPICS', 'PLANT_TOPICS', 'Report', 'Series', 'check', 'commanded_in_time',
+           'kit_backlog_s', 'kit_valve_topic', 'lag_drift_s', 'lateness_s', 'settle_time']
 
 
 #: Wall seconds without a tested-gear sample, once started, after which the kit stops.

@@ -143,9 +143,11 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
                      f'finished (log: {log_dir}/conformance.log)')
     backlog = kit_backlog_s(collected)
     if backlog > KIT_BACKLOG_S:
-        notes.append(f"the kit fell up to {1e3 * backlog:.0f} ms behind the plant's stamps: "
-                     'on a loaded machine the timing checks may blame the plant for the '
-                     "kit's own delay (try a lower --rate or a quieter machine)")
+        notes.append(f"the loop ran up to {1e3 * backlog:.0f} ms behind the plant's stamps "
+                     '(the plant catching up after a stall, or the kit reading a backlog): '
+                     'the step responses leave out the samples it commanded late, and the '
+                     "timing checks may blame the plant for the kit's own delay (try a lower "
+                     '--rate or a quieter machine)')
     collected = collected.replace(plant_exit=codes.get('plant'),
                                   notes=collected.notes + tuple(notes))
     return KitOutcome(check(collected), collected, codes, log_dir)

@@ -31,8 +31,14 @@ K = 2e10  # N/m^2: 0.5 mm -> 5 kN, as the default actuator
 
 def fake_run(plan=None, *, fallback=True, sign=-1.0, slow=1.0, offset_ns=0, skip=0,
              nan_at=None, duplicate_at=None, missing=(), diagnostics=True,
-             fallback_after_s=0.02):
-    """Collect what an ideal plant (options: one fault each) would show the kit."""
+             fallback_after_s=0.02, stall=None, late_commands=None):
+    """Collect what an ideal plant (options: one fault each) would show the kit.
+
+    ``stall`` (start, length) in plant time: the kit froze; it reads the samples stamped
+    then in a burst at its end and answers them late, so the plant, on time, has no fresh
+    command and falls back. ``late_commands`` (start, length): the same fallback with the
+    kit on time (the plant's fault).
+    """
     plan = plan or Plan(rate_hz=RATE)
     rec = Collector(plan)
     dt = plan.dt_s
@@ -48,10 +54,16 @@ def fake_run(plan=None, *, fallback=True, sign=-1.0, slow=1.0, offset_ns=0, skip
             stamp -= int(round(dt * 1e9))
         wall = int(round(k * dt * 1e9 / slow)) + 5_000_000
         t = k * dt
+        lost = None
+        for window in (stall, late_commands):
+            if window is not None and window[0] <= t < window[0] + window[1]:
+                lost = window
+        if lost is stall and stall is not None:  # read at the end of the stall, 0.1 ms apart
+            wall = int(round((stall[0] + stall[1]) * 1e9 + 5e6 + (t - stall[0]) / dt * 1e5))
         sent = plan.command(t)
         if sent is None:
             sent = 0.0001 * math.sin(t)
-        if not math.isnan(sent):
+        if not math.isnan(sent) and lost is None:
             last_cmd, last_cmd_t = sent, t
         held = last_cmd if (not fallback or t - last_cmd_t < fallback_after_s) else 0.0
         effort = -sign * -K * held * abs(held)  # Q = force_sign K l|l|, force_sign = sign
@@ -273,3 +285,77 @@ def test_the_record_is_created_never_overwritten(tmp_path):
     assert path.read_bytes() == before
     assert write_record(str(tmp_path / 'no' / 'kit.npz'), collected).startswith(
         'cannot write the record to ')
+
+
+def test_a_stall_of_the_loop_is_left_out_of_the_step_response_it_hit():
+    # 0.2 s of the -step: the plant fell back on 36 of its 100 samples, for want of commands.
+    report = check(fake_run(stall=(1.6, 0.2)))
+    assert report.passed, report.table()
+    assert 'held on 100.0 % of the 60 commanded in time' in report[
+        'response to a -valve step'].measured
+    # The same gap with the kit on time is the plant's: the check fails.
+    report = check(fake_run(late_commands=(1.6, 0.2)))
+    assert report.failed() == ['response to a -valve step']
+    assert 'held on 63.0 %' in report['response to a -valve step'].measured
+
+
+def test_a_step_response_hit_by_a_stall_is_timed_from_the_kits_first_step_command():
+    # The kit froze from 0.1 s before the +step to 0.25 s into it, then sent the step at
+    # once: 0 ms from that command (the fake plant follows within its step).
+    report = check(fake_run(stall=(0.9, 0.35)))
+    assert report.passed, report.table()
+    assert report['response to a +valve step'].measured.startswith('+0.5 mm: 0 ms, ')
+    # The same late follow with the kit on time is the plant's: 250 ms.
+    late = check(fake_run(late_commands=(0.9, 0.35)))
+    assert late.failed() == ['response to a +valve step']
+    assert '250 ms' in late['response to a +valve step'].measured
+    # A fallback check on a stall at the end of the hold: the effort before the loss is
+    # judged on the samples commanded in time.
+    assert check(fake_run(stall=(2.35, 0.15))).passed
+
+
+def test_a_step_response_commanded_late_on_most_samples_is_too_few_to_judge():
+    report = check(fake_run(stall=(1.52, 0.4)))
+    assert report.failed() == ['response to a -valve step']
+    assert 'only 20 of 100 samples commanded in time, too few to judge' in report[
+        'response to a -valve step'].measured
+
+
+def test_lateness_is_the_delay_beyond_the_best_lag_nearby():
+    from gear_hil.stack.conformance import commanded_in_time, lateness_s
+
+    stamps = np.arange(0, 3_000_000_000, 10_000_000)
+    wall = stamps + 2_000_000
+    wall[100:120] = wall[120] + np.arange(20) * 100_000   # read 200 ms late, in a burst
+    late = lateness_s(stamps, wall)
+    assert late[99] == pytest.approx(0.0) and late[121] == pytest.approx(0.0)
+    assert late[100] == pytest.approx(0.2) and late[119] == pytest.approx(0.0119)
+    on_time = commanded_in_time(stamps, wall, 0.01)
+    assert not on_time[0]                                 # no sample before it
+    assert list(np.flatnonzero(~on_time[1:]) + 1) == list(range(101, 121))
+    # A slow drift of the plant's clock is not lateness, within the window.
+    assert np.all(lateness_s(stamps, stamps + stamps // 1000) < 0.002)
+    # Out-of-order stamps do not break it (the order check reports them).
+    assert len(lateness_s(stamps[::-1], wall[::-1])) == len(stamps)
+    assert len(lateness_s(stamps[:0], wall[:0])) == 0
+    assert not commanded_in_time(stamps[:1], wall[:1], 0.01).any()
+
+
+@pytest.mark.parametrize('name, check_name', [
+    ('stalled_plant_minus.npz', 'response to a -valve step'),
+    ('stalled_plant_plus.npz', 'fallback when commands are lost'),
+])
+def test_real_records_of_a_stalled_plant_pass(name, check_name):
+    """Records of plant_node at 50 Hz frozen for 0.25 s every 1.3 s (SIGSTOP).
+
+    Before samples commanded late were left out, they failed ``check_name``: the -step held
+    on 79.2 % (as a CI run did once), no effort before the loss.
+    """
+    from pathlib import Path
+
+    with np.load(Path(__file__).parent / 'data' / name) as arrays:
+        c = Collected.from_arrays(dict(arrays))
+    report = check(c)
+    assert report.passed, report.table()
+    assert 'commanded in time' in report[check_name.replace(
+        'fallback when commands are lost', 'response to a +valve step')].measured
