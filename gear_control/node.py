@@ -59,10 +59,13 @@ class PidNode(Node):
         self.safe = SafeController(DiscretePid(self.cfg.pid, self.cfg.dt_s), self.cfg.safety,
                                    passive=self.cfg.passive)
         self.pid = self.safe.pid
-        self._msg = None  # one message, refilled per answer
+        # The hot path is raw CDR (itf.RawTopic): bytes in, bytes out, no message objects.
+        self.strut, self.valve = itf.RAW[itf.strut_topic(gear)], itf.RAW[itf.valve_topic(gear)]
         self.pub_valve = itf.publisher_factory(self, self.cfg.realtime)(itf.valve_topic(gear))
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
-        itf.subscription_factory(self, self.cfg.realtime)(itf.strut_topic(gear), self._on_strut)
+        itf.subscription_factory(self, self.cfg.realtime, raw=True)(itf.strut_topic(gear),
+                                                                    self._on_strut)
+        self._unreadable = 0
         # Stale data is a real-time fault only: in lockstep the plant is the time master and
         # waits for every answer (its controller timeout covers a silent controller).
         self.stale_timer = None
@@ -84,13 +87,17 @@ class PidNode(Node):
         """Strut samples ignored as duplicates."""
         return self.safe.counters['duplicates']
 
-    def _on_strut(self, msg) -> None:
+    def _on_strut(self, data: bytes) -> None:
         try:
-            s, s_dot, _ = itf.strut_values(self.gear, msg)
-        except ValueError:  # wrong joint names or lengths: a bad sample
-            s = s_dot = math.nan
-        self._act(self.safe.sample(itf.from_stamp(msg.header.stamp), s, s_dot,
-                                   time.monotonic_ns()))
+            t_ns, (s, s_dot, _) = self.strut.decode(data)
+        except itf.BadSample as bad:  # wrong joint names or lengths: a bad sample
+            if bad.stamp_ns is None:  # not even a JointState: nothing to answer
+                self._unreadable += 1
+                if self._unreadable == 1:
+                    self.get_logger().error(f'{bad}: dropped')
+                return
+            t_ns, s, s_dot = bad.stamp_ns, math.nan, math.nan
+        self._act(self.safe.sample(t_ns, s, s_dot, time.monotonic_ns()))
 
     def _on_check(self) -> None:
         self._act(self.safe.check(time.monotonic_ns()))  # CLOCK_MONOTONIC: the steady clock
@@ -103,8 +110,7 @@ class PidNode(Node):
 
     def _act(self, d: Decision) -> None:
         if d.command_m is not None:
-            self._msg = itf.valve_msg(self.gear, d.stamp_ns, d.command_m, out=self._msg)
-            self.pub_valve.publish(self._msg)
+            self.pub_valve.publish(self.valve.encode(d.stamp_ns, (d.command_m,)))
         if d.report is None:
             return
         level = itf.ERROR if self.safe.faulted else itf.OK

@@ -49,9 +49,7 @@ class PlantNode(Node):
         self.cfg = cfg = declare_params(self, PlantNodeParams)
         self.done, self._stepper = Future(), None
         self.loop = PlantLoop(cfg, self, self.get_logger(), self.done, time.perf_counter)
-        self._msg: dict = {'clock': itf.clock_msg(0)}  # one message per topic, refilled
-        # Matching is seen from each side separately: 0.5 s more before step 0, so that
-        # every writer also knows every reader.
+        # Matching is seen from each side separately: 0.5 s more before step 0 (all matched).
         self.peers = peers = PeerGate(self, hold_s=0.5, on_ready=self._start)
         pub = itf.publisher_factory(self, cfg.realtime)
 
@@ -65,13 +63,13 @@ class PlantNode(Node):
         self.pub_strut = [readers(itf.strut_topic(g), 1 + cfg.recorders) for g in GEARS]
         self.pub_state = readers(itf.AIRFRAME_STATE, cfg.recorders)
         self.pub_accel, self.pub_diag = (pub(t) for t in (itf.AIRFRAME_ACCEL, itf.DIAGNOSTICS))
-        sub = itf.subscription_factory(self, cfg.realtime)
+        sub = itf.subscription_factory(self, cfg.realtime, raw=True)
         self.sub_runway = sub(itf.RUNWAY, self._on_runway, matched=peers.matched(itf.RUNWAY))
         self.sub_valve = [sub(itf.valve_topic(g), lambda m, i=i: self._on_valve(i, m),
                               matched=peers.matched(itf.valve_topic(g)))
                           for i, g in enumerate(GEARS)]
         peers.require(itf.RECORDER_READY, int(cfg.recorders > 0))
-        sub(itf.DIAGNOSTICS, self._on_diagnostics)
+        itf.subscription_factory(self, cfg.realtime)(itf.DIAGNOSTICS, self._on_diagnostics)
         if not cfg.realtime:
             self.create_timer(min(0.1, cfg.controller_timeout_s / 4), self.loop.watch)
 
@@ -105,27 +103,31 @@ class PlantNode(Node):
                 self.pub_state, self.pub_accel, self.pub_diag, *self.pub_strut,
                 self.pub_clock], ACK_WAIT_S)
 
-    def _on_runway(self, msg) -> None:
-        if (sample := self.loop.read(itf.runway_arrays, msg, 'dropped')) is not None:
-            self.loop.add_runway(itf.from_stamp(msg.header.stamp), sample)
+    def _on_runway(self, data: bytes) -> None:
+        if (got := self.loop.read(itf.RAW[itf.RUNWAY].decode, data, 'dropped')) is not None:
+            self.loop.add_runway(got[0], (got[1][:3], got[1][3:]))
 
-    def _on_valve(self, i: int, msg) -> None:
-        l_cmd = self.loop.read(lambda m: itf.valve_value(GEARS[i], m), msg,
-                               'taken as a non-finite command (safe position)')
-        self.loop.add_command(i, itf.from_stamp(msg.header.stamp), l_cmd)
+    def _on_valve(self, i: int, data: bytes) -> None:
+        try:
+            t_ns, (l_cmd,) = itf.RAW[itf.valve_topic(GEARS[i])].decode(data)
+        except itf.BadSample as bad:  # wrong names or lengths: a non-finite command
+            self.loop.malformed(bad, 'dropped' if bad.stamp_ns is None else
+                                'taken as a non-finite command (safe position)')
+            if (t_ns := bad.stamp_ns) is None:
+                return
+            l_cmd = None
+        self.loop.add_command(i, t_ns, l_cmd)
 
-    # The loop's outbox (gear_hil.nodes.plant_loop.Outbox).
+    # The loop's outbox (gear_hil.nodes.plant_loop.Outbox), in raw CDR (itf.RawTopic).
     def sample(self, k: int, struts) -> None:
         t_ns = itf.step_time_ns(k, self.cfg.dt_s)
-        self.pub_clock.publish(itf.clock_msg(t_ns, out=self._msg.get('clock')))
+        self.pub_clock.publish(itf.RAW[itf.CLOCK].encode(t_ns))
         for i, s, sd, force in struts:
-            g = GEARS[i]
-            self._msg[g] = itf.strut_msg(g, t_ns, s, sd, force, out=self._msg.get(g))
-            self.pub_strut[i].publish(self._msg[g])
+            self.pub_strut[i].publish(itf.RAW[itf.strut_topic(GEARS[i])].encode(
+                t_ns, (s, sd, force)))
 
     def airframe(self, k: int, signals: dict) -> None:
-        state, accel = self._msg['airframe'] = itf.airframe_messages(
-            itf.step_time_ns(k, self.cfg.dt_s), signals, out=self._msg.get('airframe'))
+        state, accel = itf.airframe_raw(itf.step_time_ns(k, self.cfg.dt_s), signals)
         self.pub_state.publish(state)
         self.pub_accel.publish(accel)
 

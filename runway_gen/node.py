@@ -35,6 +35,7 @@ from gear_hil.contract import messages as itf
 from gear_hil.contract.node_params import RunwayNodeParams
 from gear_hil.contract.ros_params import declare_params
 from gear_hil.nodes.runner import lean, run_node
+import numpy as np
 from rclpy.node import Node
 from runway_gen.errors import ProfileError
 from runway_gen.generator import RunwayGenerator
@@ -58,11 +59,12 @@ class RunwayNode(Node):
         self.gen = self._source()
         self.pub = itf.publisher_factory(self, self.cfg.realtime)(itf.RUNWAY)
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
-        self._msg = None  # one message, refilled per sample
+        self.raw = itf.RAW[itf.RUNWAY]  # the hot path is raw CDR (itf.RawTopic)
+        self._rows_of, self._row_list = None, []
         self.sent = 0  # samples published so far
         self.block_start = 0
         self.block = self.gen.generate(0)
-        itf.subscription_factory(self, self.cfg.realtime)(itf.CLOCK, self._on_clock)
+        itf.subscription_factory(self, self.cfg.realtime, raw=True)(itf.CLOCK, self._on_clock)
 
     def _source(self):
         """Return the random runway, or the profile of ``profile_csv`` if long enough."""
@@ -78,8 +80,13 @@ class RunwayNode(Node):
         self.get_logger().info(f'runway profile {path}')
         return source
 
-    def _on_clock(self, msg) -> None:
-        k = itf.step_of(itf.from_stamp(msg.clock), self.cfg.dt_s)
+    def _on_clock(self, data: bytes) -> None:
+        try:
+            clock_ns = itf.RAW[itf.CLOCK].decode(data)[0]
+        except itf.BadSample as bad:
+            self.get_logger().error(f'{bad}: ignored')
+            return
+        k = itf.step_of(clock_ns, self.cfg.dt_s)
         if self.sent == 0 and k > 0:
             self._skip_to(min(k, self.n_steps))
         end = min(k + self.cfg.lookahead_steps, self.n_steps)
@@ -90,14 +97,19 @@ class RunwayNode(Node):
                 self.block = self.gen.generate(min(BLOCK_STEPS, self.n_steps - self.block_start))
             j = self.sent - self.block_start
             t_ns = itf.step_time_ns(self.sent, self.cfg.dt_s)
-            self._msg = itf.runway_msg(t_ns, self.block.elevation_m[j],
-                                       self.block.rate_m_per_s[j], out=self._msg)
-            self.pub.publish(self._msg)
+            self.pub.publish(self.raw.encode(t_ns, self._rows()[j]))
             self.sent += 1
             if self.sent % 1000 == 0 or self.sent == self.n_steps:  # about once a second
                 self.pub_diag.publish(itf.diagnostics_msg(
-                    itf.from_stamp(msg.clock), self.NODE_NAME, itf.OK, 'running',
+                    clock_ns, self.NODE_NAME, itf.OK, 'running',
                     {'published_up_to_step': self.sent, 'steps_total': self.n_steps}))
+
+    def _rows(self) -> list:
+        """The block's samples as rows (ug of each gear, then ug_dot), once per block."""
+        if self._rows_of is not self.block:
+            self._rows_of, self._row_list = self.block, np.hstack(
+                [self.block.elevation_m, self.block.rate_m_per_s]).tolist()
+        return self._row_list
 
     def _skip_to(self, k: int) -> None:
         """Join a run at step k: draw the runway up to k without publishing it."""

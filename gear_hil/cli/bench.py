@@ -189,11 +189,81 @@ def fifo_baseline(seconds: float, rate_hz: float = 500.0, priority: int = 50,
             proc.join()
 
 
+#: The module each node process runs (its command line), and the name the bench gives it.
+NODE_MODULES = {'gear_sim.node': 'plant', 'gear_control.node': 'pid_node (each)',
+                'runway_gen.node': 'runway', 'gear_hil.nodes.recorder': 'recorder'}
+
+
+class ChildCpu:
+    """CPU seconds (user + system) of this process's node children, sampled from /proc.
+
+    A thread reads ``/proc/<pid>/stat`` of every descendant every ``period_s`` while the
+    run lasts; a child's last reading before it exits is its total (short by at most one
+    period of its CPU use).
+    """
+
+    def __init__(self, period_s: float = 0.1):
+        import threading
+
+        self.period_s, self.cpu_s, self._stop = period_s, {}, threading.Event()
+        self._thread = threading.Thread(target=self._sample, daemon=True)
+        self._tick = os.sysconf('SC_CLK_TCK')
+
+    def __enter__(self) -> 'ChildCpu':
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def _sample(self) -> None:
+        while not self._stop.wait(self.period_s):
+            for pid, (cmdline, seconds) in _descendants(os.getpid(), self._tick).items():
+                self.cpu_s[pid] = (cmdline, seconds)
+
+    def by_node(self) -> dict[str, float]:
+        """CPU seconds per node kind (pid_nodes averaged: 'pid_node (each)')."""
+        out: dict[str, list[float]] = {}
+        for cmdline, seconds in self.cpu_s.values():
+            for module, name in NODE_MODULES.items():
+                if module in cmdline:
+                    out.setdefault(name, []).append(seconds)
+        return {name: sum(v) / len(v) for name, v in out.items()}
+
+
+def _descendants(root: int, tick: int) -> dict[int, tuple[str, float]]:
+    """{pid: (command line, CPU s)} of every live descendant of ``root``."""
+    parent, info = {}, {}
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f'/proc/{entry}/stat') as fh:
+                stat = fh.read()
+            with open(f'/proc/{entry}/cmdline', 'rb') as fh:
+                cmdline = fh.read().replace(b'\0', b' ').decode(errors='replace')
+        except OSError:
+            continue
+        fields = stat[stat.rindex(')') + 2:].split()  # after "pid (comm) "
+        parent[int(entry)] = int(fields[1])
+        info[int(entry)] = (cmdline, (int(fields[11]) + int(fields[12])) / tick)
+    out = {}
+    for pid in info:
+        p = parent.get(pid)
+        while p is not None and p != root and p in parent:
+            p = parent[p]
+        if p == root:
+            out[pid] = info[pid]
+    return out
+
+
 def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
             cpu_layout: str = 'none', cpu_dma_latency_us: int = -1) -> dict:
     """One ``gear-hil run`` (six processes); lockstep speed or real-time telemetry.
 
     The placement defaults are ``gear-hil run``'s; ``'none', -1`` runs without any.
+    ``cpu_s`` holds each node's CPU seconds over the whole run (:class:`ChildCpu`).
     """
     from gear_hil.bag.reader import read_run
     from gear_hil.stack.run import run_distributed
@@ -202,10 +272,11 @@ def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
                                    'settle_s': 0.0})
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / 'bench.mcap'
-        outcome = run_distributed(cfg, out, realtime=realtime, cpu_layout=cpu_layout,
-                                  cpu_dma_latency_us=cpu_dma_latency_us)
+        with ChildCpu() as cpu:
+            outcome = run_distributed(cfg, out, realtime=realtime, cpu_layout=cpu_layout,
+                                      cpu_dma_latency_us=cpu_dma_latency_us)
         log = (outcome.log_dir / 'plant_node.log').read_text()
-        result = {'ok': outcome.ok, 'steps': cfg.n_steps}
+        result = {'ok': outcome.ok, 'steps': cfg.n_steps, 'cpu_s': cpu.by_node()}
         m = re.search(r'finished (\d+) steps in ([\d.]+) s \((\d+) steps/s; round trip p50 '
                       r'(\d+) us, p99 (\d+) us\)', log)
         if m:
@@ -222,11 +293,13 @@ def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
 
 
 def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterator[str]:
-    """Yield markdown lines: lockstep speed, real-time lateness, ping-pong baseline.
+    """Yield markdown lines: lockstep speed and CPU, real-time lateness, ping-pong floors.
 
     The runs are ``gear-hil run``'s defaults; lockstep and real time are measured once more
     with idle CPUs held to 0 us (``--cpu-dma-latency-us 0``), and lockstep with the
-    ``split`` CPU layout too.
+    ``split`` CPU layout too. CPU per step is the lockstep run's minus that of one a fifth
+    as long, per process (start-up cancels out). Real time runs at 500 Hz and at 1 kHz,
+    each beside the bare SCHED_FIFO loop on the same deadlines.
     """
     from gear_hil.nodes.runner import hold_cpu_dma_latency
 
@@ -238,6 +311,7 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
         wake['two CPUs'] = wakeup_round_trip_us((cpus[0], cpus[1]))
     events = pingpong(3000, 'events')
     single = pingpong(3000, 'single')
+    raw = pingpong(3000, 'raw')
     fd, refused = hold_cpu_dma_latency(0)  # as plant_node can (cpu_dma_latency_us)
     try:
         if len(cpus) >= 2:
@@ -247,6 +321,7 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
         if fd is not None:
             os.close(fd)
     lock = dds_run(lockstep_s, realtime=False)
+    short = dds_run(lockstep_s / 5, realtime=False)  # CPU per step: long run minus short
     variants = [(dds_run(lockstep_s, realtime=False, cpu_dma_latency_us=0),
                  '--cpu-dma-latency-us 0'),
                 (dds_run(lockstep_s, realtime=False, cpu_layout='split'), '--cpu-layout split')]
@@ -261,7 +336,16 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
                f'{"" if run["ok"] else " (run FAILED: see its logs)"} |')
     yield (f'| lockstep round trip (strut sample out -> all three commands in), p50 / p99 | '
            f'{lock.get("rt_p50_us", nan):,.0f} / {lock.get("rt_p99_us", nan):,.0f} us |')
-    yield (f'| bare rclpy ping-pong, EventsExecutor (as the nodes) | '
+    steps = lock['steps'] - short['steps']
+    per_step = {name: (lock['cpu_s'].get(name, nan) - short['cpu_s'].get(name, nan)) / steps
+                for name in NODE_MODULES.values()}
+    for name, seconds in per_step.items():
+        yield f'| lockstep CPU per step, {name} | {1e3 * seconds:.3f} ms |'
+    total = sum(v * (3 if name.startswith('pid_node') else 1) for name, v in per_step.items())
+    yield f'| lockstep CPU per step, all six processes | {1e3 * total:.3f} ms |'
+    yield (f'| bare rclpy ping-pong, EventsExecutor, raw CDR (as the nodes) | '
+           f'{raw[0]:,.0f} round trips/s (p50 {raw[1]:.0f} us, p99 {raw[2]:.0f} us) |')
+    yield (f'| bare rclpy ping-pong, EventsExecutor, message objects | '
            f'{events[0]:,.0f} round trips/s '
            f'(p50 {events[1]:.0f} us, p99 {events[2]:.0f} us) |')
     yield (f'| bare rclpy ping-pong, SingleThreadedExecutor | {single[0]:,.0f} round trips/s '
@@ -272,21 +356,27 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
     for where, us in wake.items():
         yield f'| pipe round trip between two processes, {where} | {us:.1f} us |'
     if 'steps_per_s' in lock:
-        yield (f'| lockstep / ping-pong (EventsExecutor) | '
-               f'{lock["steps_per_s"] / events[0]:.2f} |')
+        yield (f'| lockstep / ping-pong (EventsExecutor, raw CDR) | '
+               f'{lock["steps_per_s"] / raw[0]:.2f} |')
     if realtime_s <= 0:
         return
     floor = fifo_baseline(realtime_s, latency_us=0)
     floor_bare = fifo_baseline(realtime_s)
+    floor_1k = fifo_baseline(realtime_s, rate_hz=1000.0)
     rt = dds_run(realtime_s, realtime=True, rate_hz=500.0)
     rt_held = dds_run(realtime_s, realtime=True, rate_hz=500.0, cpu_dma_latency_us=0)
-    for run, how in ((rt, 'as gear-hil run starts them'), (rt_held, '--cpu-dma-latency-us 0')):
-        yield (f'| real time 500 Hz, {realtime_s:g} s, {how}: late steps (> 1.5 periods) | '
+    rt_1k = dds_run(realtime_s, realtime=True, rate_hz=1000.0)
+    for run, how in ((rt, '500 Hz, as gear-hil run starts them'),
+                     (rt_held, '500 Hz, --cpu-dma-latency-us 0'),
+                     (rt_1k, '1 kHz, as gear-hil run starts them')):
+        yield (f'| real time {how}, {realtime_s:g} s: late steps (> 1.5 periods) | '
                f'{run.get("late_steps", nan):.0f} of {run["steps"]:.0f} '
                f'({100 * run.get("late_fraction", nan):.2f} %)'
                f'{"" if run["ok"] else " (run FAILED: see its logs)"} |')
-    for base, how in ((floor, 'idle CPUs held to 0 us'), (floor_bare, 'no PM QoS request')):
-        yield (f'| bare SCHED_FIFO sleep loop, same deadlines, no ROS, {realtime_s:g} s, {how}: '
+    for base, how in ((floor, '500 Hz, idle CPUs held to 0 us'),
+                      (floor_bare, '500 Hz, no PM QoS request'),
+                      (floor_1k, '1 kHz, no PM QoS request')):
+        yield (f'| bare SCHED_FIFO sleep loop, same deadlines, no ROS, {how}, {realtime_s:g} s: '
                f'late steps | {base["late_steps"]:.0f} of {base["steps"]:.0f} '
                f'({100 * base["late_fraction"]:.2f} %)'
                f'{" (refused: " + base["refused"] + ")" if base["refused"] else ""} |')

@@ -29,6 +29,8 @@ from typing import Sequence
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from gear_hil.base.gears import GEARS
+from gear_hil.contract import cdr
+from gear_hil.contract.errors import BadSample, LayoutError
 # The contract's names, re-exported: shells need this one module (see the docstring).
 from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, check_gear,  # noqa: F401
                                       CLOCK, DIAGNOSTICS, ERROR, OK, RUNWAY, step_of, step_time_ns,
@@ -38,6 +40,7 @@ from geometry_msgs.msg import AccelStamped
 import numpy as np
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -265,16 +268,89 @@ def diagnostics_msg(t_ns: int, name: str, level: int, message: str,
     return msg
 
 
+#: The named signals of /airframe/state: positions, then velocities, in AIRFRAME_JOINTS order.
+_STATE_SIGNALS = ('bounce_m', 'pitch_rad', 'roll_rad', 'nose_unsprung_m', 'left_main_unsprung_m',
+                  'right_main_unsprung_m', 'bounce_velocity_m_per_s', 'pitch_velocity_rad_per_s',
+                  'roll_velocity_rad_per_s', 'nose_unsprung_velocity_m_per_s',
+                  'left_main_unsprung_velocity_m_per_s', 'right_main_unsprung_velocity_m_per_s')
+
+
 def airframe_messages(t_ns: int, signals: dict[str, float], out: tuple | None = None
                       ) -> tuple[JointState, AccelStamped]:
     """/airframe/state and /airframe/accel of one sample (named signals at t_k)."""
-    pos = [signals[n] for n in ('bounce_m', 'pitch_rad', 'roll_rad', 'nose_unsprung_m',
-                                'left_main_unsprung_m', 'right_main_unsprung_m')]
-    vel = [signals[n] for n in ('bounce_velocity_m_per_s', 'pitch_velocity_rad_per_s',
-                                'roll_velocity_rad_per_s', 'nose_unsprung_velocity_m_per_s',
-                                'left_main_unsprung_velocity_m_per_s',
-                                'right_main_unsprung_velocity_m_per_s')]
+    pos = [signals[n] for n in _STATE_SIGNALS[:6]]
+    vel = [signals[n] for n in _STATE_SIGNALS[6:]]
     state_out, accel_out = out if out is not None else (None, None)
     return (airframe_state_msg(t_ns, pos, vel, out=state_out),
             accel_msg(t_ns, signals['bounce_accel_m_per_s2'], signals['pitch_accel_rad_per_s2'],
                       signals['roll_accel_rad_per_s2'], out=accel_out))
+
+
+class RawTopic:
+    """One per-step topic as raw CDR bytes: the nodes' hot path, no message objects.
+
+    ``encode`` packs the contract's fixed layout (gear_hil.contract.cdr); ``decode``
+    returns ``(stamp_ns, values)``, the layout's float64 values in order. Bytes of another
+    valid layout (a frame_id, a big-endian writer) are read by rclpy's deserialiser. A
+    message that breaks the contract raises :class:`BadSample`: with its stamp if it is a
+    message of the type with wrong names or lengths, without one if it is no message of
+    the type at all.
+    """
+
+    def __init__(self, topic: str, layout: cdr.FixedLayout, values_of):
+        self.topic, self.layout, self._values_of = topic, layout, values_of
+        self.msg_type = MESSAGE_TYPES[TOPICS[topic]]
+
+    def encode(self, t_ns: int, values: Sequence[float] = ()) -> bytes:
+        """Return the CDR bytes of the message stamped ``t_ns`` carrying ``values``."""
+        return self.layout.encode(t_ns, values)
+
+    def decode(self, data: bytes) -> tuple[int, tuple[float, ...]]:
+        """Return (stamp in ns, values); raise BadSample for a message off the contract."""
+        try:
+            return self.layout.decode(data)
+        except LayoutError:
+            pass
+        try:
+            msg = deserialize_message(bytes(data), self.msg_type)
+        except RuntimeError:
+            raise BadSample(f'{self.topic}: {len(data)} bytes that are not a '
+                            f'{TOPICS[self.topic]}') from None
+        t_ns = from_stamp(msg.clock if self.msg_type is Clock else msg.header.stamp)
+        try:
+            return t_ns, tuple(map(float, self._values_of(msg)))
+        except ValueError as exc:
+            raise BadSample(str(exc), t_ns) from None
+
+
+def _runway_values(msg: JointState) -> tuple[float, ...]:
+    elevation, rate = runway_arrays(msg)
+    return (*elevation, *rate)
+
+
+def _accel_layout_values(msg: AccelStamped) -> tuple[float, ...]:
+    accel_values(msg)  # checks the frame
+    lin, ang = msg.accel.linear, msg.accel.angular
+    return lin.x, lin.y, lin.z, ang.x, ang.y, ang.z
+
+
+#: The raw codec of every per-step topic (STEP_TOPICS).
+RAW: dict[str, RawTopic] = {
+    CLOCK: RawTopic(CLOCK, cdr.CLOCK, lambda m: ()),
+    RUNWAY: RawTopic(RUNWAY, cdr.runway(), _runway_values),
+    **{strut_topic(g): RawTopic(strut_topic(g), cdr.strut(g),
+                                lambda m, g=g: strut_values(g, m)) for g in GEARS},
+    **{valve_topic(g): RawTopic(valve_topic(g), cdr.valve(g),
+                                lambda m, g=g: (valve_value(g, m),)) for g in GEARS},
+    AIRFRAME_STATE: RawTopic(AIRFRAME_STATE, cdr.airframe_state(), airframe_state_values),
+    AIRFRAME_ACCEL: RawTopic(AIRFRAME_ACCEL, cdr.ACCEL, _accel_layout_values),
+}
+
+
+def airframe_raw(t_ns: int, signals: dict[str, float]) -> tuple[bytes, bytes]:
+    """/airframe/state and /airframe/accel of one sample as raw CDR (as airframe_messages)."""
+    state = RAW[AIRFRAME_STATE].encode(t_ns, [signals[n] for n in _STATE_SIGNALS])
+    accel = RAW[AIRFRAME_ACCEL].encode(t_ns, (
+        0.0, 0.0, signals['bounce_accel_m_per_s2'], signals['roll_accel_rad_per_s2'],
+        signals['pitch_accel_rad_per_s2'], 0.0))
+    return state, accel

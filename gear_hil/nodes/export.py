@@ -14,9 +14,9 @@
 
 """``gear-hil simulate --out``: an offline run written as the DDS stack records it.
 
-Same topics, same stamps (t_k), same messages (built by gear_hil.contract.messages) and the same
-writer as recorder_node, so analysis treats offline and distributed runs alike. Needs the
-ROS message packages for serialisation (not a core module).
+Same topics, same stamps (t_k), the same CDR bytes (gear_hil.contract.messages.RAW, as the
+nodes publish them) and the same writer as recorder_node, so analysis treats offline and
+distributed runs alike.
 """
 
 from __future__ import annotations
@@ -32,7 +32,6 @@ from gear_hil.contract import messages as itf
 from gear_hil.sim.simulate import SimConfig, SimResult
 from gear_sim import OUTPUTS
 import numpy as np
-from rclpy.serialization import serialize_message
 
 
 def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
@@ -49,26 +48,24 @@ def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
             qos = qos_profiles_yaml([itf.topic_qos(topic, False)])
             w.add_channel(topic, type_name, metadata={'offered_qos_profiles': qos})
 
-        def put(topic, t_ns, msg):
-            w.write(topic, serialize_message(msg), t_ns)
-
+        raw = itf.RAW
         prev_force = np.zeros(3)
         for k in range(config.n_steps):
             t_ns = itf.step_time_ns(k, config.dt_s)
             row = signals[k]
             sig = {n: row[i] for n, i in idx.items()}
-            put(itf.CLOCK, t_ns, itf.clock_msg(t_ns))
-            put(itf.RUNWAY, t_ns, itf.runway_msg(
-                t_ns, [sig[f'{g}_elevation_m'] for g in GEARS],
-                [sig[f'{g}_elevation_rate_m_per_s'] for g in GEARS]))
+            w.write(itf.CLOCK, raw[itf.CLOCK].encode(t_ns), t_ns)
+            w.write(itf.RUNWAY, raw[itf.RUNWAY].encode(
+                t_ns, [sig[f'{g}_elevation_m'] for g in GEARS]
+                + [sig[f'{g}_elevation_rate_m_per_s'] for g in GEARS]), t_ns)
             for i, g in enumerate(GEARS):
-                put(itf.strut_topic(g), t_ns, itf.strut_msg(
-                    g, t_ns, sig[f'{g}_strut_m'], sig[f'{g}_strut_rate_m_per_s'], prev_force[i]))
-                put(itf.valve_topic(g), t_ns, itf.valve_msg(g, t_ns,
-                                                            result.valve_command_m[k, i]))
-            state, accel = itf.airframe_messages(t_ns, sig)
-            put(itf.AIRFRAME_STATE, t_ns, state)
-            put(itf.AIRFRAME_ACCEL, t_ns, accel)
+                w.write(itf.strut_topic(g), raw[itf.strut_topic(g)].encode(t_ns, (
+                    sig[f'{g}_strut_m'], sig[f'{g}_strut_rate_m_per_s'], prev_force[i])), t_ns)
+                w.write(itf.valve_topic(g), raw[itf.valve_topic(g)].encode(
+                    t_ns, (result.valve_command_m[k, i],)), t_ns)
+            state, accel = itf.airframe_raw(t_ns, sig)
+            w.write(itf.AIRFRAME_STATE, state, t_ns)
+            w.write(itf.AIRFRAME_ACCEL, accel, t_ns)
             prev_force = [sig[f'{g}_active_force_n'] for g in GEARS]
         counts = dict(w.counts)
         w.add_metadata('gear_hil.counts', {'expected_steps': str(config.n_steps),

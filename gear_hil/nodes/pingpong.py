@@ -15,9 +15,10 @@
 """A bare rclpy ping-pong between two processes: the DDS round-trip baseline of the bench.
 
 ``python -m gear_hil.nodes.pingpong pong`` echoes /gear_hil_bench/ping on /gear_hil_bench/pong;
-``python -m gear_hil.nodes.pingpong ping N [events|single]`` sends N JointState messages one at a
-time and prints ``round_trips_per_s p50_us p99_us``. Same message type and QoS as the
-lockstep contract.
+``python -m gear_hil.nodes.pingpong ping N [events|single|raw]`` sends N JointState messages one
+at a time and prints ``round_trips_per_s p50_us p99_us``. Same message type and QoS as the
+lockstep contract. ``raw`` (both sides): EventsExecutor with raw subscriptions and CDR bytes
+published, as the nodes' hot path (gear_hil.contract.messages.RAW).
 """
 
 from __future__ import annotations
@@ -42,12 +43,14 @@ def main(argv=None) -> int:
                              start_parameter_services=False)
     js = itf.MESSAGE_TYPES['sensor_msgs/msg/JointState']
     kind = argv[2] if len(argv) > 2 else 'events'
-    executor = EventsExecutor() if kind == 'events' else SingleThreadedExecutor()
+    raw = kind == 'raw'
+    executor = SingleThreadedExecutor() if kind == 'single' else EventsExecutor()
     executor.add_node(node)
     try:
         if role == 'pong':
             pub = node.create_publisher(js, '/gear_hil_bench/pong', itf.LOCKSTEP_QOS)
-            node.create_subscription(js, '/gear_hil_bench/ping', pub.publish, itf.LOCKSTEP_QOS)
+            node.create_subscription(js, '/gear_hil_bench/ping', pub.publish, itf.LOCKSTEP_QOS,
+                                     raw=raw)
             while rclpy.ok():
                 executor.spin_once(timeout_sec=0.2)
             return 0
@@ -57,11 +60,12 @@ def main(argv=None) -> int:
                                     event_callbacks=peers.publisher_events('ping'))
         got = []
         node.create_subscription(js, '/gear_hil_bench/pong', got.append, itf.LOCKSTEP_QOS,
-                                 event_callbacks=peers.subscription_events('pong'))
+                                 event_callbacks=peers.subscription_events('pong'), raw=raw)
         if not peers.wait(executor, 30):
             print('pong never connected', file=sys.stderr)
             return 1
-        msg = itf.valve_msg('nose', 0, 0.0)
+        valve = itf.RAW[itf.valve_topic('nose')]
+        msg = valve.encode(0, (0.0,)) if raw else itf.valve_msg('nose', 0, 0.0)
         rtt = []
         start = time.perf_counter()
         for i in range(n):

@@ -107,11 +107,15 @@ class PlantLoop:
         try:
             return parse(msg)
         except ValueError as exc:
-            with self._inputs:
-                first = self.inputs.add_malformed()
-            if first:  # one line, not one per message; the status counts them all
-                self.log.warning(f'malformed message ({exc}): {what}')
+            self.malformed(exc, what)
             return None
+
+    def malformed(self, exc: Exception, what: str) -> None:
+        """Count a malformed message (``exc`` says why); log the first, with ``what``."""
+        with self._inputs:
+            first = self.inputs.add_malformed()
+        if first:  # one line, not one per message; the status counts them all
+            self.log.warning(f'malformed message ({exc}): {what}')
 
     def add_runway(self, t_ns: int, sample) -> None:
         """Record the runway sample (elevation, rate) stamped ``t_ns``; lockstep: advance."""

@@ -85,13 +85,16 @@ class SupervisorNode(Node):
         self.pub_diag = itf.publisher_factory(self, options.realtime)(
             itf.DIAGNOSTICS, matched=self.peers.matched(itf.DIAGNOSTICS))
         # Only the newest time matters: no backlog when lockstep runs faster than the wall.
-        itf.subscription_factory(self, options.realtime)(options.clock_topic, self._on_clock,
-                                                         as_topic=itf.CLOCK, qos=itf.NEWEST_QOS)
+        itf.subscription_factory(self, options.realtime, raw=True)(
+            options.clock_topic, self._on_clock, as_topic=itf.CLOCK, qos=itf.NEWEST_QOS)
         self.create_timer(options.period, self._tick)
         threading.Thread(target=self._read_stdin, name='supervisor-stdin', daemon=True).start()
 
-    def _on_clock(self, msg) -> None:
-        self.t_ns = max(self.t_ns, itf.from_stamp(msg.clock))
+    def _on_clock(self, data: bytes) -> None:
+        try:  # raw CDR, as the nodes' hot path: no message object per step
+            self.t_ns = max(self.t_ns, itf.RAW[itf.CLOCK].decode(data)[0])
+        except itf.BadSample:
+            pass  # not a Clock: the run's progress comes from the next one
 
     def _tick(self) -> None:
         lines = []

@@ -186,6 +186,26 @@ def test_an_out_of_range_or_malformed_sample_is_answered_safe(ros, s, s_dot):
     assert node.pid.integrator_m == 0.0 and node.safe.faulted
 
 
+def test_bytes_that_are_no_joint_state_are_dropped_and_the_next_sample_answered(ros):
+    node = ros.build(PidNode, gear='left_main')
+    peer = Watch(ros, node)
+    peer.pub.publish(b'\x00\x01\x00\x00 not a JointState')  # raw bytes, no stamp to answer
+    peer.send(0, 0.0005)
+    assert ros.spin_until(lambda: len(peer.answers) >= 1)
+    assert peer.answers == [(0, DiscretePid(ControllerParams().left_main, DT).update(0.0005))]
+    assert node._unreadable == 1 and not node.safe.faulted
+
+
+def test_a_sample_with_a_frame_id_is_read_by_the_general_decoder(ros):
+    node = ros.build(PidNode, gear='left_main')
+    peer = Watch(ros, node)
+    msg = itf.strut_msg('left_main', 0, 0.0005, 0.0, 0.0)
+    msg.header.frame_id = 'left_main_strut'  # another CDR layout, still the contract
+    peer.pub.publish(msg)
+    assert ros.spin_until(lambda: len(peer.answers) >= 1)
+    assert peer.answers == [(0, DiscretePid(ControllerParams().left_main, DT).update(0.0005))]
+
+
 def test_stale_data_in_real_time_gives_newer_safe_commands_then_resumes(ros):
     node = ros.build(PidNode, gear='left_main', realtime=True, realtime_priority=0,
                      **{'safety.strut_timeout_s': 0.05})

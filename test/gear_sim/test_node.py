@@ -367,19 +367,20 @@ def test_lockstep_malformed_messages_are_counted_not_fatal(ros, capfd):
     peer.pub_runway.publish(short)
     peer.pub_runway.publish(_bad_names(itf.runway_msg(itf.step_time_ns(4, DT),
                                                       *excitation(9))))
+    peer.pub_runway.publish(b'\x00\x01\x00\x00 no JointState')  # raw bytes: dropped too
     peer.send_runway(N_STEPS)
     assert ros.spin_until(lambda: plant.done.done() and len(peer.state) == N_STEPS)
     assert plant.done.result() is True
     # The malformed runway samples were dropped: the good ones that followed are no
     # duplicates, and step 4 ran on its own excitation.
-    assert plant.loop.gate.duplicates == 0 and plant.loop.inputs.malformed == 4
+    assert plant.loop.gate.duplicates == 0 and plant.loop.inputs.malformed == 5
     # A malformed command is a non-finite one: the safe position for that step.
     assert plant.loop.guard.counts['non_finite'].tolist() == [0, 1, 1]
     assert _efforts(peer, 'left_main')[4] == 0.0 and _efforts(peer, 'right_main')[6] == 0.0
     assert ros.spin_until(lambda: any(v.get('step') == str(N_STEPS)
                                       for _, _, v in _statuses(peer)))
     last = [s for s in _statuses(peer) if s[2].get('step') == str(N_STEPS)][-1]
-    assert last[2]['malformed'] == '4' and last[2]['non_finite_left_main'] == '1'
+    assert last[2]['malformed'] == '5' and last[2]['non_finite_left_main'] == '1'
     plant.close()
     err = capfd.readouterr().err
     assert sum('malformed message' in line for line in err.splitlines()) == 1

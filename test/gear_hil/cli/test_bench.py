@@ -49,3 +49,25 @@ def test_bench_lines_report_the_message_count(simulated):
 def test_pingpong_measures_round_trips_between_two_processes():
     rate, p50_us, p99_us = bench.pingpong(100)  # its ping and pong started by stack.processes
     assert rate > 0.0 and 0.0 < p50_us <= p99_us
+
+
+@pytest.mark.ros
+def test_pingpong_on_raw_cdr_measures_round_trips_too():
+    rate, p50_us, p99_us = bench.pingpong(100, 'raw')
+    assert rate > 0.0 and 0.0 < p50_us <= p99_us
+
+
+def test_child_cpu_reads_each_node_childs_cpu_time():
+    import subprocess
+    import sys
+
+    # 0.5 s of CPU, then 0.5 s asleep: the sampler reads the total before the child ends.
+    busy = ('import time\nt = time.process_time()\nwhile time.process_time() - t < 0.5: pass\n'
+            'time.sleep(0.5)')
+    with bench.ChildCpu(period_s=0.05) as cpu:
+        # The last argument only names the process as a pid_node's would be named.
+        subprocess.run([sys.executable, '-c', busy, 'gear_control.node'], check=True)
+        subprocess.run([sys.executable, '-c', busy, 'gear_control.node'], check=True)
+    spent = cpu.by_node()
+    assert set(spent) == {'pid_node (each)'}
+    assert 0.45 <= spent['pid_node (each)'] <= 0.7

@@ -188,6 +188,27 @@ def test_rosbags_reads_the_file_with_the_same_values(run, assert_close):
     assert_close(eff, np.r_[0.0, sig['left_main_active_force_n'][:-1]])
 
 
+def test_rosbags_decodes_every_message_of_every_topic(run):
+    # rclpy's bytes of runway, valve and airframe state (up to 8 undefined bytes after the
+    # content) it refused as a size mismatch; the contract's codec ends with the content.
+    with AnyReader([Path(run['path'])]) as reader:
+        n = 0
+        for conn, t_ns, raw in reader.messages():
+            m = reader.deserialize(raw, conn.msgtype)
+            assert t_ns == (m.clock if conn.topic == topics.CLOCK else m.header.stamp).sec * \
+                1_000_000_000 + (m.clock if conn.topic == topics.CLOCK else m.header.stamp).nanosec
+            n += 1
+    assert n == sum(run['counts'].values())
+
+
+def test_the_same_run_writes_the_same_message_bytes(run, tmp_path):
+    path = tmp_path / 'again.mcap'
+    write_offline_mcap(path, run['cfg'], simulate(run['cfg'], keep=True))
+    again = read_run(path)
+    for topic, rec in run['rec'].topics.items():
+        assert again[topic].data == rec.data, topic  # padding is zero, not memory
+
+
 def test_rosbags_typestore_decodes_with_the_stored_schema(run, assert_close):
     rec = run['rec'][topics.AIRFRAME_ACCEL]
     store = get_typestore(Stores.EMPTY)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from gear_hil.stack.fastdds import (fastdds_env, isolated_env, LEASE_S, restart_participant_id,
                                     RESTART_PARTICIPANT_IDS)
+import pytest
 
 
 def test_isolated_env_of_the_children(monkeypatch):
@@ -56,3 +57,36 @@ def test_a_profile_is_written_once_per_id(tmp_path):
     path.write_text('kept')                                   # an existing file is reused
     assert fastdds_env({}, tmp_path, 22)['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(path)
     assert path.read_text() == 'kept'
+
+
+def test_reliable_writers_suppress_early_nacks_in_the_default_writer_profile(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    from gear_hil.stack.fastdds import NACK_SUPPRESSION_S
+
+    env = fastdds_env({}, tmp_path)
+    ns = {'p': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    root = ET.parse(env['FASTRTPS_DEFAULT_PROFILES_FILE']).getroot()
+    writer = root.find('p:data_writer', ns)
+    assert writer.get('is_default_profile') == 'true'
+    nack = writer.find('p:times/p:nackSupressionDuration', ns)  # Fast DDS's spelling
+    seconds = int(nack.findtext('p:sec', namespaces=ns)) + 1e-9 * int(
+        nack.findtext('p:nanosec', namespaces=ns))
+    assert seconds == pytest.approx(NACK_SUPPRESSION_S) and 0.0 < seconds < LEASE_S
+
+
+@pytest.mark.ros
+def test_fast_dds_parses_the_profile_without_an_error(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = fastdds_env(isolated_env(int(os.environ['ROS_DOMAIN_ID'])), tmp_path)
+    code = ('import rclpy\nfrom sensor_msgs.msg import JointState\nrclpy.init()\n'
+            'n = rclpy.create_node("profile_check")\n'
+            'n.create_publisher(JointState, "/profile_check", 10)\n'
+            'n.destroy_node()\nrclpy.shutdown()\nprint("ok")')
+    proc = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0 and proc.stdout.strip() == 'ok', proc.stderr
+    assert 'XMLPARSER' not in proc.stdout + proc.stderr  # a bad tag is logged so
