@@ -114,8 +114,9 @@ class PidNode(Node):
         if d.report is None:
             return
         level = itf.ERROR if self.safe.faulted else itf.OK
-        self.pub_diag.publish(itf.diagnostics_msg(d.stamp_ns, f'pid_node/{self.gear}', level,
-                                                  self.safe.message, self.safe.status_values()))
+        self.pub_diag.publish(itf.diagnostics_msg(
+            d.stamp_ns, f'pid_node/{self.gear}', level, self.safe.message,
+            {**self.safe.status_values(), 'unreadable_samples': self._unreadable}))
         if d.report == FAULT_REPORT:
             self.get_logger().error(f'{self.safe.message}; commanding the safe position')
         elif d.report == RESUMED_REPORT:

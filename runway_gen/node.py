@@ -61,6 +61,7 @@ class RunwayNode(Node):
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
         self.raw = itf.RAW[itf.RUNWAY]  # the hot path is raw CDR (itf.RawTopic)
         self._rows_of, self._row_list = None, []
+        self.unreadable = 0  # /clock messages that were no Clock
         self.sent = 0  # samples published so far
         self.block_start = 0
         self.block = self.gen.generate(0)
@@ -83,8 +84,10 @@ class RunwayNode(Node):
     def _on_clock(self, data: bytes) -> None:
         try:
             clock_ns = itf.RAW[itf.CLOCK].decode(data)[0]
-        except itf.BadSample as bad:
-            self.get_logger().error(f'{bad}: ignored')
+        except itf.BadSample as bad:  # no time to go by: dropped, the first one logged
+            self.unreadable += 1
+            if self.unreadable == 1:
+                self.get_logger().error(f'{bad}: dropped')
             return
         k = itf.step_of(clock_ns, self.cfg.dt_s)
         if self.sent == 0 and k > 0:
@@ -102,7 +105,8 @@ class RunwayNode(Node):
             if self.sent % 1000 == 0 or self.sent == self.n_steps:  # about once a second
                 self.pub_diag.publish(itf.diagnostics_msg(
                     clock_ns, self.NODE_NAME, itf.OK, 'running',
-                    {'published_up_to_step': self.sent, 'steps_total': self.n_steps}))
+                    {'published_up_to_step': self.sent, 'steps_total': self.n_steps,
+                     'unreadable_clock': self.unreadable}))
 
     def _rows(self) -> list:
         """The block's samples as rows (ug of each gear, then ug_dot), once per block."""

@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 from pathlib import Path
 import platform
@@ -27,6 +28,7 @@ import time
 from typing import Iterator
 
 from gear_hil.base.errors import CommandLineError
+from gear_hil.base.gears import GEARS
 from gear_hil.base.params import from_mapping
 from gear_hil.cli.api import analyse
 from gear_hil.sim.simulate import SimConfig, simulate
@@ -77,11 +79,11 @@ def _rate(mode: str, steps: int, batch: int | None) -> float:
 def pingpong(n: int = 3000, executor: str = 'events') -> tuple[float, float, float]:
     """Round trips/s, p50 and p99 (us) of a bare two-process rclpy ping-pong."""
     from gear_hil.stack import processes
-    from gear_hil.stack.fastdds import isolated_env
+    from gear_hil.stack.fastdds import fastdds_env, isolated_env
 
-    env = isolated_env(None)
     cmd = [sys.executable, '-m', 'gear_hil.nodes.pingpong']
     with tempfile.TemporaryDirectory(prefix='gear_hil_pingpong_') as tmp:
+        env = fastdds_env(isolated_env(None), Path(tmp))  # the run's Fast DDS profile
         log = Path(tmp) / 'ping.log'
         pong = processes.start('pong', cmd + ['pong', '0', executor], None, env)
         ping = None
@@ -189,17 +191,17 @@ def fifo_baseline(seconds: float, rate_hz: float = 500.0, priority: int = 50,
             proc.join()
 
 
-#: The module each node process runs (its command line), and the name the bench gives it.
-NODE_MODULES = {'gear_sim.node': 'plant', 'gear_control.node': 'pid_node (each)',
-                'runway_gen.node': 'runway', 'gear_hil.nodes.recorder': 'recorder'}
+#: The node processes of a run whose CPU the bench reports (gear_hil.stack.run.MODULES).
+CPU_NODES = ('plant_node', 'pid_node', 'runway_node', 'recorder_node')
 
 
 class ChildCpu:
     """CPU seconds (user + system) of this process's node children, sampled from /proc.
 
-    A thread reads ``/proc/<pid>/stat`` of every descendant every ``period_s`` while the
-    run lasts; a child's last reading before it exits is its total (short by at most one
-    period of its CPU use).
+    A thread lists this process's descendants once a second and reads the ``stat`` of each
+    every ``period_s``: a child's last reading before it ends is its total, short by at
+    most its CPU use in one period (a bench error of a few microseconds per step over a
+    long run, and the same in the long and the short run it is compared with).
     """
 
     def __init__(self, period_s: float = 0.1):
@@ -218,23 +220,44 @@ class ChildCpu:
         self._thread.join()
 
     def _sample(self) -> None:
+        known: dict[int, str] = {}
+        listed = -math.inf
         while not self._stop.wait(self.period_s):
-            for pid, (cmdline, seconds) in _descendants(os.getpid(), self._tick).items():
-                self.cpu_s[pid] = (cmdline, seconds)
+            if time.monotonic() - listed >= 1.0:
+                known.update(_descendants(os.getpid()))
+                listed = time.monotonic()
+            for pid, cmdline in list(known.items()):
+                seconds = _cpu_s(pid, self._tick)
+                if seconds is None:
+                    del known[pid]  # ended: its last reading stays
+                else:
+                    self.cpu_s[pid] = (cmdline, seconds)
 
     def by_node(self) -> dict[str, float]:
-        """CPU seconds per node kind (pid_nodes averaged: 'pid_node (each)')."""
+        """CPU seconds per node (of :data:`CPU_NODES`; the pid_nodes' mean, as 'pid_node')."""
+        from gear_hil.stack.run import MODULES
+
         out: dict[str, list[float]] = {}
         for cmdline, seconds in self.cpu_s.values():
-            for module, name in NODE_MODULES.items():
-                if module in cmdline:
+            for name in CPU_NODES:
+                if f'-m {MODULES[name]} ' in cmdline + ' ':
                     out.setdefault(name, []).append(seconds)
         return {name: sum(v) / len(v) for name, v in out.items()}
 
 
-def _descendants(root: int, tick: int) -> dict[int, tuple[str, float]]:
-    """{pid: (command line, CPU s)} of every live descendant of ``root``."""
-    parent, info = {}, {}
+def _cpu_s(pid: int, tick: int) -> float | None:
+    try:
+        with open(f'/proc/{pid}/stat') as fh:
+            stat = fh.read()
+    except OSError:
+        return None
+    fields = stat[stat.rindex(')') + 2:].split()  # after "pid (comm) "
+    return (int(fields[11]) + int(fields[12])) / tick  # utime + stime
+
+
+def _descendants(root: int) -> dict[int, str]:
+    """{pid: command line} of every live descendant of ``root``."""
+    parent, cmd = {}, {}
     for entry in os.listdir('/proc'):
         if not entry.isdigit():
             continue
@@ -242,19 +265,17 @@ def _descendants(root: int, tick: int) -> dict[int, tuple[str, float]]:
             with open(f'/proc/{entry}/stat') as fh:
                 stat = fh.read()
             with open(f'/proc/{entry}/cmdline', 'rb') as fh:
-                cmdline = fh.read().replace(b'\0', b' ').decode(errors='replace')
+                cmd[int(entry)] = fh.read().replace(b'\0', b' ').decode(errors='replace')
         except OSError:
             continue
-        fields = stat[stat.rindex(')') + 2:].split()  # after "pid (comm) "
-        parent[int(entry)] = int(fields[1])
-        info[int(entry)] = (cmdline, (int(fields[11]) + int(fields[12])) / tick)
+        parent[int(entry)] = int(stat[stat.rindex(')') + 2:].split()[1])
     out = {}
-    for pid in info:
+    for pid in cmd:
         p = parent.get(pid)
-        while p is not None and p != root and p in parent:
-            p = parent[p]
+        while p is not None and p != root:
+            p = parent.get(p)
         if p == root:
-            out[pid] = info[pid]
+            out[pid] = cmd[pid]
     return out
 
 
@@ -338,10 +359,11 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
            f'{lock.get("rt_p50_us", nan):,.0f} / {lock.get("rt_p99_us", nan):,.0f} us |')
     steps = lock['steps'] - short['steps']
     per_step = {name: (lock['cpu_s'].get(name, nan) - short['cpu_s'].get(name, nan)) / steps
-                for name in NODE_MODULES.values()}
+                for name in CPU_NODES}
     for name, seconds in per_step.items():
-        yield f'| lockstep CPU per step, {name} | {1e3 * seconds:.3f} ms |'
-    total = sum(v * (3 if name.startswith('pid_node') else 1) for name, v in per_step.items())
+        yield (f'| lockstep CPU per step, {name}{" (each)" if name == "pid_node" else ""} | '
+               f'{1e3 * seconds:.3f} ms |')
+    total = sum(v * (len(GEARS) if name == 'pid_node' else 1) for name, v in per_step.items())
     yield f'| lockstep CPU per step, all six processes | {1e3 * total:.3f} ms |'
     yield (f'| bare rclpy ping-pong, EventsExecutor, raw CDR (as the nodes) | '
            f'{raw[0]:,.0f} round trips/s (p50 {raw[1]:.0f} us, p99 {raw[2]:.0f} us) |')

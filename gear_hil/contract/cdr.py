@@ -17,16 +17,17 @@
 Each per-step topic has one fixed layout (docs/interfaces.md): its joint names, frame_id
 and array lengths never change, so a message is one ``struct`` format whose only varying
 fields are the stamp and the float64 values. :class:`FixedLayout` packs and unpacks it
-in one call: this is the hot path of the nodes (rclpy's message objects cost about 40 %
-of a lockstep step, docs/performance.md).
+in one call: this is the hot path of the nodes (docs/performance.md measures what it
+saves against message objects).
 
-The bytes are those of rclpy's ``serialize_message`` (little-endian CDR, XCDR1, as
-Fast DDS writes them) but for what Fast-CDR leaves undefined: alignment padding is zero
-here (rclpy's holds whatever was in memory, so its recordings differ run to run), and
-a message ending in empty float64 sequences ends with its content (Fast-CDR sizes those
-sequences as if aligned and leaves up to 8 undefined bytes after the content, which
-rosbags' decoder refuses). Decoding ignores padding and reads rclpy's length too; bytes
-of another layout (another frame_id, a big-endian writer, other names or lengths) raise
+The bytes are those Fast DDS puts on the wire for the same message objects (little-endian
+CDR, XCDR1; a lockstep recording before and after the nodes used this module is the same
+bytes), with alignment padding zero. rclpy's ``serialize_message`` differs where Fast-CDR
+leaves bytes undefined: its padding holds whatever was in memory, and a message ending in
+empty float64 sequences gets up to 8 undefined bytes after its content (its buffer is
+sized as if those sequences were aligned), which rosbags' decoder refuses. Decoding
+ignores padding and reads that longer length too; bytes of another layout (another
+frame_id, a big-endian writer, other names or lengths) raise
 :class:`~gear_hil.contract.errors.LayoutError`, and the caller falls back on the general
 decoder (gear_hil.contract.messages).
 """
@@ -50,7 +51,12 @@ _NS = 1_000_000_000
 
 
 class _Format:
-    """Builds a little-endian struct format with CDR alignment (counted after byte 4)."""
+    """Builds a little-endian struct format with CDR alignment (counted after byte 4).
+
+    It tracks the two ends gear_hil.bag.cdr's reader knows too: the content, where an
+    empty float64 sequence is not aligned (the CDR rule), and the length Fast-CDR sizes,
+    as if it were.
+    """
 
     def __init__(self):
         self.fmt = ['<4siI']  # the encapsulation, then the stamp
@@ -127,8 +133,10 @@ class FixedLayout:
         # The doubles are one run or several separated by constants: keep their slices.
         self._runs = _runs(f.doubles)
         idx = [i for i, _ in f.consts]
-        self._consts = itemgetter(0, *idx) if idx else None
-        self._expected = (ENCAPSULATION, *(v for _, v in f.consts))
+        # The constant fields (lengths, counts, names) as one tuple, to compare at once.
+        self._consts = (itemgetter(*idx) if len(idx) > 1 else
+                        (lambda fields, i=idx[0]: (fields[i],)) if idx else None)
+        self._expected = tuple(v for _, v in f.consts)
         self._values = itemgetter(*f.doubles) if len(f.doubles) > 1 else None
 
     def encode(self, t_ns: int, values: Sequence[float] = ()) -> bytes:
@@ -151,20 +159,15 @@ class FixedLayout:
         if len(data) != self.size and len(data) != self.rclpy_size:
             raise LayoutError(f'{self.name}: {len(data)} bytes, the layout has {self.size}')
         fields = self._struct.unpack_from(data)
+        if fields[0] != ENCAPSULATION:
+            raise LayoutError(f'{self.name}: not little-endian CDR (header {fields[0].hex()})')
         if self._consts is not None and self._consts(fields) != self._expected:
             raise LayoutError(f'{self.name}: names, frame_id or lengths differ from the layout')
-        if self._consts is None and fields[0] != ENCAPSULATION:
-            raise LayoutError(f'{self.name}: not little-endian CDR')
         if self._values is not None:
             values = self._values(fields)
         else:
             values = fields[self._first:self._first + self.count]
         return fields[1] * _NS + fields[2], values
-
-    def stamp_ns(self, data: bytes) -> int:
-        """Return the stamp of bytes in this layout (not otherwise checked)."""
-        sec, nsec = struct.unpack_from('<iI', data, 4)
-        return sec * _NS + nsec
 
 
 def _runs(indexes: list[int]) -> list[tuple[int, int]]:

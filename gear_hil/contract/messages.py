@@ -142,23 +142,14 @@ def _set_stamp(stamp: Time, t_ns: int) -> None:
     stamp.sec, stamp.nanosec = divmod(int(t_ns), 1_000_000_000)
 
 
-def _joint_state(t_ns: int, names: Sequence[str], position, velocity=(), effort=(),
-                 out: JointState | None = None) -> JointState:
-    """Build a JointState, or refill ``out`` (a message built here before) in place.
-
-    Refilling skips rosidl's per-field validation on the hot path: publishing copies the
-    message, so one instance per topic can be reused step after step.
-    """
-    if out is None:
-        out = JointState()
-        out.name = list(names)
-        out.position = array('d', position)
-        out.velocity = array('d', velocity)
-        out.effort = array('d', effort)
-    else:
-        out.position[:] = array('d', position)
-        out.velocity[:] = array('d', velocity)
-        out.effort[:] = array('d', effort)
+def _joint_state(t_ns: int, names: Sequence[str], position, velocity=(), effort=()
+                 ) -> JointState:
+    """Build a JointState (the nodes' hot path uses :data:`RAW` instead)."""
+    out = JointState()
+    out.name = list(names)
+    out.position = array('d', position)
+    out.velocity = array('d', velocity)
+    out.effort = array('d', effort)
     _set_stamp(out.header.stamp, t_ns)
     return out
 
@@ -172,10 +163,9 @@ def _check(msg: JointState, names: Sequence[str], fields: Sequence[str], what: s
                              f'got {len(getattr(msg, f))}')
 
 
-def runway_msg(t_ns: int, elevation_m, rate_m_per_s, out: JointState | None = None
-               ) -> JointState:
+def runway_msg(t_ns: int, elevation_m, rate_m_per_s) -> JointState:
     """/runway/excitation: position ug (m), velocity ug_dot (m/s) under each gear."""
-    return _joint_state(t_ns, GEARS, elevation_m, rate_m_per_s, out=out)
+    return _joint_state(t_ns, GEARS, elevation_m, rate_m_per_s)
 
 
 def runway_arrays(msg: JointState) -> tuple[np.ndarray, np.ndarray]:
@@ -185,10 +175,9 @@ def runway_arrays(msg: JointState) -> tuple[np.ndarray, np.ndarray]:
 
 
 def strut_msg(gear: str, t_ns: int, deflection_m: float, rate_m_per_s: float,
-              force_n: float, out: JointState | None = None) -> JointState:
+              force_n: float) -> JointState:
     """/gear/<gear>/strut: position s (m), velocity s_dot (m/s), effort Q (N)."""
-    return _joint_state(t_ns, [check_gear(gear)], [deflection_m], [rate_m_per_s], [force_n],
-                        out=out)
+    return _joint_state(t_ns, [check_gear(gear)], [deflection_m], [rate_m_per_s], [force_n])
 
 
 def strut_values(gear: str, msg: JointState) -> tuple[float, float, float]:
@@ -197,10 +186,9 @@ def strut_values(gear: str, msg: JointState) -> tuple[float, float, float]:
     return msg.position[0], msg.velocity[0], msg.effort[0]
 
 
-def valve_msg(gear: str, t_ns: int, spool_m: float, out: JointState | None = None
-              ) -> JointState:
+def valve_msg(gear: str, t_ns: int, spool_m: float) -> JointState:
     """/gear/<gear>/valve_cmd: position l (m); the stamp is that of the strut sample."""
-    return _joint_state(t_ns, [check_gear(gear)], [spool_m], out=out)
+    return _joint_state(t_ns, [check_gear(gear)], [spool_m])
 
 
 def valve_value(gear: str, msg: JointState) -> float:
@@ -209,10 +197,9 @@ def valve_value(gear: str, msg: JointState) -> float:
     return msg.position[0]
 
 
-def airframe_state_msg(t_ns: int, position, velocity, out: JointState | None = None
-                       ) -> JointState:
+def airframe_state_msg(t_ns: int, position, velocity) -> JointState:
     """/airframe/state: the six DOF, position (m or rad) and velocity."""
-    return _joint_state(t_ns, AIRFRAME_JOINTS, position, velocity, out=out)
+    return _joint_state(t_ns, AIRFRAME_JOINTS, position, velocity)
 
 
 def airframe_state_values(msg: JointState) -> tuple[float, ...]:
@@ -222,9 +209,9 @@ def airframe_state_values(msg: JointState) -> tuple[float, ...]:
 
 
 def accel_msg(t_ns: int, bounce_m_per_s2: float, pitch_rad_per_s2: float,
-              roll_rad_per_s2: float, out: AccelStamped | None = None) -> AccelStamped:
+              roll_rad_per_s2: float) -> AccelStamped:
     """/airframe/accel: linear.z bounce, angular.y pitch, angular.x roll (paper signs)."""
-    msg = AccelStamped() if out is None else out
+    msg = AccelStamped()
     _set_stamp(msg.header.stamp, t_ns)
     msg.header.frame_id = 'fuselage_cg'
     msg.accel.linear.z = float(bounce_m_per_s2)
@@ -250,9 +237,9 @@ def values_or_none(convert, *args):
         return None
 
 
-def clock_msg(t_ns: int, out: Clock | None = None) -> Clock:
+def clock_msg(t_ns: int) -> Clock:
     """/clock at t_ns."""
-    msg = Clock() if out is None else out
+    msg = Clock()
     _set_stamp(msg.clock, t_ns)
     return msg
 
@@ -275,15 +262,12 @@ _STATE_SIGNALS = ('bounce_m', 'pitch_rad', 'roll_rad', 'nose_unsprung_m', 'left_
                   'left_main_unsprung_velocity_m_per_s', 'right_main_unsprung_velocity_m_per_s')
 
 
-def airframe_messages(t_ns: int, signals: dict[str, float], out: tuple | None = None
-                      ) -> tuple[JointState, AccelStamped]:
+def airframe_messages(t_ns: int, signals: dict[str, float]) -> tuple[JointState, AccelStamped]:
     """/airframe/state and /airframe/accel of one sample (named signals at t_k)."""
-    pos = [signals[n] for n in _STATE_SIGNALS[:6]]
-    vel = [signals[n] for n in _STATE_SIGNALS[6:]]
-    state_out, accel_out = out if out is not None else (None, None)
-    return (airframe_state_msg(t_ns, pos, vel, out=state_out),
+    return (airframe_state_msg(t_ns, [signals[n] for n in _STATE_SIGNALS[:6]],
+                               [signals[n] for n in _STATE_SIGNALS[6:]]),
             accel_msg(t_ns, signals['bounce_accel_m_per_s2'], signals['pitch_accel_rad_per_s2'],
-                      signals['roll_accel_rad_per_s2'], out=accel_out))
+                      signals['roll_accel_rad_per_s2']))
 
 
 class RawTopic:

@@ -38,12 +38,15 @@ def main(argv=None) -> int:
     """Run the ping or the pong side."""
     argv = sys.argv[1:] if argv is None else argv
     role = argv[0]
+    kind = argv[2] if len(argv) > 2 else 'events'
+    if kind not in ('events', 'single', 'raw'):
+        print(f'pingpong: unknown mode {kind!r} (events, single or raw)', file=sys.stderr)
+        return 2
+    raw = kind == 'raw'
     rclpy.init()
     node = rclpy.create_node(f'gear_hil_{role}', enable_rosout=False,
                              start_parameter_services=False)
     js = itf.MESSAGE_TYPES['sensor_msgs/msg/JointState']
-    kind = argv[2] if len(argv) > 2 else 'events'
-    raw = kind == 'raw'
     executor = SingleThreadedExecutor() if kind == 'single' else EventsExecutor()
     executor.add_node(node)
     try:

@@ -170,3 +170,14 @@ def test_a_bad_profile_is_a_parameter_error_naming_profile_csv(ros, tmp_path, co
     with pytest.raises(ParameterError) as info:
         ros.build(RunwayNode, profile_csv=str(path), duration_s=1.0)
     assert info.value.field == 'profile_csv' and needle in str(info.value)
+
+
+def test_bytes_that_are_no_clock_are_dropped_and_counted(ros):
+    node = ros.build(CountingRunway, **{'runway.seed': 11, 'lookahead_steps': 5,
+                                        'duration_s': 0.012, 'dt_s': DT})
+    peer = ClockPeer(ros, node)
+    peer.pub.publish(b'\x00\x01\x00\x00\x07')  # 5 raw bytes on /clock: no Clock (12)
+    peer.clock(0)
+    assert ros.spin_until(lambda: node.clocks == 2 and len(peer.got) >= 5)
+    assert node.unreadable == 1
+    check_against_offline(peer.got, node.cfg.runway)  # the good clock released step 0's

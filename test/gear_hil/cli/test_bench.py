@@ -61,13 +61,13 @@ def test_child_cpu_reads_each_node_childs_cpu_time():
     import subprocess
     import sys
 
-    # 0.5 s of CPU, then 0.5 s asleep: the sampler reads the total before the child ends.
+    # 0.5 s of CPU, then 1.5 s asleep: listed (once a second) and read before it ends.
     busy = ('import time\nt = time.process_time()\nwhile time.process_time() - t < 0.5: pass\n'
-            'time.sleep(0.5)')
+            'time.sleep(1.5)')
     with bench.ChildCpu(period_s=0.05) as cpu:
-        # The last argument only names the process as a pid_node's would be named.
-        subprocess.run([sys.executable, '-c', busy, 'gear_control.node'], check=True)
-        subprocess.run([sys.executable, '-c', busy, 'gear_control.node'], check=True)
+        # The last arguments only name the process as a pid_node's command line does.
+        for _ in range(2):
+            subprocess.run([sys.executable, '-c', busy, '-m', 'gear_control.node'], check=True)
     spent = cpu.by_node()
-    assert set(spent) == {'pid_node (each)'}
-    assert 0.45 <= spent['pid_node (each)'] <= 0.7
+    assert set(spent) == {'pid_node'}
+    assert 0.45 <= spent['pid_node'] <= 0.7

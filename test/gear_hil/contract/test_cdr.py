@@ -73,10 +73,45 @@ def test_every_layout_is_rclpys_bytes_but_for_padding_which_is_zero(t_ns):
             layout.name
         assert all(mine[i] == 0 for i in pads)
         # Each reads the other's bytes: rclpy ours, the layout rclpy's (garbage padding).
-        assert serialize_message(deserialize_message(mine, type(msg)))[:4] == ref[:4]
+        assert _fields(deserialize_message(mine, type(msg))) == _fields(msg), layout.name
         got_t, got_v = layout.decode(ref)
         assert got_t == t_ns and _same(got_v, v), layout.name
-        assert layout.stamp_ns(mine) == t_ns
+
+
+def _fields(msg):
+    """Every field of a contract message, NaN made comparable."""
+    def f(x):
+        return 'nan' if isinstance(x, float) and math.isnan(x) else x
+    if hasattr(msg, 'clock'):
+        return (msg.clock.sec, msg.clock.nanosec)
+    head = (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id)
+    if hasattr(msg, 'accel'):
+        a = msg.accel
+        return head + tuple(map(f, (a.linear.x, a.linear.y, a.linear.z, a.angular.x,
+                                    a.angular.y, a.angular.z)))
+    return head + (tuple(msg.name), *(tuple(map(f, getattr(msg, k)))
+                                      for k in ('position', 'velocity', 'effort')))
+
+
+@pytest.mark.parametrize('lengths', [(0, 1, 0), (0, 0, 2), (2, 0, 1), (1, 1, 1), (0, 0, 0)])
+def test_empty_sequences_before_others_align_as_fast_cdr_writes_them(lengths):
+    from sensor_msgs.msg import JointState
+
+    layout = cdr.joint_state('/test', ['a', 'bc'][:max(lengths) or 1], *lengths)
+    values = [0.25 * (i + 1) for i in range(sum(lengths))]
+    msg = JointState(name=['a', 'bc'][:max(lengths) or 1])
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 7, 8
+    k = 0
+    for field, n in zip(('position', 'velocity', 'effort'), lengths):
+        setattr(msg, field, values[k:k + n])
+        k += n
+    mine = layout.encode(7_000_000_008, values)
+    assert _fields(deserialize_message(mine, JointState)) == _fields(msg)
+    ref = serialize_message(msg)
+    pads = _padding(layout)
+    assert [i for i in range(len(mine)) if ref[i] != mine[i] and i not in pads] == []
+    assert len(ref) == layout.rclpy_size and layout.decode(ref) == (7_000_000_008,
+                                                                    tuple(values))
 
 
 def test_rosbags_decodes_every_layout():
@@ -102,7 +137,7 @@ def test_rosbags_decodes_every_layout():
     (b'', '0 bytes'),
     (cdr.strut('nose').encode(0, (1.0, 2.0, 3.0))[:-1], '83 bytes'),
     (cdr.strut('left_main').encode(0, (1.0, 2.0, 3.0)), 'names'),  # the same length
-    (b'\x00\x00' + cdr.strut('nose').encode(0, (1.0, 2.0, 3.0))[2:], 'differ'),  # big-endian
+    (b'\x00\x00' + cdr.strut('nose').encode(0, (1.0, 2.0, 3.0))[2:], 'not little-endian'),
 ])
 def test_other_bytes_are_a_layout_error(data, why):
     with pytest.raises(LayoutError, match=why):
