@@ -109,7 +109,7 @@ class RunwayNode(Node):
                      'unreadable_clock': self.unreadable}))
 
     def _rows(self) -> list:
-        """The block's samples as rows (ug of each gear, then ug_dot), once per block."""
+        """Return the block's samples as rows (ug of each gear, then ug_dot), made once."""
         if self._rows_of is not self.block:
             self._rows_of, self._row_list = self.block, np.hstack(
                 [self.block.elevation_m, self.block.rate_m_per_s]).tolist()

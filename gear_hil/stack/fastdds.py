@@ -36,11 +36,6 @@ RESTART_PARTICIPANT_IDS = range(20, 32)
 #: holds their writers' history for a reader that will never acknowledge it.
 LEASE_S = 2.0
 LEASE_ANNOUNCEMENT_S = 0.5
-#: Reliable writers ignore a NACK this soon after the sample was sent
-#: (``nackSupressionDuration``, Fast DDS's default 0): over local shared memory a NACK
-#: that early only wakes the writer's event thread once more per write
-#: (docs/performance.md, measured). A lost sample is then repaired at the next heartbeat.
-NACK_SUPPRESSION_S = 0.01
 _PROFILE_XML = """<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <participant profile_name="gear_hil_run" is_default_profile="true">
@@ -53,11 +48,6 @@ _PROFILE_XML = """<?xml version="1.0" encoding="UTF-8" ?>
       </builtin>
     </rtps>
   </participant>
-  <data_writer profile_name="gear_hil_writer" is_default_profile="true">
-    <times>
-      <nackSupressionDuration><sec>{nack_s}</sec><nanosec>{nack_ns}</nanosec></nackSupressionDuration>
-    </times>
-  </data_writer>
 </profiles>
 """
 
@@ -93,10 +83,9 @@ def _sec_ns(t_s: float) -> tuple[int, int]:
 
 def fastdds_env(env: dict[str, str], log_dir: Path,
                 participant_id: int | None = None) -> dict[str, str]:
-    """Return a child's environment with the run's Fast DDS profile (lease, NACKs, an id).
+    """Return a child's environment with the run's Fast DDS profile (lease, and an id).
 
-    Every process announces a short lease (:data:`LEASE_S`), and its reliable writers
-    suppress early NACKs (:data:`NACK_SUPPRESSION_S`). A restarted process also gets
+    Every process announces a short lease (:data:`LEASE_S`). A restarted process also gets
     a participant id of its own: Fast DDS gives a new participant the lowest free id, which
     after a SIGKILL is the dead process's, and the others match a newcomer at the dead one's
     locators only seconds later (docs/faults.md, "Rejoining after a restart", measured). A
@@ -110,8 +99,6 @@ def fastdds_env(env: dict[str, str], log_dir: Path,
         (lease_s, lease_ns), (ann_s, ann_ns) = _sec_ns(LEASE_S), _sec_ns(LEASE_ANNOUNCEMENT_S)
         pid = ('' if participant_id is None else
                f'\n      <participantID>{participant_id}</participantID>')
-        nack_s, nack_ns = _sec_ns(NACK_SUPPRESSION_S)
         path.write_text(_PROFILE_XML.format(participant_id=pid, lease_s=lease_s,
-                                            lease_ns=lease_ns, ann_s=ann_s, ann_ns=ann_ns,
-                                            nack_s=nack_s, nack_ns=nack_ns))
+                                            lease_ns=lease_ns, ann_s=ann_s, ann_ns=ann_ns))
     return {**env, 'FASTRTPS_DEFAULT_PROFILES_FILE': str(path)}

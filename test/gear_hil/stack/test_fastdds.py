@@ -59,22 +59,6 @@ def test_a_profile_is_written_once_per_id(tmp_path):
     assert path.read_text() == 'kept'
 
 
-def test_reliable_writers_suppress_early_nacks_in_the_default_writer_profile(tmp_path):
-    import xml.etree.ElementTree as ET
-
-    from gear_hil.stack.fastdds import NACK_SUPPRESSION_S
-
-    env = fastdds_env({}, tmp_path)
-    ns = {'p': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
-    root = ET.parse(env['FASTRTPS_DEFAULT_PROFILES_FILE']).getroot()
-    writer = root.find('p:data_writer', ns)
-    assert writer.get('is_default_profile') == 'true'
-    nack = writer.find('p:times/p:nackSupressionDuration', ns)  # Fast DDS's spelling
-    seconds = int(nack.findtext('p:sec', namespaces=ns)) + 1e-9 * int(
-        nack.findtext('p:nanosec', namespaces=ns))
-    assert seconds == pytest.approx(NACK_SUPPRESSION_S) and 0.0 < seconds < LEASE_S
-
-
 @pytest.mark.ros
 def test_fast_dds_parses_the_profile_without_an_error(tmp_path):
     import os
