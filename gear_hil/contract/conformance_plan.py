@@ -50,15 +50,22 @@ class Limits(Params):
                                    min_exclusive=True)
     min_force_n: float = param(100.0, '|effort| that counts as following a valve step',
                                unit='N', min=0.0, min_exclusive=True)
-    hold_fraction: float = param(0.9, 'share of the samples commanded in time (the kit '
-                                 'answered the one before in time), from the first that '
-                                 'follows a valve step to its end, that must follow it',
-                                 min=0.0, max=1.0, min_exclusive=True)
+    hold_fraction: float = param(0.9, 'share of the samples commanded in time (see '
+                                 'hold_steps), from the first that follows a valve step to '
+                                 'its end, that must follow it', min=0.0, max=1.0,
+                                 min_exclusive=True)
+    hold_steps: int = param(2, 'steps a bridge must keep using a valve command before it may '
+                            'fall back for want of a newer one (command_timeout_s >= '
+                            '(hold_steps - 1) dt): a sample is left out of the step '
+                            'responses only if none of the kit\'s answers to the '
+                            'hold_steps samples before it arrived in time', min=1,
+                            max=1000)
     fallback_time_s: float = param(0.1, 'time for the effort to reach ~0 N (safe position) '
                                    'after the commands stop', unit='s', min=0.0,
                                    min_exclusive=True)
     zero_fraction: float = param(0.05, '~0 N means |effort| below this fraction of the '
-                                 'median |effort| of the +step response', min=0.0, max=1.0,
+                                 'median |effort| of the +step response (plus and hold '
+                                 'phases, samples commanded in time)', min=0.0, max=1.0,
                                  min_exclusive=True)
     report_time_s: float = param(2.0, 'the plant reports the lost commands on /diagnostics '
                                  '(level WARN or ERROR) within this time of the loss '

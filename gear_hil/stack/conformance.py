@@ -59,11 +59,8 @@ MEASURED_TOPICS = PLANT_TOPICS[:-1]
 KIT_STATUS_PREFIXES = ('pid_node', 'runway_node', 'conformance')
 #: The kit's controllers publish their commands under this prefix; the kit relays them.
 KIT_PREFIX = '/conformance'
-#: A sample read less than this many steps later than the loop's best (:func:`lateness_s`)
-#: was answered in time for the plant's next step (:func:`commanded_in_time`).
-ON_TIME_STEPS = 0.5
-#: The best lag is looked for among the samples stamped within this time of each one (s).
-LATE_WINDOW_S = 0.5
+#: The loop's best lag is looked for within this time before and after each sample (s).
+LATE_WINDOW_S = 1.0
 #: A step response is judged on at least this share of its samples, and this many,
 #: commanded in time; fewer: it fails as too few to judge (the loop ran late).
 ON_TIME_MIN_SHARE = 0.25
@@ -402,47 +399,71 @@ def _finite(c: Collected) -> Check:
                  or f'0 of {total} values non-finite', '0 NaN or Inf')
 
 
+def _window_min(x: np.ndarray, size: int) -> np.ndarray:
+    """min(x[i:i + size]) for every i (the end clipped): van Herk's two passes, O(n)."""
+    n = len(x)
+    blocks = np.concatenate([x, np.full(-n % size + size, np.inf)]).reshape(-1, size)
+    prefix = np.minimum.accumulate(blocks, axis=1).ravel()
+    suffix = np.minimum.accumulate(blocks[:, ::-1], axis=1)[:, ::-1].ravel()
+    i = np.arange(n)
+    return np.minimum(suffix[i], prefix[i + size - 1])
+
+
 def lateness_s(stamp_ns: np.ndarray, wall_ns: np.ndarray, window_s: float = LATE_WINDOW_S
                ) -> np.ndarray:
-    """How late each message was read (s): its lag beyond the smallest within ``window_s``.
+    """How late each message was read (s): its lag beyond the loop's best around it.
 
     lag = (wall - wall[0]) - (stamp - stamp[0]). A receiver only ever adds delay, so the
-    smallest lag among the messages stamped within ``window_s`` of one is the loop on time;
-    the excess is how late that message reached the kit, and so how late the kit answered
-    it: a stall of the plant (its catch-up publishes a burst) or of the kit (its queue is
-    read in a burst) alike.
+    loop on time is the smallest lag nearby: the larger of the smallest lag among the
+    messages of the ``window_s`` before and that of the ``window_s`` after (the larger,
+    so that a plant clock that drifts against the wall is not read as lateness). The
+    excess is how late the message reached the kit, and so how late the kit answered it:
+    a stall of the plant (its catch-up publishes a burst) or of the kit (its queue is
+    read in a burst) alike, for stalls up to ``2 window_s``.
     """
     stamp = np.asarray(stamp_ns, np.int64)
-    if not len(stamp):
-        return np.zeros(0)
+    if len(stamp) < 2:
+        return np.zeros(len(stamp))
     order = np.argsort(stamp, kind='stable')
     t = stamp[order]
-    lag = (np.asarray(wall_ns, np.int64)[order] - int(wall_ns[0])) - (t - int(stamp[0]))
-    w = int(round(window_s * 1e9))
-    lo, hi = np.searchsorted(t, t - w, 'left'), np.searchsorted(t, t + w, 'right')
+    lag = ((np.asarray(wall_ns, np.int64)[order] - int(wall_ns[0]))
+           - (t - int(stamp[0]))).astype(float)
+    spacing = float(np.median(np.diff(t))) or 1.0
+    size = int(min(len(t), max(1, round(window_s * 1e9 / spacing)))) + 1
+    best = np.maximum(_window_min(lag, size), _window_min(lag[::-1], size)[::-1])
     out = np.empty(len(t))
-    out[order] = (lag - np.array([lag[a:b].min() for a, b in zip(lo, hi)])) * 1e-9
+    out[order] = (lag - best) * 1e-9
     return out
 
 
-def commanded_in_time(stamp_ns: np.ndarray, wall_ns: np.ndarray, dt_s: float) -> np.ndarray:
-    """Per sample: True if the kit answered the sample one step before it in time.
+def commanded_in_time(stamp_ns: np.ndarray, wall_ns: np.ndarray, dt_s: float,
+                      hold_steps: int = 1) -> np.ndarray:
+    """Per sample: True if the plant surely held a fresh command for the step behind it.
 
     The effort of sample k is the force of the step the plant took after sample k-1 (one
-    step later, late perhaps but never early), with the newest command it held. The kit
-    answers a sample as it reads it: its answer to sample k-1 reached the plant before
-    that step if it read sample k-1 less than ``ON_TIME_STEPS`` steps later than the
-    loop's best (:func:`lateness_s`). Otherwise, or if sample k-1 is missing, the plant may
-    have had no fresh command for that step, and falling back on the safe position is its
-    duty: such samples are left out of the step responses.
+    step later, late perhaps but never early), with the newest command it held; the kit
+    answers a sample as it reads it. Its answer to sample k-d reached the plant before
+    that step if it read sample k-d less than d - 1/2 steps later than the loop's best
+    (:func:`lateness_s`; half a step of margin). A bridge must use a command for
+    ``hold_steps`` steps (Limits.hold_steps): if none of the answers to samples k-1 ..
+    k-hold_steps arrived in time (or those samples are missing), the plant may have had
+    no fresh command, and falling back on the safe position is its duty: such samples
+    are left out of the step responses.
     """
     stamp = np.asarray(stamp_ns, np.int64)
-    out = np.zeros(len(stamp), bool)
-    if len(stamp) < 2:
+    n = len(stamp)
+    out = np.zeros(n, bool)
+    if n < 2:
         return out
+    late = lateness_s(stamp, wall_ns)
+    order = np.argsort(stamp, kind='stable')
+    t = stamp[order]
     dt_ns = dt_s * 1e9
-    previous = np.abs(np.diff(stamp) - dt_ns) <= dt_ns / 2
-    out[1:] = previous & (lateness_s(stamp, wall_ns)[:-1] < ON_TIME_STEPS * dt_s)
+    for d in range(1, hold_steps + 1):
+        want = stamp - int(round(d * dt_ns))
+        at = np.clip(np.searchsorted(t, want), 0, n - 1)
+        found = np.abs(t[at] - want) <= dt_ns / 2
+        out |= found & (late[order[at]] < (d - 0.5) * dt_s)
     return out
 
 
@@ -452,16 +473,20 @@ class _Effort(NamedTuple):
     t: np.ndarray
     wall: np.ndarray
     q: np.ndarray
-    commanded: np.ndarray  # commanded_in_time
+    commanded: np.ndarray  # commanded_in_time, with the contract's hold_steps
+    prompt: np.ndarray     # commanded_in_time, hold_steps 1: the previous answer in time
 
 
 def _effort(c: Collected) -> _Effort:
     s = c.series.get(strut_topic(c.plan.gear))
     if s is None or not len(s) or c.t0_ns is None or s.values.ndim != 2 or \
             s.values.shape[1] < 3:
-        return _Effort(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, bool))
+        none = np.zeros(0, bool)
+        return _Effort(np.zeros(0), np.zeros(0), np.zeros(0), none, none)
     return _Effort((s.stamp_ns - c.t0_ns) * 1e-9, (s.wall_ns - s.wall_ns[0]) * 1e-9,
-                   s.values[:, 2], commanded_in_time(s.stamp_ns, s.wall_ns, c.plan.dt_s))
+                   s.values[:, 2], commanded_in_time(s.stamp_ns, s.wall_ns, c.plan.dt_s,
+                                                     c.plan.limits.hold_steps),
+                   commanded_in_time(s.stamp_ns, s.wall_ns, c.plan.dt_s))
 
 
 def kit_valve_topic(gear: str) -> str:
@@ -502,17 +527,22 @@ def _response(c: Collected, e: _Effort, phase: str, sign: float, name: str) -> C
         got = f'median {np.median(q_in):.4g} N' if len(q_in) else 'no samples'
         return Check(name, False, f'{sent}: never followed ({got})', limit)
     first = int(np.argmax(ok))
-    # Both bound the plant's own response: plant time from the step, and receive time from
-    # the kit's first step command (its answer to the window's first sample) to the first
-    # sample that follows. A stall of the loop as the step begins delays the command, not
-    # the plant's response: the second is then the shorter.
-    wall_in = e.wall[inside]
-    after = float(min(t_in[first] - start, max(0.0, wall_in[first] - wall_in[0])))
+    # The response is timed by the shortest of: plant time from the step; receive time
+    # from the kit's first step command (its answer to the window's first sample); plant
+    # time from the step the plant surely held the step command (the first window sample
+    # whose predecessor, in the window, was answered in time). A stall of the loop as the
+    # step begins delays the command, not the plant's response.
+    bounds = [t_in[first] - start, max(0.0, e.wall[inside][first] - e.wall[inside][0])]
+    sure = np.flatnonzero(e.prompt[inside] & (t_in - c.plan.dt_s >= start - c.plan.dt_s / 2))
+    if len(sure) and sure[0] <= first:
+        bounds.append(t_in[first] - (t_in[sure[0]] - c.plan.dt_s))
+    after = float(min(bounds))
     counted = on_in[first:]
     n, total = int(np.sum(counted)), len(counted)
     if n < max(ON_TIME_MIN_SAMPLES, ON_TIME_MIN_SHARE * total):
-        return Check(name, False, f'{sent}: only {n} of {total} samples commanded in time, '
-                     'too few to judge: the loop ran late (see the notes)', limit)
+        return Check(name, False, f'{sent}: {1e3 * after:.0f} ms, but only {n} of {total} '
+                     'samples commanded in time, too few to judge the hold (the loop ran '
+                     'late)', limit)
     held = float(np.mean(ok[first:][counted]))
     left_out = f' of the {n} commanded in time' if n < total else ''
     return Check(name, after <= lim.response_time_s and held >= lim.hold_fraction,
@@ -538,14 +568,15 @@ def _fallback(c: Collected, e: _Effort) -> Check:
     tol = lim.zero_fraction * mag if mag else lim.min_force_n
     limit = (f'|effort| <= {tol:.4g} N ({100 * lim.zero_fraction:g} % of the step response) '
              f'within {1e3 * lim.fallback_time_s:g} ms, to the end of the loss')
-    # The effort just before the loss: the hold's last 0.1 s of samples commanded in time.
+    # The effort just before the loss: the hold phase's last samples commanded in time,
+    # 0.1 s worth of them (more than 0.1 s of plant time if the loop ran late there).
     hold = q[(t >= c.plan.window('hold')[0]) & (t < start) & e.commanded][
         -max(1, int(round(0.1 / c.plan.dt_s))):]
     if not mag or mag < lim.min_force_n or not len(hold) or \
             np.median(np.abs(hold)) < lim.min_force_n:
         return Check('fallback when commands are lost', False,
-                     'no effort before the loss to fall back from (see the response checks)',
-                     limit)
+                     'no effort before the loss to fall back from (the +step and hold '
+                     'phases, samples commanded in time)', limit)
     after = settle_time(t, np.abs(q) <= tol, start, end)
     if after is None:
         inside = q[(t >= start) & (t < end)]

@@ -31,13 +31,14 @@ K = 2e10  # N/m^2: 0.5 mm -> 5 kN, as the default actuator
 
 def fake_run(plan=None, *, fallback=True, sign=-1.0, slow=1.0, offset_ns=0, skip=0,
              nan_at=None, duplicate_at=None, missing=(), diagnostics=True,
-             fallback_after_s=0.02, stall=None, late_commands=None):
+             fallback_after_s=0.02, stall=None, late_commands=None, late_reads=None):
     """Collect what an ideal plant (options: one fault each) would show the kit.
 
     ``stall`` (start, length) in plant time: the kit froze; it reads the samples stamped
     then in a burst at its end and answers them late, so the plant, on time, has no fresh
     command and falls back. ``late_commands`` (start, length): the same fallback with the
-    kit on time (the plant's fault).
+    kit on time (the plant's fault). ``late_reads`` (start, length, steps): the kit reads
+    those samples ``steps`` steps late, and the plant has no fresh command for them.
     """
     plan = plan or Plan(rate_hz=RATE)
     rec = Collector(plan)
@@ -55,11 +56,15 @@ def fake_run(plan=None, *, fallback=True, sign=-1.0, slow=1.0, offset_ns=0, skip
         wall = int(round(k * dt * 1e9 / slow)) + 5_000_000
         t = k * dt
         lost = None
-        for window in (stall, late_commands):
+        for window in (stall, late_commands, late_reads):
             if window is not None and window[0] <= t < window[0] + window[1]:
                 lost = window
-        if lost is stall and stall is not None:  # read at the end of the stall, 0.1 ms apart
-            wall = int(round((stall[0] + stall[1]) * 1e9 + 5e6 + (t - stall[0]) / dt * 1e5))
+        if lost is late_reads and late_reads is not None:
+            wall += int(round(late_reads[2] * dt * 1e9))
+        if lost is stall and stall is not None:  # read as the stall ends, 0.02 ms apart,
+            # the last just before the first sample after it (which is read on time)
+            wall = int(round((stall[0] + stall[1]) * 1e9 + 5e6
+                             - (stall[0] + stall[1] - t) / dt * 2e4))
         sent = plan.command(t)
         if sent is None:
             sent = 0.0001 * math.sin(t)
@@ -288,10 +293,11 @@ def test_the_record_is_created_never_overwritten(tmp_path):
 
 
 def test_a_stall_of_the_loop_is_left_out_of_the_step_response_it_hit():
-    # 0.2 s of the -step: the plant fell back on 36 of its 100 samples, for want of commands.
+    # 0.2 s of the -step: the plant fell back on 37 of its 100 samples, for want of commands.
+    # Left out: the 39 whose two previous answers (the contract's hold_steps) were late.
     report = check(fake_run(stall=(1.6, 0.2)))
     assert report.passed, report.table()
-    assert 'held on 100.0 % of the 60 commanded in time' in report[
+    assert 'held on 100.0 % of the 61 commanded in time' in report[
         'response to a -valve step'].measured
     # The same gap with the kit on time is the plant's: the check fails.
     report = check(fake_run(late_commands=(1.6, 0.2)))
@@ -300,11 +306,12 @@ def test_a_stall_of_the_loop_is_left_out_of_the_step_response_it_hit():
 
 
 def test_a_step_response_hit_by_a_stall_is_timed_from_the_kits_first_step_command():
-    # The kit froze from 0.1 s before the +step to 0.25 s into it, then sent the step at
-    # once: 0 ms from that command (the fake plant follows within its step).
+    # The kit froze from 0.1 s before the +step to 0.25 s into it, read the samples of the
+    # stall in 1 ms and sent the step at once: 1 ms from its first step command (the fake
+    # plant follows within its step).
     report = check(fake_run(stall=(0.9, 0.35)))
     assert report.passed, report.table()
-    assert report['response to a +valve step'].measured.startswith('+0.5 mm: 0 ms, ')
+    assert report['response to a +valve step'].measured.startswith('+0.5 mm: 1 ms, ')
     # The same late follow with the kit on time is the plant's: 250 ms.
     late = check(fake_run(late_commands=(0.9, 0.35)))
     assert late.failed() == ['response to a +valve step']
@@ -317,7 +324,7 @@ def test_a_step_response_hit_by_a_stall_is_timed_from_the_kits_first_step_comman
 def test_a_step_response_commanded_late_on_most_samples_is_too_few_to_judge():
     report = check(fake_run(stall=(1.52, 0.4)))
     assert report.failed() == ['response to a -valve step']
-    assert 'only 20 of 100 samples commanded in time, too few to judge' in report[
+    assert 'only 21 of 100 samples commanded in time, too few to judge the hold' in report[
         'response to a -valve step'].measured
 
 
@@ -335,8 +342,8 @@ def test_lateness_is_the_delay_beyond_the_best_lag_nearby():
     assert list(np.flatnonzero(~on_time[1:]) + 1) == list(range(101, 121))
     # A slow drift of the plant's clock is not lateness, within the window.
     assert np.all(lateness_s(stamps, stamps + stamps // 1000) < 0.002)
-    # Out-of-order stamps do not break it (the order check reports them).
-    assert len(lateness_s(stamps[::-1], wall[::-1])) == len(stamps)
+    # Out-of-order stamps: the same lateness per message (the order check reports them).
+    np.testing.assert_array_equal(lateness_s(stamps[::-1], wall[::-1]), late[::-1])
     assert len(lateness_s(stamps[:0], wall[:0])) == 0
     assert not commanded_in_time(stamps[:1], wall[:1], 0.01).any()
 
@@ -359,3 +366,31 @@ def test_real_records_of_a_stalled_plant_pass(name, check_name):
     assert report.passed, report.table()
     assert 'commanded in time' in report[check_name.replace(
         'fallback when commands are lost', 'response to a +valve step')].measured
+
+
+def test_a_bridge_that_cannot_hold_a_command_one_step_old_is_not_excused():
+    # The kit reads 20 samples of the -step one step late. A bridge that keeps a command
+    # for the contract's 2 steps has the one before; this one falls back at once.
+    intolerant = fake_run(late_reads=(1.6, 0.1, 1.0), fallback_after_s=0.001)
+    report = check(intolerant)
+    assert report.failed() == ['response to a -valve step']
+    assert 'held on 79.0 %' in report['response to a -valve step'].measured  # 21 of 100
+    # Told the bridge need hold a command for one step only, the kit excuses it.
+    plan = Plan(rate_hz=RATE, limits=Limits(hold_steps=1))
+    assert check(intolerant.replace(plan=plan)).passed
+
+
+def test_a_plant_clock_that_drifts_one_percent_is_not_read_as_lateness():
+    c = fake_run(slow=0.99)   # 60 ms over the run: the wall-clock check allows 0.5 s
+    report = check(c)
+    assert report.passed, report.table()
+    assert 'commanded in time' not in report['response to a +valve step'].measured
+
+
+def test_the_sliding_minimum_is_the_minimum_of_each_window():
+    from gear_hil.stack.conformance import _window_min
+
+    x = np.random.default_rng(3).normal(size=1001)
+    for size in (1, 2, 7, 1000, 1001):
+        want = [x[i:i + size].min() for i in range(len(x))]
+        np.testing.assert_array_equal(_window_min(x, size), want)
