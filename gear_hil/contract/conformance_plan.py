@@ -57,7 +57,7 @@ class Limits(Params):
     hold_steps: int = param(2, 'steps a bridge must keep using a valve command before it may '
                             'fall back for want of a newer one (command_timeout_s >= '
                             '(hold_steps - 1) dt): a sample is left out of the step '
-                            'responses only if none of the kit\'s answers to the '
+                            'responses only if none of the answers of the kit to the '
                             'hold_steps samples before it arrived in time', min=1,
                             max=1000)
     fallback_time_s: float = param(0.1, 'time for the effort to reach ~0 N (safe position) '
