@@ -83,6 +83,18 @@ def test_lockstep_run_exits_clean_and_loses_nothing(lockstep_run):
     assert run.metadata['gear_hil.counts']['/airframe/accel'] == '1500'
 
 
+def test_rosbags_decodes_every_message_of_the_recording(lockstep_run):
+    from rosbags.highlevel import AnyReader
+
+    proc, out = lockstep_run
+    n = 0
+    with AnyReader([Path(out)]) as reader:  # an independent decoder, the raw CDR of the nodes
+        for conn, _, raw in reader.messages():
+            reader.deserialize(raw, conn.msgtype)
+            n += 1
+    assert n == sum(json.loads(proc.stdout)['counts'].values())
+
+
 def test_a_split_run_places_the_loop_on_one_cpu_and_holds_idle_latency(lockstep_run):
     from gear_hil.base.cpus import layout, LOOP_NODES
 
