@@ -28,6 +28,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config/controllers', glob('config/controllers/*.yaml')),
     ],
     # The paper page's template and phrases (gear_hil.analysis.paper_page), read with
     # importlib.resources.

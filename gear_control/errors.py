@@ -25,3 +25,7 @@ class ShapeMismatchError(ControlError, ValueError):
 
 class MeasurementError(ControlError, ValueError):
     """A measurement is not finite (NaN or infinite); the controller state is unchanged."""
+
+
+class LawError(ControlError, ValueError):
+    """A control law cannot be found, loaded or built (bad name, class or interface)."""

@@ -60,6 +60,7 @@ import math
 from typing import Sequence
 
 from gear_control.errors import MeasurementError, ShapeMismatchError
+from gear_control.law import LinearLaw
 from gear_control.params import ControllerParams, PidParams
 from gear_hil.base.errors import ParameterError
 import numpy as np
@@ -413,3 +414,50 @@ class DiscretePid:
     def __repr__(self) -> str:
         """Return a short description."""
         return f'DiscretePid(shape={self._shape}, dt_s={self._dt_s:g})'
+
+
+class PidLaw:
+    """The paper's PID as a control law: :class:`DiscretePid` on the stroke, bit for bit.
+
+    It uses the sample's stroke only (``e = r - s``); the commands equal a bare
+    :class:`DiscretePid` stepped on the same strokes.
+    """
+
+    Params = PidParams
+    GearParams = ControllerParams
+    needs_imu = False
+
+    def __init__(self, params: PidParams, dt_s: float):
+        self.pid = DiscretePid(params, dt_s)
+
+    @classmethod
+    def default_params(cls, gear: str) -> PidParams:
+        """Return the paper's PID of ``gear`` (:class:`ControllerParams` defaults)."""
+        return getattr(ControllerParams(), gear)
+
+    @classmethod
+    def bank(cls, params: Sequence[PidParams], dt_s: float,
+             batch: int | None = None) -> PidLaw:
+        """Return one law on arrays, as :meth:`DiscretePid.bank` builds: a gear per entry."""
+        law = cls.__new__(cls)
+        law.pid = DiscretePid.bank(params, dt_s, batch=batch)
+        return law
+
+    def reset(self) -> None:
+        """Clear the PID's state."""
+        self.pid.reset()
+
+    def update(self, sample) -> float | np.ndarray:
+        """Return l_k for the sample's stroke s_k."""
+        return self.pid.update(sample.stroke_m)
+
+    def terms(self) -> dict[str, float | np.ndarray]:
+        """Return the next integral term, the unsaturated and the clipped output (m)."""
+        pid = self.pid
+        return {'integral_m': pid.integrator_m, 'unsaturated_m': pid.unsaturated_output_m,
+                'output_m': pid.output_m, 'saturated': pid.saturated}
+
+    def linear_state_space(self, gear: int | None = None):
+        """Return the PID's linearisation from the stroke to the spool (e = r - s)."""
+        a, b, c, d = self.pid.linear_state_space(gear)
+        return LinearLaw(a, -b, c, -d, ('stroke_m',), self.pid.dt_s, output='spool_m')

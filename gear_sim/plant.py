@@ -152,6 +152,9 @@ class AirframePlant:
         self._g = geometry_matrix(params.airframe)
         self._g_t = self._g.T
         self._y = output_matrix(params)
+        # Fuselage vertical acceleration at the three attachment points: G's fuselage
+        # columns applied to the bounce, pitch and roll accelerations of the sample row.
+        self._attach = np.ascontiguousarray((self._g[:, :3] @ self._y[12:15]).T)
         self.step_index = 0
 
     @property
@@ -175,6 +178,19 @@ class AirframePlant:
     def strut(self) -> tuple[np.ndarray, np.ndarray]:
         """Strut deflection s (m) and rate (m/s) at t_k, each (..., 3): the sensor sample."""
         return self._q @ self._g_t, self._qdot @ self._g_t
+
+    def active_force(self) -> np.ndarray:
+        """Active force Q (N) held over the previous step, (..., 3): the strut sample's Q."""
+        return self._force.copy()
+
+    def attachment_accel(self) -> np.ndarray:
+        """Fuselage vertical acceleration (m/s^2, up) at each gear's attachment point, (..., 3).
+
+        At t_k, with the previous step's inputs still held (an IMU read with the strut
+        sample, before the new command acts). The fuselage's acceleration does not depend
+        on the runway inputs, only on the state and the active force.
+        """
+        return self._row @ self._attach
 
     def strut_deflection(self) -> np.ndarray:
         """Strut deflection s (m) at t_k, (..., 3): ``strut()[0]`` without the rate."""

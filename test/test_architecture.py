@@ -280,6 +280,15 @@ def test_requirements_are_pinned():
             'ros-jazzy-ament-flake8'} <= names
 
 
+def _floats_are_floats(node, spec):
+    # A YAML double written 1.0, not 1 (generate_parameter_library's convention).
+    for key, value in node.items():
+        if isinstance(value, dict):
+            _floats_are_floats(value, getattr(spec, key))
+        elif isinstance(getattr(spec, key), float):
+            assert isinstance(value, float), f'{key}: write {value}.0 for a double'
+
+
 def test_shipped_config_is_the_defaults_with_float_literals():
     from gear_control import ControllerParams
     from gear_hil.base.params import from_mapping, load_yaml
@@ -290,15 +299,20 @@ def test_shipped_config_is_the_defaults_with_float_literals():
     assert from_mapping(PlantParams, plant) == PlantParams()
     assert from_mapping(ControllerParams, data['controller']) == ControllerParams()
 
-    def floats_are_floats(node, spec):
-        for key, value in node.items():
-            if isinstance(value, dict):
-                floats_are_floats(value, getattr(spec, key))
-            elif isinstance(getattr(spec, key), float):
-                assert isinstance(value, float), f'{key}: write {value}.0 for a double'
+    _floats_are_floats({k: data[k] for k in ('airframe', 'actuator')}, PlantParams())
+    _floats_are_floats(data['controller'], ControllerParams())
 
-    floats_are_floats({k: data[k] for k in ('airframe', 'actuator')}, PlantParams())
-    floats_are_floats(data['controller'], ControllerParams())
+
+@pytest.mark.parametrize('name', ['skyhook', 'compensated-skyhook'])
+def test_shipped_controller_params_are_the_defaults_with_float_literals(name):
+    from gear_control.laws import load_law
+    from gear_hil.base.params import load_yaml
+
+    spec = load_law(name)
+    data = load_yaml(ROOT / 'config' / 'controllers' / f'{name}.yaml')
+    assert spec.params(data) == spec.params()
+
+    _floats_are_floats(data, spec.params())
 
 
 def test_shipped_node_params_file_is_the_defaults():

@@ -24,8 +24,12 @@ import argparse
 from pathlib import Path
 import time
 
+from gear_control import ControllerParams
+from gear_control.laws import gear_sections, LawSetup, load_law
+from gear_control.pid import PidLaw
 from gear_hil.analysis.rows import ROWS
 from gear_hil.base.errors import CommandLineError, ParameterError
+from gear_hil.base.gears import GEARS
 from gear_hil.base.params import from_mapping, load_sections
 from gear_hil.sim.simulate import SimConfig, SimResult
 
@@ -74,6 +78,44 @@ def add_runway_source(p: argparse.ArgumentParser) -> None:
                         'every track (replaces the random runway)')
 
 
+def add_controller_options(p: argparse.ArgumentParser) -> None:
+    """Add ``--controller`` and ``--controller-params`` (the control law) to ``p``."""
+    p.add_argument('--controller', metavar='NAME',
+                   help='control law of --mode active: pid (default), skyhook, '
+                   'compensated-skyhook, an installed entry point, or module:Class '
+                   '(docs/controllers.md)')
+    p.add_argument('--controller-params', metavar='FILE.yaml',
+                   help="the law's parameters: nose, left_main, right_main sections and "
+                   'all_gears (applied to the three first); needs --controller')
+
+
+def law_from_args(args: argparse.Namespace, config: SimConfig
+                  ) -> tuple[SimConfig, LawSetup | None]:
+    """Return the run configuration and the law of ``--controller`` (None: the PID).
+
+    The PID's parameters stay in ``config.controller`` (``--controller-params`` over the
+    ``controller`` section of ``--params``), so a ``--controller pid`` run is the default
+    run; another law comes back as a :class:`~gear_control.laws.LawSetup`.
+    """
+    if args.controller is None:
+        if args.controller_params is not None:
+            raise CommandLineError('--controller-params needs --controller')
+        return config, None
+    if config.mode != 'active':
+        raise CommandLineError('--controller needs --mode active (a passive run has no law)')
+    spec = load_law(args.controller)
+    data = load_sections(args.controller_params, ('all_gears', *GEARS))
+    where = f'{args.controller_params}: ' if args.controller_params else ''
+    try:
+        if spec.law_class is PidLaw:
+            pid = from_mapping(ControllerParams, gear_sections(data), base=config.controller)
+            return config.replace(controller=pid), None
+        return config, LawSetup(spec, spec.params(data))
+    except ParameterError as exc:
+        raise ParameterError(exc.field, f'{exc.reason} ({where}controller '
+                             f'{args.controller})') from None
+
+
 def sim_config(params: str | None, mode: str, dt: float, duration: float, settle: float,
                grade: str | None = None, speed: float | None = None, seed: int | None = None,
                tracks: str | None = None, coherence: float | None = None,
@@ -109,10 +151,36 @@ def summary_config(config: SimConfig) -> dict:
     return {**config.to_dict(), 'n_steps': config.n_steps, 'settle_steps': config.settle_steps}
 
 
-def summary(config: SimConfig, result: SimResult) -> dict:
-    """Return the JSON document of one run: RMS table and configuration."""
-    return {'rms': result.rms(), 'units': {k: u for k, _, u in ROWS},
-            'config': summary_config(config)}
+def summary(config: SimConfig, result: SimResult, law: LawSetup | None = None) -> dict:
+    """Return the JSON document of one run: RMS table and configuration.
+
+    A law other than the PID is named in the configuration (``law``, with its parameters
+    as ``law_params``); the PID's parameters are ``controller``, as they always were.
+    """
+    doc = summary_config(config)
+    if law is not None:
+        doc['law'] = law.name
+        doc['law_params'] = law.params.to_dict()
+    return {'rms': result.rms(), 'units': {k: u for k, _, u in ROWS}, 'config': doc}
+
+
+def stability(config: SimConfig, law: LawSetup | None) -> dict:
+    """Return the JSON block of the run's linearised closed-loop check (docs/controllers.md).
+
+    ``checked`` is False for a passive run and for a law without ``linear_state_space()``;
+    ``summary`` is the one line people read.
+    """
+    from gear_hil.sim.stability import law_stability
+
+    name = 'pid' if law is None else law.name
+    if config.mode != 'active':
+        return {'checked': False, 'law': None, 'reason': 'a passive run has no control loop'}
+    loop = law_stability(config.plant, law, config.controller, config.dt_s)
+    if loop is None:
+        return {'checked': False, 'law': name,
+                'reason': f'linearised loop ({name}): not checked, the law has no '
+                'linear_state_space()'}
+    return {**loop.to_dict(), 'summary': loop.describe()}
 
 
 def new_output(path: str | None, stem: str) -> Path:

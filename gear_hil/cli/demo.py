@@ -21,7 +21,8 @@ import argparse
 from gear_hil.analysis.rows import get as _get, ROWS
 from gear_hil.base.errors import CommandLineError
 from gear_hil.base.progress import progress_bar
-from gear_hil.cli.api import add_run_options, config_from_args
+from gear_hil.cli.api import (add_controller_options, add_run_options, config_from_args,
+                              law_from_args)
 from gear_hil.sim.simulate import simulate
 
 HELP = 'grade D at 18 m/s, passive then active, vs the paper'
@@ -32,6 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_run_options(parser)
     parser.add_argument('--seeds', type=int, default=1,
                         help='run this many seeds (seed, seed+1, ...) and show mean +/- sd')
+    add_controller_options(parser)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -44,16 +46,18 @@ def main(args: argparse.Namespace) -> int:
     if n < 1:
         raise CommandLineError(f'--seeds: must be >= 1, got {n}')
     per_run = {}
-    for mode in ('passive', 'active'):
-        config = config_from_args(args, mode)
-        with progress_bar(f'demo {mode}', args.quiet) as bar:
-            res = simulate(config, batch=None if n == 1 else n, progress=bar)
+    active, law = law_from_args(args, config_from_args(args, 'active'))
+    name = 'pid' if law is None else law.name
+    for mode, config in (('passive', config_from_args(args, 'passive')), ('active', active)):
+        label = mode if mode == 'passive' else f'{mode} ({name})'
+        with progress_bar(f'demo {label}', args.quiet) as bar:
+            res = simulate(config, batch=None if n == 1 else n, progress=bar, law=law)
         per_run[mode] = res.rms(reduce=None)
     rp = config.runway
     seeds = f'seed {rp.seed}' if n == 1 else f'seeds {rp.seed}..{rp.seed + n - 1} (mean +/- sd)'
     print(f'grade {rp.grade} at {rp.speed_m_per_s:g} m/s, {seeds}, RMS over '
           f'{config.settle_s:g}-{config.duration_s:g} s (dt {config.dt_s * 1e3:g} ms), '
-          'passive and active on the same runway')
+          f'passive and active ({name}) on the same runway')
     print(f'  {"response":<26} {"passive":>18} {"active":>18} {"reduction %":>14}   '
           f'{"paper: passive":>14} {"active":>7} {"red. %":>7}')
     show_paper = rp.grade == 'D' and rp.speed_m_per_s == 18.0

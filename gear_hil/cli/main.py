@@ -23,6 +23,7 @@ import argparse
 import sys
 from typing import Sequence
 
+from gear_control.errors import LawError
 from gear_hil import __version__
 from gear_hil.base.errors import CommandLineError, GearHilError, ParameterError
 from gear_hil.cli import (analyze, bench, conformance, demo, paper, recover, replay, report, run,
@@ -61,7 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f'gear-hil: error: {exc}', file=sys.stderr)
     except ParameterError as exc:
         print(f'gear-hil: error: {flag_message(exc)}', file=sys.stderr)
-    except (GearHilError, RunwayError) as exc:
+    except (GearHilError, LawError, RunwayError) as exc:
         print(f'gear-hil: error: {exc}', file=sys.stderr)
     except KeyboardInterrupt:
         print('gear-hil: interrupted', file=sys.stderr)

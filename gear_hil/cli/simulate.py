@@ -22,8 +22,9 @@ import sys
 
 from gear_hil.analysis.rows import get as _get, ROWS
 from gear_hil.base.progress import progress_bar
-from gear_hil.cli.api import (add_run_options, add_runway_source, config_from_args, new_output,
-                              runway_source, summary)
+from gear_hil.cli.api import (add_controller_options, add_run_options, add_runway_source,
+                              config_from_args, law_from_args, new_output, runway_source,
+                              stability, summary)
 from gear_hil.sim.simulate import simulate
 
 HELP = 'offline simulation, prints the RMS table'
@@ -37,28 +38,34 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--out', metavar='FILE.mcap',
                         help='also write the run as the DDS recorder would (never overwrites)')
     add_runway_source(parser)
+    add_controller_options(parser)
 
 
 def main(args: argparse.Namespace) -> int:
     """Run one offline simulation and print its RMS table."""
-    config = config_from_args(args, args.mode)
+    config, law = law_from_args(args, config_from_args(args, args.mode))
     out = new_output(args.out, 'simulate') if args.out else None
     runway, source = runway_source(args, config)
     with progress_bar(f'simulate {config.mode}', args.quiet) as bar:
-        result = simulate(config, keep=out is not None, progress=bar, runway=runway)
+        result = simulate(config, keep=out is not None, progress=bar, runway=runway, law=law)
     if out is not None:
         from gear_hil.nodes.export import write_offline_mcap
         write_offline_mcap(out, config, result)
         print(f'wrote {out}', file=sys.stderr)
+    loop = stability(config, law)
     if args.json:
-        doc = summary(config, result)
+        doc = summary(config, result, law)
         doc['config']['runway_source'] = source
+        doc['stability'] = loop
         print(json.dumps(doc, indent=2))
         return 0
     rms = result.rms()
     rp = config.runway
-    print(f'grade {rp.grade}, {rp.speed_m_per_s:g} m/s, {config.mode}, seed {rp.seed}: RMS over '
+    mode = config.mode if law is None else f'{config.mode} ({law.name})'
+    print(f'grade {rp.grade}, {rp.speed_m_per_s:g} m/s, {mode}, seed {rp.seed}: RMS over '
           f'{config.settle_s:g}-{config.duration_s:g} s, dt {config.dt_s * 1e3:g} ms')
     for key, label, unit in ROWS:
         print(f'  {label:<28} {_get(rms, key):12.6g} {unit}')
+    if config.mode == 'active':
+        print(loop.get('summary') or loop['reason'])
     return 0

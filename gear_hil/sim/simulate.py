@@ -32,10 +32,14 @@ from dataclasses import dataclass
 from typing import Callable
 
 from gear_control import ControllerParams, DiscretePid
-from gear_control.errors import MeasurementError
+from gear_control.errors import LawError, MeasurementError
+from gear_control.law import StrutSample
+from gear_control.laws import LawSetup
+from gear_control.pid import PidLaw
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
 from gear_hil.base.params import param, Params
+from gear_hil.base.steps import step_time_ns
 from gear_hil.sim.stats import RunningMoments
 from gear_sim import AirframePlant, OUTPUTS, PlantParams, ROW, Signals
 from gear_sim.errors import UnstableError
@@ -152,15 +156,57 @@ def _controller(c: ControllerParams, dt: float, batch: int | None
     return control
 
 
+def _pid_control(c: ControllerParams, plant: AirframePlant, dt: float, batch: int | None
+                 ) -> Callable[[], np.ndarray | tuple[float, ...]]:
+    """Return the PID's control step: the plant's strut deflection at t_k -> l_k."""
+    pid = _controller(c, dt, batch)
+    return lambda: pid(plant.strut_deflection())
+
+
+def _law_control(law: LawSetup, plant: AirframePlant, dt: float, batch: int | None
+                 ) -> Callable[[], np.ndarray]:
+    """Return the control step of any law: the plant's strut sample at t_k -> l_k (..., 3).
+
+    The sample is what the plant node publishes: s, its rate and the force held over the
+    previous step, with the attachment-point acceleration when the law needs the IMU.
+    """
+    bank = law.spec.bank(law.params, dt, batch)
+    imu = bool(getattr(bank, 'needs_imu', False))
+    nan = np.full(plant.shape + (3,), np.nan)
+
+    def control() -> np.ndarray:
+        s, s_dot = plant.strut()
+        accel = plant.attachment_accel() if imu else nan
+        sample = StrutSample(step_time_ns(plant.step_index, dt), s, s_dot,
+                             plant.active_force(), accel)
+        try:
+            command = np.asarray(bank.update(sample), dtype=float)
+        except (MeasurementError, LawError):
+            raise
+        except Exception as exc:  # a user's law: name it, with the time
+            raise LawError(f'controller {law.name!r} raised {type(exc).__name__} at '
+                           f't = {plant.time_s:.3f} s: {exc}') from exc
+        if command.shape != nan.shape:
+            raise LawError(f'controller {law.name!r} returned shape {command.shape} at '
+                           f't = {plant.time_s:.3f} s, not {nan.shape}')
+        if not np.all(np.isfinite(command)):
+            raise LawError(f'controller {law.name!r} returned a non-finite spool command '
+                           f'at t = {plant.time_s:.3f} s')
+        return command
+    return control
+
+
 def simulate(config: SimConfig, batch: int | None = None, keep: bool = False,
              progress: Callable[[int, int], None] | None = None,
-             runway: RunwaySource | None = None) -> SimResult:
+             runway: RunwaySource | None = None, law: LawSetup | None = None) -> SimResult:
     """Run the offline simulation; ``batch`` runs that many seeds vectorised together.
 
     Batch member i uses the runway generator's batch seeding (see runway_gen).
     ``progress(done_steps, total_steps)`` is called after every chunk. ``runway`` replaces
     the random runway of ``config.runway`` by another source (a measured profile or a
-    bump, runway_gen.ProfileRunway) with the same dt; it needs ``batch=None``.
+    bump, runway_gen.ProfileRunway) with the same dt; it needs ``batch=None``. ``law``
+    replaces the PID of ``config.controller`` by another control law (active mode); the
+    built-in ``pid`` runs the same code as the default, bit for bit.
     """
     dt, n = config.dt_s, config.n_steps
     af = config.plant.airframe
@@ -170,7 +216,12 @@ def simulate(config: SimConfig, batch: int | None = None, keep: bool = False,
         raise ValueError('a given runway source needs batch=None and the config dt_s')
     plant = AirframePlant(config.plant, dt, batch=batch)
     shape = plant.shape
-    control = _controller(config.controller, dt, batch) if config.mode == 'active' else None
+    control = None
+    if config.mode == 'active' and (law is None or law.spec.law_class is PidLaw):
+        control = _pid_control(config.controller if law is None else law.params, plant, dt,
+                               batch)
+    elif config.mode == 'active':
+        control = _law_control(law, plant, dt, batch)
     moments = RunningMoments()
     rows = np.empty((n,) + shape + (ROW,)) if keep else None
     cmds = np.zeros((n,) + shape + (3,)) if keep else None
@@ -187,7 +238,7 @@ def simulate(config: SimConfig, batch: int | None = None, keep: bool = False,
             if control is not None:
                 command = chunk_cmds[j]
                 try:
-                    command[...] = control(plant.strut_deflection())
+                    command[...] = control()
                 except MeasurementError:
                     raise UnstableError(f'the closed loop diverged at t = {plant.time_s:.3f} s '
                                         '(non-finite strut deflection)') from None

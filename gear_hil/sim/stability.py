@@ -21,52 +21,97 @@ valve's lag and transport delay are assembled into one matrix, and its spectral 
 be below one. Saturation (a bounded force into an open-loop-stable airframe) and anti-windup
 bound the nonlinear loop; the sweep tells which linearisations, if any, are unstable
 (docs/model.md, "Proof (f)", for what it finds with the paper's gains).
+
+Any control law with a linearisation (:class:`gear_control.law.LinearLaw`) is checked the
+same way (:func:`law_stability`). A law that commands the spool is swept over the valve's
+slope, as the PID; a force law inverts the valve with its own model, so unsaturated the
+loop gain is sign sign_hat K / K_hat at every operating point, and saturation lowers it: the
+sweep scales it over (0, 1] (the describing gain of a saturation).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+from typing import Any, Sequence
 
-from gear_control import ControllerParams, DiscretePid
+from gear_control import ControllerParams
+from gear_control.law import LinearLaw
+from gear_control.laws import LawSetup
+from gear_control.pid import PidLaw
+from gear_hil.base.gears import GEARS
 from gear_sim import discretise, geometry_matrix, PlantParams, state_space
 from gear_sim.model import N_DOF, N_STATE
+from gear_sim.plant import output_matrix
 import numpy as np
-from scipy.linalg import block_diag
+
+#: Columns of the sample row [x, w] that hold the active force Q (w = [ug, ug_dot, Q]).
+_FORCE = slice(N_STATE + 6, N_STATE + 9)
 
 
-def closed_loop_matrix(plant: PlantParams, controller: ControllerParams, dt_s: float,
-                       slope_n_per_m) -> np.ndarray:
-    """Return the closed-loop state matrix for valve slopes dQ/dl (N/m), one per gear."""
-    slope = np.broadcast_to(np.asarray(slope_n_per_m, float), (3,))
+def _measurement_rows(plant: PlantParams, name: str, n: int, held: slice | None
+                      ) -> np.ndarray:
+    """Return the (3, n) rows giving a measured signal of the three gears from the state."""
+    g = geometry_matrix(plant.airframe)
+    rows = np.zeros((3, n))
+    if name == 'stroke_m':
+        rows[:, :N_DOF] = g
+    elif name == 'stroke_rate_m_per_s':
+        rows[:, N_DOF:N_STATE] = g
+    elif name == 'active_force_n':
+        rows[:, held] = np.eye(3)
+    else:  # attachment_accel_m_per_s2: the state and the force held over the last step
+        attach = g[:, :3] @ output_matrix(plant)[12:15]
+        rows[:, :N_STATE] = attach[:, :N_STATE]
+        rows[:, held] = attach[:, _FORCE]
+    return rows
+
+
+def loop_matrix(plant: PlantParams, laws: Sequence[LinearLaw], dt_s: float,
+                gain) -> np.ndarray:
+    """Return the closed-loop state matrix of the plant, its valve chain and three laws.
+
+    ``laws`` holds one linearisation per gear (in :data:`GEARS` order) and ``gain`` the
+    force per unit of each law's output: the valve slope dQ/dl (N/m) for a spool law, the
+    dimensionless K / K_hat ratio (scaled by saturation) for a force law. The state is
+    [x, the laws' states, the delayed commands, the lagged spools, the held force]; the
+    held force is there only when a law measures it or the IMU.
+    """
+    gain = np.broadcast_to(np.asarray(gain, float), (3,))
+    if len(laws) != 3:
+        raise ValueError(f'one linearised law per gear, got {len(laws)}')
     dm = discretise(state_space(plant.airframe), dt_s)
     bq = dm.bd[:, 6:9]
-    g_e = -np.hstack([geometry_matrix(plant.airframe), np.zeros((3, N_DOF))])  # e = -s
-    pid = DiscretePid.bank(controller, dt_s)
-    parts = [pid.linear_state_space(i) for i in range(3)]
-    ac = block_diag(*[p[0] for p in parts])
-    bc = block_diag(*[p[1] for p in parts])
-    cc = block_diag(*[p[2] for p in parts])
-    dc = block_diag(*[p[3] for p in parts])
+    sizes = [law.a.shape[0] for law in laws]
+    nc = sum(sizes)
     act = plant.actuator
     nd = int(round(act.transport_delay_s / dt_s))
     tau = act.valve_time_constant_s
     lag = math.exp(-dt_s / tau) if tau > 0.0 else 0.0
     mean_w = tau / dt_s * (1.0 - lag) if tau > 0.0 else 0.0
+    held_needed = any(set(law.inputs) & {'active_force_n', 'attachment_accel_m_per_s2'}
+                      for law in laws)
     # Valve chain states: nd delayed commands (3 each), then the spool (3) if lagged.
     n_v = 3 * nd + (3 if tau > 0.0 else 0)
-    nc = ac.shape[0]
-    n = N_STATE + nc + n_v
-    # Controller output l = cc xi + dc e, with e = g_e x: as a row block over the state.
-    l_row = np.zeros((3, n))
-    l_row[:, :N_STATE] = dc @ g_e
-    l_row[:, N_STATE:N_STATE + nc] = cc
     v0 = N_STATE + nc
-    # The command that reaches the spool this step (after the delay line).
-    cmd_row = l_row if nd == 0 else np.eye(n)[v0:v0 + 3]
+    h0 = v0 + n_v
+    n = h0 + (3 if held_needed else 0)
+    held = slice(h0, h0 + 3)
+    rows = {name: _measurement_rows(plant, name, n, held)
+            for name in {i for law in laws for i in law.inputs}}
+    # Each law: xi' = a xi + b y, u = c xi + d y, y its measurements of its own gear.
     f = np.zeros((n, n))
-    f[N_STATE:v0, :N_STATE] = bc @ g_e
-    f[N_STATE:v0, N_STATE:v0] = ac
+    l_row = np.zeros((3, n))
+    k0 = N_STATE
+    for i, (law, size) in enumerate(zip(laws, sizes)):
+        y = np.vstack([rows[name][i] for name in law.inputs])
+        f[k0:k0 + size] = law.b @ y
+        f[k0:k0 + size, k0:k0 + size] += law.a
+        l_row[i] = law.d @ y
+        l_row[i, k0:k0 + size] += law.c[0]
+        k0 += size
+    # The command that reaches the valve this step (after the delay line).
+    cmd_row = l_row if nd == 0 else np.eye(n)[v0:v0 + 3]
     if nd:
         for j in range(nd - 1):
             f[v0 + 3 * j:v0 + 3 * j + 3] = np.eye(n)[v0 + 3 * j + 3:v0 + 3 * j + 6]
@@ -78,9 +123,20 @@ def closed_loop_matrix(plant: PlantParams, controller: ControllerParams, dt_s: f
         force_row = cmd_row + mean_w * (spool - cmd_row)
     else:
         force_row = cmd_row
-    f[:N_STATE] += bq @ np.diag(slope) @ force_row
+    force = np.diag(gain) @ force_row
+    f[:N_STATE] += bq @ force
     f[:N_STATE, :N_STATE] += dm.ad
+    if held_needed:
+        f[held] = force
     return f
+
+
+def closed_loop_matrix(plant: PlantParams, controller: ControllerParams, dt_s: float,
+                       slope_n_per_m) -> np.ndarray:
+    """Return the closed-loop state matrix for valve slopes dQ/dl (N/m), one per gear."""
+    pid = PidLaw.bank([getattr(controller, g) for g in GEARS], dt_s)
+    return loop_matrix(plant, [pid.linear_state_space(i) for i in range(3)], dt_s,
+                       slope_n_per_m)
 
 
 @dataclass(frozen=True)
@@ -112,3 +168,78 @@ def stability_sweep(plant: PlantParams, controller: ControllerParams, dt_s: floa
     rho = np.array([np.abs(np.linalg.eigvals(
         closed_loop_matrix(plant, controller, dt_s, s))).max() for s in slope])
     return StabilityReport(spool, slope, rho)
+
+
+@dataclass(frozen=True)
+class LoopStability:
+    """A law's linearised closed loop over the swept loop gain.
+
+    ``gain_fraction`` is the fraction of the full loop gain (a spool law: the spool
+    operating point over its travel; a force law: the describing gain of the saturation,
+    1 unsaturated) and ``spectral_radius`` the closed loop's at each.
+    """
+
+    law: str
+    dt_s: float
+    gain_fraction: np.ndarray
+    spectral_radius: np.ndarray
+
+    @property
+    def stable(self) -> bool:
+        """True when every swept linearisation has all poles inside the unit circle."""
+        return bool(np.all(self.spectral_radius < 1.0))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the JSON summary: worst and full-gain radius, margin, unstable band."""
+        i = int(np.argmax(self.spectral_radius))
+        worst = float(self.spectral_radius[i])
+        bad = self.gain_fraction[self.spectral_radius >= 1.0]
+        return {
+            'checked': True, 'law': self.law, 'stable': self.stable,
+            'spectral_radius': worst, 'at_gain_fraction': float(self.gain_fraction[i]),
+            'full_gain_spectral_radius': float(self.spectral_radius[-1]),
+            'margin': 1.0 - worst,
+            'slowest_decay_rate_per_s': -math.log(worst) / self.dt_s if worst > 0.0 else None,
+            'unstable_gain_fractions': ([float(bad.min()), float(bad.max())]
+                                        if bad.size else None),
+        }
+
+    def describe(self) -> str:
+        """Return one line for people: stable or not, and where."""
+        doc = self.to_dict()
+        if self.stable:
+            return (f'linearised loop ({self.law}): stable, spectral radius at most '
+                    f'{doc["spectral_radius"]:.6f} (slowest decay '
+                    f'{doc["slowest_decay_rate_per_s"]:.3g} 1/s)')
+        lo, hi = doc['unstable_gain_fractions']
+        return (f'linearised loop ({self.law}): UNSTABLE for loop gains {lo:.3g}-{hi:.3g} of '
+                f'full (spectral radius up to {doc["spectral_radius"]:.6f})')
+
+
+def law_stability(plant: PlantParams, law: LawSetup | None, controller: ControllerParams,
+                  dt_s: float, n: int = 60) -> LoopStability | None:
+    """Check a law's linearised closed loop (``law`` None: the PID of ``controller``).
+
+    Returns None for a law without ``linear_state_space()`` (nothing to check).
+    """
+    if law is None or law.spec.law_class is PidLaw:
+        params = controller if law is None else law.params
+        name = 'pid'
+        laws = [PidLaw(getattr(params, g), dt_s) for g in GEARS]
+    else:
+        name = law.name
+        built = law.spec.build(law.params, dt_s)
+        laws = [built[g] for g in GEARS]
+    if not all(callable(getattr(lw, 'linear_state_space', None)) for lw in laws):
+        return None
+    lin = [lw.linear_state_space() for lw in laws]
+    act = plant.actuator
+    fraction = np.linspace(1.0 / n, 1.0, n)
+    full = np.array([
+        2.0 * act.force_sign * act.force_per_spool_squared_n_per_m2 * act.spool_limit_m
+        if m.output == 'spool_m' else
+        act.force_sign * m.valve.force_sign * act.force_per_spool_squared_n_per_m2
+        / m.valve.gain_n_per_m2 for m in lin])
+    rho = np.array([np.abs(np.linalg.eigvals(loop_matrix(plant, lin, dt_s, s * full))).max()
+                    for s in fraction])
+    return LoopStability(name, dt_s, fraction, rho)

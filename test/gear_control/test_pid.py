@@ -19,8 +19,9 @@ import subprocess
 import sys
 
 from gear_control.errors import ControlError, MeasurementError, ShapeMismatchError
+from gear_control.law import StrutSample
 from gear_control.params import ControllerParams, MAIN_GAINS, NOSE_GAINS, PidGains, PidParams
-from gear_control.pid import DiscretePid
+from gear_control.pid import DiscretePid, PidLaw
 from gear_hil.base.errors import ParameterError
 import numpy as np
 import pytest
@@ -410,3 +411,35 @@ def test_scalar_reset_integrator_with_a_mask():
     assert pid.integrator_m == 0.0
     with pytest.raises(ShapeMismatchError):
         pid.reset_integrator(np.ones(3, dtype=bool))
+
+
+def test_pid_law_is_discrete_pid_bit_for_bit():
+    rng = np.random.default_rng(7)
+    strokes = rng.normal(0.0, 0.004, 400)
+    for gear in ('nose', 'left_main'):
+        p = PidLaw.default_params(gear)
+        assert p == getattr(ControllerParams(), gear)
+        law, pid = PidLaw(p, DT), DiscretePid(p, DT)
+        for k, s in enumerate(strokes):
+            got = law.update(StrutSample(k, float(s), 1.0, 2.0, 3.0))
+            assert got == pid.update(float(s))
+        assert law.terms()['integral_m'] == pid.integrator_m
+        assert law.terms()['saturated'] == pid.saturated
+    bank = PidLaw.bank(ControllerParams().per_gear(), DT, batch=2)
+    ref = DiscretePid.bank(ControllerParams(), DT, batch=2)
+    for k in range(50):
+        s = rng.normal(0.0, 0.004, (2, 3))
+        np.testing.assert_array_equal(bank.update(StrutSample(k, s, s, s)), ref.update(s))
+    bank.reset()
+    ref.reset()
+    np.testing.assert_array_equal(bank.update(StrutSample(0, s, s, s)), ref.update(s))
+
+
+def test_pid_law_linearisation_is_the_pids_on_the_stroke():
+    p = PidLaw.default_params('nose')
+    lin = PidLaw(p, DT).linear_state_space()
+    a, b, c, d = DiscretePid(p, DT).linear_state_space()
+    assert lin.inputs == ('stroke_m',) and lin.output == 'spool_m'
+    np.testing.assert_array_equal(lin.b, -b)
+    np.testing.assert_array_equal(lin.d, -d)
+    np.testing.assert_array_equal(lin.a, a)

@@ -14,7 +14,8 @@
 
 """Tests of gear_sim.plant: exact ZOH stepping, outputs, batches."""
 
-from gear_sim.model import damping_matrix, force_vector, mass_matrix, state_space, stiffness_matrix
+from gear_sim.model import (damping_matrix, force_vector, geometry_matrix, mass_matrix,
+                            state_space, stiffness_matrix)
 from gear_sim.params import PlantParams
 from gear_sim.plant import AirframePlant, discretise, OUTPUTS, ROW
 import numpy as np
@@ -147,3 +148,41 @@ def test_batch_step_records_the_active_force():
         k = plant.valves.gain_n_per_m2
         np.testing.assert_array_equal(rec[:, -3:], k * np.clip(cmd, -1e-3, 1e-3)
                                       * np.abs(np.clip(cmd, -1e-3, 1e-3)))
+
+
+def test_attachment_accel_is_the_fuselage_acceleration_at_each_gear():
+    # From the equations of motion: qddot = A x + B w with x_k and the force held over the
+    # previous step; the attachment points move with G's fuselage columns (no tyre input
+    # reaches the fuselage, so the runway rows of w do not matter).
+    rng = np.random.default_rng(8)
+    plant = AirframePlant(P, 0.001)
+    for _ in range(20):
+        cmd = rng.normal(0, 5e-4, 3)
+        plant.step(cmd, rng.normal(0, .01, 3), rng.normal(0, .1, 3))
+    ss = state_space(P.airframe)
+    force = plant.active_force()
+    w = np.concatenate([np.zeros(6), force])
+    qddot = ss.a[6:9] @ plant.state + ss.b[6:9] @ w
+    g = geometry_matrix(P.airframe)[:, :3]
+    np.testing.assert_allclose(plant.attachment_accel(), g @ qddot, rtol=1e-12)
+    # It is the derivative of the attachment velocity: with the same command held on, the
+    # velocity change over a short step (10 us: the main struts' cs/m is 2400 1/s) is the
+    # trapezoid of the accelerations.
+    fine = AirframePlant(P, 1e-5)
+    fine.reset(plant.state)
+    fine.step(cmd, 0.0, 0.0)
+    v0, a0 = g @ fine.state[6:9], fine.attachment_accel()
+    fine.step(cmd, 0.0, 0.0)
+    v1, a1 = g @ fine.state[6:9], fine.attachment_accel()
+    np.testing.assert_allclose(v1 - v0, 0.5e-5 * (a0 + a1), rtol=1e-4)
+
+
+def test_active_force_is_the_force_held_over_the_last_step():
+    plant = AirframePlant(P, 0.001, batch=2)
+    assert np.array_equal(plant.active_force(), np.zeros((2, 3)))
+    cmd = np.array([[1e-4, -2e-4, 5e-4], [0.0, 1e-3, -1e-3]])
+    plant.step(cmd, np.zeros((2, 3)), np.zeros((2, 3)))
+    k = P.actuator.force_sign * P.actuator.force_per_spool_squared_n_per_m2
+    np.testing.assert_allclose(plant.active_force(), k * cmd * np.abs(cmd), rtol=1e-14)
+    plant.active_force()[...] = 1.0   # a copy
+    assert not np.any(plant.active_force() == 1.0)

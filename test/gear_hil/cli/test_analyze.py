@@ -38,7 +38,7 @@ def test_json_has_simulates_keys_and_values(cli, simulated):
     code, out, err = cli('analyze', path, '--json')
     assert code == 0 and err == ''
     doc = json.loads(out)
-    assert set(sim) <= set(doc)
+    assert set(sim) - {'stability'} <= set(doc)  # the model's loop check: simulate only
     assert set(doc) == {'rms', 'units', 'config', 'peak', 'crest', 'psd_peak_hz', 'iso2631',
                         'analysis'}
     assert doc['units'] == sim['units']

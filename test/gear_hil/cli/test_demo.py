@@ -21,3 +21,18 @@ def test_demo(cli):
     assert 'passive' in out and 'reduction' in out and '0.8551' in out
     code, out, _ = cli('demo', '--duration', '2', '--settle', '1', '--seeds', '3')
     assert code == 0 and 'seeds 0..2 (mean +/- sd)' in out and '+/-' in out
+
+
+def test_demo_with_a_law_names_it_and_reduces_bounce(cli):
+    code, out, _ = cli('demo', '--duration', '4', '--settle', '1', '--seeds', '2', '--quiet',
+                       '--controller', 'compensated-skyhook')
+    assert code == 0
+    assert 'passive and active (compensated-skyhook) on the same runway' in out
+    bounce = next(line for line in out.splitlines() if 'bounce acceleration' in line)
+    reduction = float(bounce.split()[8])  # label (2 words), passive, active, reduction
+    assert reduction > 10.0, bounce
+
+
+def test_demo_refuses_a_bad_law(one_line_error):
+    one_line_error(['demo', '--duration', '2', '--settle', '1', '--controller', 'nope'],
+                   "unknown controller 'nope'")

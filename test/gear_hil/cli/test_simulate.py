@@ -127,3 +127,98 @@ def test_bump_response_starts_when_the_nose_meets_the_bump():
     moving = np.abs(sig['nose_strut_m']) > 1e-9
     assert t[moving][0] == pytest.approx(2.0, abs=2e-3)   # the nose reaches x = 20 m at 2 s
     assert np.all(sig['bounce_m'][t < 1.99] == 0.0)
+
+
+ARGS = ['--duration', '4', '--settle', '1', '--seed', '2', '--json', '--quiet']
+
+
+def test_a_named_law_runs_and_is_named_in_the_json(cli, tmp_path):
+    code, out, _ = cli('simulate', *ARGS, '--mode', 'passive')
+    passive = json.loads(out)
+    code, out, err = cli('simulate', *ARGS, '--mode', 'active',
+                         '--controller', 'compensated-skyhook')
+    assert code == 0 and err == ''
+    doc = json.loads(out)
+    assert doc['config']['law'] == 'compensated-skyhook'
+    assert doc['config']['law_params']['nose']['strut_damping_n_s_per_m'] == 1.43e5
+    assert doc['config']['law_params']['left_main']['damping_fraction'] == 0.8
+    assert set(doc['rms']) == set(passive['rms'])
+    assert doc['rms']['bounce_accel'] < 0.9 * passive['rms']['bounce_accel']
+
+
+def test_controller_pid_is_the_default_active_run(cli, tmp_path):
+    _, default, _ = cli('simulate', *ARGS, '--mode', 'active')
+    _, pid, _ = cli('simulate', *ARGS, '--mode', 'active', '--controller', 'pid')
+    assert pid == default  # same keys, same numbers: the PID's parameters are `controller`
+    f = tmp_path / 'pid.yaml'
+    f.write_text('all_gears:\n  gains:\n    kp: 0.5\nnose:\n  gains:\n    kp: 0.25\n')
+    _, out, _ = cli('simulate', *ARGS, '--mode', 'active', '--controller', 'pid',
+                    '--controller-params', f)
+    ctl = json.loads(out)['config']['controller']
+    assert ctl['nose']['gains']['kp'] == 0.25 and ctl['left_main']['gains']['kp'] == 0.5
+
+
+def test_controller_params_reach_the_law_all_gears_first(cli, tmp_path):
+    f = tmp_path / 'law.yaml'
+    f.write_text('all_gears:\n  skyhook_damping_n_s_per_m: 1000.0\n'
+                 'nose:\n  damping_fraction: 0.5\n')
+    code, out, _ = cli('simulate', *ARGS, '--mode', 'active', '--controller',
+                       'compensated-skyhook', '--controller-params', f)
+    law = json.loads(out)['config']['law_params']
+    assert code == 0
+    assert [law[g]['skyhook_damping_n_s_per_m'] for g in law] == [1000.0] * 3
+    assert law['nose']['damping_fraction'] == 0.5
+    assert law['left_main']['damping_fraction'] == 0.8
+
+
+@pytest.mark.parametrize('extra, needle', [
+    (['--controller', 'no-such-law'], "unknown controller 'no-such-law' (known: pid, skyhook"),
+    (['--controller', 'gear_hil_no_such_module:Law'], 'cannot import gear_hil_no_such_module'),
+    (['--controller', 'gear_control.law:MEASUREMENTS'], 'is not a class'),
+    (['--controller', 'gear_control.law:StrutSample'], 'has no reset or update() method'),
+    (['--controller-params', 'x.yaml'], '--controller-params needs --controller'),
+    (['--controller', 'skyhook', '--mode', 'passive'], '--controller needs --mode active'),
+])
+def test_a_bad_controller_is_one_line_and_exit_2(one_line_error, extra, needle):
+    argv = ['simulate', '--duration', '2', '--settle', '1', '--quiet', '--mode', 'active']
+    one_line_error(argv + extra, needle)
+
+
+@pytest.mark.parametrize('text, needle', [
+    ('nose:\n  damping_fraction: 1.5\n', 'nose.damping_fraction: must be <= 1'),
+    ('nose:\n  damping: 0.5\n', 'nose.damping'),
+    ('tail:\n  damping_fraction: 0.5\n', 'unknown section'),
+    ('all_gears: 3\n', 'all_gears: expected a mapping'),
+])
+def test_bad_controller_params_are_one_line_and_exit_2(one_line_error, tmp_path, text,
+                                                       needle):
+    f = tmp_path / 'law.yaml'
+    f.write_text(text)
+    one_line_error(['simulate', '--duration', '2', '--settle', '1', '--quiet', '--mode',
+                    'active', '--controller', 'compensated-skyhook', '--controller-params',
+                    str(f)], needle)
+
+
+def test_the_json_reports_the_linearised_loop_of_the_law(cli):
+    _, out, _ = cli('simulate', *ARGS, '--mode', 'active', '--controller', 'compensated-skyhook')
+    loop = json.loads(out)['stability']
+    assert loop['checked'] and loop['stable'] and loop['law'] == 'compensated-skyhook'
+    assert 0.0 < loop['margin'] < 1.0 and loop['unstable_gain_fractions'] is None
+    _, out, _ = cli('simulate', *ARGS, '--mode', 'active')
+    loop = json.loads(out)['stability']
+    # The paper's PID: unstable linearisations near neutral (docs/model.md, "Proof (f)").
+    assert loop['law'] == 'pid' and not loop['stable'] and loop['margin'] < 0.0
+    lo, hi = loop['unstable_gain_fractions']
+    assert 0.0 < lo < hi < 0.2
+    _, out, _ = cli('simulate', *ARGS, '--mode', 'passive')
+    assert json.loads(out)['stability']['checked'] is False
+
+
+def test_the_table_says_whether_the_loop_is_stable(cli):
+    code, out, _ = cli('simulate', '--duration', '3', '--settle', '1', '--quiet', '--mode',
+                       'active', '--controller', 'skyhook')
+    assert code == 0
+    assert out.splitlines()[-1].startswith('linearised loop (skyhook): stable, spectral radius')
+    _, out, _ = cli('simulate', '--duration', '3', '--settle', '1', '--quiet', '--mode',
+                    'active')
+    assert 'linearised loop (pid): UNSTABLE for loop gains' in out.splitlines()[-1]

@@ -14,9 +14,16 @@
 
 """Tests of gear_hil.sim.simulate: the documented step order, chunking, batches, statistics."""
 
+import math
+
 from gear_control import DiscretePid
+from gear_control.errors import LawError
+from gear_control.law import StrutSample
+from gear_control.laws import LawSetup, LawSpec, load_law
+from gear_control.skyhook import CompensatedSkyhook
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import from_mapping
+from gear_hil.base.steps import step_time_ns
 from gear_hil.sim.simulate import CHUNK_STEPS, SimConfig, simulate
 from gear_sim import AirframePlant, OUTPUTS
 import numpy as np
@@ -101,3 +108,129 @@ def test_signals_need_keep():
 def test_settle_must_be_below_duration():
     with pytest.raises(ParameterError, match='settle_s'):
         _cfg(duration_s=2.0, settle_s=2.0)
+
+
+def _law(name, data=None):
+    spec = load_law(name)
+    return LawSetup(spec, spec.params(data))
+
+
+def test_the_pid_as_a_law_is_the_default_run_bit_for_bit():
+    cfg = _cfg(mode='active')
+    default, as_law = simulate(cfg, keep=True), simulate(cfg, keep=True, law=_law('pid'))
+    assert np.array_equal(default.rows, as_law.rows)
+    assert np.array_equal(default.valve_command_m, as_law.valve_command_m)
+
+
+def test_a_law_run_follows_the_documented_step_order():
+    # Sample s, sdot, the held Q and the attachment acceleration at t_k, run the law,
+    # hold l_k over [t_k, t_k + dt): written out by hand with one law per gear.
+    cfg = _cfg(duration_s=1.0, settle_s=0.5)
+    law = _law('compensated-skyhook')
+    res = simulate(cfg, keep=True, law=law)
+    runway = RunwayGenerator(cfg.runway, cfg.dt_s, cfg.plant.airframe.wheelbase_m)
+    block = runway.generate(cfg.n_steps)
+    plant = AirframePlant(cfg.plant, cfg.dt_s)
+    laws = [CompensatedSkyhook(p, cfg.dt_s) for p in law.spec.per_gear(law.params)]
+    rows = np.empty_like(res.rows)
+    for k in range(cfg.n_steps):
+        s, sd = plant.strut()
+        q, acc = plant.active_force(), plant.attachment_accel()
+        cmd = [lw.update(StrutSample(step_time_ns(k, cfg.dt_s), s[i], sd[i], q[i], acc[i]))
+               for i, lw in enumerate(laws)]
+        plant.step(np.array(cmd), block.elevation_m[k], block.rate_m_per_s[k], record=rows[k])
+    np.testing.assert_allclose(res.rows, rows, rtol=1e-12, atol=1e-18)
+    assert np.any(res.valve_command_m != 0.0)
+
+
+def test_compensated_skyhook_makes_the_ride_better_where_the_pid_makes_it_worse():
+    # Grade D at 18 m/s, two seeds, 10 s: the default law lowers bounce, pitch and roll
+    # acceleration on every seed (docs/controllers.md has the 10-seed, 30 s figures).
+    cfg = _cfg(duration_s=10.0, settle_s=2.0)
+    passive = simulate(cfg.replace(mode='passive'), batch=2).rms(reduce=None)
+    pid = simulate(cfg, batch=2).rms(reduce=None)
+    law = simulate(cfg, batch=2, law=_law('compensated-skyhook')).rms(reduce=None)
+    for key in ('bounce_accel', 'pitch_accel', 'roll_accel'):
+        assert np.all(law[key] < 0.85 * passive[key]), key
+    assert np.all(pid['bounce_accel'] > passive['bounce_accel'])
+
+
+def test_a_law_batch_member_equals_the_single_run_with_its_seed():
+    cfg = _cfg(runway={'seed': 3}, duration_s=2.0)
+    batch = simulate(cfg, batch=2, law=_law('compensated-skyhook'))
+    for i in range(2):
+        single = simulate(_cfg(runway={'seed': 3 + i}, duration_s=2.0),
+                          law=_law('compensated-skyhook'))
+        np.testing.assert_allclose(batch.moments.rms[i], single.moments.rms, rtol=1e-10)
+
+
+class _Failing:
+    """A user's law that fails at its 100th sample."""
+
+    needs_imu = False
+
+    def __init__(self, params, dt_s):
+        self.k = 0
+
+    def reset(self):
+        """Start again."""
+        self.k = 0
+
+    def update(self, sample):
+        """Fail at the 100th sample."""
+        self.k += 1
+        if self.k == 100:
+            raise KeyError('gain table')
+        return 0.0
+
+
+def test_a_failing_user_law_is_named_with_the_time():
+    spec = LawSpec('my.mod:Failing', _Failing)
+    with pytest.raises(LawError, match=r"controller 'my.mod:Failing' raised KeyError at "
+                       r't = 0.099 s'):
+        simulate(_cfg(), law=LawSetup(spec, spec.params()))
+
+
+def test_a_law_needs_active_mode_to_act():
+    res = simulate(_cfg(mode='passive'), keep=True, law=_law('compensated-skyhook'))
+    assert np.all(res.valve_command_m == 0.0)
+
+
+def test_cancelling_a_fraction_of_the_damping_is_a_softer_strut():
+    # Theory: with c_sky = 0 and the valve unsaturated, Q = -rho cs sdot_k held over the
+    # step is a strut damping of (1 - rho) cs, less a half-step lag (the difference is
+    # first order in dt: 0.66 % at 1 ms, 0.37 % at 0.5 ms on bounce for this runway).
+    base = {'duration_s': 10.0, 'settle_s': 2.0, 'runway': {'grade': 'C'},
+            'plant': {'actuator': {'spool_limit_m': 0.01}}}
+    cfg = from_mapping(SimConfig, {**base, 'mode': 'active'})
+    gear = {'damping_fraction': 0.5, 'skyhook_damping_n_s_per_m': 0.0,
+            'valve': {'spool_limit_m': 0.01}}
+    law = _law('compensated-skyhook', {'nose': gear, 'left_main': gear, 'right_main': gear})
+    res = simulate(cfg, keep=True, law=law)
+    assert np.abs(res.valve_command_m).max() < 0.01  # never saturated
+    af = cfg.plant.airframe
+    soft = {g: getattr(af, g).replace(
+        strut_damping_n_s_per_m=0.5 * getattr(af, g).strut_damping_n_s_per_m)
+        for g in ('nose', 'left_main', 'right_main')}
+    softer = cfg.replace(mode='passive', plant=cfg.plant.replace(airframe=af.replace(**soft)))
+    law_rms, soft_rms = res.rms(), simulate(softer).rms()
+    stock = simulate(cfg.replace(mode='passive')).rms()
+    for key in ('bounce_accel', 'pitch_accel', 'roll_accel'):
+        assert law_rms[key] == pytest.approx(soft_rms[key], rel=0.015), key
+        assert abs(stock[key] / soft_rms[key] - 1.0) > 0.1, key  # a real change
+
+
+class _NotANumber(_Failing):
+    """A user's law that returns NaN at its 100th sample."""
+
+    def update(self, sample):
+        """Return NaN at the 100th sample."""
+        self.k += 1
+        return math.nan if self.k == 100 else 0.0
+
+
+def test_a_law_returning_nan_is_stopped_with_its_name():
+    spec = LawSpec('my.mod:NaN', _NotANumber)
+    with pytest.raises(LawError, match=r"controller 'my.mod:NaN' returned a non-finite spool "
+                       r'command at t = 0.099 s'):
+        simulate(_cfg(), law=LawSetup(spec, spec.params()))

@@ -20,8 +20,15 @@ amplitudes and unstable in a band near neutral (where dQ/dl -> 0), which predict
 sustained oscillation; the nonlinear simulation shows it, bounded, in the band.
 """
 
+from dataclasses import dataclass
+
 from gear_control import ControllerParams, DiscretePid
-from gear_hil.sim.stability import closed_loop_matrix, stability_sweep
+from gear_control.law import StrutSample
+from gear_control.laws import LawSetup, LawSpec, load_law
+from gear_hil.base.params import Params
+from gear_hil.base.steps import step_time_ns
+from gear_hil.sim.stability import (closed_loop_matrix, law_stability, loop_matrix,
+                                    LoopStability, stability_sweep)
 from gear_sim import ActuatorParams, AirframePlant, PlantParams
 import numpy as np
 import pytest
@@ -116,3 +123,108 @@ def test_the_predicted_small_oscillation_is_bounded_and_sustained():
     assert 0.5 < spool[:, 1].max() * 4.0 / (3.0 * np.pi) / edge < 1.5
     first, last = strut[:5000, 1].max(), strut[-5000:, 1].max()
     assert last == pytest.approx(first, rel=0.2)  # neither decaying nor growing
+
+
+def _law(name, data=None):
+    spec = load_law(name)
+    return LawSetup(spec, spec.params(data))
+
+
+def test_the_pids_sweep_through_any_law_is_the_pids():
+    rep = stability_sweep(P, C, DT, n=30)
+    loop = law_stability(P, None, C, DT, n=30)
+    assert loop.law == 'pid'
+    np.testing.assert_allclose(loop.spectral_radius, rep.spectral_radius, rtol=1e-12)
+    as_law = law_stability(P, _law('pid'), C, DT, n=30)
+    np.testing.assert_array_equal(as_law.spectral_radius, loop.spectral_radius)
+    assert not loop.stable and 'UNSTABLE for loop gains' in loop.describe()
+
+
+@pytest.mark.parametrize('actuator', [ActuatorParams(spool_limit_m=0.05),
+                                      ActuatorParams(spool_limit_m=0.05,
+                                                     transport_delay_s=0.002,
+                                                     force_gain_n_s2_per_m6=6.96e9)])
+def test_a_force_laws_loop_matrix_equals_stepping_the_real_law(actuator):
+    # Unsaturated and without a valve lag, the valve inversion makes the real loop linear:
+    # the law stepped on the plant's own samples equals powers of the loop matrix.
+    plant_p = PlantParams(actuator=actuator)
+    gear = {'valve': {'spool_limit_m': 0.05}, 'spring_n_per_m': 1.0e4}
+    law = _law('compensated-skyhook', {'all_gears': gear})
+    laws = law.spec.build(law.params, DT)
+    lin = [laws[g].linear_state_space() for g in ('nose', 'left_main', 'right_main')]
+    ratio = actuator.force_per_spool_squared_n_per_m2 / lin[0].valve.gain_n_per_m2
+    f = loop_matrix(plant_p, lin, DT, ratio)
+    plant = AirframePlant(plant_p, DT)
+    x = np.zeros(12)
+    x[0], x[1], x[2] = 1e-2, 1e-3, 1e-3
+    plant.reset(x)
+    z = np.zeros(f.shape[0])
+    z[:12] = x
+    zero = np.zeros(3)
+    by_hand, by_matrix = [], []
+    for k in range(2000):
+        s, sd = plant.strut()
+        q, acc = plant.active_force(), plant.attachment_accel()
+        cmd = [laws[g].update(StrutSample(step_time_ns(k, DT), s[i], sd[i], q[i], acc[i]))
+               for i, g in enumerate(('nose', 'left_main', 'right_main'))]
+        plant.step(np.array(cmd), zero, zero)
+        z = f @ z
+        by_hand.append(plant.state)
+        by_matrix.append(z[:12])
+    by_hand = np.array(by_hand)
+    assert np.abs(np.array(cmd)).max() < 0.05  # never saturated
+    np.testing.assert_allclose(np.array(by_matrix), by_hand, rtol=0,
+                               atol=1e-9 * np.abs(by_hand).max())
+
+
+def test_over_cancelling_a_stronger_valve_is_unstable_and_the_default_is_not():
+    # 95 % of the damping cancelled through a valve 20 % stronger than the law models is
+    # negative damping (114 %); the default 80 % stays stable with a 10 ms lag as well.
+    strong = PlantParams(actuator=ActuatorParams(force_gain_n_s2_per_m6=6.96e9))
+    bold = law_stability(strong, _law('compensated-skyhook',
+                                      {'all_gears': {'damping_fraction': 0.95}}), C, DT)
+    assert not bold.stable
+    assert bold.to_dict()['unstable_gain_fractions'][1] == 1.0  # unsaturated is the worst
+    lagged = PlantParams(actuator=strong.actuator.replace(valve_time_constant_s=0.01))
+    for plant in (P, strong, lagged):
+        ok = law_stability(plant, _law('compensated-skyhook'), C, DT)
+        assert ok.stable, ok.describe()
+    doc = ok.to_dict()
+    assert doc['stable'] and doc['margin'] > 0.0 and doc['unstable_gain_fractions'] is None
+    # The slowest mode is about the velocity estimate's leak, exp(-h / tau), tau = 2 s.
+    assert doc['slowest_decay_rate_per_s'] == pytest.approx(0.5, rel=1e-3)
+
+
+@dataclass(frozen=True)
+class _NoParams(Params):
+    """Nothing."""
+
+
+class _Opaque:
+    """A law with no linearisation."""
+
+    Params = _NoParams
+    needs_imu = False
+
+    def __init__(self, params, dt_s):
+        pass
+
+    def reset(self):
+        """Nothing."""
+
+    def update(self, sample):
+        """Hold neutral."""
+        return 0.0
+
+
+def test_a_law_without_a_linearisation_is_not_checked():
+    spec = LawSpec('mine:Opaque', _Opaque)
+    assert law_stability(P, LawSetup(spec, spec.params()), C, DT) is None
+
+
+def test_loop_stability_reports_its_worst_point():
+    rep = LoopStability('x', DT, np.array([0.5, 1.0]), np.array([1.01, 0.99]))
+    doc = rep.to_dict()
+    assert not rep.stable and doc['spectral_radius'] == 1.01 and doc['at_gain_fraction'] == 0.5
+    assert doc['unstable_gain_fractions'] == [0.5, 0.5]
+    assert doc['full_gain_spectral_radius'] == 0.99

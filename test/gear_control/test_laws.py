@@ -1,0 +1,180 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Tests of gear_control.laws: finding laws by name, module:Class and entry point."""
+
+from dataclasses import dataclass
+import textwrap
+
+from gear_control.errors import LawError
+from gear_control.law import StrutSample
+from gear_control.laws import available, BUILTIN, ENTRY_POINT_GROUP, LawSetup, load_law
+from gear_control.params import ControllerParams
+from gear_control.pid import PidLaw
+from gear_control.skyhook import CompensatedSkyhook, Skyhook
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import param, Params
+import numpy as np
+import pytest
+
+DT = 0.001
+
+
+@dataclass(frozen=True)
+class HalfRateParams(Params):
+    """A test law's parameters."""
+
+    gain_m_per_m_per_s: float = param(0.01, 'spool per stroke rate', unit='s', min=0.0)
+
+
+class HalfRate:
+    """A test law without a bank: spool = gain x stroke rate."""
+
+    Params = HalfRateParams
+    needs_imu = False
+
+    def __init__(self, params, dt_s):
+        self.gain = params.gain_m_per_m_per_s
+
+    def reset(self):
+        """Nothing to clear."""
+
+    def update(self, sample):
+        """Return the command."""
+        return self.gain * sample.stroke_rate_m_per_s
+
+    def terms(self):
+        """No terms."""
+        return {}
+
+
+class NoUpdate:
+    """Not a law."""
+
+    def reset(self):
+        """Nothing."""
+
+
+class BadParams(HalfRate):
+    """Params that are no Params dataclass."""
+
+    Params = dict
+
+
+def test_built_in_names_load_their_classes():
+    assert list(BUILTIN) == ['pid', 'skyhook', 'compensated-skyhook']
+    assert load_law('pid').law_class is PidLaw
+    assert load_law('skyhook').law_class is Skyhook
+    assert load_law('compensated-skyhook').law_class is CompensatedSkyhook
+    assert load_law('pid').params_type is ControllerParams
+
+
+def test_the_three_gear_parameters_take_each_gears_defaults():
+    spec = load_law('compensated-skyhook')
+    assert spec.params_type is load_law('compensated-skyhook').params_type  # one type
+    p = spec.params({'left_main': {'damping_fraction': 0.5}})
+    assert p.left_main.damping_fraction == 0.5
+    assert p.right_main == CompensatedSkyhook.default_params('right_main')
+    assert p.nose == CompensatedSkyhook.default_params('nose')
+    with pytest.raises(ParameterError, match=r'nose\.damping_fraction'):
+        spec.params({'nose': {'damping_fraction': 2.0}})
+    with pytest.raises(ParameterError, match='tail'):
+        spec.params({'tail': {}})
+
+
+def test_module_and_class_loads_a_users_law():
+    spec = load_law(f'{__name__}:HalfRate')
+    assert spec.law_class is HalfRate
+    laws = spec.build(spec.params({'nose': {'gain_m_per_m_per_s': 0.5}}), DT)
+    assert laws['nose'].update(StrutSample(0, 0.0, 2.0, 0.0)) == 1.0
+    assert laws['left_main'].update(StrutSample(0, 0.0, 2.0, 0.0)) == pytest.approx(0.02)
+    assert not spec.needs_imu(spec.params())
+
+
+def test_a_law_without_a_bank_is_stepped_element_by_element():
+    spec = load_law(f'{__name__}:HalfRate')
+    bank = spec.bank(spec.params(), DT, batch=2)
+    rate = np.arange(6.0).reshape(2, 3)
+    out = bank.update(StrutSample(0, np.zeros((2, 3)), rate, np.zeros((2, 3))))
+    np.testing.assert_allclose(out, 0.01 * rate)
+    assert load_law('compensated-skyhook').bank(
+        load_law('compensated-skyhook').params(), DT, 2).shape == (2, 3)
+
+
+@pytest.mark.parametrize('name, needle', [
+    ('nope', "unknown controller 'nope' (known: pid, skyhook, compensated-skyhook"),
+    ('', 'non-empty'),
+    ('no_such_module_xyz:Law', 'cannot import no_such_module_xyz'),
+    (f'{__name__}:Missing', 'has no Missing'),
+    (f'{__name__}:DT', 'is not a class'),
+    (f'{__name__}:NoUpdate', 'has no update() method'),
+    (f'{__name__}:BadParams', 'Params must be a frozen Params dataclass'),
+    (':Law', 'expected module:Class'),
+])
+def test_a_bad_name_is_one_clear_error(name, needle):
+    with pytest.raises(LawError) as info:
+        load_law(name)
+    assert needle in str(info.value) and '\n' not in str(info.value)
+    assert isinstance(info.value, ValueError)
+
+
+def test_a_module_that_fails_to_import_is_named(tmp_path, monkeypatch):
+    (tmp_path / 'broken_law_mod.py').write_text('raise RuntimeError("no driver")\n')
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with pytest.raises(LawError, match='importing broken_law_mod raised RuntimeError: no '
+                       'driver'):
+        load_law('broken_law_mod:Law')
+
+
+def test_an_installed_entry_point_is_found_by_name(tmp_path, monkeypatch):
+    # A distribution on the path (as pip installs one) registering a law in the group.
+    (tmp_path / 'ep_law_pkg.py').write_text(textwrap.dedent("""
+        from test_laws_support import HalfRate as Law
+    """))
+    (tmp_path / 'test_laws_support.py').write_text(textwrap.dedent(f"""
+        from {__name__} import HalfRate
+    """))
+    info = tmp_path / 'ep_law_pkg-1.0.dist-info'
+    info.mkdir()
+    (info / 'METADATA').write_text('Metadata-Version: 2.1\nName: ep-law-pkg\nVersion: 1.0\n')
+    (info / 'entry_points.txt').write_text(f'[{ENTRY_POINT_GROUP}]\nhalf-rate = ep_law_pkg:Law\n')
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert 'half-rate' in available()
+    assert load_law('half-rate').law_class is HalfRate
+
+
+def test_a_setup_holds_parameters_of_its_law():
+    spec = load_law('skyhook')
+    setup = LawSetup(spec, spec.params())
+    assert setup.name == 'skyhook'
+    assert setup.to_dict()['params']['nose']['damping_fraction'] == 0.0
+    with pytest.raises(TypeError, match='params must be'):
+        LawSetup(spec, ControllerParams())
+
+
+def test_gear_sections_apply_all_gears_first():
+    from gear_control.laws import gear_sections
+    merged = gear_sections({'all_gears': {'a': 1.0, 'b': 2.0}, 'nose': {'b': 3.0}})
+    assert merged == {'nose': {'a': 1.0, 'b': 3.0}, 'left_main': {'a': 1.0, 'b': 2.0},
+                      'right_main': {'a': 1.0, 'b': 2.0}}
+    assert gear_sections({'left_main': {'a': 1.0}}) == {'left_main': {'a': 1.0}}
+    assert gear_sections(None) == {}
+    with pytest.raises(ParameterError, match='tail: unknown section'):
+        gear_sections({'tail': {}})
+    with pytest.raises(ParameterError, match='nose: expected a mapping'):
+        gear_sections({'nose': 3})
+    spec = load_law('compensated-skyhook')
+    p = spec.params({'all_gears': {'damping_fraction': 0.5}})
+    assert [g.damping_fraction for g in spec.per_gear(p)] == [0.5] * 3
+    assert p.nose.strut_damping_n_s_per_m == 1.43e5  # each gear's own default stays
