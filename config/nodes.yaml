@@ -2,7 +2,8 @@
 # ros2 run gear_hil plant_node    --ros-args --params-file config/nodes.yaml
 # ros2 run gear_hil runway_node   --ros-args --params-file config/nodes.yaml
 # ros2 run gear_hil pid_node      --ros-args --params-file config/nodes.yaml -r __node:=pid_nose
-#   (likewise pid_left_main, pid_right_main: the section names the gear)
+#   (likewise pid_left_main, pid_right_main: the section names the gear; `controller`
+#   names the law, docs/controllers.md)
 # ros2 run gear_hil recorder_node --ros-args --params-file config/nodes.yaml
 # All parameters are read-only. Doubles are written with a decimal point (1.0, not 1).
 plant_node:
@@ -92,6 +93,18 @@ recorder_node:
 pid_nose:
   ros__parameters:
     gear: nose
+    controller: pid
+    passive: false
+    realtime: false
+    dt_s: 0.001
+    realtime_priority: 50
+    cpu_affinity: ''
+    safety:
+      strut_timeout_s: 0.0
+      strut_range_m: 0.5
+      strut_rate_range_m_per_s: 10.0
+      resume_after_samples: 3
+    command_limit_m: 0.001
     pid:
       gains:
         kp: 0.1
@@ -101,28 +114,10 @@ pid_nose:
       derivative_filter_time_constant_s: 0.0025
       output_limit_m: 0.001
       anti_windup: conditional_integration
-    passive: false
-    realtime: false
-    dt_s: 0.001
-    realtime_priority: 50
-    cpu_affinity: ''
-    safety:
-      strut_timeout_s: 0.0
-      strut_range_m: 0.5
-      strut_rate_range_m_per_s: 10.0
-      resume_after_samples: 3
 pid_left_main:
   ros__parameters:
     gear: left_main
-    pid:
-      gains:
-        kp: 0.6
-        ki_per_s: 190.0
-        kd_s: 1.0e-05
-      reference_m: 0.0
-      derivative_filter_time_constant_s: 0.0025
-      output_limit_m: 0.001
-      anti_windup: conditional_integration
+    controller: pid
     passive: false
     realtime: false
     dt_s: 0.001
@@ -133,18 +128,20 @@ pid_left_main:
       strut_range_m: 0.5
       strut_rate_range_m_per_s: 10.0
       resume_after_samples: 3
+    command_limit_m: 0.001
+    pid:
+      gains:
+        kp: 0.6
+        ki_per_s: 190.0
+        kd_s: 1.0e-05
+      reference_m: 0.0
+      derivative_filter_time_constant_s: 0.0025
+      output_limit_m: 0.001
+      anti_windup: conditional_integration
 pid_right_main:
   ros__parameters:
     gear: right_main
-    pid:
-      gains:
-        kp: 0.6
-        ki_per_s: 190.0
-        kd_s: 1.0e-05
-      reference_m: 0.0
-      derivative_filter_time_constant_s: 0.0025
-      output_limit_m: 0.001
-      anti_windup: conditional_integration
+    controller: pid
     passive: false
     realtime: false
     dt_s: 0.001
@@ -155,3 +152,13 @@ pid_right_main:
       strut_range_m: 0.5
       strut_rate_range_m_per_s: 10.0
       resume_after_samples: 3
+    command_limit_m: 0.001
+    pid:
+      gains:
+        kp: 0.6
+        ki_per_s: 190.0
+        kd_s: 1.0e-05
+      reference_m: 0.0
+      derivative_filter_time_constant_s: 0.0025
+      output_limit_m: 0.001
+      anti_windup: conditional_integration

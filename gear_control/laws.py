@@ -30,6 +30,8 @@ from dataclasses import dataclass, fields, is_dataclass, make_dataclass
 import functools
 import importlib
 from importlib import metadata
+import os
+import sys
 from typing import Any, Mapping
 
 from gear_control.errors import LawError
@@ -59,6 +61,8 @@ def _import(target: str, what: str) -> type:
     module_name, sep, attr = target.partition(':')
     if not sep or not module_name or not attr:
         raise LawError(f'{what}: expected module:Class, got {target!r}')
+    if '' not in sys.path and os.getcwd() not in sys.path:
+        sys.path.append(os.getcwd())  # as `python -m` has it: a law in the current folder
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:

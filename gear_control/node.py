@@ -12,10 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""pid_node: one gear's PID controller over DDS (a thin shell over SafeController).
+"""pid_node: one gear's controller over DDS (a thin shell over SafeController).
 
-One process per gear, chosen by the parameter ``gear:=nose|left_main|right_main``. Each
-strut sample s(t_k) is answered by one valve command l_k stamped with the sample's stamp.
+One process per gear, chosen by the parameter ``gear:=nose|left_main|right_main``; the
+law by ``controller`` (default ``pid``, the paper's; docs/controllers.md). Each strut
+sample (s, s_dot, Q at t_k) is answered by one valve command l_k stamped with its stamp.
 Bad samples, clock jumps and (real time only) stale strut data make it command the safe
 position and report ERROR on /diagnostics (gear_control.safety; docs/interfaces.md,
 "Controller safety").
@@ -26,15 +27,12 @@ from __future__ import annotations
 import math
 import time
 
-from gear_control.params import ControllerParams
-from gear_control.pid import DiscretePid
 from gear_control.safety import (Decision, end_of_run_step, FAULT_REPORT, RESUMED_REPORT,
                                  SafeController)
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
-from gear_hil.contract.node_params import PidNodeParams
-from gear_hil.contract.ros_params import declare_params
+from gear_hil.nodes.law_params import declare_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
@@ -54,11 +52,10 @@ class PidNode(Node):
         if gear not in GEARS:
             raise ParameterError('gear', f'must be one of {", ".join(GEARS)}, got {gear!r}')
         self.gear = gear
-        defaults = PidNodeParams(pid=getattr(ControllerParams(), gear))
-        self.cfg = declare_params(self, PidNodeParams, defaults=defaults)
-        self.safe = SafeController(DiscretePid(self.cfg.pid, self.cfg.dt_s), self.cfg.safety,
-                                   passive=self.cfg.passive)
-        self.pid = self.safe.pid
+        self.law = declare_law(self, gear)
+        self.cfg = self.law.cfg
+        self.safe = SafeController(self.law.law, self.cfg.safety, dt_s=self.cfg.dt_s,
+                                   limit_m=self.law.limit_m, passive=self.cfg.passive)
         # The hot path is raw CDR (itf.RawTopic): bytes in, bytes out, no message objects.
         self.strut, self.valve = itf.RAW[itf.strut_topic(gear)], itf.RAW[itf.valve_topic(gear)]
         self.pub_valve = itf.publisher_factory(self, self.cfg.realtime)(itf.valve_topic(gear))
@@ -89,15 +86,15 @@ class PidNode(Node):
 
     def _on_strut(self, data: bytes) -> None:
         try:
-            t_ns, (s, s_dot, _) = self.strut.decode(data)
+            t_ns, (s, s_dot, force) = self.strut.decode(data)
         except itf.BadSample as bad:  # wrong joint names or lengths: a bad sample
             if bad.stamp_ns is None:  # not even a JointState: nothing to answer
                 self._unreadable += 1
                 if self._unreadable == 1:
                     self.get_logger().error(f'{bad}: dropped')
                 return
-            t_ns, s, s_dot = bad.stamp_ns, math.nan, math.nan
-        self._act(self.safe.sample(t_ns, s, s_dot, time.monotonic_ns()))
+            t_ns, s, s_dot, force = bad.stamp_ns, math.nan, math.nan, math.nan
+        self._act(self.safe.sample(t_ns, s, s_dot, time.monotonic_ns(), force))
 
     def _on_check(self) -> None:
         self._act(self.safe.check(time.monotonic_ns()))  # CLOCK_MONOTONIC: the steady clock

@@ -443,6 +443,11 @@ class PidLaw:
         law.pid = DiscretePid.bank(params, dt_s, batch=batch)
         return law
 
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """``()`` for one gear's law, ``(..., 3)`` for a bank."""
+        return self.pid.shape
+
     def reset(self) -> None:
         """Clear the PID's state."""
         self.pid.reset()

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Controller safety: one gear's PID guarded against bad, stale and jumping strut data.
+"""Controller safety: one gear's control law guarded against bad, stale and jumping data.
 
 Pure: no rclpy and no clock reads. The node passes in each strut sample with its stamp
 (simulation time, integer ns) and the time it arrived on a monotonic clock (integer ns),
@@ -20,8 +20,11 @@ and asks, from a timer, whether the data has gone stale. Each call returns a
 :class:`Decision`: what to publish (a valve command and its stamp, or nothing) and whether
 to report on /diagnostics now.
 
-Faults (each enters the *faulted* state: the safe position is commanded, the PID is reset
--- integrator and derivative memory -- and the status is ERROR):
+The law is any :class:`gear_control.law.ControlLaw` for one gear (the paper's PID is
+:class:`gear_control.pid.PidLaw`); every law is wrapped alike.
+
+Faults (each enters the *faulted* state: the safe position is commanded, the law is reset
+-- for the PID, integrator and derivative memory -- and the status is ERROR):
 
 ``bad_sample``
     s or s_dot is NaN or infinite, |s| > ``strut_range_m`` or
@@ -37,10 +40,14 @@ Faults (each enters the *faulted* state: the safe position is commanded, the PID
     :meth:`SafeController.check`; real time only). Each check then yields the safe
     position stamped ahead of the last sample by the elapsed time (on the step grid), so
     that it is the newest command a plant holding the newest command by stamp has.
+``law_error``
+    The law raised while it computed the command (a user's law with a bug, or a law
+    that refuses a measurement it needs, such as a missing IMU sample). The sample is
+    answered with the safe position; the message names the exception.
 
 *Resuming.* After a fault, ``resume_after_samples`` consecutive good samples end it: the
 ones before the last are answered with the safe position, the last one by the freshly
-reset PID (no integrator memory, and no derivative kick: its first update sets
+reset law (the PID: no integrator memory, and no derivative kick: its first update sets
 e_(-1) = e_0), and the status goes back to OK. Any fault meanwhile starts the count again.
 
 *End of the run.* The plant's last /diagnostics status (``plant_node``, ``step`` equal to
@@ -49,8 +56,9 @@ e_(-1) = e_0), and the status goes back to OK. Any fault meanwhile starts the co
 from that run (its step below ``steps_total``, whichever arrives first); a sample beyond
 it or a jump back (a new run) arms it again.
 
-*Output.* Every command is finite and within [-L, L] (L: the PID's ``output_limit_m``):
-a non-finite PID output would be replaced by the safe position, a finite one clipped.
+*Output.* Every command is finite and within [-L, L] (L: ``limit_m``, for the PID its
+``output_limit_m``): a non-finite output is replaced by the safe position, a finite one
+clipped.
 """
 
 from __future__ import annotations
@@ -58,8 +66,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
-from gear_control.pid import DiscretePid
-from gear_hil.base.errors import ParameterError
+from gear_control.law import StrutSample
+from gear_hil.base.errors import ParameterError, single_line
 from gear_hil.base.gears import SAFE_VALVE_M
 from gear_hil.base.params import param, Params
 from gear_hil.base.steps import step_of, step_time_ns
@@ -76,7 +84,8 @@ IDLE = 'idle'                #: a check that found nothing to do
 STALE = 'stale'
 BAD_SAMPLE = 'bad_sample'
 CLOCK_JUMP = 'clock_jump'
-FAULTS = (STALE, BAD_SAMPLE, CLOCK_JUMP)
+LAW_ERROR = 'law_error'
+FAULTS = (STALE, BAD_SAMPLE, CLOCK_JUMP, LAW_ERROR)
 
 #: Decision.report values: a status to publish now.
 FAULT_REPORT, RESUMED_REPORT, PERIODIC_REPORT = 'fault', 'resumed', 'periodic'
@@ -177,35 +186,45 @@ class Decision:
 
 
 class SafeController:
-    """One gear's PID with input checks, stale detection and fault recovery.
+    """One gear's control law with input checks, stale detection and fault recovery.
 
     Parameters
     ----------
-    pid : DiscretePid
-        A single controller (not a bank); its ``dt_s`` is the control period.
+    law : ControlLaw
+        One gear's law (not a bank): ``reset()`` and ``update(StrutSample)``.
     params : SafetyParams
         Limits and recovery.
+    dt_s : float
+        The control period (s), the law's.
+    limit_m : float
+        Every command is clipped to [-limit_m, limit_m] (m).
     passive : bool, optional
         Command the safe position at every sample (the passive gear); the checks and
         reports stay on.
 
     """
 
-    def __init__(self, pid: DiscretePid, params: SafetyParams, *, passive: bool = False):
-        if not isinstance(pid, DiscretePid) or pid.shape != ():
-            raise TypeError('pid must be a single DiscretePid, not a bank')
+    def __init__(self, law, params: SafetyParams, *, dt_s: float, limit_m: float,
+                 passive: bool = False):
+        if not (callable(getattr(law, 'update', None)) and callable(getattr(law, 'reset', None))):
+            raise TypeError(f'law must have reset() and update(sample), got {law!r}')
+        if getattr(law, 'shape', ()) != ():
+            raise TypeError("law must be a single gear's law, not a bank")
         if not isinstance(params, SafetyParams):
             raise TypeError(f'params must be SafetyParams, got {type(params).__name__}')
-        params.check(pid.dt_s)
-        self.pid = pid
+        if not (math.isfinite(dt_s) and dt_s > 0.0 and math.isfinite(limit_m) and limit_m > 0.0):
+            raise ValueError(f'dt_s and limit_m must be finite and > 0, got {dt_s!r}, {limit_m!r}')
+        params.check(dt_s)
+        self.law = law
+        self.dt_s = float(dt_s)
         self.params = params
         self.passive = bool(passive)
-        self.limit_m = pid.params[0].output_limit_m
-        self._dt_ns = pid.dt_s * 1e9
-        self.timeout_s = params.timeout_s(pid.dt_s)
+        self.limit_m = float(limit_m)
+        self._dt_ns = dt_s * 1e9
+        self.timeout_s = params.timeout_s(dt_s)
         self._timeout_ns = int(round(self.timeout_s * 1e9))
         self.check_period_s = self.timeout_s / CHECKS_PER_TIMEOUT
-        self._every = max(1, int(round(1.0 / pid.dt_s)))  # answers per periodic status
+        self._every = max(1, int(round(1.0 / dt_s)))  # answers per periodic status
         self.fault: str | None = None       # the current fault, None when running
         self.detail = ''                    # what the current fault is about
         self._good = 0                      # consecutive good samples while faulted
@@ -215,11 +234,12 @@ class SafeController:
         self._stale_report_ns = 0           # monotonic time of the last stale status
         self._end_k: int | None = None      # steps of a run the plant said is over
         self.counters = {'answered': 0, 'duplicates': 0, 'stale': 0, 'bad_samples': 0,
-                         'clock_jumps': 0, 'resumed': 0}
+                         'clock_jumps': 0, 'law_errors': 0, 'resumed': 0}
 
     # ------------------------------------------------------------------ decisions
 
-    def sample(self, t_ns: int, s_m: float, s_dot_m_per_s: float, now_ns: int) -> Decision:
+    def sample(self, t_ns: int, s_m: float, s_dot_m_per_s: float, now_ns: int,
+               force_n: float = math.nan, accel_m_per_s2: float = math.nan) -> Decision:
         """Decide the answer to the strut sample stamped ``t_ns`` arriving at ``now_ns``.
 
         Parameters
@@ -230,9 +250,12 @@ class SafeController:
             Strut deflection (m) and rate (m/s).
         now_ns : int
             Arrival time on the caller's monotonic clock (ns).
+        force_n, accel_m_per_s2 : float, optional
+            The sample's active force Q (N) and attachment acceleration (m/s^2; NaN: no
+            IMU), passed to the law as they are.
 
         """
-        k = step_of(t_ns, self.pid.dt_s)
+        k = step_of(t_ns, self.dt_s)
         last = self._last_k
         if last is not None and last - 1 <= k <= last:
             self.counters['duplicates'] += 1
@@ -254,14 +277,23 @@ class SafeController:
         if fault is not None:
             return Decision(fault[0], SAFE_VALVE_M, t_ns, self._enter(*fault))
         report = PERIODIC_REPORT if self.counters['answered'] % self._every == 0 else None
-        if self.fault is not None:
+        resumed = self.fault is not None
+        if resumed:
             self._good += 1
             if self._good < self.params.resume_after_samples:
                 return Decision(RECOVERING, SAFE_VALVE_M, t_ns, report)
+        try:
+            command = self._command(StrutSample(t_ns, s_m, s_dot_m_per_s, force_n,
+                                                accel_m_per_s2))
+        except Exception as exc:  # any law's failure is a fault, never a dead node
+            self.counters['law_errors'] += 1
+            detail = single_line(f'{type(exc).__name__}: {exc}')
+            return Decision(LAW_ERROR, SAFE_VALVE_M, t_ns, self._enter(LAW_ERROR, detail))
+        if resumed:
             self.fault, self.detail = None, ''
             self.counters['resumed'] += 1
             report = RESUMED_REPORT
-        return Decision(OK, self._command(s_m), t_ns, report)
+        return Decision(OK, command, t_ns, report)
 
     def check(self, now_ns: int) -> Decision:
         """Decide, at monotonic time ``now_ns``, whether the strut data has gone stale.
@@ -311,8 +343,9 @@ class SafeController:
 
     def status_values(self) -> dict[str, object]:
         """Counters and state for the /diagnostics status."""
+        terms = self.law.terms() if callable(getattr(self.law, 'terms', None)) else {}
         return {**self.counters, 'fault': self.fault or 'none',
-                'saturated': self.pid.saturated}
+                'saturated': bool(terms.get('saturated', False))}
 
     def limit(self, value_m: float) -> float:
         """Return ``value_m`` clipped to the valve limit; the safe position if not finite."""
@@ -329,18 +362,18 @@ class SafeController:
 
     def _enter(self, kind: str, detail: str) -> str | None:
         """Enter (or stay in) fault ``kind``; return ``fault`` if that is news."""
-        self.pid.reset()
+        self.law.reset()
         self._good = 0
         news = self.fault != kind
         self.fault, self.detail = kind, detail
         return FAULT_REPORT if news else None
 
-    def _command(self, s_m: float) -> float:
-        return SAFE_VALVE_M if self.passive else self.limit(self.pid.update(s_m))
+    def _command(self, sample: StrutSample) -> float:
+        return SAFE_VALVE_M if self.passive else self.limit(float(self.law.update(sample)))
 
     def _stamp(self, k: int) -> int:
         # As gear_hil.contract.messages.step_time_ns, the stamps the plant sends (same rounding).
-        return step_time_ns(k, self.pid.dt_s)
+        return step_time_ns(k, self.dt_s)
 
     def _seconds(self, k: int) -> str:
         return f'{self._stamp(k) / 1e9:.6g}'

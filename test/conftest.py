@@ -153,6 +153,20 @@ class Ros:
 
 
 @pytest.fixture
+def users_law(tmp_path):
+    """Return a folder holding soft_strut.py, the user's law of docs/controllers.md as written."""
+    import re
+
+    text = (ROOT / 'docs' / 'controllers.md').read_text(encoding='utf-8')
+    law = re.findall(r'```python\n(.*?)```', text, re.S)[0]
+    assert 'class SoftStrut:' in law
+    folder = tmp_path / 'users_law'
+    folder.mkdir()
+    (folder / 'soft_strut.py').write_text(law, encoding='utf-8')
+    return folder
+
+
+@pytest.fixture
 def ros():
     env = Ros()
     yield env

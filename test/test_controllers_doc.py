@@ -31,13 +31,10 @@ def _python_blocks():
 
 
 @pytest.fixture
-def soft_strut(tmp_path, monkeypatch):
-    """Write the doc's user law to soft_strut.py on the Python path."""
-    law = _python_blocks()[0]
-    assert 'class SoftStrut:' in law
-    (tmp_path / 'soft_strut.py').write_text(law, encoding='utf-8')
-    monkeypatch.syspath_prepend(str(tmp_path))
-    return law
+def soft_strut(users_law, monkeypatch):
+    """Return the doc's user law, written to soft_strut.py on the Python path."""
+    monkeypatch.syspath_prepend(str(users_law))
+    return (users_law / 'soft_strut.py').read_text(encoding='utf-8')
 
 
 def _bounce(capsys, *argv):

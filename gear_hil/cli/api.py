@@ -157,11 +157,16 @@ def summary(config: SimConfig, result: SimResult, law: LawSetup | None = None) -
     A law other than the PID is named in the configuration (``law``, with its parameters
     as ``law_params``); the PID's parameters are ``controller``, as they always were.
     """
-    doc = summary_config(config)
-    if law is not None:
-        doc['law'] = law.name
-        doc['law_params'] = law.params.to_dict()
+    doc = {**summary_config(config), **law_summary(law)}
     return {'rms': result.rms(), 'units': {k: u for k, _, u in ROWS}, 'config': doc}
+
+
+def law_summary(law: LawSetup | None) -> dict:
+    """Return ``{'law': name, 'law_params': {...}}`` for a law other than the PID, else {}."""
+    if law is None:
+        return {}
+    doc = law.to_dict()
+    return {'law': doc['law'], 'law_params': doc['params']}
 
 
 def stability(config: SimConfig, law: LawSetup | None) -> dict:

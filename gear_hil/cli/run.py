@@ -26,7 +26,8 @@ from gear_hil.base.cpus import layout, LAYOUTS
 from gear_hil.base.errors import CommandLineError
 from gear_hil.base.params import check_domain_id, from_mapping
 from gear_hil.base.progress import progress_bar
-from gear_hil.cli.api import (add_run_options, add_runway_source, config_from_args, new_output,
+from gear_hil.cli.api import (add_controller_options, add_run_options, add_runway_source,
+                              config_from_args, law_from_args, law_summary, new_output,
                               runway_source, summary_config)
 
 HELP = 'the distributed HIL: six processes over DDS, recorded'
@@ -63,6 +64,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='lockstep, a controller timed out: fail the run (default) or go on '
                         'with that gear passive')
     add_runway_source(parser)
+    add_controller_options(parser)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -77,7 +79,12 @@ def main(args: argparse.Namespace) -> int:
         args.dt = 1.0 / args.rate
     if args.domain_id is not None:
         check_domain_id(args.domain_id, '--domain-id')
-    config = config_from_args(args, args.mode)
+    config, law = law_from_args(args, config_from_args(args, args.mode))
+    if law is not None and law.spec.needs_imu(law.params):
+        raise CommandLineError(f'--controller {law.name}: the law needs the airframe IMU (the '
+                               'attachment acceleration), which contract v1 does not carry '
+                               'yet; over DDS run it without (compensated-skyhook: '
+                               'skyhook_damping_n_s_per_m: 0.0, docs/controllers.md)')
     scenario = None
     if args.scenario is not None:
         from gear_hil.stack.faults import Scenario
@@ -108,7 +115,7 @@ def main(args: argparse.Namespace) -> int:
                                   profile=runway.profile if runway is not None else None,
                                   runway_source=source, scenario=scenario,
                                   plant_options=plant_options, cpu_layout=args.cpu_layout,
-                                  cpu_dma_latency_us=args.cpu_dma_latency_us)
+                                  cpu_dma_latency_us=args.cpu_dma_latency_us, law=law)
     failed = outcome.failures()
     for line in failed:
         print(line, file=sys.stderr)
@@ -137,7 +144,7 @@ def main(args: argparse.Namespace) -> int:
                                           'code': e.code, 'detail': e.detail}
                                          for e in outcome.events],
                               'log_dir': str(outcome.log_dir),
-                              'config': {**summary_config(config),
+                              'config': {**summary_config(config), **law_summary(law),
                                          'runway_source': source}}, indent=2))
         else:
             print(f'recorded {out}: {sum(outcome.counts.values())} messages '

@@ -82,10 +82,13 @@ class PlantNodeParams(Params):
 
 
 @dataclass(frozen=True)
-class PidNodeParams(Params):
-    """pid_node parameters besides ``gear`` (all read-only)."""
+class ControllerNodeParams(Params):
+    """A controller node's parameters besides ``gear``, ``controller`` and the law's own.
 
-    pid: PidParams = param(PidParams(), "the gear's PID (defaults: the paper's gains)")
+    All read-only. The paper's PID adds ``pid`` (:class:`PidNodeParams`); another law
+    declares its parameters under ``law.`` (gear_hil.nodes.law_params).
+    """
+
     passive: bool = param(False, 'command the neutral valve (passive gear) at every sample')
     realtime: bool = param(False, 'real-time QoS instead of lockstep')
     dt_s: float = param(0.001, 'control period, equal to the plant step', unit='s',
@@ -95,10 +98,20 @@ class PidNodeParams(Params):
     cpu_affinity: str = cpu_affinity_param()
     safety: SafetyParams = param(SafetyParams(), 'input checks and fault recovery '
                                  '(docs/interfaces.md, "Controller safety")')
+    command_limit_m: float = param(0.001, 'every valve command is clipped to +/- this (the '
+                                   'PID: to its own output_limit_m if smaller)', unit='m',
+                                   min=0.0, min_exclusive=True)
 
     def __post_init__(self) -> None:
         super().__post_init__()
         self.safety.check(self.dt_s, 'safety.')
+
+
+@dataclass(frozen=True)
+class PidNodeParams(ControllerNodeParams):
+    """pid_node parameters with the paper's PID (``controller`` pid, the default)."""
+
+    pid: PidParams = param(PidParams(), "the gear's PID (defaults: the paper's gains)")
 
 
 @dataclass(frozen=True)

@@ -44,6 +44,7 @@ import tempfile
 import time
 from typing import Callable
 
+from gear_control.laws import LawSetup
 from gear_hil import __version__
 from gear_hil.base.cpus import layout, LOOP_NODES
 from gear_hil.base.gears import GEARS
@@ -140,15 +141,18 @@ def git_commit() -> str:
 
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
                     run_config: dict, plant_options: dict | None = None,
-                    cpus: dict[str, str] | None = None) -> dict:
+                    cpus: dict[str, str] | None = None, law: LawSetup | None = None) -> dict:
     """Return the ROS params file of every node, built from one run configuration.
 
     ``plant_options``: more PlantNodeParams fields (e.g. ``controller_timeout_s``,
     ``on_controller_loss``, ``cpu_dma_latency_us``). ``cpus``: a layout of
     :func:`gear_hil.base.cpus.layout` (each node's ``cpu_affinity``); None or ``{}`` pins nothing.
+    ``law``: the controllers' law (None: the PID of ``config.controller``), its name as
+    ``controller`` and each gear's parameters under ``law`` (gear_hil.nodes.law_params).
     """
     from gear_hil.base.params import from_mapping
-    from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
+    from gear_hil.contract.node_params import (ControllerNodeParams, PidNodeParams,
+                                               PlantNodeParams, RecorderParams,
                                                RunwayNodeParams)
 
     common = {'dt_s': config.dt_s, 'realtime': realtime}
@@ -163,14 +167,19 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
                                         run_config_json=json.dumps(run_config)),
     }
     for g in GEARS:
-        params[f'pid_{g}'] = PidNodeParams(pid=getattr(config.controller, g),
-                                           passive=config.mode == 'passive', **common)
+        passive = config.mode == 'passive'
+        params[f'pid_{g}'] = (PidNodeParams(pid=getattr(config.controller, g), passive=passive,
+                                            **common) if law is None else
+                              ControllerNodeParams(passive=passive, **common))
     if cpus:
         params = {name: p.replace(cpu_affinity=cpus['loop' if name in LOOP_NODES else 'other'])
                   for name, p in params.items()}
     out = {name: {'ros__parameters': p.to_dict()} for name, p in params.items()}
     for g in GEARS:
-        out[f'pid_{g}']['ros__parameters'] = {'gear': g, **out[f'pid_{g}']['ros__parameters']}
+        own = {'controller': 'pid'} if law is None else {
+            'controller': law.name, 'law': getattr(law.params, g).to_dict()}
+        out[f'pid_{g}']['ros__parameters'] = {'gear': g, **own,
+                                              **out[f'pid_{g}']['ros__parameters']}
     return out
 
 
@@ -197,10 +206,13 @@ class DistributedRun:
                  progress: Callable[[int, int], None] | None = None,
                  profile=None, runway_source: dict | None = None,
                  scenario=None, plant_options: dict | None = None,
-                 cpu_layout: str = 'none', cpu_dma_latency_us: int = -1):
+                 cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
+                 law: LawSetup | None = None):
         out_path = Path(out_path)
         run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
                       'versions': versions(), 'git_commit': git_commit()}
+        if law is not None:
+            run_config.update(law=law.name, law_params=law.params.to_dict())
         if runway_source is not None:
             run_config['runway_source'] = runway_source
         if scenario is not None:
@@ -210,7 +222,8 @@ class DistributedRun:
                           cpu_dma_latency_us=cpu_dma_latency_us)
         plant_options = {**(plant_options or {}), 'cpu_dma_latency_us': cpu_dma_latency_us}
         log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
-        params = node_parameters(config, realtime, out_path, run_config, plant_options, cpus)
+        params = node_parameters(config, realtime, out_path, run_config, plant_options, cpus,
+                                 law)
         if profile is not None:
             from runway_gen import write_profile_csv
 
@@ -460,7 +473,8 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                     progress: Callable[[int, int], None] | None = None,
                     profile=None, runway_source: dict | None = None,
                     scenario=None, plant_options: dict | None = None,
-                    cpu_layout: str = 'none', cpu_dma_latency_us: int = -1) -> RunOutcome:
+                    cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
+                    law: LawSetup | None = None) -> RunOutcome:
     """Start the six processes, run the scenario, stop everything; never raises on a child.
 
     ``profile`` (a runway_gen.Profile) replaces the random runway: it is written to the
@@ -470,13 +484,14 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     are extra plant_node parameters (e.g. ``controller_timeout_s``). ``cpu_layout`` places
     the processes on the CPUs this process may use (gear_hil.base.cpus: ``none``, or ``split``,
     the control loop on a CPU of its own); the plant holds ``cpu_dma_latency_us`` (PM QoS; -1,
-    the default: none) while it runs. One :class:`DistributedRun`, from start to stop.
+    the default: none) while it runs. ``law`` replaces the controllers' PID by another law
+    (gear_control.laws). One :class:`DistributedRun`, from start to stop.
     """
     with DistributedRun(config, out_path, realtime=realtime, domain_id=domain_id,
                         timeout_s=timeout_s, progress=progress, profile=profile,
                         runway_source=runway_source, scenario=scenario,
                         plant_options=plant_options, cpu_layout=cpu_layout,
-                        cpu_dma_latency_us=cpu_dma_latency_us) as run:
+                        cpu_dma_latency_us=cpu_dma_latency_us, law=law) as run:
         run.wait()
     return run.outcome
 

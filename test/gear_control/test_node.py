@@ -105,7 +105,7 @@ def test_gear_defaults_follow_the_gear(ros):
 def test_an_override_changes_only_that_gain(ros):
     node = ros.build(PidNode, gear='nose', **{'pid.gains.kp': 0.25})
     assert node.cfg.pid.gains == NOSE_GAINS.replace(kp=0.25)
-    assert node.pid.params[0] == node.cfg.pid
+    assert node.safe.law.pid.params[0] == node.cfg.pid
 
 
 def test_invalid_gear_is_a_parameter_error(ros):
@@ -183,7 +183,7 @@ def test_an_out_of_range_or_malformed_sample_is_answered_safe(ros, s, s_dot):
     assert ros.spin_until(lambda: len(peer.answers) >= 2 and peer.statuses)
     assert peer.answers[1] == (itf.step_time_ns(1, DT), SAFE_VALVE_M)
     assert peer.levels() == [(itf.ERROR, 'bad_sample')]
-    assert node.pid.integrator_m == 0.0 and node.safe.faulted
+    assert node.safe.law.pid.integrator_m == 0.0 and node.safe.faulted
 
 
 def test_bytes_that_are_no_joint_state_are_dropped_and_the_next_sample_answered(ros):
@@ -221,7 +221,7 @@ def test_stale_data_in_real_time_gives_newer_safe_commands_then_resumes(ros):
     stamps = [t for t, _ in stale]
     assert stamps == sorted(set(stamps)) and stamps[0] > itf.step_time_ns(4, DT) + 49_000_000
     assert peer.levels()[0] == (itf.ERROR, 'stale')
-    assert node.safe.counters['stale'] == 1 and node.pid.integrator_m == 0.0
+    assert node.safe.counters['stale'] == 1 and node.safe.law.pid.integrator_m == 0.0
     # Good data again: three samples (resume_after_samples), then the fresh PID.
     n = len(peer.answers)
     for k in range(5, 9):

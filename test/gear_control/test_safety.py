@@ -17,10 +17,11 @@
 import math
 
 from gear_control.params import ControllerParams, NOSE_GAINS, PidParams
-from gear_control.pid import DiscretePid
+from gear_control.pid import DiscretePid, PidLaw
 from gear_control.safety import (BAD_SAMPLE, CLOCK_JUMP, DUPLICATE, end_of_run_step, FAULT_REPORT,
-                                 IDLE, OK, PERIODIC_REPORT, RECOVERING, RESUMED_REPORT,
-                                 SafeController, SafetyParams, STALE, STALE_PERIODS)
+                                 IDLE, LAW_ERROR, OK, PERIODIC_REPORT, RECOVERING,
+                                 RESUMED_REPORT, SafeController, SafetyParams, STALE,
+                                 STALE_PERIODS)
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import from_mapping
 from gear_hil.contract.topics import SAFE_VALVE_M
@@ -40,7 +41,8 @@ def stamp(k, dt=DT):
 
 def guard(params=NOSE, dt=DT, passive=False, **safety):
     """Return a SafeController over a fresh PID."""
-    return SafeController(DiscretePid(params, dt), SafetyParams(**safety), passive=passive)
+    return SafeController(PidLaw(params, dt), SafetyParams(**safety), dt_s=dt,
+                          limit_m=params.output_limit_m, passive=passive)
 
 
 def feed(g, ks, values, t0_ns=0, period_ns=MS):
@@ -85,11 +87,16 @@ def test_an_explicit_timeout_must_exceed_one_period():
     assert guard(strut_timeout_s=0.0).timeout_s == pytest.approx(0.005)
 
 
-def test_only_a_single_pid_is_guarded():
-    with pytest.raises(TypeError):
-        SafeController(DiscretePid.bank(ControllerParams(), DT), SafetyParams())
-    with pytest.raises(TypeError):
-        SafeController(DiscretePid(NOSE, DT), {'strut_range_m': 1.0})
+def test_only_one_gears_law_is_guarded():
+    bank = PidLaw.bank([NOSE, MAIN, MAIN], DT)
+    with pytest.raises(TypeError, match='not a bank'):
+        SafeController(bank, SafetyParams(), dt_s=DT, limit_m=0.001)
+    with pytest.raises(TypeError, match='SafetyParams'):
+        SafeController(PidLaw(NOSE, DT), {'strut_range_m': 1.0}, dt_s=DT, limit_m=0.001)
+    with pytest.raises(TypeError, match='update'):
+        SafeController(object(), SafetyParams(), dt_s=DT, limit_m=0.001)
+    with pytest.raises(ValueError, match='limit_m'):
+        SafeController(PidLaw(NOSE, DT), SafetyParams(), dt_s=DT, limit_m=0.0)
 
 
 # ---------------------------------------------------------------- normal operation
@@ -109,11 +116,11 @@ def test_good_samples_are_answered_by_the_pid_with_their_own_stamps():
 def test_duplicates_equal_or_one_step_older_are_ignored():
     g = guard()
     feed(g, [0, 1, 2], [0.001, 0.002, 0.003])
-    before = (g.pid.integrator_m, g.pid.output_m)
+    before = (g.law.pid.integrator_m, g.law.pid.output_m)
     for k in (2, 1):
         d = g.sample(stamp(k), 0.5, 0.0, 10 * MS)
         assert (d.condition, d.command_m, d.report) == (DUPLICATE, None, None)
-    assert (g.pid.integrator_m, g.pid.output_m) == before
+    assert (g.law.pid.integrator_m, g.law.pid.output_m) == before
     assert g.counters['duplicates'] == 2 and not g.faulted
 
 
@@ -141,11 +148,11 @@ def test_the_periodic_status_comes_once_a_second_of_samples():
 def test_a_bad_sample_is_answered_with_the_safe_position_and_resets(s, s_dot):
     g = guard(MAIN)
     feed(g, range(10), [0.0005] * 10)
-    assert g.pid.integrator_m != 0.0
+    assert g.law.pid.integrator_m != 0.0
     d = g.sample(stamp(10), s, s_dot, 10 * MS)
     assert (d.condition, d.command_m, d.stamp_ns, d.report) == (
         BAD_SAMPLE, SAFE_VALVE_M, stamp(10), FAULT_REPORT)
-    assert g.pid.integrator_m == 0.0 and g.pid.output_m == 0.0
+    assert g.law.pid.integrator_m == 0.0 and g.law.pid.output_m == 0.0
     assert g.faulted and g.fault == BAD_SAMPLE and g.message.startswith('bad_sample: ')
     assert g.counters['bad_samples'] == 1 and g.counters['answered'] == 11
 
@@ -210,7 +217,7 @@ def test_a_backward_jump_follows_the_new_timeline():
     d = g.sample(stamp(3), 0.002, 0.0, 60 * MS)     # a restarted plant, from t = 3 ms
     assert (d.condition, d.command_m, d.stamp_ns, d.report) == (
         CLOCK_JUMP, SAFE_VALVE_M, stamp(3), FAULT_REPORT)
-    assert g.pid.integrator_m == 0.0 and g.counters['clock_jumps'] == 1
+    assert g.law.pid.integrator_m == 0.0 and g.counters['clock_jumps'] == 1
     assert 'jumped from 1.049 s to 0.003 s' in g.message
     out = feed(g, range(4, 10), [0.002] * 6, t0_ns=61 * MS)
     assert [d.condition for d in out] == [RECOVERING, RECOVERING] + [OK] * 4
@@ -234,7 +241,7 @@ def test_a_forward_jump_beyond_the_timeout_resets_and_answers_safe():
     d = g.sample(stamp(20), 0.003, 0.0, 11 * MS)                          # 6 steps: a jump
     assert (d.condition, d.command_m, d.stamp_ns, d.report) == (
         CLOCK_JUMP, SAFE_VALVE_M, stamp(20), FAULT_REPORT)
-    assert g.pid.integrator_m == 0.0 and g.counters['clock_jumps'] == 1
+    assert g.law.pid.integrator_m == 0.0 and g.counters['clock_jumps'] == 1
     g2 = guard(MAIN, strut_timeout_s=0.02)
     feed(g2, [0], [0.0])
     assert g2.sample(stamp(20), 0.0, 0.0, MS).condition == OK
@@ -257,7 +264,7 @@ def test_stale_data_commands_safe_positions_stamped_ahead_of_the_last_sample():
     d = g.check(last + 5 * MS + 1)
     assert (d.condition, d.command_m, d.stamp_ns, d.report) == (
         STALE, SAFE_VALVE_M, stamp(104), FAULT_REPORT)
-    assert g.faulted and g.fault == STALE and g.pid.integrator_m == 0.0
+    assert g.faulted and g.fault == STALE and g.law.pid.integrator_m == 0.0
     assert g.message.startswith('stale: no strut sample for 5.0 ms')
     d2 = g.check(last + 7_600_000)
     assert (d2.command_m, d2.stamp_ns, d2.report) == (SAFE_VALVE_M, stamp(106), None)
@@ -378,3 +385,45 @@ def test_status_values_carry_the_counters_and_the_fault():
     assert v['fault'] == BAD_SAMPLE and v['bad_samples'] == 1 and v['answered'] == 3
     assert set(v) >= {'answered', 'duplicates', 'stale', 'bad_samples', 'clock_jumps',
                       'resumed', 'saturated'}
+
+
+# ---------------------------------------------------------------- any law
+
+class _Flaky:
+    """A law that raises while ``broken`` and otherwise commands 0.1 mm per m/s of rate."""
+
+    needs_imu = False
+
+    def __init__(self):
+        self.broken, self.resets, self.seen = False, 0, []
+
+    def reset(self):
+        """Count the resets."""
+        self.resets += 1
+
+    def update(self, sample):
+        """Fail or answer."""
+        self.seen.append(sample)
+        if self.broken:
+            raise ZeroDivisionError('gain table\nrow 3')
+        return 1e-4 * sample.stroke_rate_m_per_s
+
+
+def test_every_law_gets_the_whole_sample_and_its_failures_are_faults():
+    law = _Flaky()
+    g = SafeController(law, SafetyParams(), dt_s=DT, limit_m=0.0005)
+    d = g.sample(stamp(0), 0.001, 2.0, 0, force_n=150.0, accel_m_per_s2=-0.5)
+    assert d.condition == OK and d.command_m == pytest.approx(2e-4)
+    assert (law.seen[0].stamp_ns, law.seen[0].stroke_m, law.seen[0].stroke_rate_m_per_s,
+            law.seen[0].active_force_n, law.seen[0].attachment_accel_m_per_s2) == (
+        0, 0.001, 2.0, 150.0, -0.5)
+    assert g.sample(stamp(1), 0.0, 9.0, MS).command_m == 0.0005  # clipped to limit_m
+    law.broken = True
+    d = g.sample(stamp(2), 0.0, 1.0, 2 * MS)
+    assert d.condition == LAW_ERROR and d.command_m == SAFE_VALVE_M and d.report == 'fault'
+    assert g.message == 'law_error: ZeroDivisionError: gain table row 3'  # one line
+    assert g.counters['law_errors'] == 1 and law.resets >= 1
+    law.broken = False
+    conditions = [g.sample(stamp(k), 0.0, 1.0, k * MS).condition for k in range(3, 6)]
+    assert conditions == [RECOVERING, RECOVERING, OK] and not g.faulted
+    assert g.status_values()['saturated'] is False  # a law without terms()

@@ -16,10 +16,11 @@
 
 from pathlib import Path
 
+from gear_control.laws import LawSetup, load_law
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import from_mapping
-from gear_hil.contract.node_params import (PidNodeParams, PlantNodeParams, RecorderParams,
-                                           RunwayNodeParams)
+from gear_hil.contract.node_params import (ControllerNodeParams, PidNodeParams, PlantNodeParams,
+                                           RecorderParams, RunwayNodeParams)
 from gear_hil.sim.simulate import SimConfig
 from gear_hil.stack.run import node_parameters
 import pytest
@@ -27,6 +28,20 @@ import pytest
 CLASSES = {'plant_node': PlantNodeParams, 'runway_node': RunwayNodeParams,
            'recorder_node': RecorderParams, 'pid_nose': PidNodeParams,
            'pid_left_main': PidNodeParams, 'pid_right_main': PidNodeParams}
+
+
+def test_a_law_other_than_the_pid_goes_to_every_controller_with_its_gears_parameters():
+    spec = load_law('compensated-skyhook')
+    law = LawSetup(spec, spec.params({'nose': {'damping_fraction': 0.5}}))
+    files = node_parameters(SimConfig(), False, Path('x.mcap'), {}, law=law)
+    for gear in ('nose', 'left_main', 'right_main'):
+        values = dict(files[f'pid_{gear}']['ros__parameters'])
+        assert values.pop('gear') == gear
+        assert values.pop('controller') == 'compensated-skyhook'
+        assert values.pop('law') == getattr(law.params, gear).to_dict()
+        assert from_mapping(ControllerNodeParams, values) == ControllerNodeParams()
+    assert files['pid_nose']['ros__parameters']['law']['damping_fraction'] == 0.5
+    assert files['pid_left_main']['ros__parameters']['law']['damping_fraction'] == 0.8
 
 
 def test_launcher_parameters_are_valid_node_parameters():
@@ -37,6 +52,7 @@ def test_launcher_parameters_are_valid_node_parameters():
     for name, cls in CLASSES.items():
         values = dict(files[name]['ros__parameters'])
         values.pop('gear', None)
+        assert values.pop('controller', 'pid') == 'pid'
         p = from_mapping(cls, values)
         if hasattr(p, 'dt_s'):
             assert p.dt_s == 0.002

@@ -735,3 +735,45 @@ def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(
     pos = np.array([m.position[0] for m in run.decode('/gear/nose/strut')])
     inside = (stamps >= 0.5) & (stamps < 1.0)
     assert np.isnan(pos[inside]).all() and np.isfinite(pos[~inside]).all()
+
+
+@pytest.mark.parametrize('controller, law_params', [
+    ('soft_strut:SoftStrut', None),  # the user's law of docs/controllers.md, as written
+    ('compensated-skyhook', 'all_gears:\n  skyhook_damping_n_s_per_m: 0.0\n'),  # no IMU
+])
+def test_a_law_in_lockstep_equals_the_same_law_offline(gear_hil_cli, tmp_path, users_law,
+                                                       controller, law_params):
+    args = [*ARGS, '--controller', controller]
+    if law_params is not None:
+        (tmp_path / 'law.yaml').write_text(law_params)
+        args += ['--controller-params', str(tmp_path / 'law.yaml')]
+    env = {'PYTHONPATH': os.pathsep.join([str(users_law), os.environ.get('PYTHONPATH', '')])}
+    out, offline = tmp_path / 'run.mcap', tmp_path / 'offline.mcap'
+    proc = gear_hil_cli('run', *args, '--out', str(out), '--json',
+                        '--domain-id', os.environ['ROS_DOMAIN_ID'], env=env)
+    assert proc.returncode == 0, proc.stderr
+    sim = gear_hil_cli('simulate', *args, '--out', str(offline), '--json', env=env)
+    assert sim.returncode == 0, sim.stderr
+    doc, off = json.loads(proc.stdout), json.loads(sim.stdout)
+    assert doc['config']['law'] == off['config']['law'] == controller
+    assert doc['config']['law_params'] == off['config']['law_params']
+    cfg = json.loads(read_run(out).metadata['gear_hil']['config'])
+    assert cfg['law'] == controller and cfg['law_params'] == off['config']['law_params']
+    a, b = load_run(out), load_run(offline)
+    for topic in STEP_TOPICS:
+        np.testing.assert_array_equal(a[topic].stamp_ns, b[topic].stamp_ns)
+        for name, x in a[topic].fields.items():
+            y = b[topic][name]
+            if y.size:
+                assert np.abs(x - y).max() <= 1e-9 * max(np.abs(y).max(), 1e-300), (topic, name)
+    valve = a['/gear/left_main/valve_cmd']['position']
+    assert np.abs(valve).max() > 1e-5  # the law acted
+    _assert_clean_exits(doc['log_dir'], proc.stderr)
+
+
+def test_a_law_that_needs_the_imu_is_refused_before_any_process_starts(gear_hil_cli, tmp_path):
+    proc = gear_hil_cli('run', *ARGS, '--controller', 'compensated-skyhook',
+                        '--out', str(tmp_path / 'x.mcap'))
+    assert proc.returncode == 2 and proc.stdout == ''
+    assert proc.stderr.count('\n') == 1 and 'needs the airframe IMU' in proc.stderr
+    assert not (tmp_path / 'x.mcap').exists()

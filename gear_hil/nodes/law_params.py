@@ -1,0 +1,90 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""A controller node's control law, from its ROS parameters (docs/controllers.md).
+
+``controller`` (read-only, default ``pid``) names the law as ``gear-hil simulate
+--controller`` takes it: a built-in name, ``module:Class`` or an installed entry point.
+The PID's parameters are ``pid.*`` (:class:`~gear_hil.contract.node_params.PidNodeParams`),
+as they always were; another law's are its ``Params`` fields under ``law.``, each gear's
+defaults those of the law for that gear, declared with their types, ranges and units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from gear_control.errors import LawError
+from gear_control.laws import load_law
+from gear_control.params import ControllerParams
+from gear_control.pid import PidLaw
+from gear_hil.base.errors import ParameterError
+from gear_hil.base.params import Params
+from gear_hil.contract.node_params import ControllerNodeParams, PidNodeParams
+from gear_hil.contract.ros_params import declare_params
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+
+#: The prefix of a law's parameters other than the PID's.
+LAW_PREFIX = 'law.'
+
+
+@dataclass(frozen=True)
+class NodeLaw:
+    """What a controller node runs: the law's name, the node's parameters, the law."""
+
+    name: str
+    cfg: ControllerNodeParams
+    law: Any
+    law_params: Params
+    limit_m: float
+
+
+def declare_law(node: Node, gear: str) -> NodeLaw:
+    """Declare ``controller``, the node's parameters and the law's; build the law.
+
+    Raises
+    ------
+    ParameterError
+        One line: an unknown law, a bad parameter, or a law that needs the airframe IMU,
+        which contract v1 does not carry.
+
+    """
+    name = node.declare_parameter('controller', 'pid', ParameterDescriptor(
+        description="control law: pid (the paper's), skyhook, compensated-skyhook, "
+        'module:Class or an installed entry point (docs/controllers.md)',
+        read_only=True)).value
+    if name == 'pid':
+        cfg = declare_params(node, PidNodeParams,
+                             defaults=PidNodeParams(pid=getattr(ControllerParams(), gear)))
+        return NodeLaw(name, cfg, PidLaw(cfg.pid, cfg.dt_s), cfg.pid,
+                       min(cfg.command_limit_m, cfg.pid.output_limit_m))
+    cfg = declare_params(node, ControllerNodeParams, complete=False)
+    try:
+        spec = load_law(name)
+        defaults = getattr(spec.params(), gear)
+    except LawError as exc:
+        raise ParameterError('controller', str(exc)) from None
+    law_params = declare_params(node, type(defaults), prefix=LAW_PREFIX, defaults=defaults)
+    try:
+        law = spec.law_class(law_params, cfg.dt_s)
+    except (ValueError, TypeError) as exc:
+        raise ParameterError('controller', f'{name!r}: {exc}') from None
+    if getattr(law, 'needs_imu', False):
+        raise ParameterError('controller', f'{name!r} needs the airframe IMU (the attachment '
+                             'acceleration), which contract v1 does not carry yet; over DDS '
+                             'run a law without it (docs/controllers.md, "Over DDS")')
+    return NodeLaw(name, cfg, law, law_params, cfg.command_limit_m)
