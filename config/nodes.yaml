@@ -2,8 +2,8 @@
 # ros2 run gear_hil plant_node    --ros-args --params-file config/nodes.yaml
 # ros2 run gear_hil runway_node   --ros-args --params-file config/nodes.yaml
 # ros2 run gear_hil pid_node      --ros-args --params-file config/nodes.yaml -r __node:=pid_nose
-#   (likewise pid_left_main, pid_right_main: the section names the gear; `controller`
-#   names the law, docs/controllers.md)
+#   (likewise pid_left_main, pid_right_main: the section names the gear; `controller: pid`
+#   is the law: for another, replace the `pid` group by a `law` group, docs/controllers.md)
 # ros2 run gear_hil recorder_node --ros-args --params-file config/nodes.yaml
 # All parameters are read-only. Doubles are written with a decimal point (1.0, not 1).
 plant_node:

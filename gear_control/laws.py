@@ -30,8 +30,6 @@ from dataclasses import dataclass, fields, is_dataclass, make_dataclass
 import functools
 import importlib
 from importlib import metadata
-import os
-import sys
 from typing import Any, Mapping
 
 from gear_control.errors import LawError
@@ -61,8 +59,6 @@ def _import(target: str, what: str) -> type:
     module_name, sep, attr = target.partition(':')
     if not sep or not module_name or not attr:
         raise LawError(f'{what}: expected module:Class, got {target!r}')
-    if '' not in sys.path and os.getcwd() not in sys.path:
-        sys.path.append(os.getcwd())  # as `python -m` has it: a law in the current folder
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
@@ -148,7 +144,18 @@ def gear_sections(data: Mapping[str, Any] | None) -> dict[str, Any]:
                                  f'{", ".join(GEARS)})')
         if section is not None and not isinstance(section, Mapping):
             raise ParameterError(str(name), f'expected a mapping, got {section!r}')
-    return {g: {**shared, **(data.get(g) or {})} for g in GEARS if shared or g in data}
+    return {g: _merged(shared, data.get(g) or {}) for g in GEARS if shared or g in data}
+
+
+def _merged(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """Return ``base`` with ``over`` on top, nested groups merged key by key."""
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = _merged(out[key], value)
+        else:
+            out[key] = value
+    return out
 
 
 @functools.lru_cache(maxsize=None)
@@ -165,7 +172,11 @@ def _gear_set(cls: type) -> type:
     default = getattr(cls, 'default_params', None)
     specs = []
     for gear in GEARS:
-        value = default(gear) if default is not None else ptype()
+        try:
+            value = default(gear) if default is not None else ptype()
+        except Exception as exc:  # a user's class: one line, naming it
+            raise LawError(f'{cls.__name__}: its default parameters for {gear} raised '
+                           f'{type(exc).__name__}: {exc}') from None
         if not isinstance(value, ptype):
             raise LawError(f'{cls.__name__}.default_params({gear!r}) did not return '
                            f'{ptype.__name__}')
@@ -201,11 +212,16 @@ class LawSpec:
         """Return one law per gear, built from ``params`` (of :attr:`params_type`)."""
         laws = {}
         for gear, p in zip(GEARS, self.per_gear(params)):
-            try:
-                laws[gear] = self.law_class(p, dt_s)
-            except (ValueError, TypeError) as exc:
-                raise LawError(f'controller {self.name!r} ({gear}): {exc}') from None
+            laws[gear] = self.construct(p, dt_s, gear)
         return laws
+
+    def construct(self, params: Params, dt_s: float, gear: str) -> Any:
+        """Return ``law_class(params, dt_s)`` for one gear; LawError if it raises."""
+        try:
+            return self.law_class(params, dt_s)
+        except Exception as exc:  # a user's class: one line, naming it
+            raise LawError(f'controller {self.name!r} ({gear}): building the law raised '
+                           f'{type(exc).__name__}: {exc}') from None
 
     def bank(self, params: Params, dt_s: float, batch: int | None) -> Any:
         """Return a law on arrays of shape ``(*batch, 3)`` (the three gears trailing).
@@ -213,14 +229,18 @@ class LawSpec:
         A class without a ``bank`` classmethod is stepped one element at a time.
         """
         maker = getattr(self.law_class, 'bank', None)
-        if maker is not None:
+        if maker is None:
+            return ElementwiseBank(self, params, dt_s, batch)
+        try:
             return maker(self.per_gear(params), dt_s, batch)
-        return ElementwiseBank(self, params, dt_s, batch)
+        except Exception as exc:  # a user's class: one line, naming it
+            raise LawError(f'controller {self.name!r}: bank() raised '
+                           f'{type(exc).__name__}: {exc}') from None
 
-    def needs_imu(self, params: Params) -> bool:
+    def needs_imu(self, params: Params, dt_s: float) -> bool:
         """Whether the law, with these parameters, uses the attachment acceleration."""
         return any(bool(getattr(law, 'needs_imu', False))
-                   for law in self.build(params, 1e-3).values())
+                   for law in self.build(params, dt_s).values())
 
 
 class ElementwiseBank:

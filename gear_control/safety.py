@@ -343,9 +343,11 @@ class SafeController:
 
     def status_values(self) -> dict[str, object]:
         """Counters and state for the /diagnostics status."""
-        terms = self.law.terms() if callable(getattr(self.law, 'terms', None)) else {}
-        return {**self.counters, 'fault': self.fault or 'none',
-                'saturated': bool(terms.get('saturated', False))}
+        try:
+            saturated = bool(self.law.terms().get('saturated', False))
+        except Exception:  # no terms(), or a user's that fails: the status goes out anyway
+            saturated = False
+        return {**self.counters, 'fault': self.fault or 'none', 'saturated': saturated}
 
     def limit(self, value_m: float) -> float:
         """Return ``value_m`` clipped to the valve limit; the safe position if not finite."""
@@ -362,7 +364,11 @@ class SafeController:
 
     def _enter(self, kind: str, detail: str) -> str | None:
         """Enter (or stay in) fault ``kind``; return ``fault`` if that is news."""
-        self.law.reset()
+        try:
+            self.law.reset()
+        except Exception as exc:  # a user's reset that fails: the fault stands, named
+            self.counters['law_errors'] += 1
+            detail = single_line(f'{detail}; reset raised {type(exc).__name__}: {exc}')
         self._good = 0
         news = self.fault != kind
         self.fault, self.detail = kind, detail

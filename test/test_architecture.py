@@ -310,7 +310,7 @@ def test_shipped_controller_params_are_the_defaults_with_float_literals(name):
 
     spec = load_law(name)
     data = load_yaml(ROOT / 'config' / 'controllers' / f'{name}.yaml')
-    assert spec.params(data) == spec.params()
+    assert data == spec.params().to_dict()  # every parameter, each its default
 
     _floats_are_floats(data, spec.params())
 

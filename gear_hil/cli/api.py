@@ -21,7 +21,9 @@ problem; :func:`flag_message` names the flag of a configuration field.
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
+import sys
 import time
 
 from gear_control import ControllerParams
@@ -103,6 +105,8 @@ def law_from_args(args: argparse.Namespace, config: SimConfig
         return config, None
     if config.mode != 'active':
         raise CommandLineError('--controller needs --mode active (a passive run has no law)')
+    if '' not in sys.path and os.getcwd() not in sys.path:
+        sys.path.append(os.getcwd())  # as `python -m` has it: a law in the current folder
     spec = load_law(args.controller)
     data = load_sections(args.controller_params, ('all_gears', *GEARS))
     where = f'{args.controller_params}: ' if args.controller_params else ''

@@ -28,7 +28,7 @@ from gear_hil.base.params import check_domain_id, from_mapping
 from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import (add_controller_options, add_run_options, add_runway_source,
                               config_from_args, law_from_args, law_summary, new_output,
-                              runway_source, summary_config)
+                              runway_source, stability, summary_config)
 
 HELP = 'the distributed HIL: six processes over DDS, recorded'
 
@@ -80,11 +80,12 @@ def main(args: argparse.Namespace) -> int:
     if args.domain_id is not None:
         check_domain_id(args.domain_id, '--domain-id')
     config, law = law_from_args(args, config_from_args(args, args.mode))
-    if law is not None and law.spec.needs_imu(law.params):
+    if law is not None and law.spec.needs_imu(law.params, config.dt_s):
         raise CommandLineError(f'--controller {law.name}: the law needs the airframe IMU (the '
                                'attachment acceleration), which contract v1 does not carry '
                                'yet; over DDS run it without (compensated-skyhook: '
                                'skyhook_damping_n_s_per_m: 0.0, docs/controllers.md)')
+    loop = stability(config, law)  # the linearised loop, checked before anything starts
     scenario = None
     if args.scenario is not None:
         from gear_hil.stack.faults import Scenario
@@ -145,10 +146,13 @@ def main(args: argparse.Namespace) -> int:
                                          for e in outcome.events],
                               'log_dir': str(outcome.log_dir),
                               'config': {**summary_config(config), **law_summary(law),
-                                         'runway_source': source}}, indent=2))
+                                         'runway_source': source},
+                              'stability': loop}, indent=2))
         else:
             print(f'recorded {out}: {sum(outcome.counts.values())} messages '
                   f'(logs: {outcome.log_dir})')
             for key, label, unit in ROWS:
                 print(f'  {label:<28} {_get(rms, key):12.6g} {unit}')
+            if config.mode == 'active':
+                print(loop.get('summary') or loop['reason'])
     return 0 if outcome.ok else 1

@@ -44,6 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     """Run one offline simulation and print its RMS table."""
     config, law = law_from_args(args, config_from_args(args, args.mode))
+    loop = stability(config, law)  # before the run: a law that fails here costs nothing
     out = new_output(args.out, 'simulate') if args.out else None
     runway, source = runway_source(args, config)
     with progress_bar(f'simulate {config.mode}', args.quiet) as bar:
@@ -52,7 +53,6 @@ def main(args: argparse.Namespace) -> int:
         from gear_hil.nodes.export import write_offline_mcap
         write_offline_mcap(out, config, result)
         print(f'wrote {out}', file=sys.stderr)
-    loop = stability(config, law)
     if args.json:
         doc = summary(config, result, law)
         doc['config']['runway_source'] = source

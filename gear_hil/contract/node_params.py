@@ -98,8 +98,9 @@ class ControllerNodeParams(Params):
     cpu_affinity: str = cpu_affinity_param()
     safety: SafetyParams = param(SafetyParams(), 'input checks and fault recovery '
                                  '(docs/interfaces.md, "Controller safety")')
-    command_limit_m: float = param(0.001, 'every valve command is clipped to +/- this (the '
-                                   'PID: to its own output_limit_m if smaller)', unit='m',
+    command_limit_m: float = param(0.001, "a law's valve commands are clipped to +/- this "
+                                   "(gear-hil run sets the plant's spool travel); the PID "
+                                   'clips to its own pid.output_limit_m', unit='m',
                                    min=0.0, min_exclusive=True)
 
     def __post_init__(self) -> None:

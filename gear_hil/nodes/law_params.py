@@ -70,8 +70,7 @@ def declare_law(node: Node, gear: str) -> NodeLaw:
     if name == 'pid':
         cfg = declare_params(node, PidNodeParams,
                              defaults=PidNodeParams(pid=getattr(ControllerParams(), gear)))
-        return NodeLaw(name, cfg, PidLaw(cfg.pid, cfg.dt_s), cfg.pid,
-                       min(cfg.command_limit_m, cfg.pid.output_limit_m))
+        return NodeLaw(name, cfg, PidLaw(cfg.pid, cfg.dt_s), cfg.pid, cfg.pid.output_limit_m)
     cfg = declare_params(node, ControllerNodeParams, complete=False)
     try:
         spec = load_law(name)
@@ -80,9 +79,9 @@ def declare_law(node: Node, gear: str) -> NodeLaw:
         raise ParameterError('controller', str(exc)) from None
     law_params = declare_params(node, type(defaults), prefix=LAW_PREFIX, defaults=defaults)
     try:
-        law = spec.law_class(law_params, cfg.dt_s)
-    except (ValueError, TypeError) as exc:
-        raise ParameterError('controller', f'{name!r}: {exc}') from None
+        law = spec.construct(law_params, cfg.dt_s, gear)
+    except LawError as exc:
+        raise ParameterError('controller', str(exc)) from None
     if getattr(law, 'needs_imu', False):
         raise ParameterError('controller', f'{name!r} needs the airframe IMU (the attachment '
                              'acceleration), which contract v1 does not carry yet; over DDS '

@@ -163,12 +163,13 @@ def _pid_control(c: ControllerParams, plant: AirframePlant, dt: float, batch: in
     return lambda: pid(plant.strut_deflection())
 
 
-def _law_control(law: LawSetup, plant: AirframePlant, dt: float, batch: int | None
-                 ) -> Callable[[], np.ndarray]:
+def _law_control(law: LawSetup, plant: AirframePlant, dt: float, batch: int | None,
+                 limit_m: float) -> Callable[[], np.ndarray]:
     """Return the control step of any law: the plant's strut sample at t_k -> l_k (..., 3).
 
     The sample is what the plant node publishes: s, its rate and the force held over the
-    previous step, with the attachment-point acceleration when the law needs the IMU.
+    previous step, with the attachment-point acceleration when the law needs the IMU. The
+    command is clipped to the valve's travel ``limit_m``, as the controller node clips it.
     """
     bank = law.spec.bank(law.params, dt, batch)
     imu = bool(getattr(bank, 'needs_imu', False))
@@ -181,8 +182,13 @@ def _law_control(law: LawSetup, plant: AirframePlant, dt: float, batch: int | No
                              plant.active_force(), accel)
         try:
             command = np.asarray(bank.update(sample), dtype=float)
-        except (MeasurementError, LawError):
+        except LawError:
             raise
+        except MeasurementError as exc:
+            if not (np.all(np.isfinite(s)) and np.all(np.isfinite(s_dot))):
+                raise  # the loop diverged (simulate says so)
+            raise LawError(f'controller {law.name!r} refused the sample at '
+                           f't = {plant.time_s:.3f} s: {exc}') from exc
         except Exception as exc:  # a user's law: name it, with the time
             raise LawError(f'controller {law.name!r} raised {type(exc).__name__} at '
                            f't = {plant.time_s:.3f} s: {exc}') from exc
@@ -192,7 +198,7 @@ def _law_control(law: LawSetup, plant: AirframePlant, dt: float, batch: int | No
         if not np.all(np.isfinite(command)):
             raise LawError(f'controller {law.name!r} returned a non-finite spool command '
                            f'at t = {plant.time_s:.3f} s')
-        return command
+        return np.clip(command, -limit_m, limit_m)
     return control
 
 
@@ -221,7 +227,7 @@ def simulate(config: SimConfig, batch: int | None = None, keep: bool = False,
         control = _pid_control(config.controller if law is None else law.params, plant, dt,
                                batch)
     elif config.mode == 'active':
-        control = _law_control(law, plant, dt, batch)
+        control = _law_control(law, plant, dt, batch, config.plant.actuator.spool_limit_m)
     moments = RunningMoments()
     rows = np.empty((n,) + shape + (ROW,)) if keep else None
     cmds = np.zeros((n,) + shape + (3,)) if keep else None

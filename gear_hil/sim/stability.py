@@ -36,6 +36,7 @@ import math
 from typing import Any, Sequence
 
 from gear_control import ControllerParams
+from gear_control.errors import LawError
 from gear_control.law import LinearLaw
 from gear_control.laws import LawSetup
 from gear_control.pid import PidLaw
@@ -232,7 +233,13 @@ def law_stability(plant: PlantParams, law: LawSetup | None, controller: Controll
         laws = [built[g] for g in GEARS]
     if not all(callable(getattr(lw, 'linear_state_space', None)) for lw in laws):
         return None
-    lin = [lw.linear_state_space() for lw in laws]
+    try:
+        lin = [lw.linear_state_space() for lw in laws]
+    except Exception as exc:  # a user's law: one line, naming it
+        raise LawError(f'controller {name!r}: linear_state_space() raised '
+                       f'{type(exc).__name__}: {exc}') from None
+    if not all(isinstance(m, LinearLaw) for m in lin):
+        raise LawError(f'controller {name!r}: linear_state_space() must return a LinearLaw')
     act = plant.actuator
     fraction = np.linspace(1.0 / n, 1.0, n)
     full = np.array([
@@ -240,6 +247,12 @@ def law_stability(plant: PlantParams, law: LawSetup | None, controller: Controll
         if m.output == 'spool_m' else
         act.force_sign * m.valve.force_sign * act.force_per_spool_squared_n_per_m2
         / m.valve.gain_n_per_m2 for m in lin])
-    rho = np.array([np.abs(np.linalg.eigvals(loop_matrix(plant, lin, dt_s, s * full))).max()
-                    for s in fraction])
+    rho = np.array([_radius(loop_matrix(plant, lin, dt_s, s * full)) for s in fraction])
     return LoopStability(name, dt_s, fraction, rho)
+
+
+def _radius(f: np.ndarray) -> float:
+    """Spectral radius; infinite for a matrix that is not finite (a plant beyond floats)."""
+    if not np.all(np.isfinite(f)):
+        return math.inf
+    return float(np.abs(np.linalg.eigvals(f)).max())

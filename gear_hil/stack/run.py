@@ -168,16 +168,21 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
     }
     for g in GEARS:
         passive = config.mode == 'passive'
+        # A law's commands are clipped to the valve's travel, as offline (the PID's to its
+        # own output limit).
+        limit = config.plant.actuator.spool_limit_m
         params[f'pid_{g}'] = (PidNodeParams(pid=getattr(config.controller, g), passive=passive,
                                             **common) if law is None else
-                              ControllerNodeParams(passive=passive, **common))
+                              ControllerNodeParams(passive=passive, command_limit_m=limit,
+                                                   **common))
     if cpus:
         params = {name: p.replace(cpu_affinity=cpus['loop' if name in LOOP_NODES else 'other'])
                   for name, p in params.items()}
     out = {name: {'ros__parameters': p.to_dict()} for name, p in params.items()}
     for g in GEARS:
-        own = {'controller': 'pid'} if law is None else {
-            'controller': law.name, 'law': getattr(law.params, g).to_dict()}
+        own = {'controller': 'pid' if law is None else law.name}
+        if law is not None and getattr(law.params, g).to_dict():  # rcl refuses an empty map
+            own['law'] = getattr(law.params, g).to_dict()
         out[f'pid_{g}']['ros__parameters'] = {'gear': g, **own,
                                               **out[f'pid_{g}']['ros__parameters']}
     return out

@@ -99,7 +99,7 @@ def test_module_and_class_loads_a_users_law():
     laws = spec.build(spec.params({'nose': {'gain_m_per_m_per_s': 0.5}}), DT)
     assert laws['nose'].update(StrutSample(0, 0.0, 2.0, 0.0)) == 1.0
     assert laws['left_main'].update(StrutSample(0, 0.0, 2.0, 0.0)) == pytest.approx(0.02)
-    assert not spec.needs_imu(spec.params())
+    assert not spec.needs_imu(spec.params(), DT)
 
 
 def test_a_law_without_a_bank_is_stepped_element_by_element():
@@ -178,3 +178,67 @@ def test_gear_sections_apply_all_gears_first():
     p = spec.params({'all_gears': {'damping_fraction': 0.5}})
     assert [g.damping_fraction for g in spec.per_gear(p)] == [0.5] * 3
     assert p.nose.strut_damping_n_s_per_m == 1.43e5  # each gear's own default stays
+
+
+def test_gear_sections_merge_nested_groups_key_by_key():
+    from gear_control.laws import gear_sections
+    merged = gear_sections({'all_gears': {'valve': {'gain_n_per_m2': 1.0e10}},
+                            'nose': {'valve': {'spool_limit_m': 0.002}}})
+    assert merged['nose'] == {'valve': {'gain_n_per_m2': 1.0e10, 'spool_limit_m': 0.002}}
+    assert merged['left_main'] == {'valve': {'gain_n_per_m2': 1.0e10}}
+    spec = load_law('compensated-skyhook')
+    p = spec.params({'all_gears': {'valve': {'gain_n_per_m2': 1.0e10}},
+                     'nose': {'valve': {'spool_limit_m': 0.002}}})
+    assert p.nose.valve.gain_n_per_m2 == 1.0e10 and p.nose.valve.spool_limit_m == 0.002
+
+
+class _RaisesInInit(HalfRate):
+    """A law whose constructor fails."""
+
+    def __init__(self, params, dt_s):
+        raise KeyError('gain table')
+
+
+class _RaisesInDefaults(HalfRate):
+    """A law whose per-gear defaults fail."""
+
+    @classmethod
+    def default_params(cls, gear):
+        """Fail."""
+        raise RuntimeError('no table for ' + gear)
+
+
+@dataclass(frozen=True)
+class _NoDefaultParams(Params):
+    """A field without a default."""
+
+    gain: float
+
+
+class _NeedsAValue(HalfRate):
+    """A law whose Params has a field without a default."""
+
+    Params = _NoDefaultParams
+
+
+class _RaisesInBank(HalfRate):
+    """A law whose bank fails."""
+
+    @classmethod
+    def bank(cls, params, dt_s, batch=None):
+        """Fail."""
+        raise ZeroDivisionError('batch')
+
+
+@pytest.mark.parametrize('cls, needle', [
+    (_RaisesInInit, "building the law raised KeyError: 'gain table'"),
+    (_RaisesInDefaults, 'its default parameters for nose raised RuntimeError: no table for nose'),
+    (_NeedsAValue, 'its default parameters for nose raised TypeError'),
+    (_RaisesInBank, 'bank() raised ZeroDivisionError: batch'),
+])
+def test_a_users_class_that_fails_is_one_law_error(cls, needle):
+    from gear_control.laws import LawSpec
+    spec = LawSpec('mine:Law', cls)
+    with pytest.raises(LawError) as info:
+        spec.bank(spec.params(), DT, 2)
+    assert needle in str(info.value) and '\n' not in str(info.value)

@@ -427,3 +427,26 @@ def test_every_law_gets_the_whole_sample_and_its_failures_are_faults():
     conditions = [g.sample(stamp(k), 0.0, 1.0, k * MS).condition for k in range(3, 6)]
     assert conditions == [RECOVERING, RECOVERING, OK] and not g.faulted
     assert g.status_values()['saturated'] is False  # a law without terms()
+
+
+class _BadHousekeeping(_Flaky):
+    """A law whose reset() and terms() raise."""
+
+    def reset(self):
+        """Fail."""
+        raise RuntimeError('cannot reset')
+
+    def terms(self):
+        """Fail."""
+        raise RuntimeError('no terms')
+
+
+def test_a_law_whose_reset_and_terms_raise_never_stops_the_controller():
+    law = _BadHousekeeping()
+    g = SafeController(law, SafetyParams(), dt_s=DT, limit_m=0.0005)
+    law.broken = True
+    d = g.sample(stamp(0), 0.0, 1.0, 0)
+    assert d.condition == LAW_ERROR and d.command_m == SAFE_VALVE_M
+    assert 'reset raised RuntimeError: cannot reset' in g.message
+    assert g.counters['law_errors'] == 2  # the update and the reset
+    assert g.status_values()['saturated'] is False

@@ -151,11 +151,13 @@ def test_controller_pid_is_the_default_active_run(cli, tmp_path):
     _, pid, _ = cli('simulate', *ARGS, '--mode', 'active', '--controller', 'pid')
     assert pid == default  # same keys, same numbers: the PID's parameters are `controller`
     f = tmp_path / 'pid.yaml'
-    f.write_text('all_gears:\n  gains:\n    kp: 0.5\nnose:\n  gains:\n    kp: 0.25\n')
+    f.write_text('all_gears:\n  gains:\n    kp: 0.5\nnose:\n  gains:\n    ki_per_s: 2.0\n')
     _, out, _ = cli('simulate', *ARGS, '--mode', 'active', '--controller', 'pid',
                     '--controller-params', f)
     ctl = json.loads(out)['config']['controller']
-    assert ctl['nose']['gains']['kp'] == 0.25 and ctl['left_main']['gains']['kp'] == 0.5
+    assert ctl['nose']['gains']['kp'] == 0.5 and ctl['nose']['gains']['ki_per_s'] == 2.0
+    main = ctl['left_main']['gains']
+    assert main['kp'] == 0.5 and main['ki_per_s'] == 190.0
 
 
 def test_controller_params_reach_the_law_all_gears_first(cli, tmp_path):

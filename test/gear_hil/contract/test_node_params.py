@@ -112,3 +112,36 @@ def test_the_pid_stale_timeout_defaults_to_five_periods_at_any_step():
         assert p.safety.timeout_s(p.dt_s) == pytest.approx(5 * dt)
     p = from_mapping(PidNodeParams, {'dt_s': 0.002, 'safety': {'strut_timeout_s': 0.0025}})
     assert p.safety.timeout_s(p.dt_s) == 0.0025
+
+
+def test_a_law_gets_the_plants_spool_travel_and_no_empty_law_group():
+    from dataclasses import dataclass
+
+    from gear_control.laws import LawSpec
+    from gear_hil.base.params import Params
+
+    @dataclass(frozen=True)
+    class Nothing(Params):
+        """No parameters."""
+
+    class Bare:
+        """A law with no parameters."""
+
+        Params = Nothing
+
+        def __init__(self, params, dt_s):
+            pass
+
+        def reset(self):
+            """Nothing."""
+
+        def update(self, sample):
+            """Neutral."""
+            return 0.0
+
+    spec = LawSpec('mine:Bare', Bare)
+    cfg = from_mapping(SimConfig, {'plant': {'actuator': {'spool_limit_m': 0.002}}})
+    files = node_parameters(cfg, False, Path('x.mcap'), {}, law=LawSetup(spec, spec.params()))
+    values = files['pid_nose']['ros__parameters']
+    assert 'law' not in values  # rcl refuses an empty map in a params file
+    assert values['controller'] == 'mine:Bare' and values['command_limit_m'] == 0.002

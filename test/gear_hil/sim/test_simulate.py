@@ -234,3 +234,30 @@ def test_a_law_returning_nan_is_stopped_with_its_name():
     with pytest.raises(LawError, match=r"controller 'my.mod:NaN' returned a non-finite spool "
                        r'command at t = 0.099 s'):
         simulate(_cfg(), law=LawSetup(spec, spec.params()))
+
+
+class _Refuses(_Failing):
+    """A user's law that refuses its 100th sample as a measurement error."""
+
+    def update(self, sample):
+        """Refuse the 100th sample."""
+        from gear_control.errors import MeasurementError
+        self.k += 1
+        if self.k == 100:
+            raise MeasurementError('stroke sensor out of calibration')
+        return 0.0
+
+
+def test_a_law_refusing_a_good_sample_is_named_not_called_a_divergence():
+    spec = LawSpec('my.mod:Refuses', _Refuses)
+    with pytest.raises(LawError, match=r"controller 'my.mod:Refuses' refused the sample at "
+                       r't = 0.099 s: stroke sensor out of calibration'):
+        simulate(_cfg(), law=LawSetup(spec, spec.params()))
+
+
+def test_a_laws_commands_are_clipped_to_the_plants_spool_travel():
+    # The law's own valve model allows 5 mm; the plant's valve has 1 mm: offline clips as
+    # the controller node does (command_limit_m).
+    law = _law('compensated-skyhook', {'all_gears': {'valve': {'spool_limit_m': 0.005}}})
+    res = simulate(_cfg(mode='active'), keep=True, law=law)
+    assert np.abs(res.valve_command_m).max() == 0.001

@@ -768,6 +768,8 @@ def test_a_law_in_lockstep_equals_the_same_law_offline(gear_hil_cli, tmp_path, u
                 assert np.abs(x - y).max() <= 1e-9 * max(np.abs(y).max(), 1e-300), (topic, name)
     valve = a['/gear/left_main/valve_cmd']['position']
     assert np.abs(valve).max() > 1e-5  # the law acted
+    assert doc['stability'] == off['stability']  # checked before the run, as offline
+    assert doc['stability']['checked'] is (controller == 'compensated-skyhook')
     _assert_clean_exits(doc['log_dir'], proc.stderr)
 
 
