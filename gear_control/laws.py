@@ -144,15 +144,15 @@ def gear_sections(data: Mapping[str, Any] | None) -> dict[str, Any]:
                                  f'{", ".join(GEARS)})')
         if section is not None and not isinstance(section, Mapping):
             raise ParameterError(str(name), f'expected a mapping, got {section!r}')
-    return {g: _merged(shared, data.get(g) or {}) for g in GEARS if shared or g in data}
+    return {g: merged(shared, data.get(g) or {}) for g in GEARS if shared or g in data}
 
 
-def _merged(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
-    """Return ``base`` with ``over`` on top, nested groups merged key by key."""
+def merged(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """Return ``base`` with ``over`` on top, nested groups merged key by key (new dicts)."""
     out = dict(base)
     for key, value in over.items():
         if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = _merged(out[key], value)
+            out[key] = merged(out[key], value)
         else:
             out[key] = value
     return out

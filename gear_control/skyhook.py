@@ -90,6 +90,8 @@ class CompensatedSkyhook:
     """
 
     Params = CompensatedSkyhookParams
+    #: The gains ``gear-hil tune --controller`` searches, with their bounds.
+    TUNABLE = {'damping_fraction': (0.0, 0.95), 'skyhook_damping_n_s_per_m': (0.0, 1.0e5)}
 
     def __init__(self, params: CompensatedSkyhookParams, dt_s: float):
         self._setup((params,), dt_s, ())
@@ -214,6 +216,8 @@ class CompensatedSkyhook:
 
 class Skyhook(CompensatedSkyhook):
     """Skyhook alone: the compensated-skyhook law with no damping cancellation (rho = 0)."""
+
+    TUNABLE = {'skyhook_damping_n_s_per_m': (0.0, 2.0e5)}
 
     @classmethod
     def default_params(cls, gear: str) -> CompensatedSkyhookParams:

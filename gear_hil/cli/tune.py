@@ -12,23 +12,31 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``gear-hil tune``: the Ziegler-Nichols ultimate-gain procedure on the model, per gear.
+"""``gear-hil tune``: the Ziegler-Nichols ultimate-gain procedure, or a law's gains searched.
 
-Prints, per gear, the ultimate gain kcr and period Tcr from the simulated experiment and
-from the linear (describing-function) prediction, the ZN gains, and the paper's gains
-beside them. The procedure is in :mod:`gear_hil.sim.tuning`; this module is the CLI shell.
+Without ``--controller``: prints, per gear, the ultimate gain kcr and period Tcr from the
+simulated experiment and from the linear (describing-function) prediction, the ZN gains,
+and the paper's gains beside them (:mod:`gear_hil.sim.tuning`). With ``--controller NAME``:
+searches that law's gains on the batched offline simulator (:mod:`gear_hil.sim.law_tuning`)
+and prints a ``--controller-params`` file, its findings as comments.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
+
+from gear_hil.base.errors import CommandLineError
 
 GEAR_CHOICES = ('nose', 'left_main', 'right_main', 'all')
 SECTIONS = ('airframe', 'actuator', 'controller', 'tuning')
 
 
-HELP = 'Ziegler-Nichols ultimate gain per gear, vs the paper'
+HELP = "Ziegler-Nichols ultimate gain per gear, vs the paper; or a law's gains searched"
+#: Defaults of the law search (--controller).
+LAW_DEFAULTS = {'duration': 10.0, 'settle': 2.0, 'seeds': 4, 'evaluations': 40,
+                'objective': 'bounce', 'valve_gain_margin': 0.2}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -43,6 +51,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--amplitude', type=float, metavar='FRACTION',
                    help='stated spool amplitude as a fraction of the travel, 0..1 (default 1)')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
+    law = p.add_argument_group("searching a law's gains (--controller NAME)")
+    law.add_argument('--controller', metavar='NAME',
+                     help="search this law's TUNABLE gains instead (docs/controllers.md)")
+    law.add_argument('--controller-params', metavar='FILE.yaml',
+                     help="the law's other parameters (nose, left_main, right_main, all_gears)")
+    law.add_argument('--grade', choices=['A', 'B', 'C', 'D', 'E'], help='runway grade (D)')
+    law.add_argument('--speed', type=float, help='taxi speed, m/s (18)')
+    law.add_argument('--objective', choices=['bounce', 'wk', 'balanced'],
+                     help='minimise RMS bounce acceleration, its ISO 2631 Wk-weighted RMS, '
+                     'or the mean of bounce, pitch and roll (ratios to passive; default bounce)')
+    law.add_argument('--seeds', type=int, help='runways per evaluation (seed, seed+1, ...; '
+                     'default 4)')
+    law.add_argument('--seed', type=int, help='first runway seed (default 0)')
+    law.add_argument('--duration', type=float, help='simulated time per run, s (default 10)')
+    law.add_argument('--settle', type=float, help='initial time left out, s (default 2)')
+    law.add_argument('--evaluations', type=int, help='objective evaluations at most (40)')
+    law.add_argument('--valve-gain-margin', type=float, metavar='FRACTION',
+                     help='every candidate must be stable with the valve this much stronger '
+                     'and weaker than modelled (default 0.2)')
 
 
 def tune_config(args: argparse.Namespace):
@@ -116,6 +143,15 @@ def main(args: argparse.Namespace) -> int:
     from gear_hil.base.progress import progress_bar
     from gear_hil.sim.tuning import tune
 
+    if args.controller is not None:
+        return tune_law_main(args)
+    law_only = [f'--{k.replace("_", "-")}' for k in ('controller_params', 'grade', 'speed',
+                                                     'objective', 'seeds', 'seed', 'duration',
+                                                     'settle', 'evaluations',
+                                                     'valve_gain_margin')
+                if getattr(args, k) is not None]
+    if law_only:
+        raise CommandLineError(f'{law_only[0]} needs --controller (it sets the law search)')
     config = tune_config(args)
     gears = GEARS if args.gear == 'all' else (args.gear,)
     with progress_bar('tune', args.quiet) as bar:
@@ -129,3 +165,78 @@ def main(args: argparse.Namespace) -> int:
         return 0
     print_table(table)
     return 0
+
+
+def _wk_ratio(passive, active) -> float:
+    """Mean over seeds of active / passive ISO 2631-1 Wk-weighted RMS bounce acceleration."""
+    from gear_hil.analysis.iso2631 import comfort, WK
+    import numpy as np
+
+    fs = 1.0 / passive.config.dt_s
+    skip = passive.config.settle_steps
+
+    def wk(res):
+        accel = res.signals['bounce_accel_m_per_s2']  # (steps, seeds)
+        return np.array([comfort(accel[:, i], fs, WK, skip=skip).rms
+                         for i in range(accel.shape[1])])
+    return float(np.mean(wk(active) / wk(passive)))
+
+
+def tune_law_main(args: argparse.Namespace) -> int:
+    """Search a law's gains; print the --controller-params YAML with its findings."""
+    from gear_hil.base.progress import progress_bar
+    from gear_hil.cli.api import law_from_args, sim_config
+    from gear_hil.sim.law_tuning import PENALTY, tune_law, tunable
+
+    if args.gear != 'all' or args.amplitude is not None:
+        raise CommandLineError('--gear and --amplitude belong to Ziegler-Nichols tuning, '
+                               'not to --controller')
+    if args.controller == 'pid':
+        raise CommandLineError('--controller pid: the PID is tuned by Ziegler-Nichols '
+                               '(gear-hil tune without --controller)')
+    opt = {k: LAW_DEFAULTS[k] if getattr(args, k) is None else getattr(args, k)
+           for k in LAW_DEFAULTS}
+    for flag in ('seeds', 'evaluations'):
+        if opt[flag] < 1:
+            raise CommandLineError(f'--{flag}: must be >= 1, got {opt[flag]}')
+    if not 0.0 <= opt['valve_gain_margin'] < 1.0:
+        raise CommandLineError(f'--valve-gain-margin: must be in [0, 1), got '
+                               f'{opt["valve_gain_margin"]:g}')
+    config = sim_config(args.params, 'active', 0.001 if args.dt is None else args.dt,
+                        opt['duration'], opt['settle'], grade=args.grade, speed=args.speed,
+                        seed=args.seed)
+    config, law = law_from_args(args, config)
+    tunable(law.spec)  # a law with nothing to search fails before any run
+    wk = opt['objective'] == 'wk'
+    with progress_bar(f'tune {law.name}', args.quiet) as bar:
+        result = tune_law(config, law.spec, law.params.to_dict(), opt['objective'],
+                          opt['seeds'], opt['evaluations'], opt['valve_gain_margin'],
+                          score=_wk_ratio if wk else None, keep=wk, progress=bar)
+    if args.json:
+        print(json.dumps({'law': result.law, 'objective': result.objective,
+                          'seeds': result.seeds, 'evaluations': result.evaluations,
+                          'start': result.start, 'best': result.best,
+                          'start_ratio': result.start_value, 'best_ratio': result.best_value,
+                          'law_params': result.setup.params.to_dict()}, indent=2))
+        return 0
+    rp = config.runway
+    print(f'# gear-hil tune --controller {law.name}: objective {result.objective} (ratio to '
+          f'passive, lower is better), grade {rp.grade} at {rp.speed_m_per_s:g} m/s, '
+          f'{result.seeds} seeds from {rp.seed}, {config.duration_s:g} s runs')
+    margin = f'the valve as modelled and +/-{100 * opt["valve_gain_margin"]:g} %'
+    if result.best_value >= PENALTY:
+        print(f'# no candidate was stable with {margin}: the start is printed',
+              file=sys.stderr)
+    print(f'# start {_ratio(result.start_value)}, best {_ratio(result.best_value)} after '
+          f'{result.evaluations} evaluations; the best is stable with {margin}'
+          if result.best_value < PENALTY else f'# start and best unstable with {margin}')
+    print(result.yaml_block(), end='')
+    return 0 if result.best_value < PENALTY else 1
+
+
+def _ratio(value: float) -> str:
+    from gear_hil.sim.law_tuning import PENALTY
+
+    if value >= PENALTY:
+        return 'unstable'
+    return f'{value:.4f} ({100.0 * (1.0 - value):.1f} % lower than passive)'

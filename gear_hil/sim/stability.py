@@ -32,6 +32,7 @@ sweep scales it over (0, 1] (the describing gain of a saturation).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 import math
 from typing import Any, Sequence
 
@@ -50,8 +51,14 @@ import numpy as np
 _FORCE = slice(N_STATE + 6, N_STATE + 9)
 
 
-def _measurement_rows(plant: PlantParams, name: str, n: int, held: slice | None
-                      ) -> np.ndarray:
+@functools.lru_cache(maxsize=32)
+def _discrete(plant: PlantParams, dt_s: float):
+    """Return the plant's ZOH model and output matrix (cached: a sweep reuses them)."""
+    return discretise(state_space(plant.airframe), dt_s), output_matrix(plant)
+
+
+def _measurement_rows(plant: PlantParams, name: str, n: int, held: slice | None,
+                      dt_s: float) -> np.ndarray:
     """Return the (3, n) rows giving a measured signal of the three gears from the state."""
     g = geometry_matrix(plant.airframe)
     rows = np.zeros((3, n))
@@ -62,7 +69,7 @@ def _measurement_rows(plant: PlantParams, name: str, n: int, held: slice | None
     elif name == 'active_force_n':
         rows[:, held] = np.eye(3)
     else:  # attachment_accel_m_per_s2: the state and the force held over the last step
-        attach = g[:, :3] @ output_matrix(plant)[12:15]
+        attach = g[:, :3] @ _discrete(plant, dt_s)[1][12:15]
         rows[:, :N_STATE] = attach[:, :N_STATE]
         rows[:, held] = attach[:, _FORCE]
     return rows
@@ -81,7 +88,7 @@ def loop_matrix(plant: PlantParams, laws: Sequence[LinearLaw], dt_s: float,
     gain = np.broadcast_to(np.asarray(gain, float), (3,))
     if len(laws) != 3:
         raise ValueError(f'one linearised law per gear, got {len(laws)}')
-    dm = discretise(state_space(plant.airframe), dt_s)
+    dm = _discrete(plant, dt_s)[0]
     bq = dm.bd[:, 6:9]
     sizes = [law.a.shape[0] for law in laws]
     nc = sum(sizes)
@@ -98,7 +105,7 @@ def loop_matrix(plant: PlantParams, laws: Sequence[LinearLaw], dt_s: float,
     h0 = v0 + n_v
     n = h0 + (3 if held_needed else 0)
     held = slice(h0, h0 + 3)
-    rows = {name: _measurement_rows(plant, name, n, held)
+    rows = {name: _measurement_rows(plant, name, n, held, dt_s)
             for name in {i for law in laws for i in law.inputs}}
     # Each law: xi' = a xi + b y, u = c xi + d y, y its measurements of its own gear.
     f = np.zeros((n, n))

@@ -99,3 +99,41 @@ def test_bad_params_exit_2_with_one_line(cli, tmp_path, text, needle):
     assert code == 2 and out == ''
     assert err.startswith('gear-hil: error: ') and err.count('\n') == 1
     assert needle in err
+
+
+LAW_ARGS = ['--seeds', '2', '--duration', '4', '--settle', '1', '--evaluations', '12', '--quiet']
+
+
+def test_tuning_a_law_prints_a_params_file_better_than_its_start(cli, tmp_path):
+    start = tmp_path / 'poor.yaml'
+    start.write_text('all_gears:\n  damping_fraction: 0.1\n  skyhook_damping_n_s_per_m: 0.0\n')
+    code, out, err = cli('tune', '--controller', 'compensated-skyhook', '--controller-params',
+                         start, *LAW_ARGS)
+    assert code == 0 and err == ''
+    head = [line for line in out.splitlines() if line.startswith('#')]
+    assert 'objective bounce' in head[0] and 'grade D at 18 m/s, 2 seeds' in head[0]
+    assert 'the best is stable with the valve as modelled and +/-20 %' in head[1]
+    best = tmp_path / 'best.yaml'
+    best.write_text(out)  # the whole output is a --controller-params file
+    code, sim, _ = cli('simulate', '--mode', 'active', '--controller', 'compensated-skyhook',
+                       '--controller-params', best, '--duration', '4', '--settle', '1',
+                       '--json', '--quiet')
+    assert code == 0
+    law = json.loads(sim)['config']['law_params']['left_main']
+    assert 0.3 < law['damping_fraction'] <= 0.95
+    code, out, _ = cli('tune', '--controller', 'compensated-skyhook', '--controller-params',
+                       start, *LAW_ARGS, '--json')
+    doc = json.loads(out)
+    assert doc['best_ratio'] < doc['start_ratio'] - 0.1 and doc['evaluations'] == 12
+
+
+@pytest.mark.parametrize('argv, needle', [
+    (['--controller', 'pid'], 'the PID is tuned by Ziegler-Nichols'),
+    (['--objective', 'wk'], '--objective needs --controller'),
+    (['--controller', 'skyhook', '--gear', 'nose'], '--gear and --amplitude belong'),
+    (['--controller', 'skyhook', '--seeds', '0'], '--seeds: must be >= 1'),
+    (['--controller', 'skyhook', '--valve-gain-margin', '1.5'], '--valve-gain-margin'),
+    (['--controller', 'gear_control.law:StrutSample'], 'has no reset or update()'),
+])
+def test_bad_law_tuning_input_is_one_line_and_exit_2(one_line_error, argv, needle):
+    one_line_error(['tune', *argv], needle)

@@ -1,0 +1,92 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""Tests of gear_hil.sim.law_tuning: a law's gains searched under a stability margin."""
+
+from gear_control.errors import LawError
+from gear_control.laws import LawSpec, load_law
+from gear_hil.base.params import from_mapping, load_yaml
+from gear_hil.sim.law_tuning import PENALTY, tunable, tune_law, yaml_float
+from gear_hil.sim.simulate import SimConfig
+from gear_hil.sim.stability import law_stability
+import pytest
+
+CFG = from_mapping(SimConfig, {'duration_s': 4.0, 'settle_s': 1.0})
+POOR = {'all_gears': {'damping_fraction': 0.1, 'skyhook_damping_n_s_per_m': 0.0}}
+
+
+def test_the_search_improves_on_a_poor_start():
+    spec = load_law('compensated-skyhook')
+    res = tune_law(CFG, spec, POOR, seeds=2, max_evaluations=12)
+    assert res.start == {'damping_fraction': 0.1, 'skyhook_damping_n_s_per_m': 0.0}
+    assert res.evaluations == 12
+    assert res.best_value < res.start_value - 0.1  # at least 10 points of bounce better
+    assert 0.0 <= res.best['damping_fraction'] <= 0.95
+    for gear in spec.per_gear(res.setup.params):
+        assert gear.damping_fraction == res.best['damping_fraction']
+    assert res.setup.params.nose.strut_damping_n_s_per_m == 1.43e5  # the rest kept
+    assert law_stability(CFG.plant, res.setup, CFG.controller, CFG.dt_s).stable
+
+
+def test_an_unstable_start_is_left_for_a_stable_candidate(tmp_path):
+    # The law models the valve at half its strength: cancelling 90 % of its model's
+    # damping cancels 180 % of the strut's, unstable; the search must come back below 50 %.
+    spec = load_law('compensated-skyhook')
+    base = {'all_gears': {'damping_fraction': 0.9, 'skyhook_damping_n_s_per_m': 0.0,
+                          'valve': {'gain_n_per_m2': 1.0e10}}}
+    res = tune_law(CFG, spec, base, seeds=1, max_evaluations=12, valve_gain_margin=0.0)
+    assert res.start_value >= PENALTY
+    assert res.best_value < 1.0 and res.best['damping_fraction'] < 0.5
+    assert res.setup.params.left_main.valve.gain_n_per_m2 == 1.0e10
+    # The printed block is a --controller-params file with the best gains.
+    (tmp_path / 'best.yaml').write_text(res.yaml_block())
+    data = load_yaml(tmp_path / 'best.yaml')
+    assert set(data) == {'all_gears'}
+    assert data['all_gears']['damping_fraction'] == pytest.approx(res.best['damping_fraction'],
+                                                                  rel=1e-5)
+
+
+class _Plain:
+    """A law with nothing to tune."""
+
+    def __init__(self, params, dt_s):
+        pass
+
+    def reset(self):
+        """Nothing."""
+
+    def update(self, sample):
+        """Neutral."""
+        return 0.0
+
+
+class _BadBounds(_Plain):
+    """Bounds the wrong way round."""
+
+    TUNABLE = {'gain': (1.0, 0.0)}
+
+
+@pytest.mark.parametrize('cls, needle', [(_Plain, 'declares no TUNABLE gains'),
+                                         (_BadBounds, 'are not finite low < high')])
+def test_a_law_without_sound_tunable_gains_is_refused(cls, needle):
+    with pytest.raises(LawError, match=needle):
+        tunable(LawSpec('mine:Law', cls))
+
+
+@pytest.mark.parametrize('value, text', [(25000.0, '25000.0'), (0.8125000000000001, '0.8125'),
+                                         (1e-05, '1.0e-05'), (-2.0, '-2.0'),
+                                         (123456789.0, '123457000.0')])
+def test_yaml_float_is_a_double_literal(value, text):
+    assert yaml_float(value) == text
