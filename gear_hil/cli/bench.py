@@ -30,7 +30,7 @@ from typing import Iterator
 from gear_hil.base.errors import CommandLineError
 from gear_hil.base.gears import GEARS
 from gear_hil.base.params import from_mapping
-from gear_hil.cli.api import analyse
+from gear_hil.cli.api import add_controller_options, analyse, law_from_args
 from gear_hil.sim.simulate import SimConfig, simulate
 
 HELP = 'measure plant steps per second'
@@ -48,12 +48,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='length of the 500 Hz real-time run, s (0 skips it; default 60)')
     parser.add_argument('--analysis', metavar='FILE.mcap',
                         help='instead: time loading and analysing this recording')
+    parser.add_argument('--pairs', type=int, default=3,
+                        help='with --controller: real-time runs of the PID and of the law, '
+                        'alternated, this many each (default 3)')
+    add_controller_options(parser)
 
 
 def main(args: argparse.Namespace) -> int:
     """Measure offline plant steps per second."""
     if args.analysis:
         return analysis_bench(args.analysis)
+    if args.controller is not None:
+        return law_bench(args)
     for flag, value in (('--steps', args.steps), ('--batch', args.batch)):
         if value < 1:
             raise CommandLineError(f'{flag}: must be >= 1, got {value}')
@@ -280,11 +286,12 @@ def _descendants(root: int) -> dict[int, str]:
 
 
 def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
-            cpu_layout: str = 'none', cpu_dma_latency_us: int = -1) -> dict:
+            cpu_layout: str = 'none', cpu_dma_latency_us: int = -1, law=None) -> dict:
     """One ``gear-hil run`` (six processes); lockstep speed or real-time telemetry.
 
     The placement defaults are ``gear-hil run``'s; ``'none', -1`` runs without any.
     ``cpu_s`` holds each node's CPU seconds over the whole run (:class:`ChildCpu`).
+    ``law``: the controllers' law (a gear_control.laws.LawSetup; None: the PID).
     """
     from gear_hil.bag.reader import read_run
     from gear_hil.stack.run import run_distributed
@@ -295,7 +302,7 @@ def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
         out = Path(d) / 'bench.mcap'
         with ChildCpu() as cpu:
             outcome = run_distributed(cfg, out, realtime=realtime, cpu_layout=cpu_layout,
-                                      cpu_dma_latency_us=cpu_dma_latency_us)
+                                      cpu_dma_latency_us=cpu_dma_latency_us, law=law)
         log = (outcome.log_dir / 'plant_node.log').read_text()
         result = {'ok': outcome.ok, 'steps': cfg.n_steps, 'cpu_s': cpu.by_node()}
         m = re.search(r'finished (\d+) steps in ([\d.]+) s \((\d+) steps/s; round trip p50 '
@@ -510,3 +517,46 @@ def analysis_bench(path: str) -> int:
     for line in bench_lines(path):
         print(line, flush=True)
     return 0
+
+
+def law_bench(args: argparse.Namespace) -> int:
+    """Real time at 500 Hz, the PID against ``--controller``: runs alternated, one table."""
+    if args.pairs < 1:
+        raise CommandLineError(f'--pairs: must be >= 1, got {args.pairs}')
+    if not args.realtime_seconds > 0:
+        raise CommandLineError('--realtime-seconds: must be > 0 with --controller')
+    rate = 500.0
+    config = from_mapping(SimConfig, {'mode': 'active', 'dt_s': 1.0 / rate,
+                                      'duration_s': args.realtime_seconds, 'settle_s': 0.0})
+    config, law = law_from_args(args, config)
+    if law is not None and law.spec.needs_imu(law.params, config.dt_s):
+        raise CommandLineError(f'--controller {law.name}: the law needs the airframe IMU, '
+                               'which contract v1 does not carry yet')
+    name = 'pid' if law is None else law.name
+    for line in law_bench_lines(args.pairs, args.realtime_seconds, law, name):
+        print(line, flush=True)
+    return 0
+
+
+def law_bench_lines(pairs: int, seconds: float, law, name: str) -> Iterator[str]:
+    """Yield the markdown table of paired real-time runs: the PID, then the law, each pair."""
+    nan = float('nan')
+    yield (f'Real time at 500 Hz, {seconds:g} s runs as gear-hil run starts them, the PID and '
+           f'{name} alternated ({pairs} pairs, {os.cpu_count()} cores): late steps '
+           '(> 1.5 periods)')
+    yield ''
+    yield f'| pair | pid | {name} |'
+    yield '| --- | ---: | ---: |'
+    late = {'pid': [], name: []}
+    for i in range(pairs):
+        cells = []
+        for who, setup in (('pid', None), (name, law)):
+            run = dds_run(seconds, realtime=True, rate_hz=500.0, law=setup)
+            fraction = run.get('late_fraction', nan)
+            late[who].append(fraction)
+            cells.append(f'{run.get("late_steps", nan):.0f} of {run["steps"]:.0f} '
+                         f'({100 * fraction:.2f} %)'
+                         f'{"" if run["ok"] else " (run FAILED: see its logs)"}')
+        yield f'| {i + 1} | {cells[0]} | {cells[1]} |'
+    yield (f'| mean | {100 * sum(late["pid"]) / pairs:.2f} % | '
+           f'{100 * sum(late[name]) / pairs:.2f} % |')

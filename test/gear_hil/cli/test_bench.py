@@ -71,3 +71,30 @@ def test_child_cpu_reads_each_node_childs_cpu_time():
     spent = cpu.by_node()
     assert set(spent) == {'pid_node'}
     assert 0.45 <= spent['pid_node'] <= 0.7
+
+
+@pytest.mark.parametrize('argv, needle', [
+    (['bench', '--controller', 'compensated-skyhook'], 'needs the airframe IMU'),
+    (['bench', '--controller', 'skyhook', '--pairs', '0'], '--pairs: must be >= 1'),
+    (['bench', '--controller', 'skyhook', '--realtime-seconds', '0'], '--realtime-seconds'),
+    (['bench', '--controller', 'nope'], "unknown controller 'nope'"),
+])
+def test_bad_law_bench_input_is_one_line(one_line_error, argv, needle):
+    one_line_error(argv, needle)
+
+
+def test_a_law_bench_alternates_the_pid_and_the_law_in_one_table(monkeypatch):
+    # The runs are gear-hil run's (tested there); here: the order and the table.
+    calls = []
+
+    def fake_run(seconds, realtime, rate_hz, law):
+        calls.append((seconds, realtime, rate_hz, law))
+        return {'ok': True, 'steps': 250, 'late_steps': 5.0 if law is None else 3.0,
+                'late_fraction': 0.02 if law is None else 0.012}
+    monkeypatch.setattr(bench, 'dds_run', fake_run)
+    lines = list(bench.law_bench_lines(2, 0.5, 'LAW', 'compensated-skyhook'))
+    assert [c[3] for c in calls] == [None, 'LAW', None, 'LAW']
+    assert all(c[:3] == (0.5, True, 500.0) for c in calls)
+    assert lines[2] == '| pair | pid | compensated-skyhook |'
+    assert lines[4] == '| 1 | 5 of 250 (2.00 %) | 3 of 250 (1.20 %) |'
+    assert lines[6] == '| mean | 2.00 % | 1.20 % |'
