@@ -45,7 +45,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help='gear to tune (default all three)')
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.add_argument('--params', metavar='FILE',
-                   help='YAML with airframe / actuator / controller / tuning sections')
+                   help='YAML with airframe / actuator / controller / tuning sections (with '
+                   '--controller: airframe / actuator / runway)')
     p.add_argument('--dt', type=float, help='plant step and controller period, s '
                    '(default 0.001)')
     p.add_argument('--amplitude', type=float, metavar='FRACTION',
@@ -186,7 +187,7 @@ def tune_law_main(args: argparse.Namespace) -> int:
     """Search a law's gains; print the --controller-params YAML with its findings."""
     from gear_hil.base.progress import progress_bar
     from gear_hil.cli.api import law_from_args, sim_config
-    from gear_hil.sim.law_tuning import PENALTY, tune_law, tunable
+    from gear_hil.sim.law_tuning import tune_law, tunable
 
     if args.gear != 'all' or args.amplitude is not None:
         raise CommandLineError('--gear and --amplitude belong to Ziegler-Nichols tuning, '
@@ -206,32 +207,48 @@ def tune_law_main(args: argparse.Namespace) -> int:
                         opt['duration'], opt['settle'], grade=args.grade, speed=args.speed,
                         seed=args.seed)
     config, law = law_from_args(args, config)
-    tunable(law.spec)  # a law with nothing to search fails before any run
+    if law is None:  # the PID by another name (module:Class of PidLaw)
+        raise CommandLineError(f'--controller {args.controller}: the PID is tuned by '
+                               'Ziegler-Nichols (gear-hil tune without --controller)')
+    tunable(law.spec)  # a law with nothing sound to search fails before any run
     wk = opt['objective'] == 'wk'
     with progress_bar(f'tune {law.name}', args.quiet) as bar:
         result = tune_law(config, law.spec, law.params.to_dict(), opt['objective'],
                           opt['seeds'], opt['evaluations'], opt['valve_gain_margin'],
                           score=_wk_ratio if wk else None, keep=wk, progress=bar)
-    if args.json:
-        print(json.dumps({'law': result.law, 'objective': result.objective,
-                          'seeds': result.seeds, 'evaluations': result.evaluations,
-                          'start': result.start, 'best': result.best,
-                          'start_ratio': result.start_value, 'best_ratio': result.best_value,
-                          'law_params': result.setup.params.to_dict()}, indent=2))
-        return 0
     rp = config.runway
+    margin = f'the valve as modelled and +/-{100 * opt["valve_gain_margin"]:g} %'
+    if not result.stable:
+        print(f'gear-hil tune: no candidate was stable with {margin} in '
+              f'{result.evaluations} evaluations; nothing to use', file=sys.stderr)
+    if args.json:
+        print(json.dumps({
+            'law': result.law, 'objective': result.objective, 'stable': result.stable,
+            'grade': rp.grade, 'speed_m_per_s': rp.speed_m_per_s, 'first_seed': rp.seed,
+            'seeds': result.seeds, 'duration_s': config.duration_s,
+            'settle_s': config.settle_s, 'valve_gain_margin': opt['valve_gain_margin'],
+            'evaluations': result.evaluations, 'start': result.start, 'best': result.best,
+            'start_ratio': _or_none(result.start_value), 'best_ratio': _or_none(result.best_value),
+            'law_params': result.setup.params.to_dict() if result.stable else None}, indent=2))
+        return 0 if result.stable else 1
+    plural = 's' if result.seeds > 1 else ''
     print(f'# gear-hil tune --controller {law.name}: objective {result.objective} (ratio to '
           f'passive, lower is better), grade {rp.grade} at {rp.speed_m_per_s:g} m/s, '
-          f'{result.seeds} seeds from {rp.seed}, {config.duration_s:g} s runs')
-    margin = f'the valve as modelled and +/-{100 * opt["valve_gain_margin"]:g} %'
-    if result.best_value >= PENALTY:
-        print(f'# no candidate was stable with {margin}: the start is printed',
-              file=sys.stderr)
+          f'{result.seeds} seed{plural} from {rp.seed}, {config.duration_s:g} s runs')
+    if not result.stable:
+        return 1
     print(f'# start {_ratio(result.start_value)}, best {_ratio(result.best_value)} after '
-          f'{result.evaluations} evaluations; the best is stable with {margin}'
-          if result.best_value < PENALTY else f'# start and best unstable with {margin}')
+          f'{result.evaluations} evaluations; the best is stable with {margin}')
+    print(f'# tuned: {", ".join(f"{k} {v:.6g}" for k, v in result.best.items())} '
+          '(every gear); the other parameters as given')
     print(result.yaml_block(), end='')
-    return 0 if result.best_value < PENALTY else 1
+    return 0
+
+
+def _or_none(value: float) -> float | None:
+    from gear_hil.sim.law_tuning import PENALTY
+
+    return value if value < PENALTY else None
 
 
 def _ratio(value: float) -> str:
@@ -239,4 +256,5 @@ def _ratio(value: float) -> str:
 
     if value >= PENALTY:
         return 'unstable'
-    return f'{value:.4f} ({100.0 * (1.0 - value):.1f} % lower than passive)'
+    change = 100.0 * (1.0 - value)
+    return f'{value:.4f} ({abs(change):.1f} % {"lower" if change >= 0 else "higher"} than passive)'

@@ -37,6 +37,7 @@ from typing import Any, Callable, Mapping
 from gear_control.errors import LawError
 from gear_control.laws import gear_sections, LawSetup, LawSpec, merged
 from gear_hil.base.gears import GEARS
+from gear_hil.base.params import describe_values
 from gear_hil.sim.simulate import SimConfig, SimResult, simulate
 from gear_hil.sim.stability import law_stability
 from gear_sim.errors import UnstableError
@@ -65,16 +66,27 @@ OBJECTIVES: dict[str, Callable[[SimResult, SimResult], float]] = {
 
 
 def tunable(spec: LawSpec) -> dict[str, tuple[float, float]]:
-    """Return the law's tunable gains and bounds; LawError if it declares none."""
+    """Return the law's tunable gains and bounds; LawError if they are not sound.
+
+    Each name must be a float parameter of the law (dotted for a nested one) and its
+    bounds finite, low < high and within the parameter's own range.
+    """
     gains = getattr(spec.law_class, 'TUNABLE', None)
     if not gains:
         raise LawError(f'controller {spec.name!r} declares no TUNABLE gains to search '
                        "(a class attribute {'name': (low, high), ...})")
+    rows = {row['name']: row for row in describe_values(spec.params().left_main)}
     for name, bounds in gains.items():
+        row = rows.get(name)
+        if row is None or row['type'] != 'float':
+            raise LawError(f'controller {spec.name!r}: TUNABLE {name!r} is not a float '
+                           f'parameter of the law (its parameters: {", ".join(rows)})')
         low, high = bounds
-        if not (math.isfinite(low) and math.isfinite(high) and low < high):
-            raise LawError(f'controller {spec.name!r}: TUNABLE {name} bounds {bounds!r} '
-                           'are not finite low < high')
+        lo, hi = row.get('min'), row.get('max')
+        if not (math.isfinite(low) and math.isfinite(high) and low < high) or \
+                (lo is not None and low < lo) or (hi is not None and high > hi):
+            raise LawError(f'controller {spec.name!r}: TUNABLE {name} bounds {bounds!r} are '
+                           "not finite low < high within the parameter's range")
     return dict(gains)
 
 
@@ -118,10 +130,15 @@ class TuneResult:
     evaluations: int
     setup: LawSetup
 
+    @property
+    def stable(self) -> bool:
+        """Whether the best point is admissible (stable within the margin)."""
+        return self.best_value < PENALTY
+
     def yaml_block(self) -> str:
-        """Return the ``--controller-params`` file of the best gains (all_gears)."""
-        lines = ['all_gears:']
-        node: dict[str, Any] = _nested(self.best)
+        """Return the ``--controller-params`` file of the best point: every parameter."""
+        lines: list[str] = []
+        node: dict[str, Any] = self.setup.params.to_dict()
 
         def emit(d: Mapping[str, Any], indent: int) -> None:
             for key, value in d.items():
@@ -130,7 +147,7 @@ class TuneResult:
                     emit(value, indent + 2)
                 else:
                     lines.append(' ' * indent + f'{key}: {yaml_float(value)}')
-        emit(node, 2)
+        emit(node, 0)
         return '\n'.join(lines) + '\n'
 
 
@@ -142,8 +159,9 @@ def tune_law(config: SimConfig, spec: LawSpec, base: Mapping[str, Any] | None = 
     """Search the law's TUNABLE gains; ``base`` holds its other parameters (per gear).
 
     ``score`` replaces :data:`OBJECTIVES` [``objective``] (the CLI's Wk objective, with
-    ``keep`` for the signals it needs). The start is the gains of ``base`` (or the law's
-    defaults), clipped to the bounds.
+    ``keep`` for the signals it needs). The gains are shared by the three gears: the start
+    is the left main gear's gains of ``base`` (or the law's defaults) on all three, clipped
+    to the bounds. At most ``max_evaluations`` runs (a point met again is not run again).
     """
     if seeds < 1 or max_evaluations < 1:
         raise ValueError('seeds and max_evaluations must be >= 1')
@@ -158,7 +176,10 @@ def tune_law(config: SimConfig, spec: LawSpec, base: Mapping[str, Any] | None = 
     start = {n: min(max(_get(base_params.left_main, n), gains[n][0]), gains[n][1])
              for n in names}
     active_cfg = config.replace(mode='active')
-    passive = simulate(config.replace(mode='passive'), batch=seeds, keep=keep)
+    try:
+        passive = simulate(config.replace(mode='passive'), batch=seeds, keep=keep)
+    except UnstableError as exc:
+        raise LawError(f'the passive aircraft diverged on these runways: {exc}') from None
     act = config.plant.actuator
     plants = [config.plant] + [config.plant.replace(actuator=act.replace(
         force_gain_n_s2_per_m6=act.force_gain_n_s2_per_m6 * f))
@@ -189,8 +210,13 @@ def tune_law(config: SimConfig, spec: LawSpec, base: Mapping[str, Any] | None = 
         except UnstableError:
             return 2.0 * PENALTY
 
+    seen: dict[tuple[float, ...], float] = {}
+
     def cost(u: np.ndarray) -> float:
-        return evaluate(dict(zip(names, low + span * np.clip(u, 0.0, 1.0))))
+        key = tuple(np.clip(u, 0.0, 1.0))
+        if key not in seen:  # Nelder-Mead revisits its start: one run for it
+            seen[key] = evaluate(dict(zip(names, low + span * np.array(key))))
+        return seen[key]
 
     u0 = (np.array([start[n] for n in names]) - low) / span
     start_value = cost(u0)
@@ -199,7 +225,7 @@ def tune_law(config: SimConfig, spec: LawSpec, base: Mapping[str, Any] | None = 
     simplex = [u0] + [u0 + np.eye(len(names))[i] * (0.25 if u0[i] < 0.5 else -0.25)
                       for i in range(len(names))]
     found = minimize(cost, u0, method='Nelder-Mead', bounds=[(0.0, 1.0)] * len(names),
-                     options={'maxfev': max_evaluations - 1, 'initial_simplex': simplex,
+                     options={'maxfev': max_evaluations, 'initial_simplex': simplex,
                               'xatol': 1e-3, 'fatol': 1e-4})
     u_best = np.clip(found.x, 0.0, 1.0)
     best_value = float(found.fun)

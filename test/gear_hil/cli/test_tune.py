@@ -106,7 +106,8 @@ LAW_ARGS = ['--seeds', '2', '--duration', '4', '--settle', '1', '--evaluations',
 
 def test_tuning_a_law_prints_a_params_file_better_than_its_start(cli, tmp_path):
     start = tmp_path / 'poor.yaml'
-    start.write_text('all_gears:\n  damping_fraction: 0.1\n  skyhook_damping_n_s_per_m: 0.0\n')
+    start.write_text('all_gears:\n  damping_fraction: 0.1\n  skyhook_damping_n_s_per_m: 0.0\n'
+                     '  valve:\n    spool_limit_m: 0.0012\n')
     code, out, err = cli('tune', '--controller', 'compensated-skyhook', '--controller-params',
                          start, *LAW_ARGS)
     assert code == 0 and err == ''
@@ -121,10 +122,23 @@ def test_tuning_a_law_prints_a_params_file_better_than_its_start(cli, tmp_path):
     assert code == 0
     law = json.loads(sim)['config']['law_params']['left_main']
     assert 0.3 < law['damping_fraction'] <= 0.95
-    code, out, _ = cli('tune', '--controller', 'compensated-skyhook', '--controller-params',
-                       start, *LAW_ARGS, '--json')
+    assert law['valve']['spool_limit_m'] == 0.0012  # the user's other parameters kept
+
+
+def test_tuning_json_says_whether_anything_was_stable(cli, tmp_path):
+    # A law modelling the valve at a tenth of its strength cancels 10 x its rho: with
+    # 3 evaluations nothing stable is found, and the exit code says so.
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('all_gears:\n  damping_fraction: 0.9\n  valve:\n    gain_n_per_m2: 2.0e+9\n')
+    argv = ['tune', '--controller', 'compensated-skyhook', '--controller-params', bad,
+            '--seeds', '1', '--duration', '2', '--settle', '1', '--evaluations', '3', '--quiet']
+    code, out, err = cli(*argv, '--json')
     doc = json.loads(out)
-    assert doc['best_ratio'] < doc['start_ratio'] - 0.1 and doc['evaluations'] == 12
+    assert code == 1 and doc['stable'] is False and doc['best_ratio'] is None
+    assert doc['law_params'] is None and doc['grade'] == 'D' and doc['valve_gain_margin'] == 0.2
+    assert err.startswith('gear-hil tune: no candidate was stable') and err.count('\n') == 1
+    code, out, _ = cli(*argv)
+    assert code == 1 and all(line.startswith('#') for line in out.splitlines())
 
 
 @pytest.mark.parametrize('argv, needle', [
@@ -134,6 +148,7 @@ def test_tuning_a_law_prints_a_params_file_better_than_its_start(cli, tmp_path):
     (['--controller', 'skyhook', '--seeds', '0'], '--seeds: must be >= 1'),
     (['--controller', 'skyhook', '--valve-gain-margin', '1.5'], '--valve-gain-margin'),
     (['--controller', 'gear_control.law:StrutSample'], 'has no reset or update()'),
+    (['--controller', 'gear_control.pid:PidLaw'], 'the PID is tuned by Ziegler-Nichols'),
 ])
 def test_bad_law_tuning_input_is_one_line_and_exit_2(one_line_error, argv, needle):
     one_line_error(['tune', *argv], needle)

@@ -17,6 +17,7 @@
 
 from gear_control.errors import LawError
 from gear_control.laws import LawSpec, load_law
+from gear_control.skyhook import CompensatedSkyhookParams
 from gear_hil.base.params import from_mapping, load_yaml
 from gear_hil.sim.law_tuning import PENALTY, tunable, tune_law, yaml_float
 from gear_hil.sim.simulate import SimConfig
@@ -31,7 +32,7 @@ def test_the_search_improves_on_a_poor_start():
     spec = load_law('compensated-skyhook')
     res = tune_law(CFG, spec, POOR, seeds=2, max_evaluations=12)
     assert res.start == {'damping_fraction': 0.1, 'skyhook_damping_n_s_per_m': 0.0}
-    assert res.evaluations == 12
+    assert res.evaluations <= 12 and res.stable
     assert res.best_value < res.start_value - 0.1  # at least 10 points of bounce better
     assert 0.0 <= res.best['damping_fraction'] <= 0.95
     for gear in spec.per_gear(res.setup.params):
@@ -50,12 +51,14 @@ def test_an_unstable_start_is_left_for_a_stable_candidate(tmp_path):
     assert res.start_value >= PENALTY
     assert res.best_value < 1.0 and res.best['damping_fraction'] < 0.5
     assert res.setup.params.left_main.valve.gain_n_per_m2 == 1.0e10
-    # The printed block is a --controller-params file with the best gains.
+    # The printed block is a --controller-params file of every parameter, the user's kept.
     (tmp_path / 'best.yaml').write_text(res.yaml_block())
     data = load_yaml(tmp_path / 'best.yaml')
-    assert set(data) == {'all_gears'}
-    assert data['all_gears']['damping_fraction'] == pytest.approx(res.best['damping_fraction'],
-                                                                  rel=1e-5)
+    assert set(data) == {'nose', 'left_main', 'right_main'}
+    for gear in data.values():
+        assert gear['damping_fraction'] == pytest.approx(res.best['damping_fraction'], rel=1e-5)
+        assert gear['valve']['gain_n_per_m2'] == 1.0e10
+    assert spec.params(data).nose.strut_damping_n_s_per_m == 1.43e5  # a complete file
 
 
 class _Plain:
@@ -75,11 +78,28 @@ class _Plain:
 class _BadBounds(_Plain):
     """Bounds the wrong way round."""
 
-    TUNABLE = {'gain': (1.0, 0.0)}
+    Params = CompensatedSkyhookParams
+    TUNABLE = {'damping_fraction': (1.0, 0.0)}
 
 
-@pytest.mark.parametrize('cls, needle', [(_Plain, 'declares no TUNABLE gains'),
-                                         (_BadBounds, 'are not finite low < high')])
+class _BeyondRange(_BadBounds):
+    """Bounds beyond the parameter's own range (rho <= 1)."""
+
+    TUNABLE = {'damping_fraction': (0.0, 1.5)}
+
+
+class _Typo(_BadBounds):
+    """A name that is no parameter."""
+
+    TUNABLE = {'damping_fractoin': (0.0, 0.9)}
+
+
+@pytest.mark.parametrize('cls, needle', [
+    (_Plain, 'declares no TUNABLE gains'),
+    (_BadBounds, 'are not finite low < high'),
+    (_BeyondRange, "within the parameter's range"),
+    (_Typo, "TUNABLE 'damping_fractoin' is not a float parameter"),
+])
 def test_a_law_without_sound_tunable_gains_is_refused(cls, needle):
     with pytest.raises(LawError, match=needle):
         tunable(LawSpec('mine:Law', cls))
