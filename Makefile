@@ -13,8 +13,9 @@
 # limitations under the License.
 
 # gear_hil: two commands on a fresh machine (Python 3.11, no ROS needed).
-#   make demo   create .venv, install, run the main job (offline over seeds, then over DDS,
-#               then a passive-vs-active report of the two recordings)
+#   make demo   create .venv, install, run the main job: passive, the paper's PID and the
+#               compensated-skyhook law, offline over seeds, then over DDS, then a report
+#               of each law's recording against the passive one
 #   make test   create .venv if missing, run every test
 #   make check  the fast unit part (no DDS, no six-process stack, no whole-tree linters or
 #               colcon build), under a minute
@@ -36,11 +37,18 @@ $(STAMP): requirements.txt setup.py setup.cfg
 # Each demo writes new files under bags/ (recordings are never overwritten).
 DEMO := bags/demo-$(shell date +%Y%m%d-%H%M%S)
 
+# Over DDS the law runs without its skyhook term (no IMU topic yet: docs/controllers.md).
+LAW     := --controller compensated-skyhook
+LAW_DDS := $(LAW) --controller-params config/controllers/compensated-skyhook-dds.yaml
+
 demo: $(STAMP)
 	$(VENV)/bin/gear-hil demo --seeds 10
+	$(VENV)/bin/gear-hil demo --seeds 10 $(LAW)
 	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode passive --duration 10 --settle 2 --out $(DEMO)-passive.mcap
-	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2 --out $(DEMO)-active.mcap
-	$(VENV)/bin/gear-hil report --passive $(DEMO)-passive.mcap --active $(DEMO)-active.mcap --settle 2 --out $(DEMO)-report
+	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2 --out $(DEMO)-pid.mcap
+	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2 $(LAW_DDS) --out $(DEMO)-law.mcap
+	$(VENV)/bin/gear-hil report --passive $(DEMO)-passive.mcap --active $(DEMO)-pid.mcap --settle 2 --out $(DEMO)-pid-report
+	$(VENV)/bin/gear-hil report --passive $(DEMO)-passive.mcap --active $(DEMO)-law.mcap --settle 2 --out $(DEMO)-law-report
 
 # Bytecode is cached (git ignores __pycache__): each of the hundreds of node processes the
 # suite starts would otherwise compile the package again.

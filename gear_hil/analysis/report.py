@@ -132,7 +132,8 @@ def _run_line(rec: Recording) -> str:
     rw = cfg.get('runway') or {}
     keys = ('grade', 'speed_m_per_s', 'seed', 'tracks', 'coherence')
     runway = ', '.join(f'{k} {rw[k]}' for k in keys if k in rw)
-    return f'`{rec.run.path}`: mode {cfg.get("mode", "?")}, runway {runway}'
+    law = f' (law {cfg["law"]})' if cfg.get('law') else ''  # a law other than the PID
+    return f'`{rec.run.path}`: mode {cfg.get("mode", "?")}{law}, runway {runway}'
 
 
 def report_markdown(passive: Recording, active: Recording, table: Sequence[TableRow],

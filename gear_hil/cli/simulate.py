@@ -23,8 +23,8 @@ import sys
 from gear_hil.analysis.rows import get as _get, ROWS
 from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import (add_controller_options, add_run_options, add_runway_source,
-                              config_from_args, law_from_args, new_output, runway_source,
-                              stability, summary)
+                              config_from_args, law_from_args, law_summary, new_output,
+                              runway_source, stability, summary)
 from gear_hil.sim.simulate import simulate
 
 HELP = 'offline simulation, prints the RMS table'
@@ -51,7 +51,7 @@ def main(args: argparse.Namespace) -> int:
         result = simulate(config, keep=out is not None, progress=bar, runway=runway, law=law)
     if out is not None:
         from gear_hil.nodes.export import write_offline_mcap
-        write_offline_mcap(out, config, result)
+        write_offline_mcap(out, config, result, {**config.to_dict(), **law_summary(law)})
         print(f'wrote {out}', file=sys.stderr)
     if args.json:
         doc = summary(config, result, law)

@@ -104,3 +104,17 @@ def test_bad_input_exits_2_with_one_line(runs, one_line_error, tmp_path):
                    str(tmp_path / 'r4'), '--window', '0'], '--window: must be > 0')
     one_line_error(['report', '--active', a], '--passive')
     assert not any((tmp_path / f'r{i}').exists() for i in range(1, 5))  # nothing half-written
+
+
+def test_a_law_other_than_the_pid_is_named_in_the_report(cli, tmp_path):
+    args = ['--duration', '2', '--settle', '1', '--seed', '1', '--quiet']
+    passive, law = tmp_path / 'passive.mcap', tmp_path / 'law.mcap'
+    assert cli('simulate', *args, '--mode', 'passive', '--out', passive)[0] == 0
+    assert cli('simulate', *args, '--mode', 'active', '--controller', 'skyhook',
+               '--out', law)[0] == 0
+    code, _, _ = cli('report', '--passive', passive, '--active', law, '--out', tmp_path / 'r',
+                     '--quiet')
+    assert code == 0
+    text = (tmp_path / 'r' / MARKDOWN_NAME).read_text()
+    assert '- active: `' in text and 'mode active (law skyhook), runway grade D' in text
+    assert 'mode passive, runway grade D' in text
