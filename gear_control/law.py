@@ -162,15 +162,26 @@ class ValveModel(Params):
 
         l = sign sgn(Q) sqrt(|Q| / K), elementwise (a float for a float).
         """
-        if isinstance(force_n, float):
-            return math.copysign(math.sqrt(abs(force_n) / self.gain_n_per_m2),
-                                 force_n) * self.force_sign
-        f = np.asarray(force_n, dtype=float)
-        return np.sign(f) * np.sqrt(np.abs(f) / self.gain_n_per_m2) * self.force_sign
+        return spool_for_force(force_n, self.gain_n_per_m2, self.force_sign)
 
     def clip(self, spool_m):
         """Clip a spool displacement to the travel limit, elementwise."""
-        lim = self.spool_limit_m
-        if isinstance(spool_m, float):
-            return lim if spool_m > lim else -lim if spool_m < -lim else spool_m
-        return np.clip(spool_m, -lim, lim)
+        return clip_spool(spool_m, self.spool_limit_m)
+
+
+def spool_for_force(force_n, gain_n_per_m2, force_sign):
+    """Return l = sign sgn(Q) sqrt(|Q| / K), the valve law's inverse (a float for floats).
+
+    For arrays (a bank: one gain and sign per gear) it is elementwise.
+    """
+    if isinstance(force_n, float) and isinstance(gain_n_per_m2, float):
+        return math.copysign(math.sqrt(abs(force_n) / gain_n_per_m2), force_n) * force_sign
+    f = np.asarray(force_n, dtype=float)
+    return np.sign(f) * np.sqrt(np.abs(f) / gain_n_per_m2) * force_sign
+
+
+def clip_spool(spool_m, limit_m):
+    """Clip a spool displacement to [-limit_m, limit_m] (a float for floats)."""
+    if isinstance(spool_m, float) and isinstance(limit_m, float):
+        return limit_m if spool_m > limit_m else -limit_m if spool_m < -limit_m else spool_m
+    return np.clip(spool_m, -limit_m, limit_m)

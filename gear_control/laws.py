@@ -291,3 +291,14 @@ class LawSetup:
     def to_dict(self) -> dict[str, Any]:
         """Return ``{'law': name, 'params': {...}}`` (JSON and YAML ready)."""
         return {'law': self.name, 'params': self.params.to_dict()}
+
+
+def law_summary(law: LawSetup | None) -> dict[str, Any]:
+    """Return ``{'law': name, 'law_params': {...}}`` for a law other than the PID, else {}.
+
+    What a run's configuration (``simulate --json``, a recording's metadata) adds for it.
+    """
+    if law is None:
+        return {}
+    doc = law.to_dict()
+    return {'law': doc['law'], 'law_params': doc['params']}

@@ -45,7 +45,7 @@ import math
 from typing import Any, Sequence
 
 from gear_control.errors import MeasurementError
-from gear_control.law import LinearLaw, StrutSample, ValveModel
+from gear_control.law import clip_spool, LinearLaw, spool_for_force, StrutSample, ValveModel
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import param, Params
 import numpy as np
@@ -164,8 +164,8 @@ class CompensatedSkyhook:
             raise MeasurementError(f'stroke and its rate must be finite, got {s!r}, {sdot!r}')
         damping, skyhook, spring = -cd * sdot, csky * v, -kc * s
         force = damping + skyhook + spring
-        spool = math.copysign(math.sqrt(abs(force) / k), force) * sign
-        out = lim if spool > lim else -lim if spool < -lim else spool
+        spool = spool_for_force(force, k, sign)
+        out = clip_spool(spool, lim)
         self._v = v
         self._terms = dict(zip(TERMS, (v, damping, skyhook, spring, force, spool,
                                        float(out != spool))))
@@ -188,8 +188,8 @@ class CompensatedSkyhook:
             raise MeasurementError('stroke and its rate must be finite')
         damping, skyhook, spring = -self._cd * sdot, self._csky * v, -self._kc * s
         force = damping + skyhook + spring
-        spool = np.sign(force) * np.sqrt(np.abs(force) / self._k) * self._sign
-        out = np.clip(spool, -self._lim, self._lim)
+        spool = spool_for_force(force, self._k, self._sign)
+        out = clip_spool(spool, self._lim)
         self._v = v
         self._terms = dict(zip(TERMS, (v, damping, skyhook, spring, force, spool,
                                        (out != spool).astype(float))))

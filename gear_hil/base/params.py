@@ -152,6 +152,22 @@ def describe_values(obj: Params, prefix: str = '') -> list[dict[str, Any]]:
     return rows
 
 
+def nested(dotted: Mapping[str, Any]) -> dict[str, Any]:
+    """Return a nested mapping of values named with dots (``{'a.b': 1}`` -> ``{'a': {'b': 1}}``).
+
+    The names of :func:`describe_values` rows and of ROS parameters; ``from_mapping`` takes
+    the result.
+    """
+    out: dict[str, Any] = {}
+    for name, value in dotted.items():
+        *parents, leaf = name.split('.')
+        target = out
+        for part in parents:
+            target = target.setdefault(part, {})
+        target[leaf] = value
+    return out
+
+
 def _key_name(key: Any) -> str:
     """Return a mapping key as it can be shown in a one-line message."""
     return key if isinstance(key, str) and key.isprintable() and key.strip() else repr(key)

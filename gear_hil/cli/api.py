@@ -27,7 +27,7 @@ import sys
 import time
 
 from gear_control import ControllerParams
-from gear_control.laws import gear_sections, LawSetup, load_law
+from gear_control.laws import gear_sections, law_summary, LawSetup, load_law
 from gear_control.pid import PidLaw
 from gear_hil.analysis.rows import ROWS
 from gear_hil.base.errors import CommandLineError, ParameterError
@@ -165,12 +165,13 @@ def summary(config: SimConfig, result: SimResult, law: LawSetup | None = None) -
     return {'rms': result.rms(), 'units': {k: u for k, _, u in ROWS}, 'config': doc}
 
 
-def law_summary(law: LawSetup | None) -> dict:
-    """Return ``{'law': name, 'law_params': {...}}`` for a law other than the PID, else {}."""
-    if law is None:
-        return {}
-    doc = law.to_dict()
-    return {'law': doc['law'], 'law_params': doc['params']}
+def refuse_imu_law(law: LawSetup | None, dt_s: float) -> None:
+    """Raise CommandLineError for a law that needs the airframe IMU (not over DDS yet)."""
+    if law is not None and law.spec.needs_imu(law.params, dt_s):
+        raise CommandLineError(f'--controller {law.name}: the law needs the airframe IMU (the '
+                               'attachment acceleration), which contract v1 does not carry '
+                               'yet; over DDS run it without (compensated-skyhook: '
+                               'skyhook_damping_n_s_per_m: 0.0, docs/controllers.md)')
 
 
 def stability(config: SimConfig, law: LawSetup | None) -> dict:

@@ -21,13 +21,14 @@ import json
 import os
 import sys
 
+from gear_control.laws import law_summary
 from gear_hil.analysis.rows import get as _get, ROWS
 from gear_hil.base.cpus import layout, LAYOUTS
 from gear_hil.base.errors import CommandLineError
 from gear_hil.base.params import check_domain_id, from_mapping
 from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import (add_controller_options, add_run_options, add_runway_source,
-                              config_from_args, law_from_args, law_summary, new_output,
+                              config_from_args, law_from_args, new_output, refuse_imu_law,
                               runway_source, stability, summary_config)
 
 HELP = 'the distributed HIL: six processes over DDS, recorded'
@@ -80,11 +81,7 @@ def main(args: argparse.Namespace) -> int:
     if args.domain_id is not None:
         check_domain_id(args.domain_id, '--domain-id')
     config, law = law_from_args(args, config_from_args(args, args.mode))
-    if law is not None and law.spec.needs_imu(law.params, config.dt_s):
-        raise CommandLineError(f'--controller {law.name}: the law needs the airframe IMU (the '
-                               'attachment acceleration), which contract v1 does not carry '
-                               'yet; over DDS run it without (compensated-skyhook: '
-                               'skyhook_damping_n_s_per_m: 0.0, docs/controllers.md)')
+    refuse_imu_law(law, config.dt_s)
     loop = stability(config, law)  # the linearised loop, checked before anything starts
     scenario = None
     if args.scenario is not None:

@@ -20,11 +20,12 @@ import argparse
 import json
 import sys
 
+from gear_control.laws import law_summary
 from gear_hil.analysis.rows import get as _get, ROWS
 from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import (add_controller_options, add_run_options, add_runway_source,
-                              config_from_args, law_from_args, law_summary, new_output,
-                              runway_source, stability, summary)
+                              config_from_args, law_from_args, new_output, runway_source,
+                              stability, summary)
 from gear_hil.sim.simulate import simulate
 
 HELP = 'offline simulation, prints the RMS table'

@@ -25,7 +25,8 @@ import math
 from typing import Any
 
 from gear_hil.base.errors import ParameterError
-from gear_hil.base.params import describe_values, from_mapping, INT64_MAX, INT64_MIN, Params
+from gear_hil.base.params import (describe_values, from_mapping, INT64_MAX, INT64_MIN, nested,
+                                  Params)
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
@@ -60,21 +61,16 @@ def declare_params(node: Node, cls: type[Params], prefix: str = '',
     never declared: a misspelt name is refused before the node acts on its parameters.
     """
     rows = describe_values(cls() if defaults is None else defaults)
-    mapping: dict[str, Any] = {}
+    declared: dict[str, Any] = {}
     for row in rows:
         name = prefix + row['name']
         try:
-            value = node.declare_parameter(name, row['default'],
-                                           _descriptor(row, read_only)).value
+            declared[row['name']] = node.declare_parameter(name, row['default'],
+                                                           _descriptor(row, read_only)).value
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
             raise ParameterError(name, str(exc).splitlines()[0]) from None
-        target = mapping
-        *parents, leaf = row['name'].split('.')
-        for part in parents:
-            target = target.setdefault(part, {})
-        target[leaf] = value
     try:
-        values = from_mapping(cls, mapping, base=defaults)
+        values = from_mapping(cls, nested(declared), base=defaults)
     except ParameterError as exc:
         raise ParameterError(prefix + exc.field, exc.reason) from None
     unknown = undeclared_overrides(node) if complete else []

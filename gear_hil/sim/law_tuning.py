@@ -37,7 +37,7 @@ from typing import Any, Callable, Mapping
 from gear_control.errors import LawError
 from gear_control.laws import gear_sections, LawSetup, LawSpec, merged
 from gear_hil.base.gears import GEARS
-from gear_hil.base.params import describe_values
+from gear_hil.base.params import describe_values, nested
 from gear_hil.sim.simulate import SimConfig, SimResult, simulate
 from gear_hil.sim.stability import law_stability
 from gear_sim.errors import UnstableError
@@ -99,23 +99,6 @@ def yaml_float(value: float, digits: int = 6) -> str:
     return mantissa + (f'e{exponent}' if e else '')
 
 
-def _nested(values: Mapping[str, float]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for name, value in values.items():
-        *parents, leaf = name.split('.')
-        node = out
-        for part in parents:
-            node = node.setdefault(part, {})
-        node[leaf] = float(value)
-    return out
-
-
-def _get(params: Any, name: str) -> float:
-    for part in name.split('.'):
-        params = getattr(params, part)
-    return float(params)
-
-
 @dataclass(frozen=True)
 class TuneResult:
     """The search's outcome: gains and objective at the start and at the best point."""
@@ -172,9 +155,8 @@ def tune_law(config: SimConfig, spec: LawSpec, base: Mapping[str, Any] | None = 
     names = list(gains)
     low = np.array([gains[n][0] for n in names])
     span = np.array([gains[n][1] for n in names]) - low
-    base_params = spec.params(base)
-    start = {n: min(max(_get(base_params.left_main, n), gains[n][0]), gains[n][1])
-             for n in names}
+    given = {r['name']: r['default'] for r in describe_values(spec.params(base).left_main)}
+    start = {n: min(max(float(given[n]), gains[n][0]), gains[n][1]) for n in names}
     active_cfg = config.replace(mode='active')
     try:
         passive = simulate(config.replace(mode='passive'), batch=seeds, keep=keep)
@@ -190,7 +172,8 @@ def tune_law(config: SimConfig, spec: LawSpec, base: Mapping[str, Any] | None = 
 
     def setup_of(values: Mapping[str, float]) -> LawSetup:
         # The candidate's gains on top of every gear's own parameters.
-        return LawSetup(spec, spec.params({g: merged(sections.get(g, {}), _nested(values))
+        tuned = nested({k: float(v) for k, v in values.items()})
+        return LawSetup(spec, spec.params({g: merged(sections.get(g, {}), tuned)
                                            for g in GEARS}))
 
     def evaluate(values: Mapping[str, float]) -> float:

@@ -173,8 +173,7 @@ def stability_sweep(plant: PlantParams, controller: ControllerParams, dt_s: floa
     act = plant.actuator
     spool = np.linspace(act.spool_limit_m / n, act.spool_limit_m, n)
     slope = 2.0 * act.force_sign * act.force_per_spool_squared_n_per_m2 * spool
-    rho = np.array([np.abs(np.linalg.eigvals(
-        closed_loop_matrix(plant, controller, dt_s, s))).max() for s in slope])
+    rho = np.array([_radius(closed_loop_matrix(plant, controller, dt_s, s)) for s in slope])
     return StabilityReport(spool, slope, rho)
 
 
@@ -230,14 +229,13 @@ def law_stability(plant: PlantParams, law: LawSetup | None, controller: Controll
 
     Returns None for a law without ``linear_state_space()`` (nothing to check).
     """
-    if law is None or law.spec.law_class is PidLaw:
-        params = controller if law is None else law.params
-        name = 'pid'
-        laws = [PidLaw(getattr(params, g), dt_s) for g in GEARS]
-    else:
-        name = law.name
-        built = law.spec.build(law.params, dt_s)
-        laws = [built[g] for g in GEARS]
+    if law is None or law.spec.law_class is PidLaw:  # the PID's own sweep, as a law's
+        rep = stability_sweep(plant, controller if law is None else law.params, dt_s, n)
+        return LoopStability('pid', dt_s, rep.spool_m / plant.actuator.spool_limit_m,
+                             rep.spectral_radius)
+    name = law.name
+    built = law.spec.build(law.params, dt_s)
+    laws = [built[g] for g in GEARS]
     if not all(callable(getattr(lw, 'linear_state_space', None)) for lw in laws):
         return None
     try:

@@ -44,7 +44,7 @@ import tempfile
 import time
 from typing import Callable
 
-from gear_control.laws import LawSetup
+from gear_control.laws import law_summary, LawSetup
 from gear_hil import __version__
 from gear_hil.base.cpus import layout, LOOP_NODES
 from gear_hil.base.gears import GEARS
@@ -216,8 +216,7 @@ class DistributedRun:
         out_path = Path(out_path)
         run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
                       'versions': versions(), 'git_commit': git_commit()}
-        if law is not None:
-            run_config.update(law=law.name, law_params=law.params.to_dict())
+        run_config.update(law_summary(law))
         if runway_source is not None:
             run_config['runway_source'] = runway_source
         if scenario is not None:

@@ -242,3 +242,11 @@ def test_a_users_class_that_fails_is_one_law_error(cls, needle):
     with pytest.raises(LawError) as info:
         spec.bank(spec.params(), DT, 2)
     assert needle in str(info.value) and '\n' not in str(info.value)
+
+
+def test_law_summary_names_a_law_other_than_the_pid():
+    from gear_control.laws import law_summary
+    spec = load_law('skyhook')
+    setup = LawSetup(spec, spec.params())
+    assert law_summary(None) == {}
+    assert law_summary(setup) == {'law': 'skyhook', 'law_params': setup.params.to_dict()}

@@ -322,3 +322,9 @@ def test_any_file_loads_or_raises_a_params_file_or_parameter_error(data):
             assert isinstance(exc, (OSError, ValueError)) and '\n' not in str(exc)
             return
     assert isinstance(sections, dict) and set(sections) <= set(SECTIONS)
+
+
+def test_nested_turns_dotted_names_into_groups():
+    from gear_hil.base.params import nested
+    assert nested({'a': 1, 'b.c': 2, 'b.d.e': 3}) == {'a': 1, 'b': {'c': 2, 'd': {'e': 3}}}
+    assert nested({}) == {}

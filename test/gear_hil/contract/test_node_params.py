@@ -115,31 +115,10 @@ def test_the_pid_stale_timeout_defaults_to_five_periods_at_any_step():
 
 
 def test_a_law_gets_the_plants_spool_travel_and_no_empty_law_group():
-    from dataclasses import dataclass
-
     from gear_control.laws import LawSpec
-    from gear_hil.base.params import Params
+    from stand_in_laws import NeutralLaw  # test/support/
 
-    @dataclass(frozen=True)
-    class Nothing(Params):
-        """No parameters."""
-
-    class Bare:
-        """A law with no parameters."""
-
-        Params = Nothing
-
-        def __init__(self, params, dt_s):
-            pass
-
-        def reset(self):
-            """Nothing."""
-
-        def update(self, sample):
-            """Neutral."""
-            return 0.0
-
-    spec = LawSpec('mine:Bare', Bare)
+    spec = LawSpec('mine:Bare', NeutralLaw)
     cfg = from_mapping(SimConfig, {'plant': {'actuator': {'spool_limit_m': 0.002}}})
     files = node_parameters(cfg, False, Path('x.mcap'), {}, law=LawSetup(spec, spec.params()))
     values = files['pid_nose']['ros__parameters']

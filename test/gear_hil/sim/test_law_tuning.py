@@ -23,6 +23,7 @@ from gear_hil.sim.law_tuning import PENALTY, tunable, tune_law, yaml_float
 from gear_hil.sim.simulate import SimConfig
 from gear_hil.sim.stability import law_stability
 import pytest
+from stand_in_laws import NeutralLaw  # test/support/
 
 CFG = from_mapping(SimConfig, {'duration_s': 4.0, 'settle_s': 1.0})
 POOR = {'all_gears': {'damping_fraction': 0.1, 'skyhook_damping_n_s_per_m': 0.0}}
@@ -61,21 +62,7 @@ def test_an_unstable_start_is_left_for_a_stable_candidate(tmp_path):
     assert spec.params(data).nose.strut_damping_n_s_per_m == 1.43e5  # a complete file
 
 
-class _Plain:
-    """A law with nothing to tune."""
-
-    def __init__(self, params, dt_s):
-        pass
-
-    def reset(self):
-        """Nothing."""
-
-    def update(self, sample):
-        """Neutral."""
-        return 0.0
-
-
-class _BadBounds(_Plain):
+class _BadBounds(NeutralLaw):
     """Bounds the wrong way round."""
 
     Params = CompensatedSkyhookParams
@@ -95,7 +82,7 @@ class _Typo(_BadBounds):
 
 
 @pytest.mark.parametrize('cls, needle', [
-    (_Plain, 'declares no TUNABLE gains'),
+    (NeutralLaw, 'declares no TUNABLE gains'),
     (_BadBounds, 'are not finite low < high'),
     (_BeyondRange, "within the parameter's range"),
     (_Typo, "TUNABLE 'damping_fractoin' is not a float parameter"),

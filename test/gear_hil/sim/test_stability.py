@@ -20,18 +20,16 @@ amplitudes and unstable in a band near neutral (where dQ/dl -> 0), which predict
 sustained oscillation; the nonlinear simulation shows it, bounded, in the band.
 """
 
-from dataclasses import dataclass
-
 from gear_control import ControllerParams, DiscretePid
 from gear_control.law import StrutSample
 from gear_control.laws import LawSetup, LawSpec, load_law
-from gear_hil.base.params import Params
 from gear_hil.base.steps import step_time_ns
 from gear_hil.sim.stability import (closed_loop_matrix, law_stability, loop_matrix,
                                     LoopStability, stability_sweep)
 from gear_sim import ActuatorParams, AirframePlant, PlantParams
 import numpy as np
 import pytest
+from stand_in_laws import NeutralLaw  # test/support/
 
 DT = 0.001
 P, C = PlantParams(), ControllerParams()
@@ -195,30 +193,8 @@ def test_over_cancelling_a_stronger_valve_is_unstable_and_the_default_is_not():
     assert doc['slowest_decay_rate_per_s'] == pytest.approx(0.5, rel=1e-3)
 
 
-@dataclass(frozen=True)
-class _NoParams(Params):
-    """Nothing."""
-
-
-class _Opaque:
-    """A law with no linearisation."""
-
-    Params = _NoParams
-    needs_imu = False
-
-    def __init__(self, params, dt_s):
-        pass
-
-    def reset(self):
-        """Nothing."""
-
-    def update(self, sample):
-        """Hold neutral."""
-        return 0.0
-
-
 def test_a_law_without_a_linearisation_is_not_checked():
-    spec = LawSpec('mine:Opaque', _Opaque)
+    spec = LawSpec('mine:Opaque', NeutralLaw)
     assert law_stability(P, LawSetup(spec, spec.params()), C, DT) is None
 
 
