@@ -43,6 +43,7 @@ from gear_hil.sim.stability import law_stability
 from gear_sim.errors import UnstableError
 import numpy as np
 from scipy.optimize import minimize
+import yaml
 
 #: Score of a candidate that is unstable or diverges (an admissible one scores about 1).
 PENALTY = 1.0e3
@@ -90,13 +91,9 @@ def tunable(spec: LawSpec) -> dict[str, tuple[float, float]]:
     return dict(gains)
 
 
-def yaml_float(value: float, digits: int = 6) -> str:
-    """Return ``value`` to ``digits`` significant digits as a YAML double (``1.0``, not ``1``)."""
-    text = repr(float(f'{value:.{digits}g}'))
-    mantissa, e, exponent = text.partition('e')
-    if '.' not in mantissa and mantissa.lstrip('-').isdigit():
-        mantissa += '.0'
-    return mantissa + (f'e{exponent}' if e else '')
+def rounded(value: float, digits: int = 6) -> float:
+    """Return ``value`` to ``digits`` significant digits (the printed tuned gains)."""
+    return float(f'{value:.{digits}g}')
 
 
 @dataclass(frozen=True)
@@ -119,19 +116,15 @@ class TuneResult:
         return self.best_value < PENALTY
 
     def yaml_block(self) -> str:
-        """Return the ``--controller-params`` file of the best point: every parameter."""
-        lines: list[str] = []
-        node: dict[str, Any] = self.setup.params.to_dict()
+        """Return the ``--controller-params`` file of the best point: every parameter.
 
-        def emit(d: Mapping[str, Any], indent: int) -> None:
-            for key, value in d.items():
-                if isinstance(value, Mapping):
-                    lines.append(' ' * indent + f'{key}:')
-                    emit(value, indent + 2)
-                else:
-                    lines.append(' ' * indent + f'{key}: {yaml_float(value)}')
-        emit(node, 0)
-        return '\n'.join(lines) + '\n'
+        Each gear's parameters as given, of every type, the tuned gains to 6 significant
+        digits; doubles are written as PyYAML writes them, with a decimal point.
+        """
+        tuned = nested({name: rounded(value) for name, value in self.best.items()})
+        data = {gear: merged(section, tuned)
+                for gear, section in self.setup.params.to_dict().items()}
+        return yaml.safe_dump(data, sort_keys=False)
 
 
 def tune_law(config: SimConfig, spec: LawSpec, base: Mapping[str, Any] | None = None,

@@ -15,11 +15,13 @@
 
 """Tests of gear_hil.sim.law_tuning: a law's gains searched under a stability margin."""
 
+from dataclasses import dataclass
+
 from gear_control.errors import LawError
-from gear_control.laws import LawSpec, load_law
+from gear_control.laws import LawSetup, LawSpec, load_law
 from gear_control.skyhook import CompensatedSkyhookParams
-from gear_hil.base.params import from_mapping, load_yaml
-from gear_hil.sim.law_tuning import PENALTY, tunable, tune_law, yaml_float
+from gear_hil.base.params import from_mapping, load_yaml, param, Params
+from gear_hil.sim.law_tuning import PENALTY, tunable, tune_law, TuneResult
 from gear_hil.sim.simulate import SimConfig
 from gear_hil.sim.stability import law_stability
 import pytest
@@ -92,8 +94,42 @@ def test_a_law_without_sound_tunable_gains_is_refused(cls, needle):
         tunable(LawSpec('mine:Law', cls))
 
 
+def _result(spec, params, best):
+    return TuneResult(spec.name, 'bounce', 1, dict(best), dict(best), 1.0, 0.9, 1,
+                      LawSetup(spec, params))
+
+
 @pytest.mark.parametrize('value, text', [(25000.0, '25000.0'), (0.8125000000000001, '0.8125'),
                                          (1e-05, '1.0e-05'), (-2.0, '-2.0'),
                                          (123456789.0, '123457000.0')])
-def test_yaml_float_is_a_double_literal(value, text):
-    assert yaml_float(value) == text
+def test_the_printed_gains_are_double_literals_to_6_digits(value, text):
+    spec = load_law('compensated-skyhook')
+    block = _result(spec, spec.params(), {'skyhook_damping_n_s_per_m': value}).yaml_block()
+    assert block.count(f'  skyhook_damping_n_s_per_m: {text}\n') == 3  # every gear
+
+
+@dataclass(frozen=True)
+class _MixedParams(Params):
+    """Parameters of every type."""
+
+    gain_n_s_per_m: float = param(1.0, 'tuned', unit='N s/m', min=0.0, max=10.0)
+    offset_m: float = param(0.123456789, 'not tuned, more digits than the gains get', unit='m')
+    taps: int = param(3, 'an integer', min=1)
+    enabled: bool = param(True, 'a flag')
+    mode: str = param('fast', 'a string')
+
+
+class _Mixed(NeutralLaw):
+    """A user's law with parameters of every type."""
+
+    Params = _MixedParams
+    TUNABLE = {'gain_n_s_per_m': (0.0, 10.0)}
+
+
+def test_the_printed_file_keeps_every_other_parameter_as_given(tmp_path):
+    spec = LawSpec('mine:Mixed', _Mixed)
+    block = _result(spec, spec.params(), {'gain_n_s_per_m': 2.718281828}).yaml_block()
+    (tmp_path / 'best.yaml').write_text(block)
+    p = spec.params(load_yaml(tmp_path / 'best.yaml'))
+    for gear in spec.per_gear(p):
+        assert gear == _MixedParams(gain_n_s_per_m=2.71828)  # the rest exactly as given
