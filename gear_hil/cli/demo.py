@@ -48,7 +48,7 @@ def main(args: argparse.Namespace) -> int:
     per_run = {}
     active, law = law_from_args(args, config_from_args(args, 'active'))
     name = 'pid' if law is None else law.name
-    for mode, config in (('passive', config_from_args(args, 'passive')), ('active', active)):
+    for mode, config in (('passive', active.replace(mode='passive')), ('active', active)):
         label = mode if mode == 'passive' else f'{mode} ({name})'
         with progress_bar(f'demo {label}', args.quiet) as bar:
             res = simulate(config, batch=None if n == 1 else n, progress=bar, law=law)
