@@ -42,8 +42,8 @@ from gear_hil.base.gears import GEARS
 from gear_hil.contract.errors import LayoutError
 from gear_sim.model import DOF
 
-__all__ = ['ACCEL', 'CLOCK', 'ENCAPSULATION', 'FixedLayout', 'airframe_state',
-           'joint_state', 'runway', 'strut', 'valve']
+__all__ = ['ACCEL', 'CLOCK', 'ENCAPSULATION', 'FixedLayout', 'IMU_VALUES', 'airframe_state',
+           'imu', 'joint_state', 'runway', 'strut', 'valve']
 
 #: CDR_LE, options 0: what Fast DDS puts before every message of these types.
 ENCAPSULATION = b'\x00\x01\x00\x00'
@@ -207,6 +207,24 @@ def _accel(f: _Format) -> None:
 CLOCK = FixedLayout('/clock', _clock)
 #: geometry_msgs/AccelStamped of /airframe/accel: linear (x, y, z), angular (x, y, z).
 ACCEL = FixedLayout('/airframe/accel', _accel)
+
+
+#: The float64 fields of a sensor_msgs/Imu, in wire order (37 values after the frame_id).
+IMU_VALUES = (('orientation', 4), ('orientation_covariance', 9), ('angular_velocity', 3),
+              ('angular_velocity_covariance', 9), ('linear_acceleration', 3),
+              ('linear_acceleration_covariance', 9))
+
+
+def imu(gear: str) -> FixedLayout:
+    """/gear/<gear>/imu: sensor_msgs/Imu in frame ``<gear>_attachment`` (37 float64 values).
+
+    The values are the message's fixed-size fields in :data:`IMU_VALUES` order; which of
+    them the contract fills, and how, is gear_hil.contract.messages' business.
+    """
+    def build(f: _Format) -> None:
+        f.string(f'{gear}_attachment')
+        f.f64s(sum(n for _, n in IMU_VALUES))
+    return FixedLayout(f'/gear/{gear}/imu', build)
 
 
 def runway() -> FixedLayout:

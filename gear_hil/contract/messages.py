@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Interface contract v1: topic names, types, QoS and message <-> array conversion.
+"""Interface contract v1.1: topic names, types, QoS and message <-> array conversion.
 
 This is the one module that knows how the stack talks over DDS (docs/interfaces.md). The
 names (topics and types) live in :mod:`gear_hil.contract.topics` so that analysis can use them
@@ -33,7 +33,9 @@ from gear_hil.contract import cdr
 from gear_hil.contract.errors import BadSample, LayoutError
 # The contract's names, re-exported: shells need this one module (see the docstring).
 from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, check_gear,  # noqa: F401
-                                      CLOCK, DIAGNOSTICS, ERROR, OK, RUNWAY, step_of, step_time_ns,
+                                      CLOCK, DIAGNOSTICS, ERROR, imu_accel, imu_frame,
+                                      imu_specific_force, imu_topic, IMU_TOPICS, OK, RUNWAY,
+                                      STANDARD_GRAVITY_M_PER_S2, step_of, step_time_ns,
                                       STEP_TOPICS, strut_topic, TOPICS, valve_topic, VERSION, WARN)
 from gear_sim.model import DOF
 from geometry_msgs.msg import AccelStamped
@@ -42,9 +44,10 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 
 MESSAGE_TYPES = {'rosgraph_msgs/msg/Clock': Clock, 'sensor_msgs/msg/JointState': JointState,
+                 'sensor_msgs/msg/Imu': Imu,
                  'geometry_msgs/msg/AccelStamped': AccelStamped,
                  'diagnostic_msgs/msg/DiagnosticArray': DiagnosticArray}
 
@@ -229,6 +232,31 @@ def accel_values(msg: AccelStamped) -> tuple[float, float, float]:
     return a.linear.z, a.angular.y, a.angular.x
 
 
+def imu_msg(gear: str, t_ns: int, accel_m_per_s2: float) -> Imu:
+    """/gear/<gear>/imu: linear_acceleration.z = a + g (specific force, REP 145).
+
+    Frame ``<gear>_attachment``; orientation and angular velocity are marked unknown
+    (covariance element 0 = -1; orientation the identity), x and y of the acceleration are
+    0 (the model has no surge or sway) and its covariance unknown (zeros).
+    """
+    msg = Imu()
+    _set_stamp(msg.header.stamp, t_ns)
+    msg.header.frame_id = imu_frame(gear)
+    msg.orientation.w = 1.0
+    msg.orientation_covariance[0] = -1.0
+    msg.angular_velocity_covariance[0] = -1.0
+    msg.linear_acceleration.z = imu_specific_force(float(accel_m_per_s2))
+    return msg
+
+
+def imu_value(gear: str, msg: Imu) -> float:
+    """Return the attachment acceleration (m/s^2, up, gravity removed) of an IMU message."""
+    if msg.header.frame_id != imu_frame(gear):
+        raise ValueError(f'{imu_topic(gear)}: expected frame_id {imu_frame(gear)}, got '
+                         f'{msg.header.frame_id!r}')
+    return imu_accel(msg.linear_acceleration.z)
+
+
 def values_or_none(convert, *args):
     """Return ``convert(*args)`` (a ``*_values`` function), or None for a bad layout."""
     try:
@@ -270,6 +298,17 @@ def airframe_messages(t_ns: int, signals: dict[str, float]) -> tuple[JointState,
                       signals['roll_accel_rad_per_s2']))
 
 
+# The IMU message's 37 float64 values (cdr.IMU_VALUES order) for one vertical acceleration.
+_IMU_UNKNOWN = (-1.0,) + (0.0,) * 8           # REP 145: no estimate of this field
+_IMU_HEAD = (0.0, 0.0, 0.0, 1.0) + _IMU_UNKNOWN + (0.0, 0.0, 0.0) + _IMU_UNKNOWN + (0.0, 0.0)
+_IMU_TAIL = (0.0,) * 9                        # covariance all zero: not known
+_IMU_Z = len(_IMU_HEAD)                       # index of linear_acceleration.z
+
+
+def _imu_values(accel_m_per_s2: float) -> tuple[float, ...]:
+    return _IMU_HEAD + (imu_specific_force(float(accel_m_per_s2)),) + _IMU_TAIL
+
+
 class RawTopic:
     """One per-step topic as raw CDR bytes: the nodes' hot path, no message objects.
 
@@ -292,7 +331,7 @@ class RawTopic:
     def decode(self, data: bytes) -> tuple[int, tuple[float, ...]]:
         """Return (stamp in ns, values); raise BadSample for a message off the contract."""
         try:
-            return self.layout.decode(data)
+            return self._from_layout(*self.layout.decode(data))
         except LayoutError:
             pass
         try:
@@ -306,6 +345,29 @@ class RawTopic:
         except ValueError as exc:
             raise BadSample(str(exc), t_ns) from None
 
+    @staticmethod
+    def _from_layout(t_ns: int, values: tuple[float, ...]) -> tuple[int, tuple[float, ...]]:
+        return t_ns, values
+
+
+class ImuRawTopic(RawTopic):
+    """/gear/<gear>/imu as raw CDR: one value, the attachment acceleration (gravity removed).
+
+    ``encode(t_ns, (a,))`` writes the 37 float64 fields of :func:`imu_msg`; ``decode``
+    returns ``(t_ns, (z - g,))`` of any IMU message in the gear's frame, whatever its
+    other fields hold (a rig's IMU fills them).
+    """
+
+    def encode(self, t_ns: int, values: Sequence[float] = ()) -> bytes:
+        """Return the CDR bytes of the IMU message stamped ``t_ns`` for ``values = (a,)``."""
+        if len(values) != 1:
+            raise ValueError(f'{self.topic}: expected 1 value, got {len(values)}')
+        return self.layout.encode(t_ns, _imu_values(values[0]))
+
+    @staticmethod
+    def _from_layout(t_ns: int, values: tuple[float, ...]) -> tuple[int, tuple[float, ...]]:
+        return t_ns, (imu_accel(values[_IMU_Z]),)
+
 
 def _runway_values(msg: JointState) -> tuple[float, ...]:
     elevation, rate = runway_arrays(msg)
@@ -318,7 +380,7 @@ def _accel_layout_values(msg: AccelStamped) -> tuple[float, ...]:
     return lin.x, lin.y, lin.z, ang.x, ang.y, ang.z
 
 
-#: The raw codec of every per-step topic (STEP_TOPICS).
+#: The raw codec of every per-step topic (STEP_TOPICS and IMU_TOPICS).
 RAW: dict[str, RawTopic] = {
     CLOCK: RawTopic(CLOCK, cdr.CLOCK, lambda m: ()),
     RUNWAY: RawTopic(RUNWAY, cdr.runway(), _runway_values),
@@ -328,6 +390,8 @@ RAW: dict[str, RawTopic] = {
                                 lambda m, g=g: (valve_value(g, m),)) for g in GEARS},
     AIRFRAME_STATE: RawTopic(AIRFRAME_STATE, cdr.airframe_state(), airframe_state_values),
     AIRFRAME_ACCEL: RawTopic(AIRFRAME_ACCEL, cdr.ACCEL, _accel_layout_values),
+    **{imu_topic(g): ImuRawTopic(imu_topic(g), cdr.imu(g), lambda m, g=g: (imu_value(g, m),))
+       for g in GEARS},
 }
 
 

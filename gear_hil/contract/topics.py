@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Interface contract v1, the names: topics and their ROS types (pure: no rclpy).
+"""Interface contract v1.1, the names: topics and their ROS types (pure: no rclpy).
 
 :mod:`gear_hil.contract.messages` adds QoS and message conversion; docs/interfaces.md documents it.
 """
@@ -24,11 +24,14 @@ from gear_hil.base.steps import step_of, step_time_ns
 
 # The gear names and the step clock belong to the contract too (every topic and stamp uses
 # them); they are defined in gear_hil.base, where the cores read them.
-__all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'ERROR', 'GEARS', 'OK',
-           'RUNWAY', 'SAFE_VALVE_M', 'STEP_TOPICS', 'TOPICS', 'VERSION', 'WARN', 'check_gear',
-           'step_of', 'step_time_ns', 'strut_topic', 'valve_topic']
+__all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'ERROR', 'GEARS',
+           'IMU_TOPICS', 'OK', 'RUNWAY', 'SAFE_VALVE_M', 'STANDARD_GRAVITY_M_PER_S2',
+           'STEP_TOPICS', 'TOPICS', 'VERSION', 'WARN', 'check_gear', 'imu_accel',
+           'imu_frame', 'imu_specific_force', 'imu_topic', 'step_of', 'step_time_ns',
+           'strut_topic', 'valve_topic']
 
-VERSION = 1
+#: The contract's version: 1.1 added the optional airframe IMU topics (/gear/<gear>/imu).
+VERSION = '1.1'
 RUNWAY = '/runway/excitation'
 AIRFRAME_STATE = '/airframe/state'
 AIRFRAME_ACCEL = '/airframe/accel'
@@ -46,18 +49,52 @@ def valve_topic(gear: str) -> str:
     return f'/gear/{check_gear(gear)}/valve_cmd'
 
 
+def imu_topic(gear: str) -> str:
+    """Return ``/gear/<gear>/imu`` (contract v1.1, published only when asked)."""
+    return f'/gear/{check_gear(gear)}/imu'
+
+
+def imu_frame(gear: str) -> str:
+    """Return the IMU's frame_id, ``<gear>_attachment``: the gear's attachment point."""
+    return f'{check_gear(gear)}_attachment'
+
+
+#: g0 (m/s^2). The IMU reports specific force, as REP 145 says an accelerometer does: at
+#: rest its z axis (up) reads +g. The contract's attachment acceleration is the departure
+#: from static equilibrium (the model's), so z = a + g on the wire and a = z - g read back.
+STANDARD_GRAVITY_M_PER_S2 = 9.80665
+
+
+def imu_specific_force(accel_m_per_s2):
+    """Return linear_acceleration.z for the attachment acceleration (m/s^2, up): a + g."""
+    return accel_m_per_s2 + STANDARD_GRAVITY_M_PER_S2
+
+
+def imu_accel(specific_force_m_per_s2):
+    """Return the attachment acceleration (m/s^2, up) of an IMU's z reading: z - g.
+
+    The offline simulator gives a law ``imu_accel(imu_specific_force(a))``, what a
+    controller reads over DDS, so both see the same bits.
+    """
+    return specific_force_m_per_s2 - STANDARD_GRAVITY_M_PER_S2
+
+
 #: topic -> ROS type name, for every contract topic.
 TOPICS: dict[str, str] = {
     CLOCK: 'rosgraph_msgs/msg/Clock',
     RUNWAY: 'sensor_msgs/msg/JointState',
     **{strut_topic(g): 'sensor_msgs/msg/JointState' for g in GEARS},
     **{valve_topic(g): 'sensor_msgs/msg/JointState' for g in GEARS},
+    **{imu_topic(g): 'sensor_msgs/msg/Imu' for g in GEARS},
     AIRFRAME_STATE: 'sensor_msgs/msg/JointState',
     AIRFRAME_ACCEL: 'geometry_msgs/msg/AccelStamped',
     DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
 }
-#: Topics with exactly one message per step in lockstep.
-STEP_TOPICS = tuple(t for t in TOPICS if t != DIAGNOSTICS)
+#: The airframe IMU topics: one message per step when the plant publishes them (a law
+#: that needs the IMU; plant_node's ``publish_imu``), none otherwise.
+IMU_TOPICS = tuple(imu_topic(g) for g in GEARS)
+#: Topics with exactly one message per step in lockstep (the IMU topics when published).
+STEP_TOPICS = tuple(t for t in TOPICS if t != DIAGNOSTICS and t not in IMU_TOPICS)
 
 #: /diagnostics levels (diagnostic_msgs/DiagnosticStatus OK, WARN, ERROR), for the pure
 #: modules; gear_hil.contract.messages re-exports them (a test checks them against the message).

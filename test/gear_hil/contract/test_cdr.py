@@ -158,3 +158,53 @@ def test_encode_refuses_the_wrong_count_and_a_stamp_past_int32_seconds():
         cdr.CLOCK.encode(2**31 * 10**9)
     with pytest.raises(ValueError, match='/gear/nose/valve_cmd'):
         cdr.valve('nose').encode(0, ('fast',))
+
+
+def _imu_msg(t_ns, v):
+    """A sensor_msgs/Imu with its 37 float64 fields from ``v`` in wire order."""
+    from sensor_msgs.msg import Imu
+
+    msg = Imu()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 10**9)
+    msg.header.frame_id = 'left_main_attachment'
+    it = iter(v)
+    for name, n in cdr.IMU_VALUES:
+        field = getattr(msg, name)
+        if n in (3, 4):
+            for axis in 'xyzw'[:n]:
+                setattr(field, axis, next(it))
+        else:
+            setattr(msg, name, [next(it) for _ in range(n)])
+    return msg
+
+
+@pytest.mark.parametrize('t_ns', EDGE_STAMPS)
+def test_the_imu_layout_is_rclpys_bytes_but_for_padding_both_ways(t_ns):
+    v = tuple(EDGE_VALUES[i % len(EDGE_VALUES)] * (i + 1) for i in range(37))
+    layout = cdr.imu('left_main')
+    msg = _imu_msg(t_ns, v)
+    ref, mine = serialize_message(msg), layout.encode(t_ns, v)
+    assert len(mine) == len(ref) == layout.size == layout.rclpy_size
+    pads = _padding(layout)
+    assert pads and all(mine[i] == 0 for i in pads)
+    assert [i for i in range(len(mine)) if ref[i] != mine[i] and i not in pads] == []
+    back = deserialize_message(mine, type(msg))
+    assert back.header.frame_id == 'left_main_attachment'
+    assert _same((back.orientation.x, back.orientation.w, back.linear_acceleration.z,
+                  back.linear_acceleration_covariance[8]), (v[0], v[3], v[27], v[36]))
+    got_t, got_v = layout.decode(ref)
+    assert got_t == t_ns and _same(got_v, v)
+
+
+def test_rosbags_decodes_the_imu_layout_and_another_frame_is_a_layout_error():
+    store = get_typestore(Stores.ROS2_JAZZY)
+    v = tuple(0.25 * i for i in range(37))
+    dec = store.deserialize_cdr(cdr.imu('nose').encode(12_345_678_901_234, v),
+                                'sensor_msgs/msg/Imu')
+    assert (dec.header.stamp.sec, dec.header.stamp.nanosec) == (12_345, 678_901_234)
+    assert dec.header.frame_id == 'nose_attachment'
+    assert (dec.orientation.w, dec.angular_velocity.x, dec.linear_acceleration.z) == (
+        v[3], v[13], v[27])
+    assert list(dec.linear_acceleration_covariance) == list(v[28:])
+    with pytest.raises(LayoutError, match='names, frame_id or lengths'):
+        cdr.imu('nose').decode(cdr.imu('tail').encode(0, v))

@@ -23,7 +23,7 @@ import pytest
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 
 GEARS = ('nose', 'left_main', 'right_main')
 DOF = ['bounce', 'pitch', 'roll', 'nose_unsprung', 'left_main_unsprung',
@@ -31,7 +31,8 @@ DOF = ['bounce', 'pitch', 'roll', 'nose_unsprung', 'left_main_unsprung',
 T_NS = 12_345_678_901_234  # 12345 s and some ns
 CLASSES = {'/clock': Clock, '/runway/excitation': JointState, '/airframe/state': JointState,
            '/airframe/accel': AccelStamped, '/diagnostics': DiagnosticArray,
-           **{f'/gear/{g}/{kind}': JointState for g in GEARS for kind in ('strut', 'valve_cmd')}}
+           **{f'/gear/{g}/{kind}': JointState for g in GEARS for kind in ('strut', 'valve_cmd')},
+           **{f'/gear/{g}/imu': Imu for g in GEARS}}
 
 
 def _wire(msg):
@@ -53,7 +54,8 @@ def test_reexports_the_names_of_topics():
     assert itf.STEP_TOPICS is topics.STEP_TOPICS
     assert (itf.RUNWAY, itf.CLOCK, itf.DIAGNOSTICS, itf.AIRFRAME_STATE, itf.AIRFRAME_ACCEL) == (
         '/runway/excitation', '/clock', '/diagnostics', '/airframe/state', '/airframe/accel')
-    assert itf.VERSION == 1
+    assert itf.VERSION == '1.1'
+    assert itf.IMU_TOPICS is topics.IMU_TOPICS
 
 
 def test_message_types_cover_every_contract_type():
@@ -425,3 +427,78 @@ def test_airframe_values_and_bad_layouts():
     with pytest.raises(ValueError, match="expected frame_id fuselage_cg, got 'base_link'"):
         itf.accel_values(accel)
     assert itf.values_or_none(itf.accel_values, accel) is None
+
+
+# -- the airframe IMU (contract v1.1) and the raw codec ---------------------------------------
+
+@pytest.mark.parametrize('gear', GEARS)
+def test_imu_message_carries_specific_force_and_marks_the_unknown_fields(gear):
+    msg = itf.imu_msg(gear, T_NS, -2.5)
+    assert itf.from_stamp(msg.header.stamp) == T_NS
+    assert msg.header.frame_id == f'{gear}_attachment'
+    assert msg.linear_acceleration.z == -2.5 + 9.80665  # REP 145: +g up at rest
+    assert (msg.linear_acceleration.x, msg.linear_acceleration.y) == (0.0, 0.0)
+    assert msg.orientation_covariance[0] == -1.0 == msg.angular_velocity_covariance[0]
+    assert list(msg.linear_acceleration_covariance) == [0.0] * 9
+    assert (msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w) == (
+        0.0, 0.0, 0.0, 1.0)
+    for m in (msg, _wire(msg)):
+        assert itf.imu_value(gear, m) == (-2.5 + 9.80665) - 9.80665
+
+
+def test_imu_of_another_frame_is_refused():
+    msg = itf.imu_msg('nose', 0, 0.0)
+    with pytest.raises(ValueError, match="/gear/left_main/imu: expected frame_id "
+                                         "left_main_attachment, got 'nose_attachment'"):
+        itf.imu_value('left_main', msg)
+
+
+def _raw_cases(t_ns):
+    v = (0.125, -3.5, 7.0, 1e-3, -2e5, 0.0)
+    out = [(itf.CLOCK, itf.clock_msg(t_ns), ()),
+           (itf.RUNWAY, itf.runway_msg(t_ns, v[:3], v[3:]), v),
+           (itf.AIRFRAME_STATE, itf.airframe_state_msg(t_ns, v, v[::-1]), v + v[::-1]),
+           (itf.AIRFRAME_ACCEL, itf.accel_msg(t_ns, 1.0, 2.0, 3.0),
+            (0.0, 0.0, 1.0, 3.0, 2.0, 0.0))]
+    for g in GEARS:
+        out += [(itf.strut_topic(g), itf.strut_msg(g, t_ns, *v[:3]), v[:3]),
+                (itf.valve_topic(g), itf.valve_msg(g, t_ns, v[3]), v[3:4]),
+                (itf.imu_topic(g), itf.imu_msg(g, t_ns, v[4]), (itf.imu_accel(
+                    itf.imu_specific_force(v[4])),))]
+    return out
+
+
+def test_raw_codecs_cover_every_per_step_topic():
+    assert set(itf.RAW) == set(itf.STEP_TOPICS) | set(itf.IMU_TOPICS)
+
+
+@pytest.mark.parametrize('t_ns', [0, T_NS, -1])
+def test_raw_codecs_read_rclpys_bytes_and_rclpy_reads_theirs(t_ns):
+    for topic, msg, values in _raw_cases(t_ns):
+        raw = itf.RAW[topic]
+        assert raw.decode(serialize_message(msg)) == (t_ns, values), topic
+        mine = raw.encode(t_ns, values if topic not in itf.IMU_TOPICS else (-2e5,))
+        assert raw.decode(mine) == (t_ns, values), topic
+        back = deserialize_message(mine, type(msg))
+        assert serialize_message(back)[:64] == serialize_message(msg)[:64] or topic in (
+            itf.IMU_TOPICS), topic
+
+
+def test_a_rigs_imu_with_its_own_fields_decodes_to_the_attachment_acceleration():
+    msg = itf.imu_msg('right_main', T_NS, 0.75)
+    msg.angular_velocity.x, msg.orientation_covariance[0] = 0.3, 0.01  # a rig fills them
+    assert itf.RAW['/gear/right_main/imu'].decode(serialize_message(msg)) == (
+        T_NS, ((0.75 + 9.80665) - 9.80665,))
+
+
+def test_raw_imu_of_another_frame_is_a_bad_sample_with_its_stamp():
+    msg = itf.imu_msg('nose', T_NS, 0.0)
+    msg.header.frame_id = 'base_link'
+    with pytest.raises(itf.BadSample, match='expected frame_id nose_attachment') as err:
+        itf.RAW['/gear/nose/imu'].decode(serialize_message(msg))
+    assert err.value.stamp_ns == T_NS
+    with pytest.raises(itf.BadSample, match='not a sensor_msgs/msg/Imu') as err:
+        itf.RAW['/gear/nose/imu'].decode(b'\x00\x01\x00\x00\x01')
+    assert err.value.stamp_ns is None
+    with pytest.raises(ValueError, match='expected 1 value, got 2'):
+        itf.RAW['/gear/nose/imu'].encode(0, (1.0, 2.0))

@@ -20,6 +20,7 @@ import subprocess
 import sys
 
 from gear_hil.contract import topics
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -39,13 +40,15 @@ CONTRACT_V1 = {
     '/airframe/accel': 'geometry_msgs/msg/AccelStamped',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
+#: Contract v1.1 adds the airframe IMU, one topic per gear.
+CONTRACT_V1_1 = {**CONTRACT_V1, **{f'/gear/{g}/imu': 'sensor_msgs/msg/Imu' for g in GEARS}}
 #: Top-level modules that a pure module must not load.
 ROS_MODULES = ('rclpy', 'rosidl_runtime_py', 'rosidl_parser', 'std_msgs', 'sensor_msgs',
                'geometry_msgs', 'rosgraph_msgs', 'diagnostic_msgs', 'builtin_interfaces')
 
 
-def test_version_is_1():
-    assert topics.VERSION == 1
+def test_version_is_1_1():
+    assert topics.VERSION == '1.1'
 
 
 def test_the_safe_valve_position_is_the_neutral_spool():
@@ -69,28 +72,43 @@ def test_gears_are_the_three_contract_gears_in_order():
 def test_per_gear_topic_names(gear):
     assert topics.strut_topic(gear) == f'/gear/{gear}/strut'
     assert topics.valve_topic(gear) == f'/gear/{gear}/valve_cmd'
+    assert topics.imu_topic(gear) == f'/gear/{gear}/imu'
+    assert topics.imu_frame(gear) == f'{gear}_attachment'
 
 
-def test_topics_table_is_exactly_contract_v1():
-    assert topics.TOPICS == CONTRACT_V1
-    assert len(topics.TOPICS) == 11
+def test_topics_table_is_exactly_contract_v1_1():
+    assert topics.TOPICS == CONTRACT_V1_1
+    assert len(topics.TOPICS) == 14
+    assert topics.IMU_TOPICS == tuple(f'/gear/{g}/imu' for g in GEARS)
 
 
-@pytest.mark.parametrize('topic', sorted(CONTRACT_V1))
+@pytest.mark.parametrize('topic', sorted(CONTRACT_V1_1))
 def test_each_topic_has_its_contract_type(topic):
-    assert topics.TOPICS[topic] == CONTRACT_V1[topic]
+    assert topics.TOPICS[topic] == CONTRACT_V1_1[topic]
 
 
-def test_step_topics_are_all_but_diagnostics_in_table_order():
+def test_the_imu_carries_specific_force_and_reads_back_the_attachment_acceleration():
+    g = topics.STANDARD_GRAVITY_M_PER_S2
+    assert g == 9.80665
+    assert topics.imu_specific_force(0.0) == g  # at rest: +g up (REP 145)
+    assert topics.imu_accel(g) == 0.0
+    a = np.array([-3.0, 0.1, 12.5])
+    assert np.array_equal(topics.imu_accel(topics.imu_specific_force(a)), (a + g) - g)
+    assert np.allclose(topics.imu_accel(topics.imu_specific_force(a)), a, rtol=0, atol=2e-15)
+
+
+def test_step_topics_are_all_but_diagnostics_and_the_optional_imu_in_table_order():
     assert topics.DIAGNOSTICS not in topics.STEP_TOPICS
     assert set(topics.STEP_TOPICS) == set(CONTRACT_V1) - {'/diagnostics'}
     assert len(topics.STEP_TOPICS) == len(set(topics.STEP_TOPICS)) == 10
-    assert list(topics.STEP_TOPICS) == [t for t in topics.TOPICS if t != '/diagnostics']
+    assert list(topics.STEP_TOPICS) == [t for t in topics.TOPICS if t != '/diagnostics'
+                                        and t not in topics.IMU_TOPICS]
     assert isinstance(topics.STEP_TOPICS, tuple)
 
 
 @pytest.mark.parametrize('bad', ['tail', 'Nose', 'left', '', 'nose '])
-@pytest.mark.parametrize('func', [topics.strut_topic, topics.valve_topic])
+@pytest.mark.parametrize('func', [topics.strut_topic, topics.valve_topic, topics.imu_topic,
+                                  topics.imu_frame])
 def test_unknown_gear_raises_value_error_naming_it(func, bad):
     with pytest.raises(ValueError, match='unknown gear') as err:
         func(bad)
