@@ -20,3 +20,5 @@ plant_node:
       strut_rate_quantum_m_per_s: 0.0001
       latency_steps: 1                 # measurement delivered one step late
       dropout_probability: 0.001       # one strut sample in a thousand lost
+      imu_noise_std_m_per_s2: 0.02     # MEMS accelerometer, ~100 ug/sqrt(Hz) at 500 Hz
+      imu_quantum_m_per_s2: 0.005      # ~0.5 mg resolution (16 bits over +/-16 g)

@@ -66,6 +66,9 @@ plant_node:
       strut_rate_quantum_m_per_s: 0.0
       latency_steps: 0
       dropout_probability: 0.0
+      imu_noise_std_m_per_s2: 0.0
+      imu_quantum_m_per_s2: 0.0
+    publish_imu: false
 runway_node:
   ros__parameters:
     runway:
@@ -87,6 +90,7 @@ recorder_node:
   ros__parameters:
     output_path: bags/recording.mcap
     expected_steps: 30000
+    imu: false
     realtime: false
     flush_period_s: 0.5
     cpu_affinity: ''

@@ -17,9 +17,11 @@
 One process per gear, chosen by the parameter ``gear:=nose|left_main|right_main``; the
 law by ``controller`` (default ``pid``, the paper's; docs/controllers.md). Each strut
 sample (s, s_dot, Q at t_k) is answered by one valve command l_k stamped with its stamp.
-Bad samples, clock jumps and (real time only) stale strut data make it command the safe
-position and report ERROR on /diagnostics (gear_control.safety; docs/interfaces.md,
-"Controller safety").
+A law that needs the airframe IMU also reads /gear/<gear>/imu and answers each strut
+sample with the IMU sample of the same stamp (gear_hil.nodes.imu_pairing). Bad samples
+(one without its IMU sample, for such a law), clock jumps and (real time only) stale strut
+data make it command the safe position and report ERROR on /diagnostics
+(gear_control.safety; docs/interfaces.md, "Controller safety").
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from gear_control.safety import (Decision, end_of_run_step, FAULT_REPORT, RESUME
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
+from gear_hil.nodes.imu_pairing import ImuPairing
 from gear_hil.nodes.law_params import declare_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
 from rcl_interfaces.msg import ParameterDescriptor
@@ -60,8 +63,12 @@ class PidNode(Node):
         self.strut, self.valve = itf.RAW[itf.strut_topic(gear)], itf.RAW[itf.valve_topic(gear)]
         self.pub_valve = itf.publisher_factory(self, self.cfg.realtime)(itf.valve_topic(gear))
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
-        itf.subscription_factory(self, self.cfg.realtime, raw=True)(itf.strut_topic(gear),
-                                                                    self._on_strut)
+        sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
+        sub(itf.strut_topic(gear), self._on_strut)
+        self.pairing, self.imu_publishers = None, 0
+        if self.safe.needs_imu:  # contract v1.1: the IMU sample of each strut sample's stamp
+            self.pairing, self.imu = ImuPairing(), itf.RAW[itf.imu_topic(gear)]
+            sub(itf.imu_topic(gear), self._on_imu, matched=self._on_imu_matched)
         self._unreadable = 0
         # Stale data is a real-time fault only: in lockstep the plant is the time master and
         # waits for every answer (its controller timeout covers a silent controller).
@@ -94,7 +101,31 @@ class PidNode(Node):
                     self.get_logger().error(f'{bad}: dropped')
                 return
             t_ns, s, s_dot, force = bad.stamp_ns, math.nan, math.nan, math.nan
-        self._act(self.safe.sample(t_ns, s, s_dot, time.monotonic_ns(), force))
+        if self.pairing is None:
+            self._act(self.safe.sample(t_ns, s, s_dot, time.monotonic_ns(), force))
+        else:
+            if not self.imu_publishers and not self.pairing.lost:  # once: say why
+                self.get_logger().error(f'nothing publishes {itf.imu_topic(self.gear)}, which '
+                                        f'{self.law.name!r} needs (plant_node publish_imu, or '
+                                        'a rig bridge with an IMU): safe position')
+            self._answer(self.pairing.add_strut(t_ns, (s, s_dot, force), self.imu_publishers > 0))
+
+    def _on_imu(self, data: bytes) -> None:
+        try:
+            t_ns, (accel,) = self.imu.decode(data)
+        except itf.BadSample as bad:  # the wrong frame: its strut sample is a bad sample
+            if bad.stamp_ns is None:
+                self._unreadable += 1
+                return
+            t_ns, accel = bad.stamp_ns, math.nan
+        self._answer(self.pairing.add_imu(t_ns, accel))
+
+    def _on_imu_matched(self, status) -> None:
+        self.imu_publishers = status.current_count
+
+    def _answer(self, ready) -> None:
+        for t_ns, (s, s_dot, force), accel in ready:
+            self._act(self.safe.sample(t_ns, s, s_dot, time.monotonic_ns(), force, accel))
 
     def _on_check(self) -> None:
         self._act(self.safe.check(time.monotonic_ns()))  # CLOCK_MONOTONIC: the steady clock

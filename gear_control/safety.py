@@ -216,6 +216,7 @@ class SafeController:
             raise ValueError(f'dt_s and limit_m must be finite and > 0, got {dt_s!r}, {limit_m!r}')
         params.check(dt_s)
         self.law = law
+        self.needs_imu = bool(getattr(law, 'needs_imu', False))
         self.dt_s = float(dt_s)
         self.params = params
         self.passive = bool(passive)
@@ -269,11 +270,17 @@ class SafeController:
                                  f'{self._seconds(k)} s')
             if k < last:  # a new timeline: stale commands restart from it, a new run
                 self._stale_k, self._end_k = -1, None
+        bad = None
         if not self._good_values(s_m, s_dot_m_per_s):
+            bad = (BAD_SAMPLE, f's = {s_m!r} m, s_dot = {s_dot_m_per_s!r} m/s '
+                   f'(limits {self.params.strut_range_m:g} m, '
+                   f'{self.params.strut_rate_range_m_per_s:g} m/s)')
+        elif self.needs_imu and not math.isfinite(accel_m_per_s2):
+            bad = (BAD_SAMPLE, f'attachment acceleration {accel_m_per_s2!r} m/s^2: no IMU '
+                   'sample of this stamp, and the law needs one')
+        if bad is not None:
             self.counters['bad_samples'] += 1
-            fault = fault or (BAD_SAMPLE, f's = {s_m!r} m, s_dot = {s_dot_m_per_s!r} m/s '
-                              f'(limits {self.params.strut_range_m:g} m, '
-                              f'{self.params.strut_rate_range_m_per_s:g} m/s)')
+            fault = fault or bad
         if fault is not None:
             return Decision(fault[0], SAFE_VALVE_M, t_ns, self._enter(*fault))
         report = PERIODIC_REPORT if self.counters['answered'] % self._every == 0 else None

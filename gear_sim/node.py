@@ -17,7 +17,8 @@
 Lockstep (default): the time master. It publishes /clock and the strut samples of t_k and
 advances only when it holds the runway excitation and all three valve commands for t_k.
 Real time: it steps on the wall clock at 1/dt, applying the latest commands (zero-order
-hold). The run itself is gear_hil.nodes.plant_loop.PlantLoop (pure). Safety
+hold). With ``publish_imu`` each strut sample comes with its gear's IMU sample (contract
+v1.1). The run itself is gear_hil.nodes.plant_loop.PlantLoop (pure). Safety
 (gear_hil.nodes.lockstep.PlantInputs), emulator (gear_sim.emulator): see
 docs/interfaces.md, "Plant-side safety" and "Hardware emulator".
 """
@@ -61,6 +62,8 @@ class PlantNode(Node):
             return p
         self.pub_clock = readers(itf.CLOCK, 1 + cfg.recorders)
         self.pub_strut = [readers(itf.strut_topic(g), 1 + cfg.recorders) for g in GEARS]
+        self.pub_imu = [readers(itf.imu_topic(g), 1 + cfg.recorders) for g in GEARS
+                        if cfg.publish_imu]  # contract v1.1, only when asked
         self.pub_state = readers(itf.AIRFRAME_STATE, cfg.recorders)
         self.pub_accel, self.pub_diag = (pub(t) for t in (itf.AIRFRAME_ACCEL, itf.DIAGNOSTICS))
         sub = itf.subscription_factory(self, cfg.realtime, raw=True)
@@ -101,7 +104,7 @@ class PlantNode(Node):
         if self.done.done():  # a failed run still delivers its ERROR report
             wait_for_acks(self, [self.pub_diag] if self.done.result() is not True else [
                 self.pub_state, self.pub_accel, self.pub_diag, *self.pub_strut,
-                self.pub_clock], ACK_WAIT_S)
+                *self.pub_imu, self.pub_clock], ACK_WAIT_S)
 
     def _on_runway(self, data: bytes) -> None:
         if (got := self.loop.read(itf.RAW[itf.RUNWAY].decode, data, 'dropped')) is not None:
@@ -122,7 +125,9 @@ class PlantNode(Node):
     def sample(self, k: int, struts) -> None:
         t_ns = itf.step_time_ns(k, self.cfg.dt_s)
         self.pub_clock.publish(itf.RAW[itf.CLOCK].encode(t_ns))
-        for i, s, sd, force in struts:
+        for i, s, sd, force, a in struts:
+            if a is not None:  # the IMU first: its controller answers on the strut sample
+                self.pub_imu[i].publish(itf.RAW[itf.imu_topic(GEARS[i])].encode(t_ns, (a,)))
             self.pub_strut[i].publish(itf.RAW[itf.strut_topic(GEARS[i])].encode(
                 t_ns, (s, sd, force)))
 

@@ -190,7 +190,11 @@ class AirframePlant:
         sample, before the new command acts). The fuselage's acceleration does not depend
         on the runway inputs, only on the state and the active force.
         """
-        return self._row @ self._attach
+        return self.attachment_accel_of(self._row)
+
+    def attachment_accel_of(self, row: np.ndarray) -> np.ndarray:
+        """Return :meth:`attachment_accel` of a sample row [x_k, w_(k-1)] (ROW,), (3,)."""
+        return row @ self._attach
 
     def strut_deflection(self) -> np.ndarray:
         """Strut deflection s (m) at t_k, (..., 3): ``strut()[0]`` without the rate."""

@@ -184,10 +184,10 @@ def _merged(runs, wanted: Iterable[str]) -> dict[str, TopicColumns]:
 def load_run(path: str | Path, topics=None) -> dict[str, TopicArrays]:
     """Decode the contract topics of a recording into arrays, ordered by stamp.
 
-    ``path`` is an MCAP file or a rosbag2 directory; ``topics`` (default every step topic)
-    absent from the recording are skipped.
+    ``path`` is an MCAP file or a rosbag2 directory; ``topics`` (default every step topic
+    and the IMU topics) absent from the recording are skipped.
     """
-    wanted = list(topics or names.STEP_TOPICS)
+    wanted = list(topics or names.STEP_TOPICS + names.IMU_TOPICS)
     runs, _ = _read(path, wanted)
     return {topic: _arrays(cols) for topic, cols in _merged(runs, wanted).items()}
 
@@ -242,6 +242,8 @@ def _gear_signals() -> dict[str, tuple[str, str, int | str, str]]:
             f'runway_rate.{g}': (names.RUNWAY, 'velocity', g, 'm/s'),
             f'unsprung_disp.{g}': (names.AIRFRAME_STATE, 'position', f'{g}_unsprung', 'm'),
             f'unsprung_vel.{g}': (names.AIRFRAME_STATE, 'velocity', f'{g}_unsprung', 'm/s'),
+            # The airframe IMU (contract v1.1), gravity removed: z - g of the specific force.
+            f'attachment_accel.{g}': (names.imu_topic(g), 'linear_acceleration', 2, 'm/s^2'),
         })
     return out
 
@@ -289,6 +291,8 @@ def _signal(name: str, cols: TopicColumns) -> Signal | None:
         stamp, values = stamp[order], values[order]
     if name.startswith('force.'):  # effort at t_k is the force applied from t_{k-1}
         stamp, values = stamp[:-1], values[1:]
+    if name.startswith('attachment_accel.'):
+        values = names.imu_accel(values)
     return Signal(name, unit, stamp, values)
 
 
@@ -343,8 +347,8 @@ def load(path: str | Path, topics: Iterable[str] | None = None, *,
     ----------
     path : str or Path
     topics : iterable of str, optional
-        Decode only these topics (default every contract step topic, or those of
-        ``signals``).
+        Decode only these topics (default every contract step topic and the IMU topics,
+        or those of ``signals``).
     signals : iterable of str, optional
         Only these signals of :data:`SIGNALS` are needed: only their topics' fields are
         kept (less memory and time; the statistics table needs ``RESPONSES.values()``).
@@ -367,7 +371,7 @@ def load(path: str | Path, topics: Iterable[str] | None = None, *,
             fields.setdefault(topic, set()).add(field)
         if topics is None:
             topics = list(fields)
-    wanted = list(topics) if topics is not None else list(names.STEP_TOPICS)
+    wanted = list(topics) if topics is not None else list(names.STEP_TOPICS + names.IMU_TOPICS)
     runs, path = _read(path, wanted, progress, fields)
     merged = _merged(runs, wanted)
     signals = {}

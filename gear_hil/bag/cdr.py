@@ -39,8 +39,14 @@ __all__ = ['COLUMNAR_TYPES', 'Layout', 'cdr_stamp_ns', 'message_values', 'record
 COLUMNAR_TYPES = {
     'sensor_msgs/msg/JointState': ('position', 'velocity', 'effort'),
     'geometry_msgs/msg/AccelStamped': ('linear', 'angular'),
+    'sensor_msgs/msg/Imu': ('orientation', 'angular_velocity', 'linear_acceleration'),
     'rosgraph_msgs/msg/Clock': (),
 }
+#: sensor_msgs/Imu's float64 fields in wire order, with their lengths (the covariances are
+#: walked, not read).
+_IMU = (('orientation', 4), ('orientation_covariance', 9), ('angular_velocity', 3),
+        ('angular_velocity_covariance', 9), ('linear_acceleration', 3),
+        ('linear_acceleration_covariance', 9))
 _CDR_LE = b'\x00\x01'
 
 
@@ -124,6 +130,11 @@ def _walk_layout(type_name: str, data: bytes):
         cdr.string()  # header.frame_id
         if type_name == 'geometry_msgs/msg/AccelStamped':
             arrays = [('linear', cdr.f64s(3), 3), ('angular', cdr.f64s(3), 3)]
+        elif type_name == 'sensor_msgs/msg/Imu':
+            for field, n in _IMU:
+                offset = cdr.f64s(n)
+                if field in COLUMNAR_TYPES[type_name]:
+                    arrays.append((field, offset, n))
         else:
             names = tuple(cdr.string() for _ in range(cdr.u32()))
             for field in ('position', 'velocity', 'effort'):
@@ -143,6 +154,10 @@ def message_values(type_name: str,
     if type_name == 'geometry_msgs/msg/AccelStamped':
         lin, ang = msg.accel.linear, msg.accel.angular
         return stamp, {'linear': [lin.x, lin.y, lin.z], 'angular': [ang.x, ang.y, ang.z]}, None
+    if type_name == 'sensor_msgs/msg/Imu':
+        o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+        return stamp, {'orientation': [o.x, o.y, o.z, o.w], 'angular_velocity': [w.x, w.y, w.z],
+                       'linear_acceleration': [a.x, a.y, a.z]}, None
     return stamp, {f: list(getattr(msg, f)) for f in ('position', 'velocity', 'effort')}, tuple(
         msg.name)
 

@@ -165,15 +165,6 @@ def summary(config: SimConfig, result: SimResult, law: LawSetup | None = None) -
     return {'rms': result.rms(), 'units': {k: u for k, _, u in ROWS}, 'config': doc}
 
 
-def refuse_imu_law(law: LawSetup | None, dt_s: float) -> None:
-    """Raise CommandLineError for a law that needs the airframe IMU (not over DDS yet)."""
-    if law is not None and law.spec.needs_imu(law.params, dt_s):
-        raise CommandLineError(f'--controller {law.name}: the law needs the airframe IMU (the '
-                               'attachment acceleration), which contract v1 does not carry '
-                               'yet; over DDS run it without (compensated-skyhook: '
-                               'skyhook_damping_n_s_per_m: 0.0, docs/controllers.md)')
-
-
 def stability(config: SimConfig, law: LawSetup | None) -> dict:
     """Return the JSON block of the run's linearised closed-loop check (docs/controllers.md).
 

@@ -30,7 +30,7 @@ from typing import Iterator
 from gear_hil.base.errors import CommandLineError
 from gear_hil.base.gears import GEARS
 from gear_hil.base.params import from_mapping
-from gear_hil.cli.api import add_controller_options, analyse, law_from_args, refuse_imu_law
+from gear_hil.cli.api import add_controller_options, analyse, law_from_args
 from gear_hil.sim.simulate import SimConfig, simulate
 
 HELP = 'measure plant steps per second'
@@ -529,7 +529,6 @@ def law_bench(args: argparse.Namespace) -> int:
     config = from_mapping(SimConfig, {'mode': 'active', 'dt_s': 1.0 / rate,
                                       'duration_s': args.realtime_seconds, 'settle_s': 0.0})
     config, law = law_from_args(args, config)
-    refuse_imu_law(law, config.dt_s)
     name = 'pid' if law is None else law.name
     for line in law_bench_lines(args.pairs, args.realtime_seconds, law, name):
         print(line, flush=True)

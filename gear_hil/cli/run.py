@@ -28,7 +28,7 @@ from gear_hil.base.errors import CommandLineError
 from gear_hil.base.params import check_domain_id, from_mapping
 from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import (add_controller_options, add_run_options, add_runway_source,
-                              config_from_args, law_from_args, new_output, refuse_imu_law,
+                              config_from_args, law_from_args, new_output,
                               runway_source, stability, summary_config)
 
 HELP = 'the distributed HIL: six processes over DDS, recorded'
@@ -81,7 +81,6 @@ def main(args: argparse.Namespace) -> int:
     if args.domain_id is not None:
         check_domain_id(args.domain_id, '--domain-id')
     config, law = law_from_args(args, config_from_args(args, args.mode))
-    refuse_imu_law(law, config.dt_s)
     loop = stability(config, law)  # the linearised loop, checked before anything starts
     scenario = None
     if args.scenario is not None:

@@ -52,7 +52,8 @@ def main(args: argparse.Namespace) -> int:
         result = simulate(config, keep=out is not None, progress=bar, runway=runway, law=law)
     if out is not None:
         from gear_hil.nodes.export import write_offline_mcap
-        write_offline_mcap(out, config, result, {**config.to_dict(), **law_summary(law)})
+        imu = law is not None and law.spec.needs_imu(law.params, config.dt_s)
+        write_offline_mcap(out, config, result, {**config.to_dict(), **law_summary(law)}, imu)
         print(f'wrote {out}', file=sys.stderr)
     if args.json:
         doc = summary(config, result, law)

@@ -73,6 +73,10 @@ class PlantNodeParams(Params):
                                     choices=('fail', 'passive'))
     emulator: EmulatorParams = param(EmulatorParams(), 'hardware emulator: sensor noise, '
                                      'quantisation, latency, dropouts')
+    publish_imu: bool = param(False, 'publish the airframe IMU, /gear/<gear>/imu, with each '
+                              'strut sample (for a law that needs it: gear-hil run sets it); '
+                              "step 0 then waits for each gear's controller and the "
+                              'recorders to subscribe to it too')
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -142,6 +146,8 @@ class RecorderParams(Params):
     output_path: str = param('', 'MCAP file to create (never overwritten)')
     expected_steps: int = param(0, 'lockstep: finish once every step topic has this many '
                                 'messages (0: record until stopped)', min=0)
+    imu: bool = param(False, 'record the airframe IMU topics too (the plant publishes them): '
+                      'step topics then, waited for before step 0 and counted to the end')
     realtime: bool = param(False, 'real-time QoS instead of lockstep')
     run_config_json: str = param('{}', 'run configuration, embedded as MCAP metadata')
     flush_period_s: float = param(0.5, 'close the open chunk at least this often (wall)',

@@ -30,21 +30,30 @@ from gear_hil.bag.writer import McapWriter
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
 from gear_hil.sim.simulate import SimConfig, SimResult
-from gear_sim import OUTPUTS
+from gear_sim import AirframePlant, OUTPUTS, ROW
+from gear_sim.model import N_STATE
 import numpy as np
 
 
 def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
-                       run_config: dict | None = None) -> dict[str, int]:
-    """Write a kept single run to ``path`` (never overwritten); return message counts."""
+                       run_config: dict | None = None, imu: bool = False) -> dict[str, int]:
+    """Write a kept single run to ``path`` (never overwritten); return message counts.
+
+    ``imu``: write the airframe IMU topics too, as a plant with ``publish_imu`` does (the
+    run's law needs them).
+    """
     if result.rows is None or result.batch is not None:
         raise ValueError('write_offline_mcap needs a single run simulated with keep=True')
     signals = result.signals.values
+    plant = AirframePlant(config.plant, config.dt_s) if imu else None
+    sample_row = np.zeros(ROW)  # [x_k, w_(k-1)]: the plant's row when it samples t_k
     idx = {n: i for i, n in enumerate(OUTPUTS)}
     meta = {'config': json.dumps(run_config or config.to_dict()), 'version': __version__,
             'interface_version': str(itf.VERSION), 'timing': 'offline'}
+    topics = itf.recorded_topics(imu)
     with McapWriter(path, metadata={'gear_hil': meta}) as w:
-        for topic, type_name in itf.TOPICS.items():
+        for topic in topics:
+            type_name = itf.TOPICS[topic]
             qos = qos_profiles_yaml([itf.topic_qos(topic, False)])
             w.add_channel(topic, type_name, metadata={'offered_qos_profiles': qos})
 
@@ -58,6 +67,11 @@ def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
             w.write(itf.RUNWAY, raw[itf.RUNWAY].encode(
                 t_ns, [sig[f'{g}_elevation_m'] for g in GEARS]
                 + [sig[f'{g}_elevation_rate_m_per_s'] for g in GEARS]), t_ns)
+            if plant is not None:
+                sample_row[:N_STATE] = result.rows[k, :N_STATE]
+                for g, a in zip(GEARS, plant.attachment_accel_of(sample_row)):
+                    w.write(itf.imu_topic(g), raw[itf.imu_topic(g)].encode(t_ns, (a,)), t_ns)
+                sample_row[N_STATE:] = result.rows[k, N_STATE:]
             for i, g in enumerate(GEARS):
                 w.write(itf.strut_topic(g), raw[itf.strut_topic(g)].encode(t_ns, (
                     sig[f'{g}_strut_m'], sig[f'{g}_strut_rate_m_per_s'], prev_force[i])), t_ns)
@@ -69,5 +83,5 @@ def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
             prev_force = [sig[f'{g}_active_force_n'] for g in GEARS]
         counts = dict(w.counts)
         w.add_metadata('gear_hil.counts', {'expected_steps': str(config.n_steps),
-                                           **{t: str(counts.get(t, 0)) for t in itf.TOPICS}})
+                                           **{t: str(counts.get(t, 0)) for t in topics}})
     return counts

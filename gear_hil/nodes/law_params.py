@@ -59,8 +59,7 @@ def declare_law(node: Node, gear: str) -> NodeLaw:
     Raises
     ------
     ParameterError
-        One line: an unknown law, a bad parameter, or a law that needs the airframe IMU,
-        which contract v1 does not carry.
+        One line: an unknown law or a bad parameter.
 
     """
     name = node.declare_parameter('controller', 'pid', ParameterDescriptor(
@@ -82,8 +81,4 @@ def declare_law(node: Node, gear: str) -> NodeLaw:
         law = spec.construct(law_params, cfg.dt_s, gear)
     except LawError as exc:
         raise ParameterError('controller', str(exc)) from None
-    if getattr(law, 'needs_imu', False):
-        raise ParameterError('controller', f'{name!r} needs the airframe IMU (the attachment '
-                             'acceleration), which contract v1 does not carry yet; over DDS '
-                             'run a law without it (docs/controllers.md, "Over DDS")')
     return NodeLaw(name, cfg, law, law_params, cfg.command_limit_m)

@@ -43,8 +43,11 @@ import numpy as np
 class Outbox(Protocol):
     """Where the run's messages go (the node's publishers), called in the run's order."""
 
-    def sample(self, k: int, struts: list[tuple[int, float, float, float]]) -> None:
-        """Publish /clock and the strut samples (gear index, s, s_dot, Q) of t_k."""
+    def sample(self, k: int, struts: list[tuple[int, float, float, float, float]]) -> None:
+        """Publish /clock and the strut samples (gear index, s, s_dot, Q, a) of t_k.
+
+        a is the attachment acceleration for the IMU topic, or None when it is off.
+        """
 
     def airframe(self, k: int, signals: dict[str, float]) -> None:
         """Publish /airframe/state and /airframe/accel of step k."""
@@ -95,11 +98,16 @@ class PlantLoop:
         return self.stepper
 
     def _sample(self, k: int) -> None:
-        """Send /clock and the strut samples of t_k (effort: the force held until t_k)."""
+        """Send /clock and the strut samples of t_k (effort: the force held until t_k).
+
+        With ``publish_imu``, each gear's IMU sample of t_k goes with its strut sample.
+        """
         self._sent = self.clock()
-        s, sd, sent = sensed(self.emulator, *self.core.strut())
+        accel = self.core.attachment_accel() if self.cfg.publish_imu else None
+        s, sd, a, sent = sensed(self.emulator, *self.core.strut(), accel)
         force = self.row[ROW - 3:]
-        self.out.sample(k, [(i, s[i], sd[i], force[i]) for i in range(len(GEARS))
+        self.out.sample(k, [(i, s[i], sd[i], force[i], None if a is None else a[i])
+                            for i in range(len(GEARS))
                             if sent[i]])  # a dropout (emulator, real time): not sent
 
     def read(self, parse, msg, what: str):

@@ -64,10 +64,14 @@ class RecorderNode(Node):
         sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
         self.subs = {}
         self.peers = PeerGate()  # ready: a publisher on every step topic
-        for topic, type_name in itf.TOPICS.items():
+        # The IMU topics only when told: a recording without them is the same as before v1.1.
+        self.step_topics = itf.STEP_TOPICS + (itf.IMU_TOPICS if self.cfg.imu else ())
+        self.topics = itf.recorded_topics(self.cfg.imu)
+        for topic in self.topics:
+            type_name = itf.TOPICS[topic]
             qos = qos_profiles_yaml([itf.topic_qos(topic, self.cfg.realtime)])
             self.writer.add_channel(topic, type_name, metadata={'offered_qos_profiles': qos})
-            matched = self.peers.matched(topic) if topic in itf.STEP_TOPICS else None
+            matched = self.peers.matched(topic) if topic in self.step_topics else None
             self.subs[topic] = sub(topic, lambda data, t=topic: self._on_message(t, data),
                                    matched=matched)
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
@@ -93,9 +97,9 @@ class RecorderNode(Node):
                 self.get_logger().info(f'recording to {self.cfg.output_path} '
                                        f'(t = {self.last_stamp_ns * 1e-9:.3f} s)')
             n = self.cfg.expected_steps
-            short = [t for t in itf.STEP_TOPICS if n and counts.get(t, 0) < n]
+            short = [t for t in self.step_topics if n and counts.get(t, 0) < n]
             statuses.append((itf.OK, 'recording', {
-                'expected_steps': n, **{t: counts.get(t, 0) for t in itf.TOPICS},
+                'expected_steps': n, **{t: counts.get(t, 0) for t in self.topics},
                 'topics_short_of_expected': len(short)}))
         if ready:
             statuses.append((itf.OK, text, None))
@@ -116,7 +120,7 @@ class RecorderNode(Node):
         n = self.cfg.expected_steps
         if n and topic != itf.DIAGNOSTICS and not self.done.done():
             counts = self.writer.counts
-            if all(counts.get(t, 0) >= n for t in itf.STEP_TOPICS):
+            if all(counts.get(t, 0) >= n for t in self.step_topics):
                 self.done.set_result(True)
 
     def close(self) -> None:
@@ -126,7 +130,7 @@ class RecorderNode(Node):
         counts = self.writer.counts
         self.writer.add_metadata('gear_hil.counts', {
             'expected_steps': str(self.cfg.expected_steps),
-            **{t: str(counts.get(t, 0)) for t in itf.TOPICS}})
+            **{t: str(counts.get(t, 0)) for t in self.topics}})
         self.writer.finish()
         self.get_logger().info(f'wrote {sum(counts.values())} messages to '
                                f'{self.cfg.output_path}')

@@ -40,6 +40,7 @@ from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
 from gear_hil.base.params import param, Params
 from gear_hil.base.steps import step_time_ns
+from gear_hil.contract.topics import imu_accel, imu_specific_force
 from gear_hil.sim.stats import RunningMoments
 from gear_sim import AirframePlant, OUTPUTS, PlantParams, ROW, Signals
 from gear_sim.errors import UnstableError
@@ -168,8 +169,10 @@ def _law_control(law: LawSetup, plant: AirframePlant, dt: float, batch: int | No
     """Return the control step of any law: the plant's strut sample at t_k -> l_k (..., 3).
 
     The sample is what the plant node publishes: s, its rate and the force held over the
-    previous step, with the attachment-point acceleration when the law needs the IMU. The
-    command is clipped to the valve's travel ``limit_m``, as the controller node clips it.
+    previous step, with the attachment-point acceleration when the law needs the IMU, as a
+    controller reads it from the IMU topic (z - g of the published a + g, the same bits).
+    The command is clipped to the valve's travel ``limit_m``, as the controller node clips
+    it.
     """
     bank = law.spec.bank(law.params, dt, batch)
     imu = bool(getattr(bank, 'needs_imu', False))
@@ -177,7 +180,7 @@ def _law_control(law: LawSetup, plant: AirframePlant, dt: float, batch: int | No
 
     def control() -> np.ndarray:
         s, s_dot = plant.strut()
-        accel = plant.attachment_accel() if imu else nan
+        accel = imu_accel(imu_specific_force(plant.attachment_accel())) if imu else nan
         sample = StrutSample(step_time_ns(plant.step_index, dt), s, s_dot,
                              plant.active_force(), accel)
         try:

@@ -166,6 +166,9 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
                                         expected_steps=0 if realtime else config.n_steps,
                                         run_config_json=json.dumps(run_config)),
     }
+    if law is not None and law.spec.needs_imu(law.params, config.dt_s):  # contract v1.1
+        params['plant_node'] = params['plant_node'].replace(publish_imu=True)
+        params['recorder_node'] = params['recorder_node'].replace(imu=True)
     for g in GEARS:
         passive = config.mode == 'passive'
         # A law's commands are clipped to the valve's travel, as offline (the PID's to its
@@ -247,6 +250,8 @@ class DistributedRun:
         self.scenario, self.progress = scenario, progress
         self.log_dir, self.params, self.params_file, self.remaps = (log_dir, params,
                                                                     params_file, remaps)
+        #: The plant publishes the airframe IMU (a law that needs it).
+        self.imu = bool(params['plant_node']['ros__parameters']['publish_imu'])
         self.env = isolated_env(domain_id)
         #: Every process started, in start order (restarts too); ``current``: the newest
         #: instance of each.
@@ -447,7 +452,8 @@ class DistributedRun:
             finally:
                 if self._previous is not None:
                     restore_handlers(self._previous)
-        counts, lost, extra = _check_counts(self.out_path, self.config.n_steps, self.realtime)
+        counts, lost, extra = _check_counts(self.out_path, self.config.n_steps, self.realtime,
+                                            self.imu)
         self.outcome = RunOutcome(self.out_path, codes, counts, self.config.n_steps,
                                   self.log_dir, self.interrupted, lost, extra,
                                   self.plant_finished, self.faults.events,
@@ -539,17 +545,21 @@ def _progress_of(log_path: Path) -> int:
     return 0
 
 
-def _check_counts(out_path: Path, n_steps: int, realtime: bool):
-    """Return (counts, missing per step topic, surplus per step topic) of a recording."""
+def _check_counts(out_path: Path, n_steps: int, realtime: bool, imu: bool = False):
+    """Return (counts, missing per step topic, surplus per step topic) of a recording.
+
+    ``imu``: the plant published the IMU topics, which are step topics then.
+    """
     from gear_hil.bag.reader import read_run
     from gear_hil.base.errors import RecordingError
-    from gear_hil.contract.topics import STEP_TOPICS
+    from gear_hil.contract.topics import IMU_TOPICS, STEP_TOPICS
 
+    step_topics = STEP_TOPICS + (IMU_TOPICS if imu else ())
     try:
         counts = dict(read_run(out_path).counts)
     except (RecordingError, OSError):
-        return {}, {t: n_steps for t in STEP_TOPICS}, {}
-    got = {t: counts.get(t, 0) for t in STEP_TOPICS}
+        return {}, {t: n_steps for t in step_topics}, {}
+    got = {t: counts.get(t, 0) for t in step_topics}
     # Real time drops nothing by design but must have run every step of the plant.
     lost = {t: n_steps - g for t, g in got.items() if g < n_steps
             and (not realtime or t == '/clock')}

@@ -289,3 +289,64 @@ def test_a_timeout_not_above_one_period_is_a_parameter_error(ros):
     with pytest.raises(ParameterError) as info:
         ros.build(PidNode, gear='nose', dt_s=0.002, **{'safety.strut_timeout_s': 0.001})
     assert info.value.field == 'safety.strut_timeout_s'
+
+
+# -- a law that needs the airframe IMU (contract v1.1) ----------------------------------------
+
+class ImuPeer(StrutPeer):
+    """A plant that publishes strut and IMU samples of one gear, in the order asked."""
+
+    def __init__(self, ros, node, imu=True):
+        super().__init__(ros, node)
+        self.diag = []
+        itf.subscription_factory(self.node, False)(
+            itf.DIAGNOSTICS, lambda m: self.diag.extend(m.status))
+        self.imu = itf.publisher_factory(self.node, False)(itf.imu_topic(self.gear)) \
+            if imu else None
+        if imu:
+            assert ros.spin_until(lambda: self.imu.get_subscription_count() >= 1
+                                  and node.imu_publishers >= 1)
+
+    def send_pair(self, k, s, sd, q, a, imu_first):
+        t = itf.step_time_ns(k, DT)
+        strut = itf.strut_msg(self.gear, t, s, sd, q)
+        imu = itf.imu_msg(self.gear, t, a)
+        for pub, msg in ((self.imu, imu), (self.pub, strut))[::1 if imu_first else -1]:
+            pub.publish(msg)
+
+
+def _imu_samples(n):
+    return [(0.001 * math.sin(0.3 * k), 0.05 * math.cos(0.3 * k), 100.0 * k,
+             2.0 * math.sin(0.45 * k)) for k in range(n)]
+
+
+def test_an_imu_law_answers_each_strut_sample_with_the_imu_sample_of_its_stamp(ros):
+    from gear_control.law import StrutSample
+    from gear_control.skyhook import CompensatedSkyhook
+
+    node = ros.build(PidNode, gear='right_main', dt_s=DT, controller='compensated-skyhook')
+    assert node.safe.needs_imu and node.pairing is not None
+    peer = ImuPeer(ros, node)
+    data = _imu_samples(40)
+    for k, (s, sd, q, a) in enumerate(data):  # lockstep: the next pair once this one answered
+        peer.send_pair(k, s, sd, q, a, imu_first=k % 3 == 0)
+        assert ros.spin_until(lambda: len(peer.answers) == k + 1)
+    ref = CompensatedSkyhook(CompensatedSkyhook.default_params('right_main'), DT)
+    want = [(itf.step_time_ns(k, DT), ref.update(StrutSample(
+        itf.step_time_ns(k, DT), s, sd, q, (a + itf.STANDARD_GRAVITY_M_PER_S2)
+        - itf.STANDARD_GRAVITY_M_PER_S2))) for k, (s, sd, q, a) in enumerate(data)]
+    assert peer.answers == want
+    assert len({v for _, v in want}) > 10 and node.pairing.lost == 0
+
+
+def test_an_imu_law_without_an_imu_publisher_commands_the_safe_position_and_says_why(ros):
+    node = ros.build(PidNode, gear='nose', dt_s=DT, controller='skyhook')
+    peer = ImuPeer(ros, node, imu=False)
+    for k in range(3):
+        peer.send(k, 0.001)
+        assert ros.spin_until(lambda: len(peer.answers) == k + 1)
+    assert peer.answers == [(itf.step_time_ns(k, DT), SAFE_VALVE_M) for k in range(3)]
+    assert ros.spin_until(lambda: any(st.level == bytes([itf.ERROR]) for st in peer.diag))
+    err = next(st for st in peer.diag if st.level == bytes([itf.ERROR]))
+    assert 'no IMU sample of this stamp' in err.message
+    assert node.safe.counters['bad_samples'] == 3

@@ -450,3 +450,22 @@ def test_a_law_whose_reset_and_terms_raise_never_stops_the_controller():
     assert 'reset raised RuntimeError: cannot reset' in g.message
     assert g.counters['law_errors'] == 2  # the update and the reset
     assert g.status_values()['saturated'] is False
+
+
+def test_a_law_that_needs_the_imu_gets_no_sample_without_it_a_bad_sample_instead():
+    law = _Flaky()
+    law.needs_imu = True
+    g = SafeController(law, SafetyParams(resume_after_samples=2), dt_s=DT, limit_m=0.001)
+    assert g.needs_imu
+    d = g.sample(stamp(0), 0.001, 2.0, 0, force_n=0.0)  # accel NaN: no IMU sample
+    assert (d.condition, d.command_m, d.report) == (BAD_SAMPLE, SAFE_VALVE_M, 'fault')
+    assert 'no IMU sample of this stamp' in g.message and law.seen == []
+    assert g.counters['bad_samples'] == 1
+    d = g.sample(stamp(1), float('nan'), 2.0, MS, accel_m_per_s2=float('nan'))
+    assert d.condition == BAD_SAMPLE and g.counters['bad_samples'] == 2  # counted once
+    for k in (2, 3):
+        d = g.sample(stamp(k), 0.001, 2.0, k * MS, accel_m_per_s2=0.5)
+    assert d.condition == OK and law.seen[-1].attachment_accel_m_per_s2 == 0.5
+    # A law without the IMU takes NaN as it is.
+    other = SafeController(_Flaky(), SafetyParams(), dt_s=DT, limit_m=0.001)
+    assert not other.needs_imu and other.sample(stamp(0), 0.001, 2.0, 0).condition == OK

@@ -148,7 +148,9 @@ def test_emulator_for_and_sensed():
     assert emulator_for(EmulatorParams()) is None
     s, sd = np.array([1e-3, 2e-3, 3e-3]), np.zeros(3)
     got = sensed(None, s, sd)
-    assert got[0] is s and got[1] is sd and list(got[2]) == [True] * 3
+    assert got[0] is s and got[1] is sd and got[2] is None and list(got[3]) == [True] * 3
+    a = np.array([0.5, -1.0, 2.0])
+    assert sensed(None, s, sd, a)[2] is a
     emu = emulator_for(EmulatorParams(enabled=True, strut_quantum_m=1e-3))
     assert isinstance(emu, SensorEmulator)
     assert np.array_equal(sensed(emu, np.array([1.4e-3, 0.0, -2.6e-3]), sd)[0],
@@ -164,7 +166,8 @@ def test_shipped_emulator_params_file_enables_every_imperfection_with_float_lite
     e = cfg.emulator
     assert e.enabled and e.latency_steps >= 1
     assert min(e.strut_noise_std_m, e.strut_rate_noise_std_m_per_s, e.strut_quantum_m,
-               e.strut_rate_quantum_m_per_s, e.dropout_probability) > 0.0
+               e.strut_rate_quantum_m_per_s, e.dropout_probability, e.imu_noise_std_m_per_s2,
+               e.imu_quantum_m_per_s2) > 0.0
     assert cfg.plant.actuator.valve_time_constant_s > 0.0
     assert cfg.plant.actuator.transport_delay_s > 0.0
     for key, value in values['emulator'].items():
@@ -172,3 +175,40 @@ def test_shipped_emulator_params_file_enables_every_imperfection_with_float_lite
             assert isinstance(value, float), f'{key}: write a double with a decimal point'
     for value in values['plant']['actuator'].values():
         assert isinstance(value, float)
+
+
+def test_the_imu_shares_latency_and_dropouts_and_leaves_the_strut_stream_unchanged():
+    p = EmulatorParams(enabled=True, seed=3, strut_noise_std_m=1e-4, latency_steps=2,
+                       dropout_probability=0.3, imu_noise_std_m_per_s2=0.05,
+                       imu_quantum_m_per_s2=0.01)
+    with_imu, without = SensorEmulator(p, hold=True), SensorEmulator(p, hold=True)
+    exact = SensorEmulator(EmulatorParams(enabled=True, latency_steps=2), hold=True)
+    rng = np.random.default_rng(0)
+    for k in range(200):
+        s, sd, a = rng.standard_normal((3, 3))
+        m, m0, mx = with_imu.measure(s, sd, a), without.measure(s, sd), exact.measure(s, sd, a)
+        assert m0.accel_m_per_s2 is None
+        # The strut measurements of the seed are the same with or without the IMU.
+        assert np.array_equal(m.deflection_m, m0.deflection_m)
+        assert np.array_equal(m.dropped, m0.dropped)
+        assert np.array_equal(mx.accel_m_per_s2, mx.accel_m_per_s2)
+        if k < 2:
+            continue
+        # Quantised to 0.01 m/s^2 and, where nothing was lost, within 6 sigma of the value
+        # of two steps earlier (the latency).
+        q = m.accel_m_per_s2 / 0.01
+        assert np.allclose(q, np.round(q), atol=1e-9)
+        fresh = ~m.dropped
+        assert np.all(np.abs(m.accel_m_per_s2 - mx.accel_m_per_s2)[fresh] < 6 * 0.05 + 0.005)
+    assert with_imu.dropouts.sum() > 0
+
+
+def test_a_lost_sample_holds_the_imu_with_the_strut_in_lockstep():
+    p = EmulatorParams(enabled=True, dropout_probability=1.0)
+    emu = SensorEmulator(p, hold=True)
+    first = emu.measure(np.ones(3), np.ones(3), np.full(3, 2.0))
+    assert np.array_equal(first.accel_m_per_s2, np.zeros(3))  # nothing delivered yet
+    p = EmulatorParams(enabled=True, dropout_probability=0.0)
+    emu = SensorEmulator(p, hold=False)
+    got = emu.measure(np.ones(3), np.ones(3), np.full(3, 2.0))
+    assert np.array_equal(got.accel_m_per_s2, np.full(3, 2.0)) and got.delivered.all()

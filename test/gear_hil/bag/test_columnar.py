@@ -84,7 +84,7 @@ def _assert_equals_library(path, cols, topics=None):
 
 def test_every_topic_equals_the_library_decoder(recording):
     cols = read_columns(recording)
-    assert list(cols.topics) == list(itf.TOPICS)  # order of registration
+    assert list(cols.topics) == list(itf.recorded_topics())  # order of registration
     _assert_equals_library(recording, cols)
     assert cols.finished and cols.profile == 'ros2'
     assert set(cols.metadata) == {'gear_hil', 'gear_hil.counts'}

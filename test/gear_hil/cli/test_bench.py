@@ -74,7 +74,6 @@ def test_child_cpu_reads_each_node_childs_cpu_time():
 
 
 @pytest.mark.parametrize('argv, needle', [
-    (['bench', '--controller', 'compensated-skyhook'], 'needs the airframe IMU'),
     (['bench', '--controller', 'skyhook', '--pairs', '0'], '--pairs: must be >= 1'),
     (['bench', '--controller', 'skyhook', '--realtime-seconds', '0'], '--realtime-seconds'),
     (['bench', '--controller', 'nope'], "unknown controller 'nope'"),

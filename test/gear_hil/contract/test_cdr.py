@@ -161,7 +161,7 @@ def test_encode_refuses_the_wrong_count_and_a_stamp_past_int32_seconds():
 
 
 def _imu_msg(t_ns, v):
-    """A sensor_msgs/Imu with its 37 float64 fields from ``v`` in wire order."""
+    """Return a sensor_msgs/Imu with its 37 float64 fields from ``v`` in wire order."""
     from sensor_msgs.msg import Imu
 
     msg = Imu()

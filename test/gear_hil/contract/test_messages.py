@@ -448,7 +448,7 @@ def test_imu_message_carries_specific_force_and_marks_the_unknown_fields(gear):
 
 def test_imu_of_another_frame_is_refused():
     msg = itf.imu_msg('nose', 0, 0.0)
-    with pytest.raises(ValueError, match="/gear/left_main/imu: expected frame_id "
+    with pytest.raises(ValueError, match='/gear/left_main/imu: expected frame_id '
                                          "left_main_attachment, got 'nose_attachment'"):
         itf.imu_value('left_main', msg)
 

@@ -81,8 +81,9 @@ def test_file_is_a_finished_ros2_recording_of_every_contract_topic(run):
     rec = run['rec']
     assert rec.finished
     assert rec.profile == 'ros2'
-    assert list(rec.topics) == list(topics.TOPICS)
-    for topic, type_name in topics.TOPICS.items():
+    assert list(rec.topics) == list(topics.recorded_topics())
+    for topic in topics.recorded_topics():
+        type_name = topics.TOPICS[topic]
         assert rec[topic].type_name == type_name
         assert rec[topic].message_encoding == 'cdr'
 
@@ -108,11 +109,11 @@ def test_metadata(run):
     gh = meta['gear_hil']
     assert json.loads(gh['config']) == run['cfg'].to_dict()
     assert gh['version'] == __version__
-    assert gh['interface_version'] == '1'
+    assert gh['interface_version'] == '1.1'
     assert gh['timing'] == 'offline'
     counts = meta['gear_hil.counts']
     assert counts['expected_steps'] == '600'
-    assert {t: int(counts[t]) for t in topics.TOPICS} == run['counts']
+    assert {t: int(counts[t]) for t in topics.recorded_topics()} == run['counts']
 
 
 def test_runway_messages(run, assert_close):
@@ -164,7 +165,8 @@ def test_rosbags_reads_the_file_with_the_same_values(run, assert_close):
     sig = run['sig']
     with AnyReader([Path(run['path'])]) as reader:
         conns = {c.topic: c for c in reader.connections}
-        assert {t: c.msgtype for t, c in conns.items()} == topics.TOPICS
+        assert {t: c.msgtype for t, c in conns.items()} == {
+            t: topics.TOPICS[t] for t in topics.recorded_topics()}
         assert {t: c.msgcount for t, c in conns.items()} == run['counts']
         for topic, conn in conns.items():
             (qos,) = conn.ext.offered_qos_profiles
@@ -266,3 +268,43 @@ def test_refuses_a_batch(tmp_path):
     with pytest.raises(ValueError, match='single run'):
         write_offline_mcap(path, cfg, res)
     assert not path.exists()
+
+
+def test_with_the_imu_the_file_holds_each_gears_imu_sample_as_the_plant_publishes_it(tmp_path):
+    from gear_control.laws import LawSetup, load_law
+    from gear_hil.analysis.signals import load, load_run
+    from gear_sim import AirframePlant
+
+    cfg = _config()
+    spec = load_law('compensated-skyhook')
+    res = simulate(cfg, keep=True, law=LawSetup(spec, spec.params()))
+    path = tmp_path / 'imu.mcap'
+    counts = write_offline_mcap(path, cfg, res, imu=True)
+    n = cfg.n_steps
+    assert list(read_run(path).topics) == list(topics.recorded_topics(imu=True))
+    assert all(counts[t] == n for t in topics.IMU_TOPICS)
+    # The plant stepped again with the run's commands: its IMU reading at each t_k.
+    plant, runway = AirframePlant(cfg.plant, cfg.dt_s), res.signals
+    want = np.empty((n, 3))
+    for k in range(n):
+        want[k] = plant.attachment_accel()
+        plant.step(res.valve_command_m[k], [runway[f'{g}_elevation_m'][k] for g in GEARS],
+                   [runway[f'{g}_elevation_rate_m_per_s'][k] for g in GEARS])
+    arrays, signals = load_run(path), load(path).signals
+    for i, g in enumerate(GEARS):
+        imu = arrays[topics.imu_topic(g)]
+        assert np.array_equal(imu.stamp_ns, arrays[topics.strut_topic(g)].stamp_ns)
+        z = imu['linear_acceleration'][:, 2]
+        np.testing.assert_allclose(z - 9.80665, want[:, i], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(signals[f'attachment_accel.{g}'].values, want[:, i],
+                                   rtol=0, atol=1e-9)
+        assert np.array_equal(imu['orientation'][0], [0.0, 0.0, 0.0, 1.0])
+    assert np.abs(want).max() > 0.1
+    # rosbags reads it as a sensor_msgs/Imu in the gear's frame.
+    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        conn = [c for c in reader.connections if c.topic == '/gear/left_main/imu']
+        msgs = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(conn)]
+    assert len(msgs) == n and msgs[5].header.frame_id == 'left_main_attachment'
+    assert msgs[5].linear_acceleration.z == arrays['/gear/left_main/imu'][
+        'linear_acceleration'][5, 2]
+    assert msgs[5].orientation_covariance[0] == -1.0

@@ -56,16 +56,18 @@ def message(topic, k):
             return itf.strut_msg(g, t, 0.001 * k, 0.01, 100.0 * k)
         if topic == itf.valve_topic(g):
             return itf.valve_msg(g, t, -0.0001 * k)
+        if topic == itf.imu_topic(g):
+            return itf.imu_msg(g, t, 0.01 * k)
     raise KeyError(topic)
 
 
 class Publisher:
-    """A test peer publishing on every contract topic."""
+    """A test peer publishing on every contract topic a recording holds."""
 
-    def __init__(self, ros):
+    def __init__(self, ros, imu=False):
         self.node = ros.peer('recorder_peer')
         pub = itf.publisher_factory(self.node, False)
-        self.pubs = {topic: pub(topic) for topic in itf.TOPICS}
+        self.pubs = {topic: pub(topic) for topic in itf.recorded_topics(imu)}
         assert ros.spin_until(lambda: all(p.get_subscription_count() >= 1
                                           for p in self.pubs.values()))
 
@@ -120,9 +122,10 @@ def test_records_every_topic_until_expected_steps_then_reads_back(ros, tmp_path)
     node.close()                                # idempotent
     run = read_run(path)
     assert run.finished and run.profile == 'ros2'
-    assert set(run.topics) == set(itf.TOPICS)
+    assert set(run.topics) == set(itf.recorded_topics())  # no IMU topic unless told
     assert {t: run.counts[t] for t in itf.STEP_TOPICS} == {t: N for t in itf.STEP_TOPICS}
-    for topic, type_name in itf.TOPICS.items():
+    for topic in itf.recorded_topics():
+        type_name = itf.TOPICS[topic]
         rec = run[topic]
         assert rec.type_name == type_name and rec.message_encoding == 'cdr'
         assert rec.channel_metadata['offered_qos_profiles'] == qos_profiles_yaml(
@@ -217,3 +220,23 @@ def test_bad_parameter_is_a_parameter_error_naming_it(ros, tmp_path, name, value
     with pytest.raises(ParameterError) as info:
         ros.build(RecorderNode, **params)
     assert info.value.field == name
+
+
+def test_told_of_the_imu_the_recorder_waits_for_its_topics_and_counts_them(ros, tmp_path):
+    path = tmp_path / 'imu.mcap'
+    node = ros.build(KeepingRecorder, output_path=str(path), expected_steps=N, imu=True)
+    peer = Publisher(ros, imu=True)  # matched on the IMU topics too: they are step topics
+    for k in range(N):
+        for topic in itf.STEP_TOPICS:
+            peer.send(topic, k)
+    assert ros.spin_until(lambda: all(node.writer.counts[t] == N for t in itf.STEP_TOPICS))
+    assert not node.done.done()  # the IMU samples are not all in yet
+    for k in range(N):
+        for topic in itf.IMU_TOPICS:
+            peer.send(topic, k)
+    assert ros.spin_until(lambda: node.done.done())
+    node.close()
+    run = read_run(path)
+    assert list(run.topics) == list(itf.recorded_topics(imu=True))
+    assert all(run.counts[t] == N for t in itf.IMU_TOPICS)
+    assert run['/gear/nose/imu'].type_name == 'sensor_msgs/msg/Imu'

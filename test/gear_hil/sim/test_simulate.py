@@ -123,8 +123,9 @@ def test_the_pid_as_a_law_is_the_default_run_bit_for_bit():
 
 
 def test_a_law_run_follows_the_documented_step_order():
-    # Sample s, sdot, the held Q and the attachment acceleration at t_k, run the law,
-    # hold l_k over [t_k, t_k + dt): written out by hand with one law per gear.
+    # Sample s, sdot, the held Q and the attachment acceleration at t_k (as read from the
+    # IMU topic: (a + g) - g), run the law, hold l_k over [t_k, t_k + dt): written out by
+    # hand with one law per gear.
     cfg = _cfg(duration_s=1.0, settle_s=0.5)
     law = _law('compensated-skyhook')
     res = simulate(cfg, keep=True, law=law)
@@ -135,7 +136,7 @@ def test_a_law_run_follows_the_documented_step_order():
     rows = np.empty_like(res.rows)
     for k in range(cfg.n_steps):
         s, sd = plant.strut()
-        q, acc = plant.active_force(), plant.attachment_accel()
+        q, acc = plant.active_force(), (plant.attachment_accel() + 9.80665) - 9.80665
         cmd = [lw.update(StrutSample(step_time_ns(k, cfg.dt_s), s[i], sd[i], q[i], acc[i]))
                for i, lw in enumerate(laws)]
         plant.step(np.array(cmd), block.elevation_m[k], block.rate_m_per_s[k], record=rows[k])

@@ -26,7 +26,7 @@ import time
 from gear_hil.analysis.signals import load_run
 from gear_hil.bag.reader import read_run
 from gear_hil.base.gears import GEARS
-from gear_hil.contract.topics import STEP_TOPICS
+from gear_hil.contract.topics import IMU_TOPICS, STEP_TOPICS
 import numpy as np
 import pytest
 
@@ -260,6 +260,23 @@ def test_controller_loss_options_reach_the_plant_parameters():
     assert plant.recorders == 1 and plant.duration_s == SimConfig().duration_s
     default = node_parameters(SimConfig(), False, Path('x.mcap'), {})
     assert default['plant_node']['ros__parameters']['on_controller_loss'] == 'fail'
+
+
+@pytest.mark.parametrize('data, imu', [
+    (None, True), ({'all_gears': {'skyhook_damping_n_s_per_m': 0.0}}, False)])
+def test_a_law_that_needs_the_imu_turns_it_on_at_the_plant_and_the_recorder(data, imu):
+    from gear_control.laws import LawSetup, load_law
+    from gear_hil.sim.simulate import SimConfig
+    from gear_hil.stack.run import node_parameters
+
+    spec = load_law('compensated-skyhook')
+    files = node_parameters(SimConfig(), False, Path('x.mcap'), {},
+                            law=LawSetup(spec, spec.params(data)))
+    assert files['plant_node']['ros__parameters']['publish_imu'] is imu
+    assert files['recorder_node']['ros__parameters']['imu'] is imu
+    pid = node_parameters(SimConfig(), False, Path('x.mcap'), {})  # the PID: nothing to pay
+    assert pid['plant_node']['ros__parameters']['publish_imu'] is False
+    assert pid['recorder_node']['ros__parameters']['imu'] is False
 
 
 def test_a_cpu_layout_reaches_every_node_and_the_fault_relay(tmp_path):
@@ -740,6 +757,7 @@ def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(
 @pytest.mark.parametrize('controller, law_params', [
     ('soft_strut:SoftStrut', None),  # the user's law of docs/controllers.md, as written
     ('compensated-skyhook', 'all_gears:\n  skyhook_damping_n_s_per_m: 0.0\n'),  # no IMU
+    ('compensated-skyhook', None),  # the defaults: the airframe IMU, contract v1.1
 ])
 def test_a_law_in_lockstep_equals_the_same_law_offline(gear_hil_cli, tmp_path, users_law,
                                                        controller, law_params):
@@ -760,7 +778,8 @@ def test_a_law_in_lockstep_equals_the_same_law_offline(gear_hil_cli, tmp_path, u
     cfg = json.loads(read_run(out).metadata['gear_hil']['config'])
     assert cfg['law'] == controller and cfg['law_params'] == off['config']['law_params']
     a, b = load_run(out), load_run(offline)
-    for topic in STEP_TOPICS:
+    imu = controller == 'compensated-skyhook' and law_params is None
+    for topic in STEP_TOPICS + (IMU_TOPICS if imu else ()):
         np.testing.assert_array_equal(a[topic].stamp_ns, b[topic].stamp_ns)
         for name, x in a[topic].fields.items():
             y = b[topic][name]
@@ -768,14 +787,15 @@ def test_a_law_in_lockstep_equals_the_same_law_offline(gear_hil_cli, tmp_path, u
                 assert np.abs(x - y).max() <= 1e-9 * max(np.abs(y).max(), 1e-300), (topic, name)
     valve = a['/gear/left_main/valve_cmd']['position']
     assert np.abs(valve).max() > 1e-5  # the law acted
+    n = len(a['/clock'].stamp_ns)
+    # The IMU is published only for a law that needs it, one sample per step stamped as the
+    # strut sample; its z is specific force (a + g), about +g.
+    assert [len(a[t].stamp_ns) if t in a else 0 for t in IMU_TOPICS] == [n if imu else 0] * 3
+    if imu:
+        z = a['/gear/nose/imu']['linear_acceleration'][:, 2]
+        assert abs(np.mean(z) - 9.80665) < 0.5 and np.std(z) > 0.01
+        np.testing.assert_array_equal(a['/gear/nose/imu'].stamp_ns,
+                                      a['/gear/nose/strut'].stamp_ns)
     assert doc['stability'] == off['stability']  # checked before the run, as offline
     assert doc['stability']['checked'] is (controller == 'compensated-skyhook')
     _assert_clean_exits(doc['log_dir'], proc.stderr)
-
-
-def test_a_law_that_needs_the_imu_is_refused_before_any_process_starts(gear_hil_cli, tmp_path):
-    proc = gear_hil_cli('run', *ARGS, '--controller', 'compensated-skyhook',
-                        '--out', str(tmp_path / 'x.mcap'))
-    assert proc.returncode == 2 and proc.stdout == ''
-    assert proc.stderr.count('\n') == 1 and 'needs the airframe IMU' in proc.stderr
-    assert not (tmp_path / 'x.mcap').exists()

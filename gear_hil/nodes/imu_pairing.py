@@ -1,0 +1,85 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""A controller's strut samples paired with the IMU samples of the same stamp (pure).
+
+A law that needs the airframe IMU answers the strut sample of t_k with the IMU sample of
+t_k: exact-time pairing, so a lockstep run is as deterministic as without the IMU. The two
+topics arrive in either order; a strut sample waits for its IMU sample and an IMU sample
+for its strut sample. A strut sample is answered without one (NaN: the controller's safety
+layer makes that a bad sample, the safe position) when
+
+- a newer strut or IMU sample shows its IMU sample was lost (real time), or
+- nothing publishes the IMU topic (a plant without ``publish_imu``, a rig without an IMU).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+#: IMU samples kept while they wait for their strut samples (newest first kept).
+KEEP = 64
+
+
+class ImuPairing:
+    """Pairs strut samples ``(t_ns, values)`` with IMU accelerations of the same ``t_ns``.
+
+    ``add_strut`` and ``add_imu`` return the samples now ready, oldest first, each as
+    ``(t_ns, values, accel)`` with ``accel`` NaN where its IMU sample was lost.
+    """
+
+    def __init__(self):
+        self._imu: dict[int, float] = {}
+        self._waiting: tuple[int, Any] | None = None
+        self.lost = 0  # strut samples answered without their IMU sample
+
+    def add_strut(self, t_ns: int, values: Any, imu_published: bool = True
+                  ) -> list[tuple[int, Any, float]]:
+        """Take the strut sample of ``t_ns``; ``imu_published``: an IMU publisher is matched."""
+        out = []
+        if self._waiting is not None:
+            if self._waiting[0] == t_ns:
+                return out  # the same sample again: it waits already
+            out.append(self._unpaired())
+        accel = self._imu.pop(t_ns, None)
+        for old in [t for t in self._imu if t < t_ns]:
+            del self._imu[old]  # its strut sample was lost or came earlier: never used
+        if accel is not None:
+            out.append((t_ns, values, accel))
+        elif not imu_published:
+            self._waiting = (t_ns, values)
+            out.append(self._unpaired())
+        else:
+            self._waiting = (t_ns, values)
+        return out
+
+    def add_imu(self, t_ns: int, accel: float) -> list[tuple[int, Any, float]]:
+        """Take the IMU sample of ``t_ns`` (NaN for a malformed one)."""
+        waiting = self._waiting
+        if waiting is not None and waiting[0] == t_ns:
+            self._waiting = None
+            return [(t_ns, waiting[1], accel)]
+        out = [self._unpaired()] if waiting is not None and waiting[0] < t_ns else []
+        if waiting is None or waiting[0] < t_ns:
+            self._imu[t_ns] = accel
+            if len(self._imu) > KEEP:
+                del self._imu[min(self._imu)]
+        return out
+
+    def _unpaired(self) -> tuple[int, Any, float]:
+        t_ns, values = self._waiting
+        self._waiting = None
+        self.lost += 1
+        return t_ns, values, math.nan

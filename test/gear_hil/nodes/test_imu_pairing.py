@@ -1,0 +1,85 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Tests of gear_hil.nodes.imu_pairing: strut and IMU samples paired by exact stamp."""
+
+import math
+import random
+
+from gear_hil.nodes.imu_pairing import ImuPairing, KEEP
+
+
+def _nan(x):
+    return isinstance(x, float) and math.isnan(x)
+
+
+def test_either_order_pairs_the_same_stamp():
+    p = ImuPairing()
+    assert p.add_strut(0, 's0') == []
+    assert p.add_imu(0, 1.5) == [(0, 's0', 1.5)]
+    assert p.add_imu(1, 2.5) == []
+    assert p.add_strut(1, 's1') == [(1, 's1', 2.5)]
+    assert p.lost == 0
+
+
+def test_any_interleaving_of_a_lockstep_run_gives_every_step_its_own_imu_sample():
+    rng = random.Random(4)
+    for _ in range(200):
+        p, got = ImuPairing(), []
+        for k in range(20):  # lockstep: step k + 1 is sent once step k is answered
+            events = [('s', k), ('i', k)]
+            rng.shuffle(events)
+            for kind, t in events:
+                got += p.add_strut(t, f's{t}') if kind == 's' else p.add_imu(t, float(t))
+        assert got == [(k, f's{k}', float(k)) for k in range(20)] and p.lost == 0
+
+
+def test_a_lost_imu_sample_answers_its_strut_sample_with_nan_on_the_next_sample():
+    p = ImuPairing()
+    p.add_strut(0, 's0')
+    (t, v, a), = p.add_strut(1, 's1')  # IMU of 0 never came
+    assert (t, v) == (0, 's0') and _nan(a) and p.lost == 1
+    assert p.add_imu(1, 3.0) == [(1, 's1', 3.0)]
+    p.add_strut(2, 's2')
+    (t, v, a), = p.add_imu(3, 4.0)  # the next IMU sample shows it too
+    assert (t, v) == (2, 's2') and _nan(a)
+    assert p.add_strut(3, 's3') == [(3, 's3', 4.0)]
+
+
+def test_a_lost_strut_sample_drops_its_imu_sample_and_a_duplicate_waits_once():
+    p = ImuPairing()
+    p.add_imu(0, 1.0)
+    p.add_imu(1, 2.0)
+    assert p.add_strut(1, 's1') == [(1, 's1', 2.0)]
+    # The IMU sample of 0 went when strut sample 1 came: a late strut sample 0 waits, and
+    # the next IMU sample answers it without one.
+    assert p.add_strut(0, 's0') == []
+    (t, v, a), = p.add_imu(2, 3.0)
+    assert (t, v) == (0, 's0') and _nan(a)
+    p = ImuPairing()
+    assert p.add_strut(5, 'a') == [] and p.add_strut(5, 'a') == []
+    assert p.add_imu(5, 1.0) == [(5, 'a', 1.0)]
+
+
+def test_without_an_imu_publisher_a_strut_sample_is_answered_at_once_with_nan():
+    p = ImuPairing()
+    (t, v, a), = p.add_strut(0, 's0', imu_published=False)
+    assert (t, v) == (0, 's0') and _nan(a) and p.lost == 1
+
+
+def test_imu_samples_waiting_for_their_strut_samples_are_bounded():
+    p = ImuPairing()
+    for k in range(3 * KEEP):
+        p.add_imu(k, float(k))
+    assert len(p._imu) == KEEP and min(p._imu) == 2 * KEEP
