@@ -37,16 +37,15 @@ $(STAMP): requirements.txt setup.py setup.cfg
 # Each demo writes new files under bags/ (recordings are never overwritten).
 DEMO := bags/demo-$(shell date +%Y%m%d-%H%M%S)
 
-# Over DDS the law runs without its skyhook term (no IMU topic yet: docs/controllers.md).
-LAW     := --controller compensated-skyhook
-LAW_DDS := $(LAW) --controller-params config/controllers/compensated-skyhook-dds.yaml
+# The law over DDS as offline: the plant publishes the airframe IMU it needs (contract v1.1).
+LAW := --controller compensated-skyhook
 
 demo: $(STAMP)
 	$(VENV)/bin/gear-hil demo --seeds 10
 	$(VENV)/bin/gear-hil demo --seeds 10 $(LAW)
 	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode passive --duration 10 --settle 2 --out $(DEMO)-passive.mcap
 	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2 --out $(DEMO)-pid.mcap
-	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2 $(LAW_DDS) --out $(DEMO)-law.mcap
+	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2 $(LAW) --out $(DEMO)-law.mcap
 	$(VENV)/bin/gear-hil report --passive $(DEMO)-passive.mcap --active $(DEMO)-pid.mcap --settle 2 --out $(DEMO)-pid-report
 	$(VENV)/bin/gear-hil report --passive $(DEMO)-passive.mcap --active $(DEMO)-law.mcap --settle 2 --out $(DEMO)-law-report
 

@@ -315,12 +315,12 @@ def test_shipped_controller_params_are_the_defaults_with_float_literals(name):
     _floats_are_floats(data, spec.params())
 
 
-def test_the_shipped_dds_form_of_compensated_skyhook_needs_no_imu():
+def test_the_shipped_no_imu_form_of_compensated_skyhook_needs_no_imu():
     from gear_control.laws import load_law
     from gear_hil.base.params import load_yaml
 
     spec = load_law('compensated-skyhook')
-    data = load_yaml(ROOT / 'config' / 'controllers' / 'compensated-skyhook-dds.yaml')
+    data = load_yaml(ROOT / 'config' / 'controllers' / 'compensated-skyhook-no-imu.yaml')
     params = spec.params(data)
     assert not spec.needs_imu(params, 0.001)
     assert params.left_main.replace(skyhook_damping_n_s_per_m=20000.0) == \

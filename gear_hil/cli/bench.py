@@ -50,7 +50,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='instead: time loading and analysing this recording')
     parser.add_argument('--pairs', type=int, default=3,
                         help='with --controller: real-time runs of the PID and of the law, '
-                        'alternated, this many each (default 3)')
+                        'alternated, this many each (default 3); with --imu: lockstep runs')
+    parser.add_argument('--imu', action='store_true',
+                        help='instead: what the airframe IMU costs in lockstep: '
+                        'compensated-skyhook with and without it, --pairs runs of '
+                        '--lockstep-seconds each, alternated')
     add_controller_options(parser)
 
 
@@ -58,6 +62,8 @@ def main(args: argparse.Namespace) -> int:
     """Measure offline plant steps per second."""
     if args.analysis:
         return analysis_bench(args.analysis)
+    if args.imu:
+        return imu_bench(args)
     if args.controller is not None:
         return law_bench(args)
     for flag, value in (('--steps', args.steps), ('--batch', args.batch)):
@@ -533,6 +539,60 @@ def law_bench(args: argparse.Namespace) -> int:
     for line in law_bench_lines(args.pairs, args.realtime_seconds, law, name):
         print(line, flush=True)
     return 0
+
+
+def imu_bench(args: argparse.Namespace) -> int:
+    """Lockstep steps/s and CPU per step with and without the airframe IMU, alternated."""
+    if args.pairs < 1:
+        raise CommandLineError(f'--pairs: must be >= 1, got {args.pairs}')
+    if not args.lockstep_seconds > 0:
+        raise CommandLineError('--lockstep-seconds: must be > 0 with --imu')
+    if args.controller is not None:
+        raise CommandLineError('--imu compares compensated-skyhook with and without the IMU; '
+                               'it takes no --controller')
+    for line in imu_bench_lines(args.pairs, args.lockstep_seconds):
+        print(line, flush=True)
+    return 0
+
+
+def imu_bench_lines(pairs: int, seconds: float) -> Iterator[str]:
+    """Yield the markdown table of paired lockstep runs without, then with, the IMU.
+
+    The same law both times, compensated-skyhook: without its skyhook term it needs no IMU
+    (no IMU topic: the plant publishes three messages fewer per step, the controllers pair
+    nothing); with its defaults it needs it. CPU per step is all six processes' CPU
+    seconds over the run per step (start-up included).
+    """
+    from gear_control.laws import LawSetup, load_law
+
+    nan = float('nan')
+    spec = load_law('compensated-skyhook')
+    forms = {'without the IMU': LawSetup(spec, spec.params(
+        {'all_gears': {'skyhook_damping_n_s_per_m': 0.0}})),
+        'with the IMU': LawSetup(spec, spec.params())}
+    yield (f'Lockstep at dt 1 ms, {seconds:g} s runs as gear-hil run starts them, '
+           f'compensated-skyhook without and with the airframe IMU alternated ({pairs} '
+           f'pairs, {os.cpu_count()} cores): steps/s, and CPU per step of all six processes')
+    yield ''
+    yield f'| pair | {" | ".join(forms)} |'
+    yield '| --- | ---: | ---: |'
+    rates: dict[str, list[float]] = {name: [] for name in forms}
+    for i in range(pairs):
+        cells = []
+        for name, law in forms.items():
+            run = dds_run(seconds, realtime=False, law=law)
+            rate = run.get('steps_per_s', nan)
+            rates[name].append(rate)
+            cpu = sum(v * (len(GEARS) if node == 'pid_node' else 1)
+                      for node, v in run['cpu_s'].items()) / run['steps']
+            cells.append(f'{rate:,.0f} steps/s, {1e3 * cpu:.2f} ms'
+                         f'{"" if run["ok"] else " (run FAILED: see its logs)"}')
+        yield f'| {i + 1} | {" | ".join(cells)} |'
+    means = {name: sum(v) / pairs for name, v in rates.items()}
+    yield f'| mean | {" | ".join(f"{m:,.0f} steps/s" for m in means.values())} |'
+    without, with_imu = means.values()
+    yield ''
+    yield f'The IMU costs {100 * (1 - with_imu / without):.1f} % of the lockstep rate here.'
 
 
 def law_bench_lines(pairs: int, seconds: float, law, name: str) -> Iterator[str]:

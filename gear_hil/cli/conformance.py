@@ -29,6 +29,7 @@ import shutil
 from gear_hil.base.errors import CommandLineError, ParameterError
 from gear_hil.base.params import check_domain_id, from_mapping
 from gear_hil.base.progress import progress_bar
+from gear_hil.cli.api import add_controller_options, law_from_args
 from gear_hil.stack.conformance_run import document, run_kit, text
 
 HELP = ('check a plant or hardware bridge against the interface contract, with the real '
@@ -61,6 +62,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help='also write the report to this new file (JSON if it ends in .json, '
                    'else the table); never overwritten')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
+    add_controller_options(p)
 
 
 def plant_argv(command: str) -> list[str]:
@@ -95,6 +97,19 @@ def plan_of(args: argparse.Namespace):
         raise CommandLineError(f'{flags.get(exc.field, exc.field)}: {exc.reason}') from None
 
 
+def controller_parameters(args: argparse.Namespace, dt_s: float) -> dict:
+    """Return the kit's three controllers' ROS parameters: ``--controller`` at ``dt_s``.
+
+    They are what ``gear-hil run`` gives its controllers (gear_hil.stack.run), in real time.
+    """
+    from gear_hil.sim.simulate import SimConfig
+    from gear_hil.stack.run import node_parameters
+
+    config, law = law_from_args(args, SimConfig(dt_s=dt_s))
+    files = node_parameters(config, True, Path('unused.mcap'), {}, law=law)
+    return {name: files[name] for name in files if name.startswith('pid_')}
+
+
 def main(args: argparse.Namespace) -> int:
     """Run the kit against ``--plant``; print the report; 0 pass, 1 fail."""
     argv = plant_argv(args.plant)
@@ -108,8 +123,9 @@ def main(args: argparse.Namespace) -> int:
         raise CommandLineError(f'--out: {out} ' + ('exists; reports are never overwritten'
                                                    if out.exists()
                                                    else 'is in no existing folder'))
+    controllers = controller_parameters(args, plan.dt_s)
     with progress_bar('conformance', args.quiet) as bar:
-        outcome = run_kit(plan, argv, args.domain_id, args.startup_timeout, bar)
+        outcome = run_kit(plan, argv, args.domain_id, args.startup_timeout, bar, controllers)
     body = (json.dumps(document(outcome, args.plant), indent=2) if args.json
             else text(outcome, args.plant))
     print(body)

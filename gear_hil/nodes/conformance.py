@@ -68,6 +68,8 @@ class ConformanceNode(Node):
                 JointState, kit_valve_topic(g), lambda m, g=g: self._on_command(g, m),
                 itf.REALTIME_QOS,
                 event_callbacks=self.peers.subscription_events(kit_valve_topic(g))))
+        for g in itf.GEARS:  # contract v1.1, optional
+            sub(itf.imu_topic(g), lambda m, g=g: self._on_imu(g, m))
         sub(itf.CLOCK, lambda m: self._add(itf.CLOCK, m.clock, ()))
         sub(itf.AIRFRAME_STATE, self._on_state)
         sub(itf.AIRFRAME_ACCEL, self._on_accel)
@@ -98,6 +100,12 @@ class ConformanceNode(Node):
             if t is not None and self.plan.command(t) is not None:
                 return  # overridden or withheld
         self.pub_valve[gear].publish(msg)
+
+    def _on_imu(self, gear: str, msg) -> None:
+        # The IMU's z as published (specific force, about +g); another frame is malformed.
+        framed = itf.values_or_none(itf.imu_value, gear, msg) is not None
+        self._add(itf.imu_topic(gear), msg.header.stamp,
+                  (msg.linear_acceleration.z,) if framed else None)
 
     def _on_state(self, msg) -> None:
         self._add(itf.AIRFRAME_STATE, msg.header.stamp,

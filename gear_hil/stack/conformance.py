@@ -47,7 +47,9 @@ from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
 from gear_hil.contract.conformance_plan import Plan
 from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, CLOCK, DIAGNOSTICS,
-                                      strut_topic, TOPICS, valve_topic, WARN)
+                                      imu_frame, imu_topic, IMU_TOPICS,
+                                      STANDARD_GRAVITY_M_PER_S2, strut_topic, TOPICS,
+                                      valve_topic, WARN)
 import numpy as np
 
 #: Topics a plant (or hardware bridge) must publish, with their types.
@@ -55,6 +57,11 @@ PLANT_TOPICS = (CLOCK, *(strut_topic(g) for g in GEARS), AIRFRAME_STATE, AIRFRAM
                 DIAGNOSTICS)
 #: Topics with one message per step: stamps, grid and rate are checked on these.
 MEASURED_TOPICS = PLANT_TOPICS[:-1]
+#: The airframe IMU's z at rest is +g (specific force, REP 145): its median over a run must be
+#: within this of g0 (m/s^2; a bridge that removed gravity is off by 9.8).
+IMU_GRAVITY_TOLERANCE_M_PER_S2 = 2.0
+#: Share of the strut samples of a gear that must have an IMU sample of their stamp.
+IMU_PAIRED_MIN_SHARE = 0.99
 #: /diagnostics status names of the processes the kit starts (not the plant's own).
 KIT_STATUS_PREFIXES = ('pid_node', 'runway_node', 'conformance')
 #: The kit's controllers publish their commands under this prefix; the kit relays them.
@@ -174,9 +181,10 @@ class Collector:
     def __init__(self, plan: Plan, ready: bool = True):
         self.ready = ready
         self.plan = plan
-        self._rows: dict[str, tuple[list, list, list]] = {t: ([], [], []) for t in MEASURED_TOPICS}
-        self._malformed = dict.fromkeys(MEASURED_TOPICS, 0)
-        self._width = {t: 3 for t in MEASURED_TOPICS}
+        kept = MEASURED_TOPICS + IMU_TOPICS  # the IMU's z (specific force), when published
+        self._rows: dict[str, tuple[list, list, list]] = {t: ([], [], []) for t in kept}
+        self._malformed = dict.fromkeys(kept, 0)
+        self._width = {t: 1 if t in IMU_TOPICS else 3 for t in kept}
         self._width[CLOCK] = 0
         self._width[AIRFRAME_STATE] = 12
         self.diagnostics: list[Diagnostic] = []
@@ -613,6 +621,29 @@ def _diagnostics(c: Collected) -> list[Check]:
     return out
 
 
+def _imu(c: Collected) -> Check:
+    """The airframe IMU (contract v1.1): optional; if published, paired, framed, with g."""
+    name, limit = 'airframe IMU (v1.1, optional)', (
+        f'optional; if published: an IMU sample of each strut sample\'s stamp on >= '
+        f'{100 * IMU_PAIRED_MIN_SHARE:g} %, frame <gear>_attachment, median z within '
+        f'{IMU_GRAVITY_TOLERANCE_M_PER_S2:g} m/s^2 of +g')
+    seen = {g: c.series.get(imu_topic(g), Series.empty(1)) for g in GEARS}
+    if not any(len(s) or s.malformed for s in seen.values()):
+        return Check(name, True, 'not published: laws that need the IMU (needs_imu) will '
+                     'command the safe position', limit)
+    parts, ok = [], True
+    for g, s in seen.items():
+        strut = c.series.get(strut_topic(g), Series.empty(3)).stamp_ns
+        paired = np.isin(strut, s.stamp_ns).mean() if len(strut) else 0.0
+        z = float(np.median(s.values[:, 0])) if len(s) else math.nan
+        good = (paired >= IMU_PAIRED_MIN_SHARE and not s.malformed
+                and abs(z - STANDARD_GRAVITY_M_PER_S2) <= IMU_GRAVITY_TOLERANCE_M_PER_S2)
+        ok &= bool(good)
+        parts.append(f'{g}: {100 * paired:.1f} % paired, median z {z:.3g} m/s^2'
+                     + (f', {s.malformed} not in {imu_frame(g)}' if s.malformed else ''))
+    return Check(name, ok, '; '.join(parts), limit)
+
+
 def check(c: Collected) -> Report:
     """Run every check on one run's record; return the report (named checks, in order)."""
     checks: list[Check] = []
@@ -627,6 +658,7 @@ def check(c: Collected) -> Report:
     checks.append(_fallback(c, effort))
     checks.append(_response(c, effort, 'recover', +1.0, 'recovery when commands return'))
     checks += _diagnostics(c)
+    checks.append(_imu(c))
     return Report(tuple(checks))
 
 

@@ -55,8 +55,12 @@ class KitOutcome:
 
 
 def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: float,
-            progress=None) -> KitOutcome:
-    """Start the kit, controllers, runway and the plant; stop them all; check the record."""
+            progress=None, controllers: dict | None = None) -> KitOutcome:
+    """Start the kit, controllers, runway and the plant; stop them all; check the record.
+
+    ``controllers``: the ROS parameters of ``pid_<gear>`` (its law), as ``gear-hil run``
+    writes them; None: the PID's defaults.
+    """
     from gear_hil.base.errors import CommandLineError
     from gear_hil.base.gears import GEARS
     from gear_hil.contract.node_params import ConformanceNodeParams
@@ -78,6 +82,11 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     params_file = log_dir / 'kit.yaml'
     params_file.write_text(yaml.safe_dump({'conformance': {'ros__parameters':
                                                            params.to_dict()}}))
+    laws: list[str] = []
+    if controllers:
+        laws_file = log_dir / 'controllers.yaml'
+        laws_file.write_text(yaml.safe_dump(controllers, sort_keys=False))
+        laws = ['--params-file', str(laws_file)]
     env = isolated_env(domain_id)
     started: dict[str, Child] = {}
 
@@ -96,7 +105,8 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
                                          '--params-file', str(params_file)])
         for g in GEARS:
             start(f'pid_{g}', py + [MODULES['pid_node'], '--ros-args', '-r',
-                                    f'__node:=pid_{g}', '-p', f'gear:={g}', *rt, '-r',
+                                    f'__node:=pid_{g}', *laws,
+                                    '-p', f'gear:={g}', *rt, '-r',
                                     f'{valve_topic(g)}:={kit_valve_topic(g)}'])
         start('runway_node', py + [MODULES['runway_node'], '--ros-args', *rt, '-p',
                                    f'duration_s:={plan.duration_s + 3600.0!r}'])

@@ -77,6 +77,9 @@ def test_child_cpu_reads_each_node_childs_cpu_time():
     (['bench', '--controller', 'skyhook', '--pairs', '0'], '--pairs: must be >= 1'),
     (['bench', '--controller', 'skyhook', '--realtime-seconds', '0'], '--realtime-seconds'),
     (['bench', '--controller', 'nope'], "unknown controller 'nope'"),
+    (['bench', '--imu', '--pairs', '0'], '--pairs: must be >= 1'),
+    (['bench', '--imu', '--lockstep-seconds', '0'], '--lockstep-seconds: must be > 0'),
+    (['bench', '--imu', '--controller', 'pid'], '--imu compares compensated-skyhook'),
 ])
 def test_bad_law_bench_input_is_one_line(one_line_error, argv, needle):
     one_line_error(argv, needle)
@@ -97,3 +100,23 @@ def test_a_law_bench_alternates_the_pid_and_the_law_in_one_table(monkeypatch):
     assert lines[2] == '| pair | pid | compensated-skyhook |'
     assert lines[4] == '| 1 | 5 of 250 (2.00 %) | 3 of 250 (1.20 %) |'
     assert lines[6] == '| mean | 2.00 % | 1.20 % |'
+
+
+def test_the_imu_bench_alternates_the_law_without_and_with_the_imu(monkeypatch):
+    calls = []
+
+    def fake_run(seconds, realtime, law):
+        imu = law.spec.needs_imu(law.params, 0.001)
+        calls.append((seconds, realtime, law.name, imu))
+        return {'ok': True, 'steps': 1000, 'steps_per_s': 800.0 if imu else 1000.0,
+                'cpu_s': {'plant_node': 1.0, 'pid_node': 0.5, 'runway_node': 0.25,
+                          'recorder_node': 0.25 + imu}}
+    monkeypatch.setattr(bench, 'dds_run', fake_run)
+    lines = list(bench.imu_bench_lines(2, 1.0))
+    assert [c[3] for c in calls] == [False, True, False, True]
+    assert all(c[:3] == (1.0, False, 'compensated-skyhook') for c in calls)
+    assert lines[2] == '| pair | without the IMU | with the IMU |'
+    # CPU per step: plant + 3 pid_node + runway + recorder, per step.
+    assert lines[4] == '| 1 | 1,000 steps/s, 3.00 ms | 800 steps/s, 4.00 ms |'
+    assert lines[6] == '| mean | 1,000 steps/s | 800 steps/s |'
+    assert lines[-1] == 'The IMU costs 20.0 % of the lockstep rate here.'

@@ -125,6 +125,24 @@ def test_the_hardware_emulator_passes_the_kit(gear_hil_cli):
         assert checks[name]['passed'], (name, checks[name])
 
 
+@pytest.mark.parametrize('imu', [True, False])
+def test_a_law_that_needs_the_imu_runs_the_kit_with_and_without_one(gear_hil_cli, imu):
+    # With publish_imu the IMU is checked; without, the bridge passes (the IMU is optional)
+    # and the law's controllers say that nothing publishes it.
+    plant = f'{PLANT} -p realtime:=true -p publish_imu:={str(imu).lower()} {PLANT_ARGS}'
+    proc, doc, checks = _kit(gear_hil_cli, plant, '--controller', 'compensated-skyhook')
+    _assert_behaviour(checks)
+    got = checks['airframe IMU (v1.1, optional)']
+    assert got['passed'], got
+    if imu:
+        assert got['measured'].count('% paired') == 3 and 'median z 9.8' in got['measured']
+    else:
+        assert got['measured'].startswith('not published')
+    logs = Path(doc['logs'])
+    said = [(logs / f'pid_{g}.log').read_text() for g in ('nose', 'left_main', 'right_main')]
+    assert all(("nothing publishes /gear/" in text) is not imu for text in said)
+
+
 def test_a_broken_plant_fails_the_right_named_checks(gear_hil_cli, tmp_path):
     script = tmp_path / 'broken_plant.py'
     script.write_text(BROKEN_PLANT)
@@ -156,6 +174,8 @@ def test_a_broken_plant_fails_the_right_named_checks(gear_hil_cli, tmp_path):
     (['--plant', 'true', '--rate', 'fast'], "invalid float value: 'fast'"),
     (['--plant', 'true', '--gear', 'tail'], "invalid choice: 'tail'"),
     (['--duration', '5'], 'the following arguments are required: --plant'),
+    (['--plant', 'true', '--controller-params', 'x.yaml'], '--controller-params needs --'),
+    (['--plant', 'true', '--controller', 'no-such-law'], "unknown controller 'no-such-law'"),
 ])
 def test_bad_input_exits_2_with_one_line(gear_hil_cli, args, needle):
     proc = gear_hil_cli('conformance', *args, timeout=60)

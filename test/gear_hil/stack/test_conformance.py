@@ -171,7 +171,9 @@ def test_malformed_messages_fail_the_field_check():
 def test_nothing_received_fails_everything_but_never_raises():
     report = check(Collector(Plan(rate_hz=RATE)).collected())
     assert not report.passed
-    assert report.failed() == [c.name for c in report.checks]
+    # All but the optional IMU, which no message is a plant without.
+    assert report.failed() == [c.name for c in report.checks][:-1]
+    assert report.checks[-1].name == 'airframe IMU (v1.1, optional)'
 
 
 def test_the_record_round_trips_through_plain_arrays():
@@ -394,3 +396,44 @@ def test_the_sliding_minimum_is_the_minimum_of_each_window():
     for size in (1, 2, 7, 1000, 1001):
         want = [x[i:i + size].min() for i in range(len(x))]
         np.testing.assert_array_equal(_window_min(x, size), want)
+
+
+def _with_imu(c, z=9.80665 + 0.2, keep=1.0, malformed=0):
+    """Add an IMU sample (specific force z) for the first ``keep`` of each gear's struts."""
+    from gear_hil.contract.topics import imu_topic
+    from gear_hil.stack.conformance import Series
+
+    series = dict(c.series)
+    for g in GEARS:
+        s = c.series[strut_topic(g)]
+        n = int(round(len(s) * keep))
+        series[imu_topic(g)] = Series(s.stamp_ns[:n], s.wall_ns[:n], np.full((n, 1), z),
+                                      malformed)
+    return c.replace(series=series)
+
+
+@pytest.mark.parametrize('kw, passed, needle', [
+    (None, True, 'not published: laws that need the IMU'),
+    ({}, True, 'left_main: 100.0 % paired, median z 10 m/s^2'),
+    ({'z': 0.2}, False, 'median z 0.2 m/s^2'),            # gravity removed: off by 9.8
+    ({'keep': 0.9}, False, '90.0 % paired'),               # an IMU sample lost in ten
+    ({'malformed': 4}, False, '4 not in nose_attachment'),
+])
+def test_the_airframe_imu_is_optional_but_checked_when_published(kw, passed, needle):
+    c = fake_run() if kw is None else _with_imu(fake_run(), **kw)
+    report = check(c)
+    got = report['airframe IMU (v1.1, optional)']
+    assert got.passed is passed and needle in got.measured, got.measured
+    assert report.passed is passed
+    back = check(type(c).from_arrays(c.to_arrays()))['airframe IMU (v1.1, optional)']
+    assert back == got  # kept in the record
+
+
+def test_the_kit_keeps_the_imu_z_of_each_gear():
+    from gear_hil.contract.topics import imu_topic
+
+    rec = Collector(Plan(rate_hz=RATE))
+    rec.add(imu_topic('nose'), 5, 6, (9.9,))
+    rec.add(imu_topic('nose'), 7, 8, None)  # another frame: counted, not kept
+    s = rec.collected().series[imu_topic('nose')]
+    assert s.values.tolist() == [[9.9]] and s.malformed == 1
