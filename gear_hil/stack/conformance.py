@@ -622,9 +622,9 @@ def _diagnostics(c: Collected) -> list[Check]:
 
 
 def _imu(c: Collected) -> Check:
-    """The airframe IMU (contract v1.1): optional; if published, paired, framed, with g."""
+    """Check the airframe IMU (contract v1.1): optional; if published, paired, framed, +g."""
     name, limit = 'airframe IMU (v1.1, optional)', (
-        f'optional; if published: an IMU sample of each strut sample\'s stamp on >= '
+        f"optional; if published: an IMU sample of each strut sample's stamp on >= "
         f'{100 * IMU_PAIRED_MIN_SHARE:g} %, frame <gear>_attachment, median z within '
         f'{IMU_GRAVITY_TOLERANCE_M_PER_S2:g} m/s^2 of +g')
     seen = {g: c.series.get(imu_topic(g), Series.empty(1)) for g in GEARS}

@@ -140,7 +140,7 @@ def test_a_law_that_needs_the_imu_runs_the_kit_with_and_without_one(gear_hil_cli
         assert got['measured'].startswith('not published')
     logs = Path(doc['logs'])
     said = [(logs / f'pid_{g}.log').read_text() for g in ('nose', 'left_main', 'right_main')]
-    assert all(("nothing publishes /gear/" in text) is not imu for text in said)
+    assert all(('nothing publishes /gear/' in text) is not imu for text in said)
 
 
 def test_a_broken_plant_fails_the_right_named_checks(gear_hil_cli, tmp_path):
