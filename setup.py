@@ -47,6 +47,7 @@ setup(
             'runway_node = runway_gen.node:main',
             'plant_node = gear_sim.node:main',
             'pid_node = gear_control.node:main',
+            'central_controller_node = gear_hil.nodes.central:main',
             'recorder_node = gear_hil.nodes.recorder:main',
             'fault_node = gear_hil.nodes.fault:main',
             # Command-line tool: one verb per module of gear_hil.cli (gear-hil --help)

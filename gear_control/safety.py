@@ -362,6 +362,12 @@ class SafeController:
             return SAFE_VALVE_M
         return min(self.limit_m, max(-self.limit_m, value_m))
 
+    def usable(self, s_m: float, s_dot_m_per_s: float,
+               accel_m_per_s2: float = math.nan) -> bool:
+        """Return whether a sample's values pass :meth:`sample`'s checks (the IMU's if needed)."""
+        return self._good_values(s_m, s_dot_m_per_s) and (
+            not self.needs_imu or math.isfinite(accel_m_per_s2))
+
     # ------------------------------------------------------------------ internals
 
     def _good_values(self, s_m: float, s_dot_m_per_s: float) -> bool:

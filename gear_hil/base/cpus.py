@@ -31,7 +31,7 @@ import array
 from typing import Any, Iterable
 
 #: The processes that answer each other every step (they share the loop's CPU).
-LOOP_NODES = ('plant_node', 'pid_nose', 'pid_left_main', 'pid_right_main')
+LOOP_NODES = ('plant_node', 'pid_nose', 'pid_left_main', 'pid_right_main', 'central_controller')
 #: Layouts of ``gear-hil run --cpu-layout``.
 LAYOUTS = ('none', 'split')
 #: Highest CPU number accepted in a list (Linux's own limit is lower on most machines).

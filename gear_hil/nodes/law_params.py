@@ -53,6 +53,42 @@ class NodeLaw:
     limit_m: float
 
 
+def _controller_name(node: Node, default: str) -> str:
+    return node.declare_parameter('controller', default, ParameterDescriptor(
+        description="control law: pid (the paper's), skyhook, compensated-skyhook, lqr, "
+        'module:Class or an installed entry point (docs/controllers.md)',
+        read_only=True)).value
+
+
+def declare_central_law(node: Node, default: str = 'lqr') -> NodeLaw:
+    """Declare ``controller`` and the law's parameters for the three gears; build it once.
+
+    The law is its bank on arrays of shape (3,) (``LawSpec.bank``): a centralised law
+    itself, or any law's three gears stepped together. Its parameters are the law's
+    three-gear type under ``law.`` (``law.nose.damping_fraction`` for a law of one gear,
+    ``law.q_bounce`` for a centralised one).
+
+    Raises
+    ------
+    ParameterError
+        One line: an unknown law or a bad parameter.
+
+    """
+    name = _controller_name(node, default)
+    cfg = declare_params(node, ControllerNodeParams, complete=False)
+    try:
+        spec = load_law(name)
+        defaults = spec.params()
+    except LawError as exc:
+        raise ParameterError('controller', str(exc)) from None
+    law_params = declare_params(node, type(defaults), prefix=LAW_PREFIX, defaults=defaults)
+    try:
+        bank = spec.bank(law_params, cfg.dt_s, None)
+    except LawError as exc:
+        raise ParameterError('controller', str(exc)) from None
+    return NodeLaw(name, cfg, bank, law_params, cfg.command_limit_m)
+
+
 def declare_law(node: Node, gear: str) -> NodeLaw:
     """Declare ``controller``, the node's parameters and the law's; build the law.
 
@@ -62,10 +98,7 @@ def declare_law(node: Node, gear: str) -> NodeLaw:
         One line: an unknown law or a bad parameter.
 
     """
-    name = node.declare_parameter('controller', 'pid', ParameterDescriptor(
-        description="control law: pid (the paper's), skyhook, compensated-skyhook, "
-        'module:Class or an installed entry point (docs/controllers.md)',
-        read_only=True)).value
+    name = _controller_name(node, 'pid')
     if name == 'pid':
         cfg = declare_params(node, PidNodeParams,
                              defaults=PidNodeParams(pid=getattr(ControllerParams(), gear)))
@@ -73,6 +106,9 @@ def declare_law(node: Node, gear: str) -> NodeLaw:
     cfg = declare_params(node, ControllerNodeParams, complete=False)
     try:
         spec = load_law(name)
+        if getattr(spec.law_class, 'centralised', False):
+            raise LawError(f'{name!r} is centralised: one node runs it for the three gears '
+                           f'(ros2 run gear_hil central_controller_node -p controller:={name})')
         defaults = getattr(spec.params(), gear)
     except LawError as exc:
         raise ParameterError('controller', str(exc)) from None

@@ -59,6 +59,7 @@ import yaml
 
 MODULES = {'runway_node': 'runway_gen.node', 'plant_node': 'gear_sim.node',
            'pid_node': 'gear_control.node', 'recorder_node': 'gear_hil.nodes.recorder',
+           'central_controller': 'gear_hil.nodes.central',
            'fault_node': 'gear_hil.nodes.fault', 'supervisor': 'gear_hil.nodes.supervisor'}
 GRACE_S = 10.0
 #: How long the supervisor node may take to be matched by the recorder before the plant
@@ -139,6 +140,16 @@ def git_commit() -> str:
         return ''
 
 
+def central_law(law: LawSetup) -> bool:
+    """Return whether ``law`` runs as one node for the three gears (a centralised law)."""
+    return bool(getattr(law.spec.law_class, 'centralised', False))
+
+
+def controller_names(params: dict) -> list[str]:
+    """Return the controller processes of a run's params: three pid_<gear> or one central."""
+    return [name for name in params if name.startswith('pid_') or name == 'central_controller']
+
+
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
                     run_config: dict, plant_options: dict | None = None,
                     cpus: dict[str, str] | None = None, law: LawSetup | None = None) -> dict:
@@ -169,11 +180,15 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
     if law is not None and law.spec.needs_imu(law.params, config.dt_s):  # contract v1.1
         params['plant_node'] = params['plant_node'].replace(publish_imu=True)
         params['recorder_node'] = params['recorder_node'].replace(imu=True)
-    for g in GEARS:
-        passive = config.mode == 'passive'
-        # A law's commands are clipped to the valve's travel, as offline (the PID's to its
-        # own output limit).
-        limit = config.plant.actuator.spool_limit_m
+    passive = config.mode == 'passive'
+    # A law's commands are clipped to the valve's travel, as offline (the PID's to its own
+    # output limit).
+    limit = config.plant.actuator.spool_limit_m
+    central = law is not None and central_law(law)
+    if central:  # one node for the three gears (gear_hil.nodes.central)
+        params['central_controller'] = ControllerNodeParams(passive=passive,
+                                                            command_limit_m=limit, **common)
+    for g in GEARS if not central else ():
         params[f'pid_{g}'] = (PidNodeParams(pid=getattr(config.controller, g), passive=passive,
                                             **common) if law is None else
                               ControllerNodeParams(passive=passive, command_limit_m=limit,
@@ -182,6 +197,13 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
         params = {name: p.replace(cpu_affinity=cpus['loop' if name in LOOP_NODES else 'other'])
                   for name, p in params.items()}
     out = {name: {'ros__parameters': p.to_dict()} for name, p in params.items()}
+    if central:
+        own = {'controller': law.name}
+        if law.params.to_dict():
+            own['law'] = law.params.to_dict()
+        out['central_controller']['ros__parameters'] = {
+            **own, **out['central_controller']['ros__parameters']}
+        return out
     for g in GEARS:
         own = {'controller': 'pid' if law is None else law.name}
         if law is not None and getattr(law.params, g).to_dict():  # rcl refuses an empty map
@@ -305,7 +327,7 @@ class DistributedRun:
         if self.faults.pending:
             self.supervisor = Supervisor(self._start(
                 'supervisor', supervisor_command(self.scenario, self.realtime), pipes=True))
-        for name in ('recorder_node', 'runway_node', *(f'pid_{g}' for g in GEARS)):
+        for name in ('recorder_node', 'runway_node', *controller_names(self.params)):
             self.current[name] = self._start(name, self.command(name))
         if 'fault_node' in self.params:
             self.current['fault_node'] = self._start('fault_node', self.command('fault_node'))

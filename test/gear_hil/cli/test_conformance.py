@@ -190,5 +190,6 @@ def test_a_plant_that_exits_at_once_fails_and_says_so(gear_hil_cli):
     proc = gear_hil_cli('conformance', '--plant', 'false', '--quiet', '--domain-id',
                         os.environ['ROS_DOMAIN_ID'])
     assert proc.returncode == 1, proc.stderr
-    assert '0/22 checks passed: FAIL' in proc.stdout
+    # Every check fails but the optional IMU's, which nothing published passes.
+    assert '1/23 checks passed: FAIL' in proc.stdout
     assert 'the plant exited by itself, before the kit had finished, with code 1' in proc.stdout

@@ -1,0 +1,144 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""central_controller_node: one law for the three gears, in place of three pid_node.
+
+A centralised law (``lqr``) needs every gear's sample of t_k to command any valve; this
+node gathers them (gear_hil.nodes.step_samples; each with its IMU sample of the same stamp
+when the law needs the IMU, gear_hil.nodes.imu_pairing), steps the law once and publishes
+the three valve commands stamped t_k. Each gear keeps its own safety layer
+(gear_control.central: bad, stale and jumping samples, law errors, recovery, its
+/diagnostics status ``central_controller_node/<gear>``). Any law runs here: a law of one
+gear runs as its three-gear bank.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from gear_control.central import CentralSafety
+from gear_control.safety import end_of_run_step, FAULT_REPORT, RESUMED_REPORT
+from gear_hil.base.gears import GEARS
+from gear_hil.contract import messages as itf
+from gear_hil.nodes.imu_pairing import ImuPairing
+from gear_hil.nodes.law_params import declare_central_law
+from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
+from gear_hil.nodes.step_samples import StepSamples
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+
+class CentralControllerNode(Node):
+    """Subscribes the three /gear/<gear>/strut (and imu), publishes the three valve_cmd."""
+
+    NODE_NAME = 'central_controller_node'
+
+    def __init__(self, **kwargs):
+        super().__init__(self.NODE_NAME, **lean(kwargs))
+        self.law = declare_central_law(self)
+        self.cfg = cfg = self.law.cfg
+        self.safe = CentralSafety(self.law.law, cfg.safety, dt_s=cfg.dt_s,
+                                  limit_m=self.law.limit_m, passive=cfg.passive)
+        pub = itf.publisher_factory(self, cfg.realtime)
+        self.pub_valve = [pub(itf.valve_topic(g)) for g in GEARS]
+        self.pub_diag = pub(itf.DIAGNOSTICS)
+        self.strut = [itf.RAW[itf.strut_topic(g)] for g in GEARS]
+        self.valve = [itf.RAW[itf.valve_topic(g)] for g in GEARS]
+        self.steps = StepSamples(len(GEARS), 4)
+        sub = itf.subscription_factory(self, cfg.realtime, raw=True)
+        for i, g in enumerate(GEARS):
+            sub(itf.strut_topic(g), lambda data, i=i: self._on_strut(i, data))
+        self.pairing, self.imu_publishers = None, [0] * len(GEARS)
+        if self.safe.needs_imu:
+            self.pairing = [ImuPairing() for _ in GEARS]
+            self.imu = [itf.RAW[itf.imu_topic(g)] for g in GEARS]
+            for i, g in enumerate(GEARS):
+                sub(itf.imu_topic(g), lambda data, i=i: self._on_imu(i, data),
+                    matched=lambda st, i=i: self.imu_publishers.__setitem__(i, st.current_count))
+        self._unreadable = 0
+        if cfg.realtime:  # stale data is a real-time fault only, as in pid_node
+            period = self.safe.gears[0].check_period_s
+            self.create_timer(period, self._on_check,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+            itf.subscription_factory(self, True)(itf.DIAGNOSTICS, self._on_diagnostics)
+        if cfg.realtime and cfg.realtime_priority:
+            fifo_or_warn(cfg.realtime_priority, self.get_logger())
+
+    def _on_strut(self, i: int, data: bytes) -> None:
+        try:
+            t_ns, values = self.strut[i].decode(data)
+        except itf.BadSample as bad:  # wrong names or lengths: a bad sample of that gear
+            if bad.stamp_ns is None:
+                self._unreadable += 1
+                return
+            t_ns, values = bad.stamp_ns, (math.nan,) * 3
+        if self.pairing is None:
+            self._gather(i, t_ns, values, math.nan)
+            return
+        if not self.imu_publishers[i] and not self.pairing[i].lost:  # once: say why
+            self.get_logger().error(f'nothing publishes {itf.imu_topic(GEARS[i])}, which '
+                                    f'{self.law.name!r} needs: safe position')
+        for t, v, a in self.pairing[i].add_strut(t_ns, values, self.imu_publishers[i] > 0):
+            self._gather(i, t, v, a)
+
+    def _on_imu(self, i: int, data: bytes) -> None:
+        try:
+            t_ns, (accel,) = self.imu[i].decode(data)
+        except itf.BadSample as bad:
+            if bad.stamp_ns is None:
+                self._unreadable += 1
+                return
+            t_ns, accel = bad.stamp_ns, math.nan
+        for t, v, a in self.pairing[i].add_imu(t_ns, accel):
+            self._gather(i, t, v, a)
+
+    def _gather(self, i: int, t_ns: int, values, accel: float) -> None:
+        for t, step in self.steps.add(i, t_ns, (*values, accel)):
+            self._act(self.safe.sample(t, step, time.monotonic_ns()))
+
+    def _on_check(self) -> None:
+        self._act(self.safe.check(time.monotonic_ns()))
+
+    def _on_diagnostics(self, msg) -> None:
+        for st in msg.status:
+            n_steps = end_of_run_step(st.name, {kv.key: kv.value for kv in st.values})
+            if n_steps is not None:
+                self.safe.end_of_data(n_steps)
+
+    def _act(self, decisions) -> None:
+        for i, (d, safe) in enumerate(zip(decisions, self.safe.gears)):
+            if d.command_m is not None:
+                self.pub_valve[i].publish(self.valve[i].encode(d.stamp_ns, (d.command_m,)))
+            if d.report is None:
+                continue
+            self.pub_diag.publish(itf.diagnostics_msg(
+                d.stamp_ns, f'{self.NODE_NAME}/{GEARS[i]}',
+                itf.ERROR if safe.faulted else itf.OK, safe.message,
+                {**safe.status_values(), 'unreadable_samples': self._unreadable,
+                 'incomplete_steps': self.steps.incomplete}))
+            if d.report == FAULT_REPORT:
+                self.get_logger().error(f'{GEARS[i]}: {safe.message}; commanding the safe '
+                                        'position')
+            elif d.report == RESUMED_REPORT:
+                self.get_logger().info(f'{GEARS[i]}: good strut data again; control resumed')
+
+
+def main(args=None):
+    """Entry point of central_controller_node."""
+    raise SystemExit(run_node(CentralControllerNode, args))
+
+
+if __name__ == '__main__':
+    main()
