@@ -128,6 +128,44 @@ class LinearLaw:
                              f'known: {", ".join(MEASUREMENTS)}')
 
 
+@dataclass(frozen=True)
+class CentralisedLinearLaw:
+    """A centralised force law's linearisation: one law, three gears' signals in and out.
+
+    ``x_(k+1) = a x_k + b y_k`` and ``Q*_k = c x_k + d y_k``, Q* the three force demands
+    (nose, left main, right main), which ``valve``, the law's valve model, turns into spool
+    commands. ``inputs`` names the entries of y as ``(signal, gear index)`` pairs, each
+    signal one of :data:`MEASUREMENTS`.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+    inputs: tuple[tuple[str, int], ...]
+    dt_s: float
+    valve: ValveModel
+    output: str = 'force_demand_n'
+
+    def __post_init__(self) -> None:
+        if self.output != 'force_demand_n':
+            raise ValueError("CentralisedLinearLaw: output must be 'force_demand_n', "
+                             f'got {self.output!r}')
+        if not isinstance(self.valve, ValveModel):
+            raise ValueError('CentralisedLinearLaw: a force law needs its valve model')
+        n, m = self.a.shape[0], len(self.inputs)
+        if self.a.shape != (n, n) or self.b.shape != (n, m) or self.c.shape != (3, n) \
+                or self.d.shape != (3, m):
+            raise ValueError(f'CentralisedLinearLaw: A {self.a.shape}, B {self.b.shape}, '
+                             f'C {self.c.shape} and D {self.d.shape} do not fit {n} states, '
+                             f'{m} inputs and 3 outputs')
+        unknown = {name for name, _ in self.inputs} - set(MEASUREMENTS)
+        bad_gear = [g for _, g in self.inputs if g not in (0, 1, 2)]
+        if unknown or bad_gear:
+            raise ValueError(f'CentralisedLinearLaw: unknown inputs {sorted(unknown)} or gear '
+                             f'indices {bad_gear}; known: {", ".join(MEASUREMENTS)}, 0..2')
+
+
 #: The signals a law may use, by their StrutSample field names.
 MEASUREMENTS = ('stroke_m', 'stroke_rate_m_per_s', 'active_force_n',
                 'attachment_accel_m_per_s2')

@@ -22,6 +22,11 @@
   package (``[project.entry-points."gear_hil.controllers"] my-law = "my_pkg.laws:MyLaw"``).
 
 and returns a :class:`LawSpec`: the class, its three-gear parameter type and the builders.
+
+A law is per gear (one object per gear, its parameters in per-gear sections) unless its
+class sets ``centralised = True``: then it is one object for the three gears, built as
+``Law(params, dt_s, batch)`` from one flat set of parameters (its ``Params``), and its
+``update`` takes and returns arrays of shape ``(*batch, 3)``.
 """
 
 from __future__ import annotations
@@ -186,30 +191,70 @@ def _gear_set(cls: type) -> type:
 
 @dataclass(frozen=True)
 class LawSpec:
-    """A loaded control law: its name, class and three-gear parameter type."""
+    """A loaded control law: its name, class and parameter type.
+
+    A per-gear law's parameters are three gears' (:attr:`params_type`); a centralised
+    law's (:attr:`centralised`) are its own ``Params``, one set for the three gears.
+    """
 
     name: str
     law_class: type
 
     @property
+    def centralised(self) -> bool:
+        """Whether the law is one object for the three gears (``centralised = True``)."""
+        return bool(getattr(self.law_class, 'centralised', False))
+
+    @property
     def params_type(self) -> type:
-        """The three-gear parameter dataclass (fields ``nose``, ``left_main``, ``right_main``)."""
+        """The parameter dataclass: three gears' (``nose``, ...), or a centralised law's."""
+        if self.centralised:
+            return getattr(self.law_class, 'Params', _NoParams)
         return _gear_set(self.law_class)
+
+    @property
+    def sections(self) -> tuple[str, ...]:
+        """The top-level keys of a ``--controller-params`` file for this law."""
+        if self.centralised:
+            return tuple(f.name for f in fields(self.params_type))
+        return ('all_gears', *GEARS)
 
     def params(self, data: Mapping[str, Any] | None = None, where: str = '') -> Params:
         """Build and validate the law's parameters from a nested mapping (YAML).
 
         ``data`` holds ``nose``, ``left_main``, ``right_main`` sections and ``all_gears``
-        (see :func:`gear_sections`).
+        (see :func:`gear_sections`); for a centralised law, its parameters directly.
         """
-        return from_mapping(self.params_type, gear_sections(data), where)
+        if not self.centralised:
+            return from_mapping(self.params_type, gear_sections(data), where)
+        data = dict(data or {})
+        for key in data:
+            if key == 'all_gears' or key in GEARS:
+                raise ParameterError(str(key), f'controller {self.name!r} is centralised: its '
+                                     'parameters are one set for the three gears, given '
+                                     'without per-gear sections')
+        return from_mapping(self.params_type, data, where)
+
+    def _refuse_per_gear(self) -> None:
+        if self.centralised:
+            raise LawError(f'controller {self.name!r} is centralised: it runs as one law for '
+                           'three gears')
 
     def per_gear(self, params: Params) -> tuple[Params, Params, Params]:
-        """Return one gear's parameters each, in :data:`GEARS` order."""
+        """Return one gear's parameters each, in :data:`GEARS` order (LawError if centralised)."""
+        self._refuse_per_gear()
         return tuple(getattr(params, gear) for gear in GEARS)
 
     def build(self, params: Params, dt_s: float) -> dict[str, Any]:
-        """Return one law per gear, built from ``params`` (of :attr:`params_type`)."""
+        """Return one law per gear, built from ``params`` (of :attr:`params_type`).
+
+        Raises
+        ------
+        LawError
+            For a centralised law (it is never built per gear) or a law that raises.
+
+        """
+        self._refuse_per_gear()
         laws = {}
         for gear, p in zip(GEARS, self.per_gear(params)):
             laws[gear] = self.construct(p, dt_s, gear)
@@ -217,17 +262,31 @@ class LawSpec:
 
     def construct(self, params: Params, dt_s: float, gear: str) -> Any:
         """Return ``law_class(params, dt_s)`` for one gear; LawError if it raises."""
+        self._refuse_per_gear()
         try:
             return self.law_class(params, dt_s)
         except Exception as exc:  # a user's class: one line, naming it
             raise LawError(f'controller {self.name!r} ({gear}): building the law raised '
                            f'{type(exc).__name__}: {exc}') from None
 
+    def central(self, params: Params, dt_s: float, batch: int | None = None) -> Any:
+        """Return a centralised law, ``law_class(params, dt_s, batch)``; LawError if it raises."""
+        if not self.centralised:
+            raise LawError(f'controller {self.name!r} is per gear, not centralised')
+        try:
+            return self.law_class(params, dt_s, batch)
+        except Exception as exc:  # a user's class: one line, naming it
+            raise LawError(f'controller {self.name!r}: building the law raised '
+                           f'{type(exc).__name__}: {exc}') from None
+
     def bank(self, params: Params, dt_s: float, batch: int | None) -> Any:
         """Return a law on arrays of shape ``(*batch, 3)`` (the three gears trailing).
 
-        A class without a ``bank`` classmethod is stepped one element at a time.
+        A centralised law is such a law already; a class without a ``bank`` classmethod
+        is stepped one element at a time.
         """
+        if self.centralised:
+            return self.central(params, dt_s, batch)
         maker = getattr(self.law_class, 'bank', None)
         if maker is None:
             return ElementwiseBank(self, params, dt_s, batch)
@@ -239,6 +298,8 @@ class LawSpec:
 
     def needs_imu(self, params: Params, dt_s: float) -> bool:
         """Whether the law, with these parameters, uses the attachment acceleration."""
+        if self.centralised:
+            return bool(getattr(self.central(params, dt_s), 'needs_imu', False))
         return any(bool(getattr(law, 'needs_imu', False))
                    for law in self.build(params, dt_s).values())
 

@@ -59,6 +59,37 @@ class HalfRate:
         return {}
 
 
+@dataclass(frozen=True)
+class SumParams(Params):
+    """A centralised test law's parameters."""
+
+    gain_n_s_per_m: float = param(1.0, 'force per summed stroke rate', unit='N s/m')
+    imu: bool = param(False, 'whether it claims the IMU')
+
+
+class SumOfRates:
+    """A centralised test law: every gear's spool = gain x the sum of the three rates."""
+
+    Params = SumParams
+    centralised = True
+
+    def __init__(self, params, dt_s, batch=None):
+        self.gain, self.needs_imu = params.gain_n_s_per_m, params.imu
+        self.batch = batch
+
+    def reset(self):
+        """Nothing to clear."""
+
+    def update(self, sample):
+        """Return the three commands."""
+        rate = np.asarray(sample.stroke_rate_m_per_s)
+        return np.broadcast_to(self.gain * rate.sum(axis=-1, keepdims=True), rate.shape)
+
+    def terms(self):
+        """No terms."""
+        return {}
+
+
 class NoUpdate:
     """Not a law."""
 
@@ -91,6 +122,31 @@ def test_the_three_gear_parameters_take_each_gears_defaults():
         spec.params({'nose': {'damping_fraction': 2.0}})
     with pytest.raises(ParameterError, match='tail'):
         spec.params({'tail': {}})
+
+
+def test_a_centralised_law_has_one_flat_parameter_set_and_one_object():
+    spec = load_law(f'{__name__}:SumOfRates')
+    assert spec.centralised and not load_law('skyhook').centralised
+    assert spec.params_type is SumParams and spec.sections == ('gain_n_s_per_m', 'imu')
+    p = spec.params({'gain_n_s_per_m': 2.0})
+    assert p == SumParams(gain_n_s_per_m=2.0)
+    assert LawSetup(spec, p).to_dict() == {'law': f'{__name__}:SumOfRates',
+                                           'params': {'gain_n_s_per_m': 2.0, 'imu': False}}
+    for bad in ({'all_gears': {'gain_n_s_per_m': 2.0}}, {'left_main': {}}):
+        with pytest.raises(ParameterError, match='is centralised: its parameters are one set'):
+            spec.params(bad)
+    with pytest.raises(ParameterError, match='gain'):
+        spec.params({'gain': 1.0})
+    bank = spec.bank(p, DT, 2)
+    assert bank.batch == 2
+    out = bank.update(StrutSample(0, np.zeros((2, 3)), np.ones((2, 3)), np.zeros((2, 3))))
+    np.testing.assert_array_equal(out, np.full((2, 3), 6.0))
+    assert not spec.needs_imu(p, DT) and spec.needs_imu(p.replace(imu=True), DT)
+    for per_gear in (lambda: spec.build(p, DT), lambda: spec.construct(p, DT, 'nose'),
+                     lambda: spec.per_gear(p)):
+        with pytest.raises(LawError, match='is centralised: it runs as one law for three '
+                           'gears'):
+            per_gear()
 
 
 def test_module_and_class_loads_a_users_law():
