@@ -38,7 +38,7 @@ from typing import Any, Sequence
 
 from gear_control import ControllerParams
 from gear_control.errors import LawError
-from gear_control.law import LinearLaw
+from gear_control.law import CentralisedLinearLaw, LinearLaw
 from gear_control.laws import LawSetup
 from gear_control.pid import PidLaw
 from gear_hil.base.gears import GEARS
@@ -75,30 +75,55 @@ def _measurement_rows(plant: PlantParams, name: str, n: int, held: slice | None,
     return rows
 
 
-def loop_matrix(plant: PlantParams, laws: Sequence[LinearLaw], dt_s: float,
-                gain) -> np.ndarray:
-    """Return the closed-loop state matrix of the plant, its valve chain and three laws.
+def _law_blocks(laws: Sequence[LinearLaw] | CentralisedLinearLaw):
+    """Return one law's (a, b, c, d, inputs) for three per-gear laws or a centralised one.
 
-    ``laws`` holds one linearisation per gear (in :data:`GEARS` order) and ``gain`` the
-    force per unit of each law's output: the valve slope dQ/dl (N/m) for a spool law, the
+    Three per-gear laws become one block-diagonal law whose inputs are (signal, gear) pairs
+    and whose three outputs are the gears' (the products are the same, term by term).
+    """
+    if isinstance(laws, CentralisedLinearLaw):
+        return laws.a, laws.b, laws.c, laws.d, laws.inputs
+    if len(laws) != 3:
+        raise ValueError(f'one linearised law per gear, got {len(laws)}')
+    n = sum(law.a.shape[0] for law in laws)
+    m = sum(len(law.inputs) for law in laws)
+    a, b, c, d = np.zeros((n, n)), np.zeros((n, m)), np.zeros((3, n)), np.zeros((3, m))
+    inputs = []
+    k0 = j0 = 0
+    for i, law in enumerate(laws):
+        size, width = law.a.shape[0], len(law.inputs)
+        a[k0:k0 + size, k0:k0 + size] = law.a
+        b[k0:k0 + size, j0:j0 + width] = law.b
+        c[i, k0:k0 + size] = law.c[0]
+        d[i, j0:j0 + width] = law.d[0]
+        inputs += [(name, i) for name in law.inputs]
+        k0, j0 = k0 + size, j0 + width
+    return a, b, c, d, tuple(inputs)
+
+
+def loop_matrix(plant: PlantParams, laws: Sequence[LinearLaw] | CentralisedLinearLaw,
+                dt_s: float, gain) -> np.ndarray:
+    """Return the closed-loop state matrix of the plant, its valve chain and the laws.
+
+    ``laws`` holds one linearisation per gear (in :data:`GEARS` order), or one centralised
+    law's (:class:`~gear_control.law.CentralisedLinearLaw`), and ``gain`` the force per
+    unit of each gear's law output: the valve slope dQ/dl (N/m) for a spool law, the
     dimensionless K / K_hat ratio (scaled by saturation) for a force law. The state is
     [x, the laws' states, the delayed commands, the lagged spools, the held force]; the
     held force is there only when a law measures it or the IMU.
     """
     gain = np.broadcast_to(np.asarray(gain, float), (3,))
-    if len(laws) != 3:
-        raise ValueError(f'one linearised law per gear, got {len(laws)}')
+    la, lb, lc, ld, inputs = _law_blocks(laws)
     dm = _discrete(plant, dt_s)[0]
     bq = dm.bd[:, 6:9]
-    sizes = [law.a.shape[0] for law in laws]
-    nc = sum(sizes)
+    nc = la.shape[0]
     act = plant.actuator
     nd = int(round(act.transport_delay_s / dt_s))
     tau = act.valve_time_constant_s
     lag = math.exp(-dt_s / tau) if tau > 0.0 else 0.0
     mean_w = tau / dt_s * (1.0 - lag) if tau > 0.0 else 0.0
-    held_needed = any(set(law.inputs) & {'active_force_n', 'attachment_accel_m_per_s2'}
-                      for law in laws)
+    held_needed = bool({name for name, _ in inputs}
+                       & {'active_force_n', 'attachment_accel_m_per_s2'})
     # Valve chain states: nd delayed commands (3 each), then the spool (3) if lagged.
     n_v = 3 * nd + (3 if tau > 0.0 else 0)
     v0 = N_STATE + nc
@@ -106,18 +131,15 @@ def loop_matrix(plant: PlantParams, laws: Sequence[LinearLaw], dt_s: float,
     n = h0 + (3 if held_needed else 0)
     held = slice(h0, h0 + 3)
     rows = {name: _measurement_rows(plant, name, n, held, dt_s)
-            for name in {i for law in laws for i in law.inputs}}
-    # Each law: xi' = a xi + b y, u = c xi + d y, y its measurements of its own gear.
+            for name in {name for name, _ in inputs}}
+    # The laws: xi' = a xi + b y, u = c xi + d y, y their measurements.
+    y = np.vstack([rows[name][i] for name, i in inputs]) if inputs else np.zeros((0, n))
     f = np.zeros((n, n))
-    l_row = np.zeros((3, n))
     k0 = N_STATE
-    for i, (law, size) in enumerate(zip(laws, sizes)):
-        y = np.vstack([rows[name][i] for name in law.inputs])
-        f[k0:k0 + size] = law.b @ y
-        f[k0:k0 + size, k0:k0 + size] += law.a
-        l_row[i] = law.d @ y
-        l_row[i, k0:k0 + size] += law.c[0]
-        k0 += size
+    f[k0:k0 + nc] = lb @ y
+    f[k0:k0 + nc, k0:k0 + nc] += la
+    l_row = ld @ y
+    l_row[:, k0:k0 + nc] += lc
     # The command that reaches the valve this step (after the delay line).
     cmd_row = l_row if nd == 0 else np.eye(n)[v0:v0 + 3]
     if nd:
@@ -234,6 +256,32 @@ def law_stability(plant: PlantParams, law: LawSetup | None, controller: Controll
         return LoopStability('pid', dt_s, rep.spool_m / plant.actuator.spool_limit_m,
                              rep.spectral_radius)
     name = law.name
+    if law.spec.centralised:
+        lin = _centralised_linearisation(law, dt_s)
+        if lin is None:
+            return None
+        full = np.full(3, _force_law_gain(plant, lin.valve))
+    else:
+        lin = _per_gear_linearisations(law, dt_s)
+        if lin is None:
+            return None
+        act = plant.actuator
+        full = np.array([
+            2.0 * act.force_sign * act.force_per_spool_squared_n_per_m2 * act.spool_limit_m
+            if m.output == 'spool_m' else _force_law_gain(plant, m.valve) for m in lin])
+    fraction = np.linspace(1.0 / n, 1.0, n)
+    rho = np.array([_radius(loop_matrix(plant, lin, dt_s, s * full)) for s in fraction])
+    return LoopStability(name, dt_s, fraction, rho)
+
+
+def _force_law_gain(plant: PlantParams, valve) -> float:
+    """Return sign sign_hat K / K_hat: the plant's force per unit of a force law's demand."""
+    act = plant.actuator
+    return (act.force_sign * valve.force_sign * act.force_per_spool_squared_n_per_m2
+            / valve.gain_n_per_m2)
+
+
+def _per_gear_linearisations(law: LawSetup, dt_s: float) -> list[LinearLaw] | None:
     built = law.spec.build(law.params, dt_s)
     laws = [built[g] for g in GEARS]
     if not all(callable(getattr(lw, 'linear_state_space', None)) for lw in laws):
@@ -241,19 +289,27 @@ def law_stability(plant: PlantParams, law: LawSetup | None, controller: Controll
     try:
         lin = [lw.linear_state_space() for lw in laws]
     except Exception as exc:  # a user's law: one line, naming it
-        raise LawError(f'controller {name!r}: linear_state_space() raised '
+        raise LawError(f'controller {law.name!r}: linear_state_space() raised '
                        f'{type(exc).__name__}: {exc}') from None
     if not all(isinstance(m, LinearLaw) for m in lin):
-        raise LawError(f'controller {name!r}: linear_state_space() must return a LinearLaw')
-    act = plant.actuator
-    fraction = np.linspace(1.0 / n, 1.0, n)
-    full = np.array([
-        2.0 * act.force_sign * act.force_per_spool_squared_n_per_m2 * act.spool_limit_m
-        if m.output == 'spool_m' else
-        act.force_sign * m.valve.force_sign * act.force_per_spool_squared_n_per_m2
-        / m.valve.gain_n_per_m2 for m in lin])
-    rho = np.array([_radius(loop_matrix(plant, lin, dt_s, s * full)) for s in fraction])
-    return LoopStability(name, dt_s, fraction, rho)
+        raise LawError(f'controller {law.name!r}: linear_state_space() must return a '
+                       'LinearLaw')
+    return lin
+
+
+def _centralised_linearisation(law: LawSetup, dt_s: float) -> CentralisedLinearLaw | None:
+    built = law.spec.central(law.params, dt_s)
+    if not callable(getattr(built, 'linear_state_space', None)):
+        return None
+    try:
+        lin = built.linear_state_space()
+    except Exception as exc:  # a user's law: one line, naming it
+        raise LawError(f'controller {law.name!r}: linear_state_space() raised '
+                       f'{type(exc).__name__}: {exc}') from None
+    if not isinstance(lin, CentralisedLinearLaw):
+        raise LawError(f'controller {law.name!r}: the linear_state_space() of a centralised '
+                       'law must return a CentralisedLinearLaw')
+    return lin
 
 
 def _radius(f: np.ndarray) -> float:

@@ -21,7 +21,7 @@ sustained oscillation; the nonlinear simulation shows it, bounded, in the band.
 """
 
 from gear_control import ControllerParams, DiscretePid
-from gear_control.law import StrutSample
+from gear_control.law import CentralisedLinearLaw, StrutSample
 from gear_control.laws import LawSetup, LawSpec, load_law
 from gear_hil.base.steps import step_time_ns
 from gear_hil.sim.stability import (closed_loop_matrix, law_stability, loop_matrix,
@@ -173,6 +173,29 @@ def test_a_force_laws_loop_matrix_equals_stepping_the_real_law(actuator):
     assert np.abs(np.array(cmd)).max() < 0.05  # never saturated
     np.testing.assert_allclose(np.array(by_matrix), by_hand, rtol=0,
                                atol=1e-9 * np.abs(by_hand).max())
+
+
+@pytest.mark.parametrize('actuator', [ActuatorParams(),
+                                      ActuatorParams(valve_time_constant_s=0.004,
+                                                     transport_delay_s=0.002)])
+def test_three_laws_as_one_centralised_law_are_the_same_loop(actuator):
+    # A centralised linearisation that happens to be block-diagonal is the per-gear loop.
+    plant_p = PlantParams(actuator=actuator)
+    law = _law('compensated-skyhook', {'left_main': {'spring_n_per_m': 1.0e4}})
+    laws = law.spec.build(law.params, DT)
+    lin = [laws[g].linear_state_space() for g in ('nose', 'left_main', 'right_main')]
+    a = np.zeros((3, 3))
+    b, c, d = np.zeros((3, 9)), np.zeros((3, 3)), np.zeros((3, 9))
+    for i, m in enumerate(lin):
+        a[i, i], c[i, i] = m.a[0, 0], m.c[0, 0]
+        b[i, 3 * i:3 * i + 3], d[i, 3 * i:3 * i + 3] = m.b[0], m.d[0]
+    inputs = tuple((name, i) for i in range(3) for name in lin[0].inputs)
+    central = CentralisedLinearLaw(a, b, c, d, inputs, DT, lin[0].valve)
+    gain = np.array([0.9, 1.0, 0.8])
+    np.testing.assert_allclose(loop_matrix(plant_p, central, DT, gain),
+                               loop_matrix(plant_p, lin, DT, gain), rtol=1e-13, atol=1e-13)
+    with pytest.raises(ValueError, match='do not fit'):
+        CentralisedLinearLaw(a, b, c[:1], d, inputs, DT, lin[0].valve)
 
 
 def test_over_cancelling_a_stronger_valve_is_unstable_and_the_default_is_not():
