@@ -16,7 +16,8 @@
 
 :func:`load_law` takes
 
-- a built-in name (:data:`BUILTIN`): ``pid``, ``skyhook``, ``compensated-skyhook``;
+- a built-in name (:data:`BUILTIN`): ``pid``, ``skyhook``, ``compensated-skyhook``,
+  ``lqr``;
 - ``package.module:Class``, a class importable on the Python path;
 - the name of an entry point in the group :data:`ENTRY_POINT_GROUP` of an installed
   package (``[project.entry-points."gear_hil.controllers"] my-law = "my_pkg.laws:MyLaw"``).
@@ -49,6 +50,7 @@ BUILTIN = {
     'pid': 'gear_control.pid:PidLaw',
     'skyhook': 'gear_control.skyhook:Skyhook',
     'compensated-skyhook': 'gear_control.skyhook:CompensatedSkyhook',
+    'lqr': 'gear_hil.sim.lqr:Lqr',
 }
 
 #: Entry-point group in which installed packages register their laws.

@@ -303,7 +303,7 @@ def test_shipped_config_is_the_defaults_with_float_literals():
     _floats_are_floats(data['controller'], ControllerParams())
 
 
-@pytest.mark.parametrize('name', ['skyhook', 'compensated-skyhook'])
+@pytest.mark.parametrize('name', ['skyhook', 'compensated-skyhook', 'lqr'])
 def test_shipped_controller_params_are_the_defaults_with_float_literals(name):
     from gear_control.laws import load_law
     from gear_hil.base.params import load_yaml

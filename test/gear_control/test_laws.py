@@ -104,7 +104,7 @@ class BadParams(HalfRate):
 
 
 def test_built_in_names_load_their_classes():
-    assert list(BUILTIN) == ['pid', 'skyhook', 'compensated-skyhook']
+    assert list(BUILTIN) == ['pid', 'skyhook', 'compensated-skyhook', 'lqr']
     assert load_law('pid').law_class is PidLaw
     assert load_law('skyhook').law_class is Skyhook
     assert load_law('compensated-skyhook').law_class is CompensatedSkyhook
@@ -169,7 +169,7 @@ def test_a_law_without_a_bank_is_stepped_element_by_element():
 
 
 @pytest.mark.parametrize('name, needle', [
-    ('nope', "unknown controller 'nope' (known: pid, skyhook, compensated-skyhook"),
+    ('nope', "unknown controller 'nope' (known: pid, skyhook, compensated-skyhook, lqr"),
     ('', 'non-empty'),
     ('no_such_module_xyz:Law', 'cannot import no_such_module_xyz'),
     (f'{__name__}:Missing', 'has no Missing'),
