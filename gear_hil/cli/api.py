@@ -31,7 +31,6 @@ from gear_control.laws import gear_sections, law_summary, LawSetup, load_law
 from gear_control.pid import PidLaw
 from gear_hil.analysis.rows import ROWS
 from gear_hil.base.errors import CommandLineError, ParameterError
-from gear_hil.base.gears import GEARS
 from gear_hil.base.params import from_mapping, load_sections
 from gear_hil.sim.simulate import SimConfig, SimResult
 
@@ -84,11 +83,12 @@ def add_controller_options(p: argparse.ArgumentParser) -> None:
     """Add ``--controller`` and ``--controller-params`` (the control law) to ``p``."""
     p.add_argument('--controller', metavar='NAME',
                    help='control law of --mode active: pid (default), skyhook, '
-                   'compensated-skyhook, an installed entry point, or module:Class '
-                   '(docs/controllers.md)')
+                   'compensated-skyhook, lqr (offline only), an installed entry point, or '
+                   'module:Class (docs/controllers.md)')
     p.add_argument('--controller-params', metavar='FILE.yaml',
                    help="the law's parameters: nose, left_main, right_main sections and "
-                   'all_gears (applied to the three first); needs --controller')
+                   'all_gears (applied to the three first), or, for a centralised law (lqr), '
+                   'its parameters at the top level; needs --controller')
 
 
 def law_from_args(args: argparse.Namespace, config: SimConfig
@@ -108,7 +108,7 @@ def law_from_args(args: argparse.Namespace, config: SimConfig
     if '' not in sys.path and os.getcwd() not in sys.path:
         sys.path.append(os.getcwd())  # as `python -m` has it: a law in the current folder
     spec = load_law(args.controller)
-    data = load_sections(args.controller_params, ('all_gears', *GEARS))
+    data = load_sections(args.controller_params, spec.sections)
     where = f'{args.controller_params}: ' if args.controller_params else ''
     try:
         if spec.law_class is PidLaw:
@@ -166,7 +166,15 @@ def summary(config: SimConfig, result: SimResult, law: LawSetup | None = None) -
 
 
 def refuse_imu_law(law: LawSetup | None, dt_s: float) -> None:
-    """Raise CommandLineError for a law that needs the airframe IMU (not over DDS yet)."""
+    """Raise CommandLineError for a law that cannot run over DDS yet.
+
+    A law that needs the airframe IMU (contract v1 does not carry it), or a centralised
+    law (the stack runs one controller node per gear).
+    """
+    if law is not None and law.spec.centralised:
+        raise CommandLineError(f'--controller {law.name}: the law is centralised (one law for '
+                               'the three gears); over DDS it needs a node of its own, which '
+                               'is not built yet; run it offline (gear-hil simulate, demo)')
     if law is not None and law.spec.needs_imu(law.params, dt_s):
         raise CommandLineError(f'--controller {law.name}: the law needs the airframe IMU (the '
                                'attachment acceleration), which contract v1 does not carry '

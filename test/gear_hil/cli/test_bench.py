@@ -75,6 +75,7 @@ def test_child_cpu_reads_each_node_childs_cpu_time():
 
 @pytest.mark.parametrize('argv, needle', [
     (['bench', '--controller', 'compensated-skyhook'], 'needs the airframe IMU'),
+    (['bench', '--controller', 'lqr'], 'the law is centralised (one law for the three gears)'),
     (['bench', '--controller', 'skyhook', '--pairs', '0'], '--pairs: must be >= 1'),
     (['bench', '--controller', 'skyhook', '--realtime-seconds', '0'], '--realtime-seconds'),
     (['bench', '--controller', 'nope'], "unknown controller 'nope'"),

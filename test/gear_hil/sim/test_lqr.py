@@ -14,12 +14,15 @@
 
 """The centralised LQG law against theory: Riccati, separation, linear runs, its loader."""
 
+import json
+
 from gear_control.errors import LawError, MeasurementError
 from gear_control.law import StrutSample
 from gear_control.laws import LawSetup, load_law
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import from_mapping
 from gear_hil.base.steps import step_time_ns
+from gear_hil.cli.main import main
 from gear_hil.sim.lqr import design, Lqr, LqrParams, N_EST, relative_coordinates
 from gear_hil.sim.simulate import SimConfig, simulate
 from gear_hil.sim.stability import law_stability, loop_matrix
@@ -271,3 +274,29 @@ def test_the_loader_runs_it_as_one_centralised_law():
     assert out.shape == (4, 3)
     with pytest.raises(LawError, match='per gear, not centralised'):
         load_law('skyhook').central(load_law('skyhook').params(), DT)
+
+
+def test_simulate_prints_its_stability_and_names_its_parameters(capsys, tmp_path):
+    f = tmp_path / 'lqr.yaml'
+    f.write_text('use_imu: true\nvalve_time_constant_s: 0.002\n')
+    # (a lag of 2 ms in the design, none in the plant: the check finds it unstable)
+    assert main(['simulate', '--mode', 'active', '--controller', 'lqr', '--controller-params',
+                 str(f), '--duration', '2', '--settle', '0.5', '--json', '--quiet']) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc['config']['law'] == 'lqr'
+    assert doc['config']['law_params']['use_imu'] is True
+    assert doc['stability']['checked'] and not doc['stability']['stable']
+    assert doc['stability']['law'] == 'lqr'
+
+
+@pytest.mark.parametrize('argv, needle', [
+    (['simulate', '--mode', 'active', '--controller', 'lqr', '--controller-params', 'F'],
+     'all_gears: unknown section'),
+    (['run', '--controller', 'lqr'], 'the law is centralised'),
+])
+def test_what_the_cli_refuses_is_one_line(capsys, tmp_path, argv, needle):
+    f = tmp_path / 'per-gear.yaml'
+    f.write_text('all_gears:\n  use_imu: true\n')
+    assert main([str(f) if a == 'F' else a for a in argv]) == 2
+    out, err = capsys.readouterr()
+    assert out == '' and err.count('\n') == 1 and needle in err, err
