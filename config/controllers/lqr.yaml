@@ -9,7 +9,7 @@ bounce_accel_scale_m_per_s2: 1.0
 pitch_accel_scale_rad_per_s2: 0.5
 roll_accel_scale_rad_per_s2: 0.7
 travel_scale_m: 0.1
-force_scale_fraction: 5.0
+force_scale_fraction: 20.0
 gain_margin: 1.2
 valve:
   gain_n_per_m2: 2.0e+10

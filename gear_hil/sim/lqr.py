@@ -102,7 +102,7 @@ class LqrParams(Params):
         0.1, 'Bryson scale of each strut travel s in the cost', unit='m',
         min=0.0, min_exclusive=True)
     force_scale_fraction: float = param(
-        5.0, "Bryson scale of each active force, as a fraction of the valve model's "
+        20.0, "Bryson scale of each active force, as a fraction of the valve model's "
         'maximum force K_hat L^2', min=0.0, min_exclusive=True)
     gain_margin: float = param(
         1.2, 'm: the law sends Q* / m, so that a valve up to about m times stronger than '

@@ -188,7 +188,7 @@ def test_the_real_law_on_the_plant_is_the_loop_matrix(transport_delay_s):
         cmds.append(cmd)
     by_hand = np.array(by_hand)
     assert np.abs(cmds).max() < 0.5 * plant_p.actuator.spool_limit_m  # never saturated
-    assert np.abs(by_hand[-1]).max() < 0.25 * np.abs(x).max()  # it regulates
+    assert np.abs(by_hand[-1]).max() < 0.5 * np.abs(x).max()  # it regulates (slowly: 2.5 s)
     np.testing.assert_allclose(np.array(by_matrix), by_hand, rtol=0,
                                atol=1e-9 * np.abs(by_hand).max())
 
