@@ -59,6 +59,37 @@ class HalfRate:
         return {}
 
 
+@dataclass(frozen=True)
+class SumParams(Params):
+    """A centralised test law's parameters."""
+
+    gain_n_s_per_m: float = param(1.0, 'force per summed stroke rate', unit='N s/m')
+    imu: bool = param(False, 'whether it claims the IMU')
+
+
+class SumOfRates:
+    """A centralised test law: every gear's spool = gain x the sum of the three rates."""
+
+    Params = SumParams
+    centralised = True
+
+    def __init__(self, params, dt_s, batch=None):
+        self.gain, self.needs_imu = params.gain_n_s_per_m, params.imu
+        self.batch = batch
+
+    def reset(self):
+        """Nothing to clear."""
+
+    def update(self, sample):
+        """Return the three commands."""
+        rate = np.asarray(sample.stroke_rate_m_per_s)
+        return np.broadcast_to(self.gain * rate.sum(axis=-1, keepdims=True), rate.shape)
+
+    def terms(self):
+        """No terms."""
+        return {}
+
+
 class NoUpdate:
     """Not a law."""
 
@@ -73,7 +104,7 @@ class BadParams(HalfRate):
 
 
 def test_built_in_names_load_their_classes():
-    assert list(BUILTIN) == ['pid', 'skyhook', 'compensated-skyhook']
+    assert list(BUILTIN) == ['pid', 'skyhook', 'compensated-skyhook', 'lqr']
     assert load_law('pid').law_class is PidLaw
     assert load_law('skyhook').law_class is Skyhook
     assert load_law('compensated-skyhook').law_class is CompensatedSkyhook
@@ -91,6 +122,31 @@ def test_the_three_gear_parameters_take_each_gears_defaults():
         spec.params({'nose': {'damping_fraction': 2.0}})
     with pytest.raises(ParameterError, match='tail'):
         spec.params({'tail': {}})
+
+
+def test_a_centralised_law_has_one_flat_parameter_set_and_one_object():
+    spec = load_law(f'{__name__}:SumOfRates')
+    assert spec.centralised and not load_law('skyhook').centralised
+    assert spec.params_type is SumParams and spec.sections == ('gain_n_s_per_m', 'imu')
+    p = spec.params({'gain_n_s_per_m': 2.0})
+    assert p == SumParams(gain_n_s_per_m=2.0)
+    assert LawSetup(spec, p).to_dict() == {'law': f'{__name__}:SumOfRates',
+                                           'params': {'gain_n_s_per_m': 2.0, 'imu': False}}
+    for bad in ({'all_gears': {'gain_n_s_per_m': 2.0}}, {'left_main': {}}):
+        with pytest.raises(ParameterError, match='is centralised: its parameters are one set'):
+            spec.params(bad)
+    with pytest.raises(ParameterError, match='gain'):
+        spec.params({'gain': 1.0})
+    bank = spec.bank(p, DT, 2)
+    assert bank.batch == 2
+    out = bank.update(StrutSample(0, np.zeros((2, 3)), np.ones((2, 3)), np.zeros((2, 3))))
+    np.testing.assert_array_equal(out, np.full((2, 3), 6.0))
+    assert not spec.needs_imu(p, DT) and spec.needs_imu(p.replace(imu=True), DT)
+    for per_gear in (lambda: spec.build(p, DT), lambda: spec.construct(p, DT, 'nose'),
+                     lambda: spec.per_gear(p)):
+        with pytest.raises(LawError, match='is centralised: it runs as one law for three '
+                           'gears'):
+            per_gear()
 
 
 def test_module_and_class_loads_a_users_law():
@@ -113,7 +169,7 @@ def test_a_law_without_a_bank_is_stepped_element_by_element():
 
 
 @pytest.mark.parametrize('name, needle', [
-    ('nope', "unknown controller 'nope' (known: pid, skyhook, compensated-skyhook"),
+    ('nope', "unknown controller 'nope' (known: pid, skyhook, compensated-skyhook, lqr"),
     ('', 'non-empty'),
     ('no_such_module_xyz:Law', 'cannot import no_such_module_xyz'),
     (f'{__name__}:Missing', 'has no Missing'),
