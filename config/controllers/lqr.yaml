@@ -4,7 +4,8 @@
 # use_imu); the spool commands invert the law's valve model.
 # Use with: gear-hil simulate --mode active --controller lqr \
 #               --controller-params config/controllers/lqr.yaml
-# (any subset of keys works). Offline only: over DDS it needs a node of its own.
+# (any subset of keys works). Over DDS one node runs it for the three gears
+# (central_controller_node; gear-hil run --controller lqr starts it).
 bounce_accel_scale_m_per_s2: 1.0
 pitch_accel_scale_rad_per_s2: 0.5
 roll_accel_scale_rad_per_s2: 0.7

@@ -17,4 +17,14 @@
 :mod:`~gear_hil.cli.main` builds the parser from its registry of verb modules, one per verb
 (each with ``add_arguments(parser)`` and ``main(args)``); :mod:`~gear_hil.cli.api` holds what
 the verbs share.
+
+Importing it sets ``OPENBLAS_NUM_THREADS=1`` unless it is set (before numpy loads), as
+``gear-hil run`` does for its nodes (gear_hil.stack.fastdds): OpenBLAS's rounding depends
+on its thread count, and a law designed in each process (``lqr``'s Riccati equations) must
+come out the same bits offline and in the nodes. One thread costs these small matrices
+nothing (docs/performance.md).
 """
+
+import os
+
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')

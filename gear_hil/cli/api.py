@@ -83,7 +83,7 @@ def add_controller_options(p: argparse.ArgumentParser) -> None:
     """Add ``--controller`` and ``--controller-params`` (the control law) to ``p``."""
     p.add_argument('--controller', metavar='NAME',
                    help='control law of --mode active: pid (default), skyhook, '
-                   'compensated-skyhook, lqr (offline only), an installed entry point, or '
+                   'compensated-skyhook, lqr (centralised), an installed entry point, or '
                    'module:Class (docs/controllers.md)')
     p.add_argument('--controller-params', metavar='FILE.yaml',
                    help="the law's parameters: nose, left_main, right_main sections and "

@@ -204,7 +204,7 @@ def fifo_baseline(seconds: float, rate_hz: float = 500.0, priority: int = 50,
 
 
 #: The node processes of a run whose CPU the bench reports (gear_hil.stack.run.MODULES).
-CPU_NODES = ('plant_node', 'pid_node', 'runway_node', 'recorder_node')
+CPU_NODES = ('plant_node', 'pid_node', 'central_controller', 'runway_node', 'recorder_node')
 
 
 class ChildCpu:
@@ -372,7 +372,7 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
            f'{lock.get("rt_p50_us", nan):,.0f} / {lock.get("rt_p99_us", nan):,.0f} us |')
     steps = lock['steps'] - short['steps']
     per_step = {name: (lock['cpu_s'].get(name, nan) - short['cpu_s'].get(name, nan)) / steps
-                for name in CPU_NODES}
+                for name in CPU_NODES if name in lock['cpu_s']}
     for name, seconds in per_step.items():
         yield (f'| lockstep CPU per step, {name}{" (each)" if name == "pid_node" else ""} | '
                f'{1e3 * seconds:.3f} ms |')

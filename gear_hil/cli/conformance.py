@@ -100,14 +100,15 @@ def plan_of(args: argparse.Namespace):
 def controller_parameters(args: argparse.Namespace, dt_s: float) -> dict:
     """Return the kit's three controllers' ROS parameters: ``--controller`` at ``dt_s``.
 
-    They are what ``gear-hil run`` gives its controllers (gear_hil.stack.run), in real time.
+    They are what ``gear-hil run`` gives its controllers (gear_hil.stack.run), in real time:
+    three ``pid_<gear>``, or one ``central_controller`` for a centralised law.
     """
     from gear_hil.sim.simulate import SimConfig
-    from gear_hil.stack.run import node_parameters
+    from gear_hil.stack.run import controller_names, node_parameters
 
     config, law = law_from_args(args, SimConfig(dt_s=dt_s))
     files = node_parameters(config, True, Path('unused.mcap'), {}, law=law)
-    return {name: files[name] for name in files if name.startswith('pid_')}
+    return {name: files[name] for name in controller_names(files)}
 
 
 def main(args: argparse.Namespace) -> int:

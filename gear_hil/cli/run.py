@@ -87,6 +87,10 @@ def main(args: argparse.Namespace) -> int:
         from gear_hil.stack.faults import Scenario
 
         scenario = Scenario.from_yaml(args.scenario)  # a bad file: exit 2, nothing started
+        if law is not None and law.spec.centralised:
+            raise CommandLineError(f'--scenario: not with a centralised law ({law.name}) yet: '
+                                   'the faults name the three pid_node processes and their '
+                                   'topics; run them with a per-gear law')
         last_s = (config.n_steps - 1) * config.dt_s  # the time of the run's last step
         late = [f for f in scenario.node_faults if f.at_s > last_s + 1e-9]
         if late:  # it would never happen: say so now rather than run without it

@@ -106,7 +106,7 @@ def declare_law(node: Node, gear: str) -> NodeLaw:
     cfg = declare_params(node, ControllerNodeParams, complete=False)
     try:
         spec = load_law(name)
-        if getattr(spec.law_class, 'centralised', False):
+        if spec.centralised:
             raise LawError(f'{name!r} is centralised: one node runs it for the three gears '
                            f'(ros2 run gear_hil central_controller_node -p controller:={name})')
         defaults = getattr(spec.params(), gear)

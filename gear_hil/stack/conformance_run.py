@@ -103,7 +103,12 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     try:
         kit = start('conformance', py + ['gear_hil.nodes.conformance', '--ros-args',
                                          '--params-file', str(params_file)])
-        for g in GEARS:
+        if controllers and 'central_controller' in controllers:  # one law for three gears
+            start('central_controller', py + [
+                MODULES['central_controller'], '--ros-args', '-r', '__node:=central_controller',
+                *laws, *rt, *[arg for g in GEARS
+                              for arg in ('-r', f'{valve_topic(g)}:={kit_valve_topic(g)}')]])
+        for g in GEARS if not (controllers and 'central_controller' in controllers) else ():
             start(f'pid_{g}', py + [MODULES['pid_node'], '--ros-args', '-r',
                                     f'__node:=pid_{g}', *laws,
                                     '-p', f'gear:={g}', *rt, '-r',

@@ -142,7 +142,7 @@ def git_commit() -> str:
 
 def central_law(law: LawSetup) -> bool:
     """Return whether ``law`` runs as one node for the three gears (a centralised law)."""
-    return bool(getattr(law.spec.law_class, 'centralised', False))
+    return law.spec.centralised
 
 
 def controller_names(params: dict) -> list[str]:

@@ -206,7 +206,9 @@ def test_run_has_named_signals_equal_to_the_simulator(run, assert_close):
     loaded = analysis.load(run['path'])
     sig, n = run['sig'], run['cfg'].n_steps
     assert loaded.finished and loaded.path == run['path']
-    assert set(loaded.signals) == set(analysis.SIGNALS)
+    # Every signal but the airframe IMU's, which a PID run does not record.
+    assert set(loaded.signals) == {n for n in analysis.SIGNALS
+                                   if not n.startswith('attachment_accel.')}
     for name, ref in (('bounce_accel', 'bounce_accel_m_per_s2'), ('roll_disp', 'roll_rad'),
                       ('pitch_vel', 'pitch_velocity_rad_per_s'),
                       ('strut_travel.left_main', 'left_main_strut_m'),

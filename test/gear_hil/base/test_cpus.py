@@ -60,7 +60,8 @@ def test_writing_then_reading_a_cpu_set_gives_it_back(cpus):
 
 
 def test_split_gives_the_loop_one_cpu_and_the_rest_the_others():
-    assert LOOP_NODES == ('plant_node', 'pid_nose', 'pid_left_main', 'pid_right_main')
+    assert LOOP_NODES == ('plant_node', 'pid_nose', 'pid_left_main', 'pid_right_main',
+                          'central_controller')
     assert layout({0, 1}, 'split') == {'loop': '0', 'other': '1'}
     assert layout([6, 2, 3, 4], 'split') == {'loop': '2', 'other': '3-4,6'}
     assert layout({1}, 'split') == {}  # one CPU: nothing to split

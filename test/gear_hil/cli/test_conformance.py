@@ -125,12 +125,13 @@ def test_the_hardware_emulator_passes_the_kit(gear_hil_cli):
         assert checks[name]['passed'], (name, checks[name])
 
 
-@pytest.mark.parametrize('imu', [True, False])
-def test_a_law_that_needs_the_imu_runs_the_kit_with_and_without_one(gear_hil_cli, imu):
+@pytest.mark.parametrize('controller, imu', [
+    ('compensated-skyhook', True), ('compensated-skyhook', False), ('lqr', False)])
+def test_the_kit_runs_other_laws_with_and_without_the_imu(gear_hil_cli, controller, imu):
     # With publish_imu the IMU is checked; without, the bridge passes (the IMU is optional)
-    # and the law's controllers say that nothing publishes it.
+    # and a law that needs it says that nothing publishes it. lqr: one central node.
     plant = f'{PLANT} -p realtime:=true -p publish_imu:={str(imu).lower()} {PLANT_ARGS}'
-    proc, doc, checks = _kit(gear_hil_cli, plant, '--controller', 'compensated-skyhook')
+    proc, doc, checks = _kit(gear_hil_cli, plant, '--controller', controller)
     _assert_behaviour(checks)
     got = checks['airframe IMU (v1.1, optional)']
     assert got['passed'], got
@@ -138,9 +139,13 @@ def test_a_law_that_needs_the_imu_runs_the_kit_with_and_without_one(gear_hil_cli
         assert got['measured'].count('% paired') == 3 and 'median z 9.8' in got['measured']
     else:
         assert got['measured'].startswith('not published')
-    logs = Path(doc['logs'])
-    said = [(logs / f'pid_{g}.log').read_text() for g in ('nose', 'left_main', 'right_main')]
-    assert all(('nothing publishes /gear/' in text) is not imu for text in said)
+    gears = ('nose', 'left_main', 'right_main')
+    names = ['central_controller'] if controller == 'lqr' else [f'pid_{g}' for g in gears]
+    assert set(doc['exit_codes']) == {'plant', 'conformance', 'runway_node', *names}
+    said = [(Path(doc['logs']) / f'{n}.log').read_text() for n in names]
+    needs_imu = controller == 'compensated-skyhook'
+    assert all(('nothing publishes /gear/' in text) is (needs_imu and not imu)
+               for text in said)
 
 
 def test_a_broken_plant_fails_the_right_named_checks(gear_hil_cli, tmp_path):

@@ -325,3 +325,20 @@ def test_an_existing_file_is_never_clobbered(cli, tmp_path, good_recording, comm
     assert 'exist' in err
     assert existing.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ['precious.mcap']
+
+
+def test_the_command_runs_openblas_on_one_thread_as_the_nodes_do_unless_told():
+    import os
+    import subprocess
+    import sys
+
+    code = ('import os, sys; import gear_hil.cli.main; '
+            'print(os.environ.get("OPENBLAS_NUM_THREADS"))')
+    env = {k: v for k, v in os.environ.items() if k != 'OPENBLAS_NUM_THREADS'}
+    got = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                         text=True, timeout=60, check=True).stdout.split()
+    assert got == ['1']
+    env['OPENBLAS_NUM_THREADS'] = '2'  # a user's own setting stands
+    got = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                         text=True, timeout=60, check=True).stdout.split()
+    assert got == ['2']

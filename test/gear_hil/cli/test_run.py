@@ -40,3 +40,13 @@ def test_the_options_parse_to_the_run_defaults():
     assert (args.mode, args.cpu_layout, args.cpu_dma_latency_us) == ('active', 'none', -1)
     assert args.duration == 30.0 and args.settle == 5.0 and args.dt == 0.001
     assert args.profile is None and args.bump is None and not args.realtime
+
+
+def test_a_fault_scenario_with_a_centralised_law_is_refused_before_anything_starts(
+        one_line_error, tmp_path):
+    scenario = tmp_path / 'faults.yaml'
+    scenario.write_text('faults:\n  - {node: pid_nose, action: kill, at_s: 0.5}\n')
+    one_line_error(['run', '--duration', '1', '--settle', '0', '--controller', 'lqr',
+                    '--scenario', scenario, '--out', tmp_path / 'r.mcap'],
+                   '--scenario: not with a centralised law (lqr) yet')
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['faults.yaml']

@@ -66,6 +66,7 @@ def test_a_law_node_answers_each_sample_as_the_law_offline(ros):
 
 @pytest.mark.parametrize('params, needle', [
     ({'controller': 'no-such-law'}, "controller: unknown controller 'no-such-law'"),
+    ({'controller': 'lqr'}, "'lqr' is centralised: one node runs it for the three gears"),
     ({**NO_IMU, 'law.damping_fraction': 1.5}, 'law.damping_fraction'),
     ({**NO_IMU, 'pid.gains.kp': 0.5}, 'pid.gains.kp: unknown parameter'),
 ])

@@ -758,6 +758,7 @@ def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(
     ('soft_strut:SoftStrut', None),  # the user's law of docs/controllers.md, as written
     ('compensated-skyhook', 'all_gears:\n  skyhook_damping_n_s_per_m: 0.0\n'),  # no IMU
     ('compensated-skyhook', None),  # the defaults: the airframe IMU, contract v1.1
+    ('lqr', None),  # centralised: one central_controller_node for the three gears
 ])
 def test_a_law_in_lockstep_equals_the_same_law_offline(gear_hil_cli, tmp_path, users_law,
                                                        controller, law_params):
@@ -797,5 +798,8 @@ def test_a_law_in_lockstep_equals_the_same_law_offline(gear_hil_cli, tmp_path, u
         np.testing.assert_array_equal(a['/gear/nose/imu'].stamp_ns,
                                       a['/gear/nose/strut'].stamp_ns)
     assert doc['stability'] == off['stability']  # checked before the run, as offline
-    assert doc['stability']['checked'] is (controller == 'compensated-skyhook')
+    assert doc['stability']['checked'] is (controller in ('compensated-skyhook', 'lqr'))
+    logs = {p.stem for p in Path(doc['log_dir']).glob('*.log')}
+    want = {'central_controller'} if controller == 'lqr' else {f'pid_{g}' for g in GEARS}
+    assert logs & ({'central_controller'} | {f'pid_{g}' for g in GEARS}) == want
     _assert_clean_exits(doc['log_dir'], proc.stderr)
