@@ -54,9 +54,14 @@ class _GearView:
         return self.owner.command(self.index)
 
     def terms(self) -> dict[str, Any]:
-        """Return the law's terms for this gear, where it gives them per gear."""
+        """Return the law's terms for this gear: its element of each per-gear term."""
         terms = getattr(self.owner.bank, 'terms', None)
-        return {} if terms is None else dict(terms())
+        out = {}
+        for name, value in ({} if terms is None else terms()).items():
+            value = np.asarray(value)
+            out[name] = value[..., self.index] if value.ndim and value.shape[-1] == len(
+                GEARS) else value
+        return out
 
 
 class CentralSafety:

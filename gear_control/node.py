@@ -34,7 +34,7 @@ from gear_control.safety import (Decision, end_of_run_step, FAULT_REPORT, RESUME
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.imu_pairing import ImuPairing
+from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
 from rcl_interfaces.msg import ParameterDescriptor
@@ -65,10 +65,13 @@ class PidNode(Node):
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
         sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
         sub(itf.strut_topic(gear), self._on_strut)
-        self.pairing, self.imu_publishers = None, 0
+        self.imu = None
         if self.safe.needs_imu:  # contract v1.1: the IMU sample of each strut sample's stamp
-            self.pairing, self.imu = ImuPairing(), itf.RAW[itf.imu_topic(gear)]
-            sub(itf.imu_topic(gear), self._on_imu, matched=self._on_imu_matched)
+            topic = itf.imu_topic(gear)
+            self.imu = ImuFeed(topic, itf.RAW[topic].decode, self.cfg.realtime,
+                               self.get_logger().warning, self.law.name)
+            sub(topic, lambda data: self._answer(self.imu.add_imu(data)),
+                matched=self.imu.matched)
         self._unreadable = 0
         # Stale data is a real-time fault only: in lockstep the plant is the time master and
         # waits for every answer (its controller timeout covers a silent controller).
@@ -101,27 +104,10 @@ class PidNode(Node):
                     self.get_logger().error(f'{bad}: dropped')
                 return
             t_ns, s, s_dot, force = bad.stamp_ns, math.nan, math.nan, math.nan
-        if self.pairing is None:
+        if self.imu is None:
             self._act(self.safe.sample(t_ns, s, s_dot, time.monotonic_ns(), force))
         else:
-            if not self.imu_publishers and not self.pairing.lost:  # once: say why
-                self.get_logger().error(f'nothing publishes {itf.imu_topic(self.gear)}, which '
-                                        f'{self.law.name!r} needs (plant_node publish_imu, or '
-                                        'a rig bridge with an IMU): safe position')
-            self._answer(self.pairing.add_strut(t_ns, (s, s_dot, force), self.imu_publishers > 0))
-
-    def _on_imu(self, data: bytes) -> None:
-        try:
-            t_ns, (accel,) = self.imu.decode(data)
-        except itf.BadSample as bad:  # the wrong frame: its strut sample is a bad sample
-            if bad.stamp_ns is None:
-                self._unreadable += 1
-                return
-            t_ns, accel = bad.stamp_ns, math.nan
-        self._answer(self.pairing.add_imu(t_ns, accel))
-
-    def _on_imu_matched(self, status) -> None:
-        self.imu_publishers = status.current_count
+            self._answer(self.imu.add_strut(t_ns, (s, s_dot, force)))
 
     def _answer(self, ready) -> None:
         for t_ns, (s, s_dot, force), accel in ready:

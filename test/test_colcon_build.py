@@ -25,7 +25,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.lint  # a whole-tree check: builds the package
 
-NODES = ('runway_node', 'plant_node', 'pid_node', 'recorder_node', 'fault_node')
+NODES = ('runway_node', 'plant_node', 'pid_node', 'central_controller_node', 'recorder_node',
+         'fault_node')
 
 
 def _tracked_files():

@@ -31,7 +31,7 @@ from gear_hil.cli.api import (add_controller_options, add_run_options, add_runwa
                               config_from_args, law_from_args, new_output,
                               runway_source, stability, summary_config)
 
-HELP = 'the distributed HIL: six processes over DDS, recorded'
+HELP = 'the distributed HIL: six processes over DDS (four with a centralised law), recorded'
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -12,4 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The rclpy nodes and what every node shell shares: runner, peer gate, real-time helpers."""
+"""The rclpy nodes and what every node shell shares: runner, peer gate, real-time helpers.
+
+Importing it sets ``OPENBLAS_NUM_THREADS=1`` unless it is set (before numpy loads), as
+``gear-hil run`` and the ``gear-hil`` command do (gear_hil.cli): a law designed in the
+node's process (``lqr``'s Riccati equations) then comes out the same bits as offline.
+"""
+
+import os
+
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')

@@ -32,7 +32,7 @@ from gear_control.central import CentralSafety
 from gear_control.safety import end_of_run_step, FAULT_REPORT, RESUMED_REPORT
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.imu_pairing import ImuPairing
+from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_central_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
 from gear_hil.nodes.step_samples import StepSamples
@@ -60,13 +60,14 @@ class CentralControllerNode(Node):
         sub = itf.subscription_factory(self, cfg.realtime, raw=True)
         for i, g in enumerate(GEARS):
             sub(itf.strut_topic(g), lambda data, i=i: self._on_strut(i, data))
-        self.pairing, self.imu_publishers = None, [0] * len(GEARS)
-        if self.safe.needs_imu:
-            self.pairing = [ImuPairing() for _ in GEARS]
-            self.imu = [itf.RAW[itf.imu_topic(g)] for g in GEARS]
+        self.imu = None
+        if self.safe.needs_imu:  # each gear's IMU sample of its strut sample's stamp
+            self.imu = [ImuFeed(itf.imu_topic(g), itf.RAW[itf.imu_topic(g)].decode,
+                                cfg.realtime, self.get_logger().warning, self.law.name)
+                        for g in GEARS]
             for i, g in enumerate(GEARS):
-                sub(itf.imu_topic(g), lambda data, i=i: self._on_imu(i, data),
-                    matched=lambda st, i=i: self.imu_publishers.__setitem__(i, st.current_count))
+                sub(itf.imu_topic(g), lambda d, i=i: self._ready(i, self.imu[i].add_imu(d)),
+                    matched=self.imu[i].matched)
         self._unreadable = 0
         if cfg.realtime:  # stale data is a real-time fault only, as in pid_node
             period = self.safe.gears[0].check_period_s
@@ -84,24 +85,13 @@ class CentralControllerNode(Node):
                 self._unreadable += 1
                 return
             t_ns, values = bad.stamp_ns, (math.nan,) * 3
-        if self.pairing is None:
+        if self.imu is None:
             self._gather(i, t_ns, values, math.nan)
-            return
-        if not self.imu_publishers[i] and not self.pairing[i].lost:  # once: say why
-            self.get_logger().error(f'nothing publishes {itf.imu_topic(GEARS[i])}, which '
-                                    f'{self.law.name!r} needs: safe position')
-        for t, v, a in self.pairing[i].add_strut(t_ns, values, self.imu_publishers[i] > 0):
-            self._gather(i, t, v, a)
+        else:
+            self._ready(i, self.imu[i].add_strut(t_ns, values))
 
-    def _on_imu(self, i: int, data: bytes) -> None:
-        try:
-            t_ns, (accel,) = self.imu[i].decode(data)
-        except itf.BadSample as bad:
-            if bad.stamp_ns is None:
-                self._unreadable += 1
-                return
-            t_ns, accel = bad.stamp_ns, math.nan
-        for t, v, a in self.pairing[i].add_imu(t_ns, accel):
+    def _ready(self, i: int, ready) -> None:
+        for t, v, a in ready:
             self._gather(i, t, v, a)
 
     def _gather(self, i: int, t_ns: int, values, accel: float) -> None:

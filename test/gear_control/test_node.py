@@ -305,7 +305,7 @@ class ImuPeer(StrutPeer):
             if imu else None
         if imu:
             assert ros.spin_until(lambda: self.imu.get_subscription_count() >= 1
-                                  and node.imu_publishers >= 1)
+                                  and node.imu.publishers >= 1)
 
     def send_pair(self, k, s, sd, q, a, imu_first):
         t = itf.step_time_ns(k, DT)
@@ -325,7 +325,7 @@ def test_an_imu_law_answers_each_strut_sample_with_the_imu_sample_of_its_stamp(r
     from gear_control.skyhook import CompensatedSkyhook
 
     node = ros.build(PidNode, gear='right_main', dt_s=DT, controller='compensated-skyhook')
-    assert node.safe.needs_imu and node.pairing is not None
+    assert node.safe.needs_imu and node.imu is not None
     peer = ImuPeer(ros, node)
     data = _imu_samples(40)
     for k, (s, sd, q, a) in enumerate(data):  # lockstep: the next pair once this one answered
@@ -336,17 +336,32 @@ def test_an_imu_law_answers_each_strut_sample_with_the_imu_sample_of_its_stamp(r
         itf.step_time_ns(k, DT), s, sd, q, (a + itf.STANDARD_GRAVITY_M_PER_S2)
         - itf.STANDARD_GRAVITY_M_PER_S2))) for k, (s, sd, q, a) in enumerate(data)]
     assert peer.answers == want
-    assert len({v for _, v in want}) > 10 and node.pairing.lost == 0
+    assert len({v for _, v in want}) > 10 and node.imu.pairing.lost == 0
 
 
-def test_an_imu_law_without_an_imu_publisher_commands_the_safe_position_and_says_why(ros):
-    node = ros.build(PidNode, gear='nose', dt_s=DT, controller='skyhook')
+def test_in_real_time_an_imu_law_without_an_imu_publisher_commands_the_safe_position(ros):
+    node = ros.build(PidNode, gear='nose', dt_s=DT, controller='skyhook', realtime=True,
+                     realtime_priority=0)
     peer = ImuPeer(ros, node, imu=False)
     for k in range(3):
         peer.send(k, 0.001)
-        assert ros.spin_until(lambda: len(peer.answers) == k + 1)
-    assert peer.answers == [(itf.step_time_ns(k, DT), SAFE_VALVE_M) for k in range(3)]
+        assert ros.spin_until(lambda: itf.step_time_ns(k, DT) in dict(peer.answers))
+    # Each sample answered at once with the safe position (stale checks may add more).
+    assert {v for _, v in peer.answers} == {SAFE_VALVE_M}
     assert ros.spin_until(lambda: any(st.level == bytes([itf.ERROR]) for st in peer.diag))
     err = next(st for st in peer.diag if st.level == bytes([itf.ERROR]))
     assert 'no IMU sample of this stamp' in err.message
     assert node.safe.counters['bad_samples'] == 3
+
+
+def test_in_lockstep_an_imu_law_waits_for_the_imu_sample_even_before_its_publisher_matches(ros):
+    node = ros.build(PidNode, gear='nose', dt_s=DT, controller='skyhook')
+    peer = ImuPeer(ros, node, imu=False)
+    peer.send(0, 0.001)
+    ros.spin_until(lambda: node.imu.pairing._waiting is not None)
+    assert node.imu.pairing._waiting is not None and peer.answers == []  # it waits
+    imu = itf.publisher_factory(peer.node, False)(itf.imu_topic('nose'))
+    assert ros.spin_until(lambda: imu.get_subscription_count() >= 1)
+    imu.publish(itf.imu_msg('nose', 0, 0.5))
+    assert ros.spin_until(lambda: len(peer.answers) == 1)
+    assert peer.answers[0][0] == 0 and node.safe.counters['bad_samples'] == 0

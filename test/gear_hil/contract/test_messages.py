@@ -479,9 +479,10 @@ def test_raw_codecs_read_rclpys_bytes_and_rclpy_reads_theirs(t_ns):
         assert raw.decode(serialize_message(msg)) == (t_ns, values), topic
         mine = raw.encode(t_ns, values if topic not in itf.IMU_TOPICS else (-2e5,))
         assert raw.decode(mine) == (t_ns, values), topic
+        # rclpy reads our bytes as the same message (its own bytes carry undefined padding:
+        # compared through the decoder, not byte for byte).
         back = deserialize_message(mine, type(msg))
-        assert serialize_message(back)[:64] == serialize_message(msg)[:64] or topic in (
-            itf.IMU_TOPICS), topic
+        assert raw.decode(serialize_message(back)) == (t_ns, values), topic
 
 
 def test_a_rigs_imu_with_its_own_fields_decodes_to_the_attachment_acceleration():

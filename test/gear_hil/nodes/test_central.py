@@ -47,7 +47,7 @@ class Plant:
                                           for p in self.strut + self.imu)
                               and all(p.get_subscription_count() >= 1
                                       for p in node.pub_valve)
-                              and (not imu or min(node.imu_publishers) >= 1))
+                              and (not imu or min(f.publishers for f in node.imu) >= 1))
 
     def send(self, k, values, rng):
         t = itf.step_time_ns(k, DT)
@@ -85,12 +85,13 @@ def test_one_node_answers_the_three_gears_as_the_law_offline(ros):
     assert node.safe.steps == 30 and node.steps.incomplete == 0
 
 
-def test_without_the_imu_every_gear_commands_the_safe_position_and_says_why(ros):
-    node = ros.build(CentralControllerNode, controller='skyhook', dt_s=DT)
+def test_in_real_time_without_the_imu_every_gear_commands_the_safe_position(ros):
+    node = ros.build(CentralControllerNode, controller='skyhook', dt_s=DT, realtime=True,
+                     realtime_priority=0)
     plant, rng = Plant(ros, node, imu=False), random.Random(1)
     plant.send(0, _values(0), rng)
-    assert ros.spin_until(lambda: all(len(a) == 1 for a in plant.answers.values()))
-    assert all(a == [(0, 0.0)] for a in plant.answers.values())
+    assert ros.spin_until(lambda: all(0 in dict(a) for a in plant.answers.values()))
+    assert all({v for _, v in a} == {0.0} for a in plant.answers.values())
     assert ros.spin_until(lambda: len({st.name for st in plant.diag}) == 3)
     assert {st.name for st in plant.diag} == {f'central_controller_node/{g}' for g in GEARS}
     assert all(st.level == bytes([itf.ERROR]) for st in plant.diag)

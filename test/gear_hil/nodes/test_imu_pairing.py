@@ -17,7 +17,7 @@
 import math
 import random
 
-from gear_hil.nodes.imu_pairing import ImuPairing, KEEP
+from gear_hil.nodes.imu_pairing import ImuFeed, ImuPairing, KEEP
 
 
 def _nan(x):
@@ -83,3 +83,63 @@ def test_imu_samples_waiting_for_their_strut_samples_are_bounded():
     for k in range(3 * KEEP):
         p.add_imu(k, float(k))
     assert len(p._imu) == KEEP and min(p._imu) == 2 * KEEP
+
+
+def test_a_duplicate_strut_sample_after_pairing_is_dropped_not_lost():
+    p = ImuPairing()
+    p.add_imu(0, 1.0)
+    assert p.add_strut(0, 's0') == [(0, 's0', 1.0)]
+    assert p.add_strut(0, 's0') == [] and p.lost == 0
+    assert p.add_imu(1, 2.0) == [] and p.add_strut(1, 's1') == [(1, 's1', 2.0)]
+
+
+def test_a_restarted_timeline_never_pairs_an_imu_sample_of_the_old_run():
+    p = ImuPairing()
+    for k in range(4):
+        p.add_imu(k, float(k))
+        p.add_strut(k, f's{k}')
+    p.add_imu(5, 99.0)  # the old run's IMU of 5; its strut sample never came
+    # The plant restarts at 0: the strut sample of 0 comes first, then its IMU sample.
+    assert p.add_strut(0, 'n0') == []
+    assert p.add_imu(0, 10.0) == [(0, 'n0', 10.0)]
+    for k in range(1, 6):
+        if k == 5:  # the strut first: the old run's 99.0 must not answer it
+            assert p.add_strut(k, f'n{k}') == []
+            assert p.add_imu(k, 10.0 + k) == [(k, f'n{k}', 15.0)]
+        else:
+            p.add_imu(k, 10.0 + k)
+            assert p.add_strut(k, f'n{k}') == [(k, f'n{k}', 10.0 + k)]
+    assert p.lost == 0
+
+
+class _Status:
+    def __init__(self, n):
+        self.current_count = n
+
+
+def test_the_feed_waits_in_lockstep_answers_in_real_time_and_says_why_once():
+    from gear_hil.contract.errors import BadSample
+
+    said = []
+
+    def decode(data):
+        if data == b'frame':
+            raise BadSample('wrong frame', 7)
+        if data == b'junk':
+            raise BadSample('not an Imu')
+        return int(data), (0.5,)
+
+    lock = ImuFeed('/gear/nose/imu', decode, False, said.append, 'skyhook')
+    assert lock.add_strut(0, 's0') == [] and len(said) == 1  # waits, says why
+    assert 'nothing publishes /gear/nose/imu' in said[0] and "'skyhook'" in said[0]
+    assert lock.add_imu(b'0') == [(0, 's0', 0.5)]
+    lock.add_strut(1, 's1')
+    assert len(said) == 1  # once
+    rt = ImuFeed('/gear/nose/imu', decode, True, said.append, 'skyhook')
+    (t, v, a), = rt.add_strut(0, 's0')  # real time, no publisher: at once, without
+    assert (t, v) == (0, 's0') and math.isnan(a)
+    rt.matched(_Status(1))
+    assert rt.add_strut(7, 's7') == [] and rt.publishers == 1
+    (t, v, a), = rt.add_imu(b'frame')  # another frame: its strut sample gets NaN
+    assert (t, v) == (7, 's7') and math.isnan(a)
+    assert rt.add_imu(b'junk') == [] and rt.unreadable == 1

@@ -57,3 +57,28 @@ def test_a_duplicate_keeps_the_first_and_waiting_steps_are_bounded():
     assert [t for t, _ in out] == [100, 101, 102] and g.incomplete == 3
     with pytest.raises(ValueError, match='expected 1 values, got 2'):
         g.add(0, 0, (1.0, 2.0))
+
+
+def test_a_late_sample_of_a_step_given_out_is_dropped_not_a_step_again():
+    g = StepSamples(width=1)
+    g.add(0, 1, (1.0,))
+    g.add(1, 1, (1.0,))  # gear 2's sample of step 1 is late
+    for k in (2, 3, 4):
+        out = []
+        for i in range(3):
+            out += g.add(i, k, (float(k),))
+        assert [t for t, _ in out] == ([1, 2] if k == 2 else [k])
+    assert g.add(2, 1, (1.0,)) == [] and g.late == 1  # step 1 went out (incomplete) already
+    assert g.add(0, 3, (9.0,)) == [] and g.late == 2  # and step 3 (complete)
+
+
+def test_a_stamp_older_than_every_recent_step_starts_a_new_timeline():
+    g = StepSamples(width=1)
+    for k in range(40):
+        for i in range(3):
+            g.add(i, 1000 + k, (0.0,))
+    g.add(0, 1039 + 5, (0.0,))  # a partial step of the old run, never completed
+    out = []
+    for i in range(3):  # the plant restarted from 0: the old partial step is dropped
+        out += g.add(i, 5, (float(i),))
+    assert out == [(5, [(0.0,), (1.0,), (2.0,)])] and g.incomplete == 0

@@ -105,6 +105,8 @@ def test_a_split_run_places_the_loop_on_one_cpu_and_holds_idle_latency(lockstep_
     assert cfg['cpu_dma_latency_us'] == 0
     logs = Path(json.loads(proc.stdout)['log_dir'])
     for name in (*LOOP_NODES, 'runway_node', 'recorder_node'):
+        if name == 'central_controller':
+            continue  # a PID run: three pid_node, no central one
         text = (logs / f'{name}.log').read_text()
         if cpus:  # the node says where it runs, once
             where = cpus['loop' if name in LOOP_NODES else 'other']
