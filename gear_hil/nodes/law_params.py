@@ -66,7 +66,7 @@ def declare_central_law(node: Node, default: str = 'lqr') -> NodeLaw:
     The law is its bank on arrays of shape (3,) (``LawSpec.bank``): a centralised law
     itself, or any law's three gears stepped together. Its parameters are the law's
     three-gear type under ``law.`` (``law.nose.damping_fraction`` for a law of one gear,
-    ``law.q_bounce`` for a centralised one).
+    ``law.use_imu`` for a centralised one).
 
     Raises
     ------
@@ -74,19 +74,8 @@ def declare_central_law(node: Node, default: str = 'lqr') -> NodeLaw:
         One line: an unknown law or a bad parameter.
 
     """
-    name = _controller_name(node, default)
-    cfg = declare_params(node, ControllerNodeParams, complete=False)
-    try:
-        spec = load_law(name)
-        defaults = spec.params()
-    except LawError as exc:
-        raise ParameterError('controller', str(exc)) from None
-    law_params = declare_params(node, type(defaults), prefix=LAW_PREFIX, defaults=defaults)
-    try:
-        bank = spec.bank(law_params, cfg.dt_s, None)
-    except LawError as exc:
-        raise ParameterError('controller', str(exc)) from None
-    return NodeLaw(name, cfg, bank, law_params, cfg.command_limit_m)
+    return _declare(node, _controller_name(node, default), lambda spec: spec.params(),
+                    lambda spec, params, dt_s: spec.bank(params, dt_s, None))
 
 
 def declare_law(node: Node, gear: str) -> NodeLaw:
@@ -103,18 +92,27 @@ def declare_law(node: Node, gear: str) -> NodeLaw:
         cfg = declare_params(node, PidNodeParams,
                              defaults=PidNodeParams(pid=getattr(ControllerParams(), gear)))
         return NodeLaw(name, cfg, PidLaw(cfg.pid, cfg.dt_s), cfg.pid, cfg.pid.output_limit_m)
-    cfg = declare_params(node, ControllerNodeParams, complete=False)
-    try:
-        spec = load_law(name)
+
+    def one_gear(spec):
         if spec.centralised:
             raise LawError(f'{name!r} is centralised: one node runs it for the three gears '
                            f'(ros2 run gear_hil central_controller_node -p controller:={name})')
-        defaults = getattr(spec.params(), gear)
+        return getattr(spec.params(), gear)
+    return _declare(node, name, one_gear,
+                    lambda spec, params, dt_s: spec.construct(params, dt_s, gear))
+
+
+def _declare(node: Node, name: str, defaults_of, build) -> NodeLaw:
+    """Declare the node's and the law's parameters (``defaults_of(spec)``); ``build`` it."""
+    cfg = declare_params(node, ControllerNodeParams, complete=False)
+    try:
+        spec = load_law(name)
+        defaults = defaults_of(spec)
     except LawError as exc:
         raise ParameterError('controller', str(exc)) from None
     law_params = declare_params(node, type(defaults), prefix=LAW_PREFIX, defaults=defaults)
     try:
-        law = spec.construct(law_params, cfg.dt_s, gear)
+        law = build(spec, law_params, cfg.dt_s)
     except LawError as exc:
         raise ParameterError('controller', str(exc)) from None
     return NodeLaw(name, cfg, law, law_params, cfg.command_limit_m)
