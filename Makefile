@@ -14,8 +14,8 @@
 
 # gear_hil: two commands on a fresh machine (Python 3.11, no ROS needed).
 #   make demo   create .venv, install, run the main job: passive, the paper's PID and the
-#               compensated-skyhook law, offline over seeds, then over DDS, then a report
-#               of each law's recording against the passive one
+#               compensated-skyhook law, offline over seeds, then over DDS, then one report
+#               of the passive recording against the PID's and the law's
 #   make test   create .venv if missing, run every test
 #   make check  the fast unit part (no DDS, no six-process stack, no whole-tree linters or
 #               colcon build), under a minute
@@ -46,8 +46,7 @@ demo: $(STAMP)
 	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode passive --duration 10 --settle 2 --out $(DEMO)-passive.mcap
 	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2 --out $(DEMO)-pid.mcap
 	$(VENV)/bin/gear-hil run --grade D --speed 18 --mode active --duration 10 --settle 2 $(LAW) --out $(DEMO)-law.mcap
-	$(VENV)/bin/gear-hil report --passive $(DEMO)-passive.mcap --active $(DEMO)-pid.mcap --settle 2 --out $(DEMO)-pid-report
-	$(VENV)/bin/gear-hil report --passive $(DEMO)-passive.mcap --active $(DEMO)-law.mcap --settle 2 --out $(DEMO)-law-report
+	$(VENV)/bin/gear-hil report --passive $(DEMO)-passive.mcap --active $(DEMO)-pid.mcap $(DEMO)-law.mcap --settle 2 --out $(DEMO)-report
 
 # Bytecode is cached (git ignores __pycache__): each of the hundreds of node processes the
 # suite starts would otherwise compile the package again.

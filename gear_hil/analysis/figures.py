@@ -15,17 +15,19 @@
 """The report's figures, after the paper's Figures 3-13, drawn with matplotlib (pure: no rclpy).
 
 Runway profile, fuselage accelerations and displacements, strut travel (passive and active
-overlaid) and Welch PSDs of the accelerations, from :class:`gear_hil.analysis.runs.Recording`
-objects. Figures use matplotlib's object API (``matplotlib.figure.Figure``, rendered by
-Agg): no pyplot, no global backend state. Every file is opened in exclusive-creation mode:
-nothing is ever overwritten.
+overlaid: one active run, or several, each with its label) and Welch PSDs of the
+accelerations, from :class:`gear_hil.analysis.runs.Recording` objects. Figures use
+matplotlib's object API (``matplotlib.figure.Figure``, rendered by Agg): no pyplot, no
+global backend state. Every file is opened in exclusive-creation mode: nothing is ever
+overwritten.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import cycle
 from pathlib import Path
-from typing import Mapping, TYPE_CHECKING
+from typing import Mapping, TYPE_CHECKING, Union
 
 from gear_hil.analysis.runs import ReportError, ReportOptions
 from gear_hil.base.gears import GEARS
@@ -37,6 +39,10 @@ if TYPE_CHECKING:
 
 PASSIVE_LABEL = 'passive landing gear'
 ACTIVE_LABEL = 'active landing gear'
+#: Colours of the active runs in order (the passive run is C0).
+ACTIVE_COLOURS = ('C3', 'C2', 'C1', 'C4', 'C5', 'C6')
+#: One active run, or several by label.
+Actives = Union['Recording', Mapping[str, 'Recording']]
 GEAR_LABELS = {'nose': 'nose', 'left_main': 'left main', 'right_main': 'right main'}
 
 #: The time-history figures of one run pair, after the paper's Figures 4-10:
@@ -134,21 +140,37 @@ def _window(sig: Signal, t0_s: float, t1_s: float) -> Signal:
     return Signal(sig.name, sig.unit, stamp[keep], sig.values[keep])
 
 
-def _overlay(ax, passive: Signal, active: Signal, ylabel: str) -> None:
+def actives_of(active: Actives) -> dict[str, Recording]:
+    """Return ``{label: recording}`` of one active run (labelled ``ACTIVE_LABEL``) or several."""
+    if isinstance(active, Mapping):
+        if not active:
+            raise ValueError('at least one active run is needed')
+        return dict(active)
+    return {ACTIVE_LABEL: active}
+
+
+def _which(actives: Mapping[str, Recording]) -> str:
+    """Return 'active' for one active run, else its labels, for captions."""
+    return 'active' if list(actives) == [ACTIVE_LABEL] else ', '.join(actives)
+
+
+def _overlay(ax, passive: Signal, actives: Mapping[str, Signal], ylabel: str) -> None:
     ax.plot(passive.time_s, passive.values, lw=0.8, color='C0', label=PASSIVE_LABEL)
-    ax.plot(active.time_s, active.values, lw=0.8, color='C3', alpha=0.85, label=ACTIVE_LABEL)
+    for (label, sig), colour in zip(actives.items(), cycle(ACTIVE_COLOURS)):
+        ax.plot(sig.time_s, sig.values, lw=0.8, color=colour, alpha=0.85, label=label)
     ax.set_ylabel(ylabel)
     ax.grid(True, lw=0.3)
     ax.legend(loc='upper right', fontsize='small')
 
 
-def write_runway_figure(passive: Recording, active: Recording, out_dir: Path,
+def write_runway_figure(passive: Recording, active: Actives, out_dir: Path,
                         options: ReportOptions, stem: str = 'fig03_runway_profile'
                         ) -> FigureFile:
     """Figure 3: the runway elevation under each gear over the plotted window."""
     t0, t1 = _span(passive, options)
-    same = all(np.array_equal(passive[f'runway.{g}'].values, active[f'runway.{g}'].values)
-               for g in GEARS)
+    actives = actives_of(active)
+    same = all(np.array_equal(passive[f'runway.{g}'].values, a[f'runway.{g}'].values)
+               for g in GEARS for a in actives.values())
     fig, (ax,) = _new_figure(1, options)
     for i, g in enumerate(GEARS):
         s = _window(passive[f'runway.{g}'], t0, t1)
@@ -160,21 +182,23 @@ def write_runway_figure(passive: Recording, active: Recording, out_dir: Path,
     fig.suptitle(f'Figure 3 - Runway profile ({passive.describe()})')
     path = out_dir / f'{stem}.png'
     save_figure(fig, path, options.dpi)
-    note = ('the same in both runs' if same else
-            'of the passive run; the active run had a different runway')
+    note = (('the same in both runs' if len(actives) == 1 else 'the same in every run')
+            if same else 'of the passive run; an active run had a different runway')
     return FigureFile(path, 3, f'Runway elevation under the three gears, {t0:g}-{t1:g} s '
                       f'({note}).')
 
 
-def write_time_figures(passive: Recording, active: Recording, out_dir: Path,
+def write_time_figures(passive: Recording, active: Actives, out_dir: Path,
                        options: ReportOptions) -> tuple[FigureFile, ...]:
     """Figures 4-10: responses over the plotted window, passive and active overlaid."""
     t0, t1 = _span(passive, options)
+    actives = actives_of(active)
     out = []
     for stem, number, title, panels in TIME_FIGURES:
         fig, axes = _new_figure(len(panels), options)
         for ax, (signal, ylabel, panel_title) in zip(axes, panels):
-            _overlay(ax, _window(passive[signal], t0, t1), _window(active[signal], t0, t1),
+            _overlay(ax, _window(passive[signal], t0, t1),
+                     {label: _window(a[signal], t0, t1) for label, a in actives.items()},
                      ylabel)
             if panel_title:
                 ax.set_title(panel_title, fontsize='medium')
@@ -182,7 +206,8 @@ def write_time_figures(passive: Recording, active: Recording, out_dir: Path,
         fig.suptitle(f'Figure {number} - {title} ({passive.describe()})')
         path = out_dir / f'{stem}.png'
         save_figure(fig, path, options.dpi)
-        out.append(FigureFile(path, number, f'{title}, passive and active, {t0:g}-{t1:g} s.'))
+        out.append(FigureFile(path, number, f'{title}, passive and {_which(actives)}, '
+                              f'{t0:g}-{t1:g} s.'))
     return tuple(out)
 
 
@@ -192,7 +217,7 @@ def has_psd(rec: Recording) -> bool:
                for key, _, _ in PSD_SIGNALS)
 
 
-def write_psd_figure(passive: Recording, active: Recording, out_dir: Path,
+def write_psd_figure(passive: Recording, active: Actives, out_dir: Path,
                      options: ReportOptions, stem: str = 'psd_accel') -> FigureFile:
     """Welch PSDs of the three fuselage accelerations, passive and active (log-log).
 
@@ -201,14 +226,17 @@ def write_psd_figure(passive: Recording, active: Recording, out_dir: Path,
     """
     from matplotlib.ticker import LogLocator, NullLocator
 
-    for rec in (passive, active):
+    actives = actives_of(active)
+    runs = [(passive, PASSIVE_LABEL, 'C0'),
+            *((a, label, c) for (label, a), c in zip(actives.items(), cycle(ACTIVE_COLOURS)))]
+    for rec, _, _ in runs:
         if not has_psd(rec):
             raise ReportError(f'{rec.run.path}: no PSD (samples not uniformly spaced)')
     segment_s = passive.stats.psd_segment_s
     fig, axes = _new_figure(len(PSD_SIGNALS), options)
     f_max = 0.0
     for ax, (key, label, unit) in zip(axes, PSD_SIGNALS):
-        for rec, name, color in ((passive, PASSIVE_LABEL, 'C0'), (active, ACTIVE_LABEL, 'C3')):
+        for rec, name, color in runs:
             st = rec.stats.stats[key]
             keep = st.psd_freq_hz > 0.0
             ax.loglog(st.psd_freq_hz[keep], st.psd[keep], lw=0.8, color=color, label=name)
@@ -226,7 +254,7 @@ def write_psd_figure(passive: Recording, active: Recording, out_dir: Path,
     save_figure(fig, path, options.dpi)
     return FigureFile(path, None, f'Welch PSD of the fuselage accelerations after '
                       f'{passive.stats.settle_s:g} s ({segment_s:g} s Hann segments, 50 % '
-                      'overlap, as `gear-hil analyze`), passive and active.', 'PSD')
+                      f'overlap, as `gear-hil analyze`), passive and {_which(actives)}.', 'PSD')
 
 
 def write_grade_figures(pairs: Mapping[str, tuple[Recording, Recording]], out_dir: Path,
@@ -239,8 +267,8 @@ def write_grade_figures(pairs: Mapping[str, tuple[Recording, Recording]], out_di
     for stem, number, title, signal, ylabel in GRADE_FIGURES:
         fig, axes = _new_figure(len(pairs), options)
         for ax, (label, (passive, active)) in zip(axes, pairs.items()):
-            _overlay(ax, _window(passive[signal], t0, t1), _window(active[signal], t0, t1),
-                     ylabel)
+            _overlay(ax, _window(passive[signal], t0, t1),
+                     {ACTIVE_LABEL: _window(active[signal], t0, t1)}, ylabel)
             ax.set_title(label, fontsize='medium')
         axes[-1].set_xlabel('time (s)')
         fig.suptitle(f'Figure {number} - {title}')
@@ -251,11 +279,15 @@ def write_grade_figures(pairs: Mapping[str, tuple[Recording, Recording]], out_di
     return tuple(out)
 
 
-def write_pair_figures(passive: Recording, active: Recording, out_dir: Path,
+def write_pair_figures(passive: Recording, active: Actives, out_dir: Path,
                        options: ReportOptions) -> tuple[FigureFile, ...]:
-    """Figures 3-10 and, when both runs have them, the acceleration PSDs of one pair."""
+    """Figures 3-10 and, when every run has them, the acceleration PSDs.
+
+    ``active`` is one active run, or several by label (one report of passive, the PID and
+    a law): every figure overlays them all.
+    """
     figures = (write_runway_figure(passive, active, out_dir, options),
                *write_time_figures(passive, active, out_dir, options))
-    if has_psd(passive) and has_psd(active):
+    if has_psd(passive) and all(has_psd(a) for a in actives_of(active).values()):
         figures += (write_psd_figure(passive, active, out_dir, options),)
     return figures

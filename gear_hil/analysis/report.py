@@ -16,8 +16,9 @@
 
 Reads two MCAP recordings (``gear-hil simulate --out`` or ``gear-hil run``) and writes,
 into a new folder, a table in the style of the paper's Table 3 (passive RMS, active RMS,
-reduction), PNG figures in the style of the paper's Figures 3-13 (gear_hil.analysis.figures)
-and ``report.md`` embedding both.
+reduction; :func:`write_comparison`: one passive and several active runs, e.g. the PID and
+a law, one RMS and reduction column each), PNG figures in the style of the paper's Figures
+3-13 (gear_hil.analysis.figures) and ``report.md`` embedding both.
 
 Each file is decoded once (:func:`gear_hil.analysis.runs.read_recording`); its RMS table
 and its PSDs are those of :func:`gear_hil.analysis.signals.analyze`, so the table and the
@@ -179,10 +180,126 @@ def check_out_dir(out_dir: Path) -> None:
                           'folder')
 
 
-def default_out_dir(active_path: str | Path) -> Path:
-    """``<active stem>-report`` next to the active recording."""
+def default_out_dir(active_path: str | Path, suffix: str = 'report') -> Path:
+    """``<active stem>-report`` (or another suffix) next to the active recording."""
     active_path = Path(active_path)
-    return active_path.with_name(f'{active_path.stem}-report')
+    return active_path.with_name(f'{active_path.stem}-{suffix}')
+
+
+@dataclass(frozen=True)
+class ComparisonRow:
+    """One line of a comparison of several active runs: the passive RMS and each active's."""
+
+    key: str
+    label: str
+    unit: str
+    passive: float
+    actives: tuple[float, ...]
+
+    @property
+    def reductions_pct(self) -> tuple[float, ...]:
+        """100 (1 - active / passive) of each active run."""
+        return tuple(float(reduction_pct(self.passive, a)) for a in self.actives)
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """What :func:`write_comparison` wrote: the labels of the active runs, in order."""
+
+    out_dir: Path
+    markdown: Path
+    labels: tuple[str, ...]
+    table: tuple[ComparisonRow, ...]
+    figures: tuple[FigureFile, ...]
+    problems: tuple[str, ...]
+
+
+def run_label(rec: Recording | Run) -> str:
+    """Return a run's name in a comparison: its law, ``pid`` (active, no law) or its mode."""
+    run = getattr(rec, 'run', rec)
+    cfg = run.config or {}
+    if cfg.get('law'):
+        return str(cfg['law'])
+    return 'pid' if cfg.get('mode') == 'active' else str(cfg.get('mode') or Path(run.path).stem)
+
+
+def comparison_rows(passive: Recording, actives: Sequence[Recording]
+                    ) -> tuple[ComparisonRow, ...]:
+    """Return the comparison table: the analysis's RMS of the passive run and of each active."""
+    p_rms, a_rms = passive.stats.nested('rms'), [a.stats.nested('rms') for a in actives]
+    return tuple(ComparisonRow(key, label, unit, float(get(p_rms, key)),
+                               tuple(float(get(r, key)) for r in a_rms))
+                 for key, label, unit in ROWS)
+
+
+def comparison_markdown_table(labels: Sequence[str], table: Sequence[ComparisonRow]) -> str:
+    """Return the comparison as a markdown table: passive, then each run's RMS and reduction."""
+    head = ['response', 'passive RMS']
+    for label in labels:
+        head += [f'{label} RMS', f'{label} reduction']
+    rows = []
+    for row in table:
+        cells = [f'{row.label} ({row.unit})', _fmt(row.passive)]
+        for value, red in zip(row.actives, row.reductions_pct):
+            cells += [_fmt(value), f'{red:.1f} %']
+        rows.append(cells)
+    return markdown_table(head, rows)
+
+
+def write_comparison(passive: str | Path | Run, actives: Mapping[str, str | Path | Run],
+                     out_dir: str | Path, options: ReportOptions = ReportOptions(),
+                     progress: Callable[[int, int], None] | None = None) -> Comparison:
+    """Write one report of a passive run against several active runs (label -> run).
+
+    The same files as :func:`write_report` (every figure overlays every run), with one RMS
+    and reduction column per active run, in the order given.
+
+    Raises
+    ------
+    ReportError
+        As :func:`write_report`; or no active run, or a label given twice.
+
+    """
+    from gear_hil.analysis.signals import Run
+
+    if not actives:
+        raise ReportError('a comparison needs at least one active run')
+    out_dir = Path(out_dir)
+    check_out_dir(out_dir)
+    steps = len(actives) + 4
+    tick = progress or (lambda done, total: None)
+    runs = []
+    for i, run in enumerate((passive, *actives.values())):
+        runs.append(run if isinstance(run, Run) else read_recording(run))
+        tick(i + 1, steps)
+    passive_rec, *active_recs = (analysed(run, options.settle_s) for run in runs)
+    labels = tuple(actives)
+    problems = tuple(f'{label}: {p}' for label, rec in zip(labels, active_recs)
+                     for p in comparability(passive_rec.run, rec.run))
+    table = comparison_rows(passive_rec, active_recs)
+    tick(steps - 2, steps)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ReportError(f'{out_dir}: cannot create: {exc.strerror or exc}') from None
+    figures = write_pair_figures(passive_rec, dict(zip(labels, active_recs)), out_dir, options)
+    tick(steps - 1, steps)
+    lines = [f'# Passive vs {", ".join(labels)}: {passive_rec.describe()}', '',
+             f'- passive: {_run_line(passive_rec)}',
+             *(f'- {label}: {_run_line(rec)}' for label, rec in zip(labels, active_recs)),
+             f'- dt {passive_rec.dt_s * 1e3:g} ms, {passive_rec.duration_s:g} s recorded; RMS '
+             f'over {options.settle_s:g}-{passive_rec.duration_s:g} s (gear_hil.analysis.signals'
+             ' of each file, as `gear-hil analyze --settle` gives it)', '']
+    if problems:
+        lines += ['**Warning: the runs are not comparable:** ' + '; '.join(problems) + '.', '']
+    lines += ["## RMS values (after the paper's Table 3)", '',
+              comparison_markdown_table(labels, table), '',
+              'reduction = 100 (1 - active / passive); a negative reduction is an increase.',
+              '', '## Figures', '', figures_markdown(figures, out_dir), '']
+    markdown = out_dir / MARKDOWN_NAME
+    _write_text(markdown, '\n'.join(lines))
+    tick(steps, steps)
+    return Comparison(out_dir, markdown, labels, table, figures, problems)
 
 
 def write_report(passive: str | Path | Run, active: str | Path | Run, out_dir: str | Path,

@@ -12,7 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``gear-hil report``: passive vs active from two recordings (gear_hil.analysis.report)."""
+"""``gear-hil report``: passive vs active from recordings (gear_hil.analysis.report).
+
+One active recording: the pair report. Several (``--active pid.mcap law.mcap``): one
+report of the passive run against each, every figure overlaying them all, one column each.
+"""
 
 from __future__ import annotations
 
@@ -21,19 +25,22 @@ from dataclasses import replace
 from pathlib import Path
 import sys
 
-from gear_hil.analysis.report import check_out_dir, default_out_dir, write_report
+from gear_hil.analysis.report import (check_out_dir, default_out_dir, run_label,
+                                      write_comparison, write_report)
 from gear_hil.analysis.runs import read_recording, ReportError, ReportOptions
 from gear_hil.base.errors import CommandLineError, ParameterError
 from gear_hil.base.progress import progress_bar
 
-HELP = ('passive vs active from two recordings: Table 3 style table, figures after the paper, '
-        'report.md')
+HELP = ('passive vs active from recordings (one or several active): Table 3 style table, '
+        'figures after the paper, report.md')
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``gear-hil report`` to ``p``."""
     p.add_argument('--passive', required=True, metavar='A.mcap', help='the passive recording')
-    p.add_argument('--active', required=True, metavar='B.mcap', help='the active recording')
+    p.add_argument('--active', required=True, nargs='+', metavar='B.mcap',
+                   help='the active recording, or several (e.g. the PID and a law): one report '
+                   'of the passive run against each')
     p.add_argument('--out', metavar='DIR', help='new (or empty) folder for report.md and the '
                    'figures (default: <active stem>-report next to the active file)')
     p.add_argument('--settle', type=float, help='initial time left out of the statistics, s '
@@ -45,14 +52,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Handle ``gear-hil report``; returns the exit code."""
-    paths = {}
-    for flag in ('passive', 'active'):
-        path = Path(getattr(args, flag))
-        if not path.is_file():
-            raise CommandLineError(f'--{flag}: {path}: '
-                                   f'{"not a file" if path.exists() else "no such file"}')
-        paths[flag] = path
-    out_dir = Path(args.out) if args.out else default_out_dir(paths['active'])
+    paths = {'passive': _file('--passive', args.passive)}
+    actives = [_file('--active', p) for p in args.active]
+    if len(set(actives)) < len(actives):
+        raise CommandLineError('--active: a recording given twice')
+    out_dir = Path(args.out) if args.out else default_out_dir(
+        actives[0], 'report' if len(actives) == 1 else 'comparison')
     try:
         check_out_dir(out_dir)
     except ReportError as exc:
@@ -67,19 +72,51 @@ def main(args: argparse.Namespace) -> int:
         tick = bar or (lambda done, total: None)
         passive = read_recording(paths['passive'])
         tick(1, 6)
-        active = read_recording(paths['active'])
+        runs = [read_recording(p) for p in actives]
         tick(2, 6)
-        if args.settle is None:  # the active recording's own settling time, else 5 s
+        if args.settle is None:  # the (first) active recording's own settling time, else 5 s
             try:
-                options = replace(options, settle_s=active.settle_s)
+                options = replace(options, settle_s=runs[0].settle_s)
             except ParameterError as exc:
-                raise ReportError(f'{paths["active"]}: stored settle_s: '
-                                  f'{exc.reason}') from None
-        report = write_report(passive, active, out_dir, options, bar)
+                raise ReportError(f'{actives[0]}: stored settle_s: {exc.reason}') from None
+        if len(runs) == 1:
+            return _pair(passive, runs[0], paths['passive'], actives[0], out_dir, options, bar)
+        labels = _labels(runs, actives)
+        report = write_comparison(passive, dict(zip(labels, runs)), out_dir, options, bar)
     if report.problems:
         print('gear-hil report: warning: the runs are not comparable: '
               + '; '.join(report.problems), file=sys.stderr)
-    print(f'passive {paths["passive"]} vs active {paths["active"]}, RMS after '
+    print(f'passive {paths["passive"]} vs {", ".join(map(str, actives))}, RMS after '
+          f'{options.settle_s:g} s; reduction of each: ' + ', '.join(labels))
+    for row in report.table:
+        cells = ''.join(f' {v:12.6g} {r:7.1f} %' for v, r in zip(row.actives,
+                                                                 row.reductions_pct))
+        print(f'  {row.label:<28} {row.passive:12.6g}{cells}  [{row.unit}]')
+    print(f'wrote {report.markdown} and {len(report.figures)} figures', file=sys.stderr)
+    return 0
+
+
+def _file(flag: str, name: str) -> Path:
+    path = Path(name)
+    if not path.is_file():
+        raise CommandLineError(f'{flag}: {path}: '
+                               f'{"not a file" if path.exists() else "no such file"}')
+    return path
+
+
+def _labels(runs, paths) -> list[str]:
+    """Each active run's label (its law, or pid); a label that repeats gets its file's stem."""
+    labels = [run_label(r) for r in runs]
+    return [f'{label} ({p.stem})' if labels.count(label) > 1 else label
+            for label, p in zip(labels, paths)]
+
+
+def _pair(passive, active, passive_path, active_path, out_dir, options, bar) -> int:
+    report = write_report(passive, active, out_dir, options, bar)
+    if report.problems:
+        print('gear-hil report: warning: the runs are not comparable: '
+              + '; '.join(report.problems), file=sys.stderr)
+    print(f'passive {passive_path} vs active {active_path}, RMS after '
           f'{options.settle_s:g} s')
     for row in report.table:
         print(f'  {row.label:<28} {row.passive:12.6g} {row.active:12.6g} '

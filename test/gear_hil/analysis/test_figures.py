@@ -17,8 +17,9 @@
 from dataclasses import replace
 from pathlib import Path
 
-from gear_hil.analysis.figures import (FigureFile, GRADE_FIGURES, has_psd, TIME_FIGURES,
-                                       write_grade_figures, write_pair_figures, write_psd_figure)
+from gear_hil.analysis.figures import (actives_of, FigureFile, GRADE_FIGURES, has_psd,
+                                       TIME_FIGURES, write_grade_figures, write_pair_figures,
+                                       write_psd_figure)
 from gear_hil.analysis.runs import analysed, ReportError, ReportOptions, simulated_run
 from gear_hil.base.params import from_mapping
 from gear_hil.sim.simulate import SimConfig, simulate
@@ -76,3 +77,14 @@ def test_a_figure_is_labelled_by_its_paper_number_else_its_title():
     assert FigureFile(Path('a.png'), 4, 'c').label == 'Figure 4'
     assert FigureFile(Path('a.png'), None, 'c', 'PSD').label == 'PSD'
     assert FigureFile(Path('a.png'), None, 'c').label == 'a'
+
+
+def test_several_active_runs_are_overlaid_in_every_figure(pair, tmp_path):
+    passive, active = pair
+    figures = write_pair_figures(passive, {'pid': active, 'law': active}, tmp_path, OPTIONS)
+    assert [f.number for f in figures] == [3, *(f[1] for f in TIME_FIGURES), None]
+    assert 'the same in every run' in figures[0].caption
+    assert all('passive and pid, law' in f.caption for f in figures[1:])
+    with pytest.raises(ValueError, match='at least one active run'):
+        actives_of({})
+    assert list(actives_of(active)) == ['active landing gear']

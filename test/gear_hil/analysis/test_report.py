@@ -15,9 +15,11 @@
 """Tests of gear_hil.analysis.report and ``gear-hil report``: table, report.md, bad input."""
 
 
-from gear_hil.analysis.report import comparison_table, recording_table, reduction_pct, TableRow
+from gear_hil.analysis.report import (comparison_rows, comparison_table, ComparisonRow,
+                                      recording_table, reduction_pct, run_label, TableRow,
+                                      write_comparison)
 from gear_hil.analysis.rows import get as _get, ROWS
-from gear_hil.analysis.runs import analysed, read_recording
+from gear_hil.analysis.runs import analysed, read_recording, ReportError
 from gear_hil.analysis.signals import analyze, load, rms_table
 import numpy as np
 import pytest
@@ -50,3 +52,25 @@ def test_reduction_formula_by_hand():
     assert by_key['strut_travel.left_main'].reduction_pct == 75.0
     assert np.isnan(TableRow('x', 'x', 'm', 0.0, 1.0).reduction_pct)
     np.testing.assert_allclose(reduction_pct([1.0, 2.0], [0.5, 3.0]), [50.0, -50.0])
+
+
+def test_a_comparison_row_holds_each_active_run_and_its_reduction(runs):
+    passive = analysed(read_recording(runs['passive']), 1.0)
+    active = analysed(read_recording(runs['active']), 1.0)
+    rows = comparison_rows(passive, [active, passive])
+    pair = recording_table(passive, active)
+    assert [r.key for r in rows] == [r.key for r in pair]
+    for row, ref in zip(rows, pair):
+        assert row.actives == (ref.active, ref.passive) and row.passive == ref.passive
+        assert row.reductions_pct[0] == ref.reduction_pct and row.reductions_pct[1] == 0.0
+    assert ComparisonRow('x', 'x', 'm', 2.0, (1.0, 3.0)).reductions_pct == (50.0, -50.0)
+    assert run_label(active) == 'pid' and run_label(passive) == 'passive'
+
+
+def test_a_comparison_needs_an_active_run_and_a_new_folder(runs, tmp_path):
+    with pytest.raises(ReportError, match='at least one active run'):
+        write_comparison(runs['passive'], {}, tmp_path / 'c')
+    (tmp_path / 'full').mkdir()
+    (tmp_path / 'full' / 'x').write_text('')
+    with pytest.raises(ReportError, match='is not empty'):
+        write_comparison(runs['passive'], {'pid': runs['active']}, tmp_path / 'full')

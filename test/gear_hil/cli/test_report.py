@@ -118,3 +118,51 @@ def test_a_law_other_than_the_pid_is_named_in_the_report(cli, tmp_path):
     text = (tmp_path / 'r' / MARKDOWN_NAME).read_text()
     assert '- active: `' in text and 'mode active (law skyhook), runway grade D' in text
     assert 'mode passive, runway grade D' in text
+
+
+def test_one_report_compares_passive_the_pid_and_a_law(cli, tmp_path, png_size):
+    args = ['--duration', '2', '--settle', '1', '--seed', '1', '--quiet']
+    files = {name: tmp_path / f'{name}.mcap' for name in ('passive', 'pid', 'law')}
+    assert cli('simulate', *args, '--mode', 'passive', '--out', files['passive'])[0] == 0
+    assert cli('simulate', *args, '--mode', 'active', '--out', files['pid'])[0] == 0
+    assert cli('simulate', *args, '--mode', 'active', '--controller', 'compensated-skyhook',
+               '--out', files['law'])[0] == 0
+    code, out, _ = cli('report', '--passive', files['passive'], '--active', files['pid'],
+                       files['law'], '--quiet')
+    assert code == 0
+    folder = tmp_path / 'pid-comparison'  # next to the first active file
+    text = (folder / MARKDOWN_NAME).read_text()
+    assert text.startswith('# Passive vs pid, compensated-skyhook: ')
+    assert '- pid: `' in text and '- compensated-skyhook: `' in text
+    assert ('| response | passive RMS | pid RMS | pid reduction | compensated-skyhook RMS | '
+            'compensated-skyhook reduction |') in text
+    # Each column is that file's RMS table, as a pair report of it would give.
+    tables = {n: rms_table(f, 1.0) for n, f in files.items()}
+    rows = dict(re.findall(r'^\| ([a-z ,]+) \([^)]*\) \| (.+) \|$', text, re.M))
+    for key, label, _ in ROWS:
+        p = _get(tables['passive'], key)
+        want = [f'{p:.4g}']
+        for name in ('pid', 'law'):
+            a = _get(tables[name], key)
+            want += [f'{a:.4g}', f'{100.0 * (1.0 - a / p):.1f} %']
+        assert rows[label].split(' | ') == want, label
+    assert 'reduction of each: pid, compensated-skyhook' in out
+    assert sorted(p.stem for p in folder.glob('*.png')) == sorted(FIGURES)
+    for png in folder.glob('*.png'):
+        assert png_size(png)[0][0] >= 200
+    assert 'passive and pid, compensated-skyhook' in text  # every figure overlays both
+
+
+def test_a_comparison_refuses_a_file_given_twice_and_labels_two_runs_of_one_law(
+        cli, tmp_path, one_line_error):
+    args = ['--duration', '2', '--settle', '1', '--quiet', '--mode', 'active']
+    passive, a, b = (tmp_path / f'{n}.mcap' for n in ('passive', 'a', 'b'))
+    assert cli('simulate', *args[:-2], '--seed', '1', '--mode', 'passive', '--out',
+               passive)[0] == 0
+    assert cli('simulate', *args, '--seed', '1', '--out', a)[0] == 0
+    assert cli('simulate', *args, '--seed', '1', '--out', b)[0] == 0
+    one_line_error(['report', '--passive', passive, '--active', a, a, '--out',
+                    tmp_path / 'r'], '--active: a recording given twice')
+    code, out, _ = cli('report', '--passive', passive, '--active', a, b, '--out',
+                       tmp_path / 'r', '--quiet')
+    assert code == 0 and 'pid (a), pid (b)' in out
