@@ -187,7 +187,7 @@ def load_run(path: str | Path, topics=None) -> dict[str, TopicArrays]:
     ``path`` is an MCAP file or a rosbag2 directory; ``topics`` (default every step topic
     and the IMU topics) absent from the recording are skipped.
     """
-    wanted = list(topics or names.STEP_TOPICS + names.IMU_TOPICS)
+    wanted = list(topics or names.step_topics(imu=True))
     runs, _ = _read(path, wanted)
     return {topic: _arrays(cols) for topic, cols in _merged(runs, wanted).items()}
 
@@ -371,7 +371,7 @@ def load(path: str | Path, topics: Iterable[str] | None = None, *,
             fields.setdefault(topic, set()).add(field)
         if topics is None:
             topics = list(fields)
-    wanted = list(topics) if topics is not None else list(names.STEP_TOPICS + names.IMU_TOPICS)
+    wanted = list(topics) if topics is not None else list(names.step_topics(imu=True))
     runs, path = _read(path, wanted, progress, fields)
     merged = _merged(runs, wanted)
     signals = {}

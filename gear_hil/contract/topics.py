@@ -27,7 +27,7 @@ from gear_hil.base.steps import step_of, step_time_ns
 __all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'ERROR', 'GEARS',
            'IMU_TOPICS', 'OK', 'RUNWAY', 'SAFE_VALVE_M', 'STANDARD_GRAVITY_M_PER_S2',
            'STEP_TOPICS', 'TOPICS', 'VERSION', 'WARN', 'check_gear', 'imu_accel',
-           'recorded_topics',
+           'recorded_topics', 'step_topics',
            'imu_frame', 'imu_specific_force', 'imu_topic', 'step_of', 'step_time_ns',
            'strut_topic', 'valve_topic']
 
@@ -96,6 +96,11 @@ TOPICS: dict[str, str] = {
 IMU_TOPICS = tuple(imu_topic(g) for g in GEARS)
 #: Topics with exactly one message per step in lockstep (the IMU topics when published).
 STEP_TOPICS = tuple(t for t in TOPICS if t != DIAGNOSTICS and t not in IMU_TOPICS)
+
+
+def step_topics(imu: bool = False) -> tuple[str, ...]:
+    """Return the topics with one message per step: the IMU topics too with ``imu``."""
+    return STEP_TOPICS + (IMU_TOPICS if imu else ())
 
 
 def recorded_topics(imu: bool = False) -> tuple[str, ...]:

@@ -65,7 +65,7 @@ class RecorderNode(Node):
         self.subs = {}
         self.peers = PeerGate()  # ready: a publisher on every step topic
         # The IMU topics only when told: a recording without them is the same as before v1.1.
-        self.step_topics = itf.STEP_TOPICS + (itf.IMU_TOPICS if self.cfg.imu else ())
+        self.step_topics = itf.step_topics(self.cfg.imu)
         self.topics = itf.recorded_topics(self.cfg.imu)
         for topic in self.topics:
             type_name = itf.TOPICS[topic]

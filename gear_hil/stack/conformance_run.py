@@ -103,12 +103,13 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     try:
         kit = start('conformance', py + ['gear_hil.nodes.conformance', '--ros-args',
                                          '--params-file', str(params_file)])
-        if controllers and 'central_controller' in controllers:  # one law for three gears
+        central = bool(controllers) and 'central_controller' in controllers
+        if central:  # one law for the three gears
             start('central_controller', py + [
                 MODULES['central_controller'], '--ros-args', '-r', '__node:=central_controller',
                 *laws, *rt, *[arg for g in GEARS
                               for arg in ('-r', f'{valve_topic(g)}:={kit_valve_topic(g)}')]])
-        for g in GEARS if not (controllers and 'central_controller' in controllers) else ():
+        for g in GEARS if not central else ():
             start(f'pid_{g}', py + [MODULES['pid_node'], '--ros-args', '-r',
                                     f'__node:=pid_{g}', *laws,
                                     '-p', f'gear:={g}', *rt, '-r',

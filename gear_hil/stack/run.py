@@ -140,11 +140,6 @@ def git_commit() -> str:
         return ''
 
 
-def central_law(law: LawSetup) -> bool:
-    """Return whether ``law`` runs as one node for the three gears (a centralised law)."""
-    return law.spec.centralised
-
-
 def controller_names(params: dict) -> list[str]:
     """Return the controller processes of a run's params: three pid_<gear> or one central."""
     return [name for name in params if name.startswith('pid_') or name == 'central_controller']
@@ -184,7 +179,7 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
     # A law's commands are clipped to the valve's travel, as offline (the PID's to its own
     # output limit).
     limit = config.plant.actuator.spool_limit_m
-    central = law is not None and central_law(law)
+    central = law is not None and law.spec.centralised
     if central:  # one node for the three gears (gear_hil.nodes.central)
         params['central_controller'] = ControllerNodeParams(passive=passive,
                                                             command_limit_m=limit, **common)
@@ -574,14 +569,14 @@ def _check_counts(out_path: Path, n_steps: int, realtime: bool, imu: bool = Fals
     """
     from gear_hil.bag.reader import read_run
     from gear_hil.base.errors import RecordingError
-    from gear_hil.contract.topics import IMU_TOPICS, STEP_TOPICS
+    from gear_hil.contract.topics import step_topics
 
-    step_topics = STEP_TOPICS + (IMU_TOPICS if imu else ())
+    topics = step_topics(imu)
     try:
         counts = dict(read_run(out_path).counts)
     except (RecordingError, OSError):
-        return {}, {t: n_steps for t in step_topics}, {}
-    got = {t: counts.get(t, 0) for t in step_topics}
+        return {}, {t: n_steps for t in topics}, {}
+    got = {t: counts.get(t, 0) for t in topics}
     # Real time drops nothing by design but must have run every step of the plant.
     lost = {t: n_steps - g for t, g in got.items() if g < n_steps
             and (not realtime or t == '/clock')}

@@ -125,3 +125,10 @@ def test_importing_pure_modules_loads_no_rclpy(module):
                           text=True, timeout=60, env={**os.environ, 'PYTHONPATH': str(ROOT)})
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert proc.stdout.strip() == '[]'
+
+
+def test_step_and_recorded_topics_with_and_without_the_imu():
+    assert topics.step_topics() == topics.STEP_TOPICS
+    assert topics.step_topics(imu=True) == topics.STEP_TOPICS + topics.IMU_TOPICS
+    assert set(topics.recorded_topics()) == set(topics.STEP_TOPICS) | {topics.DIAGNOSTICS}
+    assert topics.recorded_topics(imu=True) == tuple(topics.TOPICS)
