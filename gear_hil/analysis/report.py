@@ -141,25 +141,54 @@ def report_markdown(passive: Recording, active: Recording, table: Sequence[Table
                     figures: Sequence[FigureFile], options: ReportOptions,
                     problems: Sequence[str], out_dir: Path) -> str:
     """Return the text of ``report.md``: the runs, the table and every figure."""
-    lines = [f'# Passive vs active landing gear: {active.describe()}', '',
-             f'- passive: {_run_line(passive)}', f'- active: {_run_line(active)}',
-             f'- dt {active.dt_s * 1e3:g} ms, {active.duration_s:g} s recorded; RMS over '
-             f'{options.settle_s:g}-{active.duration_s:g} s (gear_hil.analysis.signals of each '
+    return _page(f'Passive vs active landing gear: {active.describe()}',
+                 [('passive', passive), ('active', active)], active, table_markdown(table),
+                 figures, options, problems, 'the two runs', out_dir)
+
+
+def _page(title: str, runs: Sequence[tuple[str, Recording]], ref: Recording, table_md: str,
+          figures: Sequence[FigureFile], options: ReportOptions, problems: Sequence[str],
+          which: str, out_dir: Path) -> str:
+    """Return a report page: the runs by name, ``ref``'s time grid, the table, the figures."""
+    lines = [f'# {title}', '', *(f'- {name}: {_run_line(rec)}' for name, rec in runs),
+             f'- dt {ref.dt_s * 1e3:g} ms, {ref.duration_s:g} s recorded; RMS over '
+             f'{options.settle_s:g}-{ref.duration_s:g} s (gear_hil.analysis.signals of each '
              'file, as `gear-hil analyze --settle` gives it)']
-    if has_psd(passive) and has_psd(active):
+    if all(has_psd(rec) for _, rec in runs):
         lines.append(f'- PSD as `gear-hil analyze` computes it: '
-                     f'{psd_settings(active.stats.psd_segment_s)}')
+                     f'{psd_settings(ref.stats.psd_segment_s)}')
     else:
         lines.append("- no PSD figure: a recording's samples are not uniformly spaced (lost or "
                      'repeated messages)')
     lines.append('')
     if problems:
-        lines += ['**Warning: the two runs are not comparable:** ' + '; '.join(problems) + '.',
-                  '']
-    lines += ["## RMS values (after the paper's Table 3)", '', table_markdown(table), '',
+        lines += [f'**Warning: {which} are not comparable:** ' + '; '.join(problems) + '.', '']
+    lines += ["## RMS values (after the paper's Table 3)", '', table_md, '',
               'reduction = 100 (1 - active / passive); a negative reduction is an increase.',
               '', '## Figures', '', figures_markdown(figures, out_dir), '']
     return '\n'.join(lines)
+
+
+def _analysed_runs(runs: Sequence, options: ReportOptions, tick, steps: int
+                   ) -> list[Recording]:
+    """Return the runs (paths read with :func:`read_recording`, or runs) analysed, in order."""
+    from gear_hil.analysis.signals import Run
+
+    read = []
+    for i, run in enumerate(runs):
+        read.append(run if isinstance(run, Run) else read_recording(run))
+        tick(i + 1, steps)
+    return [analysed(run, options.settle_s) for run in read]
+
+
+def _write_figures(passive: Recording, active, out_dir: Path,
+                   options: ReportOptions) -> tuple[FigureFile, ...]:
+    """Create ``out_dir`` and write the figures of the passive run against ``active``."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ReportError(f'{out_dir}: cannot create: {exc.strerror or exc}') from None
+    return write_pair_figures(passive, active, out_dir, options)
 
 
 def _write_text(path: Path, text: str) -> None:
@@ -260,44 +289,27 @@ def write_comparison(passive: str | Path | Run, actives: Mapping[str, str | Path
         As :func:`write_report`; or no active run, or a label given twice.
 
     """
-    from gear_hil.analysis.signals import Run
-
     if not actives:
         raise ReportError('a comparison needs at least one active run')
     out_dir = Path(out_dir)
     check_out_dir(out_dir)
     steps = len(actives) + 4
     tick = progress or (lambda done, total: None)
-    runs = []
-    for i, run in enumerate((passive, *actives.values())):
-        runs.append(run if isinstance(run, Run) else read_recording(run))
-        tick(i + 1, steps)
-    passive_rec, *active_recs = (analysed(run, options.settle_s) for run in runs)
+    passive_rec, *active_recs = _analysed_runs((passive, *actives.values()), options, tick,
+                                               steps)
     labels = tuple(actives)
     problems = tuple(f'{label}: {p}' for label, rec in zip(labels, active_recs)
                      for p in comparability(passive_rec.run, rec.run))
     table = comparison_rows(passive_rec, active_recs)
     tick(steps - 2, steps)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ReportError(f'{out_dir}: cannot create: {exc.strerror or exc}') from None
-    figures = write_pair_figures(passive_rec, dict(zip(labels, active_recs)), out_dir, options)
+    figures = _write_figures(passive_rec, dict(zip(labels, active_recs)), out_dir, options)
     tick(steps - 1, steps)
-    lines = [f'# Passive vs {", ".join(labels)}: {passive_rec.describe()}', '',
-             f'- passive: {_run_line(passive_rec)}',
-             *(f'- {label}: {_run_line(rec)}' for label, rec in zip(labels, active_recs)),
-             f'- dt {passive_rec.dt_s * 1e3:g} ms, {passive_rec.duration_s:g} s recorded; RMS '
-             f'over {options.settle_s:g}-{passive_rec.duration_s:g} s (gear_hil.analysis.signals'
-             ' of each file, as `gear-hil analyze --settle` gives it)', '']
-    if problems:
-        lines += ['**Warning: the runs are not comparable:** ' + '; '.join(problems) + '.', '']
-    lines += ["## RMS values (after the paper's Table 3)", '',
-              comparison_markdown_table(labels, table), '',
-              'reduction = 100 (1 - active / passive); a negative reduction is an increase.',
-              '', '## Figures', '', figures_markdown(figures, out_dir), '']
     markdown = out_dir / MARKDOWN_NAME
-    _write_text(markdown, '\n'.join(lines))
+    _write_text(markdown, _page(
+        f'Passive vs {", ".join(labels)}: {passive_rec.describe()}',
+        [('passive', passive_rec), *zip(labels, active_recs)], passive_rec,
+        comparison_markdown_table(labels, table), figures, options, problems, 'the runs',
+        out_dir))
     tick(steps, steps)
     return Comparison(out_dir, markdown, labels, table, figures, problems)
 
@@ -317,25 +329,15 @@ def write_report(passive: str | Path | Run, active: str | Path | Run, out_dir: s
         leaves no samples, or a file cannot be written.
 
     """
-    from gear_hil.analysis.signals import Run
-
     out_dir = Path(out_dir)
     check_out_dir(out_dir)
     steps = 6
     tick = progress or (lambda done, total: None)
-    runs = []
-    for i, run in enumerate((passive, active)):
-        runs.append(run if isinstance(run, Run) else read_recording(run))
-        tick(i + 1, steps)
-    passive, active = (analysed(run, options.settle_s) for run in runs)
+    passive, active = _analysed_runs((passive, active), options, tick, steps)
     problems = comparability(passive.run, active.run)
     table = recording_table(passive, active)
     tick(4, steps)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ReportError(f'{out_dir}: cannot create: {exc.strerror or exc}') from None
-    figures = write_pair_figures(passive, active, out_dir, options)
+    figures = _write_figures(passive, active, out_dir, options)
     tick(5, steps)
     markdown = out_dir / MARKDOWN_NAME
     _write_text(markdown, report_markdown(passive, active, table, figures, options, problems,

@@ -80,18 +80,26 @@ def main(args: argparse.Namespace) -> int:
             except ParameterError as exc:
                 raise ReportError(f'{actives[0]}: stored settle_s: {exc.reason}') from None
         if len(runs) == 1:
-            return _pair(passive, runs[0], paths['passive'], actives[0], out_dir, options, bar)
-        labels = _labels(runs, actives)
-        report = write_comparison(passive, dict(zip(labels, runs)), out_dir, options, bar)
+            report = write_report(passive, runs[0], out_dir, options, bar)
+            head = f'passive {paths["passive"]} vs active {actives[0]}, RMS after ' \
+                f'{options.settle_s:g} s'
+            rows = [f'  {row.label:<28} {row.passive:12.6g} {row.active:12.6g} '
+                    f'{row.reduction_pct:8.1f} %  [{row.unit}]' for row in report.table]
+        else:
+            labels = _labels(runs, actives)
+            report = write_comparison(passive, dict(zip(labels, runs)), out_dir, options, bar)
+            head = (f'passive {paths["passive"]} vs {", ".join(map(str, actives))}, RMS after '
+                    f'{options.settle_s:g} s; reduction of each: ' + ', '.join(labels))
+            rows = [f'  {row.label:<28} {row.passive:12.6g}'
+                    + ''.join(f' {v:12.6g} {r:7.1f} %'
+                              for v, r in zip(row.actives, row.reductions_pct))
+                    + f'  [{row.unit}]' for row in report.table]
     if report.problems:
         print('gear-hil report: warning: the runs are not comparable: '
               + '; '.join(report.problems), file=sys.stderr)
-    print(f'passive {paths["passive"]} vs {", ".join(map(str, actives))}, RMS after '
-          f'{options.settle_s:g} s; reduction of each: ' + ', '.join(labels))
-    for row in report.table:
-        cells = ''.join(f' {v:12.6g} {r:7.1f} %' for v, r in zip(row.actives,
-                                                                 row.reductions_pct))
-        print(f'  {row.label:<28} {row.passive:12.6g}{cells}  [{row.unit}]')
+    print(head)
+    for line in rows:
+        print(line)
     print(f'wrote {report.markdown} and {len(report.figures)} figures', file=sys.stderr)
     return 0
 
@@ -109,17 +117,3 @@ def _labels(runs, paths) -> list[str]:
     labels = [run_label(r) for r in runs]
     return [f'{label} ({p.stem})' if labels.count(label) > 1 else label
             for label, p in zip(labels, paths)]
-
-
-def _pair(passive, active, passive_path, active_path, out_dir, options, bar) -> int:
-    report = write_report(passive, active, out_dir, options, bar)
-    if report.problems:
-        print('gear-hil report: warning: the runs are not comparable: '
-              + '; '.join(report.problems), file=sys.stderr)
-    print(f'passive {passive_path} vs active {active_path}, RMS after '
-          f'{options.settle_s:g} s')
-    for row in report.table:
-        print(f'  {row.label:<28} {row.passive:12.6g} {row.active:12.6g} '
-              f'{row.reduction_pct:8.1f} %  [{row.unit}]')
-    print(f'wrote {report.markdown} and {len(report.figures)} figures', file=sys.stderr)
-    return 0
