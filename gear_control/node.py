@@ -29,11 +29,11 @@ from __future__ import annotations
 import math
 import time
 
-from gear_control.safety import (Decision, end_of_run_step, FAULT_REPORT, RESUMED_REPORT,
-                                 SafeController)
+from gear_control.safety import Decision, SafeController
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
+from gear_hil.nodes.answers import answer, end_of_run
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
@@ -73,6 +73,7 @@ class PidNode(Node):
             sub(topic, lambda data: self._answer(self.imu.add_imu(data)),
                 matched=self.imu.matched)
         self._unreadable = 0
+        self._values = lambda: {'unreadable_samples': self._unreadable}  # for each status
         # Stale data is a real-time fault only: in lockstep the plant is the time master and
         # waits for every answer (its controller timeout covers a silent controller).
         self.stale_timer = None
@@ -80,7 +81,8 @@ class PidNode(Node):
             self.stale_timer = self.create_timer(self.safe.check_period_s, self._on_check,
                                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
             # The plant's last status ends the run: no stale fault while it shuts down.
-            itf.subscription_factory(self, True)(itf.DIAGNOSTICS, self._on_diagnostics)
+            itf.subscription_factory(self, True)(itf.DIAGNOSTICS,
+                                                 lambda msg: end_of_run(self.safe, msg))
         if self.cfg.realtime and self.cfg.realtime_priority:  # as a rig's controller would
             fifo_or_warn(self.cfg.realtime_priority, self.get_logger())
 
@@ -116,25 +118,9 @@ class PidNode(Node):
     def _on_check(self) -> None:
         self._act(self.safe.check(time.monotonic_ns()))  # CLOCK_MONOTONIC: the steady clock
 
-    def _on_diagnostics(self, msg) -> None:
-        for st in msg.status:
-            n_steps = end_of_run_step(st.name, {kv.key: kv.value for kv in st.values})
-            if n_steps is not None:
-                self.safe.end_of_data(n_steps)
-
     def _act(self, d: Decision) -> None:
-        if d.command_m is not None:
-            self.pub_valve.publish(self.valve.encode(d.stamp_ns, (d.command_m,)))
-        if d.report is None:
-            return
-        level = itf.ERROR if self.safe.faulted else itf.OK
-        self.pub_diag.publish(itf.diagnostics_msg(
-            d.stamp_ns, f'pid_node/{self.gear}', level, self.safe.message,
-            {**self.safe.status_values(), 'unreadable_samples': self._unreadable}))
-        if d.report == FAULT_REPORT:
-            self.get_logger().error(f'{self.safe.message}; commanding the safe position')
-        elif d.report == RESUMED_REPORT:
-            self.get_logger().info('good strut data again; control resumed')
+        answer(d, self.safe, self.pub_valve, self.valve, self.pub_diag, f'pid_node/{self.gear}',
+               self._values, self.get_logger())
 
 
 def main(args=None):

@@ -29,9 +29,9 @@ import math
 import time
 
 from gear_control.central import CentralSafety
-from gear_control.safety import end_of_run_step, FAULT_REPORT, RESUMED_REPORT
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
+from gear_hil.nodes.answers import answer, end_of_run
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_central_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
@@ -69,11 +69,14 @@ class CentralControllerNode(Node):
                 sub(itf.imu_topic(g), lambda d, i=i: self._ready(i, self.imu[i].add_imu(d)),
                     matched=self.imu[i].matched)
         self._unreadable = 0
+        self._values = lambda: {'unreadable_samples': self._unreadable,  # for each status
+                                'incomplete_steps': self.steps.incomplete}
         if cfg.realtime:  # stale data is a real-time fault only, as in pid_node
             period = self.safe.gears[0].check_period_s
             self.create_timer(period, self._on_check,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
-            itf.subscription_factory(self, True)(itf.DIAGNOSTICS, self._on_diagnostics)
+            itf.subscription_factory(self, True)(itf.DIAGNOSTICS,
+                                                 lambda msg: end_of_run(self.safe, msg))
         if cfg.realtime and cfg.realtime_priority:
             fifo_or_warn(cfg.realtime_priority, self.get_logger())
 
@@ -101,28 +104,11 @@ class CentralControllerNode(Node):
     def _on_check(self) -> None:
         self._act(self.safe.check(time.monotonic_ns()))
 
-    def _on_diagnostics(self, msg) -> None:
-        for st in msg.status:
-            n_steps = end_of_run_step(st.name, {kv.key: kv.value for kv in st.values})
-            if n_steps is not None:
-                self.safe.end_of_data(n_steps)
-
     def _act(self, decisions) -> None:
+        log = self.get_logger()
         for i, (d, safe) in enumerate(zip(decisions, self.safe.gears)):
-            if d.command_m is not None:
-                self.pub_valve[i].publish(self.valve[i].encode(d.stamp_ns, (d.command_m,)))
-            if d.report is None:
-                continue
-            self.pub_diag.publish(itf.diagnostics_msg(
-                d.stamp_ns, f'{self.NODE_NAME}/{GEARS[i]}',
-                itf.ERROR if safe.faulted else itf.OK, safe.message,
-                {**safe.status_values(), 'unreadable_samples': self._unreadable,
-                 'incomplete_steps': self.steps.incomplete}))
-            if d.report == FAULT_REPORT:
-                self.get_logger().error(f'{GEARS[i]}: {safe.message}; commanding the safe '
-                                        'position')
-            elif d.report == RESUMED_REPORT:
-                self.get_logger().info(f'{GEARS[i]}: good strut data again; control resumed')
+            answer(d, safe, self.pub_valve[i], self.valve[i], self.pub_diag,
+                   f'{self.NODE_NAME}/{GEARS[i]}', self._values, log, f'{GEARS[i]}: ')
 
 
 def main(args=None):

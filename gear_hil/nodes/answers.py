@@ -1,0 +1,55 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""What a controller node does with its safety layer's decisions (pid_node, the central node).
+
+:func:`answer` publishes a decision's valve command and, when it reports, its /diagnostics
+status and log line; :func:`end_of_run` hands the plant's last status to the safety layer.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Mapping
+
+from gear_control.safety import Decision, end_of_run_step, FAULT_REPORT, RESUMED_REPORT
+from gear_hil.contract import messages as itf
+
+
+def answer(d: Decision, safe, pub_valve, valve: itf.RawTopic, pub_diag, status_name: str,
+           values: Callable[[], Mapping[str, Any]], log, who: str = '') -> None:
+    """Publish decision ``d`` of ``safe`` (a SafeController) for one gear.
+
+    The valve command goes out as raw CDR (``valve``, the gear's codec); a report adds the
+    status ``status_name`` with ``safe``'s values and ``values()`` (called only then) and,
+    for a fault or a resume, a line on ``log`` (the node's logger), prefixed with ``who``.
+    """
+    if d.command_m is not None:
+        pub_valve.publish(valve.encode(d.stamp_ns, (d.command_m,)))
+    if d.report is None:
+        return
+    pub_diag.publish(itf.diagnostics_msg(d.stamp_ns, status_name,
+                                         itf.ERROR if safe.faulted else itf.OK, safe.message,
+                                         {**safe.status_values(), **values()}))
+    if d.report == FAULT_REPORT:
+        log.error(f'{who}{safe.message}; commanding the safe position')
+    elif d.report == RESUMED_REPORT:
+        log.info(f'{who}good strut data again; control resumed')
+
+
+def end_of_run(safe, msg) -> None:
+    """Tell ``safe`` (``end_of_data``) when a /diagnostics message has the plant's last status."""
+    for st in msg.status:
+        n_steps = end_of_run_step(st.name, {kv.key: kv.value for kv in st.values})
+        if n_steps is not None:
+            safe.end_of_data(n_steps)

@@ -1,0 +1,95 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Tests of gear_hil.nodes.answers: a controller node's commands, statuses and log lines."""
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from gear_control.safety import Decision, FAULT_REPORT, OK, PERIODIC_REPORT, RESUMED_REPORT
+from gear_hil.contract import messages as itf
+from gear_hil.nodes.answers import answer, end_of_run
+
+
+class _Pub:
+    def __init__(self):
+        self.sent = []
+
+    def publish(self, msg):
+        self.sent.append(msg)
+
+
+class _Log:
+    def __init__(self):
+        self.lines = []
+
+    def error(self, text):
+        self.lines.append(('error', text))
+
+    def info(self, text):
+        self.lines.append(('info', text))
+
+
+class _Safe:
+    faulted, message = True, 'bad_sample: s = nan m'
+
+    def __init__(self):
+        self.ends = []
+
+    def status_values(self):
+        return {'answered': 3}
+
+    def end_of_data(self, n):
+        self.ends.append(n)
+
+
+def _run(report, command=0.0005):
+    pubs, log, asked = (_Pub(), _Pub()), _Log(), []
+    valve = itf.RAW[itf.valve_topic('nose')]
+
+    def values():
+        asked.append(1)
+        return {'unreadable_samples': 2}
+    answer(Decision(OK, command, 7_000_000, report), _Safe(), pubs[0], valve, pubs[1],
+           'pid_node/nose', values, log, 'nose: ')
+    return pubs, log, asked, valve
+
+
+def test_a_command_goes_out_as_raw_cdr_and_a_status_only_with_a_report():
+    (valve_pub, diag), log, asked, valve = _run(None)
+    assert [valve.decode(b) for b in valve_pub.sent] == [(7_000_000, (0.0005,))]
+    assert diag.sent == [] and log.lines == [] and asked == []  # values() not even called
+    (valve_pub, diag), log, asked, _ = _run(PERIODIC_REPORT, command=None)
+    assert valve_pub.sent == [] and len(diag.sent) == 1 and log.lines == [] and asked == [1]
+    st = diag.sent[0].status[0]
+    want = ('pid_node/nose', bytes([itf.ERROR]), 'bad_sample: s = nan m')
+    assert (st.name, st.level, st.message) == want
+    values = {kv.key: kv.value for kv in st.values}
+    assert values == {'answered': '3', 'unreadable_samples': '2'}
+
+
+def test_a_fault_and_a_resume_are_logged_with_the_gear():
+    assert _run(FAULT_REPORT)[1].lines == [
+        ('error', 'nose: bad_sample: s = nan m; commanding the safe position')]
+    assert _run(RESUMED_REPORT)[1].lines == [
+        ('info', 'nose: good strut data again; control resumed')]
+
+
+def test_the_plants_last_status_ends_the_data():
+    safe = _Safe()
+    last = DiagnosticStatus(name='plant_node', values=[
+        KeyValue(key='step', value='500'), KeyValue(key='steps_total', value='500')])
+    other = DiagnosticStatus(name='recorder_node')
+    end_of_run(safe, DiagnosticArray(status=[other, last]))
+    assert safe.ends == [500]
+    end_of_run(safe, DiagnosticArray(status=[other]))
+    assert safe.ends == [500]
