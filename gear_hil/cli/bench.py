@@ -525,12 +525,17 @@ def analysis_bench(path: str) -> int:
     return 0
 
 
+def _check_pairs(pairs: int, flag: str, seconds: float, bench: str) -> None:
+    """Refuse fewer than one pair, or runs of no length, of a paired bench (one line)."""
+    if pairs < 1:
+        raise CommandLineError(f'--pairs: must be >= 1, got {pairs}')
+    if not seconds > 0:
+        raise CommandLineError(f'{flag}: must be > 0 with {bench}')
+
+
 def law_bench(args: argparse.Namespace) -> int:
     """Real time at 500 Hz, the PID against ``--controller``: runs alternated, one table."""
-    if args.pairs < 1:
-        raise CommandLineError(f'--pairs: must be >= 1, got {args.pairs}')
-    if not args.realtime_seconds > 0:
-        raise CommandLineError('--realtime-seconds: must be > 0 with --controller')
+    _check_pairs(args.pairs, '--realtime-seconds', args.realtime_seconds, '--controller')
     rate = 500.0
     config = from_mapping(SimConfig, {'mode': 'active', 'dt_s': 1.0 / rate,
                                       'duration_s': args.realtime_seconds, 'settle_s': 0.0})
@@ -543,10 +548,7 @@ def law_bench(args: argparse.Namespace) -> int:
 
 def imu_bench(args: argparse.Namespace) -> int:
     """Lockstep steps/s and CPU per step with and without the airframe IMU, alternated."""
-    if args.pairs < 1:
-        raise CommandLineError(f'--pairs: must be >= 1, got {args.pairs}')
-    if not args.lockstep_seconds > 0:
-        raise CommandLineError('--lockstep-seconds: must be > 0 with --imu')
+    _check_pairs(args.pairs, '--lockstep-seconds', args.lockstep_seconds, '--imu')
     if args.controller is not None:
         raise CommandLineError('--imu compares compensated-skyhook with and without the IMU; '
                                'it takes no --controller')
