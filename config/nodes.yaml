@@ -108,6 +108,7 @@ pid_nose:
       strut_range_m: 0.5
       strut_rate_range_m_per_s: 10.0
       resume_after_samples: 3
+      imu_wait_s: 2.0
     command_limit_m: 0.001
     pid:
       gains:
@@ -132,6 +133,7 @@ pid_left_main:
       strut_range_m: 0.5
       strut_rate_range_m_per_s: 10.0
       resume_after_samples: 3
+      imu_wait_s: 2.0
     command_limit_m: 0.001
     pid:
       gains:
@@ -156,6 +158,7 @@ pid_right_main:
       strut_range_m: 0.5
       strut_rate_range_m_per_s: 10.0
       resume_after_samples: 3
+      imu_wait_s: 2.0
     command_limit_m: 0.001
     pid:
       gains:

@@ -33,7 +33,7 @@ from gear_control.safety import Decision, SafeController
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.answers import answer, end_of_run
+from gear_hil.nodes.answers import answer, end_of_run, strut_matched, watch_imu
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
@@ -64,7 +64,6 @@ class PidNode(Node):
         self.pub_valve = itf.publisher_factory(self, self.cfg.realtime)(itf.valve_topic(gear))
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
         sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
-        sub(itf.strut_topic(gear), self._on_strut)
         self.imu = None
         if self.safe.needs_imu:  # contract v1.1: the IMU sample of each strut sample's stamp
             topic = itf.imu_topic(gear)
@@ -72,6 +71,8 @@ class PidNode(Node):
                                self.get_logger().warning, self.law.name)
             sub(topic, lambda data: self._answer(self.imu.add_imu(data)),
                 matched=self.imu.matched)
+            watch_imu(self, [self.imu], self.cfg.safety.imu_wait_s)  # no IMU: refuse to run
+        sub(itf.strut_topic(gear), self._on_strut, matched=strut_matched(self.imu))
         self._unreadable = 0
         self._values = lambda: {'unreadable_samples': self._unreadable}  # for each status
         # Stale data is a real-time fault only: in lockstep the plant is the time master and

@@ -133,6 +133,10 @@ class SafetyParams(Params):
     resume_after_samples : int
         Consecutive good samples that end a fault; the last of them is answered by the
         freshly reset PID. Default 3 (3 ms at dt = 1 ms).
+    imu_wait_s : float
+        A controller node whose law needs the airframe IMU refuses to run (exit code 2)
+        once the gear's strut topic has had a publisher this long (steady clock) and its
+        IMU topic none: the plant or rig bridge has no IMU. Default 2 s.
 
     """
 
@@ -148,6 +152,10 @@ class SafetyParams(Params):
     resume_after_samples: int = param(
         3, 'consecutive good samples that end a fault (the last answered by the reset PID)',
         min=1, max=100000)
+    imu_wait_s: float = param(
+        2.0, 'a law that needs the airframe IMU refuses to run (exit 2) once the strut topic '
+        'has had a publisher this long and the IMU topic none (steady clock)', unit='s',
+        min=0.1, max=600.0)
 
     def timeout_s(self, dt_s: float) -> float:
         """Return the stale timeout in effect at control period ``dt_s`` (s)."""

@@ -195,12 +195,12 @@ def pytest_collection_modifyitems(config, items):
 
 
 #: The options of the ``page`` fixture's run of ``gear-hil paper``.
-PAPER_ARGS = ['--seeds', '2', '--duration', '2', '--settle', '1', '--dt', '0.005', '--quiet']
+PAPER_ARGS = ['--seeds', '2', '--duration', '2', '--settle', '1', '--dt', '0.004', '--quiet']
 
 
 @pytest.fixture(scope='session')
 def page(tmp_path_factory):
-    """One small run of the whole command (2 seeds, 2 s, dt 5 ms)."""
+    """One small run of the whole command (2 seeds, 2 s, dt 4 ms)."""
     from gear_hil.cli.main import main
 
     d = tmp_path_factory.mktemp('paper')

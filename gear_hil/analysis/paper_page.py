@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import functools
 from importlib import resources
+import math
 import os
 from pathlib import Path
 import re
@@ -47,7 +48,12 @@ from typing import Mapping, Sequence
 
 from gear_hil.analysis import published as paper
 from gear_hil.analysis.figures import FigureFile
-from gear_hil.analysis.paper_figures import FIGURE_NAMES
+from gear_hil.analysis.law_study import (force_to_reach, GAIN_FACTORS, LAWS, LawScenario,
+                                         LawStudy, ROBUST_LAWS, SIZING_FORCES_N,
+                                         SIZING_SCENARIOS, VALVE_LAGS_S)
+from gear_hil.analysis.law_tables import (actuation_table, ride_table, robustness_table,
+                                          sizing_table)
+from gear_hil.analysis.paper_figures import FIGURE_NAMES, SIZING_FIGURE
 from gear_hil.analysis.paper_tables import (at_limit_table, constants_tables, paper_reduction,
                                             paper_tables, reductions_table, scenario_table,
                                             sensitivity_table)
@@ -319,12 +325,82 @@ def discussion_phrases(study: PaperStudy) -> dict[str, str]:
     }
 
 
+def _reach(laws: LawStudy, law: str, grade: str, target: float) -> str:
+    """Where ``law`` reaches ``target`` % bounce reduction on the valve-sizing curve."""
+    points = [p for p in laws.curve(law, grade) if p.bounce_reduction is not None]
+    if not points:
+        return phrase('reach.diverged', law=law)
+    force = force_to_reach(points, target)
+    if force is None:
+        best = max(points, key=lambda p: float(np.mean(p.bounce_reduction)))
+        return phrase('reach.not', law=law, max=f'{SIZING_FORCES_N[-1] / 1e3:g}',
+                      best=f'{float(np.mean(best.bounce_reduction)):.1f}',
+                      at=f'{best.force_n / 1e3:g}')
+    if force == points[0].force_n:
+        return phrase('reach.first', law=law, force=f'{force / 1e3:g}')
+    return phrase('reach.at', law=law, force=f'{force / 1e3:.0f}')
+
+
+def laws_phrases(laws: LawStudy, seeds: int, dt_s: float, sizing_figure: str) -> str:
+    """Return the laws section of the page (its tables, advice and valve sizing)."""
+    from gear_control.laws import load_law
+
+    d, c = laws.scenario('D'), laws.scenario('C')
+
+    def red(result: LawScenario, law: str, key: str) -> float | None:
+        values = result.reduction(law, key)
+        return None if values is None else float(np.mean(values))
+
+    def change(result: LawScenario, law: str, key: str, what: str) -> str:
+        value = red(result, law, key)
+        return phrase('diverges') if value is None else _raise_or_cut(value, what)
+
+    per_gear = [law for law in LAWS if not load_law(law).centralised]
+    best = max(per_gear, key=lambda law: -math.inf if red(d, law, 'bounce_accel') is None
+               else red(d, law, 'bounce_accel'))
+    corner = laws.cell(best, max(GAIN_FACTORS), max(VALVE_LAGS_S), 0.0)
+    corner_red = (phrase('diverges') if corner.bounce_reduction is None else
+                  _raise_or_cut(float(np.mean(corner.bounce_reduction)), 'it'))
+    bounce = d.reduction(best, 'bounce_accel')
+    advice = phrase(
+        'laws.advice', best=best, seeds_cut=f'{0 if bounce is None else int(np.sum(bounce > 0))}',
+        n=f'{seeds}', best_bounce=change(d, best, 'bounce_accel', 'bounce_accel'),
+        best_pitch=change(d, best, 'pitch_accel', 'pitch_accel'),
+        best_roll=change(d, best, 'roll_accel', 'roll_accel'),
+        best_wk=change(d, best, 'wk_bounce', 'wk_bounce'),
+        best_c=change(c, best, 'bounce_accel', 'bounce_accel'),
+        lqr_d=change(d, 'lqr', 'bounce_accel', 'bounce_accel'),
+        pid_d=change(d, 'pid', 'bounce_accel', 'bounce_accel'),
+        gain_pct=f'{(max(GAIN_FACTORS) - 1.0) * 100:.0f}', lag_ms=f'{max(VALVE_LAGS_S) * 1e3:g}',
+        corner=corner_red, corner_stability=phrase(
+            'laws.unstable' if corner.linear_stable is False else 'laws.stable'))
+    reach = ' '.join(phrase('reach.scenario', scenario=s.label, target=f'{target:.1f}',
+                            laws='; '.join(_reach(laws, law, s.grade, target) for law in LAWS))
+                     for s in SIZING_SCENARIOS
+                     for target in (float(reduction_pct(*s.paper_values['bounce_accel'])),))
+    return phrase(
+        'laws.section', seeds=f'{seeds}', advice=advice, dt_ms=f'{dt_s * 1e3:g}',
+        base_force_kn=f'{laws.base_force_n / 1e3:.3g}', reach=reach,
+        scenario_tables='\n\n'.join(
+            phrase('laws.scenario_tables', scenario=r.scenario.label, ride=ride_table(r),
+                   actuation=actuation_table(r)) for r in laws.scenarios),
+        robustness_tables='\n\n'.join(
+            phrase('laws.law_table', law=law, table=robustness_table(laws, law))
+            for law in ROBUST_LAWS),
+        sizing_tables='\n\n'.join(
+            phrase('laws.scenario_table', scenario=s.label,
+                   table=sizing_table(laws, s.grade, LAWS)) for s in SIZING_SCENARIOS),
+        sizing_figure=sizing_figure)
+
+
 def page_phrases(study: PaperStudy, figures: Sequence[FigureFile], page_dir: Path,
-                 command: str) -> dict[str, str]:
+                 command: str, laws: LawStudy | None = None) -> dict[str, str]:
     """Return the text of every placeholder of the page's template.
 
     The tables, the discussion's numbers and phrases (:func:`discussion_phrases`), the
-    setup, and the figures embedded with paths relative to ``page_dir``.
+    setup, the laws section when there is a laws study (else nothing), and the figures
+    embedded with paths relative to ``page_dir`` (the valve-sizing figure in the laws
+    section).
     """
     from gear_hil import __version__
     from gear_hil.analysis.report import figures_markdown, psd_settings
@@ -350,15 +426,20 @@ def page_phrases(study: PaperStudy, figures: Sequence[FigureFile], page_dir: Pat
         **discussion_phrases(study),
         'constants_tables': constants_tables(b), 'sensitivity_table': sensitivity_table(study),
         'window_s': f'{ReportOptions().window_s:g}', 'psd_settings': psd_settings(PSD_SEGMENT_S),
-        'figures': figures_markdown(figures, page_dir),
+        'figures': figures_markdown([f for f in figures if f.path.stem != SIZING_FIGURE],
+                                    page_dir),
+        'laws': '' if laws is None else '\n' + laws_phrases(
+            laws, n, b.dt_s, figures_markdown([f for f in figures
+                                               if f.path.stem == SIZING_FIGURE], page_dir))
+        + '\n',
     }
     return phrases
 
 
 def results_markdown(study: PaperStudy, figures: Sequence[FigureFile], page_dir: Path,
-                     command: str) -> str:
-    """Return the whole results page: the template filled from ``study``."""
-    return template().substitute(page_phrases(study, figures, page_dir, command))
+                     command: str, laws: LawStudy | None = None) -> str:
+    """Return the whole results page: the template filled from ``study`` (and ``laws``)."""
+    return template().substitute(page_phrases(study, figures, page_dir, command, laws))
 
 
 def is_generated(path: Path) -> bool:

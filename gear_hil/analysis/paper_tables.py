@@ -30,7 +30,7 @@ from gear_hil.sim.simulate import SimConfig
 import numpy as np
 
 
-def _ms(values, spec: str = '.4g', pct: bool = False) -> str:
+def ms(values, spec: str = '.4g', pct: bool = False) -> str:
     """``mean ± sd`` over seeds (the sd only with more than one seed)."""
     v = np.atleast_1d(np.asarray(values, float))
     text = format(float(v.mean()), spec)
@@ -57,8 +57,8 @@ def scenario_table(result: ScenarioResult) -> str:
         ref = _paper_ref(result.scenario, key)
         paper_cols = ((f'{ref[0]:g}', f'{ref[1]:g}', paper_reduction(ref)) if ref else
                       ('', '', ''))
-        rows.append((f'{label} ({unit})', _ms(result.passive.get(key)),
-                     _ms(result.active.get(key)), _ms(result.reduction(key), '.1f', pct=True),
+        rows.append((f'{label} ({unit})', ms(result.passive.get(key)),
+                     ms(result.active.get(key)), ms(result.reduction(key), '.1f', pct=True),
                      *paper_cols))
     return markdown_table(('response', 'passive', 'active', 'reduction', 'paper passive',
                            'paper active', 'paper reduction'), rows)
@@ -74,7 +74,7 @@ def at_limit_table(study: PaperStudy) -> str:
     rows = []
     for res in study.scenarios:
         share = res.active.at_limit
-        rows.append((res.scenario.label, *(_ms(100.0 * share[g], '.1f', pct=True) for g in
+        rows.append((res.scenario.label, *(ms(100.0 * share[g], '.1f', pct=True) for g in
                                            ('nose', 'left_main', 'right_main'))))
     return markdown_table(('scenario', 'nose', 'left main', 'right main'), rows)
 
@@ -89,7 +89,7 @@ def reductions_table(study: PaperStudy) -> str:
         cells = [res.scenario.label]
         for key, _ in REDUCTION_COLUMNS:
             ref = _paper_ref(res.scenario, key)
-            cells += [_ms(res.reduction(key), '.1f', pct=True),
+            cells += [ms(res.reduction(key), '.1f', pct=True),
                       paper_reduction(ref) or 'not given']
         rows.append(cells)
     return markdown_table(header, rows)
@@ -164,7 +164,7 @@ def sensitivity_table(study: PaperStudy) -> str:
         if case.active is None:
             cells = ['diverged'] * len(SWEEP_COLUMNS)
         else:
-            cells = [_ms(reduction_pct(d18.passive.get(k), case.active.get(k)), '.1f', True)
+            cells = [ms(reduction_pct(d18.passive.get(k), case.active.get(k)), '.1f', True)
                      for k, _ in SWEEP_COLUMNS]
         rows.append((SWEEP[case.constant][0], f'×{case.factor:g}', case.value,
                      f'{case.max_force_n / 1e3:.3g}', *cells))

@@ -25,12 +25,15 @@ Pure: numpy and scipy, no rclpy or message packages.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Mapping
+from typing import Callable, Mapping, TYPE_CHECKING
 
 from gear_hil.analysis import published as paper
 from gear_hil.analysis.report import reduction_pct
-from gear_hil.sim.simulate import SimConfig, simulate
+from gear_hil.sim.simulate import SimConfig, SimResult, simulate
 import numpy as np
+
+if TYPE_CHECKING:
+    from gear_control.laws import LawSetup
 
 FACTORS = (0.1, 0.3, 1.0, 3.0, 10.0)
 
@@ -67,6 +70,11 @@ class ModeStats:
     #: Active runs: per gear, the share of steps after settling (0..1) with the valve
     #: command at its limit (the PID clip or the spool travel, whichever is smaller).
     at_limit: Mapping[str, np.ndarray] | None = None
+    #: Ride runs (``run_mode(..., ride=True)``): the ISO 2631-1 Wk-weighted RMS of the bounce
+    #: acceleration, and per gear the RMS and the largest |Q| of the active force, per seed.
+    wk_bounce_m_per_s2: np.ndarray | None = None
+    force_rms_n: Mapping[str, np.ndarray] | None = None
+    peak_force_n: Mapping[str, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         shapes = {np.shape(v) for v in self.peak_strut_m.values()}
@@ -126,27 +134,59 @@ def scenario_config(base: SimConfig, scenario: Scenario, mode: str,
     return base.replace(mode=mode, runway=runway)
 
 
-def run_mode(config: SimConfig, seeds: int, at_limit: bool = False) -> ModeStats:
+def wk_bounce_rms(result: SimResult) -> np.ndarray:
+    """Per run, the ISO 2631-1 Wk-weighted RMS bounce acceleration after settling (m/s²).
+
+    ``result`` must be kept (``simulate(..., keep=True)``); shape (batch,), or (1,).
+    """
+    from gear_hil.analysis.iso2631 import comfort, WK
+
+    fs = 1.0 / result.config.dt_s
+    accel = np.asarray(result.signals['bounce_accel_m_per_s2']).reshape(
+        result.config.n_steps, -1)
+    return np.array([comfort(accel[:, i], fs, WK, skip=result.config.settle_steps).rms
+                     for i in range(accel.shape[1])])
+
+
+def run_mode(config: SimConfig, seeds: int, at_limit: bool = False,
+             law: LawSetup | None = None, ride: bool = False) -> ModeStats:
     """Simulate ``seeds`` runs (seed .. seed + seeds - 1) of ``config`` together.
 
     With ``at_limit`` (active runs), the valve commands are kept to measure how often each
-    valve sits at its limit after settling.
+    valve sits at its limit after settling. ``law`` replaces the PID of ``config`` (as
+    :func:`~gear_hil.sim.simulate.simulate` takes it); its commands are clipped to the spool
+    travel, which is then the limit. With ``ride``, the Wk-weighted bounce acceleration and
+    the active forces' RMS and peaks are measured too.
     """
+    from gear_control.pid import PidLaw
     from gear_hil.base.gears import GEARS
     from gear_sim import OUTPUTS
 
-    res = simulate(config, batch=None if seeds == 1 else seeds, keep=at_limit)
+    res = simulate(config, batch=None if seeds == 1 else seeds, keep=at_limit or ride,
+                   law=law)
     peak = np.asarray(res.moments.peak)
+
+    def per_gear(values: np.ndarray, pattern: str) -> dict[str, np.ndarray]:
+        return {g: np.atleast_1d(values[..., OUTPUTS.index(pattern.format(g))])
+                for g in GEARS}
+
     share = None
     if at_limit:
+        pid = law is None or law.spec.law_class is PidLaw
+        controller = config.controller if law is None else law.params
         cmd = np.abs(res.valve_command_m[config.settle_steps:])  # (n, [batch,] 3)
         share = {}
         for i, g in enumerate(GEARS):
-            limit = min(getattr(config.controller, g).output_limit_m,
-                        config.plant.actuator.spool_limit_m)
+            limit = config.plant.actuator.spool_limit_m
+            if pid:
+                limit = min(getattr(controller, g).output_limit_m, limit)
             share[g] = np.atleast_1d((cmd[..., i] >= limit * (1.0 - 1e-12)).mean(axis=0))
-    return ModeStats(res.rms(reduce=None), {
-        g: np.atleast_1d(peak[..., OUTPUTS.index(f'{g}_strut_m')]) for g in GEARS}, share)
+    extra = {}
+    if ride:
+        extra = {'wk_bounce_m_per_s2': wk_bounce_rms(res),
+                 'force_rms_n': per_gear(np.asarray(res.moments.rms), '{}_active_force_n'),
+                 'peak_force_n': per_gear(peak, '{}_active_force_n')}
+    return ModeStats(res.rms(reduce=None), per_gear(peak, '{}_strut_m'), share, **extra)
 
 
 def _scale_gain(config: SimConfig, f: float) -> SimConfig:
@@ -184,11 +224,12 @@ SWEEP: Mapping[str, tuple[str, Callable, Callable]] = {
 
 
 def run_study(base: SimConfig, seeds: int, progress: Callable[[int, int], None] | None = None,
-              extra_units: int = 0) -> PaperStudy:
+              extra_units: int = 0, ride: bool = False) -> PaperStudy:
     """Every scenario passive and active, then the sweep at grade D, 18 m/s.
 
     ``progress(done, total)`` is called after each simulated batch; ``total`` counts
-    ``extra_units`` more (the caller's figure work).
+    ``extra_units`` more (the caller's figure work). With ``ride`` the scenarios' runs
+    measure the ride and the forces too (:func:`run_mode`), as the laws study needs.
     """
     from gear_sim.errors import UnstableError
 
@@ -206,7 +247,7 @@ def run_study(base: SimConfig, seeds: int, progress: Callable[[int, int], None] 
         stats = {}
         for mode in ('passive', 'active'):
             stats[mode] = run_mode(scenario_config(base, scenario, mode), seeds,
-                                   at_limit=mode == 'active')
+                                   at_limit=mode == 'active', ride=ride)
             tick()
         results.append(ScenarioResult(scenario, stats['passive'], stats['active']))
     d18 = results[0]

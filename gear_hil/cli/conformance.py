@@ -14,7 +14,8 @@
 
 """``gear-hil conformance --plant "COMMAND"``: the kit of :mod:`gear_hil.stack.conformance_run`.
 
-Exit 0: every check passed; 1: any failed; 2: bad input.
+Exit 0: every check passed; 1: any failed (or a controller exited by itself, as a law that
+needs the IMU does on a bridge without one); 2: bad input.
 """
 
 from __future__ import annotations
@@ -139,4 +140,4 @@ def main(args: argparse.Namespace) -> int:
         except FileExistsError:
             raise CommandLineError(f'--out: {out} exists; reports are never overwritten'
                                    ) from None
-    return 0 if outcome.report.passed else 1
+    return 0 if outcome.passed else 1

@@ -170,17 +170,10 @@ def main(args: argparse.Namespace) -> int:
 
 def _wk_ratio(passive, active) -> float:
     """Mean over seeds of active / passive ISO 2631-1 Wk-weighted RMS bounce acceleration."""
-    from gear_hil.analysis.iso2631 import comfort, WK
+    from gear_hil.analysis.study import wk_bounce_rms
     import numpy as np
 
-    fs = 1.0 / passive.config.dt_s
-    skip = passive.config.settle_steps
-
-    def wk(res):
-        accel = res.signals['bounce_accel_m_per_s2']  # (steps, seeds)
-        return np.array([comfort(accel[:, i], fs, WK, skip=skip).rms
-                         for i in range(accel.shape[1])])
-    return float(np.mean(wk(active) / wk(passive)))
+    return float(np.mean(wk_bounce_rms(active) / wk_bounce_rms(passive)))
 
 
 def tune_law_main(args: argparse.Namespace) -> int:

@@ -15,15 +15,19 @@
 """What a controller node does with its safety layer's decisions (pid_node, the central node).
 
 :func:`answer` publishes a decision's valve command and, when it reports, its /diagnostics
-status and log line; :func:`end_of_run` hands the plant's last status to the safety layer.
+status and log line; :func:`end_of_run` hands the plant's last status to the safety layer;
+:func:`watch_imu` ends a node whose law needs an IMU that nothing publishes.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping
+import time
+from typing import Any, Callable, Mapping, Sequence
 
 from gear_control.safety import Decision, end_of_run_step, FAULT_REPORT, RESUMED_REPORT
 from gear_hil.contract import messages as itf
+from rclpy.clock import Clock, ClockType
+from rclpy.task import Future
 
 
 def answer(d: Decision, safe, pub_valve, valve: itf.RawTopic, pub_diag, status_name: str,
@@ -53,3 +57,33 @@ def end_of_run(safe, msg) -> None:
         n_steps = end_of_run_step(st.name, {kv.key: kv.value for kv in st.values})
         if n_steps is not None:
             safe.end_of_data(n_steps)
+
+
+def strut_matched(feed) -> Callable[[Any], None]:
+    """Return the strut subscription's matched callback for ``feed`` (an ImuFeed, or None)."""
+    if feed is None:
+        return None
+    return lambda status: feed.strut_matched(status, time.monotonic_ns())
+
+
+def watch_imu(node, feeds: Sequence, wait_s: float) -> None:
+    """End ``node`` with exit code 2 and one ERROR line if a gear's bridge has no IMU.
+
+    Every quarter second (steady clock) each ImuFeed of ``feeds`` is asked for its
+    ``refusal``; the first one ends the spin (``node.done``, ``node.exit_code``), so a law
+    that needs the IMU never runs on a plant or rig bridge without one.
+    """
+    node.done, node.exit_code = Future(), 0
+
+    def check() -> None:
+        now = time.monotonic_ns()
+        for feed in feeds:
+            why = feed.refusal(now, wait_s)
+            if why is not None and not node.done.done():
+                timer.cancel()
+                node.get_logger().error(f'cannot run: {why}')
+                node.exit_code = 2
+                node.done.set_result(True)
+                return
+
+    timer = node.create_timer(0.25, check, clock=Clock(clock_type=ClockType.STEADY_TIME))

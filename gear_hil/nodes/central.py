@@ -31,7 +31,7 @@ import time
 from gear_control.central import CentralSafety
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.answers import answer, end_of_run
+from gear_hil.nodes.answers import answer, end_of_run, strut_matched, watch_imu
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_central_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
@@ -58,8 +58,6 @@ class CentralControllerNode(Node):
         self.valve = [itf.RAW[itf.valve_topic(g)] for g in GEARS]
         self.steps = StepSamples(len(GEARS), 4)
         sub = itf.subscription_factory(self, cfg.realtime, raw=True)
-        for i, g in enumerate(GEARS):
-            sub(itf.strut_topic(g), lambda data, i=i: self._on_strut(i, data))
         self.imu = None
         if self.safe.needs_imu:  # each gear's IMU sample of its strut sample's stamp
             self.imu = [ImuFeed(itf.imu_topic(g), itf.RAW[itf.imu_topic(g)].decode,
@@ -68,6 +66,10 @@ class CentralControllerNode(Node):
             for i, g in enumerate(GEARS):
                 sub(itf.imu_topic(g), lambda d, i=i: self._ready(i, self.imu[i].add_imu(d)),
                     matched=self.imu[i].matched)
+            watch_imu(self, self.imu, cfg.safety.imu_wait_s)  # a gear without: refuse to run
+        for i, g in enumerate(GEARS):
+            sub(itf.strut_topic(g), lambda data, i=i: self._on_strut(i, data),
+                matched=strut_matched(None if self.imu is None else self.imu[i]))
         self._unreadable = 0
         self._values = lambda: {'unreadable_samples': self._unreadable,  # for each status
                                 'incomplete_steps': self.steps.incomplete}

@@ -123,10 +123,33 @@ class ImuFeed:
         self.publishers = 0
         self.unreadable = 0
         self._said = False
+        self._strut_since: int | None = None  # steady time the strut topic got a publisher
 
     def matched(self, status) -> None:
         """Take the subscription's matched event (its ``current_count``)."""
         self.publishers = status.current_count
+
+    def strut_matched(self, status, now_ns: int) -> None:
+        """Take the gear's strut subscription's matched event at steady time ``now_ns``."""
+        if status.current_count == 0:
+            self._strut_since = None
+        elif self._strut_since is None:
+            self._strut_since = now_ns
+
+    def refusal(self, now_ns: int, wait_s: float) -> str | None:
+        """Return why the law cannot run, or None: a strut publisher and no IMU one.
+
+        The bridge (or plant) that publishes the gear's strut samples has had ``wait_s`` of
+        steady time to publish its IMU topic too; one that has not has no IMU, and a law
+        that needs it would only ever command the safe position.
+        """
+        since = self._strut_since
+        if self.publishers or since is None or now_ns - since < wait_s * 1e9:
+            return None
+        return (f'{self.law!r} needs the airframe IMU, and nothing publishes {self.topic} '
+                f'while the strut samples have come for {wait_s:g} s: the plant or rig '
+                'bridge has no IMU (plant_node: publish_imu:=true); run a law without it '
+                '(e.g. compensated-skyhook with skyhook_damping_n_s_per_m: 0.0)')
 
     def add_strut(self, t_ns: int, values: Any) -> list[tuple[int, Any, float]]:
         """Take the gear's strut sample; return the samples ready (:class:`ImuPairing`)."""

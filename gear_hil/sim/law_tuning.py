@@ -76,7 +76,7 @@ def tunable(spec: LawSpec) -> dict[str, tuple[float, float]]:
     if not gains:
         raise LawError(f'controller {spec.name!r} declares no TUNABLE gains to search '
                        "(a class attribute {'name': (low, high), ...})")
-    rows = {row['name']: row for row in describe_values(spec.params().left_main)}
+    rows = {row['name']: row for row in describe_values(_one_set(spec, spec.params()))}
     for name, bounds in gains.items():
         row = rows.get(name)
         if row is None or row['type'] != 'float':
@@ -89,6 +89,11 @@ def tunable(spec: LawSpec) -> dict[str, tuple[float, float]]:
             raise LawError(f'controller {spec.name!r}: TUNABLE {name} bounds {bounds!r} are '
                            "not finite low < high within the parameter's range")
     return dict(gains)
+
+
+def _one_set(spec: LawSpec, params):
+    """Return the set the gains are read from: the left main gear's, or the only one."""
+    return params if spec.centralised else params.left_main
 
 
 def rounded(value: float, digits: int = 6) -> float:
@@ -122,8 +127,11 @@ class TuneResult:
         digits; doubles are written as PyYAML writes them, with a decimal point.
         """
         tuned = nested({name: rounded(value) for name, value in self.best.items()})
-        data = {gear: merged(section, tuned)
-                for gear, section in self.setup.params.to_dict().items()}
+        if self.setup.spec.centralised:
+            data = merged(self.setup.params.to_dict(), tuned)
+        else:
+            data = {gear: merged(section, tuned)
+                    for gear, section in self.setup.params.to_dict().items()}
         return yaml.safe_dump(data, sort_keys=False)
 
 
@@ -137,7 +145,8 @@ def tune_law(config: SimConfig, spec: LawSpec, base: Mapping[str, Any] | None = 
     ``score`` replaces :data:`OBJECTIVES` [``objective``] (the CLI's Wk objective, with
     ``keep`` for the signals it needs). The gains are shared by the three gears: the start
     is the left main gear's gains of ``base`` (or the law's defaults) on all three, clipped
-    to the bounds. At most ``max_evaluations`` runs (a point met again is not run again).
+    to the bounds. A centralised law has one set of parameters, ``base`` and the gains
+    alike. At most ``max_evaluations`` runs (a point met again is not run again).
     """
     if seeds < 1 or max_evaluations < 1:
         raise ValueError('seeds and max_evaluations must be >= 1')
@@ -148,7 +157,8 @@ def tune_law(config: SimConfig, spec: LawSpec, base: Mapping[str, Any] | None = 
     names = list(gains)
     low = np.array([gains[n][0] for n in names])
     span = np.array([gains[n][1] for n in names]) - low
-    given = {r['name']: r['default'] for r in describe_values(spec.params(base).left_main)}
+    given = {r['name']: r['default'] for r in
+             describe_values(_one_set(spec, spec.params(base)))}
     start = {n: min(max(float(given[n]), gains[n][0]), gains[n][1]) for n in names}
     active_cfg = config.replace(mode='active')
     try:
@@ -161,11 +171,13 @@ def tune_law(config: SimConfig, spec: LawSpec, base: Mapping[str, Any] | None = 
         for f in (1.0 - valve_gain_margin, 1.0 + valve_gain_margin) if valve_gain_margin]
     evaluations = [0]
 
-    sections = gear_sections(base)
+    sections = {} if spec.centralised else gear_sections(base)
 
     def setup_of(values: Mapping[str, float]) -> LawSetup:
-        # The candidate's gains on top of every gear's own parameters.
+        # The candidate's gains on top of every gear's own parameters (or the one set).
         tuned = nested({k: float(v) for k, v in values.items()})
+        if spec.centralised:
+            return LawSetup(spec, spec.params(merged(dict(base or {}), tuned)))
         return LawSetup(spec, spec.params({g: merged(sections.get(g, {}), tuned)
                                            for g in GEARS}))
 

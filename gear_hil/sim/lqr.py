@@ -284,6 +284,11 @@ class Lqr:
     Params = LqrParams
     #: One law for the three gears: built as ``Lqr(params, dt_s, batch)``, never per gear.
     centralised = True
+    #: What ``gear-hil tune --controller lqr`` searches: the cost's Bryson scales of pitch,
+    #: roll, strut travel and force, relative to the bounce acceleration's.
+    TUNABLE = {'pitch_accel_scale_rad_per_s2': (0.05, 5.0),
+               'roll_accel_scale_rad_per_s2': (0.05, 5.0),
+               'travel_scale_m': (0.01, 1.0), 'force_scale_fraction': (0.5, 50.0)}
 
     def __init__(self, params: LqrParams, dt_s: float, batch: int | None = None):
         if isinstance(dt_s, bool) or not isinstance(dt_s, (int, float)) \

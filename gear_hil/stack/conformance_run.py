@@ -52,6 +52,13 @@ class KitOutcome:
     collected: object  # gear_hil.stack.conformance.Collected
     exit_codes: dict
     log_dir: Path
+    #: Controllers that exited by themselves while the kit ran (a law that refused to run).
+    gone: tuple[str, ...] = ()
+
+    @property
+    def passed(self) -> bool:
+        """Every check passed and every controller ran to the end."""
+        return bool(self.report.passed) and not self.gone
 
 
 def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: float,
@@ -98,6 +105,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     py = [sys.executable, '-m']
     rt = ['-p', 'realtime:=true', '-p', f'dt_s:={plan.dt_s!r}']
     codes: dict[str, int] = {}
+    gone: list[str] = []  # controllers that exited by themselves while the kit ran
     plant_end, timed_out, begin, deadline = None, False, time.monotonic(), 0.0
     previous = terminate_as_interrupt()  # SIGTERM, SIGHUP: stop like Ctrl-C
     try:
@@ -124,8 +132,10 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
         begin = time.monotonic()
         deadline = begin + startup_timeout_s + 2.0 * plan.duration_s + 30.0
         plant_end = None
+        laws_run = [n for n in started if n == 'central_controller' or n.startswith('pid_')]
         while kit.poll() is None and not timed_out:
             timed_out = time.monotonic() >= deadline
+            gone += [n for n in laws_run if n not in gone and started[n].poll() is not None]
             if plant_end is None and plant.poll() is not None:
                 plant_end = time.monotonic()
             if plant_end is not None and time.monotonic() - plant_end > AFTER_PLANT_S:
@@ -157,6 +167,9 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     elif timed_out:
         notes.append(f'stopped after {deadline - begin:.0f} s of wall time: the kit had not '
                      f'finished (log: {log_dir}/conformance.log)')
+    for name in gone:  # e.g. a law that needs the IMU, on a bridge without one
+        notes.append(f'{name} exited by itself with code {codes.get(name)}'
+                     f'{_refusal(log_dir / f"{name}.log")} (log: {log_dir}/{name}.log)')
     backlog = kit_backlog_s(collected)
     if backlog > KIT_BACKLOG_S:
         notes.append(f"the loop ran up to {1e3 * backlog:.0f} ms behind the plant's stamps "
@@ -166,13 +179,23 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
                      '--rate or a quieter machine)')
     collected = collected.replace(plant_exit=codes.get('plant'),
                                   notes=collected.notes + tuple(notes))
-    return KitOutcome(check(collected), collected, codes, log_dir)
+    return KitOutcome(check(collected), collected, codes, log_dir, tuple(gone))
+
+
+def _refusal(log: Path) -> str:
+    """Return ``: <why>`` from a controller's ``cannot run:`` log line, or ''."""
+    try:
+        lines = log.read_text(errors='replace').splitlines()
+    except OSError:
+        return ''
+    why = [ln.split('cannot run: ', 1)[1] for ln in lines if 'cannot run: ' in ln]
+    return f': {why[-1]}' if why else ''
 
 
 def document(outcome: KitOutcome, command: str) -> dict:
     """Return the JSON report of a run."""
     c = outcome.collected
-    return {'passed': outcome.report.passed,
+    return {'passed': outcome.passed,
             'checks': [k.as_dict() for k in outcome.report.checks],
             'failed': outcome.report.failed(), 'plant': command,
             'plan': c.plan.to_dict(), 'exit_codes': outcome.exit_codes,

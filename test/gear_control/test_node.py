@@ -354,6 +354,23 @@ def test_in_real_time_an_imu_law_without_an_imu_publisher_commands_the_safe_posi
     assert node.safe.counters['bad_samples'] == 3
 
 
+@pytest.mark.parametrize('realtime', [True, False])
+def test_an_imu_law_refuses_to_run_once_the_struts_come_without_an_imu(ros, realtime):
+    # The strut topic has a publisher and the IMU topic none for safety.imu_wait_s: the
+    # node ends its spin (node.done) with exit code 2, in either mode.
+    node = ros.build(PidNode, gear='nose', dt_s=DT, controller='skyhook', realtime=realtime,
+                     realtime_priority=0, **{'safety.imu_wait_s': 0.3})
+    ImuPeer(ros, node, imu=False)
+    assert not node.done.done() and node.exit_code == 0
+    assert ros.spin_until(lambda: node.done.done(), timeout_s=10.0)
+    assert node.exit_code == 2
+
+
+def test_a_law_without_the_imu_has_no_such_check(ros):
+    node = ros.build(PidNode, gear='nose', dt_s=DT)
+    assert node.imu is None and not hasattr(node, 'done')
+
+
 def test_in_lockstep_an_imu_law_waits_for_the_imu_sample_even_before_its_publisher_matches(ros):
     node = ros.build(PidNode, gear='nose', dt_s=DT, controller='skyhook')
     peer = ImuPeer(ros, node, imu=False)

@@ -14,6 +14,10 @@
 
 """Fixtures of the paper tests: one small run of ``gear-hil paper``, and made-up studies.
 
+The made-up laws studies (FAKE_LAW_CASES) fill the laws section; their pages,
+data/results_<case>.md, were written by this code when the section was added and read
+through by us; they pin the section's text.
+
 The made-up studies (no simulation) fill every table and phrase of the page; between them
 they take every alternative of every phrase. The pages in data/results_<case>.md are what
 the page's f-string code wrote for them (before the page became a template, commit 1efbbcb;
@@ -24,6 +28,9 @@ corrected since: the one naming the modules that draw the figures.
 from pathlib import Path
 
 from gear_hil.analysis.figures import FigureFile
+from gear_hil.analysis.law_study import (GAIN_FACTORS, LawScenario, LawStudy, RobustCell,
+                                         robustness_grid, SIZING_FORCES_N, SIZING_SCENARIOS,
+                                         SizingPoint, VALVE_LAGS_S)
 from gear_hil.analysis.study import (FACTORS, ModeStats, PaperStudy, ScenarioResult, SCENARIOS,
                                      SensitivityCase, SWEEP)
 from gear_hil.base.params import from_mapping
@@ -76,6 +83,53 @@ def fake_study(active_scale, seeds=2, diverge=(), seed=0):
     return PaperStudy(base, seeds, tuple(results), tuple(cases))
 
 
+#: Made-up laws studies over the 'lowers' study: between them they take every alternative
+#: of the laws section's phrases ('unstable': the corner of the robustness grid linearly
+#: unstable for the best law, a law diverging at every valve size, and the best law's
+#: corner diverged).
+FAKE_LAW_CASES = {'laws': {'seed': 2, 'unstable': False},
+                  'laws_unstable': {'seed': 3, 'unstable': True}}
+
+
+def _ride(rng, scale, seeds, active):
+    rms, peak, share = _stats(rng, scale, seeds, active)
+    force = {g: (rng.uniform(1e3, 2e4, seeds) if active else np.zeros(seeds))
+             for g in GEAR_NAMES}
+    return ModeStats(rms, peak, share, wk_bounce_m_per_s2=scale * rng.uniform(0.5, 1.5, seeds),
+                     force_rms_n=force, peak_force_n={g: 1.5 * v for g, v in force.items()})
+
+
+def fake_law_study(study, seed=2, unstable=False):
+    """Return a laws study of made-up numbers over ``study``'s passive runs (no simulation)."""
+    rng = np.random.default_rng(seed)
+    n = study.seeds
+    # The reduction each law gets: the PID raises bounce, the others cut it.
+    scales = {'pid': 1.4, 'skyhook': 1.0, 'compensated-skyhook': 0.7, 'lqr': 0.6}
+    scenarios = []
+    for result in study.scenarios:
+        passive = _ride(rng, 1.0, n, False)
+        runs = {law: _ride(rng, scale, n, True) for law, scale in scales.items()}
+        scenarios.append(LawScenario(result.scenario, passive, runs))
+    cells = []
+    for law, k, lag, delay in robustness_grid():
+        worst = (k, lag, delay) == (max(GAIN_FACTORS), max(VALVE_LAGS_S), 0.0)
+        diverged = unstable and worst and law == 'compensated-skyhook'
+        cells.append(RobustCell(law, k, lag, delay,
+                                None if diverged else rng.uniform(-20.0, 40.0, n),
+                                not (unstable and worst), float(rng.uniform(0.99, 1.01))))
+    points = []
+    for scenario in SIZING_SCENARIOS:
+        for law in scales:
+            for i, force in enumerate(SIZING_FORCES_N):
+                target = {'pid': -10.0 * i, 'skyhook': 5.0 + i,   # never reach the paper
+                          'compensated-skyhook': 10.0 * i,       # reaches it on the way
+                          'lqr': 60.0 + i}[law]                  # at the smallest valve
+                diverged = (unstable and law == 'skyhook') or (law == 'pid' and i == 7)
+                points.append(SizingPoint(law, scenario, force, None if diverged else
+                                          target + rng.uniform(-0.5, 0.5, n)))
+    return LawStudy(tuple(scenarios), tuple(cells), tuple(points), 2.0e4)
+
+
 def fake_figures(page_dir=FAKE_PAGE_DIR):
     """Return two figures the fake pages embed (never drawn)."""
     return [FigureFile(Path(page_dir) / 'figures' / 'fig03_runway_profile.png', 3, 'Runway.'),
@@ -87,5 +141,20 @@ def fake():
     """Return a maker of the made-up studies: called with a key of FAKE_CASES."""
     def make(case):
         return fake_study(**FAKE_CASES[case]), fake_figures()
+
+    return make
+
+
+@pytest.fixture
+def fake_laws():
+    """Return a maker of (study, figures, laws study): called with a key of FAKE_LAW_CASES.
+
+    The study is the 'lowers' one; the figures add the valve-sizing figure.
+    """
+    def make(case):
+        study = fake_study(**FAKE_CASES['lowers'])
+        figures = [*fake_figures(), FigureFile(FAKE_PAGE_DIR / 'figures' / 'valve_sizing.png',
+                                               None, 'Sizing.', 'Valve sizing')]
+        return study, figures, fake_law_study(study, **FAKE_LAW_CASES[case])
 
     return make

@@ -64,7 +64,52 @@ def test_the_page_is_what_the_f_string_code_wrote(fake, case, monkeypatch):
     assert results_markdown(study, figures, PAGE_DIR, COMMAND) == expected
 
 
-def test_every_phrase_is_used_and_the_cases_take_every_alternative(fake, monkeypatch):
+LAW_CASES = ('laws', 'laws_unstable')
+
+
+@pytest.mark.parametrize('case', LAW_CASES)
+def test_the_laws_section_fills_its_placeholder_and_embeds_the_sizing_figure(fake_laws, case):
+    study, figures, laws = fake_laws(case)
+    phrases = page_phrases(study, figures, PAGE_DIR, COMMAND, laws)
+    assert _placeholders(template().template) == set(phrases)
+    text = results_markdown(study, figures, PAGE_DIR, COMMAND, laws)
+    assert not re.search(r'\$\{?[A-Za-z_]', text)
+    section = text[text.index('## Beyond the paper'):text.index('## Figures')]
+    assert '![Valve sizing](figures/valve_sizing.png)' in section
+    assert 'valve_sizing.png' not in text[text.index('## Figures'):]
+    # Without a laws study the page is the paper's alone, as before.
+    assert page_phrases(study, figures, PAGE_DIR, COMMAND)['laws'] == ''
+
+
+@pytest.mark.parametrize('case', LAW_CASES)
+def test_the_laws_section_is_its_reviewed_text(fake_laws, case, monkeypatch):
+    # data/results_<case>.md: the page of a made-up laws study (conftest.py), read through
+    # when the section was written; any change to its text shows here.
+    monkeypatch.setattr(gear_hil, '__version__', '0.0.test')
+    expected = (DATA / f'results_{case}.md').read_text(encoding='utf-8')
+    assert results_markdown(*fake_laws(case)[:2], PAGE_DIR, COMMAND,
+                            fake_laws(case)[2]) == expected
+
+
+def test_the_laws_advice_names_the_best_per_gear_law_and_its_numbers(fake_laws):
+    study, figures, laws = fake_laws('laws')
+    text = results_markdown(study, figures, PAGE_DIR, COMMAND, laws)
+    advice = next(ln for ln in text.splitlines() if ln.startswith('**Which law to use.**'))
+    d = laws.scenario('D')
+    best = max(('pid', 'skyhook', 'compensated-skyhook'),
+               key=lambda law: d.reduction(law, 'bounce_accel').mean())
+    assert f'`{best}` is the best per-gear law' in advice
+    assert f'by {d.reduction(best, "bounce_accel").mean():.1f} %' in advice
+    lqr = d.reduction('lqr', 'bounce_accel').mean()
+    assert f'`lqr`, the centralised reference, cuts bounce acceleration by {lqr:.1f} %' in advice
+    # The made-up valve sizing: lqr reaches the paper at the smallest valve, the
+    # compensated-skyhook on the way, the others never.
+    assert '`lqr` at 10 kN or less' in text and '`compensated-skyhook` reaches it at about' \
+        in text and '`skyhook` not within 80 kN' in text
+
+
+def test_every_phrase_is_used_and_the_cases_take_every_alternative(fake, fake_laws,
+                                                                   monkeypatch):
     # Each alternative the page can say is a phrase of its own, so the made-up studies
     # between them take every branch of every choice when they use every phrase.
     used = set()
@@ -77,6 +122,9 @@ def test_every_phrase_is_used_and_the_cases_take_every_alternative(fake, monkeyp
     monkeypatch.setattr(paper_page, 'phrase', recording)
     for case in CASES:
         results_markdown(*fake(case), PAGE_DIR, COMMAND)
+    for case in LAW_CASES:
+        study, figures, laws = fake_laws(case)
+        results_markdown(study, figures, PAGE_DIR, COMMAND, laws)
     assert used == set(phrases())
 
 
@@ -93,9 +141,9 @@ def test_no_prose_is_left_in_the_code_that_writes_the_page():
     # none holds two words in a row.
     tree = ast.parse(Path(paper_page.__file__).read_text(encoding='utf-8'))
     writers = [f for f in tree.body if isinstance(f, ast.FunctionDef) and f.name in (
-        '_raise_or_cut', '_range_phrase', '_setting', 'discussion_phrases', 'page_phrases',
-        'results_markdown')]
-    assert len(writers) == 6
+        '_raise_or_cut', '_range_phrase', '_setting', 'discussion_phrases', '_reach',
+        'laws_phrases', 'page_phrases', 'results_markdown')]
+    assert len(writers) == 8
     docstrings = {id(f.body[0].value) for w in writers for f in ast.walk(w)
                   if isinstance(f, ast.FunctionDef) and isinstance(f.body[0], ast.Expr)}
     strings = [n.value for w in writers for n in ast.walk(w) if isinstance(n, ast.Constant)

@@ -14,7 +14,10 @@
 
 """Tests of gear_hil.analysis.study: the per-seed statistics of the paper study."""
 
-from gear_hil.analysis.study import FACTORS, ModeStats, run_mode, run_study, SCENARIOS, SWEEP
+from gear_hil.analysis.iso2631 import comfort, WK
+from gear_hil.analysis.law_study import law_setup
+from gear_hil.analysis.study import (FACTORS, ModeStats, run_mode, run_study, SCENARIOS, SWEEP,
+                                     wk_bounce_rms)
 from gear_hil.base.params import from_mapping
 from gear_hil.sim.simulate import SimConfig, simulate
 import numpy as np
@@ -55,3 +58,29 @@ def test_the_study_runs_every_scenario_and_sweep_point_and_counts_its_progress()
     d18 = study.scenario('D')
     assert all(c.active is d18.active for c in study.sensitivity if c.factor == 1.0)
     assert study.scenario('B').scenario.label == 'grade B, 5 m/s'
+
+
+def test_a_ride_run_measures_wk_and_the_active_forces():
+    cfg = from_mapping(SimConfig, {'mode': 'active', 'dt_s': 0.004, 'duration_s': 2.0,
+                                   'settle_s': 1.0})
+    law = law_setup('compensated-skyhook')
+    stats = run_mode(cfg, 2, at_limit=True, law=law, ride=True)
+    res = simulate(cfg, batch=2, keep=True, law=law)
+    accel = res.signals['bounce_accel_m_per_s2']
+    by_hand = [comfort(accel[:, i], 250.0, WK, skip=cfg.settle_steps).rms for i in range(2)]
+    np.testing.assert_array_equal(stats.wk_bounce_m_per_s2, by_hand)
+    np.testing.assert_array_equal(wk_bounce_rms(res), by_hand)
+    after = slice(cfg.settle_steps, None)
+    for g in ('nose', 'left_main', 'right_main'):
+        q = res.signals[f'{g}_active_force_n'][after]
+        np.testing.assert_allclose(stats.force_rms_n[g], np.sqrt((q ** 2).mean(axis=0)),
+                                   rtol=1e-12)
+        np.testing.assert_allclose(stats.peak_force_n[g], np.abs(q).max(axis=0), rtol=1e-12)
+    # A law's commands are clipped to the spool travel, which is then its limit.
+    cmd = np.abs(res.valve_command_m[after])
+    limit = cfg.plant.actuator.spool_limit_m * (1 - 1e-12)
+    np.testing.assert_array_equal(stats.at_limit['left_main'],
+                                  (cmd[:, :, 1] >= limit).mean(axis=0))
+    assert stats.at_limit['left_main'].max() > 0.0
+    single = run_mode(cfg, 1, ride=True)                   # one seed: arrays of shape (1,)
+    assert single.wk_bounce_m_per_s2.shape == (1,) and single.at_limit is None

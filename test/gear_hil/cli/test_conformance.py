@@ -126,12 +126,17 @@ def test_the_hardware_emulator_passes_the_kit(gear_hil_cli):
 
 
 @pytest.mark.parametrize('controller, imu', [
-    ('compensated-skyhook', True), ('compensated-skyhook', False), ('lqr', False)])
+    ('compensated-skyhook', True), ('lqr', False),
+    ('compensated-skyhook-no-imu', False)])
 def test_the_kit_runs_other_laws_with_and_without_the_imu(gear_hil_cli, controller, imu):
     # With publish_imu the IMU is checked; without, the bridge passes (the IMU is optional)
-    # and a law that needs it says that nothing publishes it. lqr: one central node.
+    # with a law that does not need it. lqr: one central node.
     plant = f'{PLANT} -p realtime:=true -p publish_imu:={str(imu).lower()} {PLANT_ARGS}'
-    proc, doc, checks = _kit(gear_hil_cli, plant, '--controller', controller)
+    law = ['--controller', controller]
+    if controller.endswith('-no-imu'):  # its skyhook term off: no IMU needed
+        law = ['--controller', 'compensated-skyhook', '--controller-params',
+               ROOT / 'config' / 'controllers' / f'{controller}.yaml']
+    proc, doc, checks = _kit(gear_hil_cli, plant, *law)
     _assert_behaviour(checks)
     got = checks['airframe IMU (v1.1, optional)']
     assert got['passed'], got
@@ -142,10 +147,24 @@ def test_the_kit_runs_other_laws_with_and_without_the_imu(gear_hil_cli, controll
     gears = ('nose', 'left_main', 'right_main')
     names = ['central_controller'] if controller == 'lqr' else [f'pid_{g}' for g in gears]
     assert set(doc['exit_codes']) == {'plant', 'conformance', 'runway_node', *names}
-    said = [(Path(doc['logs']) / f'{n}.log').read_text() for n in names]
-    needs_imu = controller == 'compensated-skyhook'
-    assert all(('nothing publishes /gear/' in text) is (needs_imu and not imu)
-               for text in said)
+    assert all(doc['exit_codes'][n] == 0 for n in names) and not doc['notes']
+
+
+def test_a_law_that_needs_the_imu_refuses_to_run_on_a_bridge_without_one(gear_hil_cli):
+    # Each controller sees the strut samples come for safety.imu_wait_s (2 s) with nothing
+    # publishing its IMU topic: it logs why and exits with code 2, and the kit says so.
+    plant = f'{PLANT} -p realtime:=true -p publish_imu:=false {PLANT_ARGS}'
+    proc, doc, checks = _kit(gear_hil_cli, plant, '--controller', 'compensated-skyhook')
+    assert proc.returncode == 1 and not doc['passed']
+    gears = ('nose', 'left_main', 'right_main')
+    for g in gears:
+        assert doc['exit_codes'][f'pid_{g}'] == 2
+        log = (Path(doc['logs']) / f'pid_{g}.log').read_text()
+        assert f"cannot run: 'compensated-skyhook' needs the airframe IMU, and nothing " \
+            f'publishes /gear/{g}/imu' in log
+    notes = [n for n in doc['notes'] if 'exited by itself with code 2' in n]
+    assert len(notes) == 3 and all("'compensated-skyhook' needs the airframe IMU" in n
+                                   for n in notes)
 
 
 def test_a_broken_plant_fails_the_right_named_checks(gear_hil_cli, tmp_path):

@@ -29,15 +29,15 @@ from gear_hil.cli.paper import command_line
 from gear_hil.sim.simulate import SimConfig, simulate
 
 # As the ``page`` fixture (conftest.py) runs the command.
-ARGS = ['--seeds', '2', '--duration', '2', '--settle', '1', '--dt', '0.005', '--quiet']
+ARGS = ['--seeds', '2', '--duration', '2', '--settle', '1', '--dt', '0.004', '--quiet']
 
 
 def test_the_page_starts_with_the_marker_and_names_its_command(page):
     text = page['text']
     assert text.splitlines()[0] == MARKER and is_generated(page['out'])
-    assert f'`gear-hil paper --seeds 2 --duration 2 --settle 1 --dt 0.005 --out {page["out"]} ' \
+    assert f'`gear-hil paper --seeds 2 --duration 2 --settle 1 --dt 0.004 --out {page["out"]} ' \
         f'--figures {page["figures"]}`' in text
-    assert 'seeds 0–1' in text and 'dt 5 ms, duration 2 s' in text and 'settle 1 s' in text
+    assert 'seeds 0–1' in text and 'dt 4 ms, duration 2 s' in text and 'settle 1 s' in text
 
 
 def test_every_scenario_and_the_papers_numbers_are_on_the_page(page):
@@ -61,7 +61,7 @@ def test_every_scenario_and_the_papers_numbers_are_on_the_page(page):
 
 def test_our_numbers_are_the_simulators(page):
     # The grade D passive bounce acceleration of the page is the mean over seeds 0 and 1.
-    cfg = from_mapping(SimConfig, {'mode': 'passive', 'dt_s': 0.005, 'duration_s': 2.0,
+    cfg = from_mapping(SimConfig, {'mode': 'passive', 'dt_s': 0.004, 'duration_s': 2.0,
                                    'settle_s': 1.0})
     per_seed = simulate(cfg, batch=2).rms(reduce=None)['bounce_accel']
     expected = f'| bounce acceleration (m/s^2) | {per_seed.mean():.4g} ± ' \
@@ -97,7 +97,10 @@ def test_refusals_exit_2_in_one_line_and_touch_nothing(capsys, tmp_path):
     for argv, needle in ((['--out', str(foreign)], 'pass --force'),
                          (['--seeds', '0'], '--seeds: must be >= 1'),
                          (['--out', str(tmp_path / 'r.md'), '--settle', '3'],
-                          '--settle: must be below duration_s')):
+                          '--settle: must be below duration_s'),
+                         (['--out', str(tmp_path / 'r.md'), '--dt', '0.005'],
+                          'needs a sample rate above 200 Hz (dt below 5 ms), got 0.005 s; '
+                          'or pass --no-laws')):
         code = main(['paper', *ARGS, '--figures', str(tmp_path / 'figs'), *argv])
         out, err = capsys.readouterr()
         assert code == 2 and out == '' and err.count('\n') == 1 and needle in err
@@ -111,6 +114,8 @@ def test_command_line_lists_non_default_options():
     assert command_line(ns) == 'gear-hil paper --seeds 10'
     ns.dt, ns.params = 0.002, 'p.yaml'
     assert command_line(ns) == 'gear-hil paper --seeds 10 --dt 0.002 --params p.yaml'
+    ns.no_laws = True
+    assert command_line(ns).endswith(' --params p.yaml --no-laws')
 
 
 def test_the_discussion_quotes_the_tables(page):
@@ -138,7 +143,7 @@ def test_the_whole_command_loads_no_ros(tmp_path):
     # with gear_hil.nodes.export, so a whole run never imports rclpy or a message package.
     code = ('import sys; from gear_hil.cli.main import main; '
             f'code = main(["paper", "--seeds", "1", "--duration", "2", "--settle", "1", '
-            f'"--dt", "0.005", "--quiet", "--out", {str(tmp_path / "r.md")!r}, '
+            f'"--dt", "0.004", "--quiet", "--out", {str(tmp_path / "r.md")!r}, '
             f'"--figures", {str(tmp_path / "figs")!r}]); '
             'bad = sorted(m for m in sys.modules if m.split(".")[0] in '
             '("rclpy", "rosidl_runtime_py", "std_msgs", "sensor_msgs", "geometry_msgs")); '
@@ -152,3 +157,47 @@ def test_the_whole_command_loads_no_ros(tmp_path):
 def test_the_page_lists_the_valves_at_their_limit(page):
     section = page['text'].split('### Valves at their limit')[1].split('##')[0]
     assert all(s.label in section for s in SCENARIOS) and ' %' in section
+
+
+def test_the_laws_section_has_every_law_scenario_plant_and_valve(page):
+    from gear_hil.analysis.law_study import (LAWS, ROBUST_LAWS, SIZING_FORCES_N,
+                                             SIZING_SCENARIOS)
+
+    text = page['text']
+    section = text[text.index('## Beyond the paper: control laws that work'):
+                   text.index('## Figures')]
+    for s in SCENARIOS:
+        part = section.split(f'#### {s.label}')[1]
+        assert all(f'| `{law}` |' in part.split('####')[0] for law in LAWS), s.label
+    robust = section.split('### Robustness')[1].split('### Valve sizing')[0]
+    assert re.findall(r'#### `([a-z-]+)`', robust) == list(ROBUST_LAWS)
+    sizing = section.split('### Valve sizing')[1]
+    assert all(f'#### {s.label}' in sizing for s in SIZING_SCENARIOS)
+    assert all(f'\n| {f / 1e3:g} |' in sizing for f in SIZING_FORCES_N)
+    assert '**Which law to use.** `' in section
+    assert "the paper's 54.9 %" in sizing and "the paper's 53.2 %" in sizing
+
+
+def test_the_laws_numbers_are_the_simulators(page):
+    # compensated-skyhook's grade D, 18 m/s bounce reduction on the page: the same law with
+    # its defaults on seeds 0 and 1, against the passive runs.
+    from gear_hil.analysis.law_study import law_setup
+
+    cfg = from_mapping(SimConfig, {'mode': 'active', 'dt_s': 0.004, 'duration_s': 2.0,
+                                   'settle_s': 1.0})
+    passive = simulate(cfg.replace(mode='passive'), batch=2).rms_of('bounce_accel_m_per_s2')
+    active = simulate(cfg, batch=2, law=law_setup('compensated-skyhook')
+                      ).rms_of('bounce_accel_m_per_s2')
+    red = 100.0 * (1.0 - active / passive)
+    section = page['text'].split('## Beyond the paper')[1].split('#### grade D, 18 m/s')[1]
+    assert f'| `compensated-skyhook` | {red.mean():.1f} ± {red.std(ddof=1):.2g} % |' in section
+
+
+def test_no_laws_writes_the_papers_page_alone(tmp_path):
+    out = tmp_path / 'r.md'
+    assert main(['paper', '--seeds', '1', '--duration', '2', '--settle', '1', '--dt', '0.005',
+                 '--quiet', '--no-laws', '--out', str(out),
+                 '--figures', str(tmp_path / 'figs')]) == 0
+    text = out.read_text(encoding='utf-8')
+    assert '## Beyond the paper' not in text and '--no-laws`' in text
+    assert not (tmp_path / 'figs' / 'valve_sizing.png').exists()

@@ -125,6 +125,29 @@ def test_tuning_a_law_prints_a_params_file_better_than_its_start(cli, tmp_path):
     assert law['valve']['spool_limit_m'] == 0.0012  # the user's other parameters kept
 
 
+def test_the_centralised_lqr_is_tuned_too_and_its_file_is_one_set(cli, tmp_path):
+    # A heavy force cost (force scale 0.5 of the valve's maximum) and a tight travel scale
+    # leave the LQR with little to do: the search finds more, on the same runways.
+    start = tmp_path / 'poor.yaml'
+    start.write_text('force_scale_fraction: 0.5\ntravel_scale_m: 0.01\ngain_margin: 1.5\n')
+    code, out, err = cli('tune', '--controller', 'lqr', '--controller-params', start,
+                         *LAW_ARGS, '--json')
+    assert code == 0 and err == ''
+    doc = json.loads(out)
+    assert doc['stable'] and doc['best_ratio'] < doc['start_ratio'] - 0.1
+    assert doc['start']['force_scale_fraction'] == 0.5
+    best = tmp_path / 'best.yaml'
+    code, out, _ = cli('tune', '--controller', 'lqr', '--controller-params', start, *LAW_ARGS)
+    best.write_text(out)
+    code, sim, _ = cli('simulate', '--mode', 'active', '--controller', 'lqr',
+                       '--controller-params', best, '--duration', '4', '--settle', '1',
+                       '--json', '--quiet')
+    assert code == 0
+    law = json.loads(sim)['config']['law_params']
+    assert 'left_main' not in law and law['gain_margin'] == 1.5  # one set, the rest kept
+    assert law['force_scale_fraction'] == float(f'{doc["best"]["force_scale_fraction"]:.6g}')
+
+
 def test_tuning_json_says_whether_anything_was_stable(cli, tmp_path):
     # A law modelling the valve at a tenth of its strength cancels 10 x its rho: with
     # 3 evaluations nothing stable is found, and the exit code says so.

@@ -97,6 +97,14 @@ def test_in_real_time_without_the_imu_every_gear_commands_the_safe_position(ros)
     assert all(st.level == bytes([itf.ERROR]) for st in plant.diag)
 
 
+def test_a_law_that_needs_the_imu_refuses_to_run_without_one(ros):
+    node = ros.build(CentralControllerNode, controller='skyhook', dt_s=DT,
+                     **{'safety.imu_wait_s': 0.3})
+    Plant(ros, node, imu=False)
+    assert not node.done.done()
+    assert ros.spin_until(lambda: node.done.done(), timeout_s=10.0) and node.exit_code == 2
+
+
 def test_a_bad_law_name_is_refused_at_start(ros):
     with pytest.raises(ParameterError, match="unknown controller 'no-such-law'"):
         ros.build(CentralControllerNode, controller='no-such-law')

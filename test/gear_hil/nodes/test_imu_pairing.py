@@ -143,3 +143,22 @@ def test_the_feed_waits_in_lockstep_answers_in_real_time_and_says_why_once():
     (t, v, a), = rt.add_imu(b'frame')  # another frame: its strut sample gets NaN
     assert (t, v) == (7, 's7') and math.isnan(a)
     assert rt.add_imu(b'junk') == [] and rt.unreadable == 1
+
+
+def test_the_feed_refuses_once_a_strut_publisher_has_waited_without_an_imu_publisher():
+    feed = ImuFeed('/gear/nose/imu', None, True, lambda line: None, 'skyhook')
+    s = 1_000_000_000
+    assert feed.refusal(100 * s, 2.0) is None             # no strut publisher yet: no verdict
+    feed.strut_matched(_Status(1), 10 * s)
+    assert feed.refusal(11 * s, 2.0) is None              # within the wait
+    why = feed.refusal(12 * s, 2.0)
+    assert "'skyhook' needs the airframe IMU" in why and 'nothing publishes /gear/nose/imu' in why
+    assert 'for 2 s' in why and 'publish_imu:=true' in why
+    feed.strut_matched(_Status(2), 13 * s)                # a second publisher: still from 10 s
+    assert feed.refusal(13 * s, 2.0) is not None
+    feed.matched(_Status(1))                              # an IMU publisher: it may run
+    assert feed.refusal(20 * s, 2.0) is None
+    feed.matched(_Status(0))
+    feed.strut_matched(_Status(0), 21 * s)                # the bridge went away: wait again
+    feed.strut_matched(_Status(1), 30 * s)
+    assert feed.refusal(31 * s, 2.0) is None and feed.refusal(32 * s, 2.0) is not None

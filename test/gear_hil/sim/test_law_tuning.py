@@ -21,11 +21,12 @@ from gear_control.errors import LawError
 from gear_control.laws import LawSetup, LawSpec, load_law
 from gear_control.skyhook import CompensatedSkyhookParams
 from gear_hil.base.params import from_mapping, load_yaml, param, Params
-from gear_hil.sim.law_tuning import PENALTY, tunable, tune_law, TuneResult
+from gear_hil.sim.law_tuning import PENALTY, rounded, tunable, tune_law, TuneResult
 from gear_hil.sim.simulate import SimConfig
 from gear_hil.sim.stability import law_stability
 import pytest
 from stand_in_laws import NeutralLaw  # test/support/
+import yaml
 
 CFG = from_mapping(SimConfig, {'duration_s': 4.0, 'settle_s': 1.0})
 POOR = {'all_gears': {'damping_fraction': 0.1, 'skyhook_damping_n_s_per_m': 0.0}}
@@ -42,6 +43,21 @@ def test_the_search_improves_on_a_poor_start():
         assert gear.damping_fraction == res.best['damping_fraction']
     assert res.setup.params.nose.strut_damping_n_s_per_m == 1.43e5  # the rest kept
     assert law_stability(CFG.plant, res.setup, CFG.controller, CFG.dt_s).stable
+
+
+def test_the_centralised_lqr_improves_on_a_poor_start_with_one_set_of_gains():
+    spec = load_law('lqr')
+    poor = {'force_scale_fraction': 0.5, 'travel_scale_m': 0.01, 'gain_margin': 1.5}
+    res = tune_law(CFG, spec, poor, seeds=2, max_evaluations=12)
+    assert res.start['force_scale_fraction'] == 0.5 and res.start['travel_scale_m'] == 0.01
+    assert res.evaluations <= 12 and res.stable
+    assert res.best_value < res.start_value - 0.1
+    for name, value in res.best.items():
+        assert getattr(res.setup.params, name) == value
+    assert res.setup.params.gain_margin == 1.5                  # the rest kept
+    assert law_stability(CFG.plant, res.setup, CFG.controller, CFG.dt_s).stable
+    again = spec.params(yaml.safe_load(res.yaml_block()))
+    assert again.force_scale_fraction == rounded(res.best['force_scale_fraction'])
 
 
 def test_an_unstable_start_is_left_for_a_stable_candidate(tmp_path):

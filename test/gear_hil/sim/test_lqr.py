@@ -292,7 +292,8 @@ def test_simulate_prints_its_stability_and_names_its_parameters(capsys, tmp_path
 @pytest.mark.parametrize('argv, needle', [
     (['simulate', '--mode', 'active', '--controller', 'lqr', '--controller-params', 'F'],
      'all_gears: unknown section'),
-    (['tune', '--controller', 'lqr'], "controller 'lqr' declares no TUNABLE gains"),
+    (['tune', '--controller', 'lqr', '--controller-params', 'F'],
+     'all_gears: unknown section'),  # tuned as one set of parameters, like any lqr run
 ])
 def test_what_the_cli_refuses_is_one_line(capsys, tmp_path, argv, needle):
     f = tmp_path / 'per-gear.yaml'
