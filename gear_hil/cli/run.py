@@ -84,13 +84,22 @@ def main(args: argparse.Namespace) -> int:
     loop = stability(config, law)  # the linearised loop, checked before anything starts
     scenario = None
     if args.scenario is not None:
-        from gear_hil.stack.faults import Scenario
+        from gear_hil.contract.topics import IMU_TOPICS
+        from gear_hil.stack.faults import run_nodes, Scenario
 
         scenario = Scenario.from_yaml(args.scenario)  # a bad file: exit 2, nothing started
-        if law is not None and law.spec.centralised:
-            raise CommandLineError(f'--scenario: not with a centralised law ({law.name}) yet: '
-                                   'the faults name the three pid_node processes and their '
-                                   'topics; run them with a per-gear law')
+        central = law is not None and law.spec.centralised
+        names = run_nodes(central)
+        stranger = [f.node for f in scenario.node_faults if f.node not in names]
+        if stranger:
+            raise CommandLineError(f'--scenario: {stranger[0]} is not a process of this run '
+                                   f'(law {law.name if law else "pid"}: {", ".join(names)})')
+        imu = law is not None and law.spec.needs_imu(law.params, config.dt_s)
+        unpublished = [t for t in scenario.faulted_topics() if t in IMU_TOPICS and not imu]
+        if unpublished:
+            raise CommandLineError(f'--scenario: {unpublished[0]} is not published in this run: '
+                                   f'the law {law.name if law else "pid"} does not need the '
+                                   'airframe IMU')
         last_s = (config.n_steps - 1) * config.dt_s  # the time of the run's last step
         late = [f for f in scenario.node_faults if f.at_s > last_s + 1e-9]
         if late:  # it would never happen: say so now rather than run without it

@@ -33,12 +33,13 @@ from gear_hil.contract import messages as itf
 from gear_hil.contract.node_params import FaultNodeParams
 from gear_hil.contract.ros_params import declare_params
 from gear_hil.nodes.runner import lean, run_node
-from gear_hil.stack.faults import apply_corrupt, in_topic, restamp, Scenario, TopicInjector
+from gear_hil.stack.faults import (apply_corrupt, IMU_FIELDS, in_topic, restamp, Scenario,
+                                   TopicInjector)
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 
 STATUS = 'fault_injector'
 _JOINT_FIELDS = ('position', 'velocity', 'effort')
@@ -93,7 +94,7 @@ class FaultNode(Node):
             return
         out = data if d.hold is None else restamp(d.hold, stamp)
         if d.corrupt:
-            out = self._corrupt(out, d.corrupt)
+            out = self._corrupt(out, d.corrupt, topic in IMU_FIELDS)
         if d.delay_s > 0.0:
             due = self.steady.now().nanoseconds + int(round(d.delay_s * 1e9))
             for _ in range(d.copies):
@@ -107,7 +108,13 @@ class FaultNode(Node):
         self.relayed += d.copies
 
     @staticmethod
-    def _corrupt(data: bytes, corrupt) -> bytes:
+    def _corrupt(data: bytes, corrupt, imu: bool) -> bytes:
+        if imu:  # sensor_msgs/Imu: every component of linear_acceleration
+            msg = deserialize_message(data, Imu)
+            v = msg.linear_acceleration
+            written = apply_corrupt({'linear_acceleration': np.array([v.x, v.y, v.z])}, corrupt)
+            v.x, v.y, v.z = (float(c) for c in written['linear_acceleration'])
+            return serialize_message(msg)
         msg = deserialize_message(data, JointState)
         arrays = apply_corrupt({f: np.asarray(getattr(msg, f), float) for f in _JOINT_FIELDS},
                                corrupt)

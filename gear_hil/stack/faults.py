@@ -39,20 +39,23 @@ from typing import Any, Mapping
 
 from gear_hil.base.errors import ScenarioError
 from gear_hil.base.gears import GEARS
-from gear_hil.contract.topics import (AIRFRAME_STATE, DIAGNOSTICS, RUNWAY, strut_topic, TOPICS,
-                                      valve_topic)
+from gear_hil.contract.topics import (AIRFRAME_STATE, DIAGNOSTICS, imu_topic, RUNWAY,
+                                      strut_topic, TOPICS, valve_topic)
 import numpy as np
 
-__all__ = ['FAULT_PREFIX', 'MAX_TIME_S', 'NODES', 'NODE_ACTIONS', 'TOPIC_ACTIONS', 'Decision',
-           'FaultEvent', 'NodeFault', 'Scenario', 'TopicFault', 'TopicInjector', 'apply_corrupt',
-           'in_topic', 'publishers', 'remaps_for', 'restamp']
+__all__ = ['CENTRAL', 'FAULT_PREFIX', 'IMU_FIELDS', 'MAX_TIME_S', 'NODES', 'NODE_ACTIONS',
+           'TOPIC_ACTIONS', 'Decision', 'FaultEvent', 'NodeFault', 'Scenario', 'TopicFault',
+           'TopicInjector', 'apply_corrupt', 'in_topic', 'publishers', 'remaps_for', 'restamp',
+           'run_nodes']
 
 #: The relay's input topics: ``/fault_injection/in`` + the contract topic.
 FAULT_PREFIX = '/fault_injection/in'
 TOPIC_ACTIONS = ('drop', 'delay', 'duplicate', 'corrupt', 'freeze')
 NODE_ACTIONS = ('kill', 'restart')
-#: The six processes of ``gear-hil run``.
-NODES = ('runway_node', 'plant_node', *(f'pid_{g}' for g in GEARS), 'recorder_node')
+#: The process of ``gear-hil run`` that runs a centralised law (in place of the pid_node).
+CENTRAL = 'central_controller'
+#: Every process a ``gear-hil run`` may have (:func:`run_nodes`: those of one run).
+NODES = ('runway_node', 'plant_node', *(f'pid_{g}' for g in GEARS), CENTRAL, 'recorder_node')
 #: The JointState fields the contract fills on each JointState topic (docs/interfaces.md).
 JOINT_FIELDS: dict[str, tuple[str, ...]] = {
     RUNWAY: ('position', 'velocity'),
@@ -60,6 +63,9 @@ JOINT_FIELDS: dict[str, tuple[str, ...]] = {
     **{strut_topic(g): ('position', 'velocity', 'effort') for g in GEARS},
     **{valve_topic(g): ('position',) for g in GEARS},
 }
+#: The fields corrupt writes on each airframe IMU topic (sensor_msgs/Imu, contract v1.1).
+IMU_FIELDS: dict[str, tuple[str, ...]] = {imu_topic(g): ('linear_acceleration',)
+                                          for g in GEARS}
 _PROBABILISTIC = ('drop', 'duplicate', 'corrupt')
 _TOPIC_KEYS = {'topic', 'action', 'start_s', 'end_s', 'probability', 'delay_s', 'field',
                'value'}
@@ -77,12 +83,23 @@ def in_topic(topic: str) -> str:
     return FAULT_PREFIX + topic
 
 
-def publishers() -> dict[str, str]:
-    """Return contract topic -> the ``gear-hil run`` process that publishes it."""
+def run_nodes(central: bool = False) -> tuple[str, ...]:
+    """Return the processes of one ``gear-hil run``: three pid_node, or the central one."""
+    laws = (CENTRAL,) if central else tuple(f'pid_{g}' for g in GEARS)
+    return tuple(n for n in NODES if n in laws or not (n == CENTRAL or n.startswith('pid_')))
+
+
+def publishers(central: bool = False) -> dict[str, str]:
+    """Return contract topic -> the ``gear-hil run`` process that publishes it.
+
+    ``central``: the run's law is centralised, so one process publishes the three valve
+    commands. The airframe IMU topics are the plant's (when it publishes them).
+    """
     out = {RUNWAY: 'runway_node'}
-    for topic in ('/clock', AIRFRAME_STATE, '/airframe/accel', *map(strut_topic, GEARS)):
+    for topic in ('/clock', AIRFRAME_STATE, '/airframe/accel', *map(strut_topic, GEARS),
+                  *map(imu_topic, GEARS)):
         out[topic] = 'plant_node'
-    out.update({valve_topic(g): f'pid_{g}' for g in GEARS})
+    out.update({valve_topic(g): CENTRAL if central else f'pid_{g}' for g in GEARS})
     return out
 
 
@@ -177,9 +194,9 @@ class TopicFault:
             raise ScenarioError(f'applies to drop, duplicate and corrupt only, not '
                                 f'{self.action}', field='probability')
         if self.action == 'corrupt':
-            fields = JOINT_FIELDS.get(self.topic)
+            fields = JOINT_FIELDS.get(self.topic) or IMU_FIELDS.get(self.topic)
             if fields is None:
-                raise ScenarioError(f'corrupt applies to JointState topics only; '
+                raise ScenarioError(f'corrupt applies to JointState and Imu topics only; '
                                     f'{self.topic} is {TOPICS[self.topic]}', field='action')
             if self.field not in fields:
                 raise ScenarioError(f'{self.topic} carries {", ".join(fields)}; got '
@@ -331,16 +348,16 @@ class Scenario:
                 + [f.to_dict() for f in self.node_faults]}
 
 
-def remaps_for(scenario: Scenario) -> dict[str, list[str]]:
+def remaps_for(scenario: Scenario, central: bool = False) -> dict[str, list[str]]:
     """Return the ROS arguments each ``gear-hil run`` process needs for ``scenario``.
 
     Every faulted topic's publisher is remapped to the relay's input topic, so consumers
     and the recorder see fault_node's output. Each list goes after ``--ros-args``, e.g.
-    ``['-r', '/gear/nose/strut:=/fault_injection/in/gear/nose/strut']``; every one of the
-    six processes has an entry (empty: nothing to remap).
+    ``['-r', '/gear/nose/strut:=/fault_injection/in/gear/nose/strut']``; every process of
+    the run (:func:`run_nodes` of ``central``) has an entry (empty: nothing to remap).
     """
-    owner = publishers()
-    out: dict[str, list[str]] = {name: [] for name in NODES}
+    owner = publishers(central)
+    out: dict[str, list[str]] = {name: [] for name in run_nodes(central)}
     for topic in scenario.faulted_topics():
         out[owner[topic]] += ['-r', f'{topic}:={in_topic(topic)}']
     return out

@@ -257,7 +257,7 @@ class DistributedRun:
         if scenario is not None:
             from gear_hil.stack.faults import remaps_for
 
-            remaps = remaps_for(scenario)
+            remaps = remaps_for(scenario, law is not None and law.spec.centralised)
             if scenario.topic_faults:
                 params['fault_node'] = fault_node_parameters(scenario, realtime, config.dt_s,
                                                              log_dir, cpus)

@@ -42,11 +42,22 @@ def test_the_options_parse_to_the_run_defaults():
     assert args.profile is None and args.bump is None and not args.realtime
 
 
-def test_a_fault_scenario_with_a_centralised_law_is_refused_before_anything_starts(
-        one_line_error, tmp_path):
+@pytest.mark.parametrize('fault, law, needle', [
+    ('{node: pid_nose, action: kill, at_s: 0.5}', 'lqr',
+     '--scenario: pid_nose is not a process of this run (law lqr: runway_node, plant_node, '
+     'central_controller, recorder_node)'),
+    ('{node: central_controller, action: kill, at_s: 0.5}', 'pid',
+     '--scenario: central_controller is not a process of this run (law pid: '),
+    ('{topic: /gear/nose/imu, action: drop, start_s: 0.5}', 'lqr',
+     '--scenario: /gear/nose/imu is not published in this run: the law lqr does not need the '
+     'airframe IMU'),
+    ('{topic: /gear/nose/imu, action: drop, start_s: 0.5}', 'pid',
+     '--scenario: /gear/nose/imu is not published in this run: the law pid does not need'),
+])
+def test_a_fault_the_run_cannot_have_is_refused_before_anything_starts(
+        one_line_error, tmp_path, fault, law, needle):
     scenario = tmp_path / 'faults.yaml'
-    scenario.write_text('faults:\n  - {node: pid_nose, action: kill, at_s: 0.5}\n')
-    one_line_error(['run', '--duration', '1', '--settle', '0', '--controller', 'lqr',
-                    '--scenario', scenario, '--out', tmp_path / 'r.mcap'],
-                   '--scenario: not with a centralised law (lqr) yet')
+    scenario.write_text(f'faults:\n  - {fault}\n')
+    one_line_error(['run', '--duration', '1', '--settle', '0', '--controller', law,
+                    '--scenario', scenario, '--out', tmp_path / 'r.mcap'], needle)
     assert sorted(p.name for p in tmp_path.iterdir()) == ['faults.yaml']

@@ -153,6 +153,33 @@ def test_corrupt_writes_the_value_into_the_field(ros, tmp_path, value, check):
     assert list(m[1].name) == ['nose']
 
 
+def test_corrupt_writes_the_value_into_the_imus_acceleration(ros, tmp_path):
+    # The airframe IMU (contract v1.1): every component of linear_acceleration, the rest of
+    # the message as it came.
+    from sensor_msgs.msg import Imu
+
+    topic = '/gear/nose/imu'
+    node = build(ros, tmp_path, f"""faults:
+  - {{topic: {topic}, action: corrupt, start_s: 0.001, end_s: 0.002,
+     field: linear_acceleration, value: nan}}
+""")
+    peer = ros.peer('imu_peer')
+    pub = peer.create_publisher(Imu, in_topic(topic), itf.topic_qos(topic, False))
+    got = []
+    peer.create_subscription(Imu, topic, got.append, itf.topic_qos(topic, False))
+    assert ros.spin_until(lambda: pub.get_subscription_count() >= 1
+                          and node.pubs[topic].get_subscription_count() >= 1)
+    for k in range(3):
+        pub.publish(itf.imu_msg('nose', itf.step_time_ns(k, DT), 0.1 * k))
+    assert ros.spin_until(lambda: len(got) >= 3)
+    z = [m.linear_acceleration.z for m in got]
+    assert math.isnan(z[1]) and math.isnan(got[1].linear_acceleration.x)
+    assert z[0] == pytest.approx(itf.imu_specific_force(0.0))
+    assert z[2] == pytest.approx(itf.imu_specific_force(0.2))
+    assert got[1].header.frame_id == 'nose_attachment'
+    assert got[1].orientation_covariance[0] == -1.0
+
+
 def test_freeze_holds_the_values_with_fresh_stamps(ros, tmp_path):
     node = build(ros, tmp_path, f"""faults:
   - {{topic: {STRUT}, action: freeze, start_s: 0.002, end_s: 0.005}}

@@ -18,8 +18,9 @@ import math
 import struct
 
 from gear_hil.base.errors import GearHilError, ScenarioError
-from gear_hil.stack.faults import (apply_corrupt, in_topic, NodeFault, NODES, remaps_for, restamp,
-                                   Scenario, TopicFault, TopicInjector)
+from gear_hil.stack.faults import (apply_corrupt, in_topic, NodeFault, NODES, publishers,
+                                   remaps_for, restamp, run_nodes, Scenario, TopicFault,
+                                   TopicInjector)
 import numpy as np
 import pytest
 
@@ -140,7 +141,7 @@ BAD = [
     ('faults: [{topic: /clock, action: delay, start_s: 0, delay_s: 1, probability: 1}]', 0,
      'probability', 'does not apply to delay'),
     ('faults: [{topic: /clock, action: corrupt, start_s: 0, field: position, value: nan}]',
-     0, 'action', 'JointState topics only'),
+     0, 'action', 'JointState and Imu topics only'),
     ('faults: [{topic: /airframe/accel, action: corrupt, start_s: 0, field: position, '
      'value: 1}]', 0, 'action', 'JointState'),
     ('faults: [{topic: /gear/nose/valve_cmd, action: corrupt, start_s: 0, field: effort, '
@@ -266,7 +267,7 @@ def test_faults_built_in_python_are_validated_too():
 def test_remaps_send_each_faulted_publisher_to_the_relay_input(tmp_path):
     sc = Scenario.from_yaml(write(tmp_path, FULL))
     remaps = remaps_for(sc)
-    assert set(remaps) == set(NODES)
+    assert set(remaps) == set(run_nodes()) == set(NODES) - {'central_controller'}
     assert remaps['plant_node'] == [
         '-r', f'{STRUT}:={in_topic(STRUT)}',
         '-r', '/gear/right_main/strut:=/fault_injection/in/gear/right_main/strut',
@@ -280,6 +281,38 @@ def test_remaps_send_each_faulted_publisher_to_the_relay_input(tmp_path):
     clock = Scenario((TopicFault('/clock', 'drop', 1.0),))
     assert remaps_for(clock)['plant_node'] == ['-r', '/clock:=/fault_injection/in/clock']
     assert all(v == [] for v in remaps_for(Scenario()).values())
+
+
+def test_a_centralised_run_has_one_controller_process_publishing_the_three_valves():
+    assert run_nodes(True) == ('runway_node', 'plant_node', 'central_controller',
+                               'recorder_node')
+    assert run_nodes(False) == ('runway_node', 'plant_node', 'pid_nose', 'pid_left_main',
+                                'pid_right_main', 'recorder_node')
+    sc = Scenario((TopicFault('/gear/nose/valve_cmd', 'drop', 1.0),
+                   TopicFault('/gear/right_main/valve_cmd', 'drop', 1.0),
+                   TopicFault('/gear/left_main/imu', 'freeze', 1.0)))
+    remaps = remaps_for(sc, central=True)
+    assert set(remaps) == set(run_nodes(True))
+    assert remaps['central_controller'] == [
+        '-r', '/gear/nose/valve_cmd:=/fault_injection/in/gear/nose/valve_cmd',
+        '-r', '/gear/right_main/valve_cmd:=/fault_injection/in/gear/right_main/valve_cmd']
+    assert remaps['plant_node'] == ['-r', '/gear/left_main/imu:=/fault_injection/in/gear'
+                                    '/left_main/imu']
+    assert publishers()['/gear/nose/valve_cmd'] == 'pid_nose'
+    assert publishers(True)['/gear/nose/valve_cmd'] == 'central_controller'
+    assert NodeFault('central_controller', 'restart', 1.0).node == 'central_controller'
+
+
+def test_the_imu_topics_take_every_fault_and_corrupt_their_acceleration():
+    for action, extra in (('drop', {}), ('delay', {'delay_s': 0.01}), ('duplicate', {}),
+                          ('freeze', {})):
+        assert TopicFault('/gear/nose/imu', action, 1.0, **extra).topic == '/gear/nose/imu'
+    f = TopicFault('/gear/nose/imu', 'corrupt', 1.0, field='linear_acceleration', value=1.0)
+    assert f.value == 1.0
+    with pytest.raises(ScenarioError, match="carries linear_acceleration; got 'position'"):
+        TopicFault('/gear/nose/imu', 'corrupt', 1.0, field='position', value=1.0)
+    with pytest.raises(ScenarioError, match='JointState and Imu topics only'):
+        TopicFault('/airframe/accel', 'corrupt', 1.0, field='position', value=1.0)
 
 
 # -- per-message logic ----------------------------------------------------------------

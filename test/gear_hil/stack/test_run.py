@@ -729,15 +729,22 @@ def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(gear_hil_cl
             '/gear/left_main/valve_cmd']
 
 
+@pytest.mark.parametrize('controller, topic, field, status', [
+    ('pid', '/gear/nose/strut', 'position', 'pid_node/nose'),
+    # centralised: the faulted gear's safety layer in the one central node reacts
+    ('lqr', '/gear/nose/strut', 'position', 'central_controller_node/nose'),
+    # the airframe IMU (contract v1.1): a law that reads it sees NaN, a bad sample
+    ('compensated-skyhook', '/gear/nose/imu', 'linear_acceleration', 'pid_node/nose'),
+])
 def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(
-        gear_hil_cli, tmp_path):
+        gear_hil_cli, tmp_path, controller, topic, field, status):
     scenario = tmp_path / 'nan.yaml'
-    scenario.write_text('faults:\n  - {topic: /gear/nose/strut, action: corrupt, start_s: 0.5, '
-                        'end_s: 1.0, field: position, value: nan}\n')
+    scenario.write_text(f'faults:\n  - {{topic: {topic}, action: corrupt, start_s: 0.5, '
+                        f'end_s: 1.0, field: {field}, value: nan}}\n')
     out = tmp_path / 'nan.mcap'
     proc = gear_hil_cli('run', '--realtime', '--rate', '500', '--duration', '2', '--settle', '0.2',
                         '--quiet', '--scenario', str(scenario), '--out', str(out), '--json',
-                        '--domain-id', os.environ['ROS_DOMAIN_ID'])
+                        '--controller', controller, '--domain-id', os.environ['ROS_DOMAIN_ID'])
     assert proc.returncode == 0, proc.stderr      # no process failed: the faults are expected
     doc = json.loads(proc.stdout)
     assert _alive_with(doc['log_dir']) == [] and doc['events'] == []
@@ -746,14 +753,15 @@ def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(
     cfg = json.loads(run.metadata['gear_hil']['config'])
     assert cfg['scenario']['faults'][0]['action'] == 'corrupt'
     diags = _diagnostics(run)
-    assert any(name == 'fault_injector' and 'corrupt /gear/nose/strut started' in msg
+    assert any(name == 'fault_injector' and f'corrupt {topic} started' in msg
                for _, name, _, msg in diags), diags
-    assert any(name == 'pid_node/nose' and level == 2 for _, name, level, _ in diags), diags
+    assert any(name == status and level == 2 for _, name, level, _ in diags), diags
     # The recorder holds the stream the controller saw: NaN inside the window only.
-    stamps = run['/gear/nose/strut'].log_time_ns * 1e-9
-    pos = np.array([m.position[0] for m in run.decode('/gear/nose/strut')])
+    stamps = run[topic].log_time_ns * 1e-9
+    values = np.array([m.linear_acceleration.z if field == 'linear_acceleration'
+                       else m.position[0] for m in run.decode(topic)])
     inside = (stamps >= 0.5) & (stamps < 1.0)
-    assert np.isnan(pos[inside]).all() and np.isfinite(pos[~inside]).all()
+    assert inside.any() and np.isnan(values[inside]).all() and np.isfinite(values[~inside]).all()
 
 
 @pytest.mark.parametrize('controller, law_params', [
