@@ -136,7 +136,7 @@ class SafetyParams(Params):
     imu_wait_s : float
         A controller node whose law needs the airframe IMU refuses to run (exit code 2)
         once the gear's strut topic has had a publisher this long (steady clock) and its
-        IMU topic none: the plant or rig bridge has no IMU. Default 2 s.
+        IMU topic never one: the plant or rig bridge has no IMU. Default 2 s.
 
     """
 

@@ -17,7 +17,8 @@
 Three parts, all on the runways of the paper study (seeds 0..N-1) and against its passive
 runs (the valves neutral: a passive run does not depend on the valve):
 
-- every built-in law (:data:`LAWS`, each with its defaults) on every scenario, with the ride
+- every built-in law (:data:`LAWS`, each with its defaults; with a plant valve other than
+  the default, each law's valve model is the plant's) on every scenario, with the ride
   (reductions, ISO 2631-1 Wk) and the actuation (strut travel, active force, time at the
   spool limit) of each;
 - robustness at grade D, 18 m/s: the plant's valve gain ×0.8, ×1 and ×1.2 against the law's
@@ -63,26 +64,14 @@ SIZING_FORCES_N = tuple(1e3 * f for f in range(10, 81, 10))
 SIZING_SCENARIOS = (SCENARIOS[0], SCENARIOS[2])
 
 
-def law_setup(name: str, lag_s: float = 0.0) -> LawSetup | None:
-    """Return the built-in law ``name`` with its defaults (None for the PID).
-
-    ``lqr-lag`` is lqr with ``valve_time_constant_s = lag_s``.
-    """
-    if name == 'pid':
-        return None
-    spec = load_law('lqr' if name == LAG_AWARE else name)
-    return LawSetup(spec, spec.params({'valve_time_constant_s': lag_s}
-                                      if name == LAG_AWARE else {}))
-
-
-def _scaled_models(params, factor: float):
+def _mapped_models(params, fn: Callable[[ValveModel], ValveModel]):
     changes = {}
     for f in fields(params):
         value = getattr(params, f.name)
         if isinstance(value, ValveModel):
-            changes[f.name] = replace(value, gain_n_per_m2=value.gain_n_per_m2 * factor)
+            changes[f.name] = fn(value)
         elif is_dataclass(value) and not isinstance(value, type):
-            changes[f.name] = _scaled_models(value, factor)
+            changes[f.name] = _mapped_models(value, fn)
     return replace(params, **changes) if changes else params
 
 
@@ -90,7 +79,42 @@ def with_valve_models_scaled(law: LawSetup | None, factor: float) -> LawSetup | 
     """Return ``law`` with every valve model in its parameters ``factor`` times stronger."""
     if law is None:
         return None
-    return LawSetup(law.spec, _scaled_models(law.params, factor))
+    return LawSetup(law.spec, _mapped_models(
+        law.params, lambda v: replace(v, gain_n_per_m2=v.gain_n_per_m2 * factor)))
+
+
+def plant_valve_model(config: SimConfig) -> ValveModel | None:
+    """Return the plant's valve as a law models it; None when the laws' defaults model it.
+
+    The laws' default valve model is the default actuator's (20 kN at 1 mm); a plant with
+    another valve (``gear-hil paper --params``) gets laws that model its own.
+    """
+    act = config.plant.actuator
+    valve = ValveModel(gain_n_per_m2=act.force_per_spool_squared_n_per_m2,
+                       spool_limit_m=act.spool_limit_m, force_sign=act.force_sign)
+    default = ValveModel()
+    if (abs(valve.gain_n_per_m2 / default.gain_n_per_m2 - 1.0) < 1e-3
+            and (valve.spool_limit_m, valve.force_sign)
+            == (default.spool_limit_m, default.force_sign)):
+        return None
+    return valve
+
+
+def law_setup(name: str, lag_s: float = 0.0,
+              valve: ValveModel | None = None) -> LawSetup | None:
+    """Return the built-in law ``name`` with its defaults (None for the PID).
+
+    ``lqr-lag`` is lqr with ``valve_time_constant_s = lag_s``; ``valve`` replaces every
+    valve model of the law (None: its defaults).
+    """
+    if name == 'pid':
+        return None
+    spec = load_law('lqr' if name == LAG_AWARE else name)
+    law = LawSetup(spec, spec.params({'valve_time_constant_s': lag_s}
+                                     if name == LAG_AWARE else {}))
+    if valve is None:
+        return law
+    return LawSetup(spec, _mapped_models(law.params, lambda _: valve))
 
 
 def plant_variant(config: SimConfig, gain_factor: float = 1.0, lag_s: float | None = None,
@@ -157,6 +181,8 @@ class LawStudy:
     sizing: tuple[SizingPoint, ...]
     #: The passive runs' force at full travel, N (the default valve's).
     base_force_n: float
+    #: The laws' valve model when the plant's valve is not the default (else None).
+    valve_model: ValveModel | None = None
 
     def scenario(self, grade: str) -> LawScenario:
         """Return the laws' results on the scenario of ``grade``."""
@@ -229,19 +255,21 @@ def run_law_study(study: PaperStudy, tick: Callable[[], None] = lambda: None) ->
     passive = {r.scenario.grade: r.passive for r in study.scenarios}
     if any(p.wk_bounce_m_per_s2 is None for p in passive.values()):
         raise ValueError('the paper study was not run with ride=True')
+    valve = plant_valve_model(base)
     scenarios = []
     for result in study.scenarios:
         config = scenario_config(base, result.scenario, 'active')
         runs = {'pid': result.active}
         for name in LAWS[1:]:
-            runs[name] = _run(config, seeds, law_setup(name), at_limit=True, ride=True)
+            runs[name] = _run(config, seeds, law_setup(name, valve=valve), at_limit=True,
+                              ride=True)
             tick()
         scenarios.append(LawScenario(result.scenario, result.passive, runs))
     d18 = scenario_config(base, SCENARIOS[0], 'active')
     cells = []
     for name, k, lag, delay in robustness_grid():
         config = plant_variant(d18, k, lag, delay)
-        law = law_setup(name, lag)
+        law = law_setup(name, lag, valve)
         check = law_stability(config.plant, law, config.controller, config.dt_s)
         cells.append(RobustCell(
             name, k, lag, delay, _reduction(passive['D'], _run(config, seeds, law)),
@@ -256,8 +284,8 @@ def run_law_study(study: PaperStudy, tick: Callable[[], None] = lambda: None) ->
             for force in SIZING_FORCES_N:
                 factor = force / base_force
                 stats = _run(plant_variant(config, factor), seeds,
-                             with_valve_models_scaled(law_setup(name), factor))
+                             with_valve_models_scaled(law_setup(name, valve=valve), factor))
                 points.append(SizingPoint(name, scenario, force,
                                           _reduction(passive[scenario.grade], stats)))
                 tick()
-    return LawStudy(tuple(scenarios), tuple(cells), tuple(points), base_force)
+    return LawStudy(tuple(scenarios), tuple(cells), tuple(points), base_force, valve)

@@ -108,7 +108,7 @@ def write_sizing_figure(laws: LawStudy, seeds: int, out_dir: Path,
         ax.annotate(f'paper {target:.1f} %', (SIZING_FORCES_N[0] / 1e3, target),
                     xytext=(0, 3), textcoords='offset points', fontsize='small')
         ax.axvline(laws.base_force_n / 1e3, color='0.5', ls=':', lw=0.8,
-                   label='default valve')
+                   label='the valve of the runs above')
         ax.axhline(0.0, color='0.5', lw=0.6)
         ax.set_title(scenario.label)
         ax.set_xlabel('force at full spool travel (kN)')

@@ -336,7 +336,7 @@ def _reach(laws: LawStudy, law: str, grade: str, target: float) -> str:
         return phrase('reach.not', law=law, max=f'{SIZING_FORCES_N[-1] / 1e3:g}',
                       best=f'{float(np.mean(best.bounce_reduction)):.1f}',
                       at=f'{best.force_n / 1e3:g}')
-    if force == points[0].force_n:
+    if force == SIZING_FORCES_N[0]:
         return phrase('reach.first', law=law, force=f'{force / 1e3:g}')
     return phrase('reach.at', law=law, force=f'{force / 1e3:.0f}')
 
@@ -373,13 +373,18 @@ def laws_phrases(laws: LawStudy, seeds: int, dt_s: float, sizing_figure: str) ->
         pid_d=change(d, 'pid', 'bounce_accel', 'bounce_accel'),
         gain_pct=f'{(max(GAIN_FACTORS) - 1.0) * 100:.0f}', lag_ms=f'{max(VALVE_LAGS_S) * 1e3:g}',
         corner=corner_red, corner_stability=phrase(
-            'laws.unstable' if corner.linear_stable is False else 'laws.stable'))
+            {True: 'laws.stable', False: 'laws.unstable', None: 'laws.unchecked'}[
+                corner.linear_stable]))
     reach = ' '.join(phrase('reach.scenario', scenario=s.label, target=f'{target:.1f}',
                             laws='; '.join(_reach(laws, law, s.grade, target) for law in LAWS))
                      for s in SIZING_SCENARIOS
                      for target in (float(reduction_pct(*s.paper_values['bounce_accel'])),))
+    valve = laws.valve_model
     return phrase(
         'laws.section', seeds=f'{seeds}', advice=advice, dt_ms=f'{dt_s * 1e3:g}',
+        valve='' if valve is None else phrase(
+            'laws.valve_model', gain=f'{valve.gain_n_per_m2:.4g}',
+            travel_mm=f'{valve.spool_limit_m * 1e3:g}', force_kn=f'{valve.max_force_n / 1e3:.3g}'),
         base_force_kn=f'{laws.base_force_n / 1e3:.3g}', reach=reach,
         scenario_tables='\n\n'.join(
             phrase('laws.scenario_tables', scenario=r.scenario.label, ride=ride_table(r),

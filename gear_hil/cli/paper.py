@@ -24,7 +24,7 @@ import tempfile
 
 from gear_hil.analysis.iso2631 import WK
 from gear_hil.analysis.law_study import law_study_units, run_law_study
-from gear_hil.analysis.paper_figures import write_figures
+from gear_hil.analysis.paper_figures import SIZING_FIGURE, write_figures
 from gear_hil.analysis.paper_page import check_targets, replace_file, results_markdown
 from gear_hil.analysis.runs import ReportOptions
 from gear_hil.analysis.study import FACTORS, run_study, SCENARIOS, SWEEP
@@ -108,6 +108,9 @@ def main(args: argparse.Namespace) -> int:
             staged = write_figures(study, Path(staging), options, tick, law_study)
             check_targets(out, figures_dir, args.force)  # again: the study took a while
             figures_dir.mkdir(exist_ok=True)
+            stale = figures_dir / f'{SIZING_FIGURE}.png'
+            if law_study is None and (stale.exists() or stale.is_symlink()):
+                stale.unlink()  # ours (check_targets): the new page does not embed it
             figures = []
             for fig in staged:
                 target = figures_dir / fig.path.name

@@ -232,8 +232,9 @@ def tune_law_main(args: argparse.Namespace) -> int:
         return 1
     print(f'# start {_ratio(result.start_value)}, best {_ratio(result.best_value)} after '
           f'{result.evaluations} evaluations; the best is stable with {margin}')
+    shared = '(its one set)' if result.setup.spec.centralised else '(every gear)'
     print(f'# tuned: {", ".join(f"{k} {v:.6g}" for k, v in result.best.items())} '
-          '(every gear); the other parameters as given')
+          f'{shared}; the other parameters as given')
     print(result.yaml_block(), end='')
     return 0
 

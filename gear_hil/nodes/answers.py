@@ -71,11 +71,15 @@ def watch_imu(node, feeds: Sequence, wait_s: float) -> None:
 
     Every quarter second (steady clock) each ImuFeed of ``feeds`` is asked for its
     ``refusal``; the first one ends the spin (``node.done``, ``node.exit_code``), so a law
-    that needs the IMU never runs on a plant or rig bridge without one.
+    that needs the IMU never runs on a plant or rig bridge without one. The watch ends once
+    every feed has seen an IMU publisher.
     """
     node.done, node.exit_code = Future(), 0
 
     def check() -> None:
+        if all(feed.imu_seen for feed in feeds):
+            timer.cancel()
+            return
         now = time.monotonic_ns()
         for feed in feeds:
             why = feed.refusal(now, wait_s)

@@ -124,10 +124,12 @@ class ImuFeed:
         self.unreadable = 0
         self._said = False
         self._strut_since: int | None = None  # steady time the strut topic got a publisher
+        self.imu_seen = False  # an IMU publisher was matched at least once
 
     def matched(self, status) -> None:
         """Take the subscription's matched event (its ``current_count``)."""
         self.publishers = status.current_count
+        self.imu_seen = self.imu_seen or self.publishers > 0
 
     def strut_matched(self, status, now_ns: int) -> None:
         """Take the gear's strut subscription's matched event at steady time ``now_ns``."""
@@ -141,10 +143,12 @@ class ImuFeed:
 
         The bridge (or plant) that publishes the gear's strut samples has had ``wait_s`` of
         steady time to publish its IMU topic too; one that has not has no IMU, and a law
-        that needs it would only ever command the safe position.
+        that needs it would only ever command the safe position. Once an IMU publisher has
+        been matched the question is settled: an IMU lost later is a fault of the run (bad
+        samples, the safe position), not a reason to refuse.
         """
         since = self._strut_since
-        if self.publishers or since is None or now_ns - since < wait_s * 1e9:
+        if self.imu_seen or since is None or now_ns - since < wait_s * 1e9:
             return None
         return (f'{self.law!r} needs the airframe IMU, and nothing publishes {self.topic} '
                 f'while the strut samples have come for {wait_s:g} s: the plant or rig '

@@ -209,5 +209,8 @@ def text(outcome: KitOutcome, command: str) -> str:
              f'  {c.plan.rate_hz:g} Hz, {c.plan.duration_s:g} s of plant time, gear '
              f'{c.plan.gear} stepped by {c.plan.step_m * 1e3:g} mm; logs {outcome.log_dir}',
              '', outcome.report.table()]
+    if outcome.gone:
+        lines.append(f'FAIL: {", ".join(outcome.gone)} exited by itself while the kit ran '
+                     '(see the notes)')
     lines += [f'note: {n}' for n in c.notes]
     return '\n'.join(lines)

@@ -27,6 +27,7 @@ corrected since: the one naming the modules that draw the figures.
 
 from pathlib import Path
 
+from gear_control.law import ValveModel
 from gear_hil.analysis.figures import FigureFile
 from gear_hil.analysis.law_study import (GAIN_FACTORS, LawScenario, LawStudy, RobustCell,
                                          robustness_grid, SIZING_FORCES_N, SIZING_SCENARIOS,
@@ -88,7 +89,8 @@ def fake_study(active_scale, seeds=2, diverge=(), seed=0):
 #: unstable for the best law, a law diverging at every valve size, and the best law's
 #: corner diverged).
 FAKE_LAW_CASES = {'laws': {'seed': 2, 'unstable': False},
-                  'laws_unstable': {'seed': 3, 'unstable': True}}
+                  'laws_unstable': {'seed': 3, 'unstable': True},
+                  'laws_own_valve': {'seed': 4, 'unstable': None}}
 
 
 def _ride(rng, scale, seeds, active):
@@ -100,7 +102,11 @@ def _ride(rng, scale, seeds, active):
 
 
 def fake_law_study(study, seed=2, unstable=False):
-    """Return a laws study of made-up numbers over ``study``'s passive runs (no simulation)."""
+    """Return a laws study of made-up numbers over ``study``'s passive runs (no simulation).
+
+    ``unstable`` None: the corner of the grid not checked, lqr's smallest valve diverged,
+    and the laws' valve model a plant's own (``gear-hil paper --params``).
+    """
     rng = np.random.default_rng(seed)
     n = study.seeds
     # The reduction each law gets: the PID raises bounce, the others cut it.
@@ -114,9 +120,10 @@ def fake_law_study(study, seed=2, unstable=False):
     for law, k, lag, delay in robustness_grid():
         worst = (k, lag, delay) == (max(GAIN_FACTORS), max(VALVE_LAGS_S), 0.0)
         diverged = unstable and worst and law == 'compensated-skyhook'
+        verdict = None if unstable is None and worst else not (unstable and worst)
         cells.append(RobustCell(law, k, lag, delay,
                                 None if diverged else rng.uniform(-20.0, 40.0, n),
-                                not (unstable and worst), float(rng.uniform(0.99, 1.01))))
+                                verdict, float(rng.uniform(0.99, 1.01))))
     points = []
     for scenario in SIZING_SCENARIOS:
         for law in scales:
@@ -124,10 +131,12 @@ def fake_law_study(study, seed=2, unstable=False):
                 target = {'pid': -10.0 * i, 'skyhook': 5.0 + i,   # never reach the paper
                           'compensated-skyhook': 10.0 * i,       # reaches it on the way
                           'lqr': 60.0 + i}[law]                  # at the smallest valve
-                diverged = (unstable and law == 'skyhook') or (law == 'pid' and i == 7)
+                diverged = ((unstable and law == 'skyhook') or (law == 'pid' and i == 7)
+                            or (unstable is None and law == 'lqr' and i == 0))
                 points.append(SizingPoint(law, scenario, force, None if diverged else
                                           target + rng.uniform(-0.5, 0.5, n)))
-    return LawStudy(tuple(scenarios), tuple(cells), tuple(points), 2.0e4)
+    valve = ValveModel(gain_n_per_m2=3.2e10, spool_limit_m=0.0012) if unstable is None else None
+    return LawStudy(tuple(scenarios), tuple(cells), tuple(points), 2.0e4, valve)
 
 
 def fake_figures(page_dir=FAKE_PAGE_DIR):

@@ -21,9 +21,10 @@ from gear_control.law import ValveModel
 from gear_control.laws import LawSetup, load_law
 from gear_hil.analysis import law_study
 from gear_hil.analysis.law_study import (force_to_reach, LAG_AWARE, law_setup,
-                                         law_study_units, LAWS, plant_variant, ROBUST_LAWS,
-                                         robustness_grid, run_law_study, SIZING_SCENARIOS,
-                                         SizingPoint, with_valve_models_scaled)
+                                         law_study_units, LAWS, plant_valve_model,
+                                         plant_variant, ROBUST_LAWS, robustness_grid,
+                                         run_law_study, SIZING_SCENARIOS, SizingPoint,
+                                         with_valve_models_scaled)
 from gear_hil.analysis.study import run_study, scenario_config, SCENARIOS
 from gear_hil.base.params import from_mapping, load_sections
 from gear_hil.sim.simulate import SimConfig
@@ -77,6 +78,21 @@ def test_every_valve_model_of_a_law_is_scaled_and_nothing_else(name):
     assert with_valve_models_scaled(None, 2.0) is None
 
 
+def test_the_laws_model_the_plants_valve_when_it_is_not_the_default():
+    base = from_mapping(SimConfig, TINY)
+    assert plant_valve_model(base) is None                  # the laws' defaults model it
+    act = base.plant.actuator
+    other = base.replace(plant=base.plant.replace(actuator=act.replace(
+        force_gain_n_s2_per_m6=2.0 * act.force_gain_n_s2_per_m6, spool_limit_m=0.0015)))
+    valve = plant_valve_model(other)
+    assert valve.gain_n_per_m2 == pytest.approx(2.0 * act.force_per_spool_squared_n_per_m2)
+    assert valve.spool_limit_m == 0.0015 and valve.force_sign == act.force_sign
+    assert valve.max_force_n == pytest.approx(other.plant.actuator.max_force_n)
+    for name in LAWS[1:]:
+        assert set(_valves(law_setup(name, valve=valve).params)) == {valve}
+    assert law_setup(LAG_AWARE, 0.01, valve).params.valve_time_constant_s == 0.01
+
+
 def test_a_plant_variant_scales_the_valve_gain_and_sets_lag_and_delay():
     base = from_mapping(SimConfig, TINY)
     act = base.plant.actuator
@@ -121,6 +137,7 @@ def test_the_laws_study_counts_its_progress_and_runs_every_part(tiny):
     assert {(p.law, p.scenario) for p in laws.sizing} == \
         {(law, s) for law in LAWS for s in SIZING_SCENARIOS}
     assert laws.base_force_n == study.base.plant.actuator.max_force_n
+    assert laws.valve_model is None
 
 
 def test_the_pid_and_the_passive_runs_are_the_paper_studys(tiny):

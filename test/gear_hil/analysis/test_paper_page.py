@@ -64,7 +64,7 @@ def test_the_page_is_what_the_f_string_code_wrote(fake, case, monkeypatch):
     assert results_markdown(study, figures, PAGE_DIR, COMMAND) == expected
 
 
-LAW_CASES = ('laws', 'laws_unstable')
+LAW_CASES = ('laws', 'laws_unstable', 'laws_own_valve')
 
 
 @pytest.mark.parametrize('case', LAW_CASES)

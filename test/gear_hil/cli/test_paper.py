@@ -193,11 +193,19 @@ def test_the_laws_numbers_are_the_simulators(page):
     assert f'| `compensated-skyhook` | {red.mean():.1f} ± {red.std(ddof=1):.2g} % |' in section
 
 
-def test_no_laws_writes_the_papers_page_alone(tmp_path):
-    out = tmp_path / 'r.md'
-    assert main(['paper', '--seeds', '1', '--duration', '2', '--settle', '1', '--dt', '0.005',
-                 '--quiet', '--no-laws', '--out', str(out),
-                 '--figures', str(tmp_path / 'figs')]) == 0
+def test_no_laws_writes_the_papers_page_alone(page, tmp_path):
+    import shutil
+
+    # Over a page with the laws section: its valve-sizing figure goes with it, so the next
+    # run with the laws finds nothing of ours it may not replace.
+    out, figs = tmp_path / 'r.md', tmp_path / 'figures'  # where the page embeds them
+    shutil.copytree(page['figures'], figs)
+    out.write_text(page['text'], encoding='utf-8')
+    assert (figs / 'valve_sizing.png').exists()
+    argv = ['paper', '--seeds', '1', '--duration', '2', '--settle', '1', '--dt', '0.004',
+            '--quiet', '--out', str(out), '--figures', str(figs)]
+    assert main([*argv, '--no-laws']) == 0
     text = out.read_text(encoding='utf-8')
     assert '## Beyond the paper' not in text and '--no-laws`' in text
-    assert not (tmp_path / 'figs' / 'valve_sizing.png').exists()
+    assert not (figs / 'valve_sizing.png').exists()
+    assert main(argv) == 0 and (figs / 'valve_sizing.png').exists()

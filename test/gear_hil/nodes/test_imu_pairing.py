@@ -157,8 +157,11 @@ def test_the_feed_refuses_once_a_strut_publisher_has_waited_without_an_imu_publi
     feed.strut_matched(_Status(2), 13 * s)                # a second publisher: still from 10 s
     assert feed.refusal(13 * s, 2.0) is not None
     feed.matched(_Status(1))                              # an IMU publisher: it may run
-    assert feed.refusal(20 * s, 2.0) is None
+    assert feed.refusal(20 * s, 2.0) is None and feed.imu_seen
+    # An IMU lost later (a driver restarting, the plant's exit seen on the IMU topic first)
+    # is a fault of the run, answered with the safe position: never a refusal.
     feed.matched(_Status(0))
-    feed.strut_matched(_Status(0), 21 * s)                # the bridge went away: wait again
-    feed.strut_matched(_Status(1), 30 * s)
-    assert feed.refusal(31 * s, 2.0) is None and feed.refusal(32 * s, 2.0) is not None
+    assert feed.refusal(60 * s, 2.0) is None
+    feed.strut_matched(_Status(0), 61 * s)
+    feed.strut_matched(_Status(1), 70 * s)
+    assert feed.refusal(80 * s, 2.0) is None

@@ -51,3 +51,16 @@ def test_the_text_has_the_header_the_table_and_the_notes(tmp_path):
     assert out[1].endswith(f'; logs {tmp_path}')
     assert any('rate' in line and '42 Hz' in line for line in out)
     assert out[-1] == 'note: the plant ended early'
+
+
+def test_a_controller_that_left_fails_the_run_though_every_check_passed(tmp_path):
+    from dataclasses import replace
+
+    ok = Report((Check('types', True, 'all', 'contract'),))
+    outcome = replace(_outcome(tmp_path), report=ok)
+    assert outcome.passed and document(outcome, 'bridge')['passed'] is True
+    gone = replace(outcome, gone=('pid_nose',))
+    assert not gone.passed and document(gone, 'bridge')['passed'] is False
+    lines = text(gone, 'bridge').splitlines()
+    assert 'FAIL: pid_nose exited by itself while the kit ran (see the notes)' in lines
+    assert not any(line.startswith('FAIL') for line in text(outcome, 'bridge').splitlines())
