@@ -74,7 +74,8 @@ class PidNode(Node):
             watch_imu(self, [self.imu], self.cfg.safety.imu_wait_s)  # no IMU: refuse to run
         sub(itf.strut_topic(gear), self._on_strut, matched=strut_matched(self.imu))
         self._unreadable = 0
-        self._values = lambda: {'unreadable_samples': self._unreadable}  # for each status
+        self._values = lambda: {'unreadable_samples': self._unreadable + (  # for each status
+            0 if self.imu is None else self.imu.unreadable)}  # strut and IMU messages
         # Stale data is a real-time fault only: in lockstep the plant is the time master and
         # waits for every answer (its controller timeout covers a silent controller).
         self.stale_timer = None

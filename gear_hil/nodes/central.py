@@ -71,8 +71,9 @@ class CentralControllerNode(Node):
             sub(itf.strut_topic(g), lambda data, i=i: self._on_strut(i, data),
                 matched=strut_matched(None if self.imu is None else self.imu[i]))
         self._unreadable = 0
-        self._values = lambda: {'unreadable_samples': self._unreadable,  # for each status
-                                'incomplete_steps': self.steps.incomplete}
+        self._values = lambda: {  # for each status; unreadable: strut and IMU messages
+            'unreadable_samples': self._unreadable + sum(f.unreadable for f in self.imu or ()),
+            'incomplete_steps': self.steps.incomplete}
         if cfg.realtime:  # stale data is a real-time fault only, as in pid_node
             period = self.safe.gears[0].check_period_s
             self.create_timer(period, self._on_check,

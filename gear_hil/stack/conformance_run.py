@@ -106,6 +106,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     rt = ['-p', 'realtime:=true', '-p', f'dt_s:={plan.dt_s!r}']
     codes: dict[str, int] = {}
     gone: list[str] = []  # controllers that exited by themselves while the kit ran
+    laws_run: list[str] = []
     plant_end, timed_out, begin, deadline = None, False, time.monotonic(), 0.0
     previous = terminate_as_interrupt()  # SIGTERM, SIGHUP: stop like Ctrl-C
     try:
@@ -136,6 +137,8 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
         while kit.poll() is None and not timed_out:
             timed_out = time.monotonic() >= deadline
             gone += [n for n in laws_run if n not in gone and started[n].poll() is not None]
+            if laws_run and len(gone) == len(laws_run):
+                break  # no controller left (e.g. a law that refused to run): nothing to test
             if plant_end is None and plant.poll() is not None:
                 plant_end = time.monotonic()
             if plant_end is not None and time.monotonic() - plant_end > AFTER_PLANT_S:
@@ -167,6 +170,8 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     elif timed_out:
         notes.append(f'stopped after {deadline - begin:.0f} s of wall time: the kit had not '
                      f'finished (log: {log_dir}/conformance.log)')
+    if laws_run and len(gone) == len(laws_run):
+        notes.append('the kit stopped early: every controller had exited by itself')
     for name in gone:  # e.g. a law that needs the IMU, on a bridge without one
         notes.append(f'{name} exited by itself with code {codes.get(name)}'
                      f'{_refusal(log_dir / f"{name}.log")} (log: {log_dir}/{name}.log)')

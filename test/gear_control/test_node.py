@@ -366,6 +366,14 @@ def test_an_imu_law_refuses_to_run_once_the_struts_come_without_an_imu(ros, real
     assert node.exit_code == 2
 
 
+def test_an_unreadable_imu_message_is_counted_with_the_unreadable_samples(ros):
+    node = ros.build(PidNode, gear='nose', dt_s=DT, controller='skyhook')
+    peer = ImuPeer(ros, node)
+    peer.imu.publish(b'\x00\x01\x00\x00 not an Imu')
+    assert ros.spin_until(lambda: node.imu.unreadable == 1)
+    assert node._values() == {'unreadable_samples': 1}
+
+
 def test_a_law_without_the_imu_has_no_such_check(ros):
     node = ros.build(PidNode, gear='nose', dt_s=DT)
     assert node.imu is None and not hasattr(node, 'done')

@@ -181,6 +181,7 @@ def test_a_sizing_point_at_the_default_force_is_the_scenarios_own_run(tiny, monk
     # The valve scaled by exactly 1 (and each law's model with it) is the default run.
     study, laws, _ = tiny
     monkeypatch.setattr(law_study, 'SIZING_FORCES_N', (laws.base_force_n,))
+    monkeypatch.setattr(law_study, 'robustness_grid', lambda: ())  # not what this tests
     again = run_law_study(study)
     for point in again.sizing:
         np.testing.assert_array_equal(

@@ -175,9 +175,20 @@ def test_the_template_is_package_data():
         (root / 'MANIFEST.in').read_text(encoding='utf-8')
 
 
-def test_the_overwrite_rule(page, tmp_path):
+def test_the_overwrite_rule(fake, tmp_path):
     # Its own page (marker line) may be replaced, with its figures; nothing else without
-    # --force.
+    # --force. The page: a made-up study's, with the two figures it embeds written.
+    from gear_hil.analysis.figures import FigureFile
+
+    docs = tmp_path / 'docs'
+    (docs / 'figures').mkdir(parents=True)
+    study, _ = fake('lowers')
+    figures = [FigureFile(docs / 'figures' / 'fig03_runway_profile.png', 3, 'Runway.'),
+               FigureFile(docs / 'figures' / 'psd_accel.png', None, 'PSD.', 'PSD')]
+    for fig in figures:
+        fig.path.write_bytes(b'\x89PNG figure')
+    page = {'out': docs / 'results.md', 'figures': docs / 'figures'}
+    page['out'].write_text(results_markdown(study, figures, docs, COMMAND), encoding='utf-8')
     check_targets(page['out'], page['figures'], force=False)
     foreign = tmp_path / 'results.md'
     foreign.write_text('# hand-written results\n')

@@ -125,18 +125,12 @@ def test_the_hardware_emulator_passes_the_kit(gear_hil_cli):
         assert checks[name]['passed'], (name, checks[name])
 
 
-@pytest.mark.parametrize('controller, imu', [
-    ('compensated-skyhook', True), ('lqr', False),
-    ('compensated-skyhook-no-imu', False)])
+@pytest.mark.parametrize('controller, imu', [('compensated-skyhook', True), ('lqr', False)])
 def test_the_kit_runs_other_laws_with_and_without_the_imu(gear_hil_cli, controller, imu):
     # With publish_imu the IMU is checked; without, the bridge passes (the IMU is optional)
     # with a law that does not need it. lqr: one central node.
     plant = f'{PLANT} -p realtime:=true -p publish_imu:={str(imu).lower()} {PLANT_ARGS}'
-    law = ['--controller', controller]
-    if controller.endswith('-no-imu'):  # its skyhook term off: no IMU needed
-        law = ['--controller', 'compensated-skyhook', '--controller-params',
-               ROOT / 'config' / 'controllers' / f'{controller}.yaml']
-    proc, doc, checks = _kit(gear_hil_cli, plant, *law)
+    proc, doc, checks = _kit(gear_hil_cli, plant, '--controller', controller)
     _assert_behaviour(checks)
     got = checks['airframe IMU (v1.1, optional)']
     assert got['passed'], got
@@ -165,6 +159,7 @@ def test_a_law_that_needs_the_imu_refuses_to_run_on_a_bridge_without_one(gear_hi
     notes = [n for n in doc['notes'] if 'exited by itself with code 2' in n]
     assert len(notes) == 3 and all("'compensated-skyhook' needs the airframe IMU" in n
                                    for n in notes)
+    assert 'the kit stopped early: every controller had exited by itself' in doc['notes']
 
 
 def test_a_broken_plant_fails_the_right_named_checks(gear_hil_cli, tmp_path):

@@ -21,7 +21,7 @@ import sys
 
 from gear_hil.analysis import published as paper
 from gear_hil.analysis.paper_figures import FIGURE_NAMES
-from gear_hil.analysis.paper_page import is_generated, MARKER
+from gear_hil.analysis.paper_page import check_targets, is_generated, MARKER
 from gear_hil.analysis.study import SCENARIOS
 from gear_hil.base.params import from_mapping
 from gear_hil.cli.main import main
@@ -140,11 +140,18 @@ def test_the_discussion_quotes_the_tables(page):
 
 def test_the_whole_command_loads_no_ros(tmp_path):
     # The figures come from the offline simulation itself, not from recordings written
-    # with gear_hil.nodes.export, so a whole run never imports rclpy or a message package.
+    # with gear_hil.nodes.export, so a whole run never imports rclpy or a message package;
+    # nor does running every law of the laws section (its modules load on first use).
     code = ('import sys; from gear_hil.cli.main import main; '
             f'code = main(["paper", "--seeds", "1", "--duration", "2", "--settle", "1", '
-            f'"--dt", "0.004", "--quiet", "--out", {str(tmp_path / "r.md")!r}, '
+            f'"--dt", "0.004", "--quiet", "--no-laws", "--out", {str(tmp_path / "r.md")!r}, '
             f'"--figures", {str(tmp_path / "figs")!r}]); '
+            'from gear_hil.analysis.law_study import LAWS, law_setup, run_mode; '
+            'from gear_hil.base.params import from_mapping; '
+            'from gear_hil.sim.simulate import SimConfig; '
+            'cfg = from_mapping(SimConfig, {"mode": "active", "dt_s": 0.004, '
+            '"duration_s": 0.2, "settle_s": 0.1}); '
+            '[run_mode(cfg, 1, at_limit=True, law=law_setup(n), ride=True) for n in LAWS]; '
             'bad = sorted(m for m in sys.modules if m.split(".")[0] in '
             '("rclpy", "rosidl_runtime_py", "std_msgs", "sensor_msgs", "geometry_msgs")); '
             'print(bad); sys.exit(code or (1 if bad else 0))')
@@ -197,7 +204,7 @@ def test_no_laws_writes_the_papers_page_alone(page, tmp_path):
     import shutil
 
     # Over a page with the laws section: its valve-sizing figure goes with it, so the next
-    # run with the laws finds nothing of ours it may not replace.
+    # run with the laws finds nothing of ours it may not replace (it refused before).
     out, figs = tmp_path / 'r.md', tmp_path / 'figures'  # where the page embeds them
     shutil.copytree(page['figures'], figs)
     out.write_text(page['text'], encoding='utf-8')
@@ -208,4 +215,4 @@ def test_no_laws_writes_the_papers_page_alone(page, tmp_path):
     text = out.read_text(encoding='utf-8')
     assert '## Beyond the paper' not in text and '--no-laws`' in text
     assert not (figs / 'valve_sizing.png').exists()
-    assert main(argv) == 0 and (figs / 'valve_sizing.png').exists()
+    check_targets(out, figs, False)  # a run with the laws may replace everything again

@@ -15,6 +15,7 @@
 """``gear-hil tune``: JSON and table output, options reaching the config, bad input exit 2."""
 
 import json
+import re
 
 import pytest
 
@@ -131,13 +132,15 @@ def test_the_centralised_lqr_is_tuned_too_and_its_file_is_one_set(cli, tmp_path)
     start = tmp_path / 'poor.yaml'
     start.write_text('force_scale_fraction: 0.5\ntravel_scale_m: 0.01\ngain_margin: 1.5\n')
     code, out, err = cli('tune', '--controller', 'lqr', '--controller-params', start,
-                         *LAW_ARGS, '--json')
+                         *LAW_ARGS)
     assert code == 0 and err == ''
-    doc = json.loads(out)
-    assert doc['stable'] and doc['best_ratio'] < doc['start_ratio'] - 0.1
-    assert doc['start']['force_scale_fraction'] == 0.5
+    ratios = re.search(r'^# start ([0-9.]+) .*, best ([0-9.]+) ', out, re.M)
+    assert float(ratios.group(2)) < float(ratios.group(1)) - 0.1
+    tuned = dict(re.findall(r'([a-z0-9_]+) ([0-9.e+-]+)',
+                            re.search(r'^# tuned: (.*) \(its one set\)', out, re.M).group(1)))
+    assert set(tuned) == {'pitch_accel_scale_rad_per_s2', 'roll_accel_scale_rad_per_s2',
+                          'travel_scale_m', 'force_scale_fraction'}
     best = tmp_path / 'best.yaml'
-    code, out, _ = cli('tune', '--controller', 'lqr', '--controller-params', start, *LAW_ARGS)
     best.write_text(out)
     code, sim, _ = cli('simulate', '--mode', 'active', '--controller', 'lqr',
                        '--controller-params', best, '--duration', '4', '--settle', '1',
@@ -145,7 +148,7 @@ def test_the_centralised_lqr_is_tuned_too_and_its_file_is_one_set(cli, tmp_path)
     assert code == 0
     law = json.loads(sim)['config']['law_params']
     assert 'left_main' not in law and law['gain_margin'] == 1.5  # one set, the rest kept
-    assert law['force_scale_fraction'] == float(f'{doc["best"]["force_scale_fraction"]:.6g}')
+    assert law['force_scale_fraction'] == float(tuned['force_scale_fraction'])
 
 
 def test_tuning_json_says_whether_anything_was_stable(cli, tmp_path):

@@ -698,6 +698,27 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(ros, tmp_path):
         ('pid_nose', 'killed'), ('pid_nose', 'restarted'), ('recorder_node', 'killed')]
 
 
+def test_lockstep_a_killed_central_controller_silences_every_gear(gear_hil_cli, tmp_path):
+    # A centralised law is one process: the scenario kills it by its name, and the plant
+    # (--on-controller-loss fail) ends the run naming the three silent gears.
+    scenario = tmp_path / 'kill.yaml'
+    scenario.write_text('faults:\n  - {node: central_controller, action: kill, at_s: 0.5}\n')
+    out = tmp_path / 'central.mcap'
+    proc = gear_hil_cli('run', '--duration', '1.5', '--settle', '0.2', '--quiet', '--scenario',
+                        str(scenario), '--controller', 'lqr', '--controller-timeout', '1',
+                        '--out', str(out), '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    err = proc.stderr
+    assert proc.returncode == 1, err
+    killed_at = float(err.split('central_controller was killed (SIGKILL) at t = ')[1]
+                      .split(' s')[0])
+    assert 0.5 <= killed_at < 1.0, err
+    assert 'gear-hil run: plant_node exited with code 1 at t = ' in err, err
+    silent = re.search(r'no valve command from [a-z_]+ for gears? ([a-z_, ]+) at step', err)
+    assert silent and set(silent.group(1).split(', ')) == {'nose', 'left_main', 'right_main'}, err
+    run = read_run(out)
+    assert run.finished and run.counts['/airframe/state'] < 1500
+
+
 @pytest.mark.parametrize('loss', ['fail', 'passive'])
 def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(gear_hil_cli, tmp_path, loss):
     scenario = tmp_path / 'kill.yaml'
@@ -729,18 +750,22 @@ def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(gear_hil_cl
             '/gear/left_main/valve_cmd']
 
 
-@pytest.mark.parametrize('controller, topic, field, status', [
-    ('pid', '/gear/nose/strut', 'position', 'pid_node/nose'),
+@pytest.mark.parametrize('controller, faults', [
+    # a law that reads the airframe IMU (contract v1.1): NaN on its IMU topic, and on another
+    # gear's strut, each a bad sample of that gear's pid_node
+    ('compensated-skyhook', [('/gear/nose/imu', 'linear_acceleration', 0.5, 1.0,
+                              'pid_node/nose'),
+                             ('/gear/left_main/strut', 'position', 1.2, 1.6,
+                              'pid_node/left_main')]),
     # centralised: the faulted gear's safety layer in the one central node reacts
-    ('lqr', '/gear/nose/strut', 'position', 'central_controller_node/nose'),
-    # the airframe IMU (contract v1.1): a law that reads it sees NaN, a bad sample
-    ('compensated-skyhook', '/gear/nose/imu', 'linear_acceleration', 'pid_node/nose'),
+    ('lqr', [('/gear/nose/strut', 'position', 0.5, 1.0, 'central_controller_node/nose')]),
 ])
 def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(
-        gear_hil_cli, tmp_path, controller, topic, field, status):
+        gear_hil_cli, tmp_path, controller, faults):
     scenario = tmp_path / 'nan.yaml'
-    scenario.write_text(f'faults:\n  - {{topic: {topic}, action: corrupt, start_s: 0.5, '
-                        f'end_s: 1.0, field: {field}, value: nan}}\n')
+    scenario.write_text('faults:\n' + ''.join(
+        f'  - {{topic: {topic}, action: corrupt, start_s: {t0}, end_s: {t1}, field: {field}, '
+        'value: nan}\n' for topic, field, t0, t1, _ in faults))
     out = tmp_path / 'nan.mcap'
     proc = gear_hil_cli('run', '--realtime', '--rate', '500', '--duration', '2', '--settle', '0.2',
                         '--quiet', '--scenario', str(scenario), '--out', str(out), '--json',
@@ -751,17 +776,19 @@ def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(
     assert (Path(doc['log_dir']) / 'fault_node.log').exists()
     run = read_run(out)
     cfg = json.loads(run.metadata['gear_hil']['config'])
-    assert cfg['scenario']['faults'][0]['action'] == 'corrupt'
+    assert [f['action'] for f in cfg['scenario']['faults']] == ['corrupt'] * len(faults)
     diags = _diagnostics(run)
-    assert any(name == 'fault_injector' and f'corrupt {topic} started' in msg
-               for _, name, _, msg in diags), diags
-    assert any(name == status and level == 2 for _, name, level, _ in diags), diags
-    # The recorder holds the stream the controller saw: NaN inside the window only.
-    stamps = run[topic].log_time_ns * 1e-9
-    values = np.array([m.linear_acceleration.z if field == 'linear_acceleration'
-                       else m.position[0] for m in run.decode(topic)])
-    inside = (stamps >= 0.5) & (stamps < 1.0)
-    assert inside.any() and np.isnan(values[inside]).all() and np.isfinite(values[~inside]).all()
+    for topic, field, t0, t1, status in faults:
+        assert any(name == 'fault_injector' and f'corrupt {topic} started' in msg
+                   for _, name, _, msg in diags), diags
+        assert any(name == status and level == 2 for _, name, level, _ in diags), diags
+        # The recorder holds the stream the controller saw: NaN inside the window only.
+        stamps = run[topic].log_time_ns * 1e-9
+        values = np.array([m.linear_acceleration.z if field == 'linear_acceleration'
+                           else m.position[0] for m in run.decode(topic)])
+        inside = (stamps >= t0) & (stamps < t1)
+        assert inside.any() and np.isnan(values[inside]).all(), topic
+        assert np.isfinite(values[~inside]).all(), topic
 
 
 @pytest.mark.parametrize('controller, law_params', [
