@@ -33,7 +33,7 @@ from gear_control.safety import Decision, SafeController
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.answers import answer, end_of_run, strut_matched, watch_imu
+from gear_hil.nodes.answers import answer, end_of_run, watch_imu
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
@@ -72,7 +72,8 @@ class PidNode(Node):
             sub(topic, lambda data: self._answer(self.imu.add_imu(data)),
                 matched=self.imu.matched)
             watch_imu(self, [self.imu], self.cfg.safety.imu_wait_s)  # no IMU: refuse to run
-        sub(itf.strut_topic(gear), self._on_strut, matched=strut_matched(self.imu))
+        sub(itf.strut_topic(gear), self._on_strut,
+            matched=None if self.imu is None else self.imu.strut_matched)
         self._unreadable = 0
         self._values = lambda: {'unreadable_samples': self._unreadable + (  # for each status
             0 if self.imu is None else self.imu.unreadable)}  # strut and IMU messages
@@ -111,7 +112,7 @@ class PidNode(Node):
         if self.imu is None:
             self._act(self.safe.sample(t_ns, s, s_dot, time.monotonic_ns(), force))
         else:
-            self._answer(self.imu.add_strut(t_ns, (s, s_dot, force)))
+            self._answer(self.imu.add_strut(t_ns, (s, s_dot, force), time.monotonic_ns()))
 
     def _answer(self, ready) -> None:
         for t_ns, (s, s_dot, force), accel in ready:

@@ -135,8 +135,9 @@ class SafetyParams(Params):
         freshly reset PID. Default 3 (3 ms at dt = 1 ms).
     imu_wait_s : float
         A controller node whose law needs the airframe IMU refuses to run (exit code 2)
-        once the gear's strut topic has had a publisher this long (steady clock) and its
-        IMU topic never one: the plant or rig bridge has no IMU. Default 2 s.
+        once the gear's strut samples have come this long (steady clock, from the first)
+        and its IMU topic has never had a publisher: the plant or rig bridge has no IMU.
+        Default 2 s.
 
     """
 
@@ -153,8 +154,8 @@ class SafetyParams(Params):
         3, 'consecutive good samples that end a fault (the last answered by the reset PID)',
         min=1, max=100000)
     imu_wait_s: float = param(
-        2.0, 'a law that needs the airframe IMU refuses to run (exit 2) once the strut topic '
-        'has had a publisher this long and the IMU topic none (steady clock)', unit='s',
+        2.0, 'a law that needs the airframe IMU refuses to run (exit 2) once strut samples '
+        'have come this long (steady clock) and the IMU topic never had a publisher', unit='s',
         min=0.1, max=600.0)
 
     def timeout_s(self, dt_s: float) -> float:

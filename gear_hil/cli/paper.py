@@ -108,9 +108,6 @@ def main(args: argparse.Namespace) -> int:
             staged = write_figures(study, Path(staging), options, tick, law_study)
             check_targets(out, figures_dir, args.force)  # again: the study took a while
             figures_dir.mkdir(exist_ok=True)
-            stale = figures_dir / f'{SIZING_FIGURE}.png'
-            if law_study is None and (stale.exists() or stale.is_symlink()):
-                stale.unlink()  # ours (check_targets): the new page does not embed it
             figures = []
             for fig in staged:
                 target = figures_dir / fig.path.name
@@ -118,5 +115,8 @@ def main(args: argparse.Namespace) -> int:
                 figures.append(replace(fig, path=target))
     text = results_markdown(study, figures, out.parent, command_line(args), law_study)
     replace_file(out, text.encode('utf-8'))
+    stale = figures_dir / f'{SIZING_FIGURE}.png'
+    if law_study is None and (stale.exists() or stale.is_symlink()):
+        stale.unlink()  # ours (check_targets): the page just written does not embed it
     print(f'wrote {out} and {len(figures)} figures in {figures_dir}', file=sys.stderr)
     return 0

@@ -57,7 +57,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         '(default 2)')
     parser.add_argument('--cpu-layout', choices=list(LAYOUTS), default='none',
                         help='none (default): the kernel places the processes; split: the plant '
-                        'and the three pid_nodes on one CPU, the others on the rest')
+                        'and the controllers (three pid_node, or the central node) on one '
+                        'CPU, the others on the rest')
     parser.add_argument('--cpu-dma-latency-us', type=int, default=-1, metavar='US',
                         help='a PM QoS wake-up latency for idle CPUs, held by the plant while it '
                         'runs (0: they poll; default -1: the system setting)')
@@ -84,22 +85,13 @@ def main(args: argparse.Namespace) -> int:
     loop = stability(config, law)  # the linearised loop, checked before anything starts
     scenario = None
     if args.scenario is not None:
-        from gear_hil.contract.topics import IMU_TOPICS
-        from gear_hil.stack.faults import run_nodes, Scenario
+        from gear_hil.stack.faults import run_problem, Scenario
+        from gear_hil.stack.run import run_shape
 
         scenario = Scenario.from_yaml(args.scenario)  # a bad file: exit 2, nothing started
-        central = law is not None and law.spec.centralised
-        names = run_nodes(central)
-        stranger = [f.node for f in scenario.node_faults if f.node not in names]
-        if stranger:
-            raise CommandLineError(f'--scenario: {stranger[0]} is not a process of this run '
-                                   f'(law {law.name if law else "pid"}: {", ".join(names)})')
-        imu = law is not None and law.spec.needs_imu(law.params, config.dt_s)
-        unpublished = [t for t in scenario.faulted_topics() if t in IMU_TOPICS and not imu]
-        if unpublished:
-            raise CommandLineError(f'--scenario: {unpublished[0]} is not published in this run: '
-                                   f'the law {law.name if law else "pid"} does not need the '
-                                   'airframe IMU')
+        problem = run_problem(scenario, *run_shape(config, law))
+        if problem is not None:
+            raise CommandLineError(f'--scenario: {problem}')
         last_s = (config.n_steps - 1) * config.dt_s  # the time of the run's last step
         late = [f for f in scenario.node_faults if f.at_s > last_s + 1e-9]
         if late:  # it would never happen: say so now rather than run without it

@@ -59,13 +59,6 @@ def end_of_run(safe, msg) -> None:
             safe.end_of_data(n_steps)
 
 
-def strut_matched(feed) -> Callable[[Any], None]:
-    """Return the strut subscription's matched callback for ``feed`` (an ImuFeed, or None)."""
-    if feed is None:
-        return None
-    return lambda status: feed.strut_matched(status, time.monotonic_ns())
-
-
 def watch_imu(node, feeds: Sequence, wait_s: float) -> None:
     """End ``node`` with exit code 2 and one ERROR line if a gear's bridge has no IMU.
 

@@ -31,7 +31,7 @@ import time
 from gear_control.central import CentralSafety
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.answers import answer, end_of_run, strut_matched, watch_imu
+from gear_hil.nodes.answers import answer, end_of_run, watch_imu
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_central_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
@@ -69,7 +69,7 @@ class CentralControllerNode(Node):
             watch_imu(self, self.imu, cfg.safety.imu_wait_s)  # a gear without: refuse to run
         for i, g in enumerate(GEARS):
             sub(itf.strut_topic(g), lambda data, i=i: self._on_strut(i, data),
-                matched=strut_matched(None if self.imu is None else self.imu[i]))
+                matched=None if self.imu is None else self.imu[i].strut_matched)
         self._unreadable = 0
         self._values = lambda: {  # for each status; unreadable: strut and IMU messages
             'unreadable_samples': self._unreadable + sum(f.unreadable for f in self.imu or ()),
@@ -94,7 +94,7 @@ class CentralControllerNode(Node):
         if self.imu is None:
             self._gather(i, t_ns, values, math.nan)
         else:
-            self._ready(i, self.imu[i].add_strut(t_ns, values))
+            self._ready(i, self.imu[i].add_strut(t_ns, values, time.monotonic_ns()))
 
     def _ready(self, i: int, ready) -> None:
         for t, v, a in ready:

@@ -123,7 +123,7 @@ class ImuFeed:
         self.publishers = 0
         self.unreadable = 0
         self._said = False
-        self._strut_since: int | None = None  # steady time the strut topic got a publisher
+        self._strut_since: int | None = None  # steady time of the first strut sample
         self.imu_seen = False  # an IMU publisher was matched at least once
 
     def matched(self, status) -> None:
@@ -131,18 +131,17 @@ class ImuFeed:
         self.publishers = status.current_count
         self.imu_seen = self.imu_seen or self.publishers > 0
 
-    def strut_matched(self, status, now_ns: int) -> None:
-        """Take the gear's strut subscription's matched event at steady time ``now_ns``."""
+    def strut_matched(self, status) -> None:
+        """Take the gear's strut subscription's matched event: none left restarts the wait."""
         if status.current_count == 0:
             self._strut_since = None
-        elif self._strut_since is None:
-            self._strut_since = now_ns
 
     def refusal(self, now_ns: int, wait_s: float) -> str | None:
         """Return why the law cannot run, or None: a strut publisher and no IMU one.
 
-        The bridge (or plant) that publishes the gear's strut samples has had ``wait_s`` of
-        steady time to publish its IMU topic too; one that has not has no IMU, and a law
+        The gear's strut samples have come for ``wait_s`` of steady time (since the first
+        one, :meth:`add_strut`) and nothing has published its IMU topic: the plant or rig
+        bridge that sends them (perhaps through fault_node) has no IMU, and a law
         that needs it would only ever command the safe position. Once an IMU publisher has
         been matched the question is settled: an IMU lost later is a fault of the run (bad
         samples, the safe position), not a reason to refuse.
@@ -155,8 +154,13 @@ class ImuFeed:
                 'bridge has no IMU (plant_node: publish_imu:=true); run a law without it '
                 '(e.g. compensated-skyhook with skyhook_damping_n_s_per_m: 0.0)')
 
-    def add_strut(self, t_ns: int, values: Any) -> list[tuple[int, Any, float]]:
-        """Take the gear's strut sample; return the samples ready (:class:`ImuPairing`)."""
+    def add_strut(self, t_ns: int, values: Any, now_ns: int = 0) -> list[tuple[int, Any, float]]:
+        """Take the gear's strut sample, received at steady time ``now_ns``.
+
+        Return the samples ready (:class:`ImuPairing`).
+        """
+        if self._strut_since is None:
+            self._strut_since = now_ns  # the wait of :meth:`refusal` starts here
         if not self.publishers and not self._said:  # once: say why
             self._said = True
             self.warn(f'nothing publishes {self.topic} (yet), which {self.law!r} needs: '

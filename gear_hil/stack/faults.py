@@ -46,7 +46,7 @@ import numpy as np
 __all__ = ['CENTRAL', 'FAULT_PREFIX', 'IMU_FIELDS', 'MAX_TIME_S', 'NODES', 'NODE_ACTIONS',
            'TOPIC_ACTIONS', 'Decision', 'FaultEvent', 'NodeFault', 'Scenario', 'TopicFault',
            'TopicInjector', 'apply_corrupt', 'in_topic', 'publishers', 'remaps_for', 'restamp',
-           'run_nodes']
+           'run_nodes', 'run_problem']
 
 #: The relay's input topics: ``/fault_injection/in`` + the contract topic.
 FAULT_PREFIX = '/fault_injection/in'
@@ -87,6 +87,24 @@ def run_nodes(central: bool = False) -> tuple[str, ...]:
     """Return the processes of one ``gear-hil run``: three pid_node, or the central one."""
     laws = (CENTRAL,) if central else tuple(f'pid_{g}' for g in GEARS)
     return tuple(n for n in NODES if n in laws or not (n == CENTRAL or n.startswith('pid_')))
+
+
+def run_problem(scenario: Scenario, central: bool, imu: bool, law: str) -> str | None:
+    """Return why ``scenario`` cannot run on a ``gear-hil run`` of this shape, or None.
+
+    ``central``: the law is centralised (one controller process); ``imu``: the plant
+    publishes the airframe IMU (the law needs it); ``law`` names the law in the message.
+    """
+    names = run_nodes(central)
+    stranger = [f.node for f in scenario.node_faults if f.node not in names]
+    if stranger:
+        return (f'{stranger[0]} is not a process of this run (law {law}: '
+                f'{", ".join(names)})')
+    unpublished = [t for t in scenario.faulted_topics() if t in IMU_FIELDS and not imu]
+    if unpublished:
+        return (f'{unpublished[0]} is not published in this run: the law {law} does not need '
+                'the airframe IMU')
+    return None
 
 
 def publishers(central: bool = False) -> dict[str, str]:

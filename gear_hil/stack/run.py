@@ -14,12 +14,12 @@
 
 """``gear-hil run``: the six processes of the distributed HIL, started and stopped cleanly.
 
-runway_node, plant_node, three pid_node (one per gear) and recorder_node run as separate OS
-processes on an isolated ROS domain with discovery on localhost
-(gear_hil.stack.fastdds). Each is started and stopped by its own pid (SIGINT, then SIGKILL
-after a grace period; gear_hil.stack.processes); none is left behind. :class:`DistributedRun`
-is one run (start, poll, stop; a context manager), :func:`run_distributed` the whole run in
-one call.
+runway_node, plant_node, three pid_node (one per gear; with a centralised law one
+central_controller node in their place) and recorder_node run as separate OS processes on
+an isolated ROS domain with discovery on localhost (gear_hil.stack.fastdds). Each is
+started and stopped by its own pid (SIGINT, then SIGKILL after a grace period;
+gear_hil.stack.processes); none is left behind. :class:`DistributedRun` is one run (start,
+poll, stop; a context manager), :func:`run_distributed` the whole run in one call.
 
 With a fault scenario (gear_hil.stack.faults.Scenario, ``gear-hil run --scenario``) it also starts
 fault_node for the topic faults, remaps the faulted publishers to it, and applies the node
@@ -255,7 +255,11 @@ class DistributedRun:
             params['runway_node']['ros__parameters']['profile_csv'] = str(csv)
         remaps: dict[str, list[str]] = {}
         if scenario is not None:
-            from gear_hil.stack.faults import remaps_for
+            from gear_hil.stack.faults import remaps_for, run_problem
+
+            problem = run_problem(scenario, *run_shape(config, law))
+            if problem is not None:  # gear-hil run says so first, in one line
+                raise ValueError(f'scenario: {problem}')
 
             remaps = remaps_for(scenario, law is not None and law.spec.centralised)
             if scenario.topic_faults:
@@ -521,6 +525,14 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                         cpu_dma_latency_us=cpu_dma_latency_us, law=law) as run:
         run.wait()
     return run.outcome
+
+
+def run_shape(config: SimConfig, law: LawSetup | None) -> tuple[bool, bool, str]:
+    """Return (centralised, plant publishes the IMU, law name) of a run of ``law``."""
+    if law is None:
+        return False, False, 'pid'
+    return (bool(law.spec.centralised), bool(law.spec.needs_imu(law.params, config.dt_s)),
+            law.name)
 
 
 def fault_node_parameters(scenario, realtime: bool, dt_s: float, log_dir: Path,

@@ -360,8 +360,9 @@ def test_an_imu_law_refuses_to_run_once_the_struts_come_without_an_imu(ros, real
     # node ends its spin (node.done) with exit code 2, in either mode.
     node = ros.build(PidNode, gear='nose', dt_s=DT, controller='skyhook', realtime=realtime,
                      realtime_priority=0, **{'safety.imu_wait_s': 0.3})
-    ImuPeer(ros, node, imu=False)
+    peer = ImuPeer(ros, node, imu=False)
     assert not node.done.done() and node.exit_code == 0
+    peer.send(0, 0.001)  # the wait starts with the first strut sample (ImuFeed.refusal)
     assert ros.spin_until(lambda: node.done.done(), timeout_s=10.0)
     assert node.exit_code == 2
 

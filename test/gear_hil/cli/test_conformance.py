@@ -20,6 +20,7 @@ from pathlib import Path
 import sys
 
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[3]
 RATE = 50.0  # little CPU: the suite shares two cores with other work
@@ -126,11 +127,16 @@ def test_the_hardware_emulator_passes_the_kit(gear_hil_cli):
 
 
 @pytest.mark.parametrize('controller, imu', [('compensated-skyhook', True), ('lqr', False)])
-def test_the_kit_runs_other_laws_with_and_without_the_imu(gear_hil_cli, controller, imu):
+def test_the_kit_runs_other_laws_with_and_without_the_imu(gear_hil_cli, tmp_path, controller,
+                                                          imu):
     # With publish_imu the IMU is checked; without, the bridge passes (the IMU is optional)
-    # with a law that does not need it. lqr: one central node.
+    # with a law that does not need it. lqr: one central node, its parameters from a file.
     plant = f'{PLANT} -p realtime:=true -p publish_imu:={str(imu).lower()} {PLANT_ARGS}'
-    proc, doc, checks = _kit(gear_hil_cli, plant, '--controller', controller)
+    law = ['--controller', controller]
+    if controller == 'lqr':
+        (tmp_path / 'lqr.yaml').write_text('gain_margin: 1.5\n')
+        law += ['--controller-params', tmp_path / 'lqr.yaml']
+    proc, doc, checks = _kit(gear_hil_cli, plant, *law)
     _assert_behaviour(checks)
     got = checks['airframe IMU (v1.1, optional)']
     assert got['passed'], got
@@ -142,6 +148,9 @@ def test_the_kit_runs_other_laws_with_and_without_the_imu(gear_hil_cli, controll
     names = ['central_controller'] if controller == 'lqr' else [f'pid_{g}' for g in gears]
     assert set(doc['exit_codes']) == {'plant', 'conformance', 'runway_node', *names}
     assert all(doc['exit_codes'][n] == 0 for n in names) and not doc['notes']
+    if controller == 'lqr':  # the file's value reached the kit's controller
+        given = yaml.safe_load((Path(doc['logs']) / 'controllers.yaml').read_text())
+        assert given['central_controller']['ros__parameters']['law']['gain_margin'] == 1.5
 
 
 def test_a_law_that_needs_the_imu_refuses_to_run_on_a_bridge_without_one(gear_hil_cli):

@@ -100,8 +100,9 @@ def test_in_real_time_without_the_imu_every_gear_commands_the_safe_position(ros)
 def test_a_law_that_needs_the_imu_refuses_to_run_without_one(ros):
     node = ros.build(CentralControllerNode, controller='skyhook', dt_s=DT,
                      **{'safety.imu_wait_s': 0.3})
-    Plant(ros, node, imu=False)
+    plant = Plant(ros, node, imu=False)
     assert not node.done.done()
+    plant.send(0, _values(0), random.Random(2))  # the wait starts with the first samples
     assert ros.spin_until(lambda: node.done.done(), timeout_s=10.0) and node.exit_code == 2
 
 

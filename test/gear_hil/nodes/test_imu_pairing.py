@@ -145,23 +145,25 @@ def test_the_feed_waits_in_lockstep_answers_in_real_time_and_says_why_once():
     assert rt.add_imu(b'junk') == [] and rt.unreadable == 1
 
 
-def test_the_feed_refuses_once_a_strut_publisher_has_waited_without_an_imu_publisher():
+def test_the_feed_refuses_once_strut_samples_have_come_without_an_imu_publisher():
     feed = ImuFeed('/gear/nose/imu', None, True, lambda line: None, 'skyhook')
     s = 1_000_000_000
-    assert feed.refusal(100 * s, 2.0) is None             # no strut publisher yet: no verdict
-    feed.strut_matched(_Status(1), 10 * s)
+    feed.strut_matched(_Status(1))                        # a publisher (fault_node, say)...
+    assert feed.refusal(100 * s, 2.0) is None             # ...but no sample yet: no verdict
+    feed.add_strut(0, 's0', 10 * s)                       # the first sample starts the wait
+    feed.add_strut(1, 's1', 11 * s)
     assert feed.refusal(11 * s, 2.0) is None              # within the wait
     why = feed.refusal(12 * s, 2.0)
     assert "'skyhook' needs the airframe IMU" in why and 'nothing publishes /gear/nose/imu' in why
     assert 'for 2 s' in why and 'publish_imu:=true' in why
-    feed.strut_matched(_Status(2), 13 * s)                # a second publisher: still from 10 s
-    assert feed.refusal(13 * s, 2.0) is not None
+    feed.strut_matched(_Status(0))                        # the bridge went away: wait again
+    assert feed.refusal(20 * s, 2.0) is None
+    feed.add_strut(5, 's5', 30 * s)
+    assert feed.refusal(31 * s, 2.0) is None and feed.refusal(32 * s, 2.0) is not None
     feed.matched(_Status(1))                              # an IMU publisher: it may run
-    assert feed.refusal(20 * s, 2.0) is None and feed.imu_seen
+    assert feed.refusal(40 * s, 2.0) is None and feed.imu_seen
     # An IMU lost later (a driver restarting, the plant's exit seen on the IMU topic first)
     # is a fault of the run, answered with the safe position: never a refusal.
     feed.matched(_Status(0))
-    assert feed.refusal(60 * s, 2.0) is None
-    feed.strut_matched(_Status(0), 61 * s)
-    feed.strut_matched(_Status(1), 70 * s)
+    feed.add_strut(9, 's9', 60 * s)
     assert feed.refusal(80 * s, 2.0) is None

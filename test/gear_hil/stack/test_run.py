@@ -713,8 +713,11 @@ def test_lockstep_a_killed_central_controller_silences_every_gear(gear_hil_cli, 
                       .split(' s')[0])
     assert 0.5 <= killed_at < 1.0, err
     assert 'gear-hil run: plant_node exited with code 1 at t = ' in err, err
+    # The node publishes the three commands of a step one after another: a SIGKILL between
+    # two of them leaves only the later gears silent, always the last one, right_main.
     silent = re.search(r'no valve command from [a-z_]+ for gears? ([a-z_, ]+) at step', err)
-    assert silent and set(silent.group(1).split(', ')) == {'nose', 'left_main', 'right_main'}, err
+    gears = set(silent.group(1).split(', ')) if silent else set()
+    assert 'right_main' in gears <= {'nose', 'left_main', 'right_main'}, err
     run = read_run(out)
     assert run.finished and run.counts['/airframe/state'] < 1500
 
