@@ -137,7 +137,7 @@ class ImuFeed:
             self._strut_since = None
 
     def refusal(self, now_ns: int, wait_s: float) -> str | None:
-        """Return why the law cannot run, or None: a strut publisher and no IMU one.
+        """Return why the law cannot run, or None: strut samples and never an IMU publisher.
 
         The gear's strut samples have come for ``wait_s`` of steady time (since the first
         one, :meth:`add_strut`) and nothing has published its IMU topic: the plant or rig

@@ -39,8 +39,8 @@ from typing import Any, Mapping
 
 from gear_hil.base.errors import ScenarioError
 from gear_hil.base.gears import GEARS
-from gear_hil.contract.topics import (AIRFRAME_STATE, DIAGNOSTICS, imu_topic, RUNWAY,
-                                      strut_topic, TOPICS, valve_topic)
+from gear_hil.contract.topics import (AIRFRAME_STATE, DIAGNOSTICS, imu_topic, IMU_TOPICS,
+                                      RUNWAY, strut_topic, TOPICS, valve_topic)
 import numpy as np
 
 __all__ = ['CENTRAL', 'FAULT_PREFIX', 'IMU_FIELDS', 'MAX_TIME_S', 'NODES', 'NODE_ACTIONS',
@@ -100,7 +100,7 @@ def run_problem(scenario: Scenario, central: bool, imu: bool, law: str) -> str |
     if stranger:
         return (f'{stranger[0]} is not a process of this run (law {law}: '
                 f'{", ".join(names)})')
-    unpublished = [t for t in scenario.faulted_topics() if t in IMU_FIELDS and not imu]
+    unpublished = [t for t in scenario.faulted_topics() if t in IMU_TOPICS and not imu]
     if unpublished:
         return (f'{unpublished[0]} is not published in this run: the law {law} does not need '
                 'the airframe IMU')

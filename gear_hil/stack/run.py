@@ -172,14 +172,14 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
                                         expected_steps=0 if realtime else config.n_steps,
                                         run_config_json=json.dumps(run_config)),
     }
-    if law is not None and law.spec.needs_imu(law.params, config.dt_s):  # contract v1.1
+    central, imu, _ = run_shape(config, law)
+    if imu:  # contract v1.1: a law that needs the airframe IMU
         params['plant_node'] = params['plant_node'].replace(publish_imu=True)
         params['recorder_node'] = params['recorder_node'].replace(imu=True)
     passive = config.mode == 'passive'
     # A law's commands are clipped to the valve's travel, as offline (the PID's to its own
     # output limit).
     limit = config.plant.actuator.spool_limit_m
-    central = law is not None and law.spec.centralised
     if central:  # one node for the three gears (gear_hil.nodes.central)
         params['central_controller'] = ControllerNodeParams(passive=passive,
                                                             command_limit_m=limit, **common)
@@ -257,11 +257,11 @@ class DistributedRun:
         if scenario is not None:
             from gear_hil.stack.faults import remaps_for, run_problem
 
-            problem = run_problem(scenario, *run_shape(config, law))
+            shape = run_shape(config, law)
+            problem = run_problem(scenario, *shape)
             if problem is not None:  # gear-hil run says so first, in one line
                 raise ValueError(f'scenario: {problem}')
-
-            remaps = remaps_for(scenario, law is not None and law.spec.centralised)
+            remaps = remaps_for(scenario, central=shape[0])
             if scenario.topic_faults:
                 params['fault_node'] = fault_node_parameters(scenario, realtime, config.dt_s,
                                                              log_dir, cpus)
