@@ -52,11 +52,12 @@ demo: $(STAMP)
 # suite starts would otherwise compile the package again.
 export PYTHONDONTWRITEBYTECODE :=
 
-# Every test: the unit part on both cores (pytest-xdist), then the DDS and stack tests one
-# at a time (real-time runs would share the cores with each other).
+# Every test: all but the real-time ones on both cores (pytest-xdist; each worker has a ROS
+# domain of its own, and lockstep runs do not depend on CPU time), then the real-time ones
+# one at a time (they would share the cores with each other).
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 --dist worksteal -m 'not ros and not slow' test
-	$(PY) -m pytest -q -m 'ros or slow' test
+	$(PY) -m pytest -q -n 2 --dist worksteal -m 'not realtime' test
+	$(PY) -m pytest -q -m realtime test
 
 check: $(STAMP)
 	$(PY) -m pytest -q -n 2 --dist worksteal -m 'not ros and not slow and not lint' test

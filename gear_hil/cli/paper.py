@@ -22,12 +22,6 @@ from pathlib import Path
 import sys
 import tempfile
 
-from gear_hil.analysis.iso2631 import WK
-from gear_hil.analysis.law_study import law_study_units, run_law_study
-from gear_hil.analysis.paper_figures import SIZING_FIGURE, write_figures
-from gear_hil.analysis.paper_page import check_targets, replace_file, results_markdown
-from gear_hil.analysis.runs import ReportOptions
-from gear_hil.analysis.study import FACTORS, run_study, SCENARIOS, SWEEP
 from gear_hil.base.errors import CommandLineError
 from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import sim_config
@@ -79,6 +73,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Handle ``gear-hil paper``; returns the exit code."""
+    # Here, not at the top: scipy.signal (ISO 2631) would load for every gear-hil verb.
+    from gear_hil.analysis.iso2631 import WK
+    from gear_hil.analysis.law_study import law_study_units, run_law_study
+    from gear_hil.analysis.paper_figures import SIZING_FIGURE, write_figures
+    from gear_hil.analysis.paper_page import check_targets, replace_file, results_markdown
+    from gear_hil.analysis.runs import ReportOptions
+    from gear_hil.analysis.study import FACTORS, run_study, SCENARIOS, SWEEP
+
     if args.seeds < 1:
         raise CommandLineError(f'--seeds: must be >= 1, got {args.seeds}')
     laws = not args.no_laws

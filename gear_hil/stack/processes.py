@@ -32,6 +32,7 @@ import os
 from pathlib import Path
 import signal
 import subprocess
+import time
 from typing import Iterator, Mapping, Sequence
 
 #: The signals that stop a parent like Ctrl-C (:func:`terminate_as_interrupt`).
@@ -113,12 +114,36 @@ class Child:
                 self.popen.wait()
             except ProcessLookupError:
                 self.popen.wait()
+        self._clear_group()
+        return self.popen.returncode
+
+    def _clear_group(self) -> None:
         if self.group:
             try:  # whatever the group left behind (a shell wrapper's children)
                 os.killpg(self.popen.pid, signal.SIGKILL)
             except (ProcessLookupError, PermissionError):
                 pass
-        return self.popen.returncode
+
+
+def stop_together(children: Sequence[Child], grace_s: float, sig: int = signal.SIGINT) -> None:
+    """Stop ``children`` at once, as :meth:`Child.stop` stops one, within one ``grace_s``.
+
+    ``sig`` goes to each first (by pid or group), then each is waited for until the shared
+    deadline and SIGKILLed if still running: their shutdowns overlap instead of adding up.
+    """
+    for c in children:
+        if c.popen.poll() is None:
+            try:
+                c.send(sig)
+            except ProcessLookupError:
+                pass
+    deadline = time.monotonic() + grace_s
+    for c in children:
+        try:
+            c.popen.wait(max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            c.kill()
+        c._clear_group()
 
 
 def start(name: str, argv: Sequence[str], log_path: Path | None,

@@ -52,7 +52,7 @@ from gear_hil.sim.simulate import SimConfig
 from gear_hil.stack import processes
 from gear_hil.stack.fastdds import fastdds_env, isolated_env, restart_participant_id
 from gear_hil.stack.processes import (Child, restore_handlers, signals_blocked,
-                                      terminate_as_interrupt)
+                                      stop_together, terminate_as_interrupt)
 from gear_hil.stack.supervision import (FaultPlan, last_error_line, ProcessEvent, recording,
                                         Supervisor)
 import yaml
@@ -458,16 +458,18 @@ class DistributedRun:
                 with signals_blocked():
                     # The plant first (no new data), the recorder last (it finishes the
                     # file), the supervisor after it (it ends when its input closes).
-                    order = sorted(self.children, key=lambda c: (c.name == 'supervisor',
-                                                                 c.name == 'recorder_node',
-                                                                 c.name != 'plant_node'))
-                    for c in order:
+                    # The ones between stop together: their shutdowns overlap.
+                    stages = [[c for c in self.children if _stop_stage(c.name) == r]
+                              for r in range(4)]
+                    for stage in stages:
                         try:
-                            if c.popen.stdin is not None:  # the supervisor ends on end of input
-                                c.end_input(GRACE_S / 2)
-                            c.stop(GRACE_S)
+                            for c in stage:
+                                if c.popen.stdin is not None:  # ends on end of input
+                                    c.end_input(GRACE_S / 2)
+                            stop_together(stage, GRACE_S)
                         except OSError:
-                            c.popen.wait()
+                            for c in stage:
+                                c.popen.wait()
                     # The newest instance of each process counts; earlier ones are events.
                     codes = {name: c.popen.returncode for name, c in self.current.items()}
             finally:
@@ -572,6 +574,11 @@ def _progress_of(log_path: Path) -> int:
         if 'progress ' in line:
             return int(line.rsplit('progress ', 1)[1].split('/')[0])
     return 0
+
+
+def _stop_stage(name: str) -> int:
+    """Return when a run's process ``name`` stops: plant 0, recorder 2, supervisor 3, else 1."""
+    return {'plant_node': 0, 'recorder_node': 2, 'supervisor': 3}.get(name, 1)
 
 
 def _check_counts(out_path: Path, n_steps: int, realtime: bool, imu: bool = False):

@@ -206,6 +206,7 @@ def test_a_sample_with_a_frame_id_is_read_by_the_general_decoder(ros):
     assert peer.answers == [(0, DiscretePid(ControllerParams().left_main, DT).update(0.0005))]
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_stale_data_in_real_time_gives_newer_safe_commands_then_resumes(ros):
     node = ros.build(PidNode, gear='left_main', realtime=True, realtime_priority=0,
                      **{'safety.strut_timeout_s': 0.05})
@@ -235,6 +236,7 @@ def test_stale_data_in_real_time_gives_newer_safe_commands_then_resumes(ros):
     assert peer.statuses[-1][2]['resumed'] == '1'
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_the_plants_last_status_disarms_the_stale_check(ros):
     node = ros.build(PidNode, gear='nose', realtime=True, realtime_priority=0,
                      **{'safety.strut_timeout_s': 0.05})
@@ -339,6 +341,7 @@ def test_an_imu_law_answers_each_strut_sample_with_the_imu_sample_of_its_stamp(r
     assert len({v for _, v in want}) > 10 and node.imu.pairing.lost == 0
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_in_real_time_an_imu_law_without_an_imu_publisher_commands_the_safe_position(ros):
     node = ros.build(PidNode, gear='nose', dt_s=DT, controller='skyhook', realtime=True,
                      realtime_priority=0)
@@ -354,6 +357,7 @@ def test_in_real_time_an_imu_law_without_an_imu_publisher_commands_the_safe_posi
     assert node.safe.counters['bad_samples'] == 3
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 @pytest.mark.parametrize('realtime', [True, False])
 def test_an_imu_law_refuses_to_run_once_the_struts_come_without_an_imu(ros, realtime):
     # The strut topic has a publisher and the IMU topic none for safety.imu_wait_s: the

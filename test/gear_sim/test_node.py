@@ -227,6 +227,7 @@ def test_bad_parameter_is_a_parameter_error_naming_it(ros, name, value):
     assert info.value.field == name
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_real_time_steps_on_its_own_thread_to_absolute_deadlines(ros):
     n = 100
     plant = ros.build(PlantNode, duration_s=n * DT, dt_s=DT, realtime=True, realtime_priority=0)
@@ -249,6 +250,7 @@ def test_real_time_steps_on_its_own_thread_to_absolute_deadlines(ros):
     assert not stepper.is_alive()
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_a_failure_in_real_time_stepping_ends_the_node_with_code_1(ros):
     plant = ros.build(PlantNode, duration_s=100 * DT, dt_s=DT, realtime=True,
                       realtime_priority=0)
@@ -277,6 +279,7 @@ def _efforts(peer, gear):
     return [e for (_, _, _, e) in peer.strut[gear]]
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_real_time_silent_and_stale_controllers_get_the_safe_position(ros):
     # 100 Hz, so that the peer (Python, in the test's executor) keeps up: the stamps it
     # sees are 10 of its DT apart.
@@ -386,6 +389,7 @@ def test_lockstep_malformed_messages_are_counted_not_fatal(ros, capfd):
     assert sum('malformed message' in line for line in err.splitlines()) == 1
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_real_time_malformed_valve_message_is_a_non_finite_command(ros):
     n, dt = 30, 10 * DT
 
@@ -540,6 +544,7 @@ def test_emulator_publishes_quantised_noisy_and_late_measurements(ros):
     assert np.all(noise != 0.0) and np.all(np.abs(noise) < 5e-3)   # std 1e-3
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_emulator_in_real_time_does_not_publish_dropped_samples(ros):
     n, dt = 40, 10 * DT
     plant = ros.build(PlantNode, duration_s=n * dt, dt_s=dt, realtime=True, realtime_priority=0,

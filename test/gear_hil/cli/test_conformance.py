@@ -106,6 +106,7 @@ def _assert_behaviour(checks):
         assert checks[name]['passed'], (name, checks[name])
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_the_real_plant_node_passes_the_kit(gear_hil_cli):
     proc, doc, checks = _kit(gear_hil_cli, f'{PLANT} -p realtime:=true {PLANT_ARGS}')
     _assert_behaviour(checks)
@@ -118,6 +119,7 @@ def test_the_real_plant_node_passes_the_kit(gear_hil_cli):
                                       'pid_right_main', 'runway_node'}
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_the_hardware_emulator_passes_the_kit(gear_hil_cli):
     emulator = ROOT / 'config' / 'emulator.yaml'
     proc, doc, checks = _kit(gear_hil_cli, f'{PLANT} --params-file {emulator} {PLANT_ARGS}')
@@ -126,6 +128,7 @@ def test_the_hardware_emulator_passes_the_kit(gear_hil_cli):
         assert checks[name]['passed'], (name, checks[name])
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 @pytest.mark.parametrize('controller, imu', [('compensated-skyhook', True), ('lqr', False)])
 def test_the_kit_runs_other_laws_with_and_without_the_imu(gear_hil_cli, tmp_path, controller,
                                                           imu):
@@ -153,6 +156,7 @@ def test_the_kit_runs_other_laws_with_and_without_the_imu(gear_hil_cli, tmp_path
         assert given['central_controller']['ros__parameters']['law']['gain_margin'] == 1.5
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_a_law_that_needs_the_imu_refuses_to_run_on_a_bridge_without_one(gear_hil_cli):
     # Each controller sees the strut samples come for safety.imu_wait_s (2 s) with nothing
     # publishing its IMU topic: it logs why and exits with code 2, and the kit says so.
@@ -171,6 +175,7 @@ def test_a_law_that_needs_the_imu_refuses_to_run_on_a_bridge_without_one(gear_hi
     assert 'the kit stopped early: every controller had exited by itself' in doc['notes']
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_a_broken_plant_fails_the_right_named_checks(gear_hil_cli, tmp_path):
     script = tmp_path / 'broken_plant.py'
     script.write_text(BROKEN_PLANT)
@@ -214,6 +219,7 @@ def test_bad_input_exits_2_with_one_line(gear_hil_cli, args, needle):
     assert proc.stdout == ''
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_a_plant_that_exits_at_once_fails_and_says_so(gear_hil_cli):
     proc = gear_hil_cli('conformance', '--plant', 'false', '--quiet', '--domain-id',
                         os.environ['ROS_DOMAIN_ID'])

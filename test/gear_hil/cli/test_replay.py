@@ -88,6 +88,7 @@ def test_replayed_struts_make_the_controllers_repeat_the_recorded_commands(
         assert got[g] == expected[g], g  # bit for bit: same samples, same PID
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_replay_paces_on_the_recorded_timing(gear_hil_cli, recording, ros):
     # 1 s of recording at speed 2: 0.5 s of offsets; sent all at once they arrive in far less.
     arrivals = []

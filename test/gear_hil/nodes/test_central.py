@@ -85,6 +85,7 @@ def test_one_node_answers_the_three_gears_as_the_law_offline(ros):
     assert node.safe.steps == 30 and node.steps.incomplete == 0
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_in_real_time_without_the_imu_every_gear_commands_the_safe_position(ros):
     node = ros.build(CentralControllerNode, controller='skyhook', dt_s=DT, realtime=True,
                      realtime_priority=0)

@@ -107,6 +107,36 @@ def test_a_child_deaf_to_sigint_is_killed_after_the_grace(tmp_path):
     assert child.poll() == -signal.SIGKILL and _gone(child.pid)
 
 
+# On SIGINT: leave a mark, then end only once the other child left its own.
+WAITS_FOR = ('import os, signal, sys, time\n'
+             'mine, theirs = sys.argv[1:]\n'
+             'def bye(*a):\n'
+             '    open(mine, "w").close()\n'
+             '    while not os.path.exists(theirs):\n'
+             '        time.sleep(0.01)\n'
+             '    raise SystemExit(0)\n'
+             'signal.signal(signal.SIGINT, bye)\n'
+             'print("ready", flush=True)\n'
+             'while True:\n'
+             '    time.sleep(0.05)\n')
+
+
+def test_children_stopped_together_are_all_asked_before_any_is_waited_for(tmp_path):
+    a, b = tmp_path / 'a', tmp_path / 'b'
+    pair = [processes.start(n, [PY, '-c', WAITS_FOR, str(m), str(t)], None, pipes=True)
+            for n, m, t in (('a', a, b), ('b', b, a))]
+    deaf = processes.start('deaf', [PY, '-c', DEAF], None, pipes=True)
+    ended = processes.start('ended', [PY, '-c', 'pass'], None)
+    for child in (*pair, deaf):
+        _ready(child)
+    ended.wait()
+    # One by one, a would wait for b's mark until the grace ran out and be killed.
+    processes.stop_together([*pair, deaf, ended], 60.0)
+    assert [c.poll() for c in pair] == [0, 0] and ended.poll() == 0
+    assert deaf.poll() == -signal.SIGKILL  # deaf to SIGINT: killed at the shared deadline
+    assert all(_gone(c.pid) for c in (*pair, deaf))
+
+
 def test_stop_with_sigterm_and_kill(tmp_path):
     child = processes.start('t', [PY, '-c', DEAF], tmp_path / 't.log', pipes=True)
     _ready(child)

@@ -218,6 +218,7 @@ def test_ctrl_c_leaves_no_process_and_a_valid_mcap(tmp_path, sig):
     _assert_clean_exits(log_dir, err)
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_a_real_time_run_cut_short_by_the_timeout_fails(gear_hil_cli, tmp_path):
     out = tmp_path / 'short.mcap'
     proc = gear_hil_cli('run', '--realtime', '--rate', '500', '--duration', '60', '--timeout', '6',
@@ -470,6 +471,7 @@ def _real_time_scenario(gear_hil_cli, tmp_path, name, faults, duration_s):
     return proc, out
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_real_time_a_killed_plant_is_reported_by_the_controllers(gear_hil_cli, tmp_path):
     """The three controllers run on, go to the safe position and say so (their logs).
 
@@ -575,6 +577,7 @@ def _status(statuses, name, prefix):
     return next((s for s in statuses if s[1] == name and s[3].startswith(prefix)), None)
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_real_time_a_restarted_plant_and_runway_rejoin(ros, tmp_path):
     def runway_back(statuses):
         """Say whether the restarted runway sent REJOINED_STEPS samples, and they are held.
@@ -623,6 +626,7 @@ def test_real_time_a_restarted_plant_and_runway_rejoin(ros, tmp_path):
     assert held and max(held) > 0, held
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_real_time_kills_and_restarts_a_pid_and_the_recorder(ros, tmp_path):
     from gear_hil.bag.recover import recover
 
@@ -753,6 +757,7 @@ def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(gear_hil_cl
             '/gear/left_main/valve_cmd']
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 @pytest.mark.parametrize('controller, faults', [
     # a law that reads the airframe IMU (contract v1.1): NaN on its IMU topic, and on another
     # gear's strut, each a bad sample of that gear's pid_node
