@@ -36,7 +36,7 @@ from dataclasses import dataclass, fields, is_dataclass, make_dataclass
 import functools
 import importlib
 from importlib import metadata
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from gear_control.errors import LawError
 from gear_control.law import StrutSample
@@ -320,6 +320,15 @@ class ElementwiseBank:
         for run in self._laws:
             for law in run.values():
                 law.reset()
+
+    def retune(self, params: Sequence[Params]):
+        """Prepare every element's ``retune`` with its gear's parameters; return the commit."""
+        commits = [law.retune(p) for run in self._laws for law, p in zip(run.values(), params)]
+
+        def commit() -> None:
+            for c in commits:
+                c()
+        return commit
 
     def update(self, sample: StrutSample) -> np.ndarray:
         """Step every element's law with its own scalar sample."""

@@ -36,6 +36,7 @@ from gear_hil.contract import messages as itf
 from gear_hil.nodes.answers import answer, end_of_run, watch_imu
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_law
+from gear_hil.nodes.live_params import serve
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
@@ -63,6 +64,7 @@ class PidNode(Node):
         self.strut, self.valve = itf.RAW[itf.strut_topic(gear)], itf.RAW[itf.valve_topic(gear)]
         self.pub_valve = itf.publisher_factory(self, self.cfg.realtime)(itf.valve_topic(gear))
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
+        self.live = serve(self, self.law, [self.safe], self.pub_diag)  # ros2 param set
         sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
         self.imu = None
         if self.safe.needs_imu:  # contract v1.1: the IMU sample of each strut sample's stamp

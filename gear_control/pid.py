@@ -57,9 +57,9 @@ each, so a bank element and a single controller agree bit for bit.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import Callable, Sequence
 
-from gear_control.errors import MeasurementError, ShapeMismatchError
+from gear_control.errors import LawError, MeasurementError, ShapeMismatchError
 from gear_control.law import LinearLaw
 from gear_control.params import ControllerParams, PidParams
 from gear_hil.base.errors import ParameterError
@@ -159,7 +159,7 @@ class DiscretePid:
             # One controller: plain Python floats, the cheapest form for one gear (and
             # bit-identical to a bank: the same IEEE operations in the same order).
             self._coef = _coefficients(params[0], self._dt_s)
-            self._i = self._w = self._u = self._l = 0.0   # as for a bank, below
+            self._i = self._w = self._u = self._l = self._e = 0.0   # as for a bank, below
             self._sat = False
             return
         coef = np.array([_coefficients(p, self._dt_s) for p in params]).T  # (9, n)
@@ -181,7 +181,7 @@ class DiscretePid:
         self._w = z.copy()        # derivative state w_k = a D_(k-1) - c e_(k-1) (m)
         self._u = z.copy()        # last unsaturated output u_k (m)
         self._l = z.copy()        # last (clipped) output l_k (m)
-        self._e = z.copy()        # scratch: error e_k
+        self._e = z.copy()        # error e_k of the last update (retune reads it)
         self._t1 = z.copy()       # scratch
         self._t2 = z.copy()       # scratch
         self._sat = np.zeros(shape, dtype=bool)
@@ -244,7 +244,7 @@ class DiscretePid:
             i = ihi if i > ihi else -ihi if i < -ihi else i
         else:
             i = i + kih * e
-        self._i, self._u, self._l, self._sat = i, u, out, u != out
+        self._i, self._u, self._l, self._sat, self._e = i, u, out, u != out, e
         return out
 
     def _update_bank(self, s: float | np.ndarray) -> np.ndarray:
@@ -329,6 +329,60 @@ class DiscretePid:
                 self._i = 0.0
         else:
             np.copyto(self._i, 0.0, where=mask)
+
+    # ------------------------------------------------------------------ live tuning
+
+    def retune(self, params: PidParams | Sequence[PidParams]) -> Callable[[], None]:
+        """Prepare new gains and limits; return the function that commits them.
+
+        ``params`` is one :class:`PidParams` (a single controller) or one per gear (a bank).
+        Only the gains and ``output_limit_m`` may differ from the running ones (the set
+        point, the derivative filter and the anti-windup strategy define the state:
+        :class:`~gear_control.errors.LawError` otherwise). Everything is computed here; the returned function
+        only assigns, and the next :meth:`update` runs the new law without a bump:
+
+        - the integral is stored as its term I (m), so a new ki changes its slope, not I;
+        - the derivative term D_(k-1) is kept: its state w becomes a D_(k-1) - c' e_(k-1)
+          for the new c' (the filter's pole a is unchanged), w + (c - c') e_(k-1);
+        - a new limit L' clips the next output, and with conditional integration the
+          integral term is clamped to [-L', L'] (the integral never exceeds the travel).
+
+        A proportional (and derivative) gain change still acts on the error at once:
+        Delta kp e_k, the step any gain change of a proportional law makes.
+        """
+        new = (params,) if isinstance(params, PidParams) else tuple(params)
+        if len(new) != len(self._params) or not all(isinstance(p, PidParams) for p in new):
+            raise TypeError(f'params must be {len(self._params)} PidParams')
+        for old, p in zip(self._params, new):
+            fixed = [name for name in ('reference_m', 'derivative_filter_time_constant_s',
+                                       'anti_windup') if getattr(old, name) != getattr(p, name)]
+            if fixed:
+                raise LawError(f'{fixed[0]} cannot change while the PID runs')
+        coef = [_coefficients(p, self._dt_s) for p in new]
+        old_c = [_coefficients(p, self._dt_s)[4] for p in self._params]
+
+        if self._scalar:
+            def commit() -> None:
+                if self._initialised:
+                    self._w = self._w + (old_c[0] - coef[0][4]) * self._e
+                limit = coef[0][7]
+                self._i = limit if self._i > limit else -limit if self._i < -limit else self._i
+                self._coef, self._params = coef[0], new
+            return commit
+        rows = np.array(coef).T
+        delta_c = np.broadcast_to(np.array(old_c) - rows[4], self._shape)
+
+        def commit_bank() -> None:
+            if self._initialised:
+                self._w += delta_c * self._e
+            for arr, row in zip((self._kpc, self._kih, self._a, self._g, self._c, self._r,
+                                 self._hi, self._ihi), rows):
+                np.copyto(arr, np.broadcast_to(row, self._shape))
+            np.negative(self._hi, out=self._lo)
+            np.negative(self._ihi, out=self._ilo)
+            np.clip(self._i, self._ilo, self._ihi, out=self._i)
+            self._params = new
+        return commit_bank
 
     # ------------------------------------------------------------------ state
 
@@ -426,6 +480,8 @@ class PidLaw:
     Params = PidParams
     GearParams = ControllerParams
     needs_imu = False
+    #: What may change while the law runs (gear_control.live): the gains and the limit.
+    LIVE = ('gains.kp', 'gains.ki_per_s', 'gains.kd_s', 'output_limit_m')
 
     def __init__(self, params: PidParams, dt_s: float):
         self.pid = DiscretePid(params, dt_s)
@@ -455,6 +511,13 @@ class PidLaw:
     def update(self, sample) -> float | np.ndarray:
         """Return l_k for the sample's stroke s_k."""
         return self.pid.update(sample.stroke_m)
+
+    def retune(self, params) -> Callable[[], None]:
+        """Prepare new gains or limit (one PidParams, or one per gear for a bank).
+
+        Returns the commit (:meth:`DiscretePid.retune`: bumpless; LawError if refused).
+        """
+        return self.pid.retune(params)
 
     def terms(self) -> dict[str, float | np.ndarray]:
         """Return the next integral term, the unsaturated and the clipped output (m)."""

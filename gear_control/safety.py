@@ -357,6 +357,11 @@ class SafeController:
         """One-line status: ``running``, or the fault and what it is about."""
         return 'running' if self.fault is None else f'{self.fault}: {self.detail}'
 
+    @property
+    def last_stamp_ns(self) -> int | None:
+        """Stamp of the last strut sample answered (None before the first)."""
+        return None if self._last_k is None else self._stamp(self._last_k)
+
     def status_values(self) -> dict[str, object]:
         """Counters and state for the /diagnostics status."""
         try:

@@ -42,9 +42,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
-from gear_control.errors import MeasurementError
+from gear_control.errors import LawError, MeasurementError
 from gear_control.law import clip_spool, LinearLaw, spool_for_force, StrutSample, ValveModel
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import param, Params
@@ -92,6 +92,11 @@ class CompensatedSkyhook:
     Params = CompensatedSkyhookParams
     #: The gains ``gear-hil tune --controller`` searches, with their bounds.
     TUNABLE = {'damping_fraction': (0.0, 0.95), 'skyhook_damping_n_s_per_m': (0.0, 1.0e5)}
+    #: What may change while the law runs (gear_control.live): every gain and model value
+    #: but the valve's porting (force_sign).
+    LIVE = ('damping_fraction', 'strut_damping_n_s_per_m', 'skyhook_damping_n_s_per_m',
+            'spring_n_per_m', 'velocity_leak_time_constant_s', 'valve.gain_n_per_m2',
+            'valve.spool_limit_m')
 
     def __init__(self, params: CompensatedSkyhookParams, dt_s: float):
         self._setup((params,), dt_s, ())
@@ -123,20 +128,44 @@ class CompensatedSkyhook:
         self.dt_s = float(dt_s)
         self.shape = shape
         self._scalar = shape == ()
+        self.needs_imu = any(p.skyhook_damping_n_s_per_m != 0.0 for p in params)
+        self._set_coefficients(params)
+        self.reset()
+
+    def _set_coefficients(self, params: tuple[CompensatedSkyhookParams, ...]) -> None:
         coef = []
         for p in params:
-            lam = math.exp(-dt_s / p.velocity_leak_time_constant_s)
+            lam = math.exp(-self.dt_s / p.velocity_leak_time_constant_s)
             coef.append((lam, p.velocity_leak_time_constant_s * (1.0 - lam),
                          p.damping_fraction * p.strut_damping_n_s_per_m,
                          p.skyhook_damping_n_s_per_m, p.spring_n_per_m,
                          p.valve.gain_n_per_m2, p.valve.spool_limit_m, p.valve.force_sign))
-        self.needs_imu = any(p.skyhook_damping_n_s_per_m != 0.0 for p in params)
+        self.params = params
         if self._scalar:
             self._coef = coef[0]
         else:
             (self._lam, self._gain, self._cd, self._csky, self._kc, self._k, self._lim,
              self._sign) = (np.array(c, dtype=float) for c in zip(*coef))
-        self.reset()
+
+    def retune(self, params) -> Callable[[], None]:
+        """Prepare new gains (one gear's parameters, or one per gear for a bank).
+
+        Returns the function that commits them; the next update uses them. The velocity
+        estimate v carries on (a new leak tau changes how it evolves, not its value), so
+        the law continues without a bump; each force term acts with its new gain at once.
+        Refused (:class:`~gear_control.errors.LawError`): a new valve porting, or a
+        skyhook damping on a law started without the IMU (c_sky = 0: it reads none).
+        """
+        new = (params,) if isinstance(params, CompensatedSkyhookParams) else tuple(params)
+        if len(new) != len(self.params) or not all(
+                isinstance(p, CompensatedSkyhookParams) for p in new):
+            raise TypeError(f'params must be {len(self.params)} CompensatedSkyhookParams')
+        if any(p.valve.force_sign != old.valve.force_sign for p, old in zip(new, self.params)):
+            raise LawError('valve.force_sign cannot change while the law runs')
+        if not self.needs_imu and any(p.skyhook_damping_n_s_per_m != 0.0 for p in new):
+            raise LawError('skyhook_damping_n_s_per_m: the law was started without the IMU '
+                           '(skyhook damping 0); restart it with a skyhook damping to use it')
+        return lambda: self._set_coefficients(new)
 
     def reset(self) -> None:
         """Clear the velocity estimate and the terms."""

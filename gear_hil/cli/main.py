@@ -26,8 +26,8 @@ from typing import Sequence
 from gear_control.errors import LawError
 from gear_hil import __version__
 from gear_hil.base.errors import CommandLineError, GearHilError, ParameterError
-from gear_hil.cli import (analyze, bench, conformance, demo, paper, recover, replay, report, run,
-                          simulate, tune)
+from gear_hil.cli import (analyze, bench, conformance, demo, paper, param, recover, replay,
+                          report, run, simulate, tune)
 from gear_hil.cli.api import EXIT_BAD_INPUT, flag_message
 from runway_gen.errors import RunwayError
 
@@ -35,7 +35,7 @@ from runway_gen.errors import RunwayError
 #: Each module has ``HELP``, ``add_arguments(parser)`` and ``main(args) -> int``.
 VERBS = {'simulate': simulate, 'run': run, 'demo': demo, 'bench': bench, 'report': report,
          'paper': paper, 'tune': tune, 'analyze': analyze, 'recover': recover,
-         'conformance': conformance, 'replay': replay}
+         'conformance': conformance, 'replay': replay, 'param': param}
 
 
 class _Parser(argparse.ArgumentParser):

@@ -15,14 +15,15 @@
 """ROS parameters declared from the parameter dataclasses (rclpy side of gear_hil.base.params).
 
 Every leaf of a :class:`gear_hil.base.params.Params` class becomes one ROS parameter with the
-same dotted name, type, default, description (with unit) and range, read-only by default:
+same dotted name, type, default, description (with unit) and range, read-only by default
+(a law's live parameters are writable):
 the single declaration serves the offline simulator, YAML files and the nodes alike.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Collection
 
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.params import (describe_values, from_mapping, INT64_MAX, INT64_MIN, nested,
@@ -51,8 +52,11 @@ def _descriptor(row: dict[str, Any], read_only: bool) -> ParameterDescriptor:
 
 def declare_params(node: Node, cls: type[Params], prefix: str = '',
                    defaults: Params | None = None, read_only: bool = True,
-                   complete: bool = True) -> Params:
+                   complete: bool = True, writable: Collection[str] = ()) -> Params:
     """Declare every leaf of ``cls`` on ``node`` and return the validated values.
+
+    The leaves named in ``writable`` (dotted, without ``prefix``: a law's live parameters,
+    gear_control.live) are declared writable whatever ``read_only`` says.
 
     Raises :class:`ParameterError` (one line naming the parameter) on a wrong type or an
     out-of-range value, from rclpy's own checks or from the dataclass validation, and,
@@ -65,8 +69,9 @@ def declare_params(node: Node, cls: type[Params], prefix: str = '',
     for row in rows:
         name = prefix + row['name']
         try:
+            descriptor = _descriptor(row, read_only and row['name'] not in writable)
             declared[row['name']] = node.declare_parameter(name, row['default'],
-                                                           _descriptor(row, read_only)).value
+                                                           descriptor).value
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
             raise ParameterError(name, str(exc).splitlines()[0]) from None
     try:

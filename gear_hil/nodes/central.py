@@ -34,6 +34,7 @@ from gear_hil.contract import messages as itf
 from gear_hil.nodes.answers import answer, end_of_run, watch_imu
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_central_law
+from gear_hil.nodes.live_params import serve
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
 from gear_hil.nodes.step_samples import StepSamples
 from rclpy.clock import Clock, ClockType
@@ -54,6 +55,7 @@ class CentralControllerNode(Node):
         pub = itf.publisher_factory(self, cfg.realtime)
         self.pub_valve = [pub(itf.valve_topic(g)) for g in GEARS]
         self.pub_diag = pub(itf.DIAGNOSTICS)
+        self.live = serve(self, self.law, self.safe.gears, self.pub_diag)  # ros2 param set
         self.strut = [itf.RAW[itf.strut_topic(g)] for g in GEARS]
         self.valve = [itf.RAW[itf.valve_topic(g)] for g in GEARS]
         self.steps = StepSamples(len(GEARS), 4)

@@ -20,15 +20,18 @@
 The PID's parameters are ``pid.*`` (:class:`~gear_hil.contract.node_params.PidNodeParams`),
 as they always were; another law's are its ``Params`` fields under ``law.``, each gear's
 defaults those of the law for that gear, declared with their types, ranges and units.
+The law's live parameters (its ``LIVE``, gear_control.live) are declared writable;
+gear_hil.nodes.live_params serves them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 from gear_control.errors import LawError
 from gear_control.laws import load_law
+from gear_control.live import live_fields, spec_live_fields
 from gear_control.params import ControllerParams
 from gear_control.pid import PidLaw
 from gear_hil.base.errors import ParameterError
@@ -51,6 +54,13 @@ class NodeLaw:
     law: Any
     law_params: Params
     limit_m: float
+    #: The ROS prefix of ``law_params`` (``pid.`` or ``law.``) and its live fields
+    #: (writable; gear_control.live), which ``to_law`` turns into what the law's
+    #: ``retune`` takes; ``limit_field``: the field that is also the command limit.
+    prefix: str = LAW_PREFIX
+    live: tuple[str, ...] = ()
+    to_law: Callable[[Params], Any] | None = None
+    limit_field: str | None = None
 
 
 def _controller_name(node: Node, default: str) -> str:
@@ -75,7 +85,8 @@ def declare_central_law(node: Node, default: str = 'lqr') -> NodeLaw:
 
     """
     return _declare(node, _controller_name(node, default), lambda spec: spec.params(),
-                    lambda spec, params, dt_s: spec.bank(params, dt_s, None))
+                    lambda spec, params, dt_s: spec.bank(params, dt_s, None),
+                    spec_live_fields, lambda spec: None if spec.centralised else spec.per_gear)
 
 
 def declare_law(node: Node, gear: str) -> NodeLaw:
@@ -89,9 +100,12 @@ def declare_law(node: Node, gear: str) -> NodeLaw:
     """
     name = _controller_name(node, 'pid')
     if name == 'pid':
+        live = live_fields(PidLaw)
         cfg = declare_params(node, PidNodeParams,
-                             defaults=PidNodeParams(pid=getattr(ControllerParams(), gear)))
-        return NodeLaw(name, cfg, PidLaw(cfg.pid, cfg.dt_s), cfg.pid, cfg.pid.output_limit_m)
+                             defaults=PidNodeParams(pid=getattr(ControllerParams(), gear)),
+                             writable={f'pid.{f}' for f in live})
+        return NodeLaw(name, cfg, PidLaw(cfg.pid, cfg.dt_s), cfg.pid, cfg.pid.output_limit_m,
+                       'pid.', live, limit_field='output_limit_m')
 
     def one_gear(spec):
         if spec.centralised:
@@ -99,20 +113,28 @@ def declare_law(node: Node, gear: str) -> NodeLaw:
                            f'(ros2 run gear_hil central_controller_node -p controller:={name})')
         return getattr(spec.params(), gear)
     return _declare(node, name, one_gear,
-                    lambda spec, params, dt_s: spec.construct(params, dt_s, gear))
+                    lambda spec, params, dt_s: spec.construct(params, dt_s, gear),
+                    lambda spec: live_fields(spec.law_class), lambda spec: None)
 
 
-def _declare(node: Node, name: str, defaults_of, build) -> NodeLaw:
-    """Declare the node's and the law's parameters (``defaults_of(spec)``); ``build`` it."""
+def _declare(node: Node, name: str, defaults_of, build, live_of, to_law_of) -> NodeLaw:
+    """Declare the node's and the law's parameters (``defaults_of(spec)``); ``build`` it.
+
+    ``live_of(spec)``: the live fields, declared writable; ``to_law_of(spec)``: what turns
+    the parameters into the argument of the law's ``retune`` (None: themselves).
+    """
     cfg = declare_params(node, ControllerNodeParams, complete=False)
     try:
         spec = load_law(name)
         defaults = defaults_of(spec)
     except LawError as exc:
         raise ParameterError('controller', str(exc)) from None
-    law_params = declare_params(node, type(defaults), prefix=LAW_PREFIX, defaults=defaults)
+    live = live_of(spec)
+    law_params = declare_params(node, type(defaults), prefix=LAW_PREFIX, defaults=defaults,
+                                writable=live)
     try:
         law = build(spec, law_params, cfg.dt_s)
     except LawError as exc:
         raise ParameterError('controller', str(exc)) from None
-    return NodeLaw(name, cfg, law, law_params, cfg.command_limit_m)
+    return NodeLaw(name, cfg, law, law_params, cfg.command_limit_m, LAW_PREFIX, live,
+                   to_law_of(spec))

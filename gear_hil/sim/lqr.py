@@ -62,9 +62,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 import functools
 import math
-from typing import Any
+from typing import Any, Callable
 
-from gear_control.errors import MeasurementError
+from gear_control.errors import LawError, MeasurementError
 from gear_control.law import CentralisedLinearLaw, StrutSample, ValveModel
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
@@ -289,6 +289,10 @@ class Lqr:
     TUNABLE = {'pitch_accel_scale_rad_per_s2': (0.05, 5.0),
                'roll_accel_scale_rad_per_s2': (0.05, 5.0),
                'travel_scale_m': (0.01, 1.0), 'force_scale_fraction': (0.5, 50.0)}
+    #: What may change while the law runs (gear_control.live): the gain margin alone. Every
+    #: other parameter is part of the design (the Riccati solutions, 3 to 6 ms each), so a
+    #: new weight is a new design: set it before the run (``gear-hil tune`` offline).
+    LIVE = ('gain_margin',)
 
     def __init__(self, params: LqrParams, dt_s: float, batch: int | None = None):
         if isinstance(dt_s, bool) or not isinstance(dt_s, (int, float)) \
@@ -309,6 +313,22 @@ class Lqr:
         # Fuselage vertical velocity at the attachment points, from the estimated state.
         self._attach_v_t = geometry_matrix(PlantParams().airframe)[:, :3].T
         self.reset()
+
+    def retune(self, params: LqrParams) -> Callable[[], None]:
+        """Prepare a new gain margin; return the function that commits it.
+
+        The estimate and the force sent carry on: the next demand is the same design's,
+        divided by the new m. Any other change is a new design and is refused (LawError).
+        """
+        if not isinstance(params, LqrParams):
+            raise TypeError(f'params must be {LqrParams.__name__}, got {type(params).__name__}')
+        if params.replace(gain_margin=self.params.gain_margin) != self.params:
+            raise LawError('only gain_margin can change while the lqr runs: any other '
+                           'parameter is a new design (set it before the run)')
+
+        def commit() -> None:
+            self.params = params
+        return commit
 
     @classmethod
     def bank(cls, params: LqrParams, dt_s: float, batch: int | None = None) -> Lqr:

@@ -38,7 +38,9 @@ def test_a_law_is_declared_with_its_gears_defaults_and_overrides(ros):
     assert left.get_parameter('law.valve.gain_n_per_m2').value == 2.0e10
     assert not nose.has_parameter('pid.gains.kp')  # the PID's are not declared
     desc = left.describe_parameter('law.damping_fraction')
-    assert desc.read_only and desc.floating_point_range[0].to_value == 1.0
+    # A live parameter (gear_control.live) is writable; the others are read-only.
+    assert not desc.read_only and desc.floating_point_range[0].to_value == 1.0
+    assert left.describe_parameter('law.valve.force_sign').read_only
 
 
 def test_a_law_node_answers_each_sample_as_the_law_offline(ros):

@@ -1,0 +1,101 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""A controller node's live parameters over ROS (the rclpy side of gear_control.live).
+
+:func:`serve` starts the node's standard parameter services (``ros2 param``, ``gear-hil
+param``) when its law has live parameters, and registers the set callbacks: rclpy checks
+the type, range and read-only flag of each parameter, then the on-set callback validates
+the whole request as one change (:meth:`~gear_control.live.LiveLaw.prepare`; refused: the
+one-line reason, nothing changed), and the post-set callback, once rclpy has taken the
+values, commits it: the node's next sample runs with it. Each change goes on /diagnostics
+as the status ``<node name>: parameters``, stamped with the last sample answered before
+it (the change applies from the next stamp on); the recorder records it.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from gear_control.live import Change, LiveLaw, value_at
+from gear_hil.base.errors import ParameterError
+from gear_hil.contract import messages as itf
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter_service import ParameterService
+
+#: The task of the status a change is reported in (``pid_left_main: parameters``).
+TASK = 'parameters'
+
+
+class LiveParams:
+    """The set callbacks of one node's live parameters (see the module docstring)."""
+
+    def __init__(self, node: Node, live: LiveLaw, safes: Sequence, pub_diag):
+        self.node, self.live, self.safes, self.pub_diag = node, live, list(safes), pub_diag
+        self.status_name = f'{node.get_name()}: {TASK}'
+        self.changes = 0
+        self._pending: tuple[tuple[str, ...], Change] | None = None
+        # rclpy declares use_sim_time writable; these nodes stamp by the samples, not by
+        # the node clock: read-only, so that every writable parameter is a live one.
+        node.set_descriptor('use_sim_time', ParameterDescriptor(
+            type=ParameterType.PARAMETER_BOOL, read_only=True,
+            description='not used: the controller stamps by its samples'))
+        node.add_on_set_parameters_callback(self._check)
+        node.add_post_set_parameters_callback(self._commit)
+        if getattr(node, '_parameter_service', None) is None:  # lean() turned them off
+            node._parameter_service = ParameterService(node)
+
+    def _check(self, params) -> SetParametersResult:
+        self._pending = None
+        try:
+            change = self.live.prepare({p.name: p.value for p in params})
+        except ParameterError as exc:
+            self.node.get_logger().warning(f'parameters refused: {exc}')
+            return SetParametersResult(successful=False, reason=str(exc))
+        self._pending = tuple(p.name for p in params), change
+        return SetParametersResult(successful=True)
+
+    def _commit(self, params) -> None:
+        pending, self._pending = self._pending, None
+        if pending is None or pending[0] != tuple(p.name for p in params):
+            return  # not a request this callback checked (cannot happen: it checks all)
+        change = pending[1]
+        self.live.apply(change)
+        self.changes += 1
+        stamps = [s.last_stamp_ns for s in self.safes if s.last_stamp_ns is not None]
+        stamp = max(stamps, default=0)
+        self.pub_diag.publish(itf.diagnostics_msg(
+            stamp, self.status_name, itf.OK, f'set {change.summary()}',
+            {**{name: value for name, value in change.values.items()},
+             'changes': self.changes}))
+        self.node.get_logger().info(f'parameters set after t = {stamp / 1e9:.6g} s: '
+                                    f'{change.summary()}')
+
+
+def serve(node: Node, law, safes: Sequence, pub_diag) -> LiveParams | None:
+    """Serve the live parameters of ``law`` (a NodeLaw) on ``node``; None if it has none.
+
+    ``safes`` are the node's SafeControllers (their last stamps date a change; a PID's
+    ``output_limit_m`` is their command limit too); ``pub_diag`` its /diagnostics publisher.
+    """
+    if not law.live:
+        return None
+
+    def on_commit(params) -> None:
+        for safe in safes:
+            safe.limit_m = float(value_at(params, law.limit_field))
+    live = LiveLaw(law.law, law.law_params, law.live, law.prefix, law.to_law,
+                   on_commit if law.limit_field else None)
+    return LiveParams(node, live, safes, pub_diag)
