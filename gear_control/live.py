@@ -113,7 +113,7 @@ class LiveLaw:
 
     @property
     def names(self) -> tuple[str, ...]:
-        """The live parameters' full names (with the prefix)."""
+        """Return the ROS names of the live parameters (prefix and field)."""
         return tuple(self.prefix + name for name in self.live)
 
     def prepare(self, changes: Mapping[str, Any]) -> Change:

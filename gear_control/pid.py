@@ -338,8 +338,9 @@ class DiscretePid:
         ``params`` is one :class:`PidParams` (a single controller) or one per gear (a bank).
         Only the gains and ``output_limit_m`` may differ from the running ones (the set
         point, the derivative filter and the anti-windup strategy define the state:
-        :class:`~gear_control.errors.LawError` otherwise). Everything is computed here; the returned function
-        only assigns, and the next :meth:`update` runs the new law without a bump:
+        :class:`~gear_control.errors.LawError` otherwise). Everything is computed here;
+        the returned function only assigns, and the next :meth:`update` runs the new law
+        without a bump:
 
         - the integral is stored as its term I (m), so a new ki changes its slope, not I;
         - the derivative term D_(k-1) is kept: its state w becomes a D_(k-1) - c' e_(k-1)

@@ -78,8 +78,7 @@ class LiveParams:
         stamp = max(stamps, default=0)
         self.pub_diag.publish(itf.diagnostics_msg(
             stamp, self.status_name, itf.OK, f'set {change.summary()}',
-            {**{name: value for name, value in change.values.items()},
-             'changes': self.changes}))
+            {**change.values, 'changes': self.changes}))
         self.node.get_logger().info(f'parameters set after t = {stamp / 1e9:.6g} s: '
                                     f'{change.summary()}')
 

@@ -63,7 +63,7 @@ def test_param_lists_gets_and_sets_a_running_node_and_refuses_in_one_line(capsys
         for args, line in [
                 (('dt_s', '0.002'), 'parameter dt_s of node /pid_cli is read-only'),
                 (('nope', '1'), 'unknown parameter nope of node /pid_cli'),
-                (('pid.gains.kp', 'fast'), "node /pid_cli refused pid.gains.kp = fast: Wrong "
+                (('pid.gains.kp', 'fast'), 'node /pid_cli refused pid.gains.kp = fast: Wrong '
                  "parameter type, expected 'Type.DOUBLE' got 'Type.STRING'")]:
             assert _call(capsys, 'set', 'pid_cli', *args) == (2, '', f'gear-hil: error: {line}\n')
         code = main(['param', 'get', 'pid_nobody', 'x', '--timeout', '0.5'])

@@ -192,7 +192,7 @@ def test_a_set_during_a_real_time_run_changes_the_commands_from_the_next_samples
             continue
         kp = 0.2 if t <= set_ns else 0.05
         want = float(np.clip(kp * (0.0 - s[t][0]), -limit, limit))
-        if cmd == SAFE_VALVE_M and want != SAFE_VALVE_M:  # the safe position: a stale-data fault (real time)
+        if cmd == SAFE_VALVE_M and want != SAFE_VALVE_M:  # a stale-data fault (real time)
             continue
         assert cmd == want, (t, set_ns, cmd, want)
         before, after = before + (t <= set_ns), after + (t > set_ns)
