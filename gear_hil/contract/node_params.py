@@ -114,7 +114,11 @@ class ControllerNodeParams(Params):
 
 @dataclass(frozen=True)
 class PidNodeParams(ControllerNodeParams):
-    """pid_node parameters with the paper's PID (``controller`` pid, the default)."""
+    """pid_node parameters with the paper's PID (``controller`` pid, the default).
+
+    ``pid``'s gains and ``output_limit_m`` are live: writable while the node runs
+    (gear_control.live); the rest is read-only.
+    """
 
     pid: PidParams = param(PidParams(), "the gear's PID (defaults: the paper's gains)")
 

@@ -41,7 +41,7 @@ def test_the_help_lists_the_verbs_in_the_registry_order():
     sub = next(a for a in build_parser()._actions if a.dest == 'command')
     assert list(sub.choices) == list(VERBS) == [
         'simulate', 'run', 'demo', 'bench', 'report', 'paper', 'tune', 'analyze', 'recover',
-        'conformance', 'replay']
+        'conformance', 'replay', 'param']
 
 
 def _imported(path):
