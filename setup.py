@@ -29,6 +29,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/config/controllers', glob('config/controllers/*.yaml')),
+        # PlotJuggler and Foxglove layouts (docs/analysis.md, "Looking at a run")
+        ('share/' + package_name + '/config/layouts', glob('config/layouts/*')),
     ],
     # The paper page's template and phrases (gear_hil.analysis.paper_page), read with
     # importlib.resources.
@@ -50,6 +52,7 @@ setup(
             'central_controller_node = gear_hil.nodes.central:main',
             'recorder_node = gear_hil.nodes.recorder:main',
             'fault_node = gear_hil.nodes.fault:main',
+            'live_node = gear_hil.nodes.live:main',
             # Command-line tool: one verb per module of gear_hil.cli (gear-hil --help)
             'gear-hil = gear_hil.cli.main:main',
         ],

@@ -65,8 +65,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--on-controller-loss', choices=['fail', 'passive'],
                         help='lockstep, a controller timed out: fail the run (default) or go on '
                         'with that gear passive')
+    parser.add_argument('--live', action='store_true',
+                        help='stream the run to Foxglove over WebSocket while it runs '
+                        '(ws://127.0.0.1:8765; docs/analysis.md, "Looking at a run")')
+    parser.add_argument('--live-port', type=int, default=8765, metavar='N',
+                        help='--live: TCP port of the WebSocket server (default 8765)')
+    parser.add_argument('--live-host', default='127.0.0.1', metavar='ADDR',
+                        help='--live: address to listen on (default 127.0.0.1, this machine '
+                        'only; 0.0.0.0 opens it to the network, unauthenticated)')
     add_runway_source(parser)
     add_controller_options(parser)
+
+
+def check_live_port(host: str, port: int) -> None:
+    """Raise CommandLineError unless a server could listen on ``host``:``port`` now."""
+    import socket
+
+    if not 1 <= port <= 65535:
+        raise CommandLineError(f'--live-port: must be in 1..65535, got {port}')
+    try:
+        with socket.socket(socket.AF_INET6 if ':' in host else socket.AF_INET) as sock:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            sock.bind((host, port))
+    except OSError as exc:
+        raise CommandLineError(f'--live-port: cannot listen on {host}:{port} '
+                               f'({exc.strerror or exc}); choose another port') from None
 
 
 def main(args: argparse.Namespace) -> int:
@@ -98,6 +121,10 @@ def main(args: argparse.Namespace) -> int:
             raise CommandLineError(f'--scenario: {late[0].action} {late[0].node} at '
                                    f"{late[0].at_s:g} s is after the run's last step "
                                    f'({last_s:g} s)')
+    live = None
+    if args.live:
+        check_live_port(args.live_host, args.live_port)
+        live = (args.live_host, args.live_port)
     out = new_output(args.out, 'run')
     runway, source = runway_source(args, config)
     if runway is not None:
@@ -111,16 +138,27 @@ def main(args: argparse.Namespace) -> int:
     if args.cpu_layout == 'split' and not layout(os.sched_getaffinity(0), 'split'):
         print('gear-hil run: --cpu-layout split needs two CPUs; this process has one, so '
               'nothing is pinned', file=sys.stderr)
+    if live is not None:
+        from gear_hil.contract.node_params import live_url
+
+        url = live_url(*live)
+        print(f'gear-hil run: live view on {url}: in Foxglove, Open connection > Foxglove '
+              f'WebSocket > {url} (layout: config/layouts/gear_hil.foxglove.json)',
+              file=sys.stderr)
     with progress_bar(f'run {config.mode}', args.quiet) as bar:
         outcome = run_distributed(config, out, realtime=args.realtime, domain_id=args.domain_id,
                                   timeout_s=args.timeout, progress=bar,
                                   profile=runway.profile if runway is not None else None,
                                   runway_source=source, scenario=scenario,
                                   plant_options=plant_options, cpu_layout=args.cpu_layout,
-                                  cpu_dma_latency_us=args.cpu_dma_latency_us, law=law)
+                                  cpu_dma_latency_us=args.cpu_dma_latency_us, law=law,
+                                  live=live)
     failed = outcome.failures()
     for line in failed:
         print(line, file=sys.stderr)
+    if outcome.live_exit:  # the run went on without its live view
+        print(f'gear-hil run: live_node exited with code {outcome.live_exit} (log: '
+              f'{outcome.log_dir / "live_node.log"}); the recording is complete', file=sys.stderr)
     if len(outcome.recordings) > 1:
         print('gear-hil run: the recorder was restarted; the run is in '
               + ', '.join(str(p) for p in outcome.recordings), file=sys.stderr)

@@ -111,6 +111,12 @@ def publisher_factory(node, realtime: bool):
 NEWEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                         reliability=ReliabilityPolicy.BEST_EFFORT,
                         durability=DurabilityPolicy.VOLATILE)
+#: For a viewer (live_node, the Foxglove stream): best effort, so no writer resends to it or
+#: waits for its acknowledgements, and a viewer that falls behind loses samples instead of
+#: holding anything up. Compatible with the reliable writers.
+VIEWER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                        reliability=ReliabilityPolicy.BEST_EFFORT,
+                        durability=DurabilityPolicy.VOLATILE)
 
 
 def subscription_factory(node, realtime: bool, raw: bool = False):

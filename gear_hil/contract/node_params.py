@@ -156,6 +156,28 @@ class RecorderParams(Params):
 
 
 @dataclass(frozen=True)
+class LiveParams(Params):
+    """live_node parameters (all read-only): the run streamed to Foxglove over WebSocket."""
+
+    host: str = param('127.0.0.1', 'address the WebSocket server listens on (127.0.0.1: this '
+                      'machine only; 0.0.0.0: every interface)')
+    port: int = param(8765, 'TCP port of the WebSocket server (0: any free port)', min=0,
+                      max=65535)
+    imu: bool = param(False, 'stream the airframe IMU topics too (the plant publishes them)')
+    realtime: bool = param(False, 'real-time run (the subscriptions are best effort either way)')
+    backlog_messages: int = param(1024, 'messages queued per client before the oldest are '
+                                  'dropped (a slow client loses messages, never slows the run)',
+                                  min=1, max=1_000_000)
+    cpu_affinity: str = cpu_affinity_param()
+
+
+def live_url(host: str, port: int) -> str:
+    """Return the URL a Foxglove client opens for live_node's server (``ws://host:port``)."""
+    host = '127.0.0.1' if host in ('', '0.0.0.0') else host
+    return f'ws://[{host}]:{port}' if ':' in host else f'ws://{host}:{port}'
+
+
+@dataclass(frozen=True)
 class FaultNodeParams(Params):
     """fault_node parameters (all read-only)."""
 

@@ -60,21 +60,26 @@ import yaml
 MODULES = {'runway_node': 'runway_gen.node', 'plant_node': 'gear_sim.node',
            'pid_node': 'gear_control.node', 'recorder_node': 'gear_hil.nodes.recorder',
            'central_controller': 'gear_hil.nodes.central',
-           'fault_node': 'gear_hil.nodes.fault', 'supervisor': 'gear_hil.nodes.supervisor'}
+           'fault_node': 'gear_hil.nodes.fault', 'supervisor': 'gear_hil.nodes.supervisor',
+           'live_node': 'gear_hil.nodes.live'}
 GRACE_S = 10.0
 #: How long the supervisor node may take to be matched by the recorder before the plant
 #: starts anyway (wall seconds).
 SUPERVISOR_MATCH_S = 10.0
 #: Processes no step waits for: the recorder only has to keep up on average, and the runway
 #: runs ahead. Running them at a lower CPU priority leaves the plant -> pid -> plant round
-#: trip the cores when it needs them (docs/performance.md).
-OFF_CRITICAL_PATH = ('recorder_node', 'runway_node')
+#: trip the cores when it needs them (docs/performance.md). live_node (``--live``) only
+#: watches: nothing waits for it at all.
+OFF_CRITICAL_PATH = ('recorder_node', 'runway_node', 'live_node')
 NICE = 10
 #: Real time, the plant killed for good: wall seconds the others run on, reporting the loss.
 PLANT_LOSS_GRACE_S = 2.0
 #: A restarted plant starts this far past the newest /clock the supervisor saw, which lags
 #: the plant by up to its 5 ms period plus the run loop's 10 ms: no step is published twice.
 PLANT_RESTART_MARGIN_S = 0.05
+#: Wall seconds the run waits for live_node's WebSocket server before it starts the others
+#: anyway (so that a client can connect before step 0).
+LIVE_START_S = 30.0
 
 
 @dataclass
@@ -93,6 +98,8 @@ class RunOutcome:
     events: list[ProcessEvent] = field(default_factory=list)
     recordings: list[Path] = field(default_factory=list)
     timed_out: bool = False
+    #: live_node's exit code (``--live``; None without it). It never fails the run.
+    live_exit: int | None = None
 
     @property
     def ok(self) -> bool:
@@ -147,7 +154,8 @@ def controller_names(params: dict) -> list[str]:
 
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
                     run_config: dict, plant_options: dict | None = None,
-                    cpus: dict[str, str] | None = None, law: LawSetup | None = None) -> dict:
+                    cpus: dict[str, str] | None = None, law: LawSetup | None = None,
+                    live: tuple[str, int] | None = None) -> dict:
     """Return the ROS params file of every node, built from one run configuration.
 
     ``plant_options``: more PlantNodeParams fields (e.g. ``controller_timeout_s``,
@@ -155,9 +163,10 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
     :func:`gear_hil.base.cpus.layout` (each node's ``cpu_affinity``); None or ``{}`` pins nothing.
     ``law``: the controllers' law (None: the PID of ``config.controller``), its name as
     ``controller`` and each gear's parameters under ``law`` (gear_hil.nodes.law_params).
+    ``live``: (host, port) of live_node's WebSocket server (``--live``; None: no live_node).
     """
     from gear_hil.base.params import from_mapping
-    from gear_hil.contract.node_params import (ControllerNodeParams, PidNodeParams,
+    from gear_hil.contract.node_params import (ControllerNodeParams, LiveParams, PidNodeParams,
                                                PlantNodeParams, RecorderParams,
                                                RunwayNodeParams)
 
@@ -176,6 +185,8 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
     if imu:  # contract v1.1: a law that needs the airframe IMU
         params['plant_node'] = params['plant_node'].replace(publish_imu=True)
         params['recorder_node'] = params['recorder_node'].replace(imu=True)
+    if live is not None:  # it streams what the recorder records
+        params['live_node'] = LiveParams(host=live[0], port=live[1], realtime=realtime, imu=imu)
     passive = config.mode == 'passive'
     # A law's commands are clipped to the valve's travel, as offline (the PID's to its own
     # output limit).
@@ -232,7 +243,7 @@ class DistributedRun:
                  profile=None, runway_source: dict | None = None,
                  scenario=None, plant_options: dict | None = None,
                  cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
-                 law: LawSetup | None = None):
+                 law: LawSetup | None = None, live: tuple[str, int] | None = None):
         out_path = Path(out_path)
         run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
                       'versions': versions(), 'git_commit': git_commit()}
@@ -247,7 +258,7 @@ class DistributedRun:
         plant_options = {**(plant_options or {}), 'cpu_dma_latency_us': cpu_dma_latency_us}
         log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
         params = node_parameters(config, realtime, out_path, run_config, plant_options, cpus,
-                                 law)
+                                 law, live)
         if profile is not None:
             from runway_gen import write_profile_csv
 
@@ -279,6 +290,8 @@ class DistributedRun:
         self.children: list[Child] = []
         self.current: dict[str, Child] = {}
         self.supervisor: Supervisor | None = None
+        #: live_node (``live``): started first, never in ``current`` (no run waits for it).
+        self.live: Child | None = None
         self.faults = FaultPlan(scenario, config.dt_s, out_path)
         self.interrupted = False
         self.plant_finished = False
@@ -323,6 +336,9 @@ class DistributedRun:
         if self._previous is not None or self.outcome is not None:
             raise RuntimeError('a DistributedRun starts once')
         self._previous = terminate_as_interrupt()
+        if 'live_node' in self.params:
+            self.live = self._start('live_node', self.command('live_node'))
+            _wait_listening(self.live, LIVE_START_S)
         if self.faults.pending:
             self.supervisor = Supervisor(self._start(
                 'supervisor', supervisor_command(self.scenario, self.realtime), pipes=True))
@@ -478,7 +494,8 @@ class DistributedRun:
         self.outcome = RunOutcome(self.out_path, codes, counts, self.config.n_steps,
                                   self.log_dir, self.interrupted, lost, extra,
                                   self.plant_finished, self.faults.events,
-                                  self.faults.recordings, self.timed_out)
+                                  self.faults.recordings, self.timed_out,
+                                  None if self.live is None else self.live.popen.returncode)
         return self.outcome
 
     def __enter__(self) -> DistributedRun:
@@ -505,7 +522,8 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                     profile=None, runway_source: dict | None = None,
                     scenario=None, plant_options: dict | None = None,
                     cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
-                    law: LawSetup | None = None) -> RunOutcome:
+                    law: LawSetup | None = None,
+                    live: tuple[str, int] | None = None) -> RunOutcome:
     """Start the six processes, run the scenario, stop everything; never raises on a child.
 
     ``profile`` (a runway_gen.Profile) replaces the random runway: it is written to the
@@ -516,13 +534,14 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     the processes on the CPUs this process may use (gear_hil.base.cpus: ``none``, or ``split``,
     the control loop on a CPU of its own); the plant holds ``cpu_dma_latency_us`` (PM QoS; -1,
     the default: none) while it runs. ``law`` replaces the controllers' PID by another law
-    (gear_control.laws). One :class:`DistributedRun`, from start to stop.
+    (gear_control.laws). ``live`` (host, port) streams the run to Foxglove (gear_hil.nodes.live).
+    One :class:`DistributedRun`, from start to stop.
     """
     with DistributedRun(config, out_path, realtime=realtime, domain_id=domain_id,
                         timeout_s=timeout_s, progress=progress, profile=profile,
                         runway_source=runway_source, scenario=scenario,
                         plant_options=plant_options, cpu_layout=cpu_layout,
-                        cpu_dma_latency_us=cpu_dma_latency_us, law=law) as run:
+                        cpu_dma_latency_us=cpu_dma_latency_us, law=law, live=live) as run:
         run.wait()
     return run.outcome
 
@@ -561,6 +580,26 @@ def supervisor_command(scenario, realtime: bool) -> list[str]:
     clock = in_topic('/clock') if '/clock' in scenario.faulted_topics() else '/clock'
     return [sys.executable, '-m', MODULES['supervisor'], *(['--realtime'] if realtime else []),
             '--clock-topic', clock, '--ros-args', '-r', '__node:=gear_hil_supervisor']
+
+
+def _wait_listening(live: Child, timeout_s: float) -> None:
+    """Wait until live_node listens (its log gives the URL), for up to ``timeout_s``.
+
+    Raises GearHilError with the node's last line if it exited first (a port in use).
+    """
+    from gear_hil.base.errors import GearHilError
+
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        code = live.poll()
+        text = live.log_path.read_text(errors='replace') if live.log_path.exists() else ''
+        if 'live view on ' in text:
+            return
+        if code is not None:
+            last = next((ln for ln in reversed(text.splitlines()) if ln.strip()), '')
+            raise GearHilError(f'live_node exited with code {code}: '
+                               f'{last.split("] ", 1)[-1] or "no output"}')
+        time.sleep(0.05)
 
 
 def _progress_of(log_path: Path) -> int:

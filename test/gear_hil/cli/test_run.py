@@ -61,3 +61,34 @@ def test_a_fault_the_run_cannot_have_is_refused_before_anything_starts(
     one_line_error(['run', '--duration', '1', '--settle', '0', '--controller', law,
                     '--scenario', scenario, '--out', tmp_path / 'r.mcap'], needle)
     assert sorted(p.name for p in tmp_path.iterdir()) == ['faults.yaml']
+
+
+def test_the_live_view_is_off_and_on_localhost_8765_by_default():
+    from gear_hil.cli.main import build_parser
+
+    args = build_parser().parse_args(['run'])
+    assert (args.live, args.live_host, args.live_port) == (False, '127.0.0.1', 8765)
+
+
+@pytest.mark.parametrize('port, needle', [
+    (0, '--live-port: must be in 1..65535, got 0'),
+    (70000, '--live-port: must be in 1..65535, got 70000'),
+])
+def test_a_bad_live_port_exits_2_and_writes_nothing(one_line_error, tmp_path, port, needle):
+    one_line_error(['run', '--duration', '1', '--settle', '0', '--out', tmp_path / 'r.mcap',
+                    '--live', '--live-port', port], needle)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_live_port_in_use_exits_2_before_anything_starts(one_line_error, tmp_path):
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(('127.0.0.1', 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        one_line_error(['run', '--duration', '1', '--settle', '0', '--out', tmp_path / 'r.mcap',
+                        '--live', '--live-port', port],
+                       f'--live-port: cannot listen on 127.0.0.1:{port} (Address already in '
+                       'use); choose another port')
+    assert list(tmp_path.iterdir()) == []

@@ -124,3 +124,16 @@ def test_a_law_gets_the_plants_spool_travel_and_no_empty_law_group():
     values = files['pid_nose']['ros__parameters']
     assert 'law' not in values  # rcl refuses an empty map in a params file
     assert values['controller'] == 'mine:Bare' and values['command_limit_m'] == 0.002
+
+
+def test_the_live_view_is_a_node_of_the_run_only_when_asked():
+    from gear_hil.contract.node_params import live_url, LiveParams
+
+    assert 'live_node' not in node_parameters(SimConfig(), False, Path('x.mcap'), {})
+    files = node_parameters(SimConfig(), True, Path('x.mcap'), {}, live=('0.0.0.0', 9000))
+    assert from_mapping(LiveParams, files['live_node']['ros__parameters']) == LiveParams(
+        host='0.0.0.0', port=9000, realtime=True)
+    assert live_url('0.0.0.0', 9000) == 'ws://127.0.0.1:9000'  # where a client on this host goes
+    assert live_url('::1', 8765) == 'ws://[::1]:8765'
+    with pytest.raises(ParameterError, match='port'):
+        from_mapping(LiveParams, {'port': 70000})

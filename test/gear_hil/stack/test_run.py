@@ -19,10 +19,12 @@ import os
 from pathlib import Path
 import re
 import signal
+import socket
 import subprocess
 import sys
 import time
 
+from foxglove_client import FoxgloveClient, FRAME_TIMEOUT_S, free_port  # test/support/
 from gear_hil.analysis.signals import load_run
 from gear_hil.bag.reader import read_run
 from gear_hil.base.gears import GEARS
@@ -60,14 +62,19 @@ def lockstep_run(gear_hil_cli, tmp_path_factory):
     d = tmp_path_factory.mktemp('run')
     out = d / 'run.mcap'
     # Split CPUs and idle CPUs held to 0 us here (neither is the default): placement must
-    # not change a result.
+    # not change a result. Nor must a live view with two clients, one of which never reads.
+    port = free_port()
+    client = FoxgloveClient(port)
+    client.start()
     proc = gear_hil_cli('run', *ARGS, '--out', str(out), '--json', '--cpu-layout', 'split',
-                        '--cpu-dma-latency-us', '0', '--domain-id', os.environ['ROS_DOMAIN_ID'])
-    return proc, out
+                        '--cpu-dma-latency-us', '0', '--domain-id', os.environ['ROS_DOMAIN_ID'],
+                        '--live', '--live-port', port)
+    client.join(FRAME_TIMEOUT_S)
+    return proc, out, client
 
 
 def test_lockstep_run_exits_clean_and_loses_nothing(lockstep_run):
-    proc, out = lockstep_run
+    proc, out, _ = lockstep_run
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
     for topic in STEP_TOPICS:
@@ -83,10 +90,53 @@ def test_lockstep_run_exits_clean_and_loses_nothing(lockstep_run):
     assert run.metadata['gear_hil.counts']['/airframe/accel'] == '1500'
 
 
+def test_a_live_run_streams_every_topic_to_a_foxglove_client(lockstep_run):
+    from gear_hil.bag.cdr import cdr_stamp_ns
+    from gear_hil.bag.definitions import message_definition, normalize_type_name
+    from gear_hil.bag.reader import read_messages
+    from gear_hil.contract.topics import recorded_topics, TOPICS
+
+    proc, out, client = lockstep_run
+    assert proc.returncode == 0, proc.stderr
+    assert f'gear-hil run: live view on ws://127.0.0.1:{client.port}: in Foxglove' in proc.stderr
+    assert not client.is_alive() and client.error is None, repr(client.error)
+    assert set(client.channels) == set(recorded_topics())
+    for topic, channel in client.channels.items():
+        type_name = normalize_type_name(TOPICS[topic])
+        assert (channel['encoding'], channel['schemaEncoding']) == ('cdr', 'ros2msg')
+        assert channel['schemaName'] == type_name
+        assert channel['schema'] == message_definition(type_name)  # the recording's schema
+    assert set(STEP_TOPICS) <= {topic for topic, _, _ in client.messages}
+    recorded = {(m.topic, m.log_time_ns, bytes(m.data)) for m in read_messages(out)}
+    for topic, log_time, data in client.messages:
+        assert log_time == cdr_stamp_ns(data)  # log time: the simulation stamp
+        assert (topic, log_time, data) in recorded  # the very bytes DDS carried
+
+
+@pytest.mark.ros
+def test_a_live_view_that_cannot_start_stops_the_run_before_anything_else_starts(tmp_path):
+    from gear_hil.base.errors import GearHilError
+    from gear_hil.sim.simulate import SimConfig
+    from gear_hil.stack.run import DistributedRun
+
+    with socket.socket() as busy:
+        busy.bind(('127.0.0.1', 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        run = DistributedRun(SimConfig(duration_s=1.0, settle_s=0.5), tmp_path / 'r.mcap',
+                             domain_id=int(os.environ['ROS_DOMAIN_ID']), live=('127.0.0.1', port))
+        with pytest.raises(GearHilError, match=f'live_node exited with code 2: invalid parameter '
+                           f'port: cannot listen on 127.0.0.1:{port}: Address already in use'):
+            with run:
+                pass
+    assert [c.name for c in run.children] == ['live_node']
+    assert not (tmp_path / 'r.mcap').exists()
+
+
 def test_rosbags_decodes_every_message_of_the_recording(lockstep_run):
     from rosbags.highlevel import AnyReader
 
-    proc, out = lockstep_run
+    proc, out, _ = lockstep_run
     n = 0
     with AnyReader([Path(out)]) as reader:  # an independent decoder, the raw CDR of the nodes
         for conn, _, raw in reader.messages():
@@ -98,7 +148,7 @@ def test_rosbags_decodes_every_message_of_the_recording(lockstep_run):
 def test_a_split_run_places_the_loop_on_one_cpu_and_holds_idle_latency(lockstep_run):
     from gear_hil.base.cpus import layout, LOOP_NODES
 
-    proc, out = lockstep_run
+    proc, out, _ = lockstep_run
     cpus = layout(os.sched_getaffinity(0), 'split')
     cfg = json.loads(read_run(out).metadata['gear_hil']['config'])
     assert cfg['cpu_layout'] == 'split' and cfg['cpus'] == cpus  # {} on a 1-CPU machine
@@ -119,7 +169,7 @@ def test_a_split_run_places_the_loop_on_one_cpu_and_holds_idle_latency(lockstep_
 
 
 def test_lockstep_equals_the_offline_simulator(gear_hil_cli, lockstep_run, tmp_path):
-    proc, out = lockstep_run
+    proc, out, _ = lockstep_run
     assert proc.returncode == 0, proc.stderr
     offline = tmp_path / 'offline.mcap'
     sim = gear_hil_cli('simulate', *ARGS, '--out', str(offline), '--json')
