@@ -158,7 +158,7 @@ def main(args: argparse.Namespace) -> int:
         print(line, file=sys.stderr)
     if outcome.live_exit:  # the run went on without its live view
         print(f'gear-hil run: live_node exited with code {outcome.live_exit} (log: '
-              f'{outcome.log_dir / "live_node.log"}); the recording is complete', file=sys.stderr)
+              f'{outcome.log_dir / "live_node.log"}); the run went on without it', file=sys.stderr)
     if len(outcome.recordings) > 1:
         print('gear-hil run: the recorder was restarted; the run is in '
               + ', '.join(str(p) for p in outcome.recordings), file=sys.stderr)

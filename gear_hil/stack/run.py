@@ -19,7 +19,9 @@ central_controller node in their place) and recorder_node run as separate OS pro
 an isolated ROS domain with discovery on localhost (gear_hil.stack.fastdds). Each is
 started and stopped by its own pid (SIGINT, then SIGKILL after a grace period;
 gear_hil.stack.processes); none is left behind. :class:`DistributedRun` is one run (start,
-poll, stop; a context manager), :func:`run_distributed` the whole run in one call.
+poll, stop; a context manager), :func:`run_distributed` the whole run in one call. With
+``live`` (``gear-hil run --live``) live_node streams the run to Foxglove over WebSocket
+(gear_hil.nodes.live): started first, niced, and waited for by nothing.
 
 With a fault scenario (gear_hil.stack.faults.Scenario, ``gear-hil run --scenario``) it also starts
 fault_node for the topic faults, remaps the faulted publishers to it, and applies the node
@@ -77,7 +79,7 @@ PLANT_LOSS_GRACE_S = 2.0
 #: A restarted plant starts this far past the newest /clock the supervisor saw, which lags
 #: the plant by up to its 5 ms period plus the run loop's 10 ms: no step is published twice.
 PLANT_RESTART_MARGIN_S = 0.05
-#: Wall seconds the run waits for live_node's WebSocket server before it starts the others
+#: Wall seconds the run waits for live_node's WebSocket server before it starts the plant
 #: anyway (so that a client can connect before step 0).
 LIVE_START_S = 30.0
 
@@ -328,7 +330,9 @@ class DistributedRun:
     def start(self) -> None:
         """Start the processes; the plant last, once the others are up.
 
-        With node faults the supervisor comes first (and the plant waits up to
+        With ``live``, live_node comes first, and the plant only once its WebSocket server
+        listens (up to :data:`LIVE_START_S`; GearHilError if it exits before). With node
+        faults the supervisor comes next (and the plant waits up to
         :data:`SUPERVISOR_MATCH_S` for the recorder to match it); then the recorder, the
         runway, the three pids, fault_node with topic faults, and the plant. From here until
         :meth:`stop`, SIGTERM and SIGHUP raise KeyboardInterrupt, like Ctrl-C.
@@ -338,7 +342,6 @@ class DistributedRun:
         self._previous = terminate_as_interrupt()
         if 'live_node' in self.params:
             self.live = self._start('live_node', self.command('live_node'))
-            _wait_listening(self.live, LIVE_START_S)
         if self.faults.pending:
             self.supervisor = Supervisor(self._start(
                 'supervisor', supervisor_command(self.scenario, self.realtime), pipes=True))
@@ -346,6 +349,8 @@ class DistributedRun:
             self.current[name] = self._start(name, self.command(name))
         if 'fault_node' in self.params:
             self.current['fault_node'] = self._start('fault_node', self.command('fault_node'))
+        if self.live is not None:  # started with the others, listening before step 0
+            _wait_listening(self.live, LIVE_START_S)
         if self.supervisor is not None:
             self.supervisor.wait_matched(SUPERVISOR_MATCH_S)
         self.current['plant_node'] = self._start('plant_node', self.command('plant_node'))

@@ -113,26 +113,6 @@ def test_a_live_run_streams_every_topic_to_a_foxglove_client(lockstep_run):
         assert (topic, log_time, data) in recorded  # the very bytes DDS carried
 
 
-@pytest.mark.ros
-def test_a_live_view_that_cannot_start_stops_the_run_before_anything_else_starts(tmp_path):
-    from gear_hil.base.errors import GearHilError
-    from gear_hil.sim.simulate import SimConfig
-    from gear_hil.stack.run import DistributedRun
-
-    with socket.socket() as busy:
-        busy.bind(('127.0.0.1', 0))
-        busy.listen()
-        port = busy.getsockname()[1]
-        run = DistributedRun(SimConfig(duration_s=1.0, settle_s=0.5), tmp_path / 'r.mcap',
-                             domain_id=int(os.environ['ROS_DOMAIN_ID']), live=('127.0.0.1', port))
-        with pytest.raises(GearHilError, match=f'live_node exited with code 2: invalid parameter '
-                           f'port: cannot listen on 127.0.0.1:{port}: Address already in use'):
-            with run:
-                pass
-    assert [c.name for c in run.children] == ['live_node']
-    assert not (tmp_path / 'r.mcap').exists()
-
-
 def test_rosbags_decodes_every_message_of_the_recording(lockstep_run):
     from rosbags.highlevel import AnyReader
 
@@ -363,6 +343,10 @@ name = next(a.split(':=', 1)[1] for a in sys.argv if a.startswith('__node:='))
 if name in os.environ.get('FAKE_ENDS', '').split(','):
     raise SystemExit(0)
 signal.signal(signal.SIGINT, lambda *a: sys.exit(0))
+if name == 'live_node':  # listening; then, with FAKE_LIVE_EXIT, it fails
+    print('live view on ws://127.0.0.1:8765', flush=True)
+    if os.environ.get('FAKE_LIVE_EXIT'):
+        raise SystemExit(int(os.environ['FAKE_LIVE_EXIT']))
 while True:
     time.sleep(0.05)
 """
@@ -433,6 +417,39 @@ def test_a_run_past_its_time_limit_is_over_and_timed_out(fake_run):
             run.start()
     _all_stopped(run)
     assert run.outcome.timed_out and not run.outcome.plant_finished
+
+
+def test_a_live_view_starts_first_and_its_failure_fails_nothing(fake_run, monkeypatch):
+    monkeypatch.setenv('FAKE_LIVE_EXIT', '3')  # live_node fails once it listens
+    with fake_run(ends=('plant_node', 'recorder_node'), live=('127.0.0.1', 8765)) as run:
+        run.wait()
+    assert run.children[0].name == 'live_node' and run.live is run.children[0]
+    outcome = run.outcome
+    assert outcome.plant_finished and outcome.live_exit == 3
+    assert set(outcome.exit_codes) == SIX and not any(outcome.exit_codes.values())
+    assert outcome.events == [] and outcome.failures() == []
+    assert all(c.poll() is not None for c in run.children)
+
+
+@pytest.mark.ros
+def test_a_live_view_that_cannot_start_stops_the_run_before_the_plant_starts(
+        fake_run, monkeypatch):
+    from gear_hil.base.errors import GearHilError
+    from gear_hil.stack import run as run_module
+
+    monkeypatch.setitem(run_module.MODULES, 'live_node', 'gear_hil.nodes.live')  # the real one
+    with socket.socket() as busy:
+        busy.bind(('127.0.0.1', 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        run = fake_run(live=('127.0.0.1', port))
+        with pytest.raises(GearHilError, match=f'live_node exited with code 2: invalid parameter '
+                           f'port: cannot listen on 127.0.0.1:{port}: Address already in use'):
+            with run:
+                pass
+    assert run.children[0].name == 'live_node'
+    assert 'plant_node' not in {c.name for c in run.children}
+    assert all(c.poll() is not None for c in run.children)
 
 
 def test_a_failed_start_stops_what_it_had_started(fake_run, monkeypatch):
