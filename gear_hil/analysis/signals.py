@@ -55,11 +55,11 @@ from typing import Callable, Iterable, Mapping
 
 from gear_hil.analysis import iso2631
 from gear_hil.bag.columnar import ColumnarRun, read_columns, TopicColumns
+from gear_hil.bag.rosbag2 import recording_files
 from gear_hil.base.errors import RecordingError, RecordingFormatError
 from gear_hil.contract import topics as names
 import numpy as np
 from scipy import signal as sps
-import yaml
 
 __all__ = ['DEFAULT_SETTLE_S', 'RESPONSES', 'SIGNALS', 'Analysis', 'Run', 'RunNotFoundError',
            'Signal', 'Stats', 'TopicArrays', 'analyze', 'load', 'load_run', 'rms_table',
@@ -104,37 +104,6 @@ def _arrays(cols: TopicColumns) -> TopicArrays:
     return TopicArrays(stamp, fields)
 
 
-def _bag_files(path: Path) -> list[Path]:
-    """Return the MCAP files of a rosbag2 directory, in its metadata.yaml's order."""
-    meta = path / 'metadata.yaml'
-    if not meta.is_file():
-        raise RecordingFormatError(f'{path}: a directory without metadata.yaml is not a '
-                                   'rosbag2 recording')
-    try:
-        info = yaml.safe_load(meta.read_text(encoding='utf-8'))['rosbag2_bagfile_information']
-        storage = info.get('storage_identifier', '')
-        files = [str(f) for f in info['relative_file_paths']]
-    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError,
-            AttributeError) as err:
-        raise RecordingFormatError(f'{meta}: not a rosbag2 metadata file ({err})') from None
-    if storage != 'mcap':
-        raise RecordingFormatError(
-            f'{path}: rosbag2 storage {storage!r} is not supported, only mcap (convert with '
-            '`ros2 bag convert`)')
-    if not files:
-        raise RecordingFormatError(f'{meta}: lists no files')
-    out = []
-    for name in files:
-        file = path / name
-        if not file.is_file():
-            raise RecordingFormatError(f'{path}: {name}, listed in metadata.yaml, is missing')
-        if file.suffix != '.mcap':
-            raise RecordingFormatError(f'{path}: {name} is not an .mcap file (compressed '
-                                       'bag files are not supported)')
-        out.append(file)
-    return out
-
-
 def _read(path: str | Path, topics: Iterable[str] | None,
           progress: Callable[[int, int], None] | None = None,
           fields: Mapping[str, Iterable[str]] | None = None
@@ -142,7 +111,7 @@ def _read(path: str | Path, topics: Iterable[str] | None,
     path = Path(path)
     if not path.exists():
         raise RunNotFoundError(f'{path}: no such file or directory')
-    files = _bag_files(path) if path.is_dir() else [path]
+    files = recording_files(path)
     sizes = [f.stat().st_size for f in files]
     runs = []
     for i, f in enumerate(files):

@@ -17,7 +17,8 @@
 :func:`read_messages` iterates over ``(topic, log_time_ns, data)``; :func:`read_run` reads a
 whole recording into a :class:`RunRecording` (per topic, times as arrays and the CDR bytes,
 decoded on demand with mcap_ros2). Both check CRCs and read an unfinished recording (writer
-killed) up to its last complete record (:func:`gear_hil.bag.mcapfile.records`).
+killed) up to its last complete record (:func:`gear_hil.bag.mcapfile.records`). Either takes
+an MCAP file or a rosbag2 bag folder of one file (:func:`gear_hil.bag.rosbag2.recording_file`).
 
 This module imports no rclpy.
 """
@@ -31,6 +32,7 @@ from types import MappingProxyType
 from typing import Any, Iterable, Iterator, Mapping, NamedTuple
 
 from gear_hil.bag.mcapfile import one_line, records
+from gear_hil.bag.rosbag2 import recording_file
 from gear_hil.base.errors import RecordingFormatError
 from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
 from mcap_ros2.decoder import DecoderFactory
@@ -56,7 +58,7 @@ def read_messages(path: str | os.PathLike[str],
     Parameters
     ----------
     path : str or Path
-        The MCAP file.
+        The MCAP file, or a bag folder of one.
     topics : str or iterable of str, optional
         Only these topics (default all).
 
@@ -71,7 +73,7 @@ def read_messages(path: str | os.PathLike[str],
         Not MCAP, or corrupt (raised while iterating).
 
     """
-    path = Path(path)
+    path = recording_file(path)
     wanted = None if topics is None else {topics} if isinstance(topics, str) else set(topics)
     channels: dict[int, str] = {}
     for record in records(path):
@@ -193,7 +195,7 @@ def read_run(path: str | os.PathLike[str]) -> RunRecording:
         Not MCAP, corrupt, or a topic recorded with two message types.
 
     """
-    path = Path(path)
+    path = recording_file(path)
     profile = ''
     finished = False
     schemas: dict[int, Schema] = {}

@@ -59,7 +59,8 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
     Parameters
     ----------
     broken : str or Path
-        An MCAP file, finished or not.
+        An MCAP file, finished or not, or a bag folder of one (a killed recorder's folder
+        has no metadata.yaml).
     out : str or Path
         The file to create; it must not exist and its directory must.
     progress : callable, optional
@@ -77,12 +78,15 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
 
     """
     from gear_hil.bag.mcapfile import has_footer, records
+    from gear_hil.bag.rosbag2 import recording_file
     from gear_hil.bag.writer import DEFAULT_CHUNK_SIZE, LIBRARY
     from gear_hil.base.errors import RecordingExistsError
     from mcap.records import Channel, Header, Message, Metadata, Schema
     from mcap.writer import CompressionType, Writer
 
     broken, out = Path(broken), Path(out)
+    if broken.is_dir():
+        broken = recording_file(broken)
     if not broken.is_file():
         raise RecordingFormatError(f'{broken}: no such file')
     if out.exists() or out.is_symlink():

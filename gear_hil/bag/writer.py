@@ -26,7 +26,15 @@ Both writers hand over CDR bytes: the recorder node the raw bytes of a
   ``offered_qos_profiles`` (rosbag2's YAML, ``[]`` when unknown,
   :mod:`gear_hil.bag.qos`) and ``topic_type_hash``
   (the RIHS01 hash shipped with the type, when found);
-- chunks of 64 KiB, zstd-compressed with CRCs, plus summary, indexes and statistics.
+- chunks of 64 KiB, zstd-compressed with CRCs, plus summary, indexes and statistics;
+- rosbag2's metadata record ``rosbag2`` (``serialized_metadata``, ``ROS_DISTRO``), written
+  first and again, with the final counts, when the writer finishes, as Jazzy's storage
+  plugin does (:mod:`gear_hil.bag.rosbag2`).
+
+``bag_folder=True`` writes a rosbag2 bag folder instead of one file: the folder is created
+(never an existing one) and holds ``<name>_0.mcap`` and, once finished, ``metadata.yaml``,
+so ``ros2 bag info``/``play`` and ``rosbags.rosbag2.Reader`` open the folder.
+:func:`new_recording` chooses by the path, as ``ros2 bag record -o`` names a folder.
 
 Crash safety: the file is opened unbuffered, so each chunk reaches the OS as soon as it is
 complete; a writer that never finishes (killed process) leaves a file readable up to its last
@@ -48,10 +56,14 @@ from typing import Any, BinaryIO, Mapping
 from gear_hil import __version__
 from gear_hil.bag.definitions import message_definition, normalize_type_name, type_hash
 from gear_hil.bag.qos import NO_QOS_PROFILES
+from gear_hil.bag.rosbag2 import (bag_file_name, bag_metadata, BagTopic, is_bag_folder,
+                                  METADATA_FILE, metadata_yaml, ROSBAG2_RECORD,
+                                  serialized_metadata)
 from gear_hil.base.errors import RecordingExistsError, RecordingUsageError
 from mcap.writer import CompressionType, LIBRARY_IDENTIFIER, Writer
+import yaml
 
-__all__ = ['COMPRESSIONS', 'DEFAULT_CHUNK_SIZE', 'LIBRARY', 'McapWriter']
+__all__ = ['COMPRESSIONS', 'DEFAULT_CHUNK_SIZE', 'LIBRARY', 'McapWriter', 'new_recording']
 
 PROFILE = 'ros2'
 SCHEMA_ENCODING = 'ros2msg'
@@ -117,15 +129,22 @@ class McapWriter:
     Parameters
     ----------
     path : str or Path
-        New file; it must not exist (it is opened with mode ``'xb'``).
+        New file; it must not exist (it is opened with mode ``'xb'``). With ``bag_folder``,
+        the new bag folder (created; it must not exist).
     metadata : mapping of str to mapping of str to str, optional
         Metadata records written right after the header (so killed runs keep them).
+        The name ``rosbag2`` is the writer's own.
     chunk_size : int
         Uncompressed bytes per chunk (default 64 KiB: about 65 ms of data at 1 MB/s, which is
         what a killed process can lose).
     compression : {'zstd', 'lz4', 'none'}
         Chunk compression. zstd (the default, as rosbag2's) and lz4 need nothing beyond the
         ``mcap`` package, which depends on both codecs.
+    bag_folder : bool
+        Write a rosbag2 bag folder at ``path`` (its file is :attr:`path`, the folder
+        :attr:`folder`).
+    custom_data : mapping of str to str, optional
+        rosbag2's ``custom_data`` of the bag metadata (``ros2 bag record --custom-data``).
 
     Raises
     ------
@@ -138,7 +157,8 @@ class McapWriter:
 
     def __init__(self, path: str | os.PathLike[str], *,
                  metadata: Mapping[str, Mapping[str, str]] | None = None,
-                 chunk_size: int = DEFAULT_CHUNK_SIZE, compression: str = 'zstd'):
+                 chunk_size: int = DEFAULT_CHUNK_SIZE, compression: str = 'zstd',
+                 bag_folder: bool = False, custom_data: Mapping[str, str] | None = None):
         if compression not in COMPRESSIONS:
             raise RecordingUsageError(
                 f'compression {compression!r}: choose one of {", ".join(COMPRESSIONS)}')
@@ -149,22 +169,29 @@ class McapWriter:
         records = {}
         for name, data in (metadata or {}).items():
             records[self._check_metadata_name(name)] = _str_map(f'metadata {name!r}', data)
-        self.path = Path(path)
+        self._custom_data = _str_map('custom_data', custom_data or {})
+        self.folder = Path(path) if bag_folder else None
+        self.path = self.folder / bag_file_name(path) if bag_folder else Path(path)
         try:
+            if self.folder is not None:
+                self.folder.mkdir()
             raw = open(self.path, 'xb', buffering=0)
         except FileExistsError:
-            raise RecordingExistsError(str(self.path)) from None
+            raise RecordingExistsError(str(self.folder or self.path)) from None
         self._stream = _UnbufferedStream(raw)
         self._lock = threading.Lock()
         self._finished = False
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, tuple[int, str]] = {}
         self._counts: dict[str, int] = {}
-        self._metadata_names: set[str] = set()
+        self._metadata_names: set[str] = {ROSBAG2_RECORD}
+        self._topics: dict[str, tuple[str, str, str]] = {}  # topic: type, QoS YAML, hash
+        self._times: list[int] = []  # first and last log time
         try:
             self._writer = Writer(self._stream, chunk_size=chunk_size,
                                   compression=COMPRESSIONS[compression], enable_data_crcs=True)
             self._writer.start(profile=PROFILE, library=LIBRARY)
+            self._writer.add_metadata(ROSBAG2_RECORD, serialized_metadata(self._bag_metadata()))
             for name, data in records.items():
                 self._add_metadata(name, data)
         except BaseException:
@@ -199,6 +226,18 @@ class McapWriter:
         """Messages written so far, per topic (a copy)."""
         with self._lock:
             return dict(self._counts)
+
+    def bag_metadata(self) -> dict[str, Any]:
+        """Return rosbag2's BagMetadata of what is written so far (:mod:`gear_hil.bag.rosbag2`)."""
+        with self._lock:
+            return self._bag_metadata()
+
+    def _bag_metadata(self) -> dict[str, Any]:
+        topics = [BagTopic(topic, type_name, MESSAGE_ENCODING,
+                           yaml.safe_load(qos) or [], digest, self._counts[topic])
+                  for topic, (type_name, qos, digest) in self._topics.items()]
+        start, end = self._times or (0, 0)
+        return bag_metadata(self.path.name, topics, start, end, self._custom_data)
 
     def _check_open(self) -> None:
         if self._finished:
@@ -257,6 +296,8 @@ class McapWriter:
                 topic=topic, message_encoding=MESSAGE_ENCODING, schema_id=schema_id,
                 metadata=channel_metadata)
             self._channels[topic] = (channel_id, type_name)
+            self._topics[topic] = (type_name, channel_metadata['offered_qos_profiles'],
+                                   channel_metadata.get('topic_type_hash', ''))
             self._counts[topic] = 0
             return channel_id
 
@@ -301,6 +342,11 @@ class McapWriter:
             self._writer.add_message(channel_id=channel_id, log_time=log_time, data=data,
                                      publish_time=publish_time, sequence=count % 2**32)
             self._counts[topic] = count
+            times = self._times
+            if not times:
+                times[:] = [log_time, log_time]
+            else:
+                times[0], times[1] = min(times[0], log_time), max(times[1], log_time)
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """Write a metadata record now (between chunks); each name at most once.
@@ -330,12 +376,29 @@ class McapWriter:
             self._writer.flush()
 
     def finish(self) -> None:
-        """Write the last chunk, the summary and the footer, and close the file (idempotent)."""
+        """Write the last chunk, the summary and the footer, and close the file (idempotent).
+
+        The final ``rosbag2`` record goes before the summary; a bag folder gets its
+        metadata.yaml once the file is complete.
+        """
         with self._lock:
             if self._finished:
                 return
             self._finished = True
+            metadata = self._bag_metadata()
             try:
+                self._writer.add_metadata(ROSBAG2_RECORD, serialized_metadata(metadata))
                 self._writer.finish()
             finally:
                 self._stream.close()
+            if self.folder is not None:
+                with open(self.folder / METADATA_FILE, 'x', encoding='utf-8') as f:
+                    f.write(metadata_yaml(metadata))
+
+
+def new_recording(path: str | os.PathLike[str], **kwargs: Any) -> McapWriter:
+    """Return a writer of a new recording: a bag folder, or a file for a path ending ``.mcap``.
+
+    ``kwargs`` go to :class:`McapWriter`; the rule is :func:`gear_hil.bag.rosbag2.is_bag_folder`.
+    """
+    return McapWriter(path, bag_folder=is_bag_folder(path), **kwargs)

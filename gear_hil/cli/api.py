@@ -187,12 +187,18 @@ def stability(config: SimConfig, law: LawSetup | None) -> dict:
 def new_output(path: str | None, stem: str) -> Path:
     """Return the recording to create: ``path``, else ``bags/<stem>-<time>.mcap``.
 
+    A path ending in ``.mcap`` is one MCAP file; any other (``run1``, ``run1/``) a rosbag2 bag
+    folder, created new as ``ros2 bag record -o`` does (:mod:`gear_hil.bag.rosbag2`).
     Raises CommandLineError (``--out``) when it exists or its folder does not.
     """
     if path is None:
         path = Path('bags') / f'{stem}-{time.strftime("%Y%m%d-%H%M%S")}.mcap'
     path = Path(path)
-    if path.exists():
+    if path.is_dir():
+        raise CommandLineError(
+            f'--out: folder {path} exists; a bag folder is created new, as by ros2 bag record '
+            f'-o (name a new one, e.g. {path / stem}/, or a file {path / stem}.mcap)')
+    if path.exists() or path.is_symlink():
         raise CommandLineError(f'--out: {path} exists; recordings are never overwritten')
     if not path.parent.is_dir():
         raise CommandLineError(f'--out: directory {path.parent} does not exist')

@@ -28,7 +28,8 @@ HELP = ('write a complete MCAP from a recording whose writer was killed (no foot
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the arguments of ``gear-hil recover`` to ``p``."""
-    p.add_argument('broken', metavar='BROKEN.mcap', help='the recording cut short')
+    p.add_argument('broken', metavar='BROKEN', help='the recording cut short: an .mcap file or '
+                   'a bag folder')
     p.add_argument('out', metavar='OUT.mcap', help='the file to create (must not exist)')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 

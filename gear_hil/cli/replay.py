@@ -27,7 +27,8 @@ HELP = 'republish recorded topics with their original timing'
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``gear-hil replay`` to ``p``."""
-    p.add_argument('run', metavar='RUN.mcap', help='a recording (.mcap)')
+    p.add_argument('run', metavar='RUN', help='a recording: an .mcap file or a rosbag2 bag '
+                   'folder of one')
     p.add_argument('--topics', nargs='+', metavar='T',
                    help='topics to replay (default: every recorded topic with messages)')
     p.add_argument('--speed', type=float, default=1.0, metavar='X',

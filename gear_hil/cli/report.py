@@ -37,8 +37,9 @@ HELP = ('passive vs active from recordings (one or several active): Table 3 styl
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``gear-hil report`` to ``p``."""
-    p.add_argument('--passive', required=True, metavar='A.mcap', help='the passive recording')
-    p.add_argument('--active', required=True, nargs='+', metavar='B.mcap',
+    p.add_argument('--passive', required=True, metavar='A',
+                   help='the passive recording (.mcap file or rosbag2 bag folder)')
+    p.add_argument('--active', required=True, nargs='+', metavar='B',
                    help='the active recording, or several (e.g. the PID and a law): one report '
                    'of the passive run against each')
     p.add_argument('--out', metavar='DIR', help='new (or empty) folder for report.md and the '

@@ -43,9 +43,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='step on the wall clock (default: lockstep, deterministic)')
     parser.add_argument('--rate', type=float,
                         help='real-time step rate, Hz (sets --dt to 1/rate; default 1/dt)')
-    parser.add_argument('--out', metavar='FILE.mcap',
-                        help='recording to create (default bags/run-<time>.mcap; '
-                        'never overwritten)')
+    parser.add_argument('--out', metavar='FILE.mcap|DIR',
+                        help='recording to create: an .mcap file, or any other path a rosbag2 '
+                        'bag folder (metadata.yaml and DIR_0.mcap, as ros2 bag record -o); '
+                        'default bags/run-<time>.mcap; never overwritten')
     parser.add_argument('--domain-id', type=int,
                         help='ROS_DOMAIN_ID for the run (default: a random free-standing one)')
     parser.add_argument('--timeout', type=float, help='give up after this many wall seconds')

@@ -36,8 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_run_options(parser)
     parser.add_argument('--mode', default='active', choices=['passive', 'active'])
     parser.add_argument('--json', action='store_true', help='print one JSON object')
-    parser.add_argument('--out', metavar='FILE.mcap',
-                        help='also write the run as the DDS recorder would (never overwrites)')
+    parser.add_argument('--out', metavar='FILE.mcap|DIR',
+                        help='also write the run as the DDS recorder would: an .mcap file, or '
+                        'any other path a rosbag2 bag folder (never overwrites)')
     add_runway_source(parser)
     add_controller_options(parser)
 

@@ -143,7 +143,8 @@ class RunwayNodeParams(Params):
 class RecorderParams(Params):
     """recorder_node parameters (all read-only)."""
 
-    output_path: str = param('', 'MCAP file to create (never overwritten)')
+    output_path: str = param('', 'recording to create: FILE.mcap, else a rosbag2 bag folder '
+                             '(never overwritten)')
     expected_steps: int = param(0, 'lockstep: finish once every step topic has this many '
                                 'messages (0: record until stopped)', min=0)
     imu: bool = param(False, 'record the airframe IMU topics too (the plant publishes them): '

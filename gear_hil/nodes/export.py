@@ -26,7 +26,7 @@ from pathlib import Path
 
 from gear_hil import __version__
 from gear_hil.bag.qos import qos_profiles_yaml
-from gear_hil.bag.writer import McapWriter
+from gear_hil.bag.writer import new_recording
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
 from gear_hil.sim.simulate import SimConfig, SimResult
@@ -38,6 +38,9 @@ import numpy as np
 def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
                        run_config: dict | None = None, imu: bool = False) -> dict[str, int]:
     """Write a kept single run to ``path`` (never overwritten); return message counts.
+
+    ``path``: an ``.mcap`` file, or a rosbag2 bag folder
+    (:func:`gear_hil.bag.writer.new_recording`).
 
     ``imu``: write the airframe IMU topics too, as a plant with ``publish_imu`` does (the
     run's law needs them).
@@ -51,7 +54,8 @@ def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
     meta = {'config': json.dumps(run_config or config.to_dict()), 'version': __version__,
             'interface_version': str(itf.VERSION), 'timing': 'offline'}
     topics = itf.recorded_topics(imu)
-    with McapWriter(path, metadata={'gear_hil': meta}) as w:
+    custom = {k: v for k, v in meta.items() if k != 'config'}
+    with new_recording(path, metadata={'gear_hil': meta}, custom_data=custom) as w:
         for topic in topics:
             type_name = itf.TOPICS[topic]
             qos = qos_profiles_yaml([itf.topic_qos(topic, False)])

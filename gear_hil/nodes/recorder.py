@@ -12,7 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""recorder_node: every contract topic to one MCAP file, raw CDR, stamps as log time.
+"""recorder_node: every contract topic to one recording, raw CDR, stamps as log time.
+
+``output_path`` ending in ``.mcap`` is one file; any other path a rosbag2 bag folder
+(metadata.yaml written when the file is finished; :mod:`gear_hil.bag.rosbag2`).
 
 Subscriptions are raw (serialized): no message is deserialised. The log time of each message
 is its simulation stamp, read from the CDR bytes (every contract type starts with a
@@ -28,7 +31,7 @@ from pathlib import Path
 from gear_hil import __version__
 from gear_hil.bag.cdr import cdr_stamp_ns
 from gear_hil.bag.qos import qos_profiles_yaml
-from gear_hil.bag.writer import McapWriter
+from gear_hil.bag.writer import new_recording
 from gear_hil.base.errors import ParameterError
 from gear_hil.contract import messages as itf
 from gear_hil.contract.node_params import RecorderParams
@@ -54,10 +57,10 @@ class RecorderNode(Node):
         except json.JSONDecodeError as exc:
             raise ParameterError('run_config_json', f'not JSON: {exc.msg}') from None
         Path(self.cfg.output_path).parent.mkdir(parents=True, exist_ok=True)
-        self.writer = McapWriter(self.cfg.output_path, metadata={'gear_hil': {
-            'config': json.dumps(config), 'version': __version__,
-            'interface_version': str(itf.VERSION),
-            'timing': 'realtime' if self.cfg.realtime else 'lockstep'}})
+        meta = {'version': __version__, 'interface_version': str(itf.VERSION),
+                'timing': 'realtime' if self.cfg.realtime else 'lockstep'}
+        self.writer = new_recording(self.cfg.output_path, custom_data=meta, metadata={
+            'gear_hil': {'config': json.dumps(config), **meta}})
         self.done = Future()
         self.last_stamp_ns = 0
         self.said_recording = False

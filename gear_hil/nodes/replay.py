@@ -37,8 +37,8 @@ def load_schedule(path: str, topics, speed: float):
     from gear_hil.base.errors import RecordingFormatError
 
     check_speed(speed)
-    if not os.path.isfile(path):
-        raise RecordingFormatError(f'{path}: no such file')
+    if not os.path.exists(path):
+        raise RecordingFormatError(f'{path}: no such file or directory')
     try:
         rec = read_run(path)
     except OSError as exc:

@@ -225,7 +225,7 @@ def test_run_has_named_signals_equal_to_the_simulator(run, assert_close):
     assert len(force) == n - 1 and force.stamp_ns[-1] == (n - 2) * 1_000_000
     assert_close(force.values, sig['nose_active_force_n'][:-1])
     assert loaded.config['settle_s'] == SETTLE_S and loaded.settle_s == SETTLE_S
-    assert set(loaded.metadata) == {'gear_hil', 'gear_hil.counts'}
+    assert set(loaded.metadata) == {'gear_hil', 'gear_hil.counts', 'rosbag2'}
     assert all(d['library'] == 0 for d in loaded.decoders.values())
 
 
@@ -330,6 +330,12 @@ def test_rosbag2_directory_loads_like_its_file(tmp_path, run):
     assert one.path == bag and np.array_equal(one['roll_accel'].values, ref['roll_accel'].values)
 
 
+def test_a_bag_folder_without_metadata_is_read_from_its_one_file(tmp_path, run):
+    bag = _bag(tmp_path, run)  # as a killed recorder leaves it: no metadata.yaml yet
+    (bag / 'metadata.yaml').unlink()
+    assert analysis.rms_table(bag, SETTLE_S) == run['table']
+
+
 def test_rosbag2_files_are_read_in_their_order(tmp_path, run):
     path = tmp_path / 'second.mcap'
     cfg = run['cfg']
@@ -348,7 +354,7 @@ def test_rosbag2_files_are_read_in_their_order(tmp_path, run):
 
 @pytest.mark.parametrize('setup, match', [
     ('sqlite', "storage 'sqlite3' is not supported"),
-    ('no metadata', 'without metadata.yaml'),
+    ('no metadata', 'without metadata.yaml and several .mcap files'),
     ('missing file', 'is missing'),
     ('garbled', 'not a rosbag2 metadata file'),
     ('not a mapping', 'not a rosbag2 metadata file'),
@@ -359,11 +365,12 @@ def test_unreadable_rosbag2_directories(tmp_path, run, setup, match):
     elif setup == 'missing file':
         bag = _bag(tmp_path, run, files=['part_0.mcap', 'part_1.mcap'])
         (bag / 'part_1.mcap').unlink()
+    elif setup == 'no metadata':  # a killed writer's folder holds one file; this holds two
+        bag = _bag(tmp_path, run, files=['part_0.mcap', 'part_1.mcap'])
+        (bag / 'metadata.yaml').unlink()
     else:
         bag = _bag(tmp_path, run)
-        if setup == 'no metadata':
-            (bag / 'metadata.yaml').unlink()
-        elif setup == 'garbled':
+        if setup == 'garbled':
             (bag / 'metadata.yaml').write_text('{[ not yaml')
         else:
             (bag / 'metadata.yaml').write_text('rosbag2_bagfile_information: mcap\n')

@@ -87,7 +87,7 @@ def test_every_topic_equals_the_library_decoder(recording):
     assert list(cols.topics) == list(itf.recorded_topics())  # order of registration
     _assert_equals_library(recording, cols)
     assert cols.finished and cols.profile == 'ros2'
-    assert set(cols.metadata) == {'gear_hil', 'gear_hil.counts'}
+    assert set(cols.metadata) == {'gear_hil', 'gear_hil.counts', 'rosbag2'}
 
 
 def test_the_contract_topics_take_the_columnar_path(recording):

@@ -142,10 +142,15 @@ def test_metadata_round_trip(tmp_path):
             w.add_metadata('result', {'rms': '0.6'})
         with pytest.raises(RecordingUsageError):
             w.add_metadata('bad', {'rms': 0.5})
+        with pytest.raises(RecordingUsageError, match='written already'):
+            w.add_metadata('rosbag2', {'ROS_DISTRO': 'humble'})  # the writer's own record
     expected = {**meta, 'result': {'rms': '0.5'}}
-    assert {k: dict(v) for k, v in read_run(path).metadata.items()} == expected
+    own = {k: dict(v) for k, v in read_run(path).metadata.items()}
+    assert set(own.pop('rosbag2')) == {'serialized_metadata', 'ROS_DISTRO'}
+    assert own == expected
     with open(path, 'rb') as f:
-        assert {m.name: m.metadata for m in make_reader(f).iter_metadata()} == expected
+        assert {m.name: m.metadata for m in make_reader(f).iter_metadata()
+                if m.name != 'rosbag2'} == expected
     with pytest.raises(RecordingUsageError):
         McapWriter(tmp_path / 'never.mcap', metadata={'x': {'k': 1}})
     assert not (tmp_path / 'never.mcap').exists()

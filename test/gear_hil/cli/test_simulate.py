@@ -224,3 +224,24 @@ def test_the_table_says_whether_the_loop_is_stable(cli):
     _, out, _ = cli('simulate', '--duration', '3', '--settle', '1', '--quiet', '--mode',
                     'active')
     assert 'linearised loop (pid): UNSTABLE for loop gains' in out.splitlines()[-1]
+
+
+def test_out_dir_writes_a_rosbag2_bag_folder_the_verbs_read(cli, one_line_error, tmp_path):
+    from gear_hil.nodes.replay import load_schedule
+    from rosbags.rosbag2 import Reader
+
+    bag = tmp_path / 'run1'
+    code, _, err = cli('simulate', '--duration', '0.2', '--settle', '0.1', '--quiet', '--out',
+                       f'{bag}/')
+    assert code == 0 and f'wrote {bag}' in err
+    assert sorted(p.name for p in bag.iterdir()) == ['metadata.yaml', 'run1_0.mcap']
+    with Reader(bag) as reader:  # rosbags, unmodified, on the folder
+        assert reader.ros_distro == 'jazzy' and reader.message_count == 200 * 10
+        assert sum(1 for _ in reader.messages()) == reader.message_count
+    code, out, _ = cli('analyze', bag, '--json', '--quiet')
+    assert code == 0 and json.loads(out)['analysis']['finished'] is True
+    schedule, rec = load_schedule(str(bag), None, 1.0)  # gear-hil replay's reading
+    assert sum(rec.counts.values()) == 200 * 10
+    one_line_error(['simulate', '--duration', '0.2', '--settle', '0', '--out', bag], 'exists')
+    one_line_error(['simulate', '--duration', '0.2', '--settle', '0', '--out', f'{tmp_path}/'],
+                   'a bag folder is created new')
