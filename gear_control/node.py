@@ -55,6 +55,7 @@ class PidNode(Node):
         if gear not in GEARS:
             raise ParameterError('gear', f'must be one of {", ".join(GEARS)}, got {gear!r}')
         self.gear = gear
+        self.status_name = itf.status_name(self.get_name(), itf.SAFETY_TASK)  # pid_nose: safety
         self.law = declare_law(self, gear)
         self.cfg = self.law.cfg
         self.safe = SafeController(self.law.law, self.cfg.safety, dt_s=self.cfg.dt_s,
@@ -122,8 +123,8 @@ class PidNode(Node):
         self._act(self.safe.check(time.monotonic_ns()))  # CLOCK_MONOTONIC: the steady clock
 
     def _act(self, d: Decision) -> None:
-        answer(d, self.safe, self.pub_valve, self.valve, self.pub_diag, f'pid_node/{self.gear}',
-               self._values, self.get_logger())
+        answer(d, self.safe, self.pub_valve, self.valve, self.pub_diag, self.status_name,
+               self._values, self.get_logger(), hardware_id=self.gear)
 
 
 def main(args=None):

@@ -50,8 +50,9 @@ ones before the last are answered with the safe position, the last one by the fr
 reset law (the PID: no integrator memory, and no derivative kick: its first update sets
 e_(-1) = e_0), and the status goes back to OK. Any fault meanwhile starts the count again.
 
-*End of the run.* The plant's last /diagnostics status (``plant_node``, ``step`` equal to
-``steps_total``, recognised by :func:`end_of_run_step`) says that no more samples will come:
+*End of the run.* The plant's last /diagnostics status (``plant_node: step loop``, ``step``
+equal to ``steps_total``, recognised by :func:`end_of_run_step`) says that no more samples
+will come:
 :meth:`SafeController.end_of_data` disarms the stale check while the newest sample is
 from that run (its step below ``steps_total``, whichever arrives first); a sample beyond
 it or a jump back (a new run) arms it again.
@@ -70,6 +71,7 @@ from gear_control.law import StrutSample
 from gear_hil.base.errors import ParameterError, single_line
 from gear_hil.base.gears import SAFE_VALVE_M
 from gear_hil.base.params import param, Params
+from gear_hil.base.status import PLANT_TASK, task_of
 from gear_hil.base.steps import step_of, step_time_ns
 
 #: The default stale timeout, in control periods (``strut_timeout_s`` = 0).
@@ -94,19 +96,20 @@ FAULT_REPORT, RESUMED_REPORT, PERIODIC_REPORT = 'fault', 'resumed', 'periodic'
 def end_of_run_step(name: str, values: dict[str, str]) -> int | None:
     """Return the run's step count if a /diagnostics status is the plant's last one, else None.
 
-    The plant's last status (``plant_node``) has ``step`` equal to ``steps_total``: the
-    number of steps run, one more than the step of its last strut sample.
+    The plant's last status (``plant_node: step loop``, whatever the node's name) has
+    ``step`` equal to ``steps_total``: the number of steps run, one more than the step of
+    its last strut sample.
 
     Parameters
     ----------
     name : str
-        The status name.
+        The status name (``<node>: <task>``).
     values : dict of str to str
         Its key/value pairs.
 
     """
     step, total = values.get('step'), values.get('steps_total')
-    if name != 'plant_node' or step is None or step != total:
+    if task_of(name) != PLANT_TASK or step is None or step != total:
         return None
     try:
         return int(step)

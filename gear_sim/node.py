@@ -77,7 +77,7 @@ class PlantNode(Node):
             self.create_timer(min(0.1, cfg.controller_timeout_s / 4), self.loop.watch)
 
     def _on_diagnostics(self, msg) -> None:
-        if any((s.name, s.message) == itf.RECORDER_READY for s in msg.status):
+        if any((itf.task_of(s.name), s.message) == itf.RECORDER_READY for s in msg.status):
             self.peers.update(itf.RECORDER_READY, 1)
 
     def _start(self) -> None:
@@ -137,8 +137,9 @@ class PlantNode(Node):
         self.pub_accel.publish(accel)
 
     def status(self, k: int, status) -> None:
-        self.pub_diag.publish(itf.diagnostics_msg(itf.step_time_ns(k, self.cfg.dt_s),
-                              self.NODE_NAME, status.level, status.message, status.values))
+        self.pub_diag.publish(itf.diagnostics_msg(
+            itf.step_time_ns(k, self.cfg.dt_s), itf.status_name(self.get_name(), itf.PLANT_TASK),
+            status.level, status.message, status.values, itf.PLANT_HARDWARE))
 
     def fail(self) -> None:
         self.exit_code = 1

@@ -59,6 +59,7 @@ class RunwayNode(Node):
         self.gen = self._source()
         self.pub = itf.publisher_factory(self, self.cfg.realtime)(itf.RUNWAY)
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
+        self.status_name = itf.status_name(self.get_name(), itf.RUNWAY_TASK)
         self.raw = itf.RAW[itf.RUNWAY]  # the hot path is raw CDR (itf.RawTopic)
         self._rows_of, self._row_list = None, []
         self.unreadable = 0  # /clock messages that were no Clock
@@ -104,7 +105,7 @@ class RunwayNode(Node):
             self.sent += 1
             if self.sent % 1000 == 0 or self.sent == self.n_steps:  # about once a second
                 self.pub_diag.publish(itf.diagnostics_msg(
-                    clock_ns, self.NODE_NAME, itf.OK, 'running',
+                    clock_ns, self.status_name, itf.OK, 'running',
                     {'published_up_to_step': self.sent, 'steps_total': self.n_steps,
                      'unreadable_clock': self.unreadable}))
 

@@ -300,6 +300,7 @@ def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
     ``law``: the controllers' law (a gear_control.laws.LawSetup; None: the PID).
     """
     from gear_hil.bag.reader import read_run
+    from gear_hil.base.status import PLANT_TASK, task_of
     from gear_hil.stack.run import run_distributed
 
     cfg = from_mapping(SimConfig, {'dt_s': 1.0 / rate_hz, 'duration_s': duration_s,
@@ -318,7 +319,7 @@ def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
                           rt_p99_us=float(m[5]))
         if realtime:
             for msg in reversed(read_run(out).decode('/diagnostics')):
-                plant = [s for s in msg.status if s.name == 'plant_node']
+                plant = [s for s in msg.status if task_of(s.name) == PLANT_TASK]
                 if plant:
                     result.update({kv.key: float(kv.value) for kv in plant[0].values
                                    if kv.key not in ('step', 'steps_total')})

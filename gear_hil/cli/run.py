@@ -47,6 +47,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='recording to create: an .mcap file, or any other path a rosbag2 '
                         'bag folder (metadata.yaml and DIR_0.mcap, as ros2 bag record -o); '
                         'default bags/run-<time>.mcap; never overwritten')
+    parser.add_argument('--rosout', action='store_true',
+                        help="the nodes publish their logs on /rosout (ROS 2's "
+                        '--enable-rosout-logs) and the recording holds them (default off: '
+                        'logs go to the log files only)')
     parser.add_argument('--domain-id', type=int,
                         help='ROS_DOMAIN_ID for the run (default: a random free-standing one)')
     parser.add_argument('--timeout', type=float, help='give up after this many wall seconds')
@@ -118,7 +122,8 @@ def main(args: argparse.Namespace) -> int:
                                   profile=runway.profile if runway is not None else None,
                                   runway_source=source, scenario=scenario,
                                   plant_options=plant_options, cpu_layout=args.cpu_layout,
-                                  cpu_dma_latency_us=args.cpu_dma_latency_us, law=law)
+                                  cpu_dma_latency_us=args.cpu_dma_latency_us, law=law,
+                                  rosout=args.rosout)
     failed = outcome.failures()
     for line in failed:
         print(line, file=sys.stderr)

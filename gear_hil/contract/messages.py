@@ -29,11 +29,16 @@ from typing import Sequence
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from gear_hil.base.gears import GEARS
+# diagnostic_updater's naming (node: task), re-exported for the shells.
+from gear_hil.base.status import (CENTRAL_SAFETY_TASK, FAULT_TASK, NO_HARDWARE,  # noqa: F401
+                                  PLANT_HARDWARE, PLANT_TASK, PROCESSES_TASK, RECORDING_TASK,
+                                  RUNWAY_TASK, SAFETY_TASK, status_name, task_of)
 from gear_hil.contract import cdr
 from gear_hil.contract.errors import BadSample, LayoutError
 # The contract's names, re-exported: shells need this one module (see the docstring).
 from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, check_gear,  # noqa: F401
                                       CLOCK, DIAGNOSTICS, ERROR, imu_accel, imu_frame,
+                                      ROSOUT, ROSOUT_ARG, ROSOUT_TYPE,
                                       imu_specific_force, imu_topic, IMU_TOPICS, OK,
                                       recorded_topics, RUNWAY, STANDARD_GRAVITY_M_PER_S2,
                                       step_of, step_time_ns, STEP_TOPICS, step_topics,
@@ -58,14 +63,19 @@ MESSAGE_TYPES = {'rosgraph_msgs/msg/Clock': Clock, 'sensor_msgs/msg/JointState':
 LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
-#: The /diagnostics status name and message with which the recorder reports that it is
-#: matched to a publisher on every step topic.
-RECORDER_READY = ('recorder_node', 'ready')
+#: The /diagnostics status task and message with which the recorder reports that it is
+#: matched to a publisher on every step topic (status ``recorder_node: recording``).
+RECORDER_READY = (RECORDING_TASK, 'ready')
 #: Real time: the same reliable, deep queue (the runway's first refill is a burst);
 #: the plant takes the newest command and the sample of its own step by stamp.
 REALTIME_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
+#: A /rosout reader: rcl's rosout publisher QoS (reliable, transient local, depth 1000), so
+#: what a node logged before the reader matched it comes too.
+ROSOUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.VOLATILE)
@@ -274,10 +284,15 @@ def clock_msg(t_ns: int) -> Clock:
 
 
 def diagnostics_msg(t_ns: int, name: str, level: int, message: str,
-                    values: dict[str, object] | None = None) -> DiagnosticArray:
-    """Return a one-status /diagnostics message (level: DiagnosticStatus.OK/WARN/ERROR)."""
+                    values: dict[str, object] | None = None,
+                    hardware_id: str = NO_HARDWARE) -> DiagnosticArray:
+    """Return a one-status /diagnostics message (level: DiagnosticStatus.OK/WARN/ERROR).
+
+    ``name`` is diagnostic_updater's ``'<node>: <task>'`` (:func:`status_name`);
+    ``hardware_id`` the device it is about (a gear's name, the airframe), ``'none'`` if none.
+    """
     status = DiagnosticStatus(level=bytes([level]), name=name, message=message,
-                              hardware_id='gear_hil')
+                              hardware_id=hardware_id)
     status.values = [KeyValue(key=k, value=str(v)) for k, v in (values or {}).items()]
     msg = DiagnosticArray(status=[status])
     msg.header.stamp = to_stamp(t_ns)

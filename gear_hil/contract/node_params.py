@@ -150,6 +150,9 @@ class RecorderParams(Params):
     imu: bool = param(False, 'record the airframe IMU topics too (the plant publishes them): '
                       'step topics then, waited for before step 0 and counted to the end')
     realtime: bool = param(False, 'real-time QoS instead of lockstep')
+    rosout: bool = param(False, 'record /rosout (rcl_interfaces/msg/Log) too, logged at the '
+                         'simulation time of the newest /clock; nodes publish their logs '
+                         'there when started with --ros-args --enable-rosout-logs')
     run_config_json: str = param('{}', 'run configuration, embedded as MCAP metadata')
     flush_period_s: float = param(0.5, 'close the open chunk at least this often (wall)',
                                   unit='s', min=0.01, max=10.0)

@@ -25,7 +25,7 @@ from gear_hil.base.steps import step_of, step_time_ns
 # The gear names and the step clock belong to the contract too (every topic and stamp uses
 # them); they are defined in gear_hil.base, where the cores read them.
 __all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'ERROR', 'GEARS',
-           'IMU_TOPICS', 'OK', 'RUNWAY', 'SAFE_VALVE_M', 'STANDARD_GRAVITY_M_PER_S2',
+           'IMU_TOPICS', 'OK', 'ROSOUT', 'ROSOUT_TYPE', 'RUNWAY', 'SAFE_VALVE_M', 'STANDARD_GRAVITY_M_PER_S2',
            'STEP_TOPICS', 'TOPICS', 'VERSION', 'WARN', 'check_gear', 'imu_accel',
            'recorded_topics', 'step_topics',
            'imu_frame', 'imu_specific_force', 'imu_topic', 'step_of', 'step_time_ns',
@@ -38,6 +38,11 @@ AIRFRAME_STATE = '/airframe/state'
 AIRFRAME_ACCEL = '/airframe/accel'
 CLOCK = '/clock'
 DIAGNOSTICS = '/diagnostics'
+#: ROS 2's log topic: not a contract topic; recorded when a run turns it on (``--rosout``).
+ROSOUT = '/rosout'
+ROSOUT_TYPE = 'rcl_interfaces/msg/Log'
+#: The ROS argument (after ``--ros-args``) that turns a gear_hil node's /rosout publisher on.
+ROSOUT_ARG = '--enable-rosout-logs'
 
 
 def strut_topic(gear: str) -> str:

@@ -31,12 +31,14 @@ from rclpy.task import Future
 
 
 def answer(d: Decision, safe, pub_valve, valve: itf.RawTopic, pub_diag, status_name: str,
-           values: Callable[[], Mapping[str, Any]], log, who: str = '') -> None:
+           values: Callable[[], Mapping[str, Any]], log, who: str = '',
+           hardware_id: str = itf.NO_HARDWARE) -> None:
     """Publish decision ``d`` of ``safe`` (a SafeController) for one gear.
 
     The valve command goes out as raw CDR (``valve``, the gear's codec); a report adds the
-    status ``status_name`` with ``safe``'s values and ``values()`` (called only then) and,
-    for a fault or a resume, a line on ``log`` (the node's logger), prefixed with ``who``.
+    status ``status_name`` (``pid_nose: safety``) of ``hardware_id`` (the gear) with
+    ``safe``'s values and ``values()`` (called only then) and, for a fault or a resume, a
+    line on ``log`` (the node's logger), prefixed with ``who``.
     """
     if d.command_m is not None:
         pub_valve.publish(valve.encode(d.stamp_ns, (d.command_m,)))
@@ -44,7 +46,7 @@ def answer(d: Decision, safe, pub_valve, valve: itf.RawTopic, pub_diag, status_n
         return
     pub_diag.publish(itf.diagnostics_msg(d.stamp_ns, status_name,
                                          itf.ERROR if safe.faulted else itf.OK, safe.message,
-                                         {**safe.status_values(), **values()}))
+                                         {**safe.status_values(), **values()}, hardware_id))
     if d.report == FAULT_REPORT:
         log.error(f'{who}{safe.message}; commanding the safe position')
     elif d.report == RESUMED_REPORT:

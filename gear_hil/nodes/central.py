@@ -19,7 +19,7 @@ node gathers them (gear_hil.nodes.step_samples; each with its IMU sample of the 
 when the law needs the IMU, gear_hil.nodes.imu_pairing), steps the law once and publishes
 the three valve commands stamped t_k. Each gear keeps its own safety layer
 (gear_control.central: bad, stale and jumping samples, law errors, recovery, its
-/diagnostics status ``central_controller_node/<gear>``). Any law runs here: a law of one
+/diagnostics status ``<node>: <gear> safety``, e.g. ``central_controller: nose safety``). Any law runs here: a law of one
 gear runs as its three-gear bank.
 """
 
@@ -54,6 +54,8 @@ class CentralControllerNode(Node):
         pub = itf.publisher_factory(self, cfg.realtime)
         self.pub_valve = [pub(itf.valve_topic(g)) for g in GEARS]
         self.pub_diag = pub(itf.DIAGNOSTICS)
+        self.status_names = [itf.status_name(self.get_name(), itf.CENTRAL_SAFETY_TASK.format(
+            gear=g)) for g in GEARS]
         self.strut = [itf.RAW[itf.strut_topic(g)] for g in GEARS]
         self.valve = [itf.RAW[itf.valve_topic(g)] for g in GEARS]
         self.steps = StepSamples(len(GEARS), 4)
@@ -111,7 +113,8 @@ class CentralControllerNode(Node):
         log = self.get_logger()
         for i, (d, safe) in enumerate(zip(decisions, self.safe.gears)):
             answer(d, safe, self.pub_valve[i], self.valve[i], self.pub_diag,
-                   f'{self.NODE_NAME}/{GEARS[i]}', self._values, log, f'{GEARS[i]}: ')
+                   self.status_names[i], self._values, log, f'{GEARS[i]}: ',
+                   hardware_id=GEARS[i])
 
 
 def main(args=None):

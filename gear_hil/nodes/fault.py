@@ -19,7 +19,7 @@ remapped there, ``gear_hil.stack.faults.remaps_for``) and republishes on the con
 the contract QoS. Subscriptions are raw: a message no fault touches goes out as the same
 bytes; only corrupt deserialises. Delays wait in a heap on the steady clock, so they never
 hold up other messages. Fault windows starting and ending, and counters at 1 Hz, go to
-/diagnostics as ``fault_injector``, hence into the recording.
+/diagnostics as ``fault_node: fault injection``, hence into the recording.
 """
 
 from __future__ import annotations
@@ -41,7 +41,6 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu, JointState
 
-STATUS = 'fault_injector'
 _JOINT_FIELDS = ('position', 'velocity', 'effort')
 
 
@@ -70,6 +69,7 @@ class FaultNode(Node):
             self.subs[topic] = sub(in_topic(topic),
                                    lambda data, t=topic: self._on_message(t, data), as_topic=topic)
         self.pub_diag = pub(itf.DIAGNOSTICS)
+        self.status_name = itf.status_name(self.get_name(), itf.FAULT_TASK)
         self.stamp_ns = 0       # newest stamp seen: the diagnostics' simulation time
         self.relayed = 0        # messages published (copies included)
         self.queue: list[tuple[int, int, str, bytes]] = []  # (due ns, seq, topic, bytes)
@@ -87,7 +87,7 @@ class FaultNode(Node):
         d = self.injectors[topic].decide(stamp, data)
         for ev in d.events:
             self.pub_diag.publish(itf.diagnostics_msg(
-                stamp, STATUS, itf.WARN, ev.message,
+                stamp, self.status_name, itf.WARN, ev.message,
                 {'fault': ev.index, 'topic': topic, 'action': ev.fault.action,
                  'stamp_s': f'{stamp * 1e-9:.9f}'}))
         if d.drop:
@@ -140,7 +140,7 @@ class FaultNode(Node):
             values.update(inj.counts())
             active += [f.label() for i, f in inj.faults if inj.state[i] == 'active']
         self.pub_diag.publish(itf.diagnostics_msg(
-            self.stamp_ns, STATUS, itf.WARN if active else itf.OK,
+            self.stamp_ns, self.status_name, itf.WARN if active else itf.OK,
             f'injecting {", ".join(active)}' if active else 'no fault active', values))
 
 

@@ -29,6 +29,7 @@ import threading
 from typing import Callable, Protocol
 
 from gear_hil.base.gears import GEARS
+from gear_hil.base.status import frequency_values
 from gear_hil.contract.node_params import PlantNodeParams
 from gear_hil.contract.topics import step_of
 from gear_hil.nodes.command_guard import Status, transition_status
@@ -86,6 +87,7 @@ class PlantLoop:
         self.log.info(f'peers connected; running {self.n_steps} steps, '
                       f'{"real time" if self.cfg.realtime else "lockstep"}')
         self._t0 = self.clock()
+        self._window = (self.k0, self._t0)  # the step and wall time of the last report
         self.round_trip_s: list[float] = []
         self._sample(self.k0)
         self.started = True
@@ -190,10 +192,16 @@ class PlantLoop:
             self.done.set_result(True)
 
     def _diagnose(self, k: int) -> None:
+        """Report; in real time with the step rate as diagnostic_updater's FrequencyStatus."""
         self.log.info(f'progress {k}/{self.n_steps}')
+        values = {'step': k, 'steps_total': self.n_steps}
         if self.cfg.realtime:
             self.telemetry.overrun_steps = self.stepper.deadlines.overrun_steps
-        self._status(k, self.inputs.status(GEARS, {'step': k, 'steps_total': self.n_steps},
+            now, (k_last, t_last) = self.clock(), self._window
+            self._window = (k, now)
+            values.update(frequency_values(k - k_last, k - self.k0, now - t_last,
+                                           1.0 / self.cfg.dt_s))
+        self._status(k, self.inputs.status(GEARS, values,
                                            self.telemetry.summary() if self.cfg.realtime else {}))
 
     def _status(self, k: int, status: Status, error: bool = False) -> None:

@@ -15,7 +15,8 @@
 """recorder_node: every contract topic to one recording, raw CDR, stamps as log time.
 
 ``output_path`` ending in ``.mcap`` is one file; any other path a rosbag2 bag folder
-(metadata.yaml written when the file is finished; :mod:`gear_hil.bag.rosbag2`).
+(metadata.yaml written when the file is finished; :mod:`gear_hil.bag.rosbag2`). With
+``rosout`` it records /rosout too (logged at the newest /clock's time).
 
 Subscriptions are raw (serialized): no message is deserialised. The log time of each message
 is its simulation stamp, read from the CDR bytes (every contract type starts with a
@@ -38,6 +39,7 @@ from gear_hil.contract.node_params import RecorderParams
 from gear_hil.contract.ros_params import declare_params
 from gear_hil.nodes.peers import PeerGate
 from gear_hil.nodes.runner import lean, run_node
+from rcl_interfaces.msg import Log
 from rclpy.node import Node
 from rclpy.task import Future
 
@@ -77,8 +79,19 @@ class RecorderNode(Node):
             matched = self.peers.matched(topic) if topic in self.step_topics else None
             self.subs[topic] = sub(topic, lambda data, t=topic: self._on_message(t, data),
                                    matched=matched)
+        if self.cfg.rosout:  # ROS 2's logs, at the simulation time they arrive
+            self.topics += (itf.ROSOUT,)
+            self.writer.add_channel(itf.ROSOUT, itf.ROSOUT_TYPE, metadata={
+                'offered_qos_profiles': qos_profiles_yaml([itf.ROSOUT_QOS])})
+            self.subs[itf.ROSOUT] = self.create_subscription(
+                Log, itf.ROSOUT, self._on_log, itf.ROSOUT_QOS, raw=True)
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
         self.create_timer(self.cfg.flush_period_s, self._tick)
+
+    def _on_log(self, data: bytes) -> None:
+        """Record a /rosout message: log time the newest /clock, publish time its own stamp."""
+        if not self.writer.finished:
+            self.writer.write(itf.ROSOUT, data, self.last_stamp_ns, cdr_stamp_ns(data))
 
     def _tick(self) -> None:
         """Close the open chunk; say what it holds and whether every step topic is matched.
@@ -91,7 +104,8 @@ class RecorderNode(Node):
             return
         self.writer.flush()
         ready = self.peers.ready()
-        name, text = itf.RECORDER_READY
+        task, text = itf.RECORDER_READY
+        name = itf.status_name(self.get_name(), task)
         statuses = []
         counts = self.writer.counts
         if counts.get(itf.CLOCK):  # received against expected, per topic

@@ -29,6 +29,7 @@ from gear_hil.base.cpus import format_cpu_list, parse_cpu_list
 from gear_hil.base.errors import GearHilError, ParameterError, ParamsFileError, single_line
 from gear_hil.base.params import check_domain_id, load_yaml
 from gear_hil.contract.ros_params import undeclared_overrides
+from gear_hil.contract.topics import ROSOUT_ARG
 from gear_hil.stack.processes import restore_handlers
 import rclpy
 from rclpy.duration import Duration
@@ -49,18 +50,32 @@ def lean(kwargs: dict) -> dict:
     """Node options without what a HIL node does not need on its hot path.
 
     No parameter services (every parameter is read-only and recorded in the MCAP metadata),
-    no /rosout publisher (logs still go to the console) and no type-description service:
-    each of these adds entities the executor walks on every wake-up. Explicit ``kwargs``
-    win.
+    no /rosout publisher (logs still go to the console) unless the node is started with
+    ROS 2's ``--ros-args --enable-rosout-logs`` (:func:`rosout_requested`; ``gear-hil run
+    --rosout`` does so), and no type-description service: each of these adds entities the
+    executor walks on every wake-up. Explicit ``kwargs`` win.
     """
     from rclpy.parameter import Parameter
 
-    out = {'start_parameter_services': False, 'enable_rosout': False, **kwargs}
+    out = {'start_parameter_services': False,
+           'enable_rosout': rosout_requested(kwargs.get('cli_args')), **kwargs}
     overrides = list(out.get('parameter_overrides') or [])
     if not any(p.name == 'start_type_description_service' for p in overrides):
         overrides.append(Parameter('start_type_description_service', value=False))
     out['parameter_overrides'] = overrides
     return out
+
+
+def rosout_requested(cli_args=None) -> bool:
+    """Return whether the process (or ``cli_args``) has ``--enable-rosout-logs`` as a ROS arg.
+
+    rcl's own flag: rcl logs to /rosout by default, so only the explicit flag, after
+    ``--ros-args``, turns on a gear_hil node's /rosout publisher.
+    """
+    for args in (sys.argv, list(cli_args or ())):
+        if '--ros-args' in args and ROSOUT_ARG in args[args.index('--ros-args'):]:
+            return True
+    return False
 
 
 def _thread_ids() -> list[int]:

@@ -22,7 +22,7 @@ faults it starts this node with pipes on stdin and stdout:
   ``--clock-topic``, the relay's input when /clock itself is faulted); and ``matched <n>``
   whenever the number of /diagnostics readers of its publisher changes.
 - stdin: one JSON object per line, ``{"level": 0|1|2, "message": str, "values": {...}}``,
-  each published on /diagnostics as status ``gear-hil run``, stamped with the newest
+  each published on /diagnostics as status ``gear_hil_supervisor: processes``, stamped with the newest
   simulation time seen (so the recorder writes it where it happened).
 
 It ends when stdin closes (``gear-hil run`` gone, however it went) or on SIGINT/SIGTERM.
@@ -41,9 +41,6 @@ from gear_hil.nodes.peers import PeerGate
 from gear_hil.nodes.runner import lean, run_node
 from rclpy.node import Node
 from rclpy.task import Future
-
-NAME = 'gear-hil run'
-
 
 def parse_request(line: str) -> tuple[int, str, dict]:
     """Return (level, message, values) of one stdin line; ValueError if malformed."""
@@ -122,8 +119,9 @@ class SupervisorNode(Node):
                 continue
             if not self.context.ok():
                 break
-            self.pub_diag.publish(itf.diagnostics_msg(max(self.t_ns, 0), NAME, level,
-                                                      message, values))
+            self.pub_diag.publish(itf.diagnostics_msg(
+                max(self.t_ns, 0), itf.status_name(self.get_name(), itf.PROCESSES_TASK), level,
+                message, values))
         self._stop()
 
     def _stop(self) -> None:

@@ -62,8 +62,10 @@ MEASURED_TOPICS = PLANT_TOPICS[:-1]
 IMU_GRAVITY_TOLERANCE_M_PER_S2 = 2.0
 #: Share of the strut samples of a gear that must have an IMU sample of their stamp.
 IMU_PAIRED_MIN_SHARE = 0.99
-#: /diagnostics status names of the processes the kit starts (not the plant's own).
-KIT_STATUS_PREFIXES = ('pid_node', 'central_controller_node', 'runway_node', 'conformance')
+#: /diagnostics status names (``<node>: <task>``) of the processes the kit starts (not the
+#: plant's own): its controllers, runway_node and the kit's node.
+KIT_STATUS_PREFIXES = (*(f'pid_{g}: ' for g in GEARS), 'central_controller: ', 'runway_node',
+                       'conformance')
 #: The kit's controllers publish their commands under this prefix; the kit relays them.
 KIT_PREFIX = '/conformance'
 #: The loop's best lag is looked for within this time before and after each sample (s).

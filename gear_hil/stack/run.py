@@ -48,6 +48,7 @@ from gear_control.laws import law_summary, LawSetup
 from gear_hil import __version__
 from gear_hil.base.cpus import layout, LOOP_NODES
 from gear_hil.base.gears import GEARS
+from gear_hil.contract.topics import ROSOUT_ARG
 from gear_hil.sim.simulate import SimConfig
 from gear_hil.stack import processes
 from gear_hil.stack.fastdds import fastdds_env, isolated_env, restart_participant_id
@@ -232,7 +233,7 @@ class DistributedRun:
                  profile=None, runway_source: dict | None = None,
                  scenario=None, plant_options: dict | None = None,
                  cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
-                 law: LawSetup | None = None):
+                 law: LawSetup | None = None, rosout: bool = False):
         out_path = Path(out_path)
         run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
                       'versions': versions(), 'git_commit': git_commit()}
@@ -265,6 +266,9 @@ class DistributedRun:
             if scenario.topic_faults:
                 params['fault_node'] = fault_node_parameters(scenario, realtime, config.dt_s,
                                                              log_dir, cpus)
+        if rosout:  # every node logs to /rosout (ROSOUT_ARG in command()); the recorder keeps it
+            params['recorder_node']['ros__parameters']['rosout'] = True
+        self.rosout = rosout
         params_file = log_dir / 'params.yaml'
         params_file.write_text(yaml.safe_dump(params, sort_keys=False))
         self.config, self.out_path, self.realtime = config, out_path, realtime
@@ -296,7 +300,7 @@ class DistributedRun:
         module = MODULES['pid_node' if name.startswith('pid_') else name]
         return [sys.executable, '-m', module, '--ros-args', '--params-file',
                 str(self.params_file if file is None else file), '-r', f'__node:={name}',
-                *self.remaps.get(name, ())]
+                *self.remaps.get(name, ()), *((ROSOUT_ARG,) if self.rosout else ())]
 
     def _start(self, name: str, cmd: list[str], pipes: bool = False) -> Child:
         self._starts[name] = self._starts.get(name, 0) + 1
@@ -505,7 +509,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                     profile=None, runway_source: dict | None = None,
                     scenario=None, plant_options: dict | None = None,
                     cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
-                    law: LawSetup | None = None) -> RunOutcome:
+                    law: LawSetup | None = None, rosout: bool = False) -> RunOutcome:
     """Start the six processes, run the scenario, stop everything; never raises on a child.
 
     ``profile`` (a runway_gen.Profile) replaces the random runway: it is written to the
@@ -516,13 +520,14 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     the processes on the CPUs this process may use (gear_hil.base.cpus: ``none``, or ``split``,
     the control loop on a CPU of its own); the plant holds ``cpu_dma_latency_us`` (PM QoS; -1,
     the default: none) while it runs. ``law`` replaces the controllers' PID by another law
-    (gear_control.laws). One :class:`DistributedRun`, from start to stop.
+    (gear_control.laws). ``rosout``: the nodes publish their logs on /rosout and the
+    recorder records it. One :class:`DistributedRun`, from start to stop.
     """
     with DistributedRun(config, out_path, realtime=realtime, domain_id=domain_id,
                         timeout_s=timeout_s, progress=progress, profile=profile,
                         runway_source=runway_source, scenario=scenario,
                         plant_options=plant_options, cpu_layout=cpu_layout,
-                        cpu_dma_latency_us=cpu_dma_latency_us, law=law) as run:
+                        cpu_dma_latency_us=cpu_dma_latency_us, law=law, rosout=rosout) as run:
         run.wait()
     return run.outcome
 

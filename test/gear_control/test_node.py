@@ -136,7 +136,7 @@ class Watch(StrutPeer):
 
     def __init__(self, ros, node):
         self.statuses = []
-        name = f'pid_node/{node.gear}'
+        name = f'{node.get_name()}: safety'  # diagnostic_updater's node: task
         super().__init__(ros, node)
         itf.subscription_factory(self.node, False)(itf.DIAGNOSTICS, lambda m: self.statuses.extend(
             (s.level[0], s.message, {kv.key: kv.value for kv in s.values})
@@ -242,7 +242,8 @@ def test_the_plants_last_status_disarms_the_stale_check(ros):
     assert ros.spin_until(lambda: peer.pub_diag.get_subscription_count() >= 2)
     for k in range(3):
         peer.send(k, 0.0)
-    peer.pub_diag.publish(itf.diagnostics_msg(itf.step_time_ns(3, DT), 'plant_node', itf.OK,
+    peer.pub_diag.publish(itf.diagnostics_msg(itf.step_time_ns(3, DT), 'plant_node: step loop',
+                                              itf.OK,
                                               'running', {'step': 3, 'steps_total': 3}))
     assert ros.spin_until(lambda: len(peer.answers) >= 3)
     assert not ros.spin_until(lambda: len(peer.answers) > 3 or peer.statuses, timeout_s=0.4)

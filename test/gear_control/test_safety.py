@@ -329,11 +329,14 @@ def test_a_new_run_after_the_end_arms_the_stale_check():
 
 
 def test_end_of_run_step_matches_the_plants_last_status_only():
-    assert end_of_run_step('plant_node', {'step': '3000', 'steps_total': '3000'}) == 3000
-    assert end_of_run_step('plant_node', {'step': '1000', 'steps_total': '3000'}) is None
-    assert end_of_run_step('plant_node', {}) is None
-    assert end_of_run_step('plant_node', {'step': 'x', 'steps_total': 'x'}) is None
-    assert end_of_run_step('runway_node', {'step': '3000', 'steps_total': '3000'}) is None
+    last = {'step': '3000', 'steps_total': '3000'}
+    assert end_of_run_step('plant_node: step loop', last) == 3000
+    assert end_of_run_step('rig_bridge: step loop', last) == 3000  # any node's name
+    assert end_of_run_step('plant_node: step loop', {'step': '1000', 'steps_total': '3000'}) is None
+    assert end_of_run_step('plant_node: step loop', {}) is None
+    assert end_of_run_step('plant_node: step loop', {'step': 'x', 'steps_total': 'x'}) is None
+    assert end_of_run_step('runway_node', last) is None
+    assert end_of_run_step('plant_node', last) is None  # not diagnostic_updater's form
 
 
 # ---------------------------------------------------------------- output limits

@@ -269,7 +269,7 @@ def _statuses(peer):
     """Return every plant_node status received: (level, message, values)."""
     return [(int.from_bytes(st.level, 'little'), st.message,
              {kv.key: kv.value for kv in st.values})
-            for m in peer.diag for st in m.status if st.name == 'plant_node']
+            for m in peer.diag for st in m.status if st.name == 'plant_node: step loop']
 
 
 def _efforts(peer, gear):

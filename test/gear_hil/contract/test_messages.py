@@ -384,15 +384,16 @@ def test_diagnostic_levels_are_the_ros_values():
                                               (itf.WARN, DiagnosticStatus.WARN),
                                               (itf.ERROR, DiagnosticStatus.ERROR)])
 def test_diagnostics_round_trip(level, ros_level):
-    msg = itf.diagnostics_msg(T_NS, 'plant_node', level, 'step 1000/2000',
-                              {'step': 1000, 'late': 0.25, 'mode': 'lockstep'})
+    msg = itf.diagnostics_msg(T_NS, 'plant_node: step loop', level, 'step 1000/2000',
+                              {'step': 1000, 'late': 0.25, 'mode': 'lockstep'},
+                              itf.PLANT_HARDWARE)
     for m in (msg, _wire(msg)):
         assert itf.from_stamp(m.header.stamp) == T_NS
         (status,) = m.status
         assert status.level == ros_level
         assert int.from_bytes(status.level, 'little') == level
         assert (status.name, status.message, status.hardware_id) == (
-            'plant_node', 'step 1000/2000', 'gear_hil')
+            'plant_node: step loop', 'step 1000/2000', itf.PLANT_HARDWARE)
         assert [(kv.key, kv.value) for kv in status.values] == [
             ('step', '1000'), ('late', '0.25'), ('mode', 'lockstep')]
 

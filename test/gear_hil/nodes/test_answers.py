@@ -60,7 +60,7 @@ def _run(report, command=0.0005):
         asked.append(1)
         return {'unreadable_samples': 2}
     answer(Decision(OK, command, 7_000_000, report), _Safe(), pubs[0], valve, pubs[1],
-           'pid_node/nose', values, log, 'nose: ')
+           'pid_nose: safety', values, log, 'nose: ', hardware_id='nose')
     return pubs, log, asked, valve
 
 
@@ -71,8 +71,8 @@ def test_a_command_goes_out_as_raw_cdr_and_a_status_only_with_a_report():
     (valve_pub, diag), log, asked, _ = _run(PERIODIC_REPORT, command=None)
     assert valve_pub.sent == [] and len(diag.sent) == 1 and log.lines == [] and asked == [1]
     st = diag.sent[0].status[0]
-    want = ('pid_node/nose', bytes([itf.ERROR]), 'bad_sample: s = nan m')
-    assert (st.name, st.level, st.message) == want
+    want = ('pid_nose: safety', 'nose', bytes([itf.ERROR]), 'bad_sample: s = nan m')
+    assert (st.name, st.hardware_id, st.level, st.message) == want
     values = {kv.key: kv.value for kv in st.values}
     assert values == {'answered': '3', 'unreadable_samples': '2'}
 
@@ -86,9 +86,9 @@ def test_a_fault_and_a_resume_are_logged_with_the_gear():
 
 def test_the_plants_last_status_ends_the_data():
     safe = _Safe()
-    last = DiagnosticStatus(name='plant_node', values=[
+    last = DiagnosticStatus(name='plant_node: step loop', values=[
         KeyValue(key='step', value='500'), KeyValue(key='steps_total', value='500')])
-    other = DiagnosticStatus(name='recorder_node')
+    other = DiagnosticStatus(name='recorder_node: recording')
     end_of_run(safe, DiagnosticArray(status=[other, last]))
     assert safe.ends == [500]
     end_of_run(safe, DiagnosticArray(status=[other]))

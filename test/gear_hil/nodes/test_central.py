@@ -93,7 +93,8 @@ def test_in_real_time_without_the_imu_every_gear_commands_the_safe_position(ros)
     assert ros.spin_until(lambda: all(0 in dict(a) for a in plant.answers.values()))
     assert all({v for _, v in a} == {0.0} for a in plant.answers.values())
     assert ros.spin_until(lambda: len({st.name for st in plant.diag}) == 3)
-    assert {st.name for st in plant.diag} == {f'central_controller_node/{g}' for g in GEARS}
+    assert {(st.name, st.hardware_id) for st in plant.diag} == {
+        (f'central_controller_node: {g} safety', g) for g in GEARS}
     assert all(st.level == bytes([itf.ERROR]) for st in plant.diag)
 
 

@@ -19,7 +19,7 @@ import time
 
 from gear_hil.base.errors import ParameterError
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.fault import FaultNode, STATUS
+from gear_hil.nodes.fault import FaultNode
 from gear_hil.stack.faults import in_topic
 import pytest
 from rclpy.serialization import deserialize_message
@@ -30,6 +30,9 @@ pytestmark = pytest.mark.ros  # starts node processes over DDS
 DT = 0.001
 STRUT = '/gear/nose/strut'
 LEFT = '/gear/left_main/strut'
+
+#: fault_node's /diagnostics status (diagnostic_updater's node: task).
+STATUS = 'fault_node: fault injection'
 
 
 def strut(k, gear='nose'):

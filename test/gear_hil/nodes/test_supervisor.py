@@ -20,7 +20,9 @@ import os
 import threading
 
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.supervisor import NAME, parse_options, parse_request, SupervisorNode
+from gear_hil.nodes.supervisor import parse_options, parse_request, SupervisorNode
+
+NAME = 'gear_hil_supervisor: processes'
 import pytest
 
 pytestmark = pytest.mark.ros  # starts node processes over DDS

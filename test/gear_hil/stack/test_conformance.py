@@ -86,9 +86,9 @@ def fake_run(plan=None, *, fallback=True, sign=-1.0, slow=1.0, offset_ns=0, skip
             rec.add(AIRFRAME_ACCEL, stamp, wall, (0.0, 0.0, 0.0))
         if diagnostics and k % int(RATE) == 0:
             lost = plan.phase_at(t) == 'loss'
-            rec.add_diagnostic(stamp, 'plant_node', 2 if lost else 0,
+            rec.add_diagnostic(stamp, 'plant_node: step loop', 2 if lost else 0,
                                'commands lost' if lost else 'running')
-        rec.add_diagnostic(stamp, 'pid_node/nose', 2, 'pid fault')  # never the plant's
+        rec.add_diagnostic(stamp, 'pid_nose: safety', 2, 'pid fault')  # never the plant's
     for topic in PLANT_TOPICS:
         if topic not in missing and (topic != DIAGNOSTICS or diagnostics):
             rec.add_publishers(topic, [('plant_node', TOPICS[topic])])

@@ -31,6 +31,8 @@ import numpy as np
 import pytest
 
 ARGS = ['--duration', '1.5', '--settle', '0.5', '--seed', '5', '--grade', 'C', '--quiet']
+#: The status of gear-hil run's supervisor (process events) on /diagnostics.
+SUPERVISOR = 'gear_hil_supervisor: processes'
 
 pytestmark = pytest.mark.slow  # starts the six-process stack
 
@@ -58,11 +60,12 @@ def _assert_clean_exits(log_dir: str, stderr: str) -> None:
 @pytest.fixture(scope='module')
 def lockstep_run(gear_hil_cli, tmp_path_factory):
     d = tmp_path_factory.mktemp('run')
-    out = d / 'run.mcap'
-    # Split CPUs and idle CPUs held to 0 us here (neither is the default): placement must
-    # not change a result.
-    proc = gear_hil_cli('run', *ARGS, '--out', str(out), '--json', '--cpu-layout', 'split',
-                        '--cpu-dma-latency-us', '0', '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    out = d / 'run'  # a rosbag2 bag folder: --out DIR/
+    # Split CPUs, idle CPUs held to 0 us and logs on /rosout here (none is the default):
+    # placement and logging must not change a result.
+    proc = gear_hil_cli('run', *ARGS, '--out', f'{out}/', '--json', '--cpu-layout', 'split',
+                        '--cpu-dma-latency-us', '0', '--rosout',
+                        '--domain-id', os.environ['ROS_DOMAIN_ID'])
     return proc, out
 
 
@@ -81,6 +84,26 @@ def test_lockstep_run_exits_clean_and_loses_nothing(lockstep_run):
     assert cfg['runway']['seed'] == 5 and cfg['n_steps'] == 1500 and meta['timing'] == 'lockstep'
     assert 'git_commit' in cfg and cfg['versions']['numpy'] and cfg['versions']['gear_hil']
     assert run.metadata['gear_hil.counts']['/airframe/accel'] == '1500'
+    assert sorted(p.name for p in out.iterdir()) == ['metadata.yaml', 'run_0.mcap']
+
+
+def test_rosout_is_recorded_when_on(lockstep_run):
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import get_typestore, Stores
+
+    proc, out = lockstep_run
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(out) as reader:  # rosbags' rosbag2 reader, unmodified, on the bag folder
+        assert reader.ros_distro == 'jazzy'
+        assert reader.message_count == sum(json.loads(proc.stdout)['counts'].values())
+        (conn,) = [c for c in reader.connections if c.topic == '/rosout']
+        assert conn.msgtype == 'rcl_interfaces/msg/Log'
+        logs = [store.deserialize_cdr(raw, conn.msgtype) for _, _, raw in reader.messages([conn])]
+    said = {(m.name, m.msg.split(';')[0]) for m in logs}
+    assert ('plant_node', 'peers connected') in said, said  # logged before the step loop
+    assert ('plant_node', 'progress 1000/1500') in said, said
+    assert {m.name for m in logs} <= {'plant_node', 'recorder_node', 'runway_node',
+                                      *(f'pid_{g}' for g in GEARS)}, said
 
 
 def test_rosbags_decodes_every_message_of_the_recording(lockstep_run):
@@ -545,8 +568,8 @@ def _real_time_scenario_until(ros, tmp_path, name, faults, done):
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.communicate()
-    said = [s for s in seen if s[1] == 'gear-hil run'] + [
-        s for s in seen if s[1] == 'recorder_node'][-3:]
+    said = [s for s in seen if s[1] == SUPERVISOR] + [
+        s for s in seen if s[1] == 'recorder_node: recording'][-3:]
     assert reached, f'the run ended before the stack reported it (seen: {said}):\n{stderr}'
     return subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr), out, seen
 
@@ -582,12 +605,12 @@ def test_real_time_a_restarted_plant_and_runway_rejoin(ros, tmp_path):
         A runway status stamped after the restart is the new runway's (the old one was
         dead by then); the recorder's count past the restart grows by what came after.
         """
-        restart = _status(statuses, 'gear-hil run', 'runway_node restarted')
+        restart = _status(statuses, SUPERVISOR, 'runway_node restarted')
         if restart is None:
             return False
         after = [s for s in statuses if s[0] >= float(restart[4]['t_s'])]
         sent = [int(v['published_up_to_step']) for _, name, _, msg, v in after
-                if name == 'runway_node' and msg == 'running']
+                if name == 'runway_node: excitation' and msg == 'running']
         held = [int(v['/runway/excitation']) for _, name, _, msg, v in after
                 if name == 'recorder_node' and msg == 'recording']
         return (len(sent) > 1 and sent[-1] >= sent[0] + REJOINED_STEPS
@@ -619,7 +642,7 @@ def test_real_time_a_restarted_plant_and_runway_rejoin(ros, tmp_path):
     runway = run['/runway/excitation'].log_time_ns * 1e-9
     assert (runway >= runway_restarted).sum() >= REJOINED_STEPS, runway
     held = [float(v['stale_runway_steps']) for _, name, _, _, v in seen
-            if name == 'plant_node' and 'stale_runway_steps' in v]
+            if name == 'plant_node: step loop' and 'stale_runway_steps' in v]
     assert held and max(held) > 0, held
 
 
@@ -633,9 +656,9 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(ros, tmp_path):
         recorder status after that one is the new recorder's. One of the pids is the
         restarted pid_nose.
         """
-        restart = _status(statuses, 'gear-hil run', 'recorder_node restarted')
+        restart = _status(statuses, SUPERVISOR, 'recorder_node restarted')
         return restart is not None and any(
-            name == 'recorder_node' and msg == 'recording' and min(
+            name == 'recorder_node: recording' and msg == 'recording' and min(
                 int(v[t]) for t in ('/clock', '/gear/nose/valve_cmd',
                                     '/gear/left_main/valve_cmd')) >= REJOINED_STEPS
             for _, name, _, msg, v in statuses[statuses.index(restart):])
@@ -661,7 +684,7 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(ros, tmp_path):
     # Stopped once both had rejoined, like Ctrl-C. The others kept running, and the loss is
     # reported on /diagnostics.
     assert 'interrupted; every process stopped' in err, err
-    killed = _status(seen, 'gear-hil run', 'pid_nose was killed (SIGKILL) at t = ')
+    killed = _status(seen, SUPERVISOR, 'pid_nose was killed (SIGKILL) at t = ')
     assert killed is not None and killed[2] == 1, killed  # WARN: the scenario asked for it
     # The plant's log, not a live status: its /diagnostics writer may match the test's
     # watcher only after the kill (volatile statuses).
@@ -757,11 +780,11 @@ def test_lockstep_a_killed_pid_ends_the_run_or_its_gear_goes_passive(gear_hil_cl
     # a law that reads the airframe IMU (contract v1.1): NaN on its IMU topic, and on another
     # gear's strut, each a bad sample of that gear's pid_node
     ('compensated-skyhook', [('/gear/nose/imu', 'linear_acceleration', 0.5, 1.0,
-                              'pid_node/nose'),
+                              'pid_nose: safety'),
                              ('/gear/left_main/strut', 'position', 1.2, 1.6,
-                              'pid_node/left_main')]),
+                              'pid_left_main: safety')]),
     # centralised: the faulted gear's safety layer in the one central node reacts
-    ('lqr', [('/gear/nose/strut', 'position', 0.5, 1.0, 'central_controller_node/nose')]),
+    ('lqr', [('/gear/nose/strut', 'position', 0.5, 1.0, 'central_controller: nose safety')]),
 ])
 def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(
         gear_hil_cli, tmp_path, controller, faults):
@@ -782,7 +805,7 @@ def test_topic_faults_run_through_fault_node_and_the_reactions_are_recorded(
     assert [f['action'] for f in cfg['scenario']['faults']] == ['corrupt'] * len(faults)
     diags = _diagnostics(run)
     for topic, field, t0, t1, status in faults:
-        assert any(name == 'fault_injector' and f'corrupt {topic} started' in msg
+        assert any(name == 'fault_node: fault injection' and f'corrupt {topic} started' in msg
                    for _, name, _, msg in diags), diags
         assert any(name == status and level == 2 for _, name, level, _ in diags), diags
         # The recorder holds the stream the controller saw: NaN inside the window only.
