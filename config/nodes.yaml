@@ -92,6 +92,7 @@ recorder_node:
     expected_steps: 30000
     imu: false
     realtime: false
+    rosout: false
     flush_period_s: 0.5
     cpu_affinity: ''
 pid_nose:

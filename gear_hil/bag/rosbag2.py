@@ -55,7 +55,7 @@ class BagTopic(NamedTuple):
     """One topic of a bag: name, type, serialization format, QoS profiles, hash, count."""
 
     name: str
-    type: str
+    type_name: str
     serialization_format: str
     offered_qos_profiles: list
     type_description_hash: str
@@ -90,7 +90,7 @@ def bag_metadata(file_name: str, topics: Iterable[BagTopic], start_ns: int, end_
         'starting_time': start,
         'message_count': count,
         'topics_with_message_count': [
-            {'topic_metadata': {'name': t.name, 'type': t.type,
+            {'topic_metadata': {'name': t.name, 'type': t.type_name,
                                 'serialization_format': t.serialization_format,
                                 'offered_qos_profiles': list(t.offered_qos_profiles),
                                 'type_description_hash': t.type_description_hash},

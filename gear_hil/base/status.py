@@ -25,8 +25,8 @@ diagnostic_updater's FrequencyStatus (:func:`frequency_values`).
 from __future__ import annotations
 
 __all__ = ['CENTRAL_SAFETY_TASK', 'FAULT_TASK', 'NO_HARDWARE', 'PLANT_HARDWARE', 'PLANT_TASK',
-           'PROCESSES_TASK', 'RECORDING_TASK', 'RUNWAY_TASK', 'SAFETY_TASK', 'frequency_values', 'node_of',
-           'status_name', 'task_of']
+           'PROCESSES_TASK', 'RECORDING_TASK', 'RUNWAY_TASK', 'SAFETY_TASK', 'frequency_values',
+           'node_of', 'status_name', 'task_of']
 
 #: The plant's periodic status: steps, command guard, real-time timing.
 PLANT_TASK = 'step loop'

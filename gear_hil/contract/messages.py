@@ -38,9 +38,9 @@ from gear_hil.contract.errors import BadSample, LayoutError
 # The contract's names, re-exported: shells need this one module (see the docstring).
 from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, check_gear,  # noqa: F401
                                       CLOCK, DIAGNOSTICS, ERROR, imu_accel, imu_frame,
-                                      ROSOUT, ROSOUT_ARG, ROSOUT_TYPE,
                                       imu_specific_force, imu_topic, IMU_TOPICS, OK,
-                                      recorded_topics, RUNWAY, STANDARD_GRAVITY_M_PER_S2,
+                                      recorded_topics, ROSOUT, ROSOUT_ARG, ROSOUT_TYPE, RUNWAY,
+                                      STANDARD_GRAVITY_M_PER_S2,
                                       step_of, step_time_ns, STEP_TOPICS, step_topics,
                                       strut_topic, TOPICS, valve_topic, VERSION, WARN)
 from gear_sim.model import DOF

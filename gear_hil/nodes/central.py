@@ -19,8 +19,8 @@ node gathers them (gear_hil.nodes.step_samples; each with its IMU sample of the 
 when the law needs the IMU, gear_hil.nodes.imu_pairing), steps the law once and publishes
 the three valve commands stamped t_k. Each gear keeps its own safety layer
 (gear_control.central: bad, stale and jumping samples, law errors, recovery, its
-/diagnostics status ``<node>: <gear> safety``, e.g. ``central_controller: nose safety``). Any law runs here: a law of one
-gear runs as its three-gear bank.
+/diagnostics status ``<node>: <gear> safety``, e.g. ``central_controller: nose safety``).
+Any law runs here: a law of one gear runs as its three-gear bank.
 """
 
 from __future__ import annotations

@@ -22,8 +22,8 @@ faults it starts this node with pipes on stdin and stdout:
   ``--clock-topic``, the relay's input when /clock itself is faulted); and ``matched <n>``
   whenever the number of /diagnostics readers of its publisher changes.
 - stdin: one JSON object per line, ``{"level": 0|1|2, "message": str, "values": {...}}``,
-  each published on /diagnostics as status ``gear_hil_supervisor: processes``, stamped with the newest
-  simulation time seen (so the recorder writes it where it happened).
+  each published on /diagnostics as status ``gear_hil_supervisor: processes``, stamped with
+  the newest simulation time seen (so the recorder writes it where it happened).
 
 It ends when stdin closes (``gear-hil run`` gone, however it went) or on SIGINT/SIGTERM.
 It has no ROS parameters: it is an internal part of ``gear-hil run``, configured by it.
@@ -41,6 +41,7 @@ from gear_hil.nodes.peers import PeerGate
 from gear_hil.nodes.runner import lean, run_node
 from rclpy.node import Node
 from rclpy.task import Future
+
 
 def parse_request(line: str) -> tuple[int, str, dict]:
     """Return (level, message, values) of one stdin line; ValueError if malformed."""

@@ -332,7 +332,8 @@ def test_end_of_run_step_matches_the_plants_last_status_only():
     last = {'step': '3000', 'steps_total': '3000'}
     assert end_of_run_step('plant_node: step loop', last) == 3000
     assert end_of_run_step('rig_bridge: step loop', last) == 3000  # any node's name
-    assert end_of_run_step('plant_node: step loop', {'step': '1000', 'steps_total': '3000'}) is None
+    early = {'step': '1000', 'steps_total': '3000'}
+    assert end_of_run_step('plant_node: step loop', early) is None
     assert end_of_run_step('plant_node: step loop', {}) is None
     assert end_of_run_step('plant_node: step loop', {'step': 'x', 'steps_total': 'x'}) is None
     assert end_of_run_step('runway_node', last) is None

@@ -211,6 +211,7 @@ def test_real_time_ticks_take_the_step_due_on_the_stepping_thread_and_time_it():
     assert {k: last[k] for k in last if k[0].isupper()} == {
         'Events in window': '2', 'Events since startup': '2',
         'Duration of window (s)': '%f' % (10.002 - 10.0),
-        'Actual frequency (Hz)': '%f' % (2 / (10.002 - 10.0)), 'Target frequency (Hz)': '%f' % (1 / DT)}
+        'Actual frequency (Hz)': '%f' % (2 / (10.002 - 10.0)),
+        'Target frequency (Hz)': '%f' % (1 / DT)}
     loop._tick()  # done: nothing more
     assert loop.core.step_index == 2

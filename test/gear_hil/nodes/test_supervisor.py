@@ -21,11 +21,11 @@ import threading
 
 from gear_hil.contract import messages as itf
 from gear_hil.nodes.supervisor import parse_options, parse_request, SupervisorNode
-
-NAME = 'gear_hil_supervisor: processes'
 import pytest
 
 pytestmark = pytest.mark.ros  # starts node processes over DDS
+
+NAME = 'gear_hil_supervisor: processes'  # its status: diagnostic_updater's node: task
 
 
 def test_parse_request_takes_level_message_and_values():
