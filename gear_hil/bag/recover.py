@@ -23,7 +23,9 @@ finished file with the same header profile, schemas, channels (topic, encoding, 
 metadata records and messages (log and publish times, sequence numbers), plus one metadata
 record ``gear_hil.recovered`` saying where it came from. If the source has no
 ``gear_hil.counts`` record (the recorder writes it on a clean stop only), one is added with
-the counts recovered. The output is never an existing file; on any error no output is left
+the counts recovered. rosbag2's ``rosbag2`` record is written anew, with what was recovered
+(:mod:`gear_hil.bag.rosbag2`). ``BROKEN`` may be a bag folder (a killed recorder's, without
+metadata.yaml). The output is never an existing file; on any error no output is left
 behind.
 """
 
@@ -78,7 +80,9 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
 
     """
     from gear_hil.bag.mcapfile import has_footer, records
-    from gear_hil.bag.rosbag2 import recording_file
+    from gear_hil.bag.rosbag2 import (bag_metadata, BagTopic, recording_file, ROSBAG2_RECORD,
+                                      serialized_metadata)
+    import yaml
     from gear_hil.bag.writer import DEFAULT_CHUNK_SIZE, LIBRARY
     from gear_hil.base.errors import RecordingExistsError
     from mcap.records import Channel, Header, Message, Metadata, Schema
@@ -108,7 +112,10 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
                             enable_data_crcs=True)
             schemas: dict[int, int] = {}
             channels: dict[int, tuple[int, str]] = {}  # source id -> (new id, topic)
-            names: set[str] = set()
+            names: set[str] = {ROSBAG2_RECORD}  # rosbag2's record: written anew, at the end
+            types: dict[int, str] = {}
+            topics: dict[str, tuple] = {}  # topic: type, encoding, QoS YAML, hash
+            first = None
             started = False
             source = []
             for record in records(broken, source.append):
@@ -120,6 +127,7 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
                 elif isinstance(record, Schema) and record.id not in schemas:
                     schemas[record.id] = writer.register_schema(
                         name=record.name, encoding=record.encoding, data=record.data)
+                    types[record.id] = record.name
                 elif isinstance(record, Channel) and record.id not in channels:
                     if record.schema_id and record.schema_id not in schemas:
                         raise RecordingFormatError(
@@ -130,6 +138,10 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
                         metadata=dict(record.metadata))
                     channels[record.id] = (new_id, record.topic)
                     counts.setdefault(record.topic, 0)
+                    topics.setdefault(record.topic, (
+                        types.get(record.schema_id, ''), record.message_encoding,
+                        record.metadata.get('offered_qos_profiles', '[]'),
+                        record.metadata.get('topic_type_hash', '')))
                 elif isinstance(record, Metadata) and record.name not in names:
                     writer.add_metadata(record.name, dict(record.metadata))
                     names.add(record.name)
@@ -145,6 +157,7 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
                     counts[topic] += 1
                     n += 1
                     last = max(last, record.log_time)
+                    first = record.log_time if first is None else min(first, record.log_time)
                     if progress is not None and n % PROGRESS_EVERY == 0:
                         progress(source[0].tell(), total)
             if not started:
@@ -154,6 +167,10 @@ def recover(broken: str | os.PathLike[str], out: str | os.PathLike[str],
             if COUNTS not in names:
                 writer.add_metadata(COUNTS, {'expected_steps': '0',
                                              **{t: str(c) for t, c in counts.items()}})
+            writer.add_metadata(ROSBAG2_RECORD, serialized_metadata(bag_metadata(
+                out.name, [BagTopic(t, ty, enc, yaml.safe_load(q) or [], h, counts[t])
+                           for t, (ty, enc, q, h) in topics.items()],
+                first or 0, last if first is not None else 0)))
             writer.add_metadata(RECOVERED, {'source': str(broken),
                                             'source_finished': str(finished).lower(),
                                             'messages': str(n),

@@ -102,3 +102,19 @@ def test_recording_files_of_files_and_folders(tmp_path, four):
         'storage_identifier': 'mcap', 'relative_file_paths': ['killed_0.mcap', 'other.mcap']}}))
     with pytest.raises(RecordingFormatError, match='a bag of 2 files'):
         recording_file(bag)
+
+
+def test_a_killed_recorders_bag_folder_is_recovered(tmp_path, four):
+    from gear_hil.bag.recover import recover
+
+    bag = tmp_path / 'killed'
+    four.write(bag, bag_folder=True, chunk_size=2048)
+    (bag / 'metadata.yaml').unlink()  # as a killed writer leaves it: no metadata.yaml, ...
+    file = bag / 'killed_0.mcap'
+    file.write_bytes(file.read_bytes()[:file.stat().st_size // 2])  # ... its file cut short
+    res = recover(bag, tmp_path / 'whole.mcap')
+    assert not res.source_finished and 0 < res.messages < 160
+    assert sum(read_run(tmp_path / 'whole.mcap').counts.values()) == res.messages
+    meta = yaml.safe_load(_rosbag2_records(tmp_path / 'whole.mcap')[-1]['serialized_metadata'])
+    assert meta['message_count'] == res.messages  # rosbag2's record says what it holds
+    assert len(_rosbag2_records(tmp_path / 'whole.mcap')) == 1

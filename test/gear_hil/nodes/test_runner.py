@@ -243,6 +243,18 @@ def test_lean_node_options_keep_explicit_ones():
         ('start_type_description_service', True)]
 
 
+def test_rosout_is_on_only_with_ros_2s_enable_rosout_logs_flag(monkeypatch):
+    from gear_hil.nodes.runner import lean, rosout_requested
+
+    monkeypatch.setattr('sys.argv', ['plant_node', '--ros-args', '-r', '__node:=plant_node'])
+    assert not rosout_requested() and lean({})['enable_rosout'] is False
+    assert rosout_requested(['--ros-args', '--enable-rosout-logs'])
+    assert lean({'cli_args': ['--ros-args', '--enable-rosout-logs']})['enable_rosout'] is True
+    assert not rosout_requested(['--enable-rosout-logs'])  # not a ROS argument there
+    monkeypatch.setattr('sys.argv', ['plant_node', '--ros-args', '--enable-rosout-logs'])
+    assert lean({})['enable_rosout'] is True  # ros2 run ... --ros-args --enable-rosout-logs
+
+
 def test_realtime_priority_covers_every_thread_and_later_ones():
     # In a child interpreter, so that this test process keeps its normal scheduling.
     code = """
