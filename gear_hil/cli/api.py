@@ -30,6 +30,7 @@ from gear_control import ControllerParams
 from gear_control.laws import gear_sections, law_summary, LawSetup, load_law
 from gear_control.pid import PidLaw
 from gear_hil.analysis.rows import ROWS
+from gear_hil.bag.rosbag2 import is_bag_folder
 from gear_hil.base.errors import CommandLineError, ParameterError
 from gear_hil.base.params import from_mapping, load_sections
 from gear_hil.sim.simulate import SimConfig, SimResult
@@ -193,6 +194,10 @@ def new_output(path: str | None, stem: str) -> Path:
     """
     if path is None:
         path = Path('bags') / f'{stem}-{time.strftime("%Y%m%d-%H%M%S")}.mcap'
+    if str(path).endswith(('/', os.sep)) and not is_bag_folder(path):
+        raise CommandLineError(f'--out: {path} is a folder (it ends in a slash) named like a '
+                               'file (.mcap): name the file without the slash, or the folder '
+                               'without .mcap')
     path = Path(path)
     if path.is_dir():
         raise CommandLineError(

@@ -114,6 +114,8 @@ def test_the_real_plant_node_passes_the_kit(gear_hil_cli):
     assert checks['fallback when commands are lost']['measured'].startswith('~0 N after')
     assert checks['fallback when commands are lost']['passed']
     assert 'safe position' in checks['command loss reported']['measured']
+    seen = checks['diagnostics published']['measured']  # the plant's statuses, not the kit's
+    assert seen.endswith('statuses from plant_node: step loop'), seen
     assert set(doc['exit_codes']) == {'plant', 'conformance', 'pid_nose', 'pid_left_main',
                                       'pid_right_main', 'runway_node'}
 

@@ -245,3 +245,6 @@ def test_out_dir_writes_a_rosbag2_bag_folder_the_verbs_read(cli, one_line_error,
     one_line_error(['simulate', '--duration', '0.2', '--settle', '0', '--out', bag], 'exists')
     one_line_error(['simulate', '--duration', '0.2', '--settle', '0', '--out', f'{tmp_path}/'],
                    'a bag folder is created new')
+    one_line_error(['simulate', '--duration', '0.2', '--settle', '0', '--out',
+                    f'{tmp_path}/x.mcap/'], 'ends in a slash')
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['run1']
