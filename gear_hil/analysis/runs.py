@@ -142,7 +142,7 @@ class Recording:
 
 
 def read_recording(path: str | Path) -> Run:
-    """Load the signals a report needs from a recording, decoding the file once.
+    """Load the signals a report needs from a recording (file or bag folder), decoding it once.
 
     Raises
     ------
@@ -155,8 +155,8 @@ def read_recording(path: str | Path) -> Run:
     from gear_hil.analysis.signals import load, SIGNALS
 
     path = Path(path)
-    if not path.is_file():
-        raise ReportError(f'{path}: {"not a file" if path.exists() else "no such file"}')
+    if not path.exists():  # a file, or a rosbag2 bag folder (load reads both)
+        raise ReportError(f'{path}: no such file or directory')
     try:
         run = load(path, signals=SIGNAL_OUTPUTS)
     except OSError as exc:

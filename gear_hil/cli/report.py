@@ -16,6 +16,7 @@
 
 One active recording: the pair report. Several (``--active pid.mcap law.mcap``): one
 report of the passive run against each, every figure overlaying them all, one column each.
+A recording is an .mcap file or a rosbag2 bag folder (``--out DIR/`` of run and simulate).
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ import sys
 from gear_hil.analysis.report import (check_out_dir, default_out_dir, run_label,
                                       write_comparison, write_report)
 from gear_hil.analysis.runs import read_recording, ReportError, ReportOptions
-from gear_hil.base.errors import CommandLineError, ParameterError
+from gear_hil.bag.rosbag2 import recording_files
+from gear_hil.base.errors import CommandLineError, ParameterError, RecordingFormatError
 from gear_hil.base.progress import progress_bar
 
 HELP = ('passive vs active from recordings (one or several active): Table 3 style table, '
@@ -43,7 +45,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help='the active recording, or several (e.g. the PID and a law): one report '
                    'of the passive run against each')
     p.add_argument('--out', metavar='DIR', help='new (or empty) folder for report.md and the '
-                   'figures (default: <active stem>-report next to the active file)')
+                   'figures (default: <active stem>-report next to the active recording)')
     p.add_argument('--settle', type=float, help='initial time left out of the statistics, s '
                    '(default: the settle_s stored in the active recording, else 5)')
     p.add_argument('--window', type=float, default=10.0,
@@ -106,8 +108,14 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _file(flag: str, name: str) -> Path:
+    """Return the recording ``name``: an .mcap file or a rosbag2 bag folder."""
     path = Path(name)
-    if not path.is_file():
+    if path.is_dir():
+        try:
+            recording_files(path)
+        except RecordingFormatError as exc:
+            raise CommandLineError(f'{flag}: {exc}') from None
+    elif not path.is_file():
         raise CommandLineError(f'{flag}: {path}: '
                                f'{"not a file" if path.exists() else "no such file"}')
     return path

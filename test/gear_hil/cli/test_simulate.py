@@ -227,6 +227,7 @@ def test_the_table_says_whether_the_loop_is_stable(cli):
 
 
 def test_out_dir_writes_a_rosbag2_bag_folder_the_verbs_read(cli, one_line_error, tmp_path):
+    from gear_hil.analysis.runs import read_recording
     from gear_hil.nodes.replay import load_schedule
     from rosbags.rosbag2 import Reader
 
@@ -240,6 +241,9 @@ def test_out_dir_writes_a_rosbag2_bag_folder_the_verbs_read(cli, one_line_error,
         assert sum(1 for _ in reader.messages()) == reader.message_count
     code, out, _ = cli('analyze', bag, '--json', '--quiet')
     assert code == 0 and json.loads(out)['analysis']['finished'] is True
+    assert read_recording(bag).path == bag  # gear-hil report's reading (its figures cost more)
+    code, _, err = cli('report', '--passive', tmp_path / 'none', '--active', bag)
+    assert code == 2 and '--passive: ' in err  # the folder passes, the missing file not
     schedule, rec = load_schedule(str(bag), None, 1.0)  # gear-hil replay's reading
     assert sum(rec.counts.values()) == 200 * 10
     one_line_error(['simulate', '--duration', '0.2', '--settle', '0', '--out', bag], 'exists')
