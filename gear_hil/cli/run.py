@@ -43,9 +43,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='step on the wall clock (default: lockstep, deterministic)')
     parser.add_argument('--rate', type=float,
                         help='real-time step rate, Hz (sets --dt to 1/rate; default 1/dt)')
-    parser.add_argument('--out', metavar='FILE.mcap',
-                        help='recording to create (default bags/run-<time>.mcap; '
-                        'never overwritten)')
+    parser.add_argument('--out', metavar='FILE.mcap|DIR',
+                        help='recording to create: an .mcap file, or any other path a rosbag2 '
+                        'bag folder (metadata.yaml and DIR_0.mcap, as ros2 bag record -o); '
+                        'default bags/run-<time>.mcap; never overwritten')
+    parser.add_argument('--rosout', action='store_true',
+                        help="the nodes publish their logs on /rosout (ROS 2's "
+                        '--enable-rosout-logs) and the recording holds them (default off: '
+                        'logs go to the log files only)')
     parser.add_argument('--domain-id', type=int,
                         help='ROS_DOMAIN_ID for the run (default: a random free-standing one)')
     parser.add_argument('--timeout', type=float, help='give up after this many wall seconds')
@@ -152,7 +157,7 @@ def main(args: argparse.Namespace) -> int:
                                   runway_source=source, scenario=scenario,
                                   plant_options=plant_options, cpu_layout=args.cpu_layout,
                                   cpu_dma_latency_us=args.cpu_dma_latency_us, law=law,
-                                  live=live)
+                                  live=live, rosout=args.rosout)
     failed = outcome.failures()
     for line in failed:
         print(line, file=sys.stderr)
