@@ -56,6 +56,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    '(default 0.1)')
     p.add_argument('--startup-timeout', type=float, default=30.0, metavar='S',
                    help='wall time allowed for the first strut sample, s (default 30)')
+    p.add_argument('--lifecycle', default='', metavar='NODE',
+                   help='the plant is a managed (lifecycle) node of this name: the kit '
+                   'configures and activates it through its change_state service (as '
+                   '"ros2 lifecycle set NODE configure", then activate)')
     p.add_argument('--domain-id', type=int, metavar='N',
                    help='ROS domain of the test (default: a random free-looking one, 1-101)')
     p.add_argument('--json', action='store_true', help='print the report as one JSON object')
@@ -125,9 +129,16 @@ def main(args: argparse.Namespace) -> int:
         raise CommandLineError(f'--out: {out} ' + ('exists; reports are never overwritten'
                                                    if out.exists()
                                                    else 'is in no existing folder'))
+    from gear_hil.contract.node_params import check_node_name
+
+    try:
+        check_node_name(args.lifecycle)
+    except ValueError as exc:
+        raise CommandLineError(f'--lifecycle: {exc}') from None
     controllers = controller_parameters(args, plan.dt_s)
     with progress_bar('conformance', args.quiet) as bar:
-        outcome = run_kit(plan, argv, args.domain_id, args.startup_timeout, bar, controllers)
+        outcome = run_kit(plan, argv, args.domain_id, args.startup_timeout, bar, controllers,
+                          args.lifecycle)
     body = (json.dumps(document(outcome, args.plant), indent=2) if args.json
             else text(outcome, args.plant))
     print(body)

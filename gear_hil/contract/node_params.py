@@ -21,6 +21,7 @@ config/nodes.yaml build the same classes, so a node and its launcher cannot disa
 from __future__ import annotations
 
 from dataclasses import dataclass
+import re
 from typing import Any
 
 from gear_control.params import PidParams
@@ -167,6 +168,12 @@ class FaultNodeParams(Params):
     cpu_affinity: str = cpu_affinity_param()
 
 
+def check_node_name(name: str) -> None:
+    """Raise ValueError unless ``name`` is empty or a ROS node name (an optional namespace)."""
+    if name and not re.fullmatch(r'/?([A-Za-z_][A-Za-z0-9_]*/)*[A-Za-z_][A-Za-z0-9_]*', name):
+        raise ValueError(f'not a ROS node name: {name!r} (letters, digits, _ and /)')
+
+
 @dataclass(frozen=True)
 class ConformanceNodeParams(Params):
     """conformance node (the kit of ``gear-hil conformance``) parameters (all read-only)."""
@@ -175,3 +182,11 @@ class ConformanceNodeParams(Params):
     output_path: str = param('', 'file the collected record is written to at exit (.npz)')
     startup_timeout_s: float = param(30.0, 'give up if no strut sample came by then (wall)',
                                      unit='s', min=0.0, min_exclusive=True)
+    lifecycle_node: str = param('', 'a managed (lifecycle) plant: the node the kit configures '
+                                'and activates through its change_state service before the '
+                                'test, as ros2 lifecycle set does; empty: none',
+                                check=check_node_name)
+    realtime_priority: int = param(50, 'SCHED_FIFO priority of every thread of the kit, as the '
+                                   "controllers' (the kit relays their commands: at normal "
+                                   'scheduling a loaded machine delays them); 0: normal '
+                                   'scheduling', min=0, max=99)

@@ -32,9 +32,11 @@ from gear_hil.contract import messages as itf
 from gear_hil.contract.node_params import ConformanceNodeParams
 from gear_hil.contract.ros_params import declare_params
 from gear_hil.nodes.peers import PeerGate
-from gear_hil.nodes.runner import lean, run_node
+from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
 from gear_hil.stack.conformance import (Collector, kit_valve_topic, PLANT_TOPICS,
                                         stop_reason, write_record)
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState
 from rclpy.node import Node
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
@@ -60,66 +62,94 @@ class ConformanceNode(Node):
         pub = itf.publisher_factory(self, True)
         self.pub_valve = {g: pub(itf.valve_topic(g), matched=self.peers.matched(g))
                           for g in itf.GEARS}
-        sub = itf.subscription_factory(self, True)
+        # Raw CDR (itf.RAW) on every per-step topic: no message objects, so that the kit
+        # keeps up at the stack's 500 Hz; commands are relayed as the bytes that came.
+        sub = itf.subscription_factory(self, True, raw=True)
         self.sub_cmd = []
         for g in itf.GEARS:
             sub(itf.strut_topic(g), lambda m, g=g: self._on_strut(g, m))
             self.sub_cmd.append(self.create_subscription(
                 JointState, kit_valve_topic(g), lambda m, g=g: self._on_command(g, m),
-                itf.REALTIME_QOS,
+                itf.REALTIME_QOS, raw=True,
                 event_callbacks=self.peers.subscription_events(kit_valve_topic(g))))
-        for g in itf.GEARS:  # contract v1.1, optional
-            sub(itf.imu_topic(g), lambda m, g=g: self._on_imu(g, m))
-        sub(itf.CLOCK, lambda m: self._add(itf.CLOCK, m.clock, ()))
-        sub(itf.AIRFRAME_STATE, self._on_state)
-        sub(itf.AIRFRAME_ACCEL, self._on_accel)
-        sub(itf.DIAGNOSTICS, self._on_diagnostics)
+        for g in itf.GEARS:  # contract v1.1, optional: kept as z, the specific force
+            sub(itf.imu_topic(g), lambda m, g=g: self._add(
+                itf.imu_topic(g), m, lambda v: (itf.imu_specific_force(v[0]),)))
+        sub(itf.CLOCK, lambda m: self._add(itf.CLOCK, m))
+        sub(itf.AIRFRAME_STATE, lambda m: self._add(itf.AIRFRAME_STATE, m))
+        sub(itf.AIRFRAME_ACCEL, lambda m: self._add(  # linear.z, angular.y, angular.x
+            itf.AIRFRAME_ACCEL, m, lambda v: (v[2], v[4], v[3])))
+        itf.subscription_factory(self, True)(itf.DIAGNOSTICS, self._on_diagnostics)
+        # A managed plant: configure, then activate it (as ``ros2 lifecycle set`` does).
+        name = self.cfg.lifecycle_node.lstrip('/')
+        self._lifecycle = self.create_client(ChangeState, f'/{name}/change_state') \
+            if name else None
+        self._transitions = [('configure', Transition.TRANSITION_CONFIGURE),
+                             ('activate', Transition.TRANSITION_ACTIVATE)] if name else []
+        self._transition = None  # the pending call
         self.create_timer(0.5, self._watch)
+        if self.cfg.realtime_priority:  # it is one hop of the loop, as the controllers are
+            fifo_or_warn(self.cfg.realtime_priority, self.get_logger())
 
-    def _add(self, topic: str, stamp, values) -> None:
+    def _add(self, topic: str, data: bytes, pick=None):
+        """Record one raw message; return its stamp (None: no message) and its values."""
         # (rclpy's EventsExecutor cannot pass MessageInfo: the time the callback runs.)
-        self.rec.add(topic, itf.from_stamp(stamp), time.monotonic_ns(), values)
+        wall_ns = time.monotonic_ns()
+        try:
+            t_ns, values = itf.RAW[topic].decode(data)
+            values = values if pick is None else pick(values)
+        except itf.BadSample as bad:  # counted as malformed, not kept
+            t_ns, values = bad.stamp_ns, None
+        self.rec.add(topic, 0 if t_ns is None else t_ns, wall_ns, values)
+        return t_ns, values
 
-    def _on_strut(self, gear: str, msg) -> None:
-        values = itf.values_or_none(itf.strut_values, gear, msg)
-        self._add(itf.strut_topic(gear), msg.header.stamp, values)
+    def _on_strut(self, gear: str, data: bytes) -> None:
+        t_ns, values = self._add(itf.strut_topic(gear), data)
         if gear != self.plan.gear or values is None:
             return
         self._last_sample = time.monotonic()
-        t = self.rec.plant_time(itf.from_stamp(msg.header.stamp))
+        t = self.rec.plant_time(t_ns)
         cmd = None if t is None else self.plan.command(t)  # None: before the plan
         if cmd is not None and not math.isnan(cmd):  # the kit's valve step answers it
-            self.pub_valve[gear].publish(itf.valve_msg(gear, itf.from_stamp(msg.header.stamp),
-                                                       cmd))
+            self.pub_valve[gear].publish(itf.RAW[itf.valve_topic(gear)].encode(t_ns, (cmd,)))
         if self.rec.finished and not self.done.done():
             self.done.set_result(True)
 
-    def _on_command(self, gear: str, msg) -> None:
+    def _on_command(self, gear: str, data: bytes) -> None:
         if gear == self.plan.gear:
-            t = self.rec.plant_time(itf.from_stamp(msg.header.stamp))
+            try:
+                t_ns = itf.RAW[itf.valve_topic(gear)].decode(data)[0]
+            except itf.BadSample as bad:  # relayed as it came: the plant judges it
+                t_ns = bad.stamp_ns
+            t = None if t_ns is None else self.rec.plant_time(t_ns)
             if t is not None and self.plan.command(t) is not None:
                 return  # overridden or withheld
-        self.pub_valve[gear].publish(msg)
-
-    def _on_imu(self, gear: str, msg) -> None:
-        # The IMU's z as published (specific force, about +g); another frame is malformed.
-        framed = itf.values_or_none(itf.imu_value, gear, msg) is not None
-        self._add(itf.imu_topic(gear), msg.header.stamp,
-                  (msg.linear_acceleration.z,) if framed else None)
-
-    def _on_state(self, msg) -> None:
-        self._add(itf.AIRFRAME_STATE, msg.header.stamp,
-                  itf.values_or_none(itf.airframe_state_values, msg))
-
-    def _on_accel(self, msg) -> None:
-        self._add(itf.AIRFRAME_ACCEL, msg.header.stamp, itf.values_or_none(itf.accel_values, msg))
+        self.pub_valve[gear].publish(data)
 
     def _on_diagnostics(self, msg) -> None:
         for s in msg.status:
             self.rec.add_diagnostic(itf.from_stamp(msg.header.stamp), s.name,
                                     int.from_bytes(s.level, 'little'), s.message)
 
+    def _drive_lifecycle(self) -> None:
+        if self._transitions and self._transition is None and \
+                self._lifecycle.service_is_ready():
+            label, tid = self._transitions[0]
+            self._transition = self._lifecycle.call_async(
+                ChangeState.Request(transition=Transition(id=tid)))
+            self._transition.add_done_callback(lambda f: self._transitioned(label, f))
+
+    def _transitioned(self, label: str, future) -> None:
+        self._transition = None
+        if future.result() is None or not future.result().success:
+            self._stop(f'lifecycle: {self.cfg.lifecycle_node} refused to {label}')
+            return
+        self.get_logger().info(f'lifecycle: {self.cfg.lifecycle_node}: {label} done')
+        self._transitions.pop(0)
+        self._drive_lifecycle()
+
     def _watch(self) -> None:
+        self._drive_lifecycle()
         if not self.rec.ready:  # the plant hears the kit, every controller talks to it
             self.rec.ready = self.peers.ready()
         for topic in PLANT_TOPICS:
@@ -136,6 +166,10 @@ class ConformanceNode(Node):
 
     def _stop(self, note: str) -> None:
         if not self.done.done():
+            if self._transitions:  # the plant never became active
+                note += (f' (lifecycle: {self.cfg.lifecycle_node} not {self._transitions[0][0]}d'
+                         f'; its service {self._lifecycle.srv_name}'
+                         f'{" answers" if self._lifecycle.service_is_ready() else " is absent"})')
             self.get_logger().warning(note)
             self.notes.append(note)
             self.done.set_result(False)

@@ -62,11 +62,13 @@ class KitOutcome:
 
 
 def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: float,
-            progress=None, controllers: dict | None = None) -> KitOutcome:
+            progress=None, controllers: dict | None = None,
+            lifecycle_node: str = '') -> KitOutcome:
     """Start the kit, controllers, runway and the plant; stop them all; check the record.
 
     ``controllers``: the ROS parameters of ``pid_<gear>`` (its law), as ``gear-hil run``
-    writes them; None: the PID's defaults.
+    writes them; None: the PID's defaults. ``lifecycle_node``: a managed plant's node,
+    which the kit's node configures and activates (empty: the plant starts by itself).
     """
     from gear_hil.base.errors import CommandLineError
     from gear_hil.base.gears import GEARS
@@ -85,7 +87,8 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-conformance-'))
     record = log_dir / 'record.npz'
     params = ConformanceNodeParams(plan=plan, output_path=str(record),
-                                   startup_timeout_s=startup_timeout_s)
+                                   startup_timeout_s=startup_timeout_s,
+                                   lifecycle_node=lifecycle_node)
     params_file = log_dir / 'kit.yaml'
     params_file.write_text(yaml.safe_dump({'conformance': {'ros__parameters':
                                                            params.to_dict()}}))
