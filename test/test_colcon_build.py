@@ -40,6 +40,10 @@ def test_colcon_build_installs_an_ament_python_package(tmp_path):
     for rel in _tracked_files():
         (src / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(ROOT / rel, src / rel)
+    # The rig bridge template, copied beside it as a rig engineer would (README.md there);
+    # colcon does not look into a package's subfolders, so only this copy is built.
+    shutil.copytree(ROOT / 'templates' / 'gear_bridge', tmp_path / 'src' / 'gear_bridge',
+                    ignore=shutil.ignore_patterns('__pycache__'))
     bindir = str(Path(sys.executable).parent)
     env = {'PATH': f'{bindir}:/usr/bin:/bin', 'HOME': str(tmp_path)}
     proc = subprocess.run([str(Path(bindir) / 'colcon'), '--log-base', 'log', 'build',
@@ -68,3 +72,14 @@ def test_colcon_build_installs_an_ament_python_package(tmp_path):
     assert run.returncode == 2
     assert "gear: must be one of nose, left_main, right_main, got 'tail'" in run.stderr
     assert 'Traceback' not in run.stderr
+    # The template builds against it (package.xml: exec_depend gear_hil) and its node runs.
+    bridge = tmp_path / 'install' / 'gear_bridge'
+    assert (bridge / 'share/gear_bridge/config/bridge.yaml').is_file()
+    bridge_site = next((bridge / 'lib').glob('python3*/site-packages'))
+    run = subprocess.run([str(bridge / 'lib/gear_bridge/bridge'), '--ros-args', '-p',
+                          'dt_s:=0.0'],
+                         env={**env, 'PYTHONPATH': f'{bridge_site}:{site}',
+                              'ROS_DOMAIN_ID': os.environ['ROS_DOMAIN_ID'],
+                              'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'},
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and 'dt_s' in run.stderr and 'Traceback' not in run.stderr

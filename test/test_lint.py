@@ -22,7 +22,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: What the linters read: every Python file of the package, its tests and its build files.
-SOURCES = ('gear_hil', 'gear_sim', 'gear_control', 'runway_gen', 'test', 'setup.py')
+SOURCES = ('gear_hil', 'gear_sim', 'gear_control', 'runway_gen', 'templates', 'test', 'setup.py')
 #: The Apache-2.0 header every source file starts with (after a shebang line, if any), in
 #: the form ament_copyright recognises.
 HEADER = """\

@@ -18,7 +18,10 @@ The pid_nodes publish on ``/conformance/gear/<gear>/valve_cmd`` (remapped); the 
 each command to ``/gear/<gear>/valve_cmd``, except for the tested gear, where it follows the
 plan (valve steps, then no command for a window). It records every plant topic and writes
 the record to ``output_path`` (created, never overwritten) when it stops: at the end of the
-plan, after a startup or stall timeout (``stop_reason``), or on SIGINT.
+plan, after a startup or stall timeout (``stop_reason``), or on SIGINT. It reads the
+per-step topics as raw CDR and relays the commands' bytes, under SCHED_FIFO
+(``realtime_priority``), to keep up at 500 Hz. With ``lifecycle_node`` it first configures
+and activates a managed plant through its ``change_state`` service.
 """
 
 from __future__ import annotations
@@ -166,7 +169,7 @@ class ConformanceNode(Node):
 
     def _stop(self, note: str) -> None:
         if not self.done.done():
-            if self._transitions:  # the plant never became active
+            if self._transitions and not note.startswith('lifecycle:'):  # never active
                 note += (f' (lifecycle: {self.cfg.lifecycle_node} not {self._transitions[0][0]}d'
                          f'; its service {self._lifecycle.srv_name}'
                          f'{" answers" if self._lifecycle.service_is_ready() else " is absent"})')

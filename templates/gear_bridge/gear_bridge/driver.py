@@ -75,7 +75,7 @@ class Driver(abc.ABC):
     """The hardware of one rig, as the bridge uses it (see the module docstring)."""
 
     @abc.abstractmethod
-    def open(self) -> None:
+    def open(self) -> None:  # noqa: A003 - the driver verb of ros2_control (on_configure)
         """Connect to the hardware and check it; the valves stay at the safe position."""
 
     @abc.abstractmethod

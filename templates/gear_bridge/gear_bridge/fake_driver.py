@@ -44,7 +44,7 @@ class FakeDriver(Driver):
         self._valve_m = np.zeros(3)
         self._flat = np.zeros(3)
 
-    def open(self) -> None:
+    def open(self) -> None:  # noqa: A003 - the driver verb of ros2_control (on_configure)
         """Build the plant at static equilibrium."""
         self.plant = AirframePlant(self.params, self.dt_s)
         self.enabled = False

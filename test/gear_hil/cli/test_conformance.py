@@ -106,9 +106,17 @@ def _assert_behaviour(checks):
         assert checks[name]['passed'], (name, checks[name])
 
 
-def test_the_real_plant_node_passes_the_kit(gear_hil_cli):
-    proc, doc, checks = _kit(gear_hil_cli, f'{PLANT} -p realtime:=true {PLANT_ARGS}')
-    _assert_behaviour(checks)
+def test_the_real_plant_node_passes_the_kit_at_500_hz(gear_hil_cli):
+    # The stack's rate, plant_node's defaults (SCHED_FIFO 50, 20 ms command timeout): every
+    # check passes, the timing ones too (the kit's node runs under SCHED_FIFO as well).
+    proc = gear_hil_cli('conformance', '--plant', f'{PLANT} -p realtime:=true -p dt_s:=0.002 '
+                        '-p duration_s:=60.0', '--rate', 500, '--json', '--quiet',
+                        '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    doc = json.loads(proc.stdout)
+    checks = {c['name']: c for c in doc['checks']}
+    failed = {n: c['measured'] for n, c in checks.items() if not c['passed']}
+    assert proc.returncode == 0 and doc['passed'], (failed, doc['notes'], doc['exit_codes'])
+    assert checks['rate /clock']['measured'].endswith('500.0 Hz by stamps')
     assert '(median -5000 N)' in checks['response to a +valve step']['measured']
     assert '(median 5000 N)' in checks['response to a -valve step']['measured']
     assert checks['fallback when commands are lost']['measured'].startswith('~0 N after')
@@ -201,6 +209,8 @@ def test_a_broken_plant_fails_the_right_named_checks(gear_hil_cli, tmp_path):
     (['--plant', 'true', '--domain-id', '999'], '--domain-id: must be an integer in 0..232'),
     (['--plant', 'true', '--rate', 'fast'], "invalid float value: 'fast'"),
     (['--plant', 'true', '--gear', 'tail'], "invalid choice: 'tail'"),
+    (['--plant', 'true', '--lifecycle', 'my bridge'],
+     "--lifecycle: not a ROS node name: 'my bridge'"),
     (['--duration', '5'], 'the following arguments are required: --plant'),
     (['--plant', 'true', '--controller-params', 'x.yaml'], '--controller-params needs --'),
     (['--plant', 'true', '--controller', 'no-such-law'], "unknown controller 'no-such-law'"),

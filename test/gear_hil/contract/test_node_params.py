@@ -124,3 +124,16 @@ def test_a_law_gets_the_plants_spool_travel_and_no_empty_law_group():
     values = files['pid_nose']['ros__parameters']
     assert 'law' not in values  # rcl refuses an empty map in a params file
     assert values['controller'] == 'mine:Bare' and values['command_limit_m'] == 0.002
+
+
+@pytest.mark.parametrize('name, ok', [('', True), ('gear_bridge', True), ('/rig/bridge', True),
+                                      ('my bridge', False), ('2bridge', False),
+                                      ('rig//bridge', False)])
+def test_the_kits_lifecycle_node_is_a_ros_node_name(name, ok):
+    from gear_hil.contract.node_params import ConformanceNodeParams
+
+    if ok:
+        assert ConformanceNodeParams(lifecycle_node=name).lifecycle_node == name
+    else:
+        with pytest.raises(ParameterError, match='not a ROS node name'):
+            ConformanceNodeParams(lifecycle_node=name)

@@ -1,0 +1,48 @@
+# Copyright 2026 gear_hil maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The template's lifecycle node, its fake driver, passes ``gear-hil conformance`` at 500 Hz."""
+
+import json
+import os
+from pathlib import Path
+import sys
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[4]
+BRIDGE = ROOT / 'templates' / 'gear_bridge'
+pytestmark = [pytest.mark.ros, pytest.mark.slow]  # starts the six-process stack
+
+
+def test_the_template_bridge_passes_the_kit_at_500_hz(gear_hil_cli):
+    # The bridge is started from the template's source tree, unconfigured; the kit drives
+    # configure and activate through its change_state service (--lifecycle).
+    plant = (f'env PYTHONPATH={BRIDGE}:{ROOT} {sys.executable} -m gear_bridge.node '
+             '--ros-args -p dt_s:=0.002')
+    proc = gear_hil_cli('conformance', '--plant', plant, '--lifecycle', 'gear_bridge',
+                        '--rate', 500, '--json', '--quiet',
+                        '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    doc = json.loads(proc.stdout)
+    checks = {c['name']: c for c in doc['checks']}
+    failed = {n: c['measured'] for n, c in checks.items() if not c['passed']}
+    assert proc.returncode == 0 and doc['passed'], (failed, doc['notes'], doc['exit_codes'])
+    assert checks['rate /gear/left_main/strut']['measured'].startswith('5')  # ~500 Hz
+    assert 'statuses from gear_bridge' in checks['diagnostics published']['measured']
+    assert 'gear_bridge: level 2 "left_main: stale valve command, safe position"' in \
+        checks['command loss reported']['measured']
+    log = (Path(doc['logs']) / 'conformance.log').read_text()
+    assert 'lifecycle: gear_bridge: configure done' in log
+    assert 'lifecycle: gear_bridge: activate done' in log
+    assert doc['exit_codes']['plant'] == 0  # stopped by SIGINT: the safe position, then closed
