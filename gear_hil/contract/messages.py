@@ -396,6 +396,17 @@ RAW: dict[str, RawTopic] = {
 }
 
 
+def raw_or_none(topic: str, data: bytes) -> tuple[int | None, tuple[float, ...] | None]:
+    """Return ``RAW[topic].decode(data)``; for a message off the contract (its stamp, None).
+
+    The stamp is None too when the bytes are no message of the topic's type at all.
+    """
+    try:
+        return RAW[topic].decode(data)
+    except BadSample as bad:
+        return bad.stamp_ns, None
+
+
 def airframe_raw(t_ns: int, signals: dict[str, float]) -> tuple[bytes, bytes]:
     """/airframe/state and /airframe/accel of one sample as raw CDR (as airframe_messages)."""
     state = RAW[AIRFRAME_STATE].encode(t_ns, [signals[n] for n in _STATE_SIGNALS])

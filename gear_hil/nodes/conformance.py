@@ -18,10 +18,9 @@ The pid_nodes publish on ``/conformance/gear/<gear>/valve_cmd`` (remapped); the 
 each command to ``/gear/<gear>/valve_cmd``, except for the tested gear, where it follows the
 plan (valve steps, then no command for a window). It records every plant topic and writes
 the record to ``output_path`` (created, never overwritten) when it stops: at the end of the
-plan, after a startup or stall timeout (``stop_reason``), or on SIGINT. It reads the
-per-step topics as raw CDR and relays the commands' bytes, under SCHED_FIFO
-(``realtime_priority``), to keep up at 500 Hz. With ``lifecycle_node`` it first configures
-and activates a managed plant through its ``change_state`` service.
+plan, after a startup or stall timeout (``stop_reason``), or on SIGINT. Raw CDR in, the
+commands' bytes relayed, SCHED_FIFO: it keeps up at 500 Hz. With ``lifecycle_node`` it
+first configures and activates a managed plant (gear_hil.nodes.lifecycle).
 """
 
 from __future__ import annotations
@@ -34,12 +33,11 @@ from gear_hil.base.errors import ParameterError
 from gear_hil.contract import messages as itf
 from gear_hil.contract.node_params import ConformanceNodeParams
 from gear_hil.contract.ros_params import declare_params
+from gear_hil.nodes.lifecycle import LifecycleDriver
 from gear_hil.nodes.peers import PeerGate
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
 from gear_hil.stack.conformance import (Collector, kit_valve_topic, PLANT_TOPICS,
                                         stop_reason, write_record)
-from lifecycle_msgs.msg import Transition
-from lifecycle_msgs.srv import ChangeState
 from rclpy.node import Node
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
@@ -65,8 +63,7 @@ class ConformanceNode(Node):
         pub = itf.publisher_factory(self, True)
         self.pub_valve = {g: pub(itf.valve_topic(g), matched=self.peers.matched(g))
                           for g in itf.GEARS}
-        # Raw CDR (itf.RAW) on every per-step topic: no message objects, so that the kit
-        # keeps up at the stack's 500 Hz; commands are relayed as the bytes that came.
+        # Raw CDR (itf.RAW), no message objects: the kit keeps up at the stack's 500 Hz.
         sub = itf.subscription_factory(self, True, raw=True)
         self.sub_cmd = []
         for g in itf.GEARS:
@@ -84,12 +81,8 @@ class ConformanceNode(Node):
             itf.AIRFRAME_ACCEL, m, lambda v: (v[2], v[4], v[3])))
         itf.subscription_factory(self, True)(itf.DIAGNOSTICS, self._on_diagnostics)
         # A managed plant: configure, then activate it (as ``ros2 lifecycle set`` does).
-        name = self.cfg.lifecycle_node.lstrip('/')
-        self._lifecycle = self.create_client(ChangeState, f'/{name}/change_state') \
-            if name else None
-        self._transitions = [('configure', Transition.TRANSITION_CONFIGURE),
-                             ('activate', Transition.TRANSITION_ACTIVATE)] if name else []
-        self._transition = None  # the pending call
+        self.lifecycle = self.cfg.lifecycle_node and LifecycleDriver(
+            self, self.cfg.lifecycle_node, self._stop)
         self.create_timer(0.5, self._watch)
         if self.cfg.realtime_priority:  # it is one hop of the loop, as the controllers are
             fifo_or_warn(self.cfg.realtime_priority, self.get_logger())
@@ -98,12 +91,9 @@ class ConformanceNode(Node):
         """Record one raw message; return its stamp (None: no message) and its values."""
         # (rclpy's EventsExecutor cannot pass MessageInfo: the time the callback runs.)
         wall_ns = time.monotonic_ns()
-        try:
-            t_ns, values = itf.RAW[topic].decode(data)
-            values = values if pick is None else pick(values)
-        except itf.BadSample as bad:  # counted as malformed, not kept
-            t_ns, values = bad.stamp_ns, None
-        self.rec.add(topic, 0 if t_ns is None else t_ns, wall_ns, values)
+        t_ns, values = itf.raw_or_none(topic, data)  # malformed: counted, not kept
+        values = values if pick is None or values is None else pick(values)
+        self.rec.add(topic, t_ns or 0, wall_ns, values)
         return t_ns, values
 
     def _on_strut(self, gear: str, data: bytes) -> None:
@@ -120,10 +110,7 @@ class ConformanceNode(Node):
 
     def _on_command(self, gear: str, data: bytes) -> None:
         if gear == self.plan.gear:
-            try:
-                t_ns = itf.RAW[itf.valve_topic(gear)].decode(data)[0]
-            except itf.BadSample as bad:  # relayed as it came: the plant judges it
-                t_ns = bad.stamp_ns
+            t_ns = itf.raw_or_none(itf.valve_topic(gear), data)[0]  # malformed: relayed
             t = None if t_ns is None else self.rec.plant_time(t_ns)
             if t is not None and self.plan.command(t) is not None:
                 return  # overridden or withheld
@@ -134,25 +121,7 @@ class ConformanceNode(Node):
             self.rec.add_diagnostic(itf.from_stamp(msg.header.stamp), s.name,
                                     int.from_bytes(s.level, 'little'), s.message)
 
-    def _drive_lifecycle(self) -> None:
-        if self._transitions and self._transition is None and \
-                self._lifecycle.service_is_ready():
-            label, tid = self._transitions[0]
-            self._transition = self._lifecycle.call_async(
-                ChangeState.Request(transition=Transition(id=tid)))
-            self._transition.add_done_callback(lambda f: self._transitioned(label, f))
-
-    def _transitioned(self, label: str, future) -> None:
-        self._transition = None
-        if future.result() is None or not future.result().success:
-            self._stop(f'lifecycle: {self.cfg.lifecycle_node} refused to {label}')
-            return
-        self.get_logger().info(f'lifecycle: {self.cfg.lifecycle_node}: {label} done')
-        self._transitions.pop(0)
-        self._drive_lifecycle()
-
     def _watch(self) -> None:
-        self._drive_lifecycle()
         if not self.rec.ready:  # the plant hears the kit, every controller talks to it
             self.rec.ready = self.peers.ready()
         for topic in PLANT_TOPICS:
@@ -169,10 +138,7 @@ class ConformanceNode(Node):
 
     def _stop(self, note: str) -> None:
         if not self.done.done():
-            if self._transitions and not note.startswith('lifecycle:'):  # never active
-                note += (f' (lifecycle: {self.cfg.lifecycle_node} not {self._transitions[0][0]}d'
-                         f'; its service {self._lifecycle.srv_name}'
-                         f'{" answers" if self._lifecycle.service_is_ready() else " is absent"})')
+            note = self.lifecycle.explain(note) if self.lifecycle else note
             self.get_logger().warning(note)
             self.notes.append(note)
             self.done.set_result(False)

@@ -503,3 +503,11 @@ def test_raw_imu_of_another_frame_is_a_bad_sample_with_its_stamp():
     assert err.value.stamp_ns is None
     with pytest.raises(ValueError, match='expected 1 value, got 2'):
         itf.RAW['/gear/nose/imu'].encode(0, (1.0, 2.0))
+
+
+def test_raw_or_none_gives_the_stamp_of_a_message_off_the_contract():
+    good = itf.RAW[itf.strut_topic('nose')].encode(20_000_000, (0.1, 0.2, 0.3))
+    assert itf.raw_or_none(itf.strut_topic('nose'), good) == (20_000_000, (0.1, 0.2, 0.3))
+    wrong_gear = serialize_message(itf.strut_msg('left_main', 30_000_000, 0.0, 0.0, 0.0))
+    assert itf.raw_or_none(itf.strut_topic('nose'), wrong_gear) == (30_000_000, None)
+    assert itf.raw_or_none(itf.strut_topic('nose'), b'\x00\x01') == (None, None)

@@ -138,32 +138,3 @@ def test_a_bad_plan_parameter_is_refused(ros):
         ros.build(ConformanceNode, **{**PLAN, 'plan.duration_s': 0.2})
     assert info.value.field == 'plan.duration_s'
 
-
-@pytest.mark.parametrize('refuse', [False, True])
-def test_the_kit_configures_and_activates_a_managed_plant(ros, refuse):
-    # As ``ros2 lifecycle set NODE configure``, then activate, through its change_state.
-    from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
-
-    calls = []
-
-    class Managed(LifecycleNode):
-        def on_configure(self, state):
-            calls.append('configure')
-            return TransitionCallbackReturn.FAILURE if refuse else \
-                TransitionCallbackReturn.SUCCESS
-
-        def on_activate(self, state):
-            calls.append('activate')
-            return TransitionCallbackReturn.SUCCESS
-
-    kit = ros.build(ConformanceNode, **PLAN, output_path='', lifecycle_node='/managed_plant')
-    ros.add(Managed('managed_plant', context=ros.ctx))
-    if refuse:
-        assert ros.spin_until(lambda: kit.done.done())
-        assert calls == ['configure'] and kit.done.result() is False
-        assert kit.notes == ['lifecycle: /managed_plant refused to configure']
-    else:
-        assert ros.spin_until(lambda: calls == ['configure', 'activate'] and
-                              not kit._transitions)
-        assert not kit.done.done()  # and now the kit waits for the plant's samples
-    kit.close()
