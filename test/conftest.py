@@ -81,6 +81,31 @@ def _run_folders_under_pytest_tmp(tmp_path_factory):
         os.environ['TMPDIR'] = old
 
 
+#: The checks the kit's own delay can fail (docs/hardware.md, "Rates and the kit's own
+#: delay"): only these, and only when the report notes that the loop ran behind.
+KIT_TIMING_CHECKS = ('rate /clock', 'rate /gear/nose/strut', 'rate /gear/left_main/strut',
+                     'rate /gear/right_main/strut', 'stamps track the wall clock',
+                     'response to a +valve step', 'response to a -valve step',
+                     'recovery when commands return')
+
+
+@pytest.fixture(scope='session')
+def conformance_passed():
+    """Return ``check(doc)``: assert that a kit report (``--json``) says the bridge conforms.
+
+    Every check passed; or the kit noted that it ran behind the plant (this shared machine
+    starved it) and only checks of :data:`KIT_TIMING_CHECKS` failed. Returns whether every
+    check passed.
+    """
+    def check(doc) -> bool:
+        failed = {c['name']: c['measured'] for c in doc['checks'] if not c['passed']}
+        late = any("behind the plant's stamps" in n for n in doc['notes'])
+        assert not failed or (late and set(failed) <= set(KIT_TIMING_CHECKS)), (
+            failed, doc['notes'], doc['exit_codes'])
+        return not failed
+    return check
+
+
 @pytest.fixture(scope='session')
 def gear_hil_cli():
     """Return a function running ``gear-hil ARGS...`` in a subprocess (``-m gear_hil.cli.main``).

@@ -137,4 +137,3 @@ def test_a_bad_plan_parameter_is_refused(ros):
     with pytest.raises(ParameterError) as info:
         ros.build(ConformanceNode, **{**PLAN, 'plan.duration_s': 0.2})
     assert info.value.field == 'plan.duration_s'
-
