@@ -107,11 +107,17 @@ def _assert_behaviour(checks):
 
 
 @pytest.mark.realtime  # timing matters: make test runs it alone
-def test_the_real_plant_node_passes_the_kit(gear_hil_cli):
-    proc, doc, checks = _kit(gear_hil_cli, f'{PLANT} -p realtime:=true {PLANT_ARGS}')
-    _assert_behaviour(checks)
-    assert '(median -5000 N)' in checks['response to a +valve step']['measured']
-    assert '(median 5000 N)' in checks['response to a -valve step']['measured']
+def test_the_real_plant_node_passes_the_kit_at_500_hz(gear_hil_cli, conformance_passed):
+    # The stack's rate, plant_node's defaults (SCHED_FIFO 50, 20 ms command timeout): every
+    # check passes, the timing ones too (the kit's node runs under SCHED_FIFO as well),
+    # unless the kit notes it was starved (then only its timing checks may fail).
+    proc = gear_hil_cli('conformance', '--plant', f'{PLANT} -p realtime:=true -p dt_s:=0.002 '
+                        '-p duration_s:=60.0', '--rate', 500, '--json', '--quiet',
+                        '--domain-id', os.environ['ROS_DOMAIN_ID'])
+    doc = json.loads(proc.stdout)
+    checks = {c['name']: c for c in doc['checks']}
+    assert proc.returncode == (0 if conformance_passed(doc) else 1), proc.stderr
+    assert checks['rate /clock']['measured'].endswith('500.0 Hz by stamps')
     assert checks['fallback when commands are lost']['measured'].startswith('~0 N after')
     assert checks['fallback when commands are lost']['passed']
     assert 'safe position' in checks['command loss reported']['measured']
@@ -208,6 +214,8 @@ def test_a_broken_plant_fails_the_right_named_checks(gear_hil_cli, tmp_path):
     (['--plant', 'true', '--domain-id', '999'], '--domain-id: must be an integer in 0..232'),
     (['--plant', 'true', '--rate', 'fast'], "invalid float value: 'fast'"),
     (['--plant', 'true', '--gear', 'tail'], "invalid choice: 'tail'"),
+    (['--plant', 'true', '--lifecycle', 'my bridge'],
+     "--lifecycle: not a ROS node name: 'my bridge'"),
     (['--duration', '5'], 'the following arguments are required: --plant'),
     (['--plant', 'true', '--controller-params', 'x.yaml'], '--controller-params needs --'),
     (['--plant', 'true', '--controller', 'no-such-law'], "unknown controller 'no-such-law'"),

@@ -137,3 +137,16 @@ def test_the_live_view_is_a_node_of_the_run_only_when_asked():
     assert live_url('::1', 8765) == 'ws://[::1]:8765'
     with pytest.raises(ParameterError, match='port'):
         from_mapping(LiveParams, {'port': 70000})
+
+
+@pytest.mark.parametrize('name, ok', [('', True), ('gear_bridge', True), ('/rig/bridge', True),
+                                      ('my bridge', False), ('2bridge', False),
+                                      ('rig//bridge', False)])
+def test_the_kits_lifecycle_node_is_a_ros_node_name(name, ok):
+    from gear_hil.contract.node_params import ConformanceNodeParams
+
+    if ok:
+        assert ConformanceNodeParams(lifecycle_node=name).lifecycle_node == name
+    else:
+        with pytest.raises(ParameterError, match='not a ROS node name'):
+            ConformanceNodeParams(lifecycle_node=name)

@@ -25,7 +25,8 @@ from sensor_msgs.msg import JointState
 
 PLAN = {'plan.rate_hz': 100.0, 'plan.gear': 'nose', 'plan.step_m': 0.0004,
         'plan.warmup_s': 0.05, 'plan.step_s': 0.05, 'plan.hold_s': 0.05, 'plan.loss_s': 0.05,
-        'plan.recover_s': 0.05, 'plan.duration_s': 0.8}
+        'plan.recover_s': 0.05, 'plan.duration_s': 0.8,
+        'realtime_priority': 0}  # the kit runs in this test's process: no SCHED_FIFO here
 PID_M = 0.00012  # what the fake controllers command
 
 
