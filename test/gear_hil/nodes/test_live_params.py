@@ -129,6 +129,7 @@ RATE_HZ = 100
 
 
 @pytest.mark.slow
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_a_set_during_a_real_time_run_changes_the_commands_from_the_next_samples_on(
         ros, tmp_path, capsys):
     """gear-hil run --realtime; gear-hil param set during it; the recording shows the change.

@@ -23,7 +23,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[4]
 BRIDGE = ROOT / 'templates' / 'gear_bridge'
-pytestmark = [pytest.mark.ros, pytest.mark.slow]  # starts the six-process stack
+# starts the six-process stack, in real time
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.realtime]
 
 
 def test_the_template_bridge_passes_the_kit_at_500_hz(gear_hil_cli, conformance_passed):
