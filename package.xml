@@ -23,12 +23,21 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- The MCAP recorder and reader. rosdistro's rosdep/python.yaml has a key for
+       mcap-ros2-support (installed with pip) but none for mcap, zstandard or lz4 (checked
+       2026-12-25): mcap-ros2-support requires mcap, which requires zstandard and lz4, so
+       this one key brings all four (README.md, "Install"). -->
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- launch/gear_hil.launch.py (ros2 launch gear_hil gear_hil.launch.py) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

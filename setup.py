@@ -29,18 +29,41 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/config/controllers', glob('config/controllers/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     # The paper page's template and phrases (gear_hil.analysis.paper_page), read with
     # importlib.resources.
     package_data={'gear_hil.analysis': ['templates/*.tmpl']},
-    install_requires=['setuptools'],
+    # What the offline tool needs (simulate, analyze, report, paper, ...): `pip install .`.
+    # Compatible ranges, lower bounds at Ubuntu 24.04's packages (what rosdep installs for
+    # ROS 2 Jazzy); the tested versions are pinned in requirements.txt.
+    install_requires=[
+        'lz4>=4.0',
+        'matplotlib>=3.6',
+        'mcap>=1.6',
+        'mcap-ros2-support>=0.6',
+        'numpy>=1.26',
+        'PyYAML>=6.0',
+        'scipy>=1.11',
+        'setuptools',
+        'zstandard>=0.22',
+    ],
     zip_safe=True,
     maintainer='gear_hil maintainers',
     maintainer_email='maintainers@gear-hil.invalid',
     description='Hardware-in-the-loop stack for active aircraft landing gear.',
     license='Apache-2.0',
     python_requires='>=3.10',
-    extras_require={'test': ['pytest']},
+    extras_require={
+        # The DDS stack (gear-hil run, conformance, the nodes) from ROS 2 Jazzy's PyPI wheels.
+        'ros': ['ros-jazzy-common-interfaces>=5.3', 'ros-jazzy-rclpy[fastrtps]>=7.1'],
+        # The test tools, linters and colcon of the test suite (tested versions:
+        # requirements.txt; the suite's DDS tests need .[ros] too).
+        'test': ['colcon-core', 'colcon-ros', 'flake8', 'flake8-builtins',
+                 'flake8-comprehensions', 'flake8-docstrings', 'flake8-import-order',
+                 'flake8-quotes', 'hypothesis', 'import-linter', 'pydocstyle', 'pytest',
+                 'pytest-xdist', 'ros-jazzy-ament-flake8', 'rosbags'],
+    },
     entry_points={
         'console_scripts': [
             # Nodes (ros2 run gear_hil <name>)

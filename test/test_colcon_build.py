@@ -52,6 +52,7 @@ def test_colcon_build_installs_an_ament_python_package(tmp_path):
     assert (inst / 'share/gear_hil/package.xml').is_file()
     assert (inst / 'share/gear_hil/config/gear_hil.yaml').is_file()
     assert (inst / 'share/gear_hil/config/emulator.yaml').is_file()  # the emulator's params
+    assert (inst / 'share/gear_hil/launch/gear_hil.launch.py').is_file()  # ros2 launch
     for exe in NODES + ('gear-hil',):
         path = inst / 'lib' / 'gear_hil' / exe
         assert path.is_file() and path.stat().st_mode & 0o111, exe

@@ -36,6 +36,12 @@ from gear_hil.sim.simulate import SimConfig, SimResult
 
 EXIT_BAD_INPUT = 2
 
+#: The ROS 2 modules of ``pip install 'gear_hil[ros]'`` (rclpy and the message packages):
+#: a verb that needs one where it is missing exits with one line (gear_hil.cli.main).
+ROS_MODULES = frozenset({'builtin_interfaces', 'diagnostic_msgs', 'geometry_msgs',
+                         'lifecycle_msgs', 'rcl_interfaces', 'rclpy', 'rosgraph_msgs',
+                         'rosidl_runtime_py', 'rpyutils', 'sensor_msgs', 'std_msgs'})
+
 #: Config field -> the command-line flag that sets it, for error messages.
 FLAGS = {
     'runway.grade': '--grade', 'runway.speed_m_per_s': '--speed', 'duration_s': '--duration',
@@ -45,6 +51,24 @@ FLAGS = {
     'controller_timeout_s': '--controller-timeout', 'on_controller_loss': '--on-controller-loss',
     'cpu_dma_latency_us': '--cpu-dma-latency-us',
 }
+
+
+def is_missing_ros(exc: ModuleNotFoundError) -> bool:
+    """Return whether ``exc`` is a ROS 2 module (:data:`ROS_MODULES`) not installed."""
+    return (exc.name or '').split('.')[0] in ROS_MODULES
+
+
+def require_ros() -> None:
+    """Raise ModuleNotFoundError, said in one line by gear_hil.cli.main, without ROS 2.
+
+    For the verbs that start node processes (``run``, ``conformance``): each would fail
+    on its own otherwise. Looks the modules up without importing them.
+    """
+    from importlib.util import find_spec
+
+    for name in ('rclpy', 'std_msgs'):
+        if find_spec(name) is None:
+            raise ModuleNotFoundError(f'No module named {name!r}', name=name)
 
 
 def add_run_options(p: argparse.ArgumentParser) -> None:

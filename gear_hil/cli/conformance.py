@@ -30,7 +30,7 @@ import shutil
 from gear_hil.base.errors import CommandLineError, ParameterError
 from gear_hil.base.params import check_domain_id, from_mapping
 from gear_hil.base.progress import progress_bar
-from gear_hil.cli.api import add_controller_options, law_from_args
+from gear_hil.cli.api import add_controller_options, law_from_args, require_ros
 from gear_hil.stack.conformance_run import document, run_kit, text
 
 HELP = ('check a plant or hardware bridge against the interface contract, with the real '
@@ -114,6 +114,7 @@ def controller_parameters(args: argparse.Namespace, dt_s: float) -> dict:
 
 def main(args: argparse.Namespace) -> int:
     """Run the kit against ``--plant``; print the report; 0 pass, 1 fail."""
+    require_ros()  # the controllers and the recorder are ROS 2 nodes
     argv = plant_argv(args.plant)
     plan = plan_of(args)
     if args.domain_id is not None:

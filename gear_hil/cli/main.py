@@ -14,7 +14,9 @@
 
 """The ``gear-hil`` command line: the parser of :data:`VERBS`, and the dispatch to a verb.
 
-Bad input exits with code 2 and one line on stderr that names the problem.
+Bad input exits with code 2 and one line on stderr that names the problem; so does a verb
+that needs ROS 2 (rclpy and the message packages, ``pip install 'gear_hil[ros]'``) where
+they are not installed (gear_hil.cli.api.is_missing_ros).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from gear_hil import __version__
 from gear_hil.base.errors import CommandLineError, GearHilError, ParameterError
 from gear_hil.cli import (analyze, bench, conformance, demo, paper, recover, replay, report, run,
                           simulate, tune)
-from gear_hil.cli.api import EXIT_BAD_INPUT, flag_message
+from gear_hil.cli.api import EXIT_BAD_INPUT, flag_message, is_missing_ros
 from runway_gen.errors import RunwayError
 
 #: The verbs of ``gear-hil``, in the order of ``gear-hil --help``: the one registration.
@@ -55,9 +57,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``gear-hil``; returns the exit code."""
+    command = None
     try:
         args = build_parser().parse_args(argv)
-        return VERBS[args.command].main(args)
+        command = args.command
+        return VERBS[command].main(args)
+    except ModuleNotFoundError as exc:
+        if not is_missing_ros(exc):
+            raise
+        print(f'gear-hil: error: {command} needs ROS 2 (rclpy and the message packages), '
+              f'and {exc.name} is not installed: pip install "gear_hil[ros]", or source a '
+              'ROS 2 Jazzy install', file=sys.stderr)
     except CommandLineError as exc:
         print(f'gear-hil: error: {exc}', file=sys.stderr)
     except ParameterError as exc:

@@ -28,7 +28,7 @@ from gear_hil.base.errors import CommandLineError
 from gear_hil.base.params import check_domain_id, from_mapping
 from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import (add_controller_options, add_run_options, add_runway_source,
-                              config_from_args, law_from_args, new_output,
+                              config_from_args, law_from_args, new_output, require_ros,
                               runway_source, stability, summary_config)
 
 HELP = 'the distributed HIL: six processes over DDS (four with a centralised law), recorded'
@@ -69,11 +69,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_controller_options(parser)
 
 
-def main(args: argparse.Namespace) -> int:
-    """Run the distributed HIL; print the RMS table read back from the recording."""
-    from gear_hil.analysis.signals import rms_table
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # noqa: D102 - argparse hook: bad options, one line
+        raise CommandLineError(message)
+
+
+def run_setup(args: argparse.Namespace) -> tuple[dict, dict]:
+    """Return the run of ``gear-hil run``'s options, checked: run_distributed's arguments.
+
+    Also the linearised loop's check (:func:`~gear_hil.cli.api.stability`). Bad input raises
+    before anything is written or started; launch/gear_hil.launch.py uses the same (plan_of).
+    """
     from gear_hil.contract.node_params import PlantNodeParams
-    from gear_hil.stack.run import run_distributed
 
     if args.rate is not None:
         if not args.rate > 0:
@@ -108,16 +115,45 @@ def main(args: argparse.Namespace) -> int:
     # a bad value fails here, naming the flag's parameter
     from_mapping(PlantNodeParams, {**plant_options,
                                    'cpu_dma_latency_us': args.cpu_dma_latency_us})
+    return {'config': config, 'out_path': out, 'realtime': args.realtime,
+            'domain_id': args.domain_id, 'timeout_s': args.timeout,
+            'profile': runway.profile if runway is not None else None,
+            'runway_source': source, 'scenario': scenario, 'plant_options': plant_options,
+            'cpu_layout': args.cpu_layout, 'cpu_dma_latency_us': args.cpu_dma_latency_us,
+            'law': law}, loop
+
+
+def plan_of(argv: list[str]):
+    """Return the :class:`~gear_hil.stack.run.RunPlan` of ``gear-hil run ARGV``, unstarted.
+
+    What launch/gear_hil.launch.py starts: the same processes, parameters and remappings
+    as ``gear-hil run`` with these options (its domain id and time limit aside).
+    """
+    from gear_hil.stack.run import plan_run
+
+    parser = _Parser(prog='gear-hil run')
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    setup, _ = run_setup(args)
+    for key in ('domain_id', 'timeout_s'):  # the launching shell's domain; no time limit
+        del setup[key]
+    return plan_run(**setup)
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the distributed HIL; print the RMS table read back from the recording."""
+    from gear_hil.analysis.signals import rms_table
+    from gear_hil.stack.run import run_distributed
+
+    require_ros()  # the six processes would each fail without it
+    setup, loop = run_setup(args)
+    config, out, law, source = (setup['config'], setup['out_path'], setup['law'],
+                                setup['runway_source'])
     if args.cpu_layout == 'split' and not layout(os.sched_getaffinity(0), 'split'):
         print('gear-hil run: --cpu-layout split needs two CPUs; this process has one, so '
               'nothing is pinned', file=sys.stderr)
     with progress_bar(f'run {config.mode}', args.quiet) as bar:
-        outcome = run_distributed(config, out, realtime=args.realtime, domain_id=args.domain_id,
-                                  timeout_s=args.timeout, progress=bar,
-                                  profile=runway.profile if runway is not None else None,
-                                  runway_source=source, scenario=scenario,
-                                  plant_options=plant_options, cpu_layout=args.cpu_layout,
-                                  cpu_dma_latency_us=args.cpu_dma_latency_us, law=law)
+        outcome = run_distributed(**setup, progress=bar)
     failed = outcome.failures()
     for line in failed:
         print(line, file=sys.stderr)

@@ -22,10 +22,11 @@ import sys
 
 from gear_control.laws import law_summary
 from gear_hil.analysis.rows import get as _get, ROWS
+from gear_hil.base.errors import CommandLineError
 from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import (add_controller_options, add_run_options, add_runway_source,
-                              config_from_args, law_from_args, new_output, runway_source,
-                              stability, summary)
+                              config_from_args, is_missing_ros, law_from_args, new_output,
+                              runway_source, stability, summary)
 from gear_hil.sim.simulate import simulate
 
 HELP = 'offline simulation, prints the RMS table'
@@ -47,11 +48,19 @@ def main(args: argparse.Namespace) -> int:
     config, law = law_from_args(args, config_from_args(args, args.mode))
     loop = stability(config, law)  # before the run: a law that fails here costs nothing
     out = new_output(args.out, 'simulate') if args.out else None
+    if out is not None:  # the recording's messages are ROS 2's: said before the run
+        try:
+            from gear_hil.nodes.export import write_offline_mcap
+        except ModuleNotFoundError as exc:
+            if not is_missing_ros(exc):
+                raise
+            raise CommandLineError(f'--out: a recording needs ROS 2 (rclpy and the message '
+                                   f'packages), and {exc.name} is not installed: pip install '
+                                   '"gear_hil[ros]", or source a ROS 2 Jazzy install') from None
     runway, source = runway_source(args, config)
     with progress_bar(f'simulate {config.mode}', args.quiet) as bar:
         result = simulate(config, keep=out is not None, progress=bar, runway=runway, law=law)
     if out is not None:
-        from gear_hil.nodes.export import write_offline_mcap
         imu = law is not None and law.spec.needs_imu(law.params, config.dt_s)
         write_offline_mcap(out, config, result, {**config.to_dict(), **law_summary(law)}, imu)
         print(f'wrote {out}', file=sys.stderr)

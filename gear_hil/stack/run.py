@@ -145,6 +145,118 @@ def controller_names(params: dict) -> list[str]:
     return [name for name in params if name.startswith('pid_') or name == 'central_controller']
 
 
+#: The console script (lib/gear_hil, ``ros2 run gear_hil <executable>``) of each kind of node.
+EXECUTABLES = {'runway_node': 'runway_node', 'plant_node': 'plant_node',
+               'pid_node': 'pid_node', 'recorder_node': 'recorder_node',
+               'central_controller': 'central_controller_node', 'fault_node': 'fault_node'}
+
+
+@dataclass(frozen=True)
+class StackNode:
+    """One process of a run: what ``gear-hil run`` and launch/gear_hil.launch.py start.
+
+    ``name`` is the ROS node name (``-r __node:=name``, the section of the params file),
+    ``executable`` its console script, ``module`` the same program for ``python -m``,
+    ``parameters`` its ``ros__parameters``, ``remaps`` its topic remappings (from, to) and
+    ``nice`` its CPU niceness (:data:`OFF_CRITICAL_PATH`).
+    """
+
+    name: str
+    executable: str
+    module: str
+    parameters: dict
+    remaps: tuple[tuple[str, str], ...] = ()
+    nice: int = 0
+
+    def ros_args(self) -> list[str]:
+        """Return the remappings as ROS arguments (``-r from:=to``), with the node's name."""
+        out = ['-r', f'__node:={self.name}']
+        for src, dst in self.remaps:
+            out += ['-r', f'{src}:={dst}']
+        return out
+
+
+def stack_nodes(params: dict, remaps: dict[str, list[str]] | None = None) -> list[StackNode]:
+    """Return the processes of a run's params file, in start order (pure).
+
+    The recorder, the runway, the controllers (:func:`controller_names`), fault_node when
+    the params have it, and the plant last. ``remaps``: each process's ROS arguments of
+    :func:`gear_hil.stack.faults.remaps_for` (``['-r', 'from:=to', ...]``).
+    """
+    names = ['recorder_node', 'runway_node', *controller_names(params),
+             *(['fault_node'] if 'fault_node' in params else []), 'plant_node']
+    out = []
+    for name in names:
+        kind = 'pid_node' if name.startswith('pid_') else name
+        args = (remaps or {}).get(name, [])
+        pairs = tuple(tuple(a.split(':=', 1)) for a in args[1::2])
+        out.append(StackNode(name, EXECUTABLES[kind], MODULES[kind],
+                             params[name]['ros__parameters'], pairs,
+                             NICE if name in OFF_CRITICAL_PATH else 0))
+    return out
+
+
+@dataclass
+class RunPlan:
+    """A run's processes, before any starts: the params file written in ``log_dir``."""
+
+    params: dict
+    remaps: dict[str, list[str]]
+    log_dir: Path
+    params_file: Path
+
+    @property
+    def nodes(self) -> list[StackNode]:
+        """The processes, in start order (:func:`stack_nodes`)."""
+        return stack_nodes(self.params, self.remaps)
+
+
+def plan_run(config: SimConfig, out_path: Path, *, realtime: bool = False, profile=None,
+             runway_source: dict | None = None, scenario=None,
+             plant_options: dict | None = None, cpu_layout: str = 'none',
+             cpu_dma_latency_us: int = -1, law: LawSetup | None = None,
+             log_dir: Path | None = None) -> RunPlan:
+    """Return the plan of one run: every node's parameters and remappings, and its files.
+
+    The arguments are :func:`run_distributed`'s. ``log_dir`` (default: a new temporary
+    folder) receives the params file, and the runway profile or scenario file a node reads.
+    :class:`DistributedRun` and launch/gear_hil.launch.py start what this returns.
+    """
+    out_path = Path(out_path)
+    run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
+                  'versions': versions(), 'git_commit': git_commit()}
+    run_config.update(law_summary(law))
+    if runway_source is not None:
+        run_config['runway_source'] = runway_source
+    if scenario is not None:
+        run_config['scenario'] = scenario.to_dict()
+    cpus = layout(os.sched_getaffinity(0), cpu_layout)
+    run_config.update(cpu_layout=cpu_layout, cpus=cpus, cpu_dma_latency_us=cpu_dma_latency_us)
+    plant_options = {**(plant_options or {}), 'cpu_dma_latency_us': cpu_dma_latency_us}
+    log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-') if log_dir is None else log_dir)
+    params = node_parameters(config, realtime, out_path, run_config, plant_options, cpus, law)
+    if profile is not None:
+        from runway_gen import write_profile_csv
+
+        csv = write_profile_csv(profile, log_dir / 'runway_profile.csv')
+        params['runway_node']['ros__parameters']['profile_csv'] = str(csv)
+    remaps: dict[str, list[str]] = {}
+    if scenario is not None:
+        from gear_hil.stack.faults import remaps_for, run_problem
+
+        shape = run_shape(config, law)
+        problem = run_problem(scenario, *shape)
+        if problem is not None:  # gear-hil run says so first, in one line
+            raise ValueError(f'scenario: {problem}')
+        remaps = remaps_for(scenario, central=shape[0])
+        if scenario.topic_faults:
+            params['fault_node'] = fault_node_parameters(scenario, realtime, config.dt_s,
+                                                         log_dir, cpus)
+    params_file = log_dir / 'params.yaml'
+    params_file.write_text(yaml.safe_dump(params, sort_keys=False))
+    return RunPlan(params, remaps, log_dir, params_file)
+
+
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
                     run_config: dict, plant_options: dict | None = None,
                     cpus: dict[str, str] | None = None, law: LawSetup | None = None) -> dict:
@@ -234,39 +346,14 @@ class DistributedRun:
                  cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
                  law: LawSetup | None = None):
         out_path = Path(out_path)
-        run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
-                      'versions': versions(), 'git_commit': git_commit()}
-        run_config.update(law_summary(law))
-        if runway_source is not None:
-            run_config['runway_source'] = runway_source
-        if scenario is not None:
-            run_config['scenario'] = scenario.to_dict()
-        cpus = layout(os.sched_getaffinity(0), cpu_layout)
-        run_config.update(cpu_layout=cpu_layout, cpus=cpus,
-                          cpu_dma_latency_us=cpu_dma_latency_us)
-        plant_options = {**(plant_options or {}), 'cpu_dma_latency_us': cpu_dma_latency_us}
-        log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
-        params = node_parameters(config, realtime, out_path, run_config, plant_options, cpus,
-                                 law)
-        if profile is not None:
-            from runway_gen import write_profile_csv
-
-            csv = write_profile_csv(profile, log_dir / 'runway_profile.csv')
-            params['runway_node']['ros__parameters']['profile_csv'] = str(csv)
-        remaps: dict[str, list[str]] = {}
-        if scenario is not None:
-            from gear_hil.stack.faults import remaps_for, run_problem
-
-            shape = run_shape(config, law)
-            problem = run_problem(scenario, *shape)
-            if problem is not None:  # gear-hil run says so first, in one line
-                raise ValueError(f'scenario: {problem}')
-            remaps = remaps_for(scenario, central=shape[0])
-            if scenario.topic_faults:
-                params['fault_node'] = fault_node_parameters(scenario, realtime, config.dt_s,
-                                                             log_dir, cpus)
-        params_file = log_dir / 'params.yaml'
-        params_file.write_text(yaml.safe_dump(params, sort_keys=False))
+        plan = plan_run(config, out_path, realtime=realtime, profile=profile,
+                        runway_source=runway_source, scenario=scenario,
+                        plant_options=plant_options, cpu_layout=cpu_layout,
+                        cpu_dma_latency_us=cpu_dma_latency_us, law=law)
+        log_dir, params, params_file, remaps = (plan.log_dir, plan.params, plan.params_file,
+                                                plan.remaps)
+        #: The processes, in start order (:func:`stack_nodes`), by name.
+        self.nodes = {node.name: node for node in plan.nodes}
         self.config, self.out_path, self.realtime = config, out_path, realtime
         self.scenario, self.progress = scenario, progress
         self.log_dir, self.params, self.params_file, self.remaps = (log_dir, params,
@@ -293,10 +380,9 @@ class DistributedRun:
 
     def command(self, name: str, file: Path | None = None) -> list[str]:
         """Return the command of the run's process ``name``, with params ``file``."""
-        module = MODULES['pid_node' if name.startswith('pid_') else name]
-        return [sys.executable, '-m', module, '--ros-args', '--params-file',
-                str(self.params_file if file is None else file), '-r', f'__node:={name}',
-                *self.remaps.get(name, ())]
+        node = self.nodes[name]
+        return [sys.executable, '-m', node.module, '--ros-args', '--params-file',
+                str(self.params_file if file is None else file), *node.ros_args()]
 
     def _start(self, name: str, cmd: list[str], pipes: bool = False) -> Child:
         self._starts[name] = self._starts.get(name, 0) + 1
@@ -308,7 +394,8 @@ class DistributedRun:
                                                     - len(self._starts))
         child = processes.start(name, cmd, log,
                                 fastdds_env(self.env, self.log_dir, participant_id),
-                                nice=NICE if name in OFF_CRITICAL_PATH else 0, pipes=pipes)
+                                nice=self.nodes[name].nice if name in self.nodes else 0,
+                                pipes=pipes)
         self.children.append(child)
         return child
 
@@ -326,10 +413,8 @@ class DistributedRun:
         if self.faults.pending:
             self.supervisor = Supervisor(self._start(
                 'supervisor', supervisor_command(self.scenario, self.realtime), pipes=True))
-        for name in ('recorder_node', 'runway_node', *controller_names(self.params)):
+        for name in list(self.nodes)[:-1]:  # the plant is last (stack_nodes)
             self.current[name] = self._start(name, self.command(name))
-        if 'fault_node' in self.params:
-            self.current['fault_node'] = self._start('fault_node', self.command('fault_node'))
         if self.supervisor is not None:
             self.supervisor.wait_matched(SUPERVISOR_MATCH_S)
         self.current['plant_node'] = self._start('plant_node', self.command('plant_node'))

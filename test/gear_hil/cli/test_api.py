@@ -79,3 +79,17 @@ def test_runway_source_of_a_bump_and_of_a_bad_bump():
     assert runway_source(parser.parse_args(['simulate']), cfg) == (None, {'random': 'D'})
     with pytest.raises(CommandLineError, match='--bump: expected H,L,X0'):
         runway_source(parser.parse_args(['simulate', '--bump', '1,2']), cfg)
+
+
+def test_require_ros_names_the_missing_module(monkeypatch):
+    import importlib.util
+
+    from gear_hil.cli.api import is_missing_ros, require_ros
+
+    require_ros()  # installed here
+    monkeypatch.setattr(importlib.util, 'find_spec',
+                        lambda name: None if name == 'std_msgs' else object())
+    with pytest.raises(ModuleNotFoundError) as exc:
+        require_ros()
+    assert exc.value.name == 'std_msgs' and is_missing_ros(exc.value)
+    assert not is_missing_ros(ModuleNotFoundError('x', name='numpy'))

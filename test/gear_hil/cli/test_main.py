@@ -86,6 +86,23 @@ def test_keyboard_interrupt_exits_130(monkeypatch, capsys):
     assert capsys.readouterr().err == 'gear-hil: interrupted\n'
 
 
+def test_a_verb_without_ros_exits_2_with_one_line_and_other_missing_modules_raise(
+        monkeypatch, capsys):
+    def needs(name):
+        def verb(args):
+            raise ModuleNotFoundError(f'No module named {name!r}', name=name)
+        return verb
+
+    monkeypatch.setattr(VERBS['replay'], 'main', needs('rclpy.qos'))
+    assert main(['replay', 'x.mcap']) == 2
+    assert capsys.readouterr().err == (
+        'gear-hil: error: replay needs ROS 2 (rclpy and the message packages), and rclpy.qos '
+        'is not installed: pip install "gear_hil[ros]", or source a ROS 2 Jazzy install\n')
+    monkeypatch.setattr(VERBS['replay'], 'main', needs('numpy'))  # no ROS module: a bug
+    with pytest.raises(ModuleNotFoundError, match='numpy'):
+        main(['replay', 'x.mcap'])
+
+
 @pytest.mark.parametrize('argv, needle', [
     (['simulate', '--grade', 'Z'], "--grade: invalid choice: 'Z'"),
     (['simulate', '--speed', '-1'], '--speed: must be > 0'),
