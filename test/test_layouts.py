@@ -52,8 +52,9 @@ def sent():
     for k in range(3):
         telemetry.tick(0.002 * k)
         telemetry.add_command_age(1)
-    out[itf.DIAGNOSTICS] = itf.diagnostics_msg(0, PlantNode.NODE_NAME, itf.OK, 'running',
-                                               telemetry.summary())
+    out[itf.DIAGNOSTICS] = itf.diagnostics_msg(  # as plant_node names its status
+        0, itf.status_name(PlantNode.NODE_NAME, itf.PLANT_TASK), itf.OK, 'running',
+        telemetry.summary(), itf.PLANT_HARDWARE)
     assert set(out) == set(itf.TOPICS)
     return out
 

@@ -137,27 +137,27 @@
       <plot style="Lines" mode="TimeSeries" flip_x="false" flip_y="false">
        <range left="0.000000" right="1.000000" top="1.000000" bottom="0.000000"/>
        <limitY/>
-       <curve name="/diagnostics/gear_hil/plant_node/jitter_p50_s" color="#1f77b4"/>
-       <curve name="/diagnostics/gear_hil/plant_node/jitter_p99_s" color="#d62728"/>
-       <curve name="/diagnostics/gear_hil/plant_node/jitter_max_s" color="#2ca02c"/>
+       <curve name="/diagnostics/gear_sim simulated airframe/plant_node: step loop/jitter_p50_s" color="#1f77b4"/>
+       <curve name="/diagnostics/gear_sim simulated airframe/plant_node: step loop/jitter_p99_s" color="#d62728"/>
+       <curve name="/diagnostics/gear_sim simulated airframe/plant_node: step loop/jitter_max_s" color="#2ca02c"/>
       </plot>
      </DockArea>
      <DockArea name="plant_node: command age (steps)">
       <plot style="Lines" mode="TimeSeries" flip_x="false" flip_y="false">
        <range left="0.000000" right="1.000000" top="1.000000" bottom="0.000000"/>
        <limitY/>
-       <curve name="/diagnostics/gear_hil/plant_node/command_age_p50_steps" color="#1f77b4"/>
-       <curve name="/diagnostics/gear_hil/plant_node/command_age_p99_steps" color="#d62728"/>
-       <curve name="/diagnostics/gear_hil/plant_node/command_age_max_steps" color="#2ca02c"/>
+       <curve name="/diagnostics/gear_sim simulated airframe/plant_node: step loop/command_age_p50_steps" color="#1f77b4"/>
+       <curve name="/diagnostics/gear_sim simulated airframe/plant_node: step loop/command_age_p99_steps" color="#d62728"/>
+       <curve name="/diagnostics/gear_sim simulated airframe/plant_node: step loop/command_age_max_steps" color="#2ca02c"/>
       </plot>
      </DockArea>
      <DockArea name="plant_node: late, missed and overrun steps">
       <plot style="Lines" mode="TimeSeries" flip_x="false" flip_y="false">
        <range left="0.000000" right="1.000000" top="1.000000" bottom="0.000000"/>
        <limitY/>
-       <curve name="/diagnostics/gear_hil/plant_node/late_steps" color="#1f77b4"/>
-       <curve name="/diagnostics/gear_hil/plant_node/missed_steps" color="#d62728"/>
-       <curve name="/diagnostics/gear_hil/plant_node/overrun_steps" color="#2ca02c"/>
+       <curve name="/diagnostics/gear_sim simulated airframe/plant_node: step loop/late_steps" color="#1f77b4"/>
+       <curve name="/diagnostics/gear_sim simulated airframe/plant_node: step loop/missed_steps" color="#d62728"/>
+       <curve name="/diagnostics/gear_sim simulated airframe/plant_node: step loop/overrun_steps" color="#2ca02c"/>
       </plot>
      </DockArea>
     </DockSplitter>
