@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from pathlib import Path
 import sys
 
 from gear_control.laws import law_summary
@@ -30,6 +31,8 @@ from gear_hil.base.progress import progress_bar
 from gear_hil.cli.api import (add_controller_options, add_run_options, add_runway_source,
                               config_from_args, law_from_args, new_output,
                               runway_source, stability, summary_config)
+from gear_hil.stack.fastdds import discovery_problem
+from gear_hil.stack.run import PARTS
 
 HELP = 'the distributed HIL: six processes over DDS (four with a centralised law), recorded'
 
@@ -65,6 +68,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--on-controller-loss', choices=['fail', 'passive'],
                         help='lockstep, a controller timed out: fail the run (default) or go on '
                         'with that gear passive')
+    parser.add_argument('--part', choices=list(PARTS),
+                        help='one side of a run across two machines, the same options on both: '
+                        'rig (plant and runway) or controllers (the controllers and the '
+                        'recorder); needs --domain-id or ROS_DOMAIN_ID, and the discovery of '
+                        'docs/security.md in the environment')
     add_runway_source(parser)
     add_controller_options(parser)
 
@@ -81,6 +89,8 @@ def main(args: argparse.Namespace) -> int:
         args.dt = 1.0 / args.rate
     if args.domain_id is not None:
         check_domain_id(args.domain_id, '--domain-id')
+    if args.part is not None:
+        args.domain_id = part_domain(args)
     config, law = law_from_args(args, config_from_args(args, args.mode))
     loop = stability(config, law)  # the linearised loop, checked before anything starts
     scenario = None
@@ -98,7 +108,10 @@ def main(args: argparse.Namespace) -> int:
             raise CommandLineError(f'--scenario: {late[0].action} {late[0].node} at '
                                    f"{late[0].at_s:g} s is after the run's last step "
                                    f'({last_s:g} s)')
-    out = new_output(args.out, 'run')
+    if args.part == 'rig' and args.out is not None:
+        raise CommandLineError('--out: the recorder runs on the controllers side; give --out '
+                               'to --part controllers')
+    out = new_output(args.out, 'run') if args.part != 'rig' else Path(os.devnull)
     runway, source = runway_source(args, config)
     if runway is not None:
         runway.check_covers(config.n_steps)  # a profile too short fails here, not mid-run
@@ -117,7 +130,8 @@ def main(args: argparse.Namespace) -> int:
                                   profile=runway.profile if runway is not None else None,
                                   runway_source=source, scenario=scenario,
                                   plant_options=plant_options, cpu_layout=args.cpu_layout,
-                                  cpu_dma_latency_us=args.cpu_dma_latency_us, law=law)
+                                  cpu_dma_latency_us=args.cpu_dma_latency_us, law=law,
+                                  part=args.part)
     failed = outcome.failures()
     for line in failed:
         print(line, file=sys.stderr)
@@ -136,8 +150,14 @@ def main(args: argparse.Namespace) -> int:
     if outcome.interrupted:
         print(f'gear-hil run: interrupted; every process stopped (logs: {outcome.log_dir})',
               file=sys.stderr)
+    if args.part == 'rig':
+        return rig_summary(args, outcome, config.n_steps)
     if outcome.counts and not outcome.lost and outcome.plant_finished:
-        rms = rms_table(out, config.settle_s)
+        try:
+            rms = rms_table(out, config.settle_s)
+        except ValueError as exc:  # real time: a topic short of the settled part
+            print(f'gear-hil run: no statistics from {out}: {exc}', file=sys.stderr)
+            return 1
         if args.json:
             print(json.dumps({'rms': rms, 'units': {k: u for k, _, u in ROWS},
                               'recording': str(out), 'counts': outcome.counts,
@@ -156,4 +176,40 @@ def main(args: argparse.Namespace) -> int:
                 print(f'  {label:<28} {_get(rms, key):12.6g} {unit}')
             if config.mode == 'active':
                 print(loop.get('summary') or loop['reason'])
+    return 0 if outcome.ok else 1
+
+
+def part_domain(args: argparse.Namespace) -> int:
+    """Return the domain of one side of a run across machines; check its discovery first.
+
+    Both sides must name the same domain: ``--domain-id``, else ``ROS_DOMAIN_ID``. A fault
+    scenario needs every process in one ``gear-hil run``.
+    """
+    if args.scenario is not None:
+        raise CommandLineError('--scenario: not with --part; node faults need every process '
+                               'in one gear-hil run')
+    problem = discovery_problem(dict(os.environ))
+    if problem is not None:
+        raise CommandLineError(f'--part: {problem}')
+    if args.domain_id is not None:
+        return args.domain_id
+    value = os.environ.get('ROS_DOMAIN_ID', '').strip()
+    if not value:
+        raise CommandLineError('--part: give --domain-id (or ROS_DOMAIN_ID), the same on both '
+                               'machines')
+    if not value.isdigit():
+        raise CommandLineError(f'ROS_DOMAIN_ID: must be an integer, got {value!r}')
+    return check_domain_id(int(value))
+
+
+def rig_summary(args: argparse.Namespace, outcome, n_steps: int) -> int:
+    """Print what the rig PC's side did (the recording is on the other machine)."""
+    for line in outcome.failures():
+        print(line, file=sys.stderr)
+    if args.json:
+        print(json.dumps({'part': 'rig', 'plant_finished': outcome.plant_finished,
+                          'steps': n_steps, 'exit_codes': outcome.exit_codes,
+                          'log_dir': str(outcome.log_dir)}, indent=2))
+    elif outcome.plant_finished:
+        print(f'rig side: the plant ran its {n_steps} steps (logs: {outcome.log_dir})')
     return 0 if outcome.ok else 1

@@ -67,6 +67,38 @@ def isolated_env(domain_id: int | None) -> dict[str, str]:
     return env
 
 
+def network_env(domain_id: int) -> dict[str, str]:
+    """Return the environment of the children of one side of a run across machines.
+
+    As :func:`isolated_env`, but discovery is the user's: ``ROS_AUTOMATIC_DISCOVERY_RANGE``
+    and ``ROS_STATIC_PEERS`` are kept as the shell set them (docs/security.md, "Running
+    across machines"), and the domain is the one both sides were given.
+    """
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['PYTHONUNBUFFERED'] = '1'
+    env.setdefault('OPENBLAS_NUM_THREADS', '1')
+    return env
+
+
+def discovery_problem(env: dict[str, str]) -> str | None:
+    """Return why nodes started with ``env`` cannot find another machine, or None.
+
+    They can with ``ROS_AUTOMATIC_DISCOVERY_RANGE`` ``SUBNET`` (or ``SYSTEM_DEFAULT``), or
+    with ``ROS_STATIC_PEERS`` set and a range other than ``OFF``; unset, gear_hil's nodes
+    stay on ``LOCALHOST``.
+    """
+    scope = env.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '').strip().upper()
+    peers = env.get('ROS_STATIC_PEERS', '').strip()
+    if scope in ('SUBNET', 'SYSTEM_DEFAULT') or (peers and scope != 'OFF'):
+        return None
+    shown = scope or 'unset (LOCALHOST)'
+    return (f'ROS_AUTOMATIC_DISCOVERY_RANGE is {shown} and ROS_STATIC_PEERS '
+            f'{"is empty" if not peers else "does not count with OFF"}: the other machine '
+            'is never found; set ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, or ROS_STATIC_PEERS '
+            "to the other machine's address (docs/security.md)")
+
+
 def restart_participant_id(restarts: int) -> int:
     """Return the participant id of a run's ``restarts``-th restart (1, 2, ...).
 

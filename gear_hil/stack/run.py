@@ -29,6 +29,12 @@ gear_hil.nodes.supervisor, a child process that reads /clock on the run's domain
 publishes the supervisor's own statuses (``gear-hil run``) on /diagnostics, so every kill
 and restart is in the recording. docs/faults.md, "Process faults and recovery", has the
 rules.
+
+Across two machines (``gear-hil run --part``, :data:`PARTS`) each side starts its share of
+the same node table, :func:`part_nodes`: the rig PC the plant and the runway, the
+controller PC the controllers and the recorder, on the domain both were given and with the
+discovery of the user's shell (gear_hil.stack.fastdds.network_env; docs/security.md,
+"Running across machines").
 """
 
 from __future__ import annotations
@@ -50,7 +56,8 @@ from gear_hil.base.cpus import layout, LOOP_NODES
 from gear_hil.base.gears import GEARS
 from gear_hil.sim.simulate import SimConfig
 from gear_hil.stack import processes
-from gear_hil.stack.fastdds import fastdds_env, isolated_env, restart_participant_id
+from gear_hil.stack.fastdds import (fastdds_env, isolated_env, network_env,
+                                    restart_participant_id)
 from gear_hil.stack.processes import (Child, restore_handlers, signals_blocked,
                                       terminate_as_interrupt)
 from gear_hil.stack.supervision import (FaultPlan, last_error_line, ProcessEvent, recording,
@@ -75,6 +82,10 @@ PLANT_LOSS_GRACE_S = 2.0
 #: A restarted plant starts this far past the newest /clock the supervisor saw, which lags
 #: the plant by up to its 5 ms period plus the run loop's 10 ms: no step is published twice.
 PLANT_RESTART_MARGIN_S = 0.05
+#: The sides of a run across two machines (``gear-hil run --part``): the rig PC steps the
+#: plant (or holds the bridge) and plays the runway under it; the controller PC runs the
+#: controllers and the recorder.
+PARTS = ('rig', 'controllers')
 
 
 @dataclass
@@ -143,6 +154,23 @@ def git_commit() -> str:
 def controller_names(params: dict) -> list[str]:
     """Return the controller processes of a run's params: three pid_<gear> or one central."""
     return [name for name in params if name.startswith('pid_') or name == 'central_controller']
+
+
+def part_nodes(params: dict, part: str | None) -> list[str]:
+    """Return the processes one side of a run starts, in start order (the plant last).
+
+    ``part``: None (the whole run on this machine), ``'rig'`` (runway_node and plant_node)
+    or ``'controllers'`` (recorder_node and the controllers of :func:`controller_names`).
+    fault_node, with topic faults, is only in a whole run.
+    """
+    rig = ['runway_node', 'plant_node']
+    controllers = ['recorder_node', *controller_names(params)]
+    if part is None:
+        return [controllers[0], rig[0], *controllers[1:],
+                *(['fault_node'] if 'fault_node' in params else []), rig[1]]
+    if part not in PARTS:
+        raise ValueError(f'part: must be one of {", ".join(PARTS)}, got {part!r}')
+    return rig if part == 'rig' else controllers
 
 
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
@@ -232,13 +260,17 @@ class DistributedRun:
                  profile=None, runway_source: dict | None = None,
                  scenario=None, plant_options: dict | None = None,
                  cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
-                 law: LawSetup | None = None):
+                 law: LawSetup | None = None, part: str | None = None):
+        if part is not None and (scenario is not None or domain_id is None):
+            raise ValueError('part: a run across machines takes a domain id and no scenario')
         out_path = Path(out_path)
         run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
                       'versions': versions(), 'git_commit': git_commit()}
         run_config.update(law_summary(law))
         if runway_source is not None:
             run_config['runway_source'] = runway_source
+        if part is not None:
+            run_config['part'] = part  # a run across two machines: this is one side
         if scenario is not None:
             run_config['scenario'] = scenario.to_dict()
         cpus = layout(os.sched_getaffinity(0), cpu_layout)
@@ -248,6 +280,8 @@ class DistributedRun:
         log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
         params = node_parameters(config, realtime, out_path, run_config, plant_options, cpus,
                                  law)
+        if part == 'controllers':  # the recorder ends by itself once it holds every step
+            params['recorder_node']['ros__parameters']['expected_steps'] = config.n_steps
         if profile is not None:
             from runway_gen import write_profile_csv
 
@@ -273,7 +307,10 @@ class DistributedRun:
                                                                     params_file, remaps)
         #: The plant publishes the airframe IMU (a law that needs it).
         self.imu = bool(params['plant_node']['ros__parameters']['publish_imu'])
-        self.env = isolated_env(domain_id)
+        #: The side of a run across machines this run is (:data:`PARTS`), or None: all of it.
+        self.part = part
+        self.nodes = part_nodes(params, part)
+        self.env = isolated_env(domain_id) if part is None else network_env(domain_id)
         #: Every process started, in start order (restarts too); ``current``: the newest
         #: instance of each.
         self.children: list[Child] = []
@@ -290,6 +327,8 @@ class DistributedRun:
         self._previous: dict | None = None  # the signal handlers start() replaced
         self._deadline: float | None = None
         self._over = False
+        self._readers = 0  # the most /diagnostics readers the supervisor had (the plant's too)
+        self._plant_left: float | None = None  # wall time the plant left (controller PC)
 
     def command(self, name: str, file: Path | None = None) -> list[str]:
         """Return the command of the run's process ``name``, with params ``file``."""
@@ -317,22 +356,23 @@ class DistributedRun:
 
         With node faults the supervisor comes first (and the plant waits up to
         :data:`SUPERVISOR_MATCH_S` for the recorder to match it); then the recorder, the
-        runway, the three pids, fault_node with topic faults, and the plant. From here until
-        :meth:`stop`, SIGTERM and SIGHUP raise KeyboardInterrupt, like Ctrl-C.
+        runway, the three pids, fault_node with topic faults, and the plant. One side of a
+        run across machines starts its share in that order (:func:`part_nodes`), the
+        controller PC's in real time after a supervisor node that reads /clock. From here
+        until :meth:`stop`, SIGTERM and SIGHUP raise KeyboardInterrupt, like Ctrl-C.
         """
         if self._previous is not None or self.outcome is not None:
             raise RuntimeError('a DistributedRun starts once')
         self._previous = terminate_as_interrupt()
-        if self.faults.pending:
+        if self.faults.pending or (self.part == 'controllers' and self.realtime):
+            # Node faults; or, on the controller PC in real time, the plant's /clock, to see
+            # its last step.
             self.supervisor = Supervisor(self._start(
                 'supervisor', supervisor_command(self.scenario, self.realtime), pipes=True))
-        for name in ('recorder_node', 'runway_node', *controller_names(self.params)):
+        for name in self.nodes:
+            if name == 'plant_node' and self.faults.pending:
+                self.supervisor.wait_matched(SUPERVISOR_MATCH_S)
             self.current[name] = self._start(name, self.command(name))
-        if 'fault_node' in self.params:
-            self.current['fault_node'] = self._start('fault_node', self.command('fault_node'))
-        if self.supervisor is not None:
-            self.supervisor.wait_matched(SUPERVISOR_MATCH_S)
-        self.current['plant_node'] = self._start('plant_node', self.command('plant_node'))
         self._deadline = time.monotonic() + self._limit
 
     @property
@@ -358,6 +398,8 @@ class DistributedRun:
             self.timed_out = True
             self._over = True
             return False
+        if self.part == 'controllers':
+            return self._poll_controllers()
         faults, supervisor, current = self.faults, self.supervisor, self.current
         now = time.monotonic()
         t_s = supervisor.time.now(now) if supervisor is not None else None
@@ -413,6 +455,44 @@ class DistributedRun:
             self.progress(_progress_of(plant.log_path), self.config.n_steps)
         return True
 
+    def _poll_controllers(self) -> bool:
+        """Look at the controller PC's side once; return whether it goes on.
+
+        The plant is on the other machine: the run is over once the recorder ended by
+        itself, holding every step (in real time too: here it is told the number of steps),
+        or when a process of this side ended. In real time the supervisor node also watches
+        the plant: once it saw the /clock of the last step and then the plant leave (one
+        /diagnostics reader fewer; the plant ends once its readers acknowledged its last
+        messages, or after 3 s), the recorder has :data:`GRACE_S` more to catch up, and is
+        then stopped with what it holds.
+        """
+        last_s = (self.config.n_steps - 1) * self.config.dt_s
+        if self.supervisor is not None:
+            now = time.monotonic()
+            t_s, readers = self.supervisor.time.now(now), self.supervisor.matched
+            if t_s is not None and t_s >= last_s - 1e-9:
+                self.plant_finished = True
+                if readers < self._readers and self._plant_left is None:
+                    self._plant_left = now
+            self._readers = max(self._readers, readers)
+            if self._plant_left is not None and now - self._plant_left >= GRACE_S:
+                self._over = True
+                return False
+            if self.progress is not None and t_s is not None:
+                self.progress(int(round(t_s / self.config.dt_s)) + 1, self.config.n_steps)
+        for name, child in self.current.items():
+            code = child.poll()
+            if code is None:
+                continue
+            if name == 'recorder_node' and code == 0:
+                self.plant_finished = True  # it ends by itself once it holds every step
+            elif child.pid not in self.faults.accounted:
+                self.faults.accounted.add(child.pid)
+                self.faults.record(ProcessEvent(name, 'exited', None, code,
+                                                last_error_line(child.log_path)), None)
+            self._over = True
+        return not self._over
+
     def wait(self) -> None:
         """Poll until the run is over, every :attr:`poll_interval_s`."""
         while self.poll():
@@ -447,7 +527,7 @@ class DistributedRun:
             if finish and not self.interrupted and 'plant_node' in self.current:
                 # all steps, by itself
                 self.plant_finished = self.current['plant_node'].poll() == 0
-                if (self.plant_finished and not self.realtime
+                if (self.plant_finished and not self.realtime and self.part is None
                         and len(self.faults.recordings) == 1):
                     # lockstep: the recorder ends by itself once it holds every step
                     self.current['recorder_node'].wait(GRACE_S)
@@ -473,8 +553,9 @@ class DistributedRun:
             finally:
                 if self._previous is not None:
                     restore_handlers(self._previous)
-        counts, lost, extra = _check_counts(self.out_path, self.config.n_steps, self.realtime,
-                                            self.imu)
+        # On the rig PC there is no recording: the controller PC's side checks it.
+        counts, lost, extra = ({}, {}, {}) if self.part == 'rig' else _check_counts(
+            self.out_path, self.config.n_steps, self.realtime, self.imu)
         self.outcome = RunOutcome(self.out_path, codes, counts, self.config.n_steps,
                                   self.log_dir, self.interrupted, lost, extra,
                                   self.plant_finished, self.faults.events,
@@ -505,7 +586,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                     profile=None, runway_source: dict | None = None,
                     scenario=None, plant_options: dict | None = None,
                     cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
-                    law: LawSetup | None = None) -> RunOutcome:
+                    law: LawSetup | None = None, part: str | None = None) -> RunOutcome:
     """Start the six processes, run the scenario, stop everything; never raises on a child.
 
     ``profile`` (a runway_gen.Profile) replaces the random runway: it is written to the
@@ -516,13 +597,15 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     the processes on the CPUs this process may use (gear_hil.base.cpus: ``none``, or ``split``,
     the control loop on a CPU of its own); the plant holds ``cpu_dma_latency_us`` (PM QoS; -1,
     the default: none) while it runs. ``law`` replaces the controllers' PID by another law
-    (gear_control.laws). One :class:`DistributedRun`, from start to stop.
+    (gear_control.laws). ``part``: one side of a run across two machines (:data:`PARTS`,
+    :func:`part_nodes`; it needs ``domain_id``). One :class:`DistributedRun`, from start
+    to stop.
     """
     with DistributedRun(config, out_path, realtime=realtime, domain_id=domain_id,
                         timeout_s=timeout_s, progress=progress, profile=profile,
                         runway_source=runway_source, scenario=scenario,
                         plant_options=plant_options, cpu_layout=cpu_layout,
-                        cpu_dma_latency_us=cpu_dma_latency_us, law=law) as run:
+                        cpu_dma_latency_us=cpu_dma_latency_us, law=law, part=part) as run:
         run.wait()
     return run.outcome
 
@@ -555,10 +638,14 @@ def fault_node_parameters(scenario, realtime: bool, dt_s: float, log_dir: Path,
 
 
 def supervisor_command(scenario, realtime: bool) -> list[str]:
-    """Return the command of the supervisor node (it reads the true /clock)."""
+    """Return the command of the supervisor node (it reads the true /clock).
+
+    ``scenario``: the run's, or None (the controller PC's side of a real-time run).
+    """
     from gear_hil.stack.faults import in_topic
 
-    clock = in_topic('/clock') if '/clock' in scenario.faulted_topics() else '/clock'
+    faulted = scenario is not None and '/clock' in scenario.faulted_topics()
+    clock = in_topic('/clock') if faulted else '/clock'
     return [sys.executable, '-m', MODULES['supervisor'], *(['--realtime'] if realtime else []),
             '--clock-topic', clock, '--ros-args', '-r', '__node:=gear_hil_supervisor']
 

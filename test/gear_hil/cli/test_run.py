@@ -61,3 +61,26 @@ def test_a_fault_the_run_cannot_have_is_refused_before_anything_starts(
     one_line_error(['run', '--duration', '1', '--settle', '0', '--controller', law,
                     '--scenario', scenario, '--out', tmp_path / 'r.mcap'], needle)
     assert sorted(p.name for p in tmp_path.iterdir()) == ['faults.yaml']
+
+
+@pytest.mark.parametrize('env, flags, needle', [
+    ({}, ['--part', 'rig'], '--part: ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST and '
+     'ROS_STATIC_PEERS is empty: the other machine is never found'),
+    ({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'ROS_DOMAIN_ID': ''},
+     ['--part', 'controllers'], '--part: give --domain-id (or ROS_DOMAIN_ID), the same on both'),
+    ({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'ROS_DOMAIN_ID': 'x'},
+     ['--part', 'controllers'], "ROS_DOMAIN_ID: must be an integer, got 'x'"),
+    ({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}, ['--part', 'rig', '--out', 'r.mcap'],
+     '--out: the recorder runs on the controllers side; give --out to --part controllers'),
+    ({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'},
+     ['--part', 'controllers', '--scenario', 'faults.yaml'],
+     '--scenario: not with --part; node faults need every process in one gear-hil run'),
+    ({}, ['--part', 'plant'], "--part: invalid choice: 'plant'"),
+])
+def test_a_side_of_a_run_across_machines_is_checked_before_anything_starts(
+        one_line_error, tmp_path, monkeypatch, env, flags, needle):
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    monkeypatch.chdir(tmp_path)
+    one_line_error(['run', '--duration', '1', '--settle', '0', *flags], needle)
+    assert list(tmp_path.iterdir()) == []

@@ -16,7 +16,8 @@
 
 from pathlib import Path
 
-from gear_hil.stack.fastdds import (fastdds_env, isolated_env, LEASE_S, restart_participant_id,
+from gear_hil.stack.fastdds import (discovery_problem, fastdds_env, isolated_env, LEASE_S,
+                                    network_env, restart_participant_id,
                                     RESTART_PARTICIPANT_IDS)
 import pytest
 
@@ -29,6 +30,29 @@ def test_isolated_env_of_the_children(monkeypatch):
     assert 1 <= int(isolated_env(None)['ROS_DOMAIN_ID']) <= 101
     monkeypatch.setenv('OPENBLAS_NUM_THREADS', '4')
     assert isolated_env(7)['OPENBLAS_NUM_THREADS'] == '4'  # the caller's choice stands
+
+
+def test_one_side_of_a_run_across_machines_keeps_the_shells_discovery(monkeypatch):
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'SUBNET')
+    monkeypatch.setenv('ROS_STATIC_PEERS', '10.0.0.2')
+    env = network_env(42)
+    assert (env['ROS_DOMAIN_ID'], env['ROS_AUTOMATIC_DISCOVERY_RANGE'],
+            env['ROS_STATIC_PEERS'], env['PYTHONUNBUFFERED']) == ('42', 'SUBNET', '10.0.0.2', '1')
+
+
+@pytest.mark.parametrize('scope, peers, reaches', [
+    ('SUBNET', '', True), ('subnet', '', True), ('SYSTEM_DEFAULT', '', True),
+    ('LOCALHOST', '10.0.0.2', True), ('', '10.0.0.2;10.0.0.3', True),
+    ('LOCALHOST', '', False), ('', '', False), ('OFF', '10.0.0.2', False), ('OFF', '', False),
+])
+def test_discovery_that_cannot_reach_another_machine_is_named(scope, peers, reaches):
+    problem = discovery_problem({'ROS_AUTOMATIC_DISCOVERY_RANGE': scope,
+                                 'ROS_STATIC_PEERS': peers})
+    assert (problem is None) == reaches
+    if not reaches:
+        assert 'set ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, or ROS_STATIC_PEERS' in problem
+        assert (scope.upper() or 'unset (LOCALHOST)') in problem
+    assert discovery_problem({}) is not None  # unset: gear_hil's nodes stay on LOCALHOST
 
 
 def test_children_get_a_short_lease_and_restarts_an_id_of_their_own(tmp_path):

@@ -55,6 +55,26 @@ def _assert_clean_exits(log_dir: str, stderr: str) -> None:
         assert 'Traceback' not in log.read_text(errors='replace'), log.name
 
 
+def _assert_equals_offline(out, offline, run_json: str, sim_json: str) -> None:
+    """The recording of a lockstep run holds the offline run's steps, and the same RMS."""
+    a, b = load_run(out), load_run(offline)
+    assert set(a) == set(b) == set(STEP_TOPICS)
+    compared = 0
+    for topic in STEP_TOPICS:
+        np.testing.assert_array_equal(a[topic].stamp_ns, b[topic].stamp_ns)
+        for name, x in a[topic].fields.items():
+            y = b[topic][name]
+            assert x.shape == y.shape
+            if y.size:
+                scale = np.abs(y).max()
+                assert np.abs(x - y).max() <= 1e-9 * max(scale, 1e-300), (topic, name)
+                compared += 1
+    assert compared == 19  # every non-empty field of every step topic
+    dds, off = json.loads(run_json)['rms'], json.loads(sim_json)['rms']
+    for key, value in dds.items():
+        assert value == pytest.approx(off[key], rel=1e-9), key
+
+
 @pytest.fixture(scope='module')
 def lockstep_run(gear_hil_cli, tmp_path_factory):
     d = tmp_path_factory.mktemp('run')
@@ -124,25 +144,7 @@ def test_lockstep_equals_the_offline_simulator(gear_hil_cli, lockstep_run, tmp_p
     offline = tmp_path / 'offline.mcap'
     sim = gear_hil_cli('simulate', *ARGS, '--out', str(offline), '--json')
     assert sim.returncode == 0, sim.stderr
-    a, b = load_run(out), load_run(offline)
-    assert set(a) == set(b) == set(STEP_TOPICS)
-    compared = 0
-    for topic in STEP_TOPICS:
-        np.testing.assert_array_equal(a[topic].stamp_ns, b[topic].stamp_ns)
-        for name, x in a[topic].fields.items():
-            y = b[topic][name]
-            assert x.shape == y.shape
-            if y.size:
-                scale = np.abs(y).max()
-                assert np.abs(x - y).max() <= 1e-9 * max(scale, 1e-300), (topic, name)
-                compared += 1
-    assert compared == 19  # every non-empty field of every step topic
-    dds, off = json.loads(proc.stdout)['rms'], json.loads(sim.stdout)['rms']
-    for key, value in dds.items():
-        if isinstance(value, dict):
-            assert value == pytest.approx(off[key], rel=1e-9), key
-        else:
-            assert value == pytest.approx(off[key], rel=1e-9), key
+    _assert_equals_offline(out, offline, proc.stdout, sim.stdout)
 
 
 def test_a_bump_run_over_dds_equals_the_offline_bump(gear_hil_cli, tmp_path):
@@ -383,6 +385,48 @@ def test_a_run_past_its_time_limit_is_over_and_timed_out(fake_run):
             run.start()
     _all_stopped(run)
     assert run.outcome.timed_out and not run.outcome.plant_finished
+
+
+def test_the_rig_side_runs_the_plant_and_the_runway_and_ends_with_the_plant(fake_run):
+    with fake_run(ends=('plant_node',), part='rig') as run:
+        assert run.nodes == ['runway_node', 'plant_node']
+        run.wait()
+    assert {c.name for c in run.children} == {'runway_node', 'plant_node'}
+    assert _alive_with(str(run.log_dir)) == []
+    outcome = run.outcome  # no recording here: the controller PC checks it
+    assert outcome.ok and outcome.plant_finished and not outcome.lost and not outcome.counts
+
+
+def test_the_controllers_side_ends_once_the_recorder_holds_every_step(fake_run):
+    with fake_run(ends=('recorder_node',), part='controllers') as run:
+        assert run.nodes == ['recorder_node', *(f'pid_{g}' for g in GEARS)]
+        run.wait()
+    assert {c.name for c in run.children} == {'recorder_node', *(f'pid_{g}' for g in GEARS)}
+    assert _alive_with(str(run.log_dir)) == []
+    assert run.outcome.plant_finished and not run.outcome.timed_out
+    assert run.params['recorder_node']['ros__parameters']['expected_steps'] == 30000
+    assert run.outcome.lost  # the stand-ins recorded nothing
+
+
+def test_a_controller_that_fails_ends_the_controllers_side(fake_run):
+    with fake_run(part='controllers') as run:
+        run.current['pid_nose'].kill()
+        run.wait()
+    assert not run.outcome.ok and not run.outcome.plant_finished
+    assert [(e.name, e.kind) for e in run.outcome.events] == [('pid_nose', 'exited')]
+
+
+def test_a_side_takes_a_domain_and_no_scenario():
+    from gear_hil.sim.simulate import SimConfig
+    from gear_hil.stack.run import DistributedRun, part_nodes
+
+    with pytest.raises(ValueError, match='takes a domain id'):
+        DistributedRun(SimConfig(), Path('r.mcap'), part='rig')
+    with pytest.raises(ValueError, match='must be one of rig, controllers'):
+        part_nodes({}, 'plant')
+    params = {'pid_nose': 1, 'fault_node': 1}
+    assert part_nodes(params, None) == ['recorder_node', 'runway_node', 'pid_nose',
+                                        'fault_node', 'plant_node']
 
 
 def test_a_failed_start_stops_what_it_had_started(fake_run, monkeypatch):
@@ -843,3 +887,144 @@ def test_a_law_in_lockstep_equals_the_same_law_offline(gear_hil_cli, tmp_path, u
     want = {'central_controller'} if controller == 'lqr' else {f'pid_{g}' for g in GEARS}
     assert logs & ({'central_controller'} | {f'pid_{g}' for g in GEARS}) == want
     _assert_clean_exits(doc['log_dir'], proc.stderr)
+
+
+# Two hosts: the rig PC and the controller PC, as two network namespaces on this machine
+# joined by a veth pair (docs/security.md, "Running across machines").
+TWO_HOSTS_ARGS = ['--duration', '0.5', '--settle', '0.2', '--seed', '5', '--grade', 'C',
+                  '--quiet']
+
+
+def _ip(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(['ip', *args], capture_output=True, text=True, timeout=30)
+
+
+def _veth_rx_bytes(ns: str, veth: str) -> int:
+    proc = _ip('netns', 'exec', ns, 'cat', f'/sys/class/net/{veth}/statistics/rx_bytes')
+    assert proc.returncode == 0, proc.stderr
+    return int(proc.stdout)
+
+
+@pytest.fixture(scope='module')
+def two_hosts():
+    """Yield the two namespaces, their veth ends and addresses; delete them after.
+
+    Names carry this session's pid (several sessions may run side by side); the /30 exists
+    only inside the two namespaces, so it clashes with no network of the machine.
+    """
+    pid = os.getpid()
+    hosts = {'rig': {'ns': f'gear-hil-{pid}-rig', 'veth': f'ghr{pid}',
+                     'addr': f'10.213.{pid % 250}.1'},
+             'controllers': {'ns': f'gear-hil-{pid}-ctl', 'veth': f'ghc{pid}',
+                             'addr': f'10.213.{pid % 250}.2'}}
+    rig, ctl = hosts['rig'], hosts['controllers']
+    steps = [('netns', 'add', rig['ns']), ('netns', 'add', ctl['ns']),
+             ('link', 'add', rig['veth'], 'type', 'veth', 'peer', 'name', ctl['veth'])]
+    for host in hosts.values():
+        steps += [('link', 'set', host['veth'], 'netns', host['ns']),
+                  ('-n', host['ns'], 'addr', 'add', host['addr'] + '/30', 'dev', host['veth']),
+                  ('-n', host['ns'], 'link', 'set', 'lo', 'up'),
+                  ('-n', host['ns'], 'link', 'set', host['veth'], 'up')]
+    try:
+        for step in steps:
+            try:
+                proc = _ip(*step)
+            except OSError as exc:  # no iproute2
+                pytest.skip(f'two hosts need network namespaces: {exc}')
+            if proc.returncode != 0:
+                pytest.skip(f'two hosts need network namespaces (root, CAP_NET_ADMIN): '
+                            f'ip {" ".join(step)}: {proc.stderr.strip()}')
+        yield hosts
+    finally:
+        for host in hosts.values():  # deleting a namespace deletes the veth end in it
+            _ip('netns', 'del', host['ns'])
+        _ip('link', 'del', rig['veth'])  # still here if the set-up stopped before moving it
+
+
+def _run_two_hosts(hosts, tmp_path, extra, env_of):
+    """Run ``gear-hil run --part rig`` and ``--part controllers`` in their namespaces.
+
+    Return (rig's, controllers' CompletedProcess, recording, bytes each side's veth received).
+    Each side is stopped by its pid if it overruns (SIGINT: it stops its own children).
+    """
+    out = tmp_path / 'two_hosts.mcap'
+    cli = [sys.executable, '-m', 'gear_hil.cli.main', 'run', *TWO_HOSTS_ARGS, *extra, '--json',
+           '--domain-id', os.environ['ROS_DOMAIN_ID'], '--timeout', '120']
+    before = {part: _veth_rx_bytes(h['ns'], h['veth']) for part, h in hosts.items()}
+    procs = {}
+    try:
+        for part, more in (('rig', []), ('controllers', ['--out', str(out)])):
+            other = hosts['controllers' if part == 'rig' else 'rig']['addr']
+            procs[part] = subprocess.Popen(
+                ['ip', 'netns', 'exec', hosts[part]['ns'], *cli, '--part', part, *more],
+                cwd=Path(__file__).resolve().parents[3], stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE, text=True, env={**os.environ, **env_of(other)})
+        done = {part: subprocess.CompletedProcess(p.args, p.wait(timeout=180), *p.communicate())
+                for part, p in procs.items()}
+    finally:
+        for p in procs.values():  # `ip netns exec` execs the command: this is its pid
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+                try:
+                    p.communicate(timeout=30)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.communicate()
+    got = {part: _veth_rx_bytes(h['ns'], h['veth']) - before[part] for part, h in hosts.items()}
+    return done['rig'], done['controllers'], out, got
+
+
+def _payload_bytes(out, topics) -> int:
+    """Return the CDR bytes the recording holds on ``topics`` (what had to cross the wire)."""
+    from mcap.reader import make_reader
+
+    with open(out, 'rb') as f:
+        return sum(len(m.data) for _, ch, m in make_reader(f).iter_messages(topics=topics))
+
+
+RIG_TOPICS = ['/clock', '/runway/excitation', '/airframe/state', '/airframe/accel',
+              *(f'/gear/{g}/strut' for g in GEARS)]
+VALVE_TOPICS = [f'/gear/{g}/valve_cmd' for g in GEARS]
+
+
+def _assert_over_the_veth(out, got) -> None:
+    # UDP across the veth (Fast DDS's shared memory is off, FASTDDS_BUILTIN_TRANSPORTS):
+    # each side received at least the bytes of what the other side published.
+    assert got['controllers'] >= _payload_bytes(out, RIG_TOPICS) > 0, got
+    assert got['rig'] >= _payload_bytes(out, VALVE_TOPICS) > 0, got
+
+
+def test_two_hosts_lockstep_equals_the_offline_simulator(gear_hil_cli, two_hosts, tmp_path):
+    # Multicast discovery on the subnet, as docs/security.md says first.
+    rig, ctl, out, got = _run_two_hosts(two_hosts, tmp_path, [], lambda other: {
+        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'})
+    assert rig.returncode == 0 and ctl.returncode == 0, rig.stderr + ctl.stderr
+    side = json.loads(rig.stdout)
+    assert side['part'] == 'rig' and side['plant_finished'] and side['steps'] == 500
+    assert set(side['exit_codes']) == {'runway_node', 'plant_node'}
+    doc = json.loads(ctl.stdout)
+    assert set(doc['counts']) >= set(STEP_TOPICS)
+    logs = {p.name for p in Path(doc['log_dir']).glob('*.log')}
+    assert logs == {'recorder_node.log', *(f'pid_{g}.log' for g in GEARS)}
+    offline = tmp_path / 'offline.mcap'
+    sim = gear_hil_cli('simulate', *TWO_HOSTS_ARGS, '--out', str(offline), '--json')
+    assert sim.returncode == 0, sim.stderr
+    _assert_equals_offline(out, offline, ctl.stdout, sim.stdout)
+    _assert_over_the_veth(out, got)
+    assert json.loads(read_run(out).metadata['gear_hil']['config'])['part'] == 'controllers'
+
+
+def test_two_hosts_real_time_runs(two_hosts, tmp_path):
+    # Static peers, on localhost discovery: the tightest setting of docs/security.md.
+    rig, ctl, out, got = _run_two_hosts(
+        two_hosts, tmp_path, ['--realtime', '--rate', '100'], lambda other: {
+            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'ROS_STATIC_PEERS': other,
+            'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'})
+    assert rig.returncode == 0 and ctl.returncode == 0, rig.stderr + ctl.stderr
+    assert json.loads(rig.stdout)['plant_finished']
+    counts = json.loads(ctl.stdout)['counts']
+    for topic in STEP_TOPICS:  # 0.5 s at 100 Hz; the recorder ended once it held them all
+        # (a controller answers a late sample with its safe command too: more, never fewer)
+        assert counts[topic] == 50 or (topic in VALVE_TOPICS and counts[topic] > 50), topic
+    assert read_run(out).metadata['gear_hil']['timing'] == 'realtime'
+    _assert_over_the_veth(out, got)
