@@ -12,7 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``gear-hil run``: the distributed HIL (six processes over DDS), recorded; its RMS table."""
+"""``gear-hil run``: the distributed HIL (six processes over DDS), recorded; its RMS table.
+
+``--part rig|controllers`` runs one side of it on each of two machines (docs/security.md,
+"Running across machines").
+"""
 
 from __future__ import annotations
 
@@ -204,8 +208,6 @@ def part_domain(args: argparse.Namespace) -> int:
 
 def rig_summary(args: argparse.Namespace, outcome, n_steps: int) -> int:
     """Print what the rig PC's side did (the recording is on the other machine)."""
-    for line in outcome.failures():
-        print(line, file=sys.stderr)
     if args.json:
         print(json.dumps({'part': 'rig', 'plant_finished': outcome.plant_finished,
                           'steps': n_steps, 'exit_codes': outcome.exit_codes,

@@ -56,7 +56,7 @@ def _assert_clean_exits(log_dir: str, stderr: str) -> None:
 
 
 def _assert_equals_offline(out, offline, run_json: str, sim_json: str) -> None:
-    """The recording of a lockstep run holds the offline run's steps, and the same RMS."""
+    """Assert that a lockstep recording holds the offline run's steps, and the same RMS."""
     a, b = load_run(out), load_run(offline)
     assert set(a) == set(b) == set(STEP_TOPICS)
     compared = 0
@@ -896,7 +896,10 @@ TWO_HOSTS_ARGS = ['--duration', '0.5', '--settle', '0.2', '--seed', '5', '--grad
 
 
 def _ip(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(['ip', *args], capture_output=True, text=True, timeout=30)
+    try:
+        return subprocess.run(['ip', *args], capture_output=True, text=True, timeout=30)
+    except OSError as exc:  # no iproute2
+        return subprocess.CompletedProcess(['ip', *args], 127, '', str(exc))
 
 
 def _veth_rx_bytes(ns: str, veth: str) -> int:
@@ -927,10 +930,7 @@ def two_hosts():
                   ('-n', host['ns'], 'link', 'set', host['veth'], 'up')]
     try:
         for step in steps:
-            try:
-                proc = _ip(*step)
-            except OSError as exc:  # no iproute2
-                pytest.skip(f'two hosts need network namespaces: {exc}')
+            proc = _ip(*step)
             if proc.returncode != 0:
                 pytest.skip(f'two hosts need network namespaces (root, CAP_NET_ADMIN): '
                             f'ip {" ".join(step)}: {proc.stderr.strip()}')
