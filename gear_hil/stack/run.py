@@ -124,8 +124,9 @@ class RunOutcome:
             if code != 0 and (last is None or last.kind == 'restarted'):
                 detail = last_error_line(self.log_dir / f'{name}.log') if last is None else ''
                 parts.append(ProcessEvent(name, 'exited', None, code, detail).text())
-            lines.append(f'gear-hil run: {name} ' + '; '.join(parts)
-                         + f' (log: {self.log_dir / (name + ".log")})')
+            where = ('on the rig PC' if any(e.kind == 'left' for e in self.events)
+                     and name == 'plant_node' else self.log_dir / (name + '.log'))
+            lines.append(f'gear-hil run: {name} ' + '; '.join(parts) + f' (log: {where})')
         return lines
 
 
@@ -329,6 +330,7 @@ class DistributedRun:
         self._over = False
         self._readers = 0  # the most /diagnostics readers the supervisor had (the plant's too)
         self._plant_left: float | None = None  # wall time the plant left (controller PC)
+        self._left_at_s: float | None = None  # the simulation time it left at
 
     def command(self, name: str, file: Path | None = None) -> list[str]:
         """Return the command of the run's process ``name``, with params ``file``."""
@@ -364,9 +366,8 @@ class DistributedRun:
         if self._previous is not None or self.outcome is not None:
             raise RuntimeError('a DistributedRun starts once')
         self._previous = terminate_as_interrupt()
-        if self.faults.pending or (self.part == 'controllers' and self.realtime):
-            # Node faults; or, on the controller PC in real time, the plant's /clock, to see
-            # its last step.
+        if self.faults.pending or self.part == 'controllers':
+            # Node faults; or, on the controller PC, the plant's /clock and its presence.
             self.supervisor = Supervisor(self._start(
                 'supervisor', supervisor_command(self.scenario, self.realtime), pipes=True))
         for name in self.nodes:
@@ -460,26 +461,41 @@ class DistributedRun:
 
         The plant is on the other machine: the run is over once the recorder ended by
         itself, holding every step (in real time too: here it is told the number of steps),
-        or when a process of this side ended. In real time the supervisor node also watches
-        the plant: once it saw the /clock of the last step and then the plant leave (one
-        /diagnostics reader fewer; the plant ends once its readers acknowledged its last
-        messages, or after 3 s), the recorder has :data:`GRACE_S` more to catch up, and is
-        then stopped with what it holds.
+        or when a process of this side ended. The supervisor node watches the plant: its
+        /clock, and its /diagnostics reader (the plant leaving is one reader fewer). The
+        plant gone before its last step (a reader fewer and no /clock for
+        :data:`PLANT_LOSS_GRACE_S`) ends the run (event ``left``); after it (the plant ends
+        once its readers acknowledged its last messages, or after 3 s), the recorder has
+        :data:`GRACE_S` more to catch up, and is then stopped with what it holds.
         """
+        if self._poll_children():
+            return False
         last_s = (self.config.n_steps - 1) * self.config.dt_s
-        if self.supervisor is not None:
-            now = time.monotonic()
-            t_s, readers = self.supervisor.time.now(now), self.supervisor.matched
-            if t_s is not None and t_s >= last_s - 1e-9:
-                self.plant_finished = True
-                if readers < self._readers and self._plant_left is None:
-                    self._plant_left = now
+        now = time.monotonic()
+        t_s, readers = self.supervisor.time.now(now), self.supervisor.matched
+        last = t_s is not None and t_s >= last_s - 1e-9
+        self.plant_finished = self.plant_finished or last
+        if self._plant_left is None:
+            if readers < self._readers:  # one reader fewer: the plant's, or another's
+                self._plant_left, self._left_at_s = now, t_s
             self._readers = max(self._readers, readers)
-            if self._plant_left is not None and now - self._plant_left >= GRACE_S:
-                self._over = True
-                return False
-            if self.progress is not None and t_s is not None:
-                self.progress(int(round(t_s / self.config.dt_s)) + 1, self.config.n_steps)
+        elif not last and t_s != self._left_at_s:  # still stepping: another reader left
+            self._plant_left, self._readers = None, readers
+        waited = None if self._plant_left is None else now - self._plant_left
+        if waited is not None and not last and waited >= PLANT_LOSS_GRACE_S:
+            # gone mid-run (failed, or stopped on the rig PC): no /clock since
+            self.faults.record(ProcessEvent('plant_node', 'left', t_s), None)
+            self._over = True
+            return False
+        if waited is not None and last and waited >= GRACE_S:
+            self._over = True
+            return False
+        if self.progress is not None and t_s is not None:
+            self.progress(int(round(t_s / self.config.dt_s)) + 1, self.config.n_steps)
+        return True
+
+    def _poll_children(self) -> bool:
+        """Note the controller PC's processes that ended; return whether the run is over."""
         for name, child in self.current.items():
             code = child.poll()
             if code is None:
@@ -491,7 +507,7 @@ class DistributedRun:
                 self.faults.record(ProcessEvent(name, 'exited', None, code,
                                                 last_error_line(child.log_path)), None)
             self._over = True
-        return not self._over
+        return self._over
 
     def wait(self) -> None:
         """Poll until the run is over, every :attr:`poll_interval_s`."""

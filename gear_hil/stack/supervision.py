@@ -45,8 +45,10 @@ class ProcessEvent:
     ``kind``: ``killed`` (SIGKILL by the scenario), ``restarted`` (started again by the
     scenario), ``skipped`` (a kill of a process that was not running), ``exited`` (it
     ended by itself with a non-zero code, or was killed from outside: ``code`` < 0 is the
-    signal) or ``not_recording`` (a restarted recorder that had recorded no /clock yet
-    when the run ended). ``t_s`` is the simulation time (None before the first /clock).
+    signal), ``not_recording`` (a restarted recorder that had recorded no /clock yet
+    when the run ended) or ``left`` (the plant on the other machine of a run across two
+    went away before its last step). ``t_s`` is the simulation time (None before the first
+    /clock).
     """
 
     name: str
@@ -71,6 +73,8 @@ class ProcessEvent:
             return f'was not running{at}: nothing to kill'
         if self.kind == 'not_recording':
             return f'was not recording yet{at}, when the run ended'
+        if self.kind == 'left':
+            return f'on the rig side left the run{at}, before its last step'
         how = (f'was killed by signal {signal.Signals(-self.code).name}' if self.code < 0
                else f'exited with code {self.code}')
         return how + at + (f': {self.detail}' if self.detail else '')

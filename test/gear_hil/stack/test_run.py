@@ -314,6 +314,12 @@ import os, signal, sys, time
 name = next(a.split(':=', 1)[1] for a in sys.argv if a.startswith('__node:='))
 if name in os.environ.get('FAKE_ENDS', '').split(','):
     raise SystemExit(0)
+if name == 'gear_hil_supervisor':  # what the supervisor node would see, line by line
+    for line in filter(None, os.environ.get('FAKE_SEES', '').split(';')):
+        print(line, flush=True)
+        time.sleep(0.1)
+    sys.stdin.read()  # it ends when its input closes
+    raise SystemExit(0)
 signal.signal(signal.SIGINT, lambda *a: sys.exit(0))
 while True:
     time.sleep(0.05)
@@ -401,11 +407,28 @@ def test_the_controllers_side_ends_once_the_recorder_holds_every_step(fake_run):
     with fake_run(ends=('recorder_node',), part='controllers') as run:
         assert run.nodes == ['recorder_node', *(f'pid_{g}' for g in GEARS)]
         run.wait()
-    assert {c.name for c in run.children} == {'recorder_node', *(f'pid_{g}' for g in GEARS)}
+    # and the supervisor node, which watches the plant on the other machine
+    assert {c.name for c in run.children} == {'recorder_node', 'supervisor',
+                                              *(f'pid_{g}' for g in GEARS)}
     assert _alive_with(str(run.log_dir)) == []
     assert run.outcome.plant_finished and not run.outcome.timed_out
     assert run.params['recorder_node']['ros__parameters']['expected_steps'] == 30000
     assert run.outcome.lost  # the stand-ins recorded nothing
+
+
+def test_the_plant_gone_mid_run_ends_the_controllers_side(fake_run, monkeypatch):
+    # The recorder and the plant read /diagnostics; then the plant leaves at step 1 and
+    # no /clock comes for PLANT_LOSS_GRACE_S.
+    monkeypatch.setenv('FAKE_SEES', 'matched 1;clock 0;matched 2;clock 1000000;matched 1')
+    with fake_run(part='controllers') as run:
+        run.wait()
+    assert not run.outcome.ok and not run.outcome.plant_finished
+    assert not run.outcome.timed_out
+    assert [(e.name, e.kind, e.t_s) for e in run.outcome.events] == [
+        ('plant_node', 'left', 0.001)]
+    assert run.outcome.failures() == [
+        'gear-hil run: plant_node on the rig side left the run at t = 0.001 s, before its '
+        'last step (log: on the rig PC)']
 
 
 def test_a_controller_that_fails_ends_the_controllers_side(fake_run):
@@ -891,6 +914,7 @@ def test_a_law_in_lockstep_equals_the_same_law_offline(gear_hil_cli, tmp_path, u
 
 # Two hosts: the rig PC and the controller PC, as two network namespaces on this machine
 # joined by a veth pair (docs/security.md, "Running across machines").
+ROOT = Path(__file__).resolve().parents[3]
 TWO_HOSTS_ARGS = ['--duration', '0.5', '--settle', '0.2', '--seed', '5', '--grade', 'C',
                   '--quiet']
 
@@ -957,7 +981,7 @@ def _run_two_hosts(hosts, tmp_path, extra, env_of):
             other = hosts['controllers' if part == 'rig' else 'rig']['addr']
             procs[part] = subprocess.Popen(
                 ['ip', 'netns', 'exec', hosts[part]['ns'], *cli, '--part', part, *more],
-                cwd=Path(__file__).resolve().parents[3], stdout=subprocess.PIPE,
+                cwd=ROOT, stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE, text=True, env={**os.environ, **env_of(other)})
         done = {part: subprocess.CompletedProcess(p.args, p.wait(timeout=180), *p.communicate())
                 for part, p in procs.items()}
@@ -994,10 +1018,21 @@ def _assert_over_the_veth(out, got) -> None:
     assert got['rig'] >= _payload_bytes(out, VALVE_TOPICS) > 0, got
 
 
-def test_two_hosts_lockstep_equals_the_offline_simulator(gear_hil_cli, two_hosts, tmp_path):
-    # Multicast discovery on the subnet, as docs/security.md says first.
-    rig, ctl, out, got = _run_two_hosts(two_hosts, tmp_path, [], lambda other: {
-        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'})
+def test_two_hosts_lockstep_equals_the_offline_simulator(two_hosts, tmp_path):
+    offline = tmp_path / 'offline.mcap'
+    sim = subprocess.Popen(  # meanwhile
+        [sys.executable, '-m', 'gear_hil.cli.main', 'simulate', *TWO_HOSTS_ARGS, '--out',
+         str(offline), '--json'], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True)
+    try:
+        # Multicast discovery on the subnet, as docs/security.md says first.
+        rig, ctl, out, got = _run_two_hosts(two_hosts, tmp_path, [], lambda other: {
+            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'})
+        sim_out, sim_err = sim.communicate(timeout=120)
+    finally:
+        if sim.poll() is None:
+            sim.kill()
+            sim.communicate()
     assert rig.returncode == 0 and ctl.returncode == 0, rig.stderr + ctl.stderr
     side = json.loads(rig.stdout)
     assert side['part'] == 'rig' and side['plant_finished'] and side['steps'] == 500
@@ -1006,10 +1041,8 @@ def test_two_hosts_lockstep_equals_the_offline_simulator(gear_hil_cli, two_hosts
     assert set(doc['counts']) >= set(STEP_TOPICS)
     logs = {p.name for p in Path(doc['log_dir']).glob('*.log')}
     assert logs == {'recorder_node.log', *(f'pid_{g}.log' for g in GEARS)}
-    offline = tmp_path / 'offline.mcap'
-    sim = gear_hil_cli('simulate', *TWO_HOSTS_ARGS, '--out', str(offline), '--json')
-    assert sim.returncode == 0, sim.stderr
-    _assert_equals_offline(out, offline, ctl.stdout, sim.stdout)
+    assert sim.returncode == 0, sim_err
+    _assert_equals_offline(out, offline, ctl.stdout, sim_out)
     _assert_over_the_veth(out, got)
     assert json.loads(read_run(out).metadata['gear_hil']['config'])['part'] == 'controllers'
 
@@ -1024,7 +1057,7 @@ def test_two_hosts_real_time_runs(two_hosts, tmp_path):
     assert json.loads(rig.stdout)['plant_finished']
     counts = json.loads(ctl.stdout)['counts']
     for topic in STEP_TOPICS:  # 0.5 s at 100 Hz; the recorder ended once it held them all
-        # (a controller answers a late sample with its safe command too: more, never fewer)
+        # (a controller that waited past its timeout also commands the safe position)
         assert counts[topic] == 50 or (topic in VALVE_TOPICS and counts[topic] > 50), topic
     assert read_run(out).metadata['gear_hil']['timing'] == 'realtime'
     _assert_over_the_veth(out, got)
