@@ -360,7 +360,7 @@ class DistributedRun:
         :data:`SUPERVISOR_MATCH_S` for the recorder to match it); then the recorder, the
         runway, the three pids, fault_node with topic faults, and the plant. One side of a
         run across machines starts its share in that order (:func:`part_nodes`), the
-        controller PC's in real time after a supervisor node that reads /clock. From here
+        controller PC's after a supervisor node that watches the plant. From here
         until :meth:`stop`, SIGTERM and SIGHUP raise KeyboardInterrupt, like Ctrl-C.
         """
         if self._previous is not None or self.outcome is not None:

@@ -1040,7 +1040,7 @@ def test_two_hosts_lockstep_equals_the_offline_simulator(two_hosts, tmp_path):
     doc = json.loads(ctl.stdout)
     assert set(doc['counts']) >= set(STEP_TOPICS)
     logs = {p.name for p in Path(doc['log_dir']).glob('*.log')}
-    assert logs == {'recorder_node.log', *(f'pid_{g}.log' for g in GEARS)}
+    assert logs == {'recorder_node.log', 'supervisor.log', *(f'pid_{g}.log' for g in GEARS)}
     assert sim.returncode == 0, sim_err
     _assert_equals_offline(out, offline, ctl.stdout, sim_out)
     _assert_over_the_veth(out, got)
