@@ -951,7 +951,8 @@ def two_hosts():
         steps += [('link', 'set', host['veth'], 'netns', host['ns']),
                   ('-n', host['ns'], 'addr', 'add', host['addr'] + '/30', 'dev', host['veth']),
                   ('-n', host['ns'], 'link', 'set', 'lo', 'up'),
-                  ('-n', host['ns'], 'link', 'set', host['veth'], 'up')]
+                  ('-n', host['ns'], 'link', 'set', host['veth'], 'up'),
+                  ('netns', 'exec', host['ns'], sys.executable, '-c', '')]  # can run in it
     try:
         for step in steps:
             proc = _ip(*step)
