@@ -31,6 +31,12 @@ gear_hil.nodes.supervisor, a child process that reads /clock on the run's domain
 publishes the supervisor's own statuses (``gear-hil run``) on /diagnostics, so every kill
 and restart is in the recording. docs/faults.md, "Process faults and recovery", has the
 rules.
+
+Across two machines (``gear-hil run --part``, :data:`PARTS`) each side starts its share of
+the same node table, :func:`part_nodes`: the rig PC the plant and the runway, the
+controller PC the controllers and the recorder, on the domain both were given and with the
+discovery of the user's shell (gear_hil.stack.fastdds.network_env; docs/security.md,
+"Running across machines").
 """
 
 from __future__ import annotations
@@ -53,7 +59,8 @@ from gear_hil.base.gears import GEARS
 from gear_hil.contract.topics import ROSOUT_ARG
 from gear_hil.sim.simulate import SimConfig
 from gear_hil.stack import processes
-from gear_hil.stack.fastdds import fastdds_env, isolated_env, restart_participant_id
+from gear_hil.stack.fastdds import (fastdds_env, isolated_env, network_env,
+                                    restart_participant_id)
 from gear_hil.stack.processes import (Child, restore_handlers, signals_blocked,
                                       stop_together, terminate_as_interrupt)
 from gear_hil.stack.supervision import (FaultPlan, last_error_line, ProcessEvent, recording,
@@ -83,6 +90,10 @@ PLANT_RESTART_MARGIN_S = 0.05
 #: Wall seconds the run waits for live_node's WebSocket server before it starts the plant
 #: anyway (so that a client can connect before step 0).
 LIVE_START_S = 30.0
+#: The sides of a run across two machines (``gear-hil run --part``): the rig PC steps the
+#: plant (or holds the bridge) and plays the runway under it; the controller PC runs the
+#: controllers and the recorder.
+PARTS = ('rig', 'controllers')
 
 
 @dataclass
@@ -123,8 +134,9 @@ class RunOutcome:
             if code != 0 and (last is None or last.kind == 'restarted'):
                 detail = last_error_line(self.log_dir / f'{name}.log') if last is None else ''
                 parts.append(ProcessEvent(name, 'exited', None, code, detail).text())
-            lines.append(f'gear-hil run: {name} ' + '; '.join(parts)
-                         + f' (log: {self.log_dir / (name + ".log")})')
+            where = ('on the rig PC' if any(e.kind == 'left' for e in self.events)
+                     and name == 'plant_node' else self.log_dir / (name + '.log'))
+            lines.append(f'gear-hil run: {name} ' + '; '.join(parts) + f' (log: {where})')
         return lines
 
 
@@ -232,7 +244,7 @@ def plan_run(config: SimConfig, out_path: Path, *, realtime: bool = False, profi
              plant_options: dict | None = None, cpu_layout: str = 'none',
              cpu_dma_latency_us: int = -1, law: LawSetup | None = None,
              live: tuple[str, int] | None = None, rosout: bool = False,
-             log_dir: Path | None = None) -> RunPlan:
+             part: str | None = None, log_dir: Path | None = None) -> RunPlan:
     """Return the plan of one run: every node's parameters and remappings, and its files.
 
     The arguments are :func:`run_distributed`'s. ``log_dir`` (default: a new temporary
@@ -245,6 +257,8 @@ def plan_run(config: SimConfig, out_path: Path, *, realtime: bool = False, profi
     run_config.update(law_summary(law))
     if runway_source is not None:
         run_config['runway_source'] = runway_source
+    if part is not None:
+        run_config['part'] = part  # a run across two machines: this is one side
     if scenario is not None:
         run_config['scenario'] = scenario.to_dict()
     cpus = layout(os.sched_getaffinity(0), cpu_layout)
@@ -253,6 +267,8 @@ def plan_run(config: SimConfig, out_path: Path, *, realtime: bool = False, profi
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-') if log_dir is None else log_dir)
     params = node_parameters(config, realtime, out_path, run_config, plant_options, cpus, law,
                              live)
+    if part == 'controllers':  # the recorder ends by itself once it holds every step
+        params['recorder_node']['ros__parameters']['expected_steps'] = config.n_steps
     if profile is not None:
         from runway_gen import write_profile_csv
 
@@ -275,6 +291,23 @@ def plan_run(config: SimConfig, out_path: Path, *, realtime: bool = False, profi
     params_file = log_dir / 'params.yaml'
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     return RunPlan(params, remaps, log_dir, params_file, rosout)
+
+
+def part_nodes(params: dict, part: str | None) -> list[str]:
+    """Return the processes one side of a run starts, in start order (the plant last).
+
+    ``part``: None (the whole run on this machine), ``'rig'`` (runway_node and plant_node)
+    or ``'controllers'`` (recorder_node and the controllers of :func:`controller_names`).
+    fault_node, with topic faults, is only in a whole run.
+    """
+    rig = ['runway_node', 'plant_node']
+    controllers = ['recorder_node', *controller_names(params)]
+    if part is None:
+        return [controllers[0], rig[0], *controllers[1:],
+                *(['fault_node'] if 'fault_node' in params else []), rig[1]]
+    if part not in PARTS:
+        raise ValueError(f'part: must be one of {", ".join(PARTS)}, got {part!r}')
+    return rig if part == 'rig' else controllers
 
 
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
@@ -369,24 +402,29 @@ class DistributedRun:
                  scenario=None, plant_options: dict | None = None,
                  cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
                  law: LawSetup | None = None, live: tuple[str, int] | None = None,
-                 rosout: bool = False):
+                 rosout: bool = False, part: str | None = None):
+        if part is not None and (scenario is not None or domain_id is None):
+            raise ValueError('part: a run across machines takes a domain id and no scenario')
         out_path = Path(out_path)
         plan = plan_run(config, out_path, realtime=realtime, profile=profile,
                         runway_source=runway_source, scenario=scenario,
                         plant_options=plant_options, cpu_layout=cpu_layout,
                         cpu_dma_latency_us=cpu_dma_latency_us, law=law, live=live,
-                        rosout=rosout)
+                        rosout=rosout, part=part)
         log_dir, params, params_file, remaps = (plan.log_dir, plan.params, plan.params_file,
                                                 plan.remaps)
-        #: The processes, in start order (:func:`stack_nodes`), by name.
+        #: The run's processes (:func:`stack_nodes`), by name; this side starts ``order``.
         self.nodes = {node.name: node for node in plan.nodes}
+        self.order = part_nodes(params, part)
         self.config, self.out_path, self.realtime = config, out_path, realtime
         self.scenario, self.progress = scenario, progress
         self.log_dir, self.params, self.params_file, self.remaps = (log_dir, params,
                                                                     params_file, remaps)
         #: The plant publishes the airframe IMU (a law that needs it).
         self.imu = bool(params['plant_node']['ros__parameters']['publish_imu'])
-        self.env = isolated_env(domain_id)
+        #: The side of a run across machines this run is (:data:`PARTS`), or None: all of it.
+        self.part = part
+        self.env = isolated_env(domain_id) if part is None else network_env(domain_id)
         #: Every process started, in start order (restarts too); ``current``: the newest
         #: instance of each.
         self.children: list[Child] = []
@@ -405,6 +443,9 @@ class DistributedRun:
         self._previous: dict | None = None  # the signal handlers start() replaced
         self._deadline: float | None = None
         self._over = False
+        self._readers = 0  # the most /diagnostics readers the supervisor had (the plant's too)
+        self._plant_left: float | None = None  # wall time the plant left (controller PC)
+        self._left_at_s: float | None = None  # the simulation time it left at
 
     def command(self, name: str, file: Path | None = None) -> list[str]:
         """Return the command of the run's process ``name``, with params ``file``."""
@@ -434,25 +475,29 @@ class DistributedRun:
         listens (up to :data:`LIVE_START_S`; GearHilError if it exits before). With node
         faults the supervisor comes next (and the plant waits up to
         :data:`SUPERVISOR_MATCH_S` for the recorder to match it); then the recorder, the
-        runway, the three pids, fault_node with topic faults, and the plant. From here until
-        :meth:`stop`, SIGTERM and SIGHUP raise KeyboardInterrupt, like Ctrl-C.
+        runway, the three pids, fault_node with topic faults, and the plant. One side of a
+        run across machines starts its share in that order (:func:`part_nodes`), the
+        controller PC's after a supervisor node that watches the plant. From here
+        until :meth:`stop`, SIGTERM and SIGHUP raise KeyboardInterrupt, like Ctrl-C.
         """
         if self._previous is not None or self.outcome is not None:
             raise RuntimeError('a DistributedRun starts once')
         self._previous = terminate_as_interrupt()
-        if 'live_node' in self.params:
+        if 'live_node' in self.nodes and self.part != 'rig':
             self.live = self._start('live_node', self.command('live_node'))
-        if self.faults.pending:
+        if self.faults.pending or self.part == 'controllers':
+            # Node faults; or, on the controller PC, the plant's /clock and its presence.
             self.supervisor = Supervisor(self._start(
                 'supervisor', supervisor_command(self.scenario, self.realtime), pipes=True))
-        for name in self.nodes:  # live_node first, the plant last (stack_nodes)
-            if name not in ('live_node', 'plant_node'):
+        for name in self.order:  # the plant last (part_nodes)
+            if name != 'plant_node':
                 self.current[name] = self._start(name, self.command(name))
         if self.live is not None:  # started with the others, listening before step 0
             _wait_listening(self.live, LIVE_START_S)
-        if self.supervisor is not None:
-            self.supervisor.wait_matched(SUPERVISOR_MATCH_S)
-        self.current['plant_node'] = self._start('plant_node', self.command('plant_node'))
+        if 'plant_node' in self.order:
+            if self.faults.pending:
+                self.supervisor.wait_matched(SUPERVISOR_MATCH_S)
+            self.current['plant_node'] = self._start('plant_node', self.command('plant_node'))
         self._deadline = time.monotonic() + self._limit
 
     @property
@@ -478,6 +523,8 @@ class DistributedRun:
             self.timed_out = True
             self._over = True
             return False
+        if self.part == 'controllers':
+            return self._poll_controllers()
         faults, supervisor, current = self.faults, self.supervisor, self.current
         now = time.monotonic()
         t_s = supervisor.time.now(now) if supervisor is not None else None
@@ -533,6 +580,59 @@ class DistributedRun:
             self.progress(_progress_of(plant.log_path), self.config.n_steps)
         return True
 
+    def _poll_controllers(self) -> bool:
+        """Look at the controller PC's side once; return whether it goes on.
+
+        The plant is on the other machine: the run is over once the recorder ended by
+        itself, holding every step (in real time too: here it is told the number of steps),
+        or when a process of this side ended. The supervisor node watches the plant: its
+        /clock, and its /diagnostics reader (the plant leaving is one reader fewer). The
+        plant gone before its last step (a reader fewer and no /clock for
+        :data:`PLANT_LOSS_GRACE_S`) ends the run (event ``left``); after it (the plant ends
+        once its readers acknowledged its last messages, or after 3 s), the recorder has
+        :data:`GRACE_S` more to catch up, and is then stopped with what it holds.
+        """
+        if self._poll_children():
+            return False
+        last_s = (self.config.n_steps - 1) * self.config.dt_s
+        now = time.monotonic()
+        t_s, readers = self.supervisor.time.now(now), self.supervisor.matched
+        last = t_s is not None and t_s >= last_s - 1e-9
+        self.plant_finished = self.plant_finished or last
+        if self._plant_left is None:
+            if readers < self._readers:  # one reader fewer: the plant's, or another's
+                self._plant_left, self._left_at_s = now, t_s
+            self._readers = max(self._readers, readers)
+        elif not last and t_s != self._left_at_s:  # still stepping: another reader left
+            self._plant_left, self._readers = None, readers
+        waited = None if self._plant_left is None else now - self._plant_left
+        if waited is not None and not last and waited >= PLANT_LOSS_GRACE_S:
+            # gone mid-run (failed, or stopped on the rig PC): no /clock since
+            self.faults.record(ProcessEvent('plant_node', 'left', t_s), None)
+            self._over = True
+            return False
+        if waited is not None and last and waited >= GRACE_S:
+            self._over = True
+            return False
+        if self.progress is not None and t_s is not None:
+            self.progress(int(round(t_s / self.config.dt_s)) + 1, self.config.n_steps)
+        return True
+
+    def _poll_children(self) -> bool:
+        """Note the controller PC's processes that ended; return whether the run is over."""
+        for name, child in self.current.items():
+            code = child.poll()
+            if code is None:
+                continue
+            if name == 'recorder_node' and code == 0:
+                self.plant_finished = True  # it ends by itself once it holds every step
+            elif child.pid not in self.faults.accounted:
+                self.faults.accounted.add(child.pid)
+                self.faults.record(ProcessEvent(name, 'exited', None, code,
+                                                last_error_line(child.log_path)), None)
+            self._over = True
+        return self._over
+
     def wait(self) -> None:
         """Poll until the run is over, every :attr:`poll_interval_s`."""
         while self.poll():
@@ -567,7 +667,7 @@ class DistributedRun:
             if finish and not self.interrupted and 'plant_node' in self.current:
                 # all steps, by itself
                 self.plant_finished = self.current['plant_node'].poll() == 0
-                if (self.plant_finished and not self.realtime
+                if (self.plant_finished and not self.realtime and self.part is None
                         and len(self.faults.recordings) == 1):
                     # lockstep: the recorder ends by itself once it holds every step
                     self.current['recorder_node'].wait(GRACE_S)
@@ -595,8 +695,9 @@ class DistributedRun:
             finally:
                 if self._previous is not None:
                     restore_handlers(self._previous)
-        counts, lost, extra = _check_counts(self.out_path, self.config.n_steps, self.realtime,
-                                            self.imu)
+        # On the rig PC there is no recording: the controller PC's side checks it.
+        counts, lost, extra = ({}, {}, {}) if self.part == 'rig' else _check_counts(
+            self.out_path, self.config.n_steps, self.realtime, self.imu)
         self.outcome = RunOutcome(self.out_path, codes, counts, self.config.n_steps,
                                   self.log_dir, self.interrupted, lost, extra,
                                   self.plant_finished, self.faults.events,
@@ -630,7 +731,8 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                     cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
                     law: LawSetup | None = None,
                     live: tuple[str, int] | None = None,
-                    rosout: bool = False) -> RunOutcome:
+                    rosout: bool = False,
+                    part: str | None = None) -> RunOutcome:
     """Start the six processes, run the scenario, stop everything; never raises on a child.
 
     ``profile`` (a runway_gen.Profile) replaces the random runway: it is written to the
@@ -643,14 +745,16 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     the default: none) while it runs. ``law`` replaces the controllers' PID by another law
     (gear_control.laws). ``live`` (host, port) streams the run to Foxglove (gear_hil.nodes.live).
     ``rosout``: the nodes publish their logs on /rosout and the
-    recorder records it. One :class:`DistributedRun`, from start to stop.
+    recorder records it. ``part``: one side of a run across two machines (:data:`PARTS`,
+    :func:`part_nodes`; it needs ``domain_id``). One :class:`DistributedRun`, from start
+    to stop.
     """
     with DistributedRun(config, out_path, realtime=realtime, domain_id=domain_id,
                         timeout_s=timeout_s, progress=progress, profile=profile,
                         runway_source=runway_source, scenario=scenario,
                         plant_options=plant_options, cpu_layout=cpu_layout,
                         cpu_dma_latency_us=cpu_dma_latency_us, law=law, live=live,
-                        rosout=rosout) as run:
+                        rosout=rosout, part=part) as run:
         run.wait()
     return run.outcome
 
@@ -683,10 +787,14 @@ def fault_node_parameters(scenario, realtime: bool, dt_s: float, log_dir: Path,
 
 
 def supervisor_command(scenario, realtime: bool) -> list[str]:
-    """Return the command of the supervisor node (it reads the true /clock)."""
+    """Return the command of the supervisor node (it reads the true /clock).
+
+    ``scenario``: the run's, or None (the controller PC's side of a real-time run).
+    """
     from gear_hil.stack.faults import in_topic
 
-    clock = in_topic('/clock') if '/clock' in scenario.faulted_topics() else '/clock'
+    faulted = scenario is not None and '/clock' in scenario.faulted_topics()
+    clock = in_topic('/clock') if faulted else '/clock'
     return [sys.executable, '-m', MODULES['supervisor'], *(['--realtime'] if realtime else []),
             '--clock-topic', clock, '--ros-args', '-r', '__node:=gear_hil_supervisor']
 

@@ -92,3 +92,26 @@ def test_a_live_port_in_use_exits_2_before_anything_starts(one_line_error, tmp_p
                        f'--live-port: cannot listen on 127.0.0.1:{port} (Address already in '
                        'use); choose another port')
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize('env, flags, needle', [
+    ({}, ['--part', 'rig'], '--part: ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST and '
+     'ROS_STATIC_PEERS is empty: the other machine is never found'),
+    ({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'ROS_DOMAIN_ID': ''},
+     ['--part', 'controllers'], '--part: give --domain-id (or ROS_DOMAIN_ID), the same on both'),
+    ({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'ROS_DOMAIN_ID': 'x'},
+     ['--part', 'controllers'], "ROS_DOMAIN_ID: must be an integer, got 'x'"),
+    ({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}, ['--part', 'rig', '--out', 'r.mcap'],
+     '--out: the recorder runs on the controllers side; give --out to --part controllers'),
+    ({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'},
+     ['--part', 'controllers', '--scenario', 'faults.yaml'],
+     '--scenario: not with --part; node faults need every process in one gear-hil run'),
+    ({}, ['--part', 'plant'], "--part: invalid choice: 'plant'"),
+])
+def test_a_side_of_a_run_across_machines_is_checked_before_anything_starts(
+        one_line_error, tmp_path, monkeypatch, env, flags, needle):
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    monkeypatch.chdir(tmp_path)
+    one_line_error(['run', '--duration', '1', '--settle', '0', *flags], needle)
+    assert list(tmp_path.iterdir()) == []
