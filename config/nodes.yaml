@@ -91,6 +91,7 @@ recorder_node:
     output_path: bags/recording.mcap
     expected_steps: 30000
     imu: false
+    controller_state: true
     realtime: false
     flush_period_s: 0.5
     cpu_affinity: ''
@@ -110,6 +111,7 @@ pid_nose:
       resume_after_samples: 3
       imu_wait_s: 2.0
     command_limit_m: 0.001
+    publish_state: true
     pid:
       gains:
         kp: 0.1
@@ -135,6 +137,7 @@ pid_left_main:
       resume_after_samples: 3
       imu_wait_s: 2.0
     command_limit_m: 0.001
+    publish_state: true
     pid:
       gains:
         kp: 0.6
@@ -160,6 +163,7 @@ pid_right_main:
       resume_after_samples: 3
       imu_wait_s: 2.0
     command_limit_m: 0.001
+    publish_state: true
     pid:
       gains:
         kp: 0.6

@@ -33,7 +33,7 @@ from gear_control.safety import Decision, SafeController
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.answers import answer, end_of_run, watch_imu
+from gear_hil.nodes.answers import answer, end_of_run, state_publisher, watch_imu
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
@@ -63,6 +63,7 @@ class PidNode(Node):
         self.strut, self.valve = itf.RAW[itf.strut_topic(gear)], itf.RAW[itf.valve_topic(gear)]
         self.pub_valve = itf.publisher_factory(self, self.cfg.realtime)(itf.valve_topic(gear))
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
+        self.state = state_publisher(self, gear, self.safe, self.cfg.publish_state)  # v1.2
         sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
         self.imu = None
         if self.safe.needs_imu:  # contract v1.1: the IMU sample of each strut sample's stamp
@@ -123,7 +124,7 @@ class PidNode(Node):
 
     def _act(self, d: Decision) -> None:
         answer(d, self.safe, self.pub_valve, self.valve, self.pub_diag, f'pid_node/{self.gear}',
-               self._values, self.get_logger())
+               self._values, self.get_logger(), state=self.state)
 
 
 def main(args=None):

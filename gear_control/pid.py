@@ -159,7 +159,9 @@ class DiscretePid:
             # One controller: plain Python floats, the cheapest form for one gear (and
             # bit-identical to a bank: the same IEEE operations in the same order).
             self._coef = _coefficients(params[0], self._dt_s)
+            self._kp = params[0].gains.kp
             self._i = self._w = self._u = self._l = 0.0   # as for a bank, below
+            self._e_k = self._i_k = self._w_k = 0.0       # the last update's e, I, w
             self._sat = False
             return
         coef = np.array([_coefficients(p, self._dt_s) for p in params]).T  # (9, n)
@@ -171,6 +173,7 @@ class DiscretePid:
 
         (self._kpc, self._kih, self._a, self._g, self._c, self._r, self._hi, self._ihi,
          aw) = (full(row) for row in coef)
+        self._kp = full(np.array([p.gains.kp for p in params]))
         self._lo = -self._hi
         self._ilo = -self._ihi
         self._aw_all = bool(np.all(aw == 1.0))
@@ -181,7 +184,9 @@ class DiscretePid:
         self._w = z.copy()        # derivative state w_k = a D_(k-1) - c e_(k-1) (m)
         self._u = z.copy()        # last unsaturated output u_k (m)
         self._l = z.copy()        # last (clipped) output l_k (m)
-        self._e = z.copy()        # scratch: error e_k
+        self._e = z.copy()        # error e_k of the last update
+        self._i_k = z.copy()      # I_k and w_k the last update used (for terms())
+        self._w_k = z.copy()
         self._t1 = z.copy()       # scratch
         self._t2 = z.copy()       # scratch
         self._sat = np.zeros(shape, dtype=bool)
@@ -237,6 +242,7 @@ class DiscretePid:
         out = hi if u > hi else -hi if u < -hi else u
         # Derivative state: w_(k+1) = a w_k - c (1 - a) e_k.
         self._w = w * a - g * e
+        self._e_k, self._i_k, self._w_k = e, i, w
         # Integral: I_(k+1) = I_k + ki h e_k, with conditional integration.
         if aw:
             # Frozen when saturated and e pushes further out; then the increment is 0.
@@ -272,6 +278,8 @@ class DiscretePid:
         np.maximum(u, self._lo, out=self._l)
         np.minimum(self._l, self._hi, out=self._l)
         np.not_equal(u, self._l, out=self._sat)
+        np.copyto(self._i_k, i)
+        np.copyto(self._w_k, w)
         # Derivative state: w_(k+1) = a w_k - c (1 - a) e_k.
         w *= self._a
         np.multiply(self._g, e, out=t1)
@@ -298,9 +306,10 @@ class DiscretePid:
         self._initialised = False
         if self._scalar:
             self._i = self._w = self._u = self._l = 0.0
+            self._e_k = self._i_k = self._w_k = 0.0
             self._sat = False
             return
-        for arr in (self._i, self._w, self._u, self._l):
+        for arr in (self._i, self._w, self._u, self._l, self._e, self._i_k, self._w_k):
             arr.fill(0.0)
         self._sat.fill(False)
 
@@ -350,6 +359,37 @@ class DiscretePid:
     def unsaturated_output_m(self) -> float | np.ndarray:
         """Last output before clipping, u_k (m)."""
         return self._out(self._u)
+
+    @property
+    def reference_m(self) -> float | np.ndarray:
+        """Set point r (m)."""
+        return self._coef[5] if self._scalar else self._r.copy()
+
+    @property
+    def error_m(self) -> float | np.ndarray:
+        """Error e_k = r - s_k of the last update (m); 0 before the first."""
+        return self._out(self._e_k if self._scalar else self._e)
+
+    @property
+    def p_term_m(self) -> float | np.ndarray:
+        """Proportional term kp e_k of the last update (m of spool)."""
+        return self._kp * self._out(self._e_k if self._scalar else self._e)
+
+    @property
+    def i_term_m(self) -> float | np.ndarray:
+        """Integral term I_k the last update used (m of spool)."""
+        return self._out(self._i_k)
+
+    @property
+    def d_term_m(self) -> float | np.ndarray:
+        """Derivative term D_k = w_k + c e_k of the last update (m of spool).
+
+        p_term_m + i_term_m + d_term_m is the unsaturated output u_k up to rounding (u_k is
+        computed as (kp + c) e_k + I_k + w_k).
+        """
+        if self._scalar:
+            return self._w_k + self._coef[4] * self._e_k
+        return self._w_k + self._c * self._e
 
     @property
     def saturated(self) -> bool | np.ndarray:
@@ -457,12 +497,24 @@ class PidLaw:
         return self.pid.update(sample.stroke_m)
 
     def terms(self) -> dict[str, float | np.ndarray]:
-        """Return the next integral term, the unsaturated and the clipped output (m)."""
+        """Return the last update's terms (:data:`PID_TERMS`; spool metres, SI units).
+
+        The set point and error, the P, I and D terms (their sum is the unsaturated output
+        up to rounding), the unsaturated and the clipped output, whether it was clipped, and
+        the integral term the next update will use (after anti-windup).
+        """
         pid = self.pid
-        return {'integral_m': pid.integrator_m, 'unsaturated_m': pid.unsaturated_output_m,
-                'output_m': pid.output_m, 'saturated': pid.saturated}
+        return {'reference_m': pid.reference_m, 'error_m': pid.error_m,
+                'p_term_m': pid.p_term_m, 'i_term_m': pid.i_term_m, 'd_term_m': pid.d_term_m,
+                'unsaturated_m': pid.unsaturated_output_m, 'output_m': pid.output_m,
+                'saturated': pid.saturated, 'integral_m': pid.integrator_m}
 
     def linear_state_space(self, gear: int | None = None):
         """Return the PID's linearisation from the stroke to the spool (e = r - s)."""
         a, b, c, d = self.pid.linear_state_space(gear)
         return LinearLaw(a, -b, c, -d, ('stroke_m',), self.pid.dt_s, output='spool_m')
+
+
+#: The names of :meth:`PidLaw.terms`, in order.
+PID_TERMS = ('reference_m', 'error_m', 'p_term_m', 'i_term_m', 'd_term_m', 'unsaturated_m',
+             'output_m', 'saturated', 'integral_m')

@@ -18,7 +18,9 @@ Reads two MCAP recordings (``gear-hil simulate --out`` or ``gear-hil run``) and 
 into a new folder, a table in the style of the paper's Table 3 (passive RMS, active RMS,
 reduction; :func:`write_comparison`: one passive and several active runs, e.g. the PID and
 a law, one RMS and reduction column each), PNG figures in the style of the paper's Figures
-3-13 (gear_hil.analysis.figures) and ``report.md`` embedding both.
+3-13 (gear_hil.analysis.figures) and ``report.md`` embedding both, with a table of each
+run's controller state (contract v1.2, when recorded: per gear the shares of samples
+saturated and at the safe position, the RMS of each term; :func:`controller_markdown`).
 
 Each file is decoded once (:func:`gear_hil.analysis.runs.read_recording`); its RMS table
 and its PSDs are those of :func:`gear_hil.analysis.signals.analyze`, so the table and the
@@ -115,6 +117,29 @@ def table_markdown(table: Sequence[TableRow]) -> str:
           f'{row.reduction_pct:.1f} %') for row in table])
 
 
+def controller_markdown(runs: Sequence[tuple[str, Recording]]) -> str:
+    """Return the controller state table of the runs that recorded one ('' if none does).
+
+    One row per run and gear: the shares of samples saturated and at the safe position,
+    then the RMS of every term of the law (``Analysis.controller``), with its unit.
+    """
+    from gear_hil.analysis.signals import term_unit
+
+    rows = []
+    for name, rec in runs:
+        for gear, row in rec.stats.controller.items():
+            shares = [row.get(f'{flag}_share') for flag in ('saturated', 'safe_position')]
+            terms = [k[4:] for k in row if k.startswith('rms.')
+                     and f'{k[4:]}_share' not in row]
+            rows.append((name, gear, *('' if v is None else f'{100 * v:.1f} %' for v in shares),
+                         ', '.join(f'{t} {_fmt(row[f"rms.{t}"])} {term_unit(t)}'
+                                   for t in terms)))
+    if not rows:
+        return ''
+    return markdown_table(('run', 'gear', 'saturated', 'safe position', 'RMS of each term'),
+                          rows)
+
+
 def figures_markdown(figures: Sequence[FigureFile], relative_to: Path) -> str:
     """Markdown embedding each figure, path relative to ``relative_to``, with its caption."""
     import os
@@ -165,7 +190,13 @@ def _page(title: str, runs: Sequence[tuple[str, Recording]], ref: Recording, tab
         lines += [f'**Warning: {which} are not comparable:** ' + '; '.join(problems) + '.', '']
     lines += ["## RMS values (after the paper's Table 3)", '', table_md, '',
               'reduction = 100 (1 - active / passive); a negative reduction is an increase.',
-              '', '## Figures', '', figures_markdown(figures, out_dir), '']
+              '']
+    state = controller_markdown(runs)
+    if state:
+        lines += ['## Controller state', '', "Each controller's published terms "
+                  '(`/gear/<gear>/controller_state`) over the same window; a term is NaN '
+                  'while the safety layer, not the law, decided the command.', '', state, '']
+    lines += ['## Figures', '', figures_markdown(figures, out_dir), '']
     return '\n'.join(lines)
 
 

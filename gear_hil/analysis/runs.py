@@ -158,7 +158,7 @@ def read_recording(path: str | Path) -> Run:
     if not path.is_file():
         raise ReportError(f'{path}: {"not a file" if path.exists() else "no such file"}')
     try:
-        run = load(path, signals=SIGNAL_OUTPUTS)
+        run = load(path, signals=SIGNAL_OUTPUTS, controller_state=True)
     except OSError as exc:
         raise ReportError(f'{path}: cannot read: {exc.strerror or exc}') from None
     missing = [t for t in TOPICS if t not in run.topics or len(run.topics[t].stamp_ns) == 0]

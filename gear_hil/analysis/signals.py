@@ -38,6 +38,11 @@ Statistics (:func:`analyze`), over the samples stamped at or after the settling 
   (m/s^2), We on pitch and roll (rad/s^2); weighted RMS, VDV and MTVV. Needs uniform
   samples above 200 Hz; otherwise ``comfort`` is empty and ``comfort_note`` says why.
 
+Controller state (contract v1.2). Each term of ``/gear/<gear>/controller_state`` is the
+signal ``controller_state.<gear>.<term>`` (its unit from the SI suffix of the term's name,
+:func:`term_unit`); :func:`analyze` adds per gear the RMS of every term and the share of
+samples ``saturated`` and at the ``safe_position`` (``Analysis.controller``).
+
 ``force.<gear>`` is the strut effort re-labelled to the step it acts from: the strut sample
 at t_k carries Q_{k-1} (docs/interfaces.md), so ``force`` holds Q_k at t_k for k = 0..n-2.
 Its RMS (``active_force``) therefore misses the last step's force, which no message carries;
@@ -62,8 +67,8 @@ from scipy import signal as sps
 import yaml
 
 __all__ = ['DEFAULT_SETTLE_S', 'RESPONSES', 'SIGNALS', 'Analysis', 'Run', 'RunNotFoundError',
-           'Signal', 'Stats', 'TopicArrays', 'analyze', 'load', 'load_run', 'rms_table',
-           'statistics']
+           'Signal', 'Stats', 'TopicArrays', 'analyze', 'controller_signal', 'load',
+           'load_run', 'rms_table', 'statistics', 'term_unit']
 
 DEFAULT_SETTLE_S = 5.0
 PSD_SEGMENT_S = 8.192
@@ -184,10 +189,10 @@ def _merged(runs, wanted: Iterable[str]) -> dict[str, TopicColumns]:
 def load_run(path: str | Path, topics=None) -> dict[str, TopicArrays]:
     """Decode the contract topics of a recording into arrays, ordered by stamp.
 
-    ``path`` is an MCAP file or a rosbag2 directory; ``topics`` (default every step topic
-    and the IMU topics) absent from the recording are skipped.
+    ``path`` is an MCAP file or a rosbag2 directory; ``topics`` (default every step topic,
+    the IMU and the controller state topics) absent from the recording are skipped.
     """
-    wanted = list(topics or names.step_topics(imu=True))
+    wanted = list(topics or names.step_topics(imu=True, state=True))
     runs, _ = _read(path, wanted)
     return {topic: _arrays(cols) for topic, cols in _merged(runs, wanted).items()}
 
@@ -273,6 +278,40 @@ RESPONSES = {'bounce_accel': 'bounce_accel', 'pitch_accel': 'pitch_accel',
              **{f'active_force.{g}': f'force.{g}' for g in GEARS}}
 
 
+#: Units of a controller state term by the suffix of its name (longest first); else '1'.
+_TERM_UNITS = (('_m_per_s2', 'm/s^2'), ('_m_per_s', 'm/s'), ('_n_s_per_m', 'N s/m'),
+               ('_n_per_m', 'N/m'), ('_rad_per_s', 'rad/s'), ('_rad', 'rad'), ('_m', 'm'),
+               ('_n', 'N'), ('_s', 's'), ('_a', 'A'))
+
+
+def term_unit(term: str) -> str:
+    """Return the unit of a controller state term by its name's SI suffix ('1' if none)."""
+    for suffix, unit in _TERM_UNITS:
+        if term.endswith(suffix):
+            return unit
+    return '1'
+
+
+def controller_signal(gear: str, term: str) -> str:
+    """Return the signal name of a controller state term: ``controller_state.<gear>.<term>``."""
+    return f'controller_state.{gear}.{term}'
+
+
+def _controller_signals(topic: str, gear: str, cols: TopicColumns) -> dict[str, Signal]:
+    """Return the signals of one gear's controller state (its terms, by the recorded names)."""
+    if cols.names is None or 'position' not in cols.fields:
+        return {}
+    data, stamp = cols['position'], cols.stamp_ns
+    if np.any(stamp[1:] < stamp[:-1]):
+        order = np.argsort(stamp, kind='stable')
+        stamp, data = stamp[order], data[order]
+    out = {}
+    for j, term in enumerate(cols.names[:data.shape[1]]):
+        name = controller_signal(gear, term)
+        out[name] = Signal(name, term_unit(term), stamp, data[:, j])
+    return out
+
+
 def _signal(name: str, cols: TopicColumns) -> Signal | None:
     topic, field, column, unit = SIGNALS[name]
     if field not in cols.fields:
@@ -339,7 +378,7 @@ class Run:
 
 
 def load(path: str | Path, topics: Iterable[str] | None = None, *,
-         signals: Iterable[str] | None = None,
+         signals: Iterable[str] | None = None, controller_state: bool = False,
          progress: Callable[[int, int], None] | None = None) -> Run:
     """Load a recording (MCAP file or rosbag2 directory) as named signals.
 
@@ -347,11 +386,14 @@ def load(path: str | Path, topics: Iterable[str] | None = None, *,
     ----------
     path : str or Path
     topics : iterable of str, optional
-        Decode only these topics (default every contract step topic and the IMU topics,
-        or those of ``signals``).
+        Decode only these topics (default every contract step topic, the IMU and the
+        controller state topics, or those of ``signals``).
     signals : iterable of str, optional
         Only these signals of :data:`SIGNALS` are needed: only their topics' fields are
         kept (less memory and time; the statistics table needs ``RESPONSES.values()``).
+    controller_state : bool, optional
+        With ``signals``: the controller state topics too (their ``controller_state.*``
+        signals, for :attr:`Analysis.controller`).
     progress : callable, optional
         Called as ``progress(bytes_read, total_bytes)`` while reading.
 
@@ -369,9 +411,12 @@ def load(path: str | Path, topics: Iterable[str] | None = None, *,
         for name in signals:
             topic, field, _, _ = SIGNALS[name]
             fields.setdefault(topic, set()).add(field)
+        if controller_state:
+            fields.update({t: {'position'} for t in names.CONTROLLER_STATE_TOPICS})
         if topics is None:
             topics = list(fields)
-    wanted = list(topics) if topics is not None else list(names.step_topics(imu=True))
+    wanted = list(topics) if topics is not None else list(names.step_topics(imu=True,
+                                                                            state=True))
     runs, path = _read(path, wanted, progress, fields)
     merged = _merged(runs, wanted)
     signals = {}
@@ -380,6 +425,10 @@ def load(path: str | Path, topics: Iterable[str] | None = None, *,
             sig = _signal(name, merged[topic])
             if sig is not None:
                 signals[name] = sig
+    for g in GEARS:
+        topic = names.controller_state_topic(g)
+        if topic in merged:
+            signals.update(_controller_signals(topic, g, merged[topic]))
     metadata: dict[str, Mapping[str, str]] = {}
     for r in reversed(runs):  # the first file's records win
         metadata.update(r.metadata)
@@ -489,6 +538,11 @@ class Analysis:
         Why ``comfort`` is empty.
     psd_segment_s : float
         Welch segment length used.
+    controller : mapping of str to mapping of str to float
+        Per gear with a recorded controller state (contract v1.2): ``rms.<term>`` for each
+        of its terms (RMS about zero; NaN for a term NaN after settling, as when the safety
+        layer commanded), ``saturated_share`` and ``safe_position_share`` (the fraction of
+        samples with that term 1) and ``samples``.
 
     """
 
@@ -497,7 +551,8 @@ class Analysis:
     stats: Mapping[str, Stats]
     comfort: Mapping[str, iso2631.RideComfort]
     comfort_note: str | None
-    psd_segment_s: float = PSD_SEGMENT_S
+    psd_segment_s: float
+    controller: Mapping[str, Mapping[str, float]]
 
     def nested(self, metric: str) -> dict:
         """One metric (``rms``, ``peak``, ``crest`` or ``psd_peak_hz``) per response.
@@ -515,6 +570,25 @@ def _nest(flat: Mapping[str, float]) -> dict:
             out.setdefault(head, {})[gear] = value
         else:
             out[key] = value
+    return out
+
+
+def _controller_table(run: Run, settle: float) -> dict[str, dict[str, float]]:
+    """Return the per-gear controller state statistics of :attr:`Analysis.controller`."""
+    out: dict[str, dict[str, float]] = {}
+    for g in GEARS:
+        prefix = controller_signal(g, '')
+        terms = {n[len(prefix):]: sig.after(settle).values for n, sig in run.signals.items()
+                 if n.startswith(prefix)}
+        if not terms or not len(next(iter(terms.values()))):
+            continue
+        row: dict[str, float] = {'samples': len(next(iter(terms.values())))}
+        for term, x in terms.items():
+            row[f'rms.{term}'] = math.sqrt(float(np.dot(x, x)) / len(x))
+        for flag in ('saturated', 'safe_position'):
+            if flag in terms:
+                row[f'{flag}_share'] = float(np.mean(terms[flag] >= 0.5))
+        out[g] = row
     return out
 
 
@@ -547,9 +621,10 @@ def analyze(run: Run, settle_s: float | None = None,
                 if skip >= len(sig):
                     raise ValueError(f'{key}: no sample at or after {settle:g} s')
                 comfort[key] = iso2631.comfort(sig.values, fs, w, skip=skip)
+    controller = {g: MappingProxyType(row) for g, row in _controller_table(run, settle).items()}
     return Analysis(float(settle), fs, MappingProxyType(stats), MappingProxyType(comfort),
                     None if comfort else why or 'no fuselage acceleration recorded',
-                    psd_segment_s)
+                    psd_segment_s, MappingProxyType(controller))
 
 
 def rms_table(path: str | Path, settle_s: float) -> dict:

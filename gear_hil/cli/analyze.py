@@ -17,7 +17,9 @@
 RUN is an ``.mcap`` file or a rosbag2 directory. The JSON has the keys of ``gear-hil
 simulate --json`` (``rms``, ``units``, ``config``: the configuration stored in the
 recording) plus ``peak``, ``crest``, ``psd_peak_hz``, ``iso2631`` and ``analysis`` (what was
-read and how). CSV and markdown print one row per response. Also :func:`bench_lines`, the
+read and how), and ``controller_state`` (per gear: the RMS of each term of its controller
+state, the shares of samples saturated and at the safe position; contract v1.2, when
+recorded). CSV and markdown print one row per response. Also :func:`bench_lines`, the
 ``gear-hil bench --analysis FILE`` measurement.
 """
 
@@ -84,6 +86,8 @@ def document(run, table) -> dict:
         'crest': clean(table.nested('crest')),
         'psd_peak_hz': clean(table.nested('psd_peak_hz')),
         'iso2631': iso,
+        'controller_state': {g: controller_state_doc(run, g, row)
+                             for g, row in table.controller.items()},
         'analysis': {
             'recording': str(run.path), 'finished': run.finished,
             'settle_s': table.settle_s, 'sample_rate_hz': _finite(table.fs_hz),
@@ -97,6 +101,17 @@ def document(run, table) -> dict:
             'decoders': {t: dict(d) for t, d in run.decoders.items()},
         },
     }
+
+
+def controller_state_doc(run, gear: str, row) -> dict:
+    """Return one gear's controller state statistics: ``rms`` and ``units`` per term, shares."""
+    from gear_hil.analysis.signals import controller_signal
+
+    terms = [k[4:] for k in row if k.startswith('rms.')]
+    return {'samples': row['samples'],
+            'rms': {t: _finite(row[f'rms.{t}']) for t in terms},
+            'units': {t: run.signals[controller_signal(gear, t)].unit for t in terms},
+            **{k: _finite(v) for k, v in row.items() if k.endswith('_share')}}
 
 
 def rows(run, table) -> list[dict]:
@@ -150,6 +165,13 @@ def text(run, table) -> str:
                          f'{units["vdv"]}]')
     else:
         lines.append(f'  ISO 2631-1: not computed ({table.comfort_note})')
+    for gear, row in table.controller.items():
+        doc = controller_state_doc(run, gear, row)
+        shares = ', '.join(f'{k} {_fmt(v)}' for k, v in doc.items() if k.endswith('_share'))
+        lines.append(f'  controller state {gear} ({shares}), rms:')
+        lines.append('    ' + ', '.join(f'{t} {_fmt(v)} {doc["units"][t]}'
+                                        for t, v in doc['rms'].items()
+                                        if f'{t}_share' not in doc))
     return '\n'.join(lines)
 
 

@@ -243,7 +243,7 @@ def analyse(path: str, settle_s: float | None, partial: bool, progress=None):
     from gear_hil.analysis.signals import analyze, load, RESPONSES
     from gear_hil.base.errors import RecordingFormatError
 
-    run = load(path, signals=RESPONSES.values(), progress=progress)
+    run = load(path, signals=RESPONSES.values(), controller_state=True, progress=progress)
     if not run.finished and not partial:
         raise RecordingFormatError(
             f'{path}: the recording is unfinished (no MCAP footer: its writer was killed or '

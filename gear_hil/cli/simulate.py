@@ -53,7 +53,8 @@ def main(args: argparse.Namespace) -> int:
     if out is not None:
         from gear_hil.nodes.export import write_offline_mcap
         imu = law is not None and law.spec.needs_imu(law.params, config.dt_s)
-        write_offline_mcap(out, config, result, {**config.to_dict(), **law_summary(law)}, imu)
+        write_offline_mcap(out, config, result, {**config.to_dict(), **law_summary(law)}, imu,
+                           law)
         print(f'wrote {out}', file=sys.stderr)
     if args.json:
         doc = summary(config, result, law)

@@ -43,7 +43,7 @@ from gear_hil.contract.errors import LayoutError
 from gear_sim.model import DOF
 
 __all__ = ['ACCEL', 'CLOCK', 'ENCAPSULATION', 'FixedLayout', 'IMU_VALUES', 'airframe_state',
-           'imu', 'joint_state', 'runway', 'strut', 'valve']
+           'controller_state', 'imu', 'joint_state', 'runway', 'strut', 'valve']
 
 #: CDR_LE, options 0: what Fast DDS puts before every message of these types.
 ENCAPSULATION = b'\x00\x01\x00\x00'
@@ -240,6 +240,15 @@ def strut(gear: str) -> FixedLayout:
 def valve(gear: str) -> FixedLayout:
     """/gear/<gear>/valve_cmd: position l only."""
     return joint_state(f'/gear/{gear}/valve_cmd', [gear], 1, 0, 0)
+
+
+def controller_state(gear: str, names: Sequence[str]) -> FixedLayout:
+    """/gear/<gear>/controller_state: one position per term name, no velocity or effort.
+
+    The names are the controller's (fixed per law, gear_control.state), so each controller
+    builds its layout once when it starts.
+    """
+    return joint_state(f'/gear/{gear}/controller_state', names, len(names), 0, 0)
 
 
 def airframe_state() -> FixedLayout:

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Interface contract v1.1: topic names, types, QoS and message <-> array conversion.
+"""Interface contract v1.2: topic names, types, QoS and message <-> array conversion.
 
 This is the one module that knows how the stack talks over DDS (docs/interfaces.md). The
 names (topics and types) live in :mod:`gear_hil.contract.topics` so that analysis can use them
@@ -33,7 +33,8 @@ from gear_hil.contract import cdr
 from gear_hil.contract.errors import BadSample, LayoutError
 # The contract's names, re-exported: shells need this one module (see the docstring).
 from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, check_gear,  # noqa: F401
-                                      CLOCK, DIAGNOSTICS, ERROR, imu_accel, imu_frame,
+                                      CLOCK, CONTROLLER_STATE_TOPICS, controller_state_topic,
+                                      DIAGNOSTICS, ERROR, imu_accel, imu_frame,
                                       imu_specific_force, imu_topic, IMU_TOPICS, OK,
                                       recorded_topics, RUNWAY, STANDARD_GRAVITY_M_PER_S2,
                                       step_of, step_time_ns, STEP_TOPICS, step_topics,
@@ -258,6 +259,37 @@ def imu_value(gear: str, msg: Imu) -> float:
     return imu_accel(msg.linear_acceleration.z)
 
 
+def controller_state_msg(gear: str, t_ns: int, names: Sequence[str],
+                         values: Sequence[float]) -> JointState:
+    """/gear/<gear>/controller_state: name = the law's term names, position = their values.
+
+    The stamp is that of the strut sample answered (the valve command's); the nodes'
+    hot path uses :func:`controller_state_raw` instead.
+    """
+    check_gear(gear)
+    if len(values) != len(names):
+        raise ValueError(f'{controller_state_topic(gear)}: {len(names)} names, '
+                         f'{len(values)} values')
+    return _joint_state(t_ns, names, values)
+
+
+def controller_state_values(gear: str, names: Sequence[str], msg: JointState
+                            ) -> tuple[float, ...]:
+    """Return the values of a controller state message with these term names."""
+    topic = controller_state_topic(gear)
+    _check(msg, names, ('position',), topic)
+    if len(msg.velocity) or len(msg.effort):
+        raise ValueError(f'{topic}: velocity and effort must be empty')
+    return tuple(msg.position)
+
+
+def controller_state_raw(gear: str, names: Sequence[str]) -> RawTopic:
+    """Return the raw codec of /gear/<gear>/controller_state with these term names."""
+    names = tuple(names)
+    return RawTopic(controller_state_topic(gear), cdr.controller_state(gear, names),
+                    lambda m: controller_state_values(gear, names, m))
+
+
 def values_or_none(convert, *args):
     """Return ``convert(*args)`` (a ``*_values`` function), or None for a bad layout."""
     try:
@@ -381,7 +413,8 @@ def _accel_layout_values(msg: AccelStamped) -> tuple[float, ...]:
     return lin.x, lin.y, lin.z, ang.x, ang.y, ang.z
 
 
-#: The raw codec of every per-step topic (STEP_TOPICS and IMU_TOPICS).
+#: The raw codec of every per-step topic of fixed names (STEP_TOPICS and IMU_TOPICS; a
+#: controller state topic's names are its law's: :func:`controller_state_raw`).
 RAW: dict[str, RawTopic] = {
     CLOCK: RawTopic(CLOCK, cdr.CLOCK, lambda m: ()),
     RUNWAY: RawTopic(RUNWAY, cdr.runway(), _runway_values),

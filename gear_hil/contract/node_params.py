@@ -106,6 +106,9 @@ class ControllerNodeParams(Params):
                                    "(gear-hil run sets the plant's spool travel); the PID "
                                    'clips to its own pid.output_limit_m', unit='m',
                                    min=0.0, min_exclusive=True)
+    publish_state: bool = param(True, "publish the law's terms on "
+                                '/gear/<gear>/controller_state with every valve command '
+                                '(contract v1.2; off: one message less per gear and step)')
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -148,6 +151,9 @@ class RecorderParams(Params):
                                 'messages (0: record until stopped)', min=0)
     imu: bool = param(False, 'record the airframe IMU topics too (the plant publishes them): '
                       'step topics then, waited for before step 0 and counted to the end')
+    controller_state: bool = param(False, 'record the controller state topics too (the '
+                                   'controllers publish them): step topics then, waited '
+                                   'for before step 0 and counted to the end')
     realtime: bool = param(False, 'real-time QoS instead of lockstep')
     run_config_json: str = param('{}', 'run configuration, embedded as MCAP metadata')
     flush_period_s: float = param(0.5, 'close the open chunk at least this often (wall)',

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Interface contract v1.1, the names: topics and their ROS types (pure: no rclpy).
+"""Interface contract v1.2, the names: topics and their ROS types (pure: no rclpy).
 
 :mod:`gear_hil.contract.messages` adds QoS and message conversion; docs/interfaces.md documents it.
 """
@@ -24,15 +24,16 @@ from gear_hil.base.steps import step_of, step_time_ns
 
 # The gear names and the step clock belong to the contract too (every topic and stamp uses
 # them); they are defined in gear_hil.base, where the cores read them.
-__all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'DIAGNOSTICS', 'ERROR', 'GEARS',
-           'IMU_TOPICS', 'OK', 'RUNWAY', 'SAFE_VALVE_M', 'STANDARD_GRAVITY_M_PER_S2',
+__all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'CONTROLLER_STATE_TOPICS',
+           'DIAGNOSTICS', 'ERROR', 'GEARS', 'IMU_TOPICS', 'OK', 'RUNWAY', 'SAFE_VALVE_M', 'STANDARD_GRAVITY_M_PER_S2',
            'STEP_TOPICS', 'TOPICS', 'VERSION', 'WARN', 'check_gear', 'imu_accel',
            'recorded_topics', 'step_topics',
            'imu_frame', 'imu_specific_force', 'imu_topic', 'step_of', 'step_time_ns',
-           'strut_topic', 'valve_topic']
+           'controller_state_topic', 'strut_topic', 'valve_topic']
 
-#: The contract's version: 1.1 added the optional airframe IMU topics (/gear/<gear>/imu).
-VERSION = '1.1'
+#: The contract's version: 1.1 added the optional airframe IMU topics (/gear/<gear>/imu),
+#: 1.2 the optional controller state topics (/gear/<gear>/controller_state).
+VERSION = '1.2'
 RUNWAY = '/runway/excitation'
 AIRFRAME_STATE = '/airframe/state'
 AIRFRAME_ACCEL = '/airframe/accel'
@@ -53,6 +54,11 @@ def valve_topic(gear: str) -> str:
 def imu_topic(gear: str) -> str:
     """Return ``/gear/<gear>/imu`` (contract v1.1, published only when asked)."""
     return f'/gear/{check_gear(gear)}/imu'
+
+
+def controller_state_topic(gear: str) -> str:
+    """Return ``/gear/<gear>/controller_state`` (contract v1.2: the law's internal terms)."""
+    return f'/gear/{check_gear(gear)}/controller_state'
 
 
 def imu_frame(gear: str) -> str:
@@ -87,6 +93,7 @@ TOPICS: dict[str, str] = {
     **{strut_topic(g): 'sensor_msgs/msg/JointState' for g in GEARS},
     **{valve_topic(g): 'sensor_msgs/msg/JointState' for g in GEARS},
     **{imu_topic(g): 'sensor_msgs/msg/Imu' for g in GEARS},
+    **{controller_state_topic(g): 'sensor_msgs/msg/JointState' for g in GEARS},
     AIRFRAME_STATE: 'sensor_msgs/msg/JointState',
     AIRFRAME_ACCEL: 'geometry_msgs/msg/AccelStamped',
     DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
@@ -94,18 +101,29 @@ TOPICS: dict[str, str] = {
 #: The airframe IMU topics: one message per step when the plant publishes them (a law
 #: that needs the IMU; plant_node's ``publish_imu``), none otherwise.
 IMU_TOPICS = tuple(imu_topic(g) for g in GEARS)
-#: Topics with exactly one message per step in lockstep (the IMU topics when published).
-STEP_TOPICS = tuple(t for t in TOPICS if t != DIAGNOSTICS and t not in IMU_TOPICS)
+#: The controller state topics (v1.2): one message per answered strut sample when the
+#: controllers publish them (their ``publish_state``, on by default), none otherwise.
+CONTROLLER_STATE_TOPICS = tuple(controller_state_topic(g) for g in GEARS)
+_OPTIONAL = IMU_TOPICS + CONTROLLER_STATE_TOPICS
+#: Topics with exactly one message per step in lockstep (the optional ones when published).
+STEP_TOPICS = tuple(t for t in TOPICS if t != DIAGNOSTICS and t not in _OPTIONAL)
 
 
-def step_topics(imu: bool = False) -> tuple[str, ...]:
-    """Return the topics with one message per step: the IMU topics too with ``imu``."""
-    return STEP_TOPICS + (IMU_TOPICS if imu else ())
+def step_topics(imu: bool = False, state: bool = False) -> tuple[str, ...]:
+    """Return the topics with one message per step: the IMU topics too with ``imu``.
+
+    ``state``: the controller state topics too.
+    """
+    return STEP_TOPICS + (IMU_TOPICS if imu else ()) + (CONTROLLER_STATE_TOPICS if state else ())
 
 
-def recorded_topics(imu: bool = False) -> tuple[str, ...]:
-    """Return the topics a recording holds, in table order: the IMU topics only with ``imu``."""
-    return tuple(t for t in TOPICS if imu or t not in IMU_TOPICS)
+def recorded_topics(imu: bool = False, state: bool = False) -> tuple[str, ...]:
+    """Return the topics a recording holds, in table order.
+
+    The IMU topics only with ``imu``, the controller state topics only with ``state``.
+    """
+    return tuple(t for t in TOPICS if (imu or t not in IMU_TOPICS)
+                 and (state or t not in CONTROLLER_STATE_TOPICS))
 
 
 #: /diagnostics levels (diagnostic_msgs/DiagnosticStatus OK, WARN, ERROR), for the pure

@@ -14,9 +14,10 @@
 
 """What a controller node does with its safety layer's decisions (pid_node, the central node).
 
-:func:`answer` publishes a decision's valve command and, when it reports, its /diagnostics
-status and log line; :func:`end_of_run` hands the plant's last status to the safety layer;
-:func:`watch_imu` ends a node whose law needs an IMU that nothing publishes.
+:func:`answer` publishes a decision's valve command, its controller state and, when it
+reports, its /diagnostics status and log line; :func:`state_publisher` makes the controller
+state's publisher (contract v1.2); :func:`end_of_run` hands the plant's last status to the
+safety layer; :func:`watch_imu` ends a node whose law needs an IMU that nothing publishes.
 """
 
 from __future__ import annotations
@@ -25,21 +26,41 @@ import time
 from typing import Any, Callable, Mapping, Sequence
 
 from gear_control.safety import Decision, end_of_run_step, FAULT_REPORT, RESUMED_REPORT
+from gear_control.state import ControllerState
 from gear_hil.contract import messages as itf
 from rclpy.clock import Clock, ClockType
 from rclpy.task import Future
 
 
+def state_publisher(node, gear: str, safe, enabled: bool
+                    ) -> Callable[[Decision], None] | None:
+    """Return ``publish(d)``: ``gear``'s controller state after decision ``d``, or None.
+
+    None when not ``enabled`` (the node's ``publish_state``). The names are fixed now, from
+    ``safe``'s law (gear_control.state); each message is raw CDR, stamped as the command.
+    """
+    if not enabled:
+        return None
+    state = ControllerState(safe)
+    raw = itf.controller_state_raw(gear, state.names)
+    pub = itf.publisher_factory(node, node.cfg.realtime)(itf.controller_state_topic(gear))
+    return lambda d: pub.publish(raw.encode(d.stamp_ns, state.values(d)))
+
+
 def answer(d: Decision, safe, pub_valve, valve: itf.RawTopic, pub_diag, status_name: str,
-           values: Callable[[], Mapping[str, Any]], log, who: str = '') -> None:
+           values: Callable[[], Mapping[str, Any]], log, who: str = '',
+           state: Callable[[Decision], None] | None = None) -> None:
     """Publish decision ``d`` of ``safe`` (a SafeController) for one gear.
 
-    The valve command goes out as raw CDR (``valve``, the gear's codec); a report adds the
+    The valve command goes out as raw CDR (``valve``, the gear's codec), then, with
+    ``state`` (of :func:`state_publisher`), the controller state; a report adds the
     status ``status_name`` with ``safe``'s values and ``values()`` (called only then) and,
     for a fault or a resume, a line on ``log`` (the node's logger), prefixed with ``who``.
     """
     if d.command_m is not None:
         pub_valve.publish(valve.encode(d.stamp_ns, (d.command_m,)))
+        if state is not None:
+            state(d)
     if d.report is None:
         return
     pub_diag.publish(itf.diagnostics_msg(d.stamp_ns, status_name,

@@ -31,7 +31,7 @@ import time
 from gear_control.central import CentralSafety
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.answers import answer, end_of_run, watch_imu
+from gear_hil.nodes.answers import answer, end_of_run, state_publisher, watch_imu
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_central_law
 from gear_hil.nodes.runner import fifo_or_warn, lean, run_node
@@ -54,6 +54,8 @@ class CentralControllerNode(Node):
         pub = itf.publisher_factory(self, cfg.realtime)
         self.pub_valve = [pub(itf.valve_topic(g)) for g in GEARS]
         self.pub_diag = pub(itf.DIAGNOSTICS)
+        self.state = [state_publisher(self, g, s, cfg.publish_state)  # contract v1.2
+                      for g, s in zip(GEARS, self.safe.gears)]
         self.strut = [itf.RAW[itf.strut_topic(g)] for g in GEARS]
         self.valve = [itf.RAW[itf.valve_topic(g)] for g in GEARS]
         self.steps = StepSamples(len(GEARS), 4)
@@ -111,7 +113,8 @@ class CentralControllerNode(Node):
         log = self.get_logger()
         for i, (d, safe) in enumerate(zip(decisions, self.safe.gears)):
             answer(d, safe, self.pub_valve[i], self.valve[i], self.pub_diag,
-                   f'{self.NODE_NAME}/{GEARS[i]}', self._values, log, f'{GEARS[i]}: ')
+                   f'{self.NODE_NAME}/{GEARS[i]}', self._values, log, f'{GEARS[i]}: ',
+                   self.state[i])
 
 
 def main(args=None):

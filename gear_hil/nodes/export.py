@@ -16,7 +16,10 @@
 
 Same topics, same stamps (t_k), the same CDR bytes (gear_hil.contract.messages.RAW, as the
 nodes publish them) and the same writer as recorder_node, so analysis treats offline and
-distributed runs alike.
+distributed runs alike. The controller state (contract v1.2) is what the controller nodes
+would publish: :class:`ControllerReplay` answers the run's strut samples again with the
+nodes' own objects (each gear's law in its SafeController, a centralised law in
+CentralSafety), so its bytes equal a lockstep recording's.
 """
 
 from __future__ import annotations
@@ -27,6 +30,11 @@ from pathlib import Path
 from gear_hil import __version__
 from gear_hil.bag.qos import qos_profiles_yaml
 from gear_hil.bag.writer import McapWriter
+from gear_control.central import CentralSafety
+from gear_control.laws import LawSetup
+from gear_control.pid import PidLaw
+from gear_control.safety import SafeController, SafetyParams
+from gear_control.state import ControllerState
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
 from gear_hil.sim.simulate import SimConfig, SimResult
@@ -35,12 +43,53 @@ from gear_sim.model import N_STATE
 import numpy as np
 
 
+class ControllerReplay:
+    """The controllers of a run as the DDS stack starts them, answering samples again.
+
+    As gear_hil.stack.run's node_parameters builds them: one law per gear (the PID of
+    ``config.controller`` without ``law``) in a SafeController with the default safety
+    parameters, or a centralised law's bank in a CentralSafety; passive in passive mode.
+    ``answer(t_ns, values)`` takes the step's (s, s_dot, Q, a) per gear and returns each
+    gear's (command, controller state values).
+    """
+
+    def __init__(self, config: SimConfig, law: LawSetup | None):
+        dt, passive, safety = config.dt_s, config.mode == 'passive', SafetyParams()
+        limit = config.plant.actuator.spool_limit_m
+        self.central = None
+        if law is not None and law.spec.centralised:
+            self.central = CentralSafety(law.spec.bank(law.params, dt, None), safety, dt_s=dt,
+                                         limit_m=limit, passive=passive)
+            safes = self.central.gears
+        elif law is None or law.spec.law_class is PidLaw:
+            pid = config.controller if law is None else law.params
+            safes = [SafeController(PidLaw(getattr(pid, g), dt), safety, dt_s=dt,
+                                    limit_m=getattr(pid, g).output_limit_m, passive=passive)
+                     for g in GEARS]
+        else:
+            safes = [SafeController(law.spec.construct(getattr(law.params, g), dt, g), safety,
+                                    dt_s=dt, limit_m=limit, passive=passive) for g in GEARS]
+        self.safes = safes
+        self.states = [ControllerState(safe) for safe in safes]
+
+    def answer(self, t_ns: int, values) -> list[tuple[float, tuple[float, ...]]]:
+        """Return each gear's (command, state values) for the step's samples ``values``."""
+        if self.central is not None:
+            decisions = self.central.sample(t_ns, values, t_ns)
+        else:
+            decisions = [safe.sample(t_ns, v[0], v[1], t_ns, v[2], v[3])
+                         for safe, v in zip(self.safes, values)]
+        return [(d.command_m, state.values(d)) for d, state in zip(decisions, self.states)]
+
+
 def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
-                       run_config: dict | None = None, imu: bool = False) -> dict[str, int]:
+                       run_config: dict | None = None, imu: bool = False,
+                       law: LawSetup | None = None, state: bool = True) -> dict[str, int]:
     """Write a kept single run to ``path`` (never overwritten); return message counts.
 
     ``imu``: write the airframe IMU topics too, as a plant with ``publish_imu`` does (the
-    run's law needs them).
+    run's law needs them). ``state``: write the controller state topics, as the
+    controllers of ``law`` (None: the PID of ``config.controller``) publish them.
     """
     if result.rows is None or result.batch is not None:
         raise ValueError('write_offline_mcap needs a single run simulated with keep=True')
@@ -50,7 +99,11 @@ def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
     idx = {n: i for i, n in enumerate(OUTPUTS)}
     meta = {'config': json.dumps(run_config or config.to_dict()), 'version': __version__,
             'interface_version': str(itf.VERSION), 'timing': 'offline'}
-    topics = itf.recorded_topics(imu)
+    topics = itf.recorded_topics(imu, state)
+    replay = ControllerReplay(config, law) if state else None
+    states = [itf.controller_state_raw(g, st.names) for g, st in
+              zip(GEARS, replay.states)] if replay is not None else []
+    nan = float('nan')
     with McapWriter(path, metadata={'gear_hil': meta}) as w:
         for topic in topics:
             type_name = itf.TOPICS[topic]
@@ -67,16 +120,30 @@ def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
             w.write(itf.RUNWAY, raw[itf.RUNWAY].encode(
                 t_ns, [sig[f'{g}_elevation_m'] for g in GEARS]
                 + [sig[f'{g}_elevation_rate_m_per_s'] for g in GEARS]), t_ns)
+            accel = (nan,) * 3
             if plant is not None:
                 sample_row[:N_STATE] = result.rows[k, :N_STATE]
-                for g, a in zip(GEARS, plant.attachment_accel_of(sample_row)):
+                accel = tuple(plant.attachment_accel_of(sample_row))
+                for g, a in zip(GEARS, accel):
                     w.write(itf.imu_topic(g), raw[itf.imu_topic(g)].encode(t_ns, (a,)), t_ns)
                 sample_row[N_STATE:] = result.rows[k, N_STATE:]
+            struts = [raw[itf.strut_topic(g)].encode(t_ns, (
+                sig[f'{g}_strut_m'], sig[f'{g}_strut_rate_m_per_s'], prev_force[i]))
+                for i, g in enumerate(GEARS)]
+            answers = ()
+            if replay is not None:  # what the controllers read: the bytes decoded again
+                answers = replay.answer(t_ns, [
+                    (*raw[itf.strut_topic(g)].decode(data)[1],
+                     raw[itf.imu_topic(g)].decode(raw[itf.imu_topic(g)].encode(
+                         t_ns, (a,)))[1][0] if plant is not None else nan)
+                    for g, data, a in zip(GEARS, struts, accel)])
             for i, g in enumerate(GEARS):
-                w.write(itf.strut_topic(g), raw[itf.strut_topic(g)].encode(t_ns, (
-                    sig[f'{g}_strut_m'], sig[f'{g}_strut_rate_m_per_s'], prev_force[i])), t_ns)
+                w.write(itf.strut_topic(g), struts[i], t_ns)
                 w.write(itf.valve_topic(g), raw[itf.valve_topic(g)].encode(
                     t_ns, (result.valve_command_m[k, i],)), t_ns)
+                if answers:
+                    w.write(itf.controller_state_topic(g),
+                            states[i].encode(t_ns, answers[i][1]), t_ns)
             state, accel = itf.airframe_raw(t_ns, sig)
             w.write(itf.AIRFRAME_STATE, state, t_ns)
             w.write(itf.AIRFRAME_ACCEL, accel, t_ns)

@@ -65,8 +65,9 @@ class RecorderNode(Node):
         self.subs = {}
         self.peers = PeerGate()  # ready: a publisher on every step topic
         # The IMU topics only when told: a recording without them is the same as before v1.1.
-        self.step_topics = itf.step_topics(self.cfg.imu)
-        self.topics = itf.recorded_topics(self.cfg.imu)
+        # The controller state topics (v1.2) likewise.
+        self.step_topics = itf.step_topics(self.cfg.imu, self.cfg.controller_state)
+        self.topics = itf.recorded_topics(self.cfg.imu, self.cfg.controller_state)
         for topic in self.topics:
             type_name = itf.TOPICS[topic]
             qos = qos_profiles_yaml([itf.topic_qos(topic, self.cfg.realtime)])

@@ -168,9 +168,11 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
         'runway_node': RunwayNodeParams(runway=config.runway, duration_s=config.duration_s,
                                         wheelbase_m=config.plant.airframe.wheelbase_m,
                                         **common),
+        # The controllers publish their state (contract v1.2; publish_state's default).
         'recorder_node': RecorderParams(output_path=str(out_path), realtime=realtime,
                                         expected_steps=0 if realtime else config.n_steps,
-                                        run_config_json=json.dumps(run_config)),
+                                        run_config_json=json.dumps(run_config),
+                                        controller_state=True),
     }
     central, imu, _ = run_shape(config, law)
     if imu:  # contract v1.1: a law that needs the airframe IMU
@@ -273,6 +275,8 @@ class DistributedRun:
                                                                     params_file, remaps)
         #: The plant publishes the airframe IMU (a law that needs it).
         self.imu = bool(params['plant_node']['ros__parameters']['publish_imu'])
+        #: The controllers publish their state and the recorder records it.
+        self.state = bool(params['recorder_node']['ros__parameters']['controller_state'])
         self.env = isolated_env(domain_id)
         #: Every process started, in start order (restarts too); ``current``: the newest
         #: instance of each.
@@ -474,7 +478,7 @@ class DistributedRun:
                 if self._previous is not None:
                     restore_handlers(self._previous)
         counts, lost, extra = _check_counts(self.out_path, self.config.n_steps, self.realtime,
-                                            self.imu)
+                                            self.imu, self.state)
         self.outcome = RunOutcome(self.out_path, codes, counts, self.config.n_steps,
                                   self.log_dir, self.interrupted, lost, extra,
                                   self.plant_finished, self.faults.events,
@@ -574,16 +578,18 @@ def _progress_of(log_path: Path) -> int:
     return 0
 
 
-def _check_counts(out_path: Path, n_steps: int, realtime: bool, imu: bool = False):
+def _check_counts(out_path: Path, n_steps: int, realtime: bool, imu: bool = False,
+                  state: bool = False):
     """Return (counts, missing per step topic, surplus per step topic) of a recording.
 
-    ``imu``: the plant published the IMU topics, which are step topics then.
+    ``imu``: the plant published the IMU topics, which are step topics then; ``state``:
+    the controllers published their state, likewise.
     """
     from gear_hil.bag.reader import read_run
     from gear_hil.base.errors import RecordingError
     from gear_hil.contract.topics import step_topics
 
-    topics = step_topics(imu)
+    topics = step_topics(imu, state)
     try:
         counts = dict(read_run(out_path).counts)
     except (RecordingError, OSError):
