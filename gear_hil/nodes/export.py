@@ -37,9 +37,10 @@ from gear_control.safety import SafeController, SafetyParams
 from gear_control.state import ControllerState
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
+from gear_hil.contract.topics import imu_accel, imu_specific_force
 from gear_hil.sim.simulate import SimConfig, SimResult
 from gear_sim import AirframePlant, OUTPUTS, ROW
-from gear_sim.model import N_STATE
+from gear_sim.model import geometry_matrix, N_DOF, N_STATE
 import numpy as np
 
 
@@ -71,9 +72,23 @@ class ControllerReplay:
                                     dt_s=dt, limit_m=limit, passive=passive) for g in GEARS]
         self.safes = safes
         self.states = [ControllerState(safe) for safe in safes]
+        self._g_t = geometry_matrix(config.plant.airframe).T  # as AirframePlant's
 
-    def answer(self, t_ns: int, values) -> list[tuple[float, tuple[float, ...]]]:
-        """Return each gear's (command, state values) for the step's samples ``values``."""
+    def answer(self, t_ns: int, rows, k: int, accel) -> list[tuple[float, tuple[float, ...]]]:
+        """Return each gear's (command, state values) for step ``k`` of a run's ``rows``.
+
+        The samples are those the plant node publishes, computed as it computes them
+        (AirframePlant.strut: q G^T and q_dot G^T of the row, the force held from step
+        k - 1, the attachment acceleration ``accel`` read back from the IMU's a + g), so the
+        controllers' answers equal the stack's bit for bit; the recorded strut signals
+        (the rows through the output matrix) may differ from those in the last bit.
+        """
+        row = rows[k]
+        s = (row[:N_DOF] @ self._g_t).tolist()
+        s_dot = (row[N_DOF:N_STATE] @ self._g_t).tolist()
+        force = rows[k - 1, N_STATE + 6:].tolist() if k else [0.0] * 3
+        a = [imu_accel(imu_specific_force(float(x))) for x in accel]
+        values = list(zip(s, s_dot, force, a))
         if self.central is not None:
             decisions = self.central.sample(t_ns, values, t_ns)
         else:
@@ -131,12 +146,14 @@ def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
                 sig[f'{g}_strut_m'], sig[f'{g}_strut_rate_m_per_s'], prev_force[i]))
                 for i, g in enumerate(GEARS)]
             answers = ()
-            if replay is not None:  # what the controllers read: the bytes decoded again
-                answers = replay.answer(t_ns, [
-                    (*raw[itf.strut_topic(g)].decode(data)[1],
-                     raw[itf.imu_topic(g)].decode(raw[itf.imu_topic(g)].encode(
-                         t_ns, (a,)))[1][0] if plant is not None else nan)
-                    for g, data, a in zip(GEARS, struts, accel)])
+            if replay is not None:
+                answers = replay.answer(t_ns, result.rows, k, accel)
+                for i, (command, _) in enumerate(answers):
+                    if command != result.valve_command_m[k, i]:
+                        raise ValueError(
+                            f'write_offline_mcap: the controllers of this law command '
+                            f'{command!r} m at step {k} ({GEARS[i]}), the run '
+                            f'{result.valve_command_m[k, i]!r} m: pass the run\'s law')
             for i, g in enumerate(GEARS):
                 w.write(itf.strut_topic(g), struts[i], t_ns)
                 w.write(itf.valve_topic(g), raw[itf.valve_topic(g)].encode(

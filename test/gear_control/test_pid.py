@@ -443,3 +443,54 @@ def test_pid_law_linearisation_is_the_pids_on_the_stroke():
     np.testing.assert_array_equal(lin.b, -b)
     np.testing.assert_array_equal(lin.d, -d)
     np.testing.assert_array_equal(lin.a, a)
+
+
+def test_pid_law_terms_are_reference_error_and_the_p_i_d_terms_of_each_update():
+    from gear_control.pid import PID_TERMS
+
+    p = PidParams(gains=PidGains(kp=0.6, ki_per_s=190.0, kd_s=0.0025), reference_m=1e-4)
+    law = PidLaw(p, DT)
+    assert tuple(law.terms()) == PID_TERMS  # before the first update too (the names)
+    assert all(law.terms()[n] == 0.0 for n in PID_TERMS if n != 'reference_m')
+    rng = np.random.default_rng(3)
+    a = math.exp(-DT / p.derivative_filter_time_constant_s)
+    c = p.gains.kd_s * (1.0 - a) / DT
+    i_next, d_prev, e_prev, clipped = 0.0, 0.0, None, 0
+    for k, s in enumerate(rng.normal(0.0, 0.003, 300)):
+        out = law.update(StrutSample(k, float(s), 0.0, 0.0))
+        t = law.terms()
+        assert tuple(t) == PID_TERMS
+        e = 1e-4 - float(s)
+        assert t['reference_m'] == 1e-4 and t['error_m'] == e
+        assert t['p_term_m'] == 0.6 * e
+        assert t['i_term_m'] == i_next  # the integral the update used, I_k
+        d = 0.0 if e_prev is None else a * d_prev + c * (e - e_prev)  # D_k, no first kick
+        assert t['d_term_m'] == pytest.approx(d, rel=1e-9, abs=1e-18)
+        assert t['p_term_m'] + t['i_term_m'] + t['d_term_m'] == pytest.approx(
+            t['unsaturated_m'], rel=1e-12, abs=1e-18)
+        assert t['output_m'] == out and t['saturated'] == (out != t['unsaturated_m'])
+        i_next, d_prev, e_prev = t['integral_m'], t['d_term_m'], e
+        clipped += t['saturated']
+    assert 0 < clipped < 300  # both sides of the limit were exercised
+    law.reset()
+    assert law.terms()['error_m'] == 0.0 and law.terms()['i_term_m'] == 0.0
+
+
+def test_a_pid_banks_terms_are_its_scalar_pids_bit_for_bit():
+    rng = np.random.default_rng(11)
+    params = ControllerParams().per_gear()
+    bank = PidLaw.bank(params, DT, batch=2)
+    scalars = [[PidLaw(p, DT) for p in params] for _ in range(2)]
+    for k in range(80):
+        s = rng.normal(0.0, 0.004, (2, 3))
+        bank.update(StrutSample(k, s, s, s))
+        for b in range(2):
+            for g in range(3):
+                scalars[b][g].update(StrutSample(k, float(s[b, g]), 0.0, 0.0))
+        terms = bank.terms()
+        for name, value in terms.items():
+            want = [[scalars[b][g].terms()[name] for g in range(3)] for b in range(2)]
+            np.testing.assert_array_equal(np.asarray(value, dtype=float),
+                                          np.asarray(want, dtype=float), err_msg=name)
+    bank.reset()
+    assert np.all(bank.terms()['i_term_m'] == 0.0) and np.all(bank.terms()['error_m'] == 0.0)

@@ -43,3 +43,7 @@ class NeutralLaw:
     def update(self, sample):
         """Hold the valve neutral."""
         return 0.0
+
+    def terms(self):
+        """Return the one term: the output, always 0 m."""
+        return {'output_m': 0.0}

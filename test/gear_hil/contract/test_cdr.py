@@ -39,7 +39,22 @@ def _cases(t_ns, v):
     for g in GEARS:
         out.append((cdr.strut(g), itf.strut_msg(g, t_ns, *v[:3]), v[:3]))
         out.append((cdr.valve(g), itf.valve_msg(g, t_ns, v[0]), v[:1]))
+    # Controller state (v1.2): each law's names, of every length mod 4 and 8 (alignment).
+    for names in STATE_NAMES:
+        n = len(names)
+        out.append((cdr.controller_state('left_main', names),
+                    itf.controller_state_msg('left_main', t_ns, names, v[:n]), v[:n]))
     return out
+
+
+#: Controller state names: the PID's, lqr's, a user's law without terms(), odd lengths.
+STATE_NAMES = (('reference_m', 'error_m', 'p_term_m', 'i_term_m', 'd_term_m', 'unsaturated_m',
+                'output_m', 'saturated', 'integral_m', 'command_m', 'safe_position'),
+               ('force_demand_n', 'spool_unsaturated_m', 'saturated', 'lagged_force_n',
+                'stroke_estimate_m', 'tyre_deflection_estimate_m',
+                'attachment_velocity_estimate_m_per_s', 'unsprung_velocity_estimate_m_per_s',
+                'command_m', 'safe_position'),
+               ('command_m', 'safe_position', 'saturated'), ('x',), ('ab', 'abcdefg'))
 
 
 def _padding(layout):

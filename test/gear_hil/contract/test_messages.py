@@ -32,7 +32,8 @@ T_NS = 12_345_678_901_234  # 12345 s and some ns
 CLASSES = {'/clock': Clock, '/runway/excitation': JointState, '/airframe/state': JointState,
            '/airframe/accel': AccelStamped, '/diagnostics': DiagnosticArray,
            **{f'/gear/{g}/{kind}': JointState for g in GEARS for kind in ('strut', 'valve_cmd')},
-           **{f'/gear/{g}/imu': Imu for g in GEARS}}
+           **{f'/gear/{g}/imu': Imu for g in GEARS},
+           **{f'/gear/{g}/controller_state': JointState for g in GEARS}}
 
 
 def _wire(msg):
@@ -54,7 +55,7 @@ def test_reexports_the_names_of_topics():
     assert itf.STEP_TOPICS is topics.STEP_TOPICS
     assert (itf.RUNWAY, itf.CLOCK, itf.DIAGNOSTICS, itf.AIRFRAME_STATE, itf.AIRFRAME_ACCEL) == (
         '/runway/excitation', '/clock', '/diagnostics', '/airframe/state', '/airframe/accel')
-    assert itf.VERSION == '1.1'
+    assert itf.VERSION == '1.2'
     assert itf.IMU_TOPICS is topics.IMU_TOPICS
 
 
@@ -503,3 +504,46 @@ def test_raw_imu_of_another_frame_is_a_bad_sample_with_its_stamp():
     assert err.value.stamp_ns is None
     with pytest.raises(ValueError, match='expected 1 value, got 2'):
         itf.RAW['/gear/nose/imu'].encode(0, (1.0, 2.0))
+
+
+# -- controller state (contract v1.2) ---------------------------------------------------------
+
+STATE_NAMES = ('reference_m', 'error_m', 'p_term_m', 'saturated', 'command_m', 'safe_position')
+
+
+@pytest.mark.parametrize('t_ns', [0, T_NS, -1])
+@pytest.mark.parametrize('gear', GEARS)
+def test_controller_state_raw_reads_rclpys_bytes_and_rclpy_reads_its(gear, t_ns):
+    values = (0.0, -3.5e-3, 1.25e-4, 1.0, 1e-3, 0.0)
+    msg = itf.controller_state_msg(gear, t_ns, STATE_NAMES, values)
+    assert list(msg.name) == list(STATE_NAMES) and tuple(msg.position) == values
+    assert len(msg.velocity) == len(msg.effort) == 0 and msg.header.frame_id == ''
+    raw = itf.controller_state_raw(gear, STATE_NAMES)
+    assert raw.topic == f'/gear/{gear}/controller_state' and raw.msg_type is JointState
+    assert raw.decode(serialize_message(msg)) == (t_ns, values)
+    mine = raw.encode(t_ns, values)
+    back = deserialize_message(mine, JointState)
+    assert list(back.name) == list(STATE_NAMES) and tuple(back.position) == values
+    assert itf.from_stamp(back.header.stamp) == t_ns
+    assert itf.controller_state_values(gear, STATE_NAMES, back) == values
+
+
+def test_controller_state_of_other_names_is_a_bad_sample_with_its_stamp():
+    raw = itf.controller_state_raw('nose', STATE_NAMES)
+    other = itf.controller_state_msg('nose', T_NS, ('error_m',), (1.0,))
+    with pytest.raises(itf.BadSample, match='expected joint names') as err:
+        raw.decode(serialize_message(other))
+    assert err.value.stamp_ns == T_NS
+    with pytest.raises(ValueError, match='2 names, 1 values'):
+        itf.controller_state_msg('nose', 0, ('a', 'b'), (1.0,))
+    with pytest.raises(ValueError, match='unknown gear'):
+        itf.controller_state_raw('tail', STATE_NAMES)
+    moving = _joint(STATE_NAMES, [0.0] * 6, [1.0] * 6)
+    with pytest.raises(ValueError, match='velocity and effort must be empty'):
+        itf.controller_state_values('nose', STATE_NAMES, moving)
+
+
+def test_controller_state_topics_have_the_step_qos():
+    for topic in topics.CONTROLLER_STATE_TOPICS:
+        assert itf.topic_qos(topic, False) is itf.LOCKSTEP_QOS
+        assert itf.topic_qos(topic, True) is itf.REALTIME_QOS

@@ -42,13 +42,16 @@ CONTRACT_V1 = {
 }
 #: Contract v1.1 adds the airframe IMU, one topic per gear.
 CONTRACT_V1_1 = {**CONTRACT_V1, **{f'/gear/{g}/imu': 'sensor_msgs/msg/Imu' for g in GEARS}}
+#: Contract v1.2 adds the controller state, one topic per gear.
+CONTRACT_V1_2 = {**CONTRACT_V1_1, **{f'/gear/{g}/controller_state': 'sensor_msgs/msg/JointState'
+                                     for g in GEARS}}
 #: Top-level modules that a pure module must not load.
 ROS_MODULES = ('rclpy', 'rosidl_runtime_py', 'rosidl_parser', 'std_msgs', 'sensor_msgs',
                'geometry_msgs', 'rosgraph_msgs', 'diagnostic_msgs', 'builtin_interfaces')
 
 
-def test_version_is_1_1():
-    assert topics.VERSION == '1.1'
+def test_version_is_1_2():
+    assert topics.VERSION == '1.2'
 
 
 def test_the_safe_valve_position_is_the_neutral_spool():
@@ -74,17 +77,19 @@ def test_per_gear_topic_names(gear):
     assert topics.valve_topic(gear) == f'/gear/{gear}/valve_cmd'
     assert topics.imu_topic(gear) == f'/gear/{gear}/imu'
     assert topics.imu_frame(gear) == f'{gear}_attachment'
+    assert topics.controller_state_topic(gear) == f'/gear/{gear}/controller_state'
 
 
-def test_topics_table_is_exactly_contract_v1_1():
-    assert topics.TOPICS == CONTRACT_V1_1
-    assert len(topics.TOPICS) == 14
+def test_topics_table_is_exactly_contract_v1_2():
+    assert topics.TOPICS == CONTRACT_V1_2
+    assert len(topics.TOPICS) == 17
     assert topics.IMU_TOPICS == tuple(f'/gear/{g}/imu' for g in GEARS)
+    assert topics.CONTROLLER_STATE_TOPICS == tuple(f'/gear/{g}/controller_state' for g in GEARS)
 
 
-@pytest.mark.parametrize('topic', sorted(CONTRACT_V1_1))
+@pytest.mark.parametrize('topic', sorted(CONTRACT_V1_2))
 def test_each_topic_has_its_contract_type(topic):
-    assert topics.TOPICS[topic] == CONTRACT_V1_1[topic]
+    assert topics.TOPICS[topic] == CONTRACT_V1_2[topic]
 
 
 def test_the_imu_carries_specific_force_and_reads_back_the_attachment_acceleration():
@@ -97,18 +102,19 @@ def test_the_imu_carries_specific_force_and_reads_back_the_attachment_accelerati
     assert np.allclose(topics.imu_accel(topics.imu_specific_force(a)), a, rtol=0, atol=2e-15)
 
 
-def test_step_topics_are_all_but_diagnostics_and_the_optional_imu_in_table_order():
+def test_step_topics_are_all_but_diagnostics_and_the_optional_ones_in_table_order():
     assert topics.DIAGNOSTICS not in topics.STEP_TOPICS
     assert set(topics.STEP_TOPICS) == set(CONTRACT_V1) - {'/diagnostics'}
     assert len(topics.STEP_TOPICS) == len(set(topics.STEP_TOPICS)) == 10
     assert list(topics.STEP_TOPICS) == [t for t in topics.TOPICS if t != '/diagnostics'
-                                        and t not in topics.IMU_TOPICS]
+                                        and t not in topics.IMU_TOPICS
+                                        and t not in topics.CONTROLLER_STATE_TOPICS]
     assert isinstance(topics.STEP_TOPICS, tuple)
 
 
 @pytest.mark.parametrize('bad', ['tail', 'Nose', 'left', '', 'nose '])
 @pytest.mark.parametrize('func', [topics.strut_topic, topics.valve_topic, topics.imu_topic,
-                                  topics.imu_frame])
+                                  topics.imu_frame, topics.controller_state_topic])
 def test_unknown_gear_raises_value_error_naming_it(func, bad):
     with pytest.raises(ValueError, match='unknown gear') as err:
         func(bad)
@@ -127,8 +133,14 @@ def test_importing_pure_modules_loads_no_rclpy(module):
     assert proc.stdout.strip() == '[]'
 
 
-def test_step_and_recorded_topics_with_and_without_the_imu():
+def test_step_and_recorded_topics_with_and_without_the_optional_ones():
+    state = topics.CONTROLLER_STATE_TOPICS
     assert topics.step_topics() == topics.STEP_TOPICS
     assert topics.step_topics(imu=True) == topics.STEP_TOPICS + topics.IMU_TOPICS
+    assert topics.step_topics(state=True) == topics.STEP_TOPICS + state
+    assert topics.step_topics(True, True) == topics.STEP_TOPICS + topics.IMU_TOPICS + state
     assert set(topics.recorded_topics()) == set(topics.STEP_TOPICS) | {topics.DIAGNOSTICS}
-    assert topics.recorded_topics(imu=True) == tuple(topics.TOPICS)
+    assert set(topics.recorded_topics(imu=True)) == set(topics.TOPICS) - set(state)
+    assert set(topics.recorded_topics(state=True)) == (set(topics.TOPICS)
+                                                       - set(topics.IMU_TOPICS))
+    assert topics.recorded_topics(imu=True, state=True) == tuple(topics.TOPICS)
