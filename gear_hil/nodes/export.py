@@ -25,6 +25,7 @@ CentralSafety), so its bytes equal a lockstep recording's.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from gear_hil import __version__
@@ -97,6 +98,36 @@ class ControllerReplay:
         return [(d.command_m, state.values(d)) for d, state in zip(decisions, self.states)]
 
 
+def _imu_accels(config: SimConfig, result: SimResult) -> np.ndarray:
+    """Return each step's attachment accelerations (n, 3), as the plant node's IMU samples."""
+    plant = AirframePlant(config.plant, config.dt_s)
+    sample_row = np.zeros(ROW)  # [x_k, w_(k-1)]: the plant's row when it samples t_k
+    out = np.empty((config.n_steps, 3))
+    for k in range(config.n_steps):
+        sample_row[:N_STATE] = result.rows[k, :N_STATE]
+        out[k] = plant.attachment_accel_of(sample_row)
+        sample_row[N_STATE:] = result.rows[k, N_STATE:]
+    return out
+
+
+def _answers(config: SimConfig, result: SimResult, law: LawSetup | None, accel) -> tuple:
+    """Return the controllers' state layouts and every step's answers; check the commands."""
+    replay = ControllerReplay(config, law)
+    nan3 = (math.nan,) * 3
+    answers = []
+    for k in range(config.n_steps):
+        step = replay.answer(itf.step_time_ns(k, config.dt_s), result.rows, k,
+                             nan3 if accel is None else accel[k])
+        for i, (command, _) in enumerate(step):
+            if command != result.valve_command_m[k, i]:
+                raise ValueError(f'write_offline_mcap: the controllers of this law command '
+                                 f'{command!r} m at step {k} ({GEARS[i]}), the run '
+                                 f'{float(result.valve_command_m[k, i])!r} m: pass the run\'s law')
+        answers.append([values for _, values in step])
+    layouts = [itf.controller_state_raw(g, st.names) for g, st in zip(GEARS, replay.states)]
+    return layouts, answers
+
+
 def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
                        run_config: dict | None = None, imu: bool = False,
                        law: LawSetup | None = None, state: bool = True) -> dict[str, int]:
@@ -104,21 +135,18 @@ def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
 
     ``imu``: write the airframe IMU topics too, as a plant with ``publish_imu`` does (the
     run's law needs them). ``state``: write the controller state topics, as the
-    controllers of ``law`` (None: the PID of ``config.controller``) publish them.
+    controllers of ``law`` (None: the PID of ``config.controller``) publish them; a law
+    whose commands are not the run's is refused (ValueError) before anything is written.
     """
     if result.rows is None or result.batch is not None:
         raise ValueError('write_offline_mcap needs a single run simulated with keep=True')
     signals = result.signals.values
-    plant = AirframePlant(config.plant, config.dt_s) if imu else None
-    sample_row = np.zeros(ROW)  # [x_k, w_(k-1)]: the plant's row when it samples t_k
+    accel = _imu_accels(config, result) if imu else None
+    layouts, answers = _answers(config, result, law, accel) if state else ([], None)
     idx = {n: i for i, n in enumerate(OUTPUTS)}
     meta = {'config': json.dumps(run_config or config.to_dict()), 'version': __version__,
             'interface_version': str(itf.VERSION), 'timing': 'offline'}
     topics = itf.recorded_topics(imu, state)
-    replay = ControllerReplay(config, law) if state else None
-    states = [itf.controller_state_raw(g, st.names) for g, st in
-              zip(GEARS, replay.states)] if replay is not None else []
-    nan = float('nan')
     with McapWriter(path, metadata={'gear_hil': meta}) as w:
         for topic in topics:
             type_name = itf.TOPICS[topic]
@@ -135,35 +163,20 @@ def write_offline_mcap(path: str | Path, config: SimConfig, result: SimResult,
             w.write(itf.RUNWAY, raw[itf.RUNWAY].encode(
                 t_ns, [sig[f'{g}_elevation_m'] for g in GEARS]
                 + [sig[f'{g}_elevation_rate_m_per_s'] for g in GEARS]), t_ns)
-            accel = (nan,) * 3
-            if plant is not None:
-                sample_row[:N_STATE] = result.rows[k, :N_STATE]
-                accel = tuple(plant.attachment_accel_of(sample_row))
-                for g, a in zip(GEARS, accel):
+            if accel is not None:
+                for g, a in zip(GEARS, accel[k]):
                     w.write(itf.imu_topic(g), raw[itf.imu_topic(g)].encode(t_ns, (a,)), t_ns)
-                sample_row[N_STATE:] = result.rows[k, N_STATE:]
-            struts = [raw[itf.strut_topic(g)].encode(t_ns, (
-                sig[f'{g}_strut_m'], sig[f'{g}_strut_rate_m_per_s'], prev_force[i]))
-                for i, g in enumerate(GEARS)]
-            answers = ()
-            if replay is not None:
-                answers = replay.answer(t_ns, result.rows, k, accel)
-                for i, (command, _) in enumerate(answers):
-                    if command != result.valve_command_m[k, i]:
-                        raise ValueError(
-                            f'write_offline_mcap: the controllers of this law command '
-                            f'{command!r} m at step {k} ({GEARS[i]}), the run '
-                            f'{result.valve_command_m[k, i]!r} m: pass the run\'s law')
             for i, g in enumerate(GEARS):
-                w.write(itf.strut_topic(g), struts[i], t_ns)
+                w.write(itf.strut_topic(g), raw[itf.strut_topic(g)].encode(t_ns, (
+                    sig[f'{g}_strut_m'], sig[f'{g}_strut_rate_m_per_s'], prev_force[i])), t_ns)
                 w.write(itf.valve_topic(g), raw[itf.valve_topic(g)].encode(
                     t_ns, (result.valve_command_m[k, i],)), t_ns)
-                if answers:
+                if answers is not None:
                     w.write(itf.controller_state_topic(g),
-                            states[i].encode(t_ns, answers[i][1]), t_ns)
-            state, accel = itf.airframe_raw(t_ns, sig)
-            w.write(itf.AIRFRAME_STATE, state, t_ns)
-            w.write(itf.AIRFRAME_ACCEL, accel, t_ns)
+                            layouts[i].encode(t_ns, answers[k][i]), t_ns)
+            state_raw, accel_raw = itf.airframe_raw(t_ns, sig)
+            w.write(itf.AIRFRAME_STATE, state_raw, t_ns)
+            w.write(itf.AIRFRAME_ACCEL, accel_raw, t_ns)
             prev_force = [sig[f'{g}_active_force_n'] for g in GEARS]
         counts = dict(w.counts)
         w.add_metadata('gear_hil.counts', {'expected_steps': str(config.n_steps),

@@ -53,7 +53,7 @@ def run(tmp_path_factory):
 
 def test_load_run_returns_every_step_topic_in_contract_order(run):
     arrays = run['arrays']
-    assert list(arrays) == list(topics.STEP_TOPICS)
+    assert list(arrays) == list(topics.step_topics(state=True))  # no IMU in a PID run
     n = run['cfg'].n_steps
     expected = np.arange(n, dtype=np.int64) * 1_000_000
     for topic, a in arrays.items():
@@ -206,9 +206,14 @@ def test_run_has_named_signals_equal_to_the_simulator(run, assert_close):
     loaded = analysis.load(run['path'])
     sig, n = run['sig'], run['cfg'].n_steps
     assert loaded.finished and loaded.path == run['path']
-    # Every signal but the airframe IMU's, which a PID run does not record.
+    # Every signal but the airframe IMU's, which a PID run does not record, and each term of
+    # each gear's controller state (v1.2).
+    from gear_control.pid import PID_TERMS
+    from gear_control.state import SAFETY_TERMS
+
+    state = {analysis.controller_signal(g, t) for g in GEARS for t in PID_TERMS + SAFETY_TERMS}
     assert set(loaded.signals) == {n for n in analysis.SIGNALS
-                                   if not n.startswith('attachment_accel.')}
+                                   if not n.startswith('attachment_accel.')} | state
     for name, ref in (('bounce_accel', 'bounce_accel_m_per_s2'), ('roll_disp', 'roll_rad'),
                       ('pitch_vel', 'pitch_velocity_rad_per_s'),
                       ('strut_travel.left_main', 'left_main_strut_m'),
@@ -375,3 +380,47 @@ def test_missing_path(tmp_path):
     with pytest.raises(analysis.RunNotFoundError, match='no such file'):
         analysis.load_run(tmp_path / 'nope.mcap')
     assert issubclass(analysis.RunNotFoundError, (GearHilError, FileNotFoundError))
+
+
+# --------------------------------------------------------------------------- controller state
+
+def test_controller_state_signals_and_their_statistics(run):
+    loaded = analysis.load(run['path'])
+    sig, settle = run['sig'], SETTLE_S
+    error = loaded[analysis.controller_signal('left_main', 'error_m')]
+    assert error.unit == 'm' and len(error) == run['cfg'].n_steps
+    np.testing.assert_allclose(error.values, -sig['left_main_strut_m'], rtol=0, atol=1e-15)
+    assert loaded[analysis.controller_signal('nose', 'saturated')].unit == '1'
+    table = analysis.analyze(loaded)
+    assert set(table.controller) == set(GEARS)
+    for i, g in enumerate(GEARS):
+        row = table.controller[g]
+        keep = slice(int(round(settle / 1e-3)), None)
+        s = sig[f'{g}_strut_m'][keep]
+        # RMS error = RMS strut travel (r = 0): what the statistics table says, to round-off.
+        assert row['rms.error_m'] == pytest.approx(table.stats[f'strut_travel.{g}'].rms,
+                                                   rel=1e-12)
+        assert row['rms.error_m'] == pytest.approx(np.sqrt(np.mean(s ** 2)), rel=1e-12)
+        cmd = run['res'].valve_command_m[keep, i]
+        assert row['rms.command_m'] == pytest.approx(np.sqrt(np.mean(cmd ** 2)), rel=1e-12)
+        assert row['samples'] == len(s) and row['safe_position_share'] == 0.0
+        sat = loaded[analysis.controller_signal(g, 'saturated')].after(settle).values
+        assert row['saturated_share'] == np.mean(sat == 1.0)
+    assert 0.0 < table.controller['left_main']['saturated_share'] < 1.0  # the mains clip
+
+
+def test_load_with_signals_reads_the_controller_state_only_when_asked(run):
+    few = analysis.load(run['path'], signals=analysis.RESPONSES.values())
+    assert not any(n.startswith('controller_state.') for n in few.signals)
+    assert analysis.analyze(few).controller == {}
+    more = analysis.load(run['path'], signals=analysis.RESPONSES.values(),
+                         controller_state=True)
+    assert set(analysis.analyze(more).controller) == set(GEARS)
+
+
+@pytest.mark.parametrize('term, unit', [('error_m', 'm'), ('force_demand_n', 'N'),
+                                        ('velocity_estimate_m_per_s', 'm/s'),
+                                        ('saturated', '1'), ('command_a', 'A'),
+                                        ('gain_n_s_per_m', 'N s/m'), ('accel_m_per_s2', 'm/s^2')])
+def test_term_units_come_from_the_si_suffix(term, unit):
+    assert analysis.term_unit(term) == unit

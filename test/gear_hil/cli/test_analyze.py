@@ -40,7 +40,7 @@ def test_json_has_simulates_keys_and_values(cli, simulated):
     doc = json.loads(out)
     assert set(sim) - {'stability'} <= set(doc)  # the model's loop check: simulate only
     assert set(doc) == {'rms', 'units', 'config', 'peak', 'crest', 'psd_peak_hz', 'iso2631',
-                        'analysis'}
+                        'controller_state', 'analysis'}
     assert doc['units'] == sim['units']
     assert set(doc['rms']) == set(sim['rms'])
     for key, value in doc['rms'].items():
@@ -65,6 +65,16 @@ def test_json_has_simulates_keys_and_values(cli, simulated):
         'bounce_accel': 'Wk', 'pitch_accel': 'We', 'roll_accel': 'We'}
     assert iso['bounce_accel']['units']['vdv'] == 'm/s^1.75'
     assert 0 < iso['bounce_accel']['rms'] < doc['rms']['bounce_accel']
+    # Each gear's controller state (contract v1.2): RMS of each PID term, its units, shares.
+    state = doc['controller_state']
+    assert set(state) == set(doc['rms']['strut_travel'])
+    for g, gear_state in state.items():
+        assert gear_state['samples'] == 1000
+        assert gear_state['rms']['error_m'] == pytest.approx(doc['rms']['strut_travel'][g],
+                                                             rel=1e-12)  # e = -s
+        assert gear_state['units']['p_term_m'] == 'm' and gear_state['units']['saturated'] == '1'
+        assert 0.0 <= gear_state['saturated_share'] <= 1.0
+        assert gear_state['safe_position_share'] == 0.0
 
 
 def test_settle_flag_changes_the_window(cli, simulated):

@@ -58,6 +58,26 @@ def test_table_values_are_rms_table_of_each_file(runs):
     assert pas['bounce_accel'] != act['bounce_accel']  # the active gear does something
 
 
+def test_the_page_has_each_runs_controller_state(runs):
+    from gear_hil.analysis.signals import analyze, load
+
+    text = (runs['out'] / MARKDOWN_NAME).read_text(encoding='utf-8')
+    assert '## Controller state' in text
+    rows = re.findall(r'^\| (passive|active) \| (nose|left_main|right_main) \| (.+) \|$', text,
+                      re.M)
+    assert [(r[0], r[1]) for r in rows] == [(run, g) for run in ('passive', 'active')
+                                            for g in ('nose', 'left_main', 'right_main')]
+    active = analyze(load(runs['active']), 1.0).controller
+    for run, gear, cells in rows:
+        saturated, safe, terms = cells.split(' | ')
+        if run == 'passive':  # the passive gear: the safety layer's neutral valve each step
+            assert safe == '100.0 %' and 'error_m nan m' in terms
+        else:
+            assert safe == '0.0 %'
+            assert saturated == f"{100 * active[gear]['saturated_share']:.1f} %"
+            assert f"error_m {active[gear]['rms.error_m']:.4g} m" in terms
+
+
 def test_every_figure_is_a_valid_png_referenced_by_the_page(runs, png_size):
     text = (runs['out'] / MARKDOWN_NAME).read_text(encoding='utf-8')
     files = sorted(p.stem for p in runs['out'].glob('*.png'))

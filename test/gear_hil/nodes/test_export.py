@@ -73,7 +73,8 @@ def test_the_run_is_non_trivial(run):
 
 def test_returned_counts(run):
     n = run['cfg'].n_steps
-    assert run['counts'] == {**{t: n for t in topics.STEP_TOPICS}, topics.DIAGNOSTICS: 0}
+    assert run['counts'] == {**{t: n for t in topics.step_topics(state=True)},
+                             topics.DIAGNOSTICS: 0}
     assert run['rec'].counts == run['counts']
 
 
@@ -81,8 +82,8 @@ def test_file_is_a_finished_ros2_recording_of_every_contract_topic(run):
     rec = run['rec']
     assert rec.finished
     assert rec.profile == 'ros2'
-    assert list(rec.topics) == list(topics.recorded_topics())
-    for topic in topics.recorded_topics():
+    assert list(rec.topics) == list(topics.recorded_topics(state=True))
+    for topic in topics.recorded_topics(state=True):
         type_name = topics.TOPICS[topic]
         assert rec[topic].type_name == type_name
         assert rec[topic].message_encoding == 'cdr'
@@ -91,7 +92,7 @@ def test_file_is_a_finished_ros2_recording_of_every_contract_topic(run):
 def test_every_step_topic_has_one_message_per_step_stamped_k_dt(run):
     n = run['cfg'].n_steps
     expected = np.arange(n, dtype=np.int64) * 1_000_000  # dt = 1 ms
-    for topic in topics.STEP_TOPICS:
+    for topic in topics.step_topics(state=True):
         rec = run['rec'][topic]
         assert len(rec) == n, topic
         assert np.array_equal(rec.log_time_ns, expected), topic
@@ -109,11 +110,11 @@ def test_metadata(run):
     gh = meta['gear_hil']
     assert json.loads(gh['config']) == run['cfg'].to_dict()
     assert gh['version'] == __version__
-    assert gh['interface_version'] == '1.1'
+    assert gh['interface_version'] == '1.2'
     assert gh['timing'] == 'offline'
     counts = meta['gear_hil.counts']
     assert counts['expected_steps'] == '600'
-    assert {t: int(counts[t]) for t in topics.recorded_topics()} == run['counts']
+    assert {t: int(counts[t]) for t in topics.recorded_topics(state=True)} == run['counts']
 
 
 def test_runway_messages(run, assert_close):
@@ -166,7 +167,7 @@ def test_rosbags_reads_the_file_with_the_same_values(run, assert_close):
     with AnyReader([Path(run['path'])]) as reader:
         conns = {c.topic: c for c in reader.connections}
         assert {t: c.msgtype for t, c in conns.items()} == {
-            t: topics.TOPICS[t] for t in topics.recorded_topics()}
+            t: topics.TOPICS[t] for t in topics.recorded_topics(state=True)}
         assert {t: c.msgcount for t, c in conns.items()} == run['counts']
         for topic, conn in conns.items():
             (qos,) = conn.ext.offered_qos_profiles
@@ -279,9 +280,9 @@ def test_with_the_imu_the_file_holds_each_gears_imu_sample_as_the_plant_publishe
     spec = load_law('compensated-skyhook')
     res = simulate(cfg, keep=True, law=LawSetup(spec, spec.params()))
     path = tmp_path / 'imu.mcap'
-    counts = write_offline_mcap(path, cfg, res, imu=True)
+    counts = write_offline_mcap(path, cfg, res, imu=True, law=LawSetup(spec, spec.params()))
     n = cfg.n_steps
-    assert list(read_run(path).topics) == list(topics.recorded_topics(imu=True))
+    assert list(read_run(path).topics) == list(topics.recorded_topics(imu=True, state=True))
     assert all(counts[t] == n for t in topics.IMU_TOPICS)
     # The plant stepped again with the run's commands: its IMU reading at each t_k.
     plant, runway = AirframePlant(cfg.plant, cfg.dt_s), res.signals
@@ -308,3 +309,63 @@ def test_with_the_imu_the_file_holds_each_gears_imu_sample_as_the_plant_publishe
     assert msgs[5].linear_acceleration.z == arrays['/gear/left_main/imu'][
         'linear_acceleration'][5, 2]
     assert msgs[5].orientation_covariance[0] == -1.0
+
+
+# -- controller state (contract v1.2) ---------------------------------------------------------
+
+@pytest.mark.parametrize('i, gear', list(enumerate(GEARS)))
+def test_controller_state_is_the_pids_terms_and_the_command_it_sent(run, i, gear):
+    from gear_control.pid import PID_TERMS
+    from gear_control.state import SAFETY_TERMS
+
+    msgs = run['rec'].decode(topics.controller_state_topic(gear))
+    names = PID_TERMS + SAFETY_TERMS
+    assert all(tuple(m.name) == names for m in msgs)
+    assert all(len(m.velocity) == len(m.effort) == 0 for m in msgs)
+    v = np.array([m.position for m in msgs])
+    col = {n: v[:, j] for j, n in enumerate(names)}
+    np.testing.assert_array_equal(col['command_m'], run['res'].valve_command_m[:, i])
+    np.testing.assert_array_equal(col['output_m'], col['command_m'])
+    assert np.all(col['safe_position'] == 0.0) and np.all(col['reference_m'] == 0.0)
+    # e = r - s of the sample the controller read: the strut signal, to round-off.
+    np.testing.assert_allclose(col['error_m'], -run['sig'][f'{gear}_strut_m'], rtol=0,
+                               atol=1e-15)  # the stroke is ~1e-3 m
+    np.testing.assert_allclose(col['p_term_m'] + col['i_term_m'] + col['d_term_m'],
+                               col['unsaturated_m'], rtol=1e-12, atol=1e-18)
+    assert set(np.unique(col['saturated'])) <= {0.0, 1.0}
+
+
+def test_a_law_s_controller_state_and_a_passive_run_s(tmp_path):
+    from gear_control.laws import LawSetup, load_law
+    from gear_control.state import SAFETY_TERMS
+    from gear_hil.sim.lqr import TERMS
+
+    cfg = _config(duration_s=0.05, settle_s=0.0)
+    spec = load_law('lqr')
+    law = LawSetup(spec, spec.params())
+    res = simulate(cfg, keep=True, law=law)
+    path = tmp_path / 'lqr.mcap'
+    write_offline_mcap(path, cfg, res, law=law)
+    msgs = read_run(path).decode(topics.controller_state_topic('nose'))
+    assert [tuple(m.name) for m in msgs] == [TERMS + SAFETY_TERMS] * 50
+    assert [m.position[-2] for m in msgs] == list(res.valve_command_m[:, 0])
+    passive = _config(mode='passive', duration_s=0.05, settle_s=0.0)
+    path = tmp_path / 'passive.mcap'
+    write_offline_mcap(path, passive, simulate(passive, keep=True))
+    for m in read_run(path).decode(topics.controller_state_topic('right_main')):
+        assert np.isnan(m.position[:-2]).all() and list(m.position[-2:]) == [0.0, 1.0]
+
+
+def test_another_laws_run_is_refused_before_anything_is_written(tmp_path):
+    from gear_control.laws import LawSetup, load_law
+
+    cfg = _config(duration_s=0.05, settle_s=0.0)
+    spec = load_law('skyhook')
+    res = simulate(cfg, keep=True, law=LawSetup(spec, spec.params()))
+    path = tmp_path / 'wrong.mcap'
+    with pytest.raises(ValueError, match="at step 1 .*pass the run.s law"):
+        write_offline_mcap(path, cfg, res)  # the PID's controllers would not command that
+    assert not path.exists()
+    counts = write_offline_mcap(path, cfg, res, state=False)  # no state: nothing to check
+    assert not set(counts) & set(topics.CONTROLLER_STATE_TOPICS)
+    assert list(read_run(path).topics) == list(topics.recorded_topics())
