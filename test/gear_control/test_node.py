@@ -18,7 +18,9 @@ import math
 
 from gear_control.node import PidNode
 from gear_control.params import ControllerParams, MAIN_GAINS, NOSE_GAINS
-from gear_control.pid import DiscretePid
+from gear_control.law import StrutSample
+from gear_control.pid import DiscretePid, PID_TERMS, PidLaw
+from gear_control.state import SAFETY_TERMS
 from gear_hil.base.errors import ParameterError
 from gear_hil.contract import messages as itf
 from gear_hil.contract.topics import SAFE_VALVE_M
@@ -28,20 +30,23 @@ DT = 0.001
 
 
 class StrutPeer:
-    """Publishes strut samples of one gear and collects the valve commands."""
+    """Publishes strut samples of one gear; collects the valve commands and controller state."""
 
     def __init__(self, ros, node):
         gear = self.gear = node.gear
         self.node = ros.peer(f'strut_peer_{gear}')
         self.pub = itf.publisher_factory(self.node, False)(itf.strut_topic(gear))
-        self.answers = []
-        itf.subscription_factory(self.node, False)(
-            itf.valve_topic(gear),
-            lambda m: self.answers.append((itf.from_stamp(m.header.stamp),
-                                           itf.valve_value(gear, m))))
+        self.answers, self.states = [], []
+        sub = itf.subscription_factory(self.node, False)
+        sub(itf.valve_topic(gear), lambda m: self.answers.append((itf.from_stamp(m.header.stamp),
+                                                                 itf.valve_value(gear, m))))
+        sub(itf.controller_state_topic(gear), lambda m: self.states.append(
+            (itf.from_stamp(m.header.stamp), dict(zip(m.name, m.position)))))
         # Matched both ways (each writer knows its reader): nothing sent from now on is lost.
         assert ros.spin_until(lambda: self.pub.get_subscription_count() >= 1
-                              and node.pub_valve.get_subscription_count() >= 1)
+                              and node.pub_valve.get_subscription_count() >= 1
+                              and self.node.count_publishers(
+                                  itf.controller_state_topic(gear)) == (node.state is not None))
 
     def send(self, k, s):
         """Publish s(t_k)."""
@@ -65,6 +70,14 @@ def test_each_sample_gets_one_command_equal_to_the_offline_pid(ros):
     assert peer.answers == expected
     assert any(abs(v) == ControllerParams().left_main.output_limit_m for _, v in expected)
     assert node.answered == len(s) and node.duplicates == 0
+    # Its controller state (contract v1.2): the PID's terms with each command, same stamp.
+    assert ros.spin_until(lambda: len(peer.states) >= len(s))
+    law = PidLaw(ControllerParams().left_main, DT)
+    for (t_ns, state), (t_cmd, command), s_k in zip(peer.states, peer.answers, s):
+        law.update(StrutSample(t_ns, s_k, 0.0, 0.0))
+        assert t_ns == t_cmd and tuple(state) == PID_TERMS + SAFETY_TERMS
+        assert state == {**{n: float(v) for n, v in law.terms().items()},
+                         'command_m': command, 'safe_position': 0.0}
 
 
 def test_a_duplicate_stamp_is_not_answered_and_leaves_the_state_alone(ros):
@@ -84,12 +97,14 @@ def test_a_duplicate_stamp_is_not_answered_and_leaves_the_state_alone(ros):
 
 
 def test_passive_answers_neutral(ros):
-    node = ros.build(PidNode, gear='right_main', passive=True)
+    node = ros.build(PidNode, gear='right_main', passive=True, publish_state=False)
+    assert node.state is None  # no controller state publisher (the peer checks the graph)
     peer = StrutPeer(ros, node)
     for k in range(5):
         peer.send(k, 0.003 * (k + 1))
     assert ros.spin_until(lambda: len(peer.answers) >= 5)
     assert peer.answers == [(itf.step_time_ns(k, DT), 0.0) for k in range(5)]
+    assert peer.states == []
 
 
 def test_gear_defaults_follow_the_gear(ros):
@@ -166,6 +181,10 @@ def test_a_nan_sample_is_answered_safe_reported_and_control_resumes(ros):
     fresh = DiscretePid(ControllerParams().nose, DT)
     after = [fresh.update(x) for x in s[8:]]
     assert [v for _, v in peer.answers] == before + [SAFE_VALVE_M] * 3 + after
+    assert ros.spin_until(lambda: len(peer.states) >= 11)
+    assert [st['safe_position'] for _, st in peer.states] == [0.0] * 5 + [1.0] * 3 + [0.0] * 3
+    assert all(math.isnan(st['error_m']) for _, st in peer.states[5:8])  # the law did not run
+    assert [st['command_m'] for _, st in peer.states] == [v for _, v in peer.answers]
     assert peer.levels() == [(itf.ERROR, 'bad_sample'), (itf.OK, 'running')]
     assert peer.statuses[0][2]['bad_samples'] == '1'
     assert peer.statuses[1][2]['resumed'] == '1' and peer.statuses[1][2]['fault'] == 'none'

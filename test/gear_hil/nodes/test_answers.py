@@ -93,3 +93,38 @@ def test_the_plants_last_status_ends_the_data():
     assert safe.ends == [500]
     end_of_run(safe, DiagnosticArray(status=[other]))
     assert safe.ends == [500]
+
+
+def test_the_controller_state_goes_out_with_each_command_and_only_then():
+    from gear_control.pid import PidLaw
+    from gear_control.params import ControllerParams
+    from gear_control.safety import SafeController, SafetyParams
+    from gear_hil.nodes.answers import state_publisher
+
+    class _Node:
+        class cfg:  # noqa: N801 (a node's parameters, as the nodes keep them)
+            realtime = False
+
+        def __init__(self):
+            self.pubs = {}
+
+        def create_publisher(self, msg_type, topic, qos, **kwargs):
+            self.pubs[topic] = (_Pub(), qos)
+            return self.pubs[topic][0]
+
+    safe = SafeController(PidLaw(ControllerParams().nose, 0.001), SafetyParams(), dt_s=0.001,
+                          limit_m=0.001)
+    node = _Node()
+    assert state_publisher(node, 'nose', safe, False) is None and node.pubs == {}
+    state = state_publisher(node, 'nose', safe, True)
+    pub, qos = node.pubs['/gear/nose/controller_state']
+    assert qos is itf.LOCKSTEP_QOS
+    d = safe.sample(7_000_000, 1e-3, 0.0, 0)
+    answer(d, safe, _Pub(), itf.RAW[itf.valve_topic('nose')], _Pub(), 'pid_node/nose',
+           dict, _Log(), state=state)
+    answer(Decision(OK, None, 8_000_000), safe, _Pub(), itf.RAW[itf.valve_topic('nose')],
+           _Pub(), 'pid_node/nose', dict, _Log(), state=state)  # no command: no state
+    (data,) = pub.sent
+    t_ns, values = itf.controller_state_raw('nose', (*safe.law.terms(), 'command_m',
+                                                     'safe_position')).decode(data)
+    assert t_ns == 7_000_000 and values[-2:] == (d.command_m, 0.0)

@@ -37,17 +37,22 @@ class Plant:
         self.strut = [pub(itf.strut_topic(g)) for g in GEARS]
         self.imu = [pub(itf.imu_topic(g)) for g in GEARS] if imu else []
         self.answers = {g: [] for g in GEARS}
+        self.states = {g: [] for g in GEARS}
         self.diag = []
         sub = itf.subscription_factory(self.node, False)
         for g in GEARS:
             sub(itf.valve_topic(g), lambda m, g=g: self.answers[g].append(
                 (itf.from_stamp(m.header.stamp), itf.valve_value(g, m))))
+            sub(itf.controller_state_topic(g), lambda m, g=g: self.states[g].append(
+                (itf.from_stamp(m.header.stamp), dict(zip(m.name, m.position)))))
         sub(itf.DIAGNOSTICS, lambda m: self.diag.extend(m.status))
         assert ros.spin_until(lambda: all(p.get_subscription_count() >= 1
                                           for p in self.strut + self.imu)
                               and all(p.get_subscription_count() >= 1
                                       for p in node.pub_valve)
-                              and (not imu or min(f.publishers for f in node.imu) >= 1))
+                              and (not imu or min(f.publishers for f in node.imu) >= 1)
+                              and all(self.node.count_publishers(itf.controller_state_topic(g))
+                                      == 1 for g in GEARS))
 
     def send(self, k, values, rng):
         t = itf.step_time_ns(k, DT)
@@ -83,6 +88,20 @@ def test_one_node_answers_the_three_gears_as_the_law_offline(ros):
         assert [v for _, v in plant.answers[g]] == pytest.approx([v for _, v in want],
                                                                  rel=1e-12, abs=1e-18)
     assert node.safe.steps == 30 and node.steps.incomplete == 0
+    # Each gear's controller state (contract v1.2): its element of the law's terms.
+    from gear_control.skyhook import TERMS
+    from gear_control.state import SAFETY_TERMS
+
+    assert ros.spin_until(lambda: all(len(st) == 30 for st in plant.states.values()))
+    again = spec.build(spec.params(), DT)
+    for i, g in enumerate(GEARS):
+        for k, ((t_ns, state), (_, command)) in enumerate(zip(plant.states[g],
+                                                               plant.answers[g])):
+            again[g].update(StrutSample(t_ns, *_values(k)[i][:3], (_values(k)[i][3] + g0) - g0))
+            assert tuple(state) == TERMS + SAFETY_TERMS and t_ns == itf.step_time_ns(k, DT)
+            assert state['command_m'] == command and state['safe_position'] == 0.0
+            assert state['force_demand_n'] == pytest.approx(again[g].terms()['force_demand_n'],
+                                                            rel=1e-12, abs=1e-9)
 
 
 def test_in_real_time_without_the_imu_every_gear_commands_the_safe_position(ros):

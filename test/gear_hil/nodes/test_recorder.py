@@ -58,16 +58,19 @@ def message(topic, k):
             return itf.valve_msg(g, t, -0.0001 * k)
         if topic == itf.imu_topic(g):
             return itf.imu_msg(g, t, 0.01 * k)
+        if topic == itf.controller_state_topic(g):
+            return itf.controller_state_msg(g, t, ('error_m', 'command_m'),
+                                            (0.001 * k, -0.0001 * k))
     raise KeyError(topic)
 
 
 class Publisher:
     """A test peer publishing on every contract topic a recording holds."""
 
-    def __init__(self, ros, imu=False):
+    def __init__(self, ros, imu=False, state=False):
         self.node = ros.peer('recorder_peer')
         pub = itf.publisher_factory(self.node, False)
-        self.pubs = {topic: pub(topic) for topic in itf.recorded_topics(imu)}
+        self.pubs = {topic: pub(topic) for topic in itf.recorded_topics(imu, state)}
         assert ros.spin_until(lambda: all(p.get_subscription_count() >= 1
                                           for p in self.pubs.values()))
 
@@ -222,10 +225,12 @@ def test_bad_parameter_is_a_parameter_error_naming_it(ros, tmp_path, name, value
     assert info.value.field == name
 
 
-def test_told_of_the_imu_the_recorder_waits_for_its_topics_and_counts_them(ros, tmp_path):
+def test_told_of_the_imu_and_the_controller_state_the_recorder_waits_for_them(ros, tmp_path):
     path = tmp_path / 'imu.mcap'
-    node = ros.build(KeepingRecorder, output_path=str(path), expected_steps=N, imu=True)
-    peer = Publisher(ros, imu=True)  # matched on the IMU topics too: they are step topics
+    node = ros.build(KeepingRecorder, output_path=str(path), expected_steps=N, imu=True,
+                     controller_state=True)
+    # Matched on the IMU and controller state topics too: they are step topics then.
+    peer = Publisher(ros, imu=True, state=True)
     for k in range(N):
         for topic in itf.STEP_TOPICS:
             peer.send(topic, k)
@@ -234,9 +239,20 @@ def test_told_of_the_imu_the_recorder_waits_for_its_topics_and_counts_them(ros, 
     for k in range(N):
         for topic in itf.IMU_TOPICS:
             peer.send(topic, k)
+    assert ros.spin_until(lambda: all(node.writer.counts[t] == N for t in itf.IMU_TOPICS))
+    assert not node.done.done()  # nor the controller state
+    for k in range(N):
+        for topic in itf.CONTROLLER_STATE_TOPICS:
+            peer.send(topic, k)
     assert ros.spin_until(lambda: node.done.done())
     node.close()
     run = read_run(path)
-    assert list(run.topics) == list(itf.recorded_topics(imu=True))
-    assert all(run.counts[t] == N for t in itf.IMU_TOPICS)
+    assert list(run.topics) == list(itf.recorded_topics(imu=True, state=True))
+    assert all(run.counts[t] == N for t in itf.IMU_TOPICS + itf.CONTROLLER_STATE_TOPICS)
     assert run['/gear/nose/imu'].type_name == 'sensor_msgs/msg/Imu'
+    state = run['/gear/left_main/controller_state']
+    assert state.type_name == 'sensor_msgs/msg/JointState'
+    assert [list(m.position) for m in state.decode()] == [[0.001 * k, -0.0001 * k]
+                                                          for k in range(N)]
+    counts = run.metadata['gear_hil.counts']
+    assert all(counts[t] == str(N) for t in itf.CONTROLLER_STATE_TOPICS)

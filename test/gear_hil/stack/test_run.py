@@ -26,7 +26,7 @@ import time
 from gear_hil.analysis.signals import load_run
 from gear_hil.bag.reader import read_run
 from gear_hil.base.gears import GEARS
-from gear_hil.contract.topics import IMU_TOPICS, STEP_TOPICS
+from gear_hil.contract.topics import CONTROLLER_STATE_TOPICS, IMU_TOPICS, STEP_TOPICS
 import numpy as np
 import pytest
 
@@ -66,11 +66,20 @@ def lockstep_run(gear_hil_cli, tmp_path_factory):
     return proc, out
 
 
+def _assert_same_controller_state(out, offline):
+    """Each gear's controller state (v1.2) is the same bytes in lockstep and offline."""
+    a, b = read_run(out), read_run(offline)
+    for topic in CONTROLLER_STATE_TOPICS:
+        assert len(a[topic]) == len(b[topic]) == len(a['/clock']), topic
+        order = np.argsort(a[topic].log_time_ns, kind='stable')  # arrival order in a run
+        assert [a[topic].data[i] for i in order] == list(b[topic].data), topic
+
+
 def test_lockstep_run_exits_clean_and_loses_nothing(lockstep_run):
     proc, out = lockstep_run
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
-    for topic in STEP_TOPICS:
+    for topic in STEP_TOPICS + CONTROLLER_STATE_TOPICS:  # the controller state: v1.2
         assert doc['counts'][topic] == 1500, topic
     assert doc['counts']['/diagnostics'] > 0
     assert _alive_with(doc['log_dir']) == []
@@ -125,9 +134,9 @@ def test_lockstep_equals_the_offline_simulator(gear_hil_cli, lockstep_run, tmp_p
     sim = gear_hil_cli('simulate', *ARGS, '--out', str(offline), '--json')
     assert sim.returncode == 0, sim.stderr
     a, b = load_run(out), load_run(offline)
-    assert set(a) == set(b) == set(STEP_TOPICS)
+    assert set(a) == set(b) == set(STEP_TOPICS + CONTROLLER_STATE_TOPICS)
     compared = 0
-    for topic in STEP_TOPICS:
+    for topic in STEP_TOPICS + CONTROLLER_STATE_TOPICS:
         np.testing.assert_array_equal(a[topic].stamp_ns, b[topic].stamp_ns)
         for name, x in a[topic].fields.items():
             y = b[topic][name]
@@ -136,7 +145,8 @@ def test_lockstep_equals_the_offline_simulator(gear_hil_cli, lockstep_run, tmp_p
                 scale = np.abs(y).max()
                 assert np.abs(x - y).max() <= 1e-9 * max(scale, 1e-300), (topic, name)
                 compared += 1
-    assert compared == 19  # every non-empty field of every step topic
+    assert compared == 22  # every non-empty field of every step and controller state topic
+    _assert_same_controller_state(out, offline)
     dds, off = json.loads(proc.stdout)['rms'], json.loads(sim.stdout)['rms']
     for key, value in dds.items():
         if isinstance(value, dict):
@@ -820,6 +830,7 @@ def test_a_law_in_lockstep_equals_the_same_law_offline(gear_hil_cli, tmp_path, u
     assert cfg['law'] == controller and cfg['law_params'] == off['config']['law_params']
     a, b = load_run(out), load_run(offline)
     imu = controller == 'compensated-skyhook' and law_params is None
+    _assert_same_controller_state(out, offline)
     for topic in STEP_TOPICS + (IMU_TOPICS if imu else ()):
         np.testing.assert_array_equal(a[topic].stamp_ns, b[topic].stamp_ns)
         for name, x in a[topic].fields.items():
