@@ -65,6 +65,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--on-controller-loss', choices=['fail', 'passive'],
                         help='lockstep, a controller timed out: fail the run (default) or go on '
                         'with that gear passive')
+    parser.add_argument('--no-controller-state', dest='controller_state', action='store_false',
+                        help='the controllers do not publish /gear/<gear>/controller_state '
+                        '(their publish_state) and it is not recorded: 3 messages less a step')
     add_runway_source(parser)
     add_controller_options(parser)
 
@@ -117,7 +120,8 @@ def main(args: argparse.Namespace) -> int:
                                   profile=runway.profile if runway is not None else None,
                                   runway_source=source, scenario=scenario,
                                   plant_options=plant_options, cpu_layout=args.cpu_layout,
-                                  cpu_dma_latency_us=args.cpu_dma_latency_us, law=law)
+                                  cpu_dma_latency_us=args.cpu_dma_latency_us, law=law,
+                                  controller_state=args.controller_state)
     failed = outcome.failures()
     for line in failed:
         print(line, file=sys.stderr)

@@ -147,7 +147,8 @@ def controller_names(params: dict) -> list[str]:
 
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
                     run_config: dict, plant_options: dict | None = None,
-                    cpus: dict[str, str] | None = None, law: LawSetup | None = None) -> dict:
+                    cpus: dict[str, str] | None = None, law: LawSetup | None = None,
+                    controller_state: bool = True) -> dict:
     """Return the ROS params file of every node, built from one run configuration.
 
     ``plant_options``: more PlantNodeParams fields (e.g. ``controller_timeout_s``,
@@ -155,6 +156,8 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
     :func:`gear_hil.base.cpus.layout` (each node's ``cpu_affinity``); None or ``{}`` pins nothing.
     ``law``: the controllers' law (None: the PID of ``config.controller``), its name as
     ``controller`` and each gear's parameters under ``law`` (gear_hil.nodes.law_params).
+    ``controller_state``: the controllers publish their state (contract v1.2, their
+    ``publish_state``) and the recorder records it; False turns both off.
     """
     from gear_hil.base.params import from_mapping
     from gear_hil.contract.node_params import (ControllerNodeParams, PidNodeParams,
@@ -168,11 +171,10 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
         'runway_node': RunwayNodeParams(runway=config.runway, duration_s=config.duration_s,
                                         wheelbase_m=config.plant.airframe.wheelbase_m,
                                         **common),
-        # The controllers publish their state (contract v1.2; publish_state's default).
-        'recorder_node': RecorderParams(output_path=str(out_path), realtime=realtime,
+            'recorder_node': RecorderParams(output_path=str(out_path), realtime=realtime,
                                         expected_steps=0 if realtime else config.n_steps,
                                         run_config_json=json.dumps(run_config),
-                                        controller_state=True),
+                                        controller_state=controller_state),
     }
     central, imu, _ = run_shape(config, law)
     if imu:  # contract v1.1: a law that needs the airframe IMU
@@ -182,14 +184,13 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
     # A law's commands are clipped to the valve's travel, as offline (the PID's to its own
     # output limit).
     limit = config.plant.actuator.spool_limit_m
+    own = {'passive': passive, 'publish_state': controller_state, **common}
     if central:  # one node for the three gears (gear_hil.nodes.central)
-        params['central_controller'] = ControllerNodeParams(passive=passive,
-                                                            command_limit_m=limit, **common)
+        params['central_controller'] = ControllerNodeParams(command_limit_m=limit, **own)
     for g in GEARS if not central else ():
-        params[f'pid_{g}'] = (PidNodeParams(pid=getattr(config.controller, g), passive=passive,
-                                            **common) if law is None else
-                              ControllerNodeParams(passive=passive, command_limit_m=limit,
-                                                   **common))
+        params[f'pid_{g}'] = (PidNodeParams(pid=getattr(config.controller, g), **own)
+                              if law is None else
+                              ControllerNodeParams(command_limit_m=limit, **own))
     if cpus:
         params = {name: p.replace(cpu_affinity=cpus['loop' if name in LOOP_NODES else 'other'])
                   for name, p in params.items()}
@@ -234,7 +235,7 @@ class DistributedRun:
                  profile=None, runway_source: dict | None = None,
                  scenario=None, plant_options: dict | None = None,
                  cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
-                 law: LawSetup | None = None):
+                 law: LawSetup | None = None, controller_state: bool = True):
         out_path = Path(out_path)
         run_config = {**config.to_dict(), 'n_steps': config.n_steps, 'realtime': realtime,
                       'versions': versions(), 'git_commit': git_commit()}
@@ -249,7 +250,7 @@ class DistributedRun:
         plant_options = {**(plant_options or {}), 'cpu_dma_latency_us': cpu_dma_latency_us}
         log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-'))
         params = node_parameters(config, realtime, out_path, run_config, plant_options, cpus,
-                                 law)
+                                 law, controller_state)
         if profile is not None:
             from runway_gen import write_profile_csv
 
@@ -509,7 +510,7 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                     profile=None, runway_source: dict | None = None,
                     scenario=None, plant_options: dict | None = None,
                     cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
-                    law: LawSetup | None = None) -> RunOutcome:
+                    law: LawSetup | None = None, controller_state: bool = True) -> RunOutcome:
     """Start the six processes, run the scenario, stop everything; never raises on a child.
 
     ``profile`` (a runway_gen.Profile) replaces the random runway: it is written to the
@@ -520,13 +521,15 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     the processes on the CPUs this process may use (gear_hil.base.cpus: ``none``, or ``split``,
     the control loop on a CPU of its own); the plant holds ``cpu_dma_latency_us`` (PM QoS; -1,
     the default: none) while it runs. ``law`` replaces the controllers' PID by another law
-    (gear_control.laws). One :class:`DistributedRun`, from start to stop.
+    (gear_control.laws). ``controller_state`` False: no controller state is published or
+    recorded (contract v1.2, on by default). One :class:`DistributedRun`, from start to stop.
     """
     with DistributedRun(config, out_path, realtime=realtime, domain_id=domain_id,
                         timeout_s=timeout_s, progress=progress, profile=profile,
                         runway_source=runway_source, scenario=scenario,
                         plant_options=plant_options, cpu_layout=cpu_layout,
-                        cpu_dma_latency_us=cpu_dma_latency_us, law=law) as run:
+                        cpu_dma_latency_us=cpu_dma_latency_us, law=law,
+                        controller_state=controller_state) as run:
         run.wait()
     return run.outcome
 

@@ -291,6 +291,24 @@ def test_a_law_that_needs_the_imu_turns_it_on_at_the_plant_and_the_recorder(data
     assert pid['recorder_node']['ros__parameters']['imu'] is False
 
 
+@pytest.mark.parametrize('controller', [None, 'lqr'])
+def test_the_controller_state_is_on_for_every_controller_and_the_recorder_unless_told(
+        controller):
+    from gear_control.laws import LawSetup, load_law
+    from gear_hil.sim.simulate import SimConfig
+    from gear_hil.stack.run import controller_names, node_parameters
+
+    law = None if controller is None else LawSetup(load_law(controller),
+                                                   load_law(controller).params())
+    for on in (True, False):
+        kw = {} if on else {'controller_state': False}
+        files = node_parameters(SimConfig(), False, Path('x.mcap'), {}, law=law, **kw)
+        names = controller_names(files)
+        assert len(names) == (1 if controller else 3)
+        assert all(files[n]['ros__parameters']['publish_state'] is on for n in names)
+        assert files['recorder_node']['ros__parameters']['controller_state'] is on
+
+
 def test_a_cpu_layout_reaches_every_node_and_the_fault_relay(tmp_path):
     from gear_hil.sim.simulate import SimConfig
     from gear_hil.stack.faults import Scenario
