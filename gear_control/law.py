@@ -88,7 +88,12 @@ class ControlLaw(Protocol):
         """Take the strut sample at t_k and return the spool command l_k (m)."""
 
     def terms(self) -> Mapping[str, Any]:
-        """Return the law's internal terms of the last update, SI units in their names."""
+        """Return the law's internal terms of the last update, SI units in their names.
+
+        Pure (asking changes nothing), the same keys at every call, before the first update
+        too: the controller state's names are fixed from them (gear_control.state). Optional:
+        a law without it runs the same.
+        """
 
 
 @dataclass(frozen=True)

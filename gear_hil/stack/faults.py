@@ -39,8 +39,9 @@ from typing import Any, Mapping
 
 from gear_hil.base.errors import ScenarioError
 from gear_hil.base.gears import GEARS
-from gear_hil.contract.topics import (AIRFRAME_STATE, DIAGNOSTICS, imu_topic, IMU_TOPICS,
-                                      RUNWAY, strut_topic, TOPICS, valve_topic)
+from gear_hil.contract.topics import (AIRFRAME_STATE, CONTROLLER_STATE_TOPICS, DIAGNOSTICS,
+                                      imu_topic, IMU_TOPICS, RUNWAY, strut_topic, TOPICS,
+                                      valve_topic)
 import numpy as np
 
 __all__ = ['CENTRAL', 'FAULT_PREFIX', 'IMU_FIELDS', 'MAX_TIME_S', 'NODES', 'NODE_ACTIONS',
@@ -76,6 +77,11 @@ _NODE_KEYS = {'node', 'action', 'at_s'}
 #: Largest start_s, end_s, delay_s and at_s (s): the longest run (SimConfig.duration_s's
 #: maximum in gear_hil/sim/simulate.py); every time then converts to int64 nanoseconds.
 MAX_TIME_S = 1e7
+
+
+#: Topics no fault can hit: the loop reads neither (a controller's state is its output for
+#: people and the recorder, contract v1.2).
+_UNFAULTABLE = (DIAGNOSTICS, *CONTROLLER_STATE_TOPICS)
 
 
 def in_topic(topic: str) -> str:
@@ -182,8 +188,8 @@ class TopicFault:
 
     def __post_init__(self) -> None:
         _strings(vars(self), ('topic', 'action', 'field'))
-        if self.topic not in TOPICS or self.topic == DIAGNOSTICS:
-            names = ', '.join(t for t in TOPICS if t != DIAGNOSTICS)
+        if self.topic not in TOPICS or self.topic in _UNFAULTABLE:
+            names = ', '.join(t for t in TOPICS if t not in _UNFAULTABLE)
             raise ScenarioError(f'unknown or unfaultable topic {self.topic!r} (expected one '
                                 f'of {names})', field='topic')
         _one_of(self.action, TOPIC_ACTIONS, 'topic action', 'action')

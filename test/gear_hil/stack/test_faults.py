@@ -115,6 +115,8 @@ BAD = [
     # (yaml, index, field, words in the message)
     ('faults: [{topic: /gear/tail/strut, action: drop, start_s: 1}]', 0, 'topic', 'unknown'),
     ('faults: [{topic: /diagnostics, action: drop, start_s: 1}]', 0, 'topic', 'unfaultable'),
+    ('faults: [{topic: /gear/nose/controller_state, action: drop, start_s: 1}]', 0, 'topic',
+     'unfaultable'),
     ('faults: [{topic: /clock, action: explode, start_s: 1}]', 0, 'action', 'explode'),
     ('faults: [{topic: /clock, action: drop, start_s: 1, colour: red}]', 0, 'colour',
      'unknown key'),
