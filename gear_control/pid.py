@@ -497,7 +497,7 @@ class PidLaw:
         return self.pid.update(sample.stroke_m)
 
     def terms(self) -> dict[str, float | np.ndarray]:
-        """Return the last update's terms (:data:`PID_TERMS`; spool metres, SI units).
+        """Return the last update's terms, :data:`PID_TERMS` (spool metres, SI units).
 
         The set point and error, the P, I and D terms (their sum is the unsaturated output
         up to rounding), the unsaturated and the clipped output, whether it was clipped, and

@@ -33,7 +33,7 @@ from gear_hil.contract import cdr
 from gear_hil.contract.errors import BadSample, LayoutError
 # The contract's names, re-exported: shells need this one module (see the docstring).
 from gear_hil.contract.topics import (AIRFRAME_ACCEL, AIRFRAME_STATE, check_gear,  # noqa: F401
-                                      CLOCK, CONTROLLER_STATE_TOPICS, controller_state_topic,
+                                      CLOCK, controller_state_topic, CONTROLLER_STATE_TOPICS,
                                       DIAGNOSTICS, ERROR, imu_accel, imu_frame,
                                       imu_specific_force, imu_topic, IMU_TOPICS, OK,
                                       recorded_topics, RUNWAY, STANDARD_GRAVITY_M_PER_S2,

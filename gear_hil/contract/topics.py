@@ -25,9 +25,9 @@ from gear_hil.base.steps import step_of, step_time_ns
 # The gear names and the step clock belong to the contract too (every topic and stamp uses
 # them); they are defined in gear_hil.base, where the cores read them.
 __all__ = ['AIRFRAME_ACCEL', 'AIRFRAME_STATE', 'CLOCK', 'CONTROLLER_STATE_TOPICS',
-           'DIAGNOSTICS', 'ERROR', 'GEARS', 'IMU_TOPICS', 'OK', 'RUNWAY', 'SAFE_VALVE_M', 'STANDARD_GRAVITY_M_PER_S2',
-           'STEP_TOPICS', 'TOPICS', 'VERSION', 'WARN', 'check_gear', 'imu_accel',
-           'recorded_topics', 'step_topics',
+           'DIAGNOSTICS', 'ERROR', 'GEARS', 'IMU_TOPICS', 'OK', 'RUNWAY', 'SAFE_VALVE_M',
+           'STANDARD_GRAVITY_M_PER_S2', 'STEP_TOPICS', 'TOPICS', 'VERSION', 'WARN',
+           'check_gear', 'imu_accel', 'recorded_topics', 'step_topics',
            'imu_frame', 'imu_specific_force', 'imu_topic', 'step_of', 'step_time_ns',
            'controller_state_topic', 'strut_topic', 'valve_topic']
 

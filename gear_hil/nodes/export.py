@@ -28,14 +28,14 @@ import json
 import math
 from pathlib import Path
 
-from gear_hil import __version__
-from gear_hil.bag.qos import qos_profiles_yaml
-from gear_hil.bag.writer import McapWriter
 from gear_control.central import CentralSafety
 from gear_control.laws import LawSetup
 from gear_control.pid import PidLaw
 from gear_control.safety import SafeController, SafetyParams
 from gear_control.state import ControllerState
+from gear_hil import __version__
+from gear_hil.bag.qos import qos_profiles_yaml
+from gear_hil.bag.writer import McapWriter
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
 from gear_hil.contract.topics import imu_accel, imu_specific_force
@@ -122,7 +122,8 @@ def _answers(config: SimConfig, result: SimResult, law: LawSetup | None, accel) 
             if command != result.valve_command_m[k, i]:
                 raise ValueError(f'write_offline_mcap: the controllers of this law command '
                                  f'{command!r} m at step {k} ({GEARS[i]}), the run '
-                                 f'{float(result.valve_command_m[k, i])!r} m: pass the run\'s law')
+                                 f'{float(result.valve_command_m[k, i])!r} m: pass the law '
+                                 'of the run')
         answers.append([values for _, values in step])
     layouts = [itf.controller_state_raw(g, st.names) for g, st in zip(GEARS, replay.states)]
     return layouts, answers

@@ -16,9 +16,9 @@
 
 import math
 
+from gear_control.law import StrutSample
 from gear_control.node import PidNode
 from gear_control.params import ControllerParams, MAIN_GAINS, NOSE_GAINS
-from gear_control.law import StrutSample
 from gear_control.pid import DiscretePid, PID_TERMS, PidLaw
 from gear_control.state import SAFETY_TERMS
 from gear_hil.base.errors import ParameterError

@@ -95,8 +95,8 @@ def test_one_node_answers_the_three_gears_as_the_law_offline(ros):
     assert ros.spin_until(lambda: all(len(st) == 30 for st in plant.states.values()))
     again = spec.build(spec.params(), DT)
     for i, g in enumerate(GEARS):
-        for k, ((t_ns, state), (_, command)) in enumerate(zip(plant.states[g],
-                                                               plant.answers[g])):
+        pairs = zip(plant.states[g], plant.answers[g])
+        for k, ((t_ns, state), (_, command)) in enumerate(pairs):
             again[g].update(StrutSample(t_ns, *_values(k)[i][:3], (_values(k)[i][3] + g0) - g0))
             assert tuple(state) == TERMS + SAFETY_TERMS and t_ns == itf.step_time_ns(k, DT)
             assert state['command_m'] == command and state['safe_position'] == 0.0

@@ -363,7 +363,7 @@ def test_another_laws_run_is_refused_before_anything_is_written(tmp_path):
     spec = load_law('skyhook')
     res = simulate(cfg, keep=True, law=LawSetup(spec, spec.params()))
     path = tmp_path / 'wrong.mcap'
-    with pytest.raises(ValueError, match="at step 1 .*pass the run.s law"):
+    with pytest.raises(ValueError, match='at step 1 .*pass the law of the run'):
         write_offline_mcap(path, cfg, res)  # the PID's controllers would not command that
     assert not path.exists()
     counts = write_offline_mcap(path, cfg, res, state=False)  # no state: nothing to check
