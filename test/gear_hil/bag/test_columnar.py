@@ -84,7 +84,8 @@ def _assert_equals_library(path, cols, topics=None):
 
 def test_every_topic_equals_the_library_decoder(recording):
     cols = read_columns(recording)
-    assert list(cols.topics) == list(itf.recorded_topics())  # order of registration
+    # In order of registration, the controller state (v1.2) too.
+    assert list(cols.topics) == list(itf.recorded_topics(state=True))
     _assert_equals_library(recording, cols)
     assert cols.finished and cols.profile == 'ros2'
     assert set(cols.metadata) == {'gear_hil', 'gear_hil.counts'}

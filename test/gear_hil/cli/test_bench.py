@@ -40,7 +40,8 @@ def test_bench_flag_checks_its_file(one_line_error, tmp_path):
 
 def test_bench_lines_report_the_message_count(simulated):
     lines = list(bench.bench_lines(str(simulated[0]), repeats=1, library_messages=100))
-    assert any('decode all 15,000 messages' in ln for ln in lines)  # 10 topics x 1500 steps
+    # 13 topics x 1500 steps: the 10 step topics and the controller state (v1.2)
+    assert any('decode all 19,500 messages' in ln for ln in lines)
     assert lines[2] == '| measurement | each repeat | best |'
     assert 'first 100 messages' in lines[-1]
 
