@@ -56,6 +56,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="initial time left out, s (default: the run's own settle_s, else 5)")
     p.add_argument('--partial', action='store_true',
                    help='analyse a recording without its footer (writer killed or file cut)')
+    p.add_argument('--no-controller-state', dest='controller_state', action='store_false',
+                   help='leave out the controller state topics (faster on a long recording)')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
@@ -192,7 +194,8 @@ def main(args: argparse.Namespace) -> int:
     if args.settle is not None and not (math.isfinite(args.settle) and args.settle >= 0):
         raise CommandLineError(f'--settle: must be a finite number >= 0, got {args.settle:g}')
     with progress_bar('analyze', args.quiet) as bar:
-        loaded, table = analyse(args.run, args.settle, args.partial, bar)
+        loaded, table = analyse(args.run, args.settle, args.partial, bar,
+                                args.controller_state)
     if args.json:
         print(json.dumps(document(loaded, table), indent=2, allow_nan=False))
     elif args.csv:

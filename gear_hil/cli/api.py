@@ -227,8 +227,11 @@ def flag_message(exc: ParameterError) -> str:
     return f'{flag}: {exc.reason}' if flag else str(exc)
 
 
-def analyse(path: str, settle_s: float | None, partial: bool, progress=None):
+def analyse(path: str, settle_s: float | None, partial: bool, progress=None,
+            controller_state: bool = True):
     """Load ``path`` for the table and analyse it; the checks of the command line.
+
+    ``controller_state``: read the controller state topics too (``Analysis.controller``).
 
     Returns
     -------
@@ -243,7 +246,8 @@ def analyse(path: str, settle_s: float | None, partial: bool, progress=None):
     from gear_hil.analysis.signals import analyze, load, RESPONSES
     from gear_hil.base.errors import RecordingFormatError
 
-    run = load(path, signals=RESPONSES.values(), controller_state=True, progress=progress)
+    run = load(path, signals=RESPONSES.values(), controller_state=controller_state,
+               progress=progress)
     if not run.finished and not partial:
         raise RecordingFormatError(
             f'{path}: the recording is unfinished (no MCAP footer: its writer was killed or '

@@ -77,6 +77,12 @@ def test_json_has_simulates_keys_and_values(cli, simulated):
         assert gear_state['safe_position_share'] == 0.0
 
 
+def test_no_controller_state_leaves_it_out(cli, simulated):
+    path, _ = simulated
+    code, out, _ = cli('analyze', path, '--json', '--no-controller-state')
+    assert code == 0 and json.loads(out)['controller_state'] == {}
+
+
 def test_settle_flag_changes_the_window(cli, simulated):
     path, _ = simulated
     _, out, _ = cli('analyze', path, '--json', '--settle', '0')
