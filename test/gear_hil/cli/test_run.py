@@ -40,6 +40,8 @@ def test_the_options_parse_to_the_run_defaults():
     assert (args.mode, args.cpu_layout, args.cpu_dma_latency_us) == ('active', 'none', -1)
     assert args.duration == 30.0 and args.settle == 5.0 and args.dt == 0.001
     assert args.profile is None and args.bump is None and not args.realtime
+    assert args.controller_state is True  # the controllers publish it (contract v1.2)
+    assert build_parser().parse_args(['run', '--no-controller-state']).controller_state is False
 
 
 @pytest.mark.parametrize('fault, law, needle', [
