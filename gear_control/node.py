@@ -33,7 +33,7 @@ from gear_control.safety import Decision, SafeController
 from gear_hil.base.errors import ParameterError
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.answers import answer, end_of_run, watch_imu
+from gear_hil.nodes.answers import answer, end_of_run, state_publisher, watch_imu
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_law
 from gear_hil.nodes.live_params import serve
@@ -66,6 +66,7 @@ class PidNode(Node):
         self.pub_valve = itf.publisher_factory(self, self.cfg.realtime)(itf.valve_topic(gear))
         self.pub_diag = itf.publisher_factory(self, self.cfg.realtime)(itf.DIAGNOSTICS)
         self.live = serve(self, self.law, [self.safe], self.pub_diag)  # ros2 param set
+        self.state = state_publisher(self, gear, self.safe, self.cfg.publish_state)  # v1.2
         sub = itf.subscription_factory(self, self.cfg.realtime, raw=True)
         self.imu = None
         if self.safe.needs_imu:  # contract v1.1: the IMU sample of each strut sample's stamp
@@ -126,7 +127,8 @@ class PidNode(Node):
 
     def _act(self, d: Decision) -> None:
         answer(d, self.safe, self.pub_valve, self.valve, self.pub_diag, self.status_name,
-               self._values, self.get_logger(), hardware_id=self.gear)
+               self._values, self.get_logger(), hardware_id=self.gear,
+               state=self.state)
 
 
 def main(args=None):

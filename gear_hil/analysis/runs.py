@@ -158,7 +158,7 @@ def read_recording(path: str | Path) -> Run:
     if not path.exists():  # a file, or a rosbag2 bag folder (load reads both)
         raise ReportError(f'{path}: no such file or directory')
     try:
-        run = load(path, signals=SIGNAL_OUTPUTS)
+        run = load(path, signals=SIGNAL_OUTPUTS, controller_state=True)
     except OSError as exc:
         raise ReportError(f'{path}: cannot read: {exc.strerror or exc}') from None
     missing = [t for t in TOPICS if t not in run.topics or len(run.topics[t].stamp_ns) == 0]

@@ -17,7 +17,9 @@
 RUN is an ``.mcap`` file or a rosbag2 directory. The JSON has the keys of ``gear-hil
 simulate --json`` (``rms``, ``units``, ``config``: the configuration stored in the
 recording) plus ``peak``, ``crest``, ``psd_peak_hz``, ``iso2631`` and ``analysis`` (what was
-read and how). CSV and markdown print one row per response. Also :func:`bench_lines`, the
+read and how), and ``controller_state`` (per gear: the RMS of each term of its controller
+state, the shares of samples saturated and at the safe position; contract v1.2, when
+recorded). CSV and markdown print one row per response. Also :func:`bench_lines`, the
 ``gear-hil bench --analysis FILE`` measurement.
 """
 
@@ -54,6 +56,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="initial time left out, s (default: the run's own settle_s, else 5)")
     p.add_argument('--partial', action='store_true',
                    help='analyse a recording without its footer (writer killed or file cut)')
+    p.add_argument('--no-controller-state', dest='controller_state', action='store_false',
+                   help='leave out the controller state topics (faster on a long recording)')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
@@ -84,6 +88,8 @@ def document(run, table) -> dict:
         'crest': clean(table.nested('crest')),
         'psd_peak_hz': clean(table.nested('psd_peak_hz')),
         'iso2631': iso,
+        'controller_state': {g: controller_state_doc(run, g, row)
+                             for g, row in table.controller.items()},
         'analysis': {
             'recording': str(run.path), 'finished': run.finished,
             'settle_s': table.settle_s, 'sample_rate_hz': _finite(table.fs_hz),
@@ -97,6 +103,17 @@ def document(run, table) -> dict:
             'decoders': {t: dict(d) for t, d in run.decoders.items()},
         },
     }
+
+
+def controller_state_doc(run, gear: str, row) -> dict:
+    """Return one gear's controller state statistics: ``rms`` and ``units`` per term, shares."""
+    from gear_hil.analysis.signals import controller_signal
+
+    terms = [k[4:] for k in row if k.startswith('rms.')]
+    return {'samples': row['samples'],
+            'rms': {t: _finite(row[f'rms.{t}']) for t in terms},
+            'units': {t: run.signals[controller_signal(gear, t)].unit for t in terms},
+            **{k: _finite(v) for k, v in row.items() if k.endswith('_share')}}
 
 
 def rows(run, table) -> list[dict]:
@@ -150,6 +167,13 @@ def text(run, table) -> str:
                          f'{units["vdv"]}]')
     else:
         lines.append(f'  ISO 2631-1: not computed ({table.comfort_note})')
+    for gear, row in table.controller.items():
+        doc = controller_state_doc(run, gear, row)
+        shares = ', '.join(f'{k} {_fmt(v)}' for k, v in doc.items() if k.endswith('_share'))
+        lines.append(f'  controller state {gear} ({shares}), rms:')
+        lines.append('    ' + ', '.join(f'{t} {_fmt(v)} {doc["units"][t]}'
+                                        for t, v in doc['rms'].items()
+                                        if f'{t}_share' not in doc))
     return '\n'.join(lines)
 
 
@@ -170,7 +194,8 @@ def main(args: argparse.Namespace) -> int:
     if args.settle is not None and not (math.isfinite(args.settle) and args.settle >= 0):
         raise CommandLineError(f'--settle: must be a finite number >= 0, got {args.settle:g}')
     with progress_bar('analyze', args.quiet) as bar:
-        loaded, table = analyse(args.run, args.settle, args.partial, bar)
+        loaded, table = analyse(args.run, args.settle, args.partial, bar,
+                                args.controller_state)
     if args.json:
         print(json.dumps(document(loaded, table), indent=2, allow_nan=False))
     elif args.csv:

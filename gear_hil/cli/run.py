@@ -90,6 +90,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         'rig (plant and runway) or controllers (the controllers and the '
                         'recorder); needs --domain-id or ROS_DOMAIN_ID, and the discovery of '
                         'docs/security.md in the environment')
+    parser.add_argument('--no-controller-state', dest='controller_state', action='store_false',
+                        help='the controllers do not publish /gear/<gear>/controller_state '
+                        '(their publish_state) and it is not recorded: 3 messages less a step')
     add_runway_source(parser)
     add_controller_options(parser)
 
@@ -169,7 +172,8 @@ def run_setup(args: argparse.Namespace) -> tuple[dict, dict]:
             'profile': runway.profile if runway is not None else None,
             'runway_source': source, 'scenario': scenario, 'plant_options': plant_options,
             'cpu_layout': args.cpu_layout, 'cpu_dma_latency_us': args.cpu_dma_latency_us,
-            'law': law, 'live': live, 'rosout': args.rosout, 'part': args.part}, loop
+            'law': law, 'live': live, 'rosout': args.rosout, 'part': args.part,
+            'controller_state': args.controller_state}, loop
 
 
 def plan_of(argv: list[str]):

@@ -107,6 +107,9 @@ class ControllerNodeParams(Params):
                                    "(gear-hil run sets the plant's spool travel); the PID "
                                    'clips to its own pid.output_limit_m', unit='m',
                                    min=0.0, min_exclusive=True)
+    publish_state: bool = param(True, "publish the law's terms on "
+                                '/gear/<gear>/controller_state with every valve command '
+                                '(contract v1.2; off: one message less per gear and step)')
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -154,6 +157,9 @@ class RecorderParams(Params):
                                 'messages (0: record until stopped)', min=0)
     imu: bool = param(False, 'record the airframe IMU topics too (the plant publishes them): '
                       'step topics then, waited for before step 0 and counted to the end')
+    controller_state: bool = param(False, 'record the controller state topics too (the '
+                                   'controllers publish them): step topics then, waited '
+                                   'for before step 0 and counted to the end')
     realtime: bool = param(False, 'real-time QoS instead of lockstep')
     rosout: bool = param(False, 'record /rosout (rcl_interfaces/msg/Log) too, logged at the '
                          'simulation time of the newest /clock; nodes publish their logs '
@@ -173,6 +179,8 @@ class LiveParams(Params):
     port: int = param(8765, 'TCP port of the WebSocket server (0: any free port)', min=0,
                       max=65535)
     imu: bool = param(False, 'stream the airframe IMU topics too (the plant publishes them)')
+    controller_state: bool = param(True, 'stream the controller state topics too (the '
+                                   'controllers publish them, contract v1.2)')
     realtime: bool = param(False, 'real-time run (the subscriptions are best effort either way)')
     backlog_messages: int = param(1024, 'messages queued per client before the oldest are '
                                   'dropped (a slow client loses messages, never slows the run)',

@@ -31,7 +31,7 @@ import time
 from gear_control.central import CentralSafety
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
-from gear_hil.nodes.answers import answer, end_of_run, watch_imu
+from gear_hil.nodes.answers import answer, end_of_run, state_publisher, watch_imu
 from gear_hil.nodes.imu_pairing import ImuFeed
 from gear_hil.nodes.law_params import declare_central_law
 from gear_hil.nodes.live_params import serve
@@ -58,6 +58,8 @@ class CentralControllerNode(Node):
         self.live = serve(self, self.law, self.safe.gears, self.pub_diag)  # ros2 param set
         self.status_names = [itf.status_name(self.get_name(), itf.CENTRAL_SAFETY_TASK.format(
             gear=g)) for g in GEARS]
+        self.state = [state_publisher(self, g, s, cfg.publish_state)  # contract v1.2
+                      for g, s in zip(GEARS, self.safe.gears)]
         self.strut = [itf.RAW[itf.strut_topic(g)] for g in GEARS]
         self.valve = [itf.RAW[itf.valve_topic(g)] for g in GEARS]
         self.steps = StepSamples(len(GEARS), 4)
@@ -116,7 +118,7 @@ class CentralControllerNode(Node):
         for i, (d, safe) in enumerate(zip(decisions, self.safe.gears)):
             answer(d, safe, self.pub_valve[i], self.valve[i], self.pub_diag,
                    self.status_names[i], self._values, log, f'{GEARS[i]}: ',
-                   hardware_id=GEARS[i])
+                   hardware_id=GEARS[i], state=self.state[i])
 
 
 def main(args=None):

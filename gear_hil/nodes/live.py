@@ -49,7 +49,7 @@ class LiveNode(Node):
         self.cfg = declare_params(self, LiveParams)
         self.context_fg = foxglove.Context()
         self.channels = {}
-        for topic in itf.recorded_topics(self.cfg.imu):
+        for topic in itf.recorded_topics(self.cfg.imu, self.cfg.controller_state):
             type_name = normalize_type_name(itf.TOPICS[topic])
             schema = foxglove.Schema(name=type_name, encoding='ros2msg',
                                      data=message_definition(type_name).encode())

@@ -244,7 +244,8 @@ def plan_run(config: SimConfig, out_path: Path, *, realtime: bool = False, profi
              plant_options: dict | None = None, cpu_layout: str = 'none',
              cpu_dma_latency_us: int = -1, law: LawSetup | None = None,
              live: tuple[str, int] | None = None, rosout: bool = False,
-             part: str | None = None, log_dir: Path | None = None) -> RunPlan:
+             part: str | None = None, controller_state: bool = True,
+             log_dir: Path | None = None) -> RunPlan:
     """Return the plan of one run: every node's parameters and remappings, and its files.
 
     The arguments are :func:`run_distributed`'s. ``log_dir`` (default: a new temporary
@@ -266,7 +267,7 @@ def plan_run(config: SimConfig, out_path: Path, *, realtime: bool = False, profi
     plant_options = {**(plant_options or {}), 'cpu_dma_latency_us': cpu_dma_latency_us}
     log_dir = Path(tempfile.mkdtemp(prefix='gear-hil-run-') if log_dir is None else log_dir)
     params = node_parameters(config, realtime, out_path, run_config, plant_options, cpus, law,
-                             live)
+                             live, controller_state)
     if part == 'controllers':  # the recorder ends by itself once it holds every step
         params['recorder_node']['ros__parameters']['expected_steps'] = config.n_steps
     if profile is not None:
@@ -313,7 +314,8 @@ def part_nodes(params: dict, part: str | None) -> list[str]:
 def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
                     run_config: dict, plant_options: dict | None = None,
                     cpus: dict[str, str] | None = None, law: LawSetup | None = None,
-                    live: tuple[str, int] | None = None) -> dict:
+                    live: tuple[str, int] | None = None,
+                    controller_state: bool = True) -> dict:
     """Return the ROS params file of every node, built from one run configuration.
 
     ``plant_options``: more PlantNodeParams fields (e.g. ``controller_timeout_s``,
@@ -322,6 +324,8 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
     ``law``: the controllers' law (None: the PID of ``config.controller``), its name as
     ``controller`` and each gear's parameters under ``law`` (gear_hil.nodes.law_params).
     ``live``: (host, port) of live_node's WebSocket server (``--live``; None: no live_node).
+    ``controller_state``: the controllers publish their state (contract v1.2, their
+    ``publish_state``) and the recorder records it; False turns both off.
     """
     from gear_hil.base.params import from_mapping
     from gear_hil.contract.node_params import (ControllerNodeParams, LiveParams, PidNodeParams,
@@ -337,26 +341,27 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
                                         **common),
         'recorder_node': RecorderParams(output_path=str(out_path), realtime=realtime,
                                         expected_steps=0 if realtime else config.n_steps,
-                                        run_config_json=json.dumps(run_config)),
+                                        run_config_json=json.dumps(run_config),
+                                        controller_state=controller_state),
     }
     central, imu, _ = run_shape(config, law)
     if imu:  # contract v1.1: a law that needs the airframe IMU
         params['plant_node'] = params['plant_node'].replace(publish_imu=True)
         params['recorder_node'] = params['recorder_node'].replace(imu=True)
     if live is not None:  # it streams what the recorder records
-        params['live_node'] = LiveParams(host=live[0], port=live[1], realtime=realtime, imu=imu)
+        params['live_node'] = LiveParams(host=live[0], port=live[1], realtime=realtime, imu=imu,
+                                        controller_state=controller_state)
     passive = config.mode == 'passive'
     # A law's commands are clipped to the valve's travel, as offline (the PID's to its own
     # output limit).
     limit = config.plant.actuator.spool_limit_m
+    own = {'passive': passive, 'publish_state': controller_state, **common}
     if central:  # one node for the three gears (gear_hil.nodes.central)
-        params['central_controller'] = ControllerNodeParams(passive=passive,
-                                                            command_limit_m=limit, **common)
+        params['central_controller'] = ControllerNodeParams(command_limit_m=limit, **own)
     for g in GEARS if not central else ():
-        params[f'pid_{g}'] = (PidNodeParams(pid=getattr(config.controller, g), passive=passive,
-                                            **common) if law is None else
-                              ControllerNodeParams(passive=passive, command_limit_m=limit,
-                                                   **common))
+        params[f'pid_{g}'] = (PidNodeParams(pid=getattr(config.controller, g), **own)
+                              if law is None else
+                              ControllerNodeParams(command_limit_m=limit, **own))
     if cpus:
         params = {name: p.replace(cpu_affinity=cpus['loop' if name in LOOP_NODES else 'other'])
                   for name, p in params.items()}
@@ -402,7 +407,8 @@ class DistributedRun:
                  scenario=None, plant_options: dict | None = None,
                  cpu_layout: str = 'none', cpu_dma_latency_us: int = -1,
                  law: LawSetup | None = None, live: tuple[str, int] | None = None,
-                 rosout: bool = False, part: str | None = None):
+                 rosout: bool = False, part: str | None = None,
+                 controller_state: bool = True):
         if part is not None and (scenario is not None or domain_id is None):
             raise ValueError('part: a run across machines takes a domain id and no scenario')
         out_path = Path(out_path)
@@ -410,7 +416,8 @@ class DistributedRun:
                         runway_source=runway_source, scenario=scenario,
                         plant_options=plant_options, cpu_layout=cpu_layout,
                         cpu_dma_latency_us=cpu_dma_latency_us, law=law, live=live,
-                        rosout=rosout, part=part)
+                        rosout=rosout, part=part,
+                        controller_state=controller_state)
         log_dir, params, params_file, remaps = (plan.log_dir, plan.params, plan.params_file,
                                                 plan.remaps)
         #: The run's processes (:func:`stack_nodes`), by name; this side starts ``order``.
@@ -424,6 +431,8 @@ class DistributedRun:
         self.imu = bool(params['plant_node']['ros__parameters']['publish_imu'])
         #: The side of a run across machines this run is (:data:`PARTS`), or None: all of it.
         self.part = part
+        #: The controllers publish their state and the recorder records it.
+        self.state = bool(params['recorder_node']['ros__parameters']['controller_state'])
         self.env = isolated_env(domain_id) if part is None else network_env(domain_id)
         #: Every process started, in start order (restarts too); ``current``: the newest
         #: instance of each.
@@ -697,7 +706,7 @@ class DistributedRun:
                     restore_handlers(self._previous)
         # On the rig PC there is no recording: the controller PC's side checks it.
         counts, lost, extra = ({}, {}, {}) if self.part == 'rig' else _check_counts(
-            self.out_path, self.config.n_steps, self.realtime, self.imu)
+            self.out_path, self.config.n_steps, self.realtime, self.imu, self.state)
         self.outcome = RunOutcome(self.out_path, codes, counts, self.config.n_steps,
                                   self.log_dir, self.interrupted, lost, extra,
                                   self.plant_finished, self.faults.events,
@@ -732,7 +741,8 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
                     law: LawSetup | None = None,
                     live: tuple[str, int] | None = None,
                     rosout: bool = False,
-                    part: str | None = None) -> RunOutcome:
+                    part: str | None = None,
+                    controller_state: bool = True) -> RunOutcome:
     """Start the six processes, run the scenario, stop everything; never raises on a child.
 
     ``profile`` (a runway_gen.Profile) replaces the random runway: it is written to the
@@ -746,15 +756,17 @@ def run_distributed(config: SimConfig, out_path: Path, *, realtime: bool = False
     (gear_control.laws). ``live`` (host, port) streams the run to Foxglove (gear_hil.nodes.live).
     ``rosout``: the nodes publish their logs on /rosout and the
     recorder records it. ``part``: one side of a run across two machines (:data:`PARTS`,
-    :func:`part_nodes`; it needs ``domain_id``). One :class:`DistributedRun`, from start
-    to stop.
+    :func:`part_nodes`; it needs ``domain_id``). ``controller_state`` False: no controller
+    state is published or recorded (contract v1.2, on by default). One
+    :class:`DistributedRun`, from start to stop.
     """
     with DistributedRun(config, out_path, realtime=realtime, domain_id=domain_id,
                         timeout_s=timeout_s, progress=progress, profile=profile,
                         runway_source=runway_source, scenario=scenario,
                         plant_options=plant_options, cpu_layout=cpu_layout,
                         cpu_dma_latency_us=cpu_dma_latency_us, law=law, live=live,
-                        rosout=rosout, part=part) as run:
+                        rosout=rosout, part=part,
+                        controller_state=controller_state) as run:
         run.wait()
     return run.outcome
 
@@ -835,16 +847,18 @@ def _stop_stage(name: str) -> int:
     return {'plant_node': 0, 'recorder_node': 2, 'supervisor': 3}.get(name, 1)
 
 
-def _check_counts(out_path: Path, n_steps: int, realtime: bool, imu: bool = False):
+def _check_counts(out_path: Path, n_steps: int, realtime: bool, imu: bool = False,
+                  state: bool = False):
     """Return (counts, missing per step topic, surplus per step topic) of a recording.
 
-    ``imu``: the plant published the IMU topics, which are step topics then.
+    ``imu``: the plant published the IMU topics, which are step topics then; ``state``:
+    the controllers published their state, likewise.
     """
     from gear_hil.bag.reader import read_run
     from gear_hil.base.errors import RecordingError
     from gear_hil.contract.topics import step_topics
 
-    topics = step_topics(imu)
+    topics = step_topics(imu, state)
     try:
         counts = dict(read_run(out_path).counts)
     except (RecordingError, OSError):

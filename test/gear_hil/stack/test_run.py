@@ -28,7 +28,7 @@ from foxglove_client import FoxgloveClient, FRAME_TIMEOUT_S, free_port  # test/s
 from gear_hil.analysis.signals import load_run
 from gear_hil.bag.reader import read_run
 from gear_hil.base.gears import GEARS
-from gear_hil.contract.topics import IMU_TOPICS, STEP_TOPICS
+from gear_hil.contract.topics import CONTROLLER_STATE_TOPICS, IMU_TOPICS, STEP_TOPICS
 import numpy as np
 import pytest
 
@@ -60,11 +60,15 @@ def _assert_clean_exits(log_dir: str, stderr: str) -> None:
 
 
 def _assert_equals_offline(out, offline, run_json: str, sim_json: str) -> None:
-    """Assert that a lockstep recording holds the offline run's steps, and the same RMS."""
+    """Assert that a lockstep recording holds the offline run's steps, and the same RMS.
+
+    The step topics and the controller state topics (contract v1.2), field by field and
+    the controller state byte for byte.
+    """
     a, b = load_run(out), load_run(offline)
-    assert set(a) == set(b) == set(STEP_TOPICS)
+    assert set(a) == set(b) == set(STEP_TOPICS + CONTROLLER_STATE_TOPICS)
     compared = 0
-    for topic in STEP_TOPICS:
+    for topic in STEP_TOPICS + CONTROLLER_STATE_TOPICS:
         np.testing.assert_array_equal(a[topic].stamp_ns, b[topic].stamp_ns)
         for name, x in a[topic].fields.items():
             y = b[topic][name]
@@ -73,7 +77,8 @@ def _assert_equals_offline(out, offline, run_json: str, sim_json: str) -> None:
                 scale = np.abs(y).max()
                 assert np.abs(x - y).max() <= 1e-9 * max(scale, 1e-300), (topic, name)
                 compared += 1
-    assert compared == 19  # every non-empty field of every step topic
+    assert compared == 22  # every non-empty field of every step and controller state topic
+    _assert_same_controller_state(out, offline)
     dds, off = json.loads(run_json)['rms'], json.loads(sim_json)['rms']
     for key, value in dds.items():
         assert value == pytest.approx(off[key], rel=1e-9), key
@@ -96,11 +101,20 @@ def lockstep_run(gear_hil_cli, tmp_path_factory):
     return proc, out, client
 
 
+def _assert_same_controller_state(out, offline):
+    """Each gear's controller state (v1.2) is the same bytes in lockstep and offline."""
+    a, b = read_run(out), read_run(offline)
+    for topic in CONTROLLER_STATE_TOPICS:
+        assert len(a[topic]) == len(b[topic]) == len(a['/clock']), topic
+        order = np.argsort(a[topic].log_time_ns, kind='stable')  # arrival order in a run
+        assert [a[topic].data[i] for i in order] == list(b[topic].data), topic
+
+
 def test_lockstep_run_exits_clean_and_loses_nothing(lockstep_run):
     proc, out, _ = lockstep_run
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
-    for topic in STEP_TOPICS:
+    for topic in STEP_TOPICS + CONTROLLER_STATE_TOPICS:  # the controller state: v1.2
         assert doc['counts'][topic] == 1500, topic
     assert doc['counts']['/diagnostics'] > 0
     assert _alive_with(doc['log_dir']) == []
@@ -143,7 +157,7 @@ def test_a_live_run_streams_every_topic_to_a_foxglove_client(lockstep_run):
     assert proc.returncode == 0, proc.stderr
     assert f'gear-hil run: live view on ws://127.0.0.1:{client.port}: in Foxglove' in proc.stderr
     assert not client.is_alive() and client.error is None, repr(client.error)
-    assert set(client.channels) == set(recorded_topics())
+    assert set(client.channels) == set(recorded_topics(state=True))
     for topic, channel in client.channels.items():
         type_name = normalize_type_name(TOPICS[topic])
         assert (channel['encoding'], channel['schemaEncoding']) == ('cdr', 'ros2msg')
@@ -335,6 +349,24 @@ def test_a_law_that_needs_the_imu_turns_it_on_at_the_plant_and_the_recorder(data
     pid = node_parameters(SimConfig(), False, Path('x.mcap'), {})  # the PID: nothing to pay
     assert pid['plant_node']['ros__parameters']['publish_imu'] is False
     assert pid['recorder_node']['ros__parameters']['imu'] is False
+
+
+@pytest.mark.parametrize('controller', [None, 'lqr'])
+def test_the_controller_state_is_on_for_every_controller_and_the_recorder_unless_told(
+        controller):
+    from gear_control.laws import LawSetup, load_law
+    from gear_hil.sim.simulate import SimConfig
+    from gear_hil.stack.run import controller_names, node_parameters
+
+    law = None if controller is None else LawSetup(load_law(controller),
+                                                   load_law(controller).params())
+    for on in (True, False):
+        kw = {} if on else {'controller_state': False}
+        files = node_parameters(SimConfig(), False, Path('x.mcap'), {}, law=law, **kw)
+        names = controller_names(files)
+        assert len(names) == (1 if controller else 3)
+        assert all(files[n]['ros__parameters']['publish_state'] is on for n in names)
+        assert files['recorder_node']['ros__parameters']['controller_state'] is on
 
 
 def test_a_cpu_layout_reaches_every_node_and_the_fault_relay(tmp_path):
@@ -982,6 +1014,7 @@ def test_a_law_in_lockstep_equals_the_same_law_offline(gear_hil_cli, tmp_path, u
     assert cfg['law'] == controller and cfg['law_params'] == off['config']['law_params']
     a, b = load_run(out), load_run(offline)
     imu = controller == 'compensated-skyhook' and law_params is None
+    _assert_same_controller_state(out, offline)
     for topic in STEP_TOPICS + (IMU_TOPICS if imu else ()):
         np.testing.assert_array_equal(a[topic].stamp_ns, b[topic].stamp_ns)
         for name, x in a[topic].fields.items():
