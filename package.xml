@@ -19,6 +19,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
@@ -28,6 +29,9 @@
        2026-12-25): mcap-ros2-support requires mcap, which requires zstandard and lz4, so
        this one key brings all four (README.md, "Install"). -->
   <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- The live view (gear-hil run with its live option) needs foxglove-sdk (pip install
+       foxglove-sdk, or the live extra):
+       rosdistro has no rosdep key for it (checked 2026-12-25), so it is not declared. -->
   <!-- launch/gear_hil.launch.py (ros2 launch gear_hil gear_hil.launch.py) -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -59,12 +59,14 @@ setup(
     extras_require={
         # The DDS stack (gear-hil run, conformance, the nodes) from ROS 2 Jazzy's PyPI wheels.
         'ros': ['ros-jazzy-common-interfaces>=5.3', 'ros-jazzy-rclpy[fastrtps]>=7.1'],
+        # gear-hil run --live: the run streamed to Foxglove over WebSocket (live_node).
+        'live': ['foxglove-sdk>=0.30'],
         # The test tools, linters and colcon of the test suite (tested versions:
         # requirements.txt; the suite's DDS tests need .[ros] too).
         'test': ['colcon-core', 'colcon-ros', 'flake8', 'flake8-builtins',
                  'flake8-comprehensions', 'flake8-docstrings', 'flake8-import-order',
                  'flake8-quotes', 'hypothesis', 'import-linter', 'pydocstyle', 'pytest',
-                 'pytest-xdist', 'ros-jazzy-ament-flake8', 'rosbags'],
+                 'pytest-xdist', 'ros-jazzy-ament-flake8', 'rosbags', 'websockets'],
     },
     entry_points={
         'console_scripts': [

@@ -50,6 +50,7 @@ plant_node:
     dt_s: 0.001
     duration_s: 30.0
     recorders: 1
+    viewers: 0
     realtime_priority: 50
     cpu_affinity: ''
     cpu_dma_latency_us: -1

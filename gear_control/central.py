@@ -48,6 +48,7 @@ class _GearView:
     def reset(self) -> None:
         """Reset the central law (a fault of any gear: the law needs them all)."""
         self.owner.bank.reset()
+        self.owner.reset_terms()
 
     def update(self, sample: StrutSample) -> float:
         """Return this gear's command of the current step (the law stepped once per step)."""
@@ -55,10 +56,8 @@ class _GearView:
 
     def terms(self) -> dict[str, Any]:
         """Return the law's terms for this gear: its element of each per-gear term."""
-        terms = getattr(self.owner.bank, 'terms', None)
         out = {}
-        for name, value in ({} if terms is None else terms()).items():
-            value = np.asarray(value)
+        for name, value in self.owner.terms().items():
             out[name] = value[..., self.index] if value.ndim and value.shape[-1] == len(
                 GEARS) else value
         return out
@@ -88,6 +87,7 @@ class CentralSafety:
         self._step: tuple[int, Sequence] | None = None
         self._commands: np.ndarray | None = None
         self._error: Exception | None = None
+        self._terms: tuple[int, dict[str, np.ndarray]] | None = None  # (steps, terms)
         self.steps = 0  # law updates
 
     def sample(self, t_ns: int, values: Sequence[Sequence[float]], now_ns: int
@@ -111,6 +111,22 @@ class CentralSafety:
         """Disarm every gear's stale check (the plant's run is over)."""
         for g in self.gears:
             g.end_of_data(n_steps)
+
+    def terms(self) -> dict[str, np.ndarray]:
+        """Return the law's terms as arrays ({} without), asking it once per step.
+
+        The three gears' controller states share them: the law is asked once per law
+        update (and before the first, for the names), not once per gear.
+        """
+        if self._terms is None or self._terms[0] != self.steps:
+            terms = getattr(self.bank, 'terms', None)
+            got = {} if terms is None else terms()
+            self._terms = self.steps, {n: np.asarray(v) for n, v in dict(got or {}).items()}
+        return self._terms[1]
+
+    def reset_terms(self) -> None:
+        """Forget the cached terms (the law was reset)."""
+        self._terms = None
 
     def command(self, index: int) -> float:
         """Return gear ``index``'s command of the current step; step the law the first time."""

@@ -36,6 +36,7 @@ from dataclasses import dataclass, fields, is_dataclass, make_dataclass
 import functools
 import importlib
 from importlib import metadata
+import math
 from typing import Any, Mapping, Sequence
 
 from gear_control.errors import LawError
@@ -306,6 +307,13 @@ class LawSpec:
                    for law in self.build(params, dt_s).values())
 
 
+def _number(value) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
 class ElementwiseBank:
     """A bank of one-gear laws stepped element by element (for laws without ``bank``)."""
 
@@ -329,6 +337,24 @@ class ElementwiseBank:
             for c in commits:
                 c()
         return commit
+
+    def terms(self) -> dict[str, np.ndarray]:
+        """Return the elements' terms stacked: each of shape :attr:`shape` (gears trailing).
+
+        The names are the first element's (its ``terms()``; {} for a law without); an
+        element that does not give one, or gives a value that is not a number, has NaN
+        there. A bool is 1.0 or 0.0.
+        """
+        grid = [[law.terms() if callable(getattr(law, 'terms', None)) else None
+                 for law in run.values()] for run in self._laws]
+        first = grid[0][0]
+        if not first:
+            return {}
+        out = {}
+        for name in first:
+            out[name] = np.array([[_number(None if t is None else t.get(name))
+                                   for t in run] for run in grid]).reshape(self.shape)
+        return out
 
     def update(self, sample: StrutSample) -> np.ndarray:
         """Step every element's law with its own scalar sample."""

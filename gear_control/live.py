@@ -19,8 +19,10 @@ of its ``Params`` fields: ``('gains.kp', 'output_limit_m')``) and implements
 ``retune(params) -> commit``: it checks the new parameters against the running law and
 computes what they need, raising :class:`~gear_control.errors.LawError` to refuse them
 (nothing changed), and returns a function that commits them, which only assigns: the next
-update runs with them, without a bump (each built-in law says how). A bank's ``retune``
-takes one set per gear. A law without ``LIVE`` (or without ``retune``) has none.
+update runs with them from its state as it is (each built-in law says what carries over
+and what acts at once). A bank's ``retune`` takes one set per gear. A law without
+``LIVE`` (or without ``retune``) has none. Any other exception of a law's ``retune`` is a
+refusal too (its type and message), so a user law's bug cannot stop the node.
 
 :class:`LiveLaw` is what a controller node holds: :meth:`LiveLaw.prepare` validates a set
 of changes exactly as a params file is validated (the same dataclass validation, from
@@ -123,8 +125,9 @@ class LiveLaw:
         ------
         ParameterError
             One line naming the parameter: not a live one, a value its dataclass refuses
-            (type, range, choices, cross-field checks), or one the law refuses. Nothing
-            has changed then.
+            (type, range, choices, cross-field checks), or one the law refuses (its
+            LawError or ValueError; any other exception of its ``retune`` as
+            ``TypeName: message``). Nothing has changed then.
 
         """
         fields_ = {}
@@ -142,12 +145,25 @@ class LiveLaw:
             commit = self.law.retune(self._to_law(new))
         except (LawError, ValueError) as exc:
             raise ParameterError(self.prefix + next(iter(fields_)), str(exc)) from None
+        except Exception as exc:  # a user law's bug: a refusal, not the node's end
+            raise ParameterError(self.prefix + next(iter(fields_)),
+                                 f'retune raised {type(exc).__name__}: {exc}') from None
         values = {self.prefix + f: value_at(new, f) for f in fields_}
         previous = {self.prefix + f: value_at(self.params, f) for f in fields_}
         return Change(new, values, previous, commit)
 
     def apply(self, change: Change) -> None:
-        """Commit ``change`` (from :meth:`prepare`): the next sample runs with it."""
+        """Commit ``change`` (from :meth:`prepare`): the next sample runs with it.
+
+        Raises
+        ------
+        Exception
+            Whatever the law's commit (or ``on_commit``) raised. A commit only assigns,
+            so the built-in laws' never do; a user law's may have assigned part of the
+            change. :attr:`params` is then the new parameters if the law's commit
+            returned (``on_commit`` failed), else still the old ones.
+
+        """
         change.commit()
         self.params = change.params
         if self._on_commit is not None:

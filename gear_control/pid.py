@@ -349,16 +349,19 @@ class DiscretePid:
         point, the derivative filter and the anti-windup strategy define the state:
         :class:`~gear_control.errors.LawError` otherwise). Everything is computed here;
         the returned function only assigns, and the next :meth:`update` runs the new law
-        without a bump:
+        from the present state. Bumpless (the state carries over):
 
         - the integral is stored as its term I (m), so a new ki changes its slope, not I;
         - the derivative term D_(k-1) is kept: its state w becomes a D_(k-1) - c' e_(k-1)
-          for the new c' (the filter's pole a is unchanged), w + (c - c') e_(k-1);
+          for the new c' (the filter's pole a is unchanged), w + (c - c') e_(k-1); a new
+          kd acts on the error's change only, (c' - c) (e_k - e_(k-1));
         - a new limit L' clips the next output, and with conditional integration the
           integral term is clamped to [-L', L'] (the integral never exceeds the travel).
 
-        A proportional (and derivative) gain change still acts on the error at once:
-        Delta kp e_k, the step any gain change of a proportional law makes.
+        Not bumpless: a new kp acts on the present error at once, stepping the next
+        output by (kp' - kp) e_k, as a gain change of ros2_controllers' PID does. The
+        integral is not adjusted to absorb that step (it would then no longer be ki
+        times the integral of e, and could exceed its clamp).
         """
         new = (params,) if isinstance(params, PidParams) else tuple(params)
         if len(new) != len(self._params) or not all(isinstance(p, PidParams) for p in new):
@@ -558,7 +561,8 @@ class PidLaw:
     def retune(self, params) -> Callable[[], None]:
         """Prepare new gains or limit (one PidParams, or one per gear for a bank).
 
-        Returns the commit (:meth:`DiscretePid.retune`: bumpless; LawError if refused).
+        Returns the commit (:meth:`DiscretePid.retune`: I, D and the limit bumpless, a kp
+        change acting on the present error at once; LawError if refused).
         """
         return self.pid.retune(params)
 

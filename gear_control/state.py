@@ -24,7 +24,10 @@ when the controller starts, then the safety layer's own three:
 - ``saturated`` (unless the law reports it itself): 1 when the command is at the valve
   limit, else 0.
 
-A law without ``terms()`` (or one whose ``terms()`` fails) gets these three alone. Each
+A law without ``terms()`` (or one whose ``terms()`` fails) gets these three alone. A law
+may name a term ``saturated`` (the PID does: its own flag replaces the safety layer's),
+but not ``command_m`` or ``safe_position``, nor one name twice: the controller refuses
+to start (:class:`TermNameError`, a :class:`~gear_control.errors.LawError`). Each
 value is a float: a bool is 1.0 or 0.0, a term the law did not give this time is NaN, and
 the law's terms are NaN whenever the safety layer decided the command (the law did not run).
 """
@@ -34,11 +37,24 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from gear_control.errors import LawError
 from gear_control.safety import Decision, OK
+from gear_hil.base.errors import ParameterError
 
 #: The safety layer's names, after the law's.
 SAFETY_TERMS = ('command_m', 'safe_position')
 SATURATED = 'saturated'
+
+
+class TermNameError(LawError, ParameterError):
+    """A law's term names clash: a LawError, and a bad ``controller`` parameter.
+
+    Being both, a controller node refuses to start in one line (``invalid parameter
+    controller: ...``, exit 2) and ``gear-hil`` says ``--controller: ...``.
+    """
+
+    def __init__(self, message: str):
+        ParameterError.__init__(self, 'controller', message)
 
 
 def _terms_of(law) -> dict[str, Any] | None:
@@ -68,12 +84,26 @@ class ControllerState:
         The gear's :class:`~gear_control.safety.SafeController`; its ``law`` is asked for
         its term names now (its ``terms()`` before the first update).
 
+    Raises
+    ------
+    TermNameError
+        (a LawError) One line: a term of the law is named as one of the safety layer's
+        (:data:`SAFETY_TERMS`), or two of its terms have the same name.
+
     """
 
     def __init__(self, safe):
         self.safe = safe
         first = _terms_of(safe.law)
         self.law_names: tuple[str, ...] = tuple(str(n) for n in first) if first else ()
+        taken = [n for n in SAFETY_TERMS if n in self.law_names]
+        if taken:
+            raise TermNameError(f'the law names a term {taken[0]!r}, a name the safety layer '
+                                f'uses ({", ".join(SAFETY_TERMS)}): rename it in its terms()')
+        twice = sorted({n for n in self.law_names if self.law_names.count(n) > 1})
+        if twice:
+            raise TermNameError(f'the law names two terms {twice[0]!r} (its terms() as '
+                                'strings)')
         extra = () if SATURATED in self.law_names else (SATURATED,)
         #: Every name, in message order.
         self.names: tuple[str, ...] = self.law_names + SAFETY_TERMS + extra

@@ -60,11 +60,12 @@ class PlantNode(Node):
             p = pub(topic, matched=peers.matched(topic))
             peers.require(topic, need if p.topic_name == topic else 1)
             return p
-        self.pub_clock = readers(itf.CLOCK, 1 + cfg.recorders)
-        self.pub_strut = [readers(itf.strut_topic(g), 1 + cfg.recorders) for g in GEARS]
-        self.pub_imu = [readers(itf.imu_topic(g), 1 + cfg.recorders) for g in GEARS
+        others = cfg.recorders + cfg.viewers  # a viewer's reader must not stand in for a node's
+        self.pub_clock = readers(itf.CLOCK, 1 + others)
+        self.pub_strut = [readers(itf.strut_topic(g), 1 + others) for g in GEARS]
+        self.pub_imu = [readers(itf.imu_topic(g), 1 + others) for g in GEARS
                         if cfg.publish_imu]  # contract v1.1, only when asked
-        self.pub_state = readers(itf.AIRFRAME_STATE, cfg.recorders)
+        self.pub_state = readers(itf.AIRFRAME_STATE, others)
         self.pub_accel, self.pub_diag = (pub(t) for t in (itf.AIRFRAME_ACCEL, itf.DIAGNOSTICS))
         sub = itf.subscription_factory(self, cfg.realtime, raw=True)
         self.sub_runway = sub(itf.RUNWAY, self._on_runway, matched=peers.matched(itf.RUNWAY))

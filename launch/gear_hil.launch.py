@@ -90,12 +90,21 @@ def _nodes(context):
     last = 'plant_node' if realtime else 'recorder_node'
     env = {'PYTHONUNBUFFERED': '1',
            'OPENBLAS_NUM_THREADS': os.environ.get('OPENBLAS_NUM_THREADS', '1')}
+
+    def on_exit(name):
+        # The run ends with its last process, or with any process that fails (a failed
+        # plant or controller: the recorder would wait for steps that never come).
+        def handle(event, _context):
+            if event.returncode:
+                return Shutdown(reason=f'{name} exited with code {event.returncode}')
+            return Shutdown(reason=f'{last} ended') if name == last else None
+        return handle
+
     return [Node(package='gear_hil', executable=node.executable, name=node.name,
                  exec_name=node.name, parameters=[str(plan.params_file)],
                  remappings=list(node.remaps),
                  prefix=f'nice -n {node.nice}' if node.nice else None, output='screen',
-                 additional_env=env,
-                 on_exit=Shutdown(reason=f'{last} ended') if node.name == last else None)
+                 additional_env=env, on_exit=on_exit(node.name))
             for node in table]
 
 

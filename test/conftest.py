@@ -82,26 +82,40 @@ def _run_folders_under_pytest_tmp(tmp_path_factory):
 
 
 #: The checks the kit's own delay can fail (docs/hardware.md, "Rates and the kit's own
-#: delay"): only these, and only when the report notes that the loop ran behind.
-KIT_TIMING_CHECKS = ('rate /clock', 'rate /gear/nose/strut', 'rate /gear/left_main/strut',
-                     'rate /gear/right_main/strut', 'stamps track the wall clock',
-                     'response to a +valve step', 'response to a -valve step',
-                     'recovery when commands return')
+#: delay"), and only when the report notes that the kit ran behind while the plant kept
+#: time: the rates, whatever they measured; the step responses and the recovery only as
+#: "too few to judge" (the samples commanded in time), never as "never followed" or slow.
+#: "stamps track the wall clock" is never forgiven (the note requires it to hold).
+KIT_RATE_CHECKS = ('rate /clock', 'rate /gear/nose/strut', 'rate /gear/left_main/strut',
+                   'rate /gear/right_main/strut')
+KIT_RESPONSE_CHECKS = ('response to a +valve step', 'response to a -valve step',
+                       'recovery when commands return')
+
+
+def kit_forgives(name: str, measured: str, notes) -> bool:
+    """Return whether a failed check may be the kit's own delay (see KIT_RATE_CHECKS)."""
+    from gear_hil.stack.conformance_run import KIT_LATE_NOTE
+
+    if not any(n.startswith(KIT_LATE_NOTE) for n in notes):
+        return False
+    if name in KIT_RATE_CHECKS:
+        return True
+    return name in KIT_RESPONSE_CHECKS and 'too few to judge' in measured and \
+        measured.endswith('(the loop ran late)')
 
 
 @pytest.fixture(scope='session')
 def conformance_passed():
     """Return ``check(doc)``: assert that a kit report (``--json``) says the bridge conforms.
 
-    Every check passed; or the kit noted that it ran behind the plant (this shared machine
-    starved it) and only checks of :data:`KIT_TIMING_CHECKS` failed. Returns whether every
-    check passed.
+    Every check passed; or each failed one is forgiven by :func:`kit_forgives` (the kit
+    noted that it ran behind the plant, which kept time: this shared machine starved the
+    kit). Returns whether every check passed.
     """
     def check(doc) -> bool:
         failed = {c['name']: c['measured'] for c in doc['checks'] if not c['passed']}
-        late = any("behind the plant's stamps" in n for n in doc['notes'])
-        assert not failed or (late and set(failed) <= set(KIT_TIMING_CHECKS)), (
-            failed, doc['notes'], doc['exit_codes'])
+        blamed = {n: m for n, m in failed.items() if not kit_forgives(n, m, doc['notes'])}
+        assert not blamed, (blamed, failed, doc['notes'], doc['exit_codes'])
         return not failed
     return check
 

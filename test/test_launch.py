@@ -71,7 +71,7 @@ def test_the_launch_table_is_what_gear_hil_run_starts(launch_file, tmp_path, val
     plan, table = launch_file.node_table({**values, 'out': out})
     shutil.rmtree(plan.log_dir)
     run = _gear_hil_run([*argv, '--out', out])
-    assert [n.name for n in table] == list(run.nodes)
+    assert [n.name for n in table] == list(run.nodes) == run.order  # what it starts, in order
     assert table == list(run.nodes.values())
     for node in table:  # and gear-hil run starts each as that module with those arguments
         cmd = run.command(node.name)
@@ -105,6 +105,19 @@ def test_bad_launch_arguments_are_one_line(launch_file, tmp_path):
     with pytest.raises(RuntimeError, match=r'^gear_hil\.launch\.py: argument --grade: '
                        r'invalid choice: .Z. \(choose from'):
         launch_file.node_table({'grade': 'Z'})
+
+
+@pytest.mark.parametrize('flag', [['--part', 'rig'], ['--scenario', 'faults.yaml'],
+                                  ['--live']])
+def test_what_needs_gear_hil_run_itself_is_refused_by_the_launch_table(tmp_path, flag):
+    from gear_hil.base.errors import CommandLineError
+    from gear_hil.cli.run import plan_of
+
+    with pytest.raises(CommandLineError, match=f'^{flag[0]}: not in a launch file; use '
+                       'gear-hil run$'):
+        plan_of(['--duration', '1', '--settle', '0.2', '--out', str(tmp_path / 'r.mcap'),
+                 *flag])
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_launch_ros_loads_the_description_with_the_tables_nodes(launch_file, tmp_path):

@@ -39,6 +39,7 @@ FOXGLOVE = LAYOUTS / 'gear_hil.foxglove.json'
 @pytest.fixture(scope='module')
 def sent():
     """Return {topic: a message of it as the stack sends it}, every contract topic."""
+    from gear_control.pid import PID_TERMS
     from gear_hil.contract import messages as itf
     from gear_hil.nodes.telemetry import TimingTelemetry
     from gear_sim.node import PlantNode
@@ -48,6 +49,11 @@ def sent():
     for topic, raw in itf.RAW.items():
         values = (0.5,) if topic in itf.IMU_TOPICS else (0.5,) * raw.layout.count
         out[topic] = deserialize_message(raw.encode(1_000_000, values), raw.msg_type)
+    for gear in itf.GEARS:  # the PID's controller state (contract v1.2)
+        names = (*PID_TERMS, 'command_m', 'safe_position')
+        raw = itf.controller_state_raw(gear, names)
+        out[raw.topic] = deserialize_message(raw.encode(1_000_000, (0.5,) * len(names)),
+                                             raw.msg_type)
     telemetry = TimingTelemetry(0.002)  # a real-time plant's status: timing from step 2 on
     for k in range(3):
         telemetry.tick(0.002 * k)

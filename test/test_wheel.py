@@ -96,6 +96,8 @@ def _the_venv_has_no_ros_and_the_package_files(venv):
     assert (share / 'package.xml').is_file()
     assert (share / 'launch' / 'gear_hil.launch.py').is_file()
     assert (share / 'config' / 'gear_hil.yaml').is_file()
+    assert {p.name for p in (share / 'config' / 'layouts').iterdir()} == {
+        'gear_hil.foxglove.json', 'gear_hil.plotjuggler.xml'}
 
 
 def _simulate_runs_and_gives_the_source_trees_numbers(venv, tmp_path):

@@ -176,7 +176,7 @@
    <max_array_size value="100"/>
    <boolean_strings_to_number value="true"/>
    <remove_suffix_from_strings value="true"/>
-   <selected_topics value="/airframe/accel;/runway/excitation;/diagnostics;/gear/nose/strut;/gear/nose/valve_cmd;/gear/left_main/strut;/gear/left_main/valve_cmd;/gear/right_main/strut;/gear/right_main/valve_cmd"/>
+   <selected_topics value="/airframe/accel;/runway/excitation;/diagnostics;/gear/nose/strut;/gear/nose/valve_cmd;/gear/nose/controller_state;/gear/nose/imu;/gear/left_main/strut;/gear/left_main/valve_cmd;/gear/left_main/controller_state;/gear/left_main/imu;/gear/right_main/strut;/gear/right_main/valve_cmd;/gear/right_main/controller_state;/gear/right_main/imu"/>
   </plugin>
  </Plugins>
  <!-- - - - - - - - - - - - - - - -->

@@ -40,8 +40,10 @@ Statistics (:func:`analyze`), over the samples stamped at or after the settling 
 
 Controller state (contract v1.2). Each term of ``/gear/<gear>/controller_state`` is the
 signal ``controller_state.<gear>.<term>`` (its unit from the SI suffix of the term's name,
-:func:`term_unit`); :func:`analyze` adds per gear the RMS of every term and the share of
-samples ``saturated`` and at the ``safe_position`` (``Analysis.controller``).
+:func:`term_unit`); :func:`analyze` adds per gear the RMS of every term over its finite
+samples (and, for a term with NaN samples, the share left out: a law's terms are NaN
+while the safety layer decides), and the share of samples ``saturated`` and at the
+``safe_position`` (``Analysis.controller``).
 
 ``force.<gear>`` is the strut effort re-labelled to the step it acts from: the strut sample
 at t_k carries Q_{k-1} (docs/interfaces.md), so ``force`` holds Q_k at t_k for k = 0..n-2.
@@ -509,8 +511,10 @@ class Analysis:
         Welch segment length used.
     controller : mapping of str to mapping of str to float
         Per gear with a recorded controller state (contract v1.2): ``rms.<term>`` for each
-        of its terms (RMS about zero; NaN for a term NaN after settling, as when the safety
-        layer commanded), ``saturated_share`` and ``safe_position_share`` (the fraction of
+        of its terms (RMS about zero over its finite samples after settling; NaN if it has
+        none), ``<term>.left_out_share`` for a term with samples left out (the fraction
+        that was NaN or infinite: a law's terms are NaN whenever the safety layer decided
+        the command), ``saturated_share`` and ``safe_position_share`` (the fraction of
         samples with that term 1) and ``samples``.
 
     """
@@ -553,7 +557,12 @@ def _controller_table(run: Run, settle: float) -> dict[str, dict[str, float]]:
             continue
         row: dict[str, float] = {'samples': len(next(iter(terms.values())))}
         for term, x in terms.items():
-            row[f'rms.{term}'] = math.sqrt(float(np.dot(x, x)) / len(x))
+            finite = np.isfinite(x)
+            kept = x[finite] if not finite.all() else x
+            row[f'rms.{term}'] = (math.sqrt(float(np.dot(kept, kept)) / len(kept))
+                                  if len(kept) else math.nan)
+            if len(kept) < len(x):  # NaN while the safety layer decided: left out
+                row[f'{term}.left_out_share'] = 1.0 - len(kept) / len(x)
         for flag in ('saturated', 'safe_position'):
             if flag in terms:
                 row[f'{flag}_share'] = float(np.mean(terms[flag] >= 0.5))

@@ -25,8 +25,8 @@ diagnostic_updater's FrequencyStatus (:func:`frequency_values`).
 from __future__ import annotations
 
 __all__ = ['CENTRAL_SAFETY_TASK', 'FAULT_TASK', 'NO_HARDWARE', 'PLANT_HARDWARE', 'PLANT_TASK',
-           'PROCESSES_TASK', 'RECORDING_TASK', 'RUNWAY_TASK', 'SAFETY_TASK', 'frequency_values',
-           'node_of', 'status_name', 'task_of']
+           'PROCESSES_TASK', 'PUBLISHERS_TASK', 'RECORDING_TASK', 'RUNWAY_TASK', 'SAFETY_TASK',
+           'frequency_values', 'node_of', 'status_name', 'task_of']
 
 #: The plant's periodic status: steps, command guard, real-time timing.
 PLANT_TASK = 'step loop'
@@ -36,8 +36,10 @@ SAFETY_TASK = 'safety'
 CENTRAL_SAFETY_TASK = '{gear} safety'
 #: runway_node: the excitation samples it has published.
 RUNWAY_TASK = 'excitation'
-#: recorder_node: what is recorded, and whether every step topic has a publisher.
+#: recorder_node: what is recorded (counts per topic).
 RECORDING_TASK = 'recording'
+#: recorder_node: whether every step topic has a publisher (message ``ready``).
+PUBLISHERS_TASK = 'publishers'
 #: fault_node: the faults it injects.
 FAULT_TASK = 'fault injection'
 #: gear-hil run's supervisor: process starts, kills, restarts and exits.

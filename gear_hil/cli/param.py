@@ -12,14 +12,18 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``gear-hil param list|get|set NODE [NAME [VALUE]]``: a running node's parameters.
+"""``gear-hil param list|get|set NODE [NAME [VALUE] ...]``: a running node's parameters.
 
 What ``ros2 param`` does, through rclpy's parameter client (:mod:`gear_hil.nodes.param_client`;
 ros2cli is not on PyPI): ``list`` names the node's parameters (``--writable``: only those
 that can change while it runs, a controller's live gains), ``get`` prints one, ``set``
-sets one (VALUE parsed as ``ros2 param set`` parses it, a YAML value). Exit 2 with one
-line when the node is not found, the parameter is unknown or read-only, or the node
-refuses the value (its reason).
+sets one or several (``NAME VALUE [NAME VALUE ...]``, each VALUE parsed as ``ros2 param
+set`` parses it, a YAML value) in one request: several are one atomic change, all taken or
+none (``ros2 param set`` sets one at a time; ``ros2 param load`` sets a file's one by
+one, not atomically). A negative VALUE with an exponent (``-1e-3``) needs ``--`` before
+the names and values, as for any argparse command (``-1`` and ``-0.5`` do not). Exit 2
+with one line when the node is not found, the parameter is unknown or read-only, a value
+cannot be a parameter's, or the node refuses the values (its reason).
 """
 
 from __future__ import annotations
@@ -32,16 +36,17 @@ from gear_hil.base.params import check_domain_id
 
 HELP = "list, get or set a running node's parameters (as ros2 param)"
 
-#: The positional arguments each verb takes besides NODE.
-_ARITY = {'list': 0, 'get': 1, 'set': 2}
+#: What each verb takes besides NODE.
+_USAGE = {'list': 'NODE', 'get': 'NODE NAME', 'set': 'NODE NAME VALUE [NAME VALUE ...]'}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``gear-hil param`` to ``p``."""
-    p.add_argument('verb', choices=tuple(_ARITY), help='list, get or set')
+    p.add_argument('verb', choices=tuple(_USAGE), help='list, get or set')
     p.add_argument('node', metavar='NODE', help='the node, e.g. pid_left_main')
-    p.add_argument('name', metavar='NAME', nargs='?', help='the parameter (get, set)')
-    p.add_argument('value', metavar='VALUE', nargs='?', help='its new value (set)')
+    p.add_argument('rest', metavar='NAME [VALUE]', nargs='*',
+                   help='get: the parameter; set: NAME VALUE pairs, set at once (all or '
+                   'none); put -- before them for a value such as -1e-3')
     p.add_argument('--domain-id', type=int, metavar='N',
                    help='ROS domain of the node (default: ROS_DOMAIN_ID, else 0)')
     p.add_argument('--timeout', type=float, default=5.0, metavar='S',
@@ -52,17 +57,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run the verb; print its lines; 0 on success."""
-    given = [a for a in (args.name, args.value) if a is not None]
-    if len(given) != _ARITY[args.verb]:
-        usage = {'list': 'NODE', 'get': 'NODE NAME', 'set': 'NODE NAME VALUE'}[args.verb]
-        raise CommandLineError(f'param {args.verb} takes {usage}')
+    given = list(args.rest)
+    n = len(given)
+    if not {'list': n == 0, 'get': n == 1, 'set': n and n % 2 == 0}[args.verb]:
+        raise CommandLineError(f'param {args.verb} takes {_USAGE[args.verb]}')
+    names = given[::2] if args.verb == 'set' else []
+    twice = [name for i, name in enumerate(names) if name in names[:i]]
+    if twice:
+        raise CommandLineError(f'param set: {twice[0]} given twice')
     if args.domain_id is not None:
         check_domain_id(args.domain_id, '--domain-id')  # as gear-hil run
     if not (math.isfinite(args.timeout) and args.timeout > 0):
         raise CommandLineError(f'--timeout: must be > 0, got {args.timeout:g}')
     from gear_hil.nodes.param_client import param
 
-    for line in param(args.verb, args.node, args.name, args.value, args.domain_id,
-                      args.timeout, args.writable):
+    for line in param(args.verb, args.node, given, args.domain_id, args.timeout,
+                      args.writable):
         print(line)
     return 0

@@ -150,6 +150,9 @@ def run_setup(args: argparse.Namespace) -> tuple[dict, dict]:
             raise CommandLineError(f'--scenario: {late[0].action} {late[0].node} at '
                                    f"{late[0].at_s:g} s is after the run's last step "
                                    f'({last_s:g} s)')
+    if args.part == 'rig' and args.live:
+        raise CommandLineError('--live: live_node runs on the controllers side, with the '
+                               'recorder; give --live to --part controllers')
     live = None
     if args.live:
         check_live_port(args.live_host, args.live_port)
@@ -187,8 +190,12 @@ def plan_of(argv: list[str]):
     parser = _Parser(prog='gear-hil run')
     add_arguments(parser)
     args = parser.parse_args(argv)
+    for flag, given in (('--part', args.part), ('--scenario', args.scenario),
+                        ('--live', args.live)):
+        if given:  # each needs gear-hil run itself (a side's checks, the supervisor, the wait)
+            raise CommandLineError(f'{flag}: not in a launch file; use gear-hil run')
     setup, _ = run_setup(args)
-    for key in ('domain_id', 'timeout_s', 'part'):  # the shell's domain; no limit; all nodes
+    for key in ('domain_id', 'timeout_s', 'part'):  # the launching shell's domain; no limit
         del setup[key]
     return plan_run(**setup)
 

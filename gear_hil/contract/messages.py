@@ -31,7 +31,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from gear_hil.base.gears import GEARS
 # diagnostic_updater's naming (node: task), re-exported for the shells.
 from gear_hil.base.status import (CENTRAL_SAFETY_TASK, FAULT_TASK, NO_HARDWARE,  # noqa: F401
-                                  PLANT_HARDWARE, PLANT_TASK, PROCESSES_TASK, RECORDING_TASK,
+                                  PLANT_HARDWARE, PLANT_TASK, PROCESSES_TASK, PUBLISHERS_TASK,
+                                  RECORDING_TASK,
                                   RUNWAY_TASK, SAFETY_TASK, status_name, task_of)
 from gear_hil.contract import cdr
 from gear_hil.contract.errors import BadSample, LayoutError
@@ -65,8 +66,10 @@ LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
 #: The /diagnostics status task and message with which the recorder reports that it is
-#: matched to a publisher on every step topic (status ``recorder_node: recording``).
-RECORDER_READY = (RECORDING_TASK, 'ready')
+#: matched to a publisher on every step topic (status ``recorder_node: publishers``; its
+#: counts are the status ``recorder_node: recording``: one name per status, as
+#: diagnostic_updater has it).
+RECORDER_READY = (PUBLISHERS_TASK, 'ready')
 #: Real time: the same reliable, deep queue (the runway's first refill is a burst);
 #: the plant takes the newest command and the sample of its own step by stamp.
 REALTIME_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,

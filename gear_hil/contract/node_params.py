@@ -52,6 +52,8 @@ class PlantNodeParams(Params):
     duration_s: float = param(30.0, 'simulated time; the node exits after it', unit='s',
                               min=0.0, min_exclusive=True)
     recorders: int = param(0, 'recorders that must be connected before step 0', min=0)
+    viewers: int = param(0, 'other readers of every published topic that must be connected '
+                         'before step 0 (live_node of gear-hil run --live)', min=0)
     realtime_priority: int = param(50, 'real time: SCHED_FIFO priority of every thread, the '
                                    'stepping thread one above (at 99, the same; 0: normal '
                                    'scheduling)', min=0, max=99)

@@ -20,8 +20,14 @@ the type, range and read-only flag of each parameter, then the on-set callback v
 the whole request as one change (:meth:`~gear_control.live.LiveLaw.prepare`; refused: the
 one-line reason, nothing changed), and the post-set callback, once rclpy has taken the
 values, commits it: the node's next sample runs with it. Each change goes on /diagnostics
-as the status ``<node name>: parameters``, stamped with the last sample answered before
-it (the change applies from the next stamp on); the recorder records it.
+as the status ``<node name>: parameters`` (hardware_id: the gear of a pid_node; ``none``
+for the central node, whose law is no single gear's), stamped with the last sample
+answered before it (the change applies from the next stamp on; a change before the first
+sample is stamped 0); the recorder records it. A request of several parameters
+(``gear-hil param set`` with several, rclpy's ``set_parameters_atomically``) is one change
+and one status. Any exception of the law's checks is a refusal; one of its commit (a user
+law's bug: the built-in laws' only assign) is an ERROR status saying so, and the node runs
+on with the law as the commit left it.
 """
 
 from __future__ import annotations
@@ -42,9 +48,11 @@ TASK = 'parameters'
 class LiveParams:
     """The set callbacks of one node's live parameters (see the module docstring)."""
 
-    def __init__(self, node: Node, live: LiveLaw, safes: Sequence, pub_diag):
+    def __init__(self, node: Node, live: LiveLaw, safes: Sequence, pub_diag,
+                 hardware_id: str = itf.NO_HARDWARE):
         self.node, self.live, self.safes, self.pub_diag = node, live, list(safes), pub_diag
         self.status_name = f'{node.get_name()}: {TASK}'
+        self.hardware_id = hardware_id
         self.changes = 0
         self._pending: tuple[tuple[str, ...], Change] | None = None
         # rclpy declares use_sim_time writable; these nodes stamp by the samples, not by
@@ -61,9 +69,11 @@ class LiveParams:
         self._pending = None
         try:
             change = self.live.prepare({p.name: p.value for p in params})
-        except ParameterError as exc:
-            self.node.get_logger().warning(f'parameters refused: {exc}')
-            return SetParametersResult(successful=False, reason=str(exc))
+        except Exception as exc:  # ParameterError: one line; else not ours, still a refusal
+            reason = str(exc) if isinstance(exc, ParameterError) else (
+                f'{type(exc).__name__}: {exc}')
+            self.node.get_logger().warning(f'parameters refused: {reason}')
+            return SetParametersResult(successful=False, reason=reason)
         self._pending = tuple(p.name for p in params), change
         return SetParametersResult(successful=True)
 
@@ -72,23 +82,42 @@ class LiveParams:
         if pending is None or pending[0] != tuple(p.name for p in params):
             return  # not a request this callback checked (cannot happen: it checks all)
         change = pending[1]
-        self.live.apply(change)
-        self.changes += 1
         stamps = [s.last_stamp_ns for s in self.safes if s.last_stamp_ns is not None]
         stamp = max(stamps, default=0)
-        self.pub_diag.publish(itf.diagnostics_msg(
-            stamp, self.status_name, itf.OK, f'set {change.summary()}',
-            {**change.values, 'changes': self.changes}))
+        self.changes += 1
+        try:
+            self.live.apply(change)
+        except Exception as exc:  # a user law's commit: report it, keep the node running
+            committed = self.live.params is change.params
+            message = (f'commit of {change.summary()} raised {type(exc).__name__}: {exc}; '
+                       'the law runs on as that commit left it (' + (
+                           'committed; its on_commit failed' if committed else
+                           'perhaps part of the change') + ')')
+            self._publish(stamp, itf.ERROR, message, change)
+            self.node.get_logger().error(f'parameters after t = {stamp / 1e9:.6g} s: '
+                                         f'{message}')
+            return
+        self._publish(stamp, itf.OK, f'set {change.summary()}', change)
         self.node.get_logger().info(f'parameters set after t = {stamp / 1e9:.6g} s: '
                                     f'{change.summary()}')
 
+    def _publish(self, stamp: int, level: int, message: str, change: Change) -> None:
+        self.pub_diag.publish(itf.diagnostics_msg(
+            stamp, self.status_name, level, message,
+            {**change.values, 'changes': self.changes}, self.hardware_id))
 
-def serve(node: Node, law, safes: Sequence, pub_diag) -> LiveParams | None:
+
+def serve(node: Node, law, safes: Sequence, pub_diag,
+          hardware_id: str | None = None) -> LiveParams | None:
     """Serve the live parameters of ``law`` (a NodeLaw) on ``node``; None if it has none.
 
     ``safes`` are the node's SafeControllers (their last stamps date a change; a PID's
-    ``output_limit_m`` is their command limit too); ``pub_diag`` its /diagnostics publisher.
+    ``output_limit_m`` is their command limit too); ``pub_diag`` its /diagnostics publisher;
+    ``hardware_id`` that of its status (default: the node's ``gear``, a pid_node's, else
+    ``none``).
     """
+    if hardware_id is None:
+        hardware_id = getattr(node, 'gear', None) or itf.NO_HARDWARE
     if not law.live:
         return None
 
@@ -97,4 +126,4 @@ def serve(node: Node, law, safes: Sequence, pub_diag) -> LiveParams | None:
             safe.limit_m = float(value_at(params, law.limit_field))
     live = LiveLaw(law.law, law.law_params, law.live, law.prefix, law.to_law,
                    on_commit if law.limit_field else None)
-    return LiveParams(node, live, safes, pub_diag)
+    return LiveParams(node, live, safes, pub_diag, hardware_id)

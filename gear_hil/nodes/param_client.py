@@ -19,15 +19,21 @@ standard parameter services through rclpy's :class:`~rclpy.parameter_client.Asyn
 so it works against any ROS 2 node, and ``ros2 param`` works against ours. Values are
 parsed as ``ros2 param set`` parses them (a YAML scalar or list, rclpy's
 ``get_parameter_value``), then fitted to the parameter's declared type where that loses
-nothing: ``1`` for a double is 1.0, ``5.8e9`` (a string to YAML 1.1) a double. Every
-problem raises :class:`~gear_hil.base.errors.CommandLineError` with one line: no such node
-within the timeout, no such parameter, read-only, or the node's own reason for refusing.
+nothing: ``1`` for a double is 1.0, ``5.8e9`` (a string to YAML 1.1) a double. Text YAML
+cannot read (``@1``, ``a: b: c``, a ``!!python/...`` tag) or reads as no parameter type (a
+mapping, a date, null) is the string as typed, as rclpy takes text its YAML parser
+refuses; the node then refuses a string where it wants a number. ``set`` with several
+names and values sends them in one request (``set_parameters_atomically``): all are
+taken or none. Every problem raises :class:`~gear_hil.base.errors.CommandLineError` with
+one line: no such node within the timeout, no such parameter, read-only, an integer
+beyond 64 bits, or the node's own reason for refusing.
 """
 
 from __future__ import annotations
 
 import os
 import time
+from typing import Sequence
 
 from gear_hil.base.errors import CommandLineError
 
@@ -35,6 +41,36 @@ from gear_hil.base.errors import CommandLineError
 _TYPE_WORDS = {1: 'Boolean', 2: 'Integer', 3: 'Double', 4: 'String', 5: 'Byte values',
                6: 'Boolean values', 7: 'Integer values', 8: 'Double values',
                9: 'String values'}
+
+
+#: The range of a ROS integer parameter (int64).
+_INT64 = (-2 ** 63, 2 ** 63 - 1)
+
+
+def parse_value(name: str, text: str):
+    """Return ``text`` as a ParameterValue, as ``ros2 param set`` would (see the module doc).
+
+    Raises
+    ------
+    CommandLineError
+        An integer (or an integer in a list) beyond the int64 of a ROS parameter.
+
+    """
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rclpy.parameter import get_parameter_value
+    import yaml
+
+    try:
+        loaded = yaml.safe_load(text)
+    except yaml.YAMLError:  # rclpy catches only its ParserError: the text, as it does then
+        loaded = None
+    if loaded is None or not isinstance(loaded, (bool, int, float, str, list)):
+        return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=text)
+    items = loaded if isinstance(loaded, list) else [loaded]
+    if any(type(v) is int and not _INT64[0] <= v <= _INT64[1] for v in items):
+        raise CommandLineError(f'{name} = {text}: an integer beyond the 64 bits of a ROS '
+                               'parameter')
+    return get_parameter_value(text)
 
 
 def _fit(value, declared_type: int):
@@ -126,21 +162,25 @@ def _describe(session, client, name: str):
     return descriptors[0], types[0]
 
 
-def param(verb: str, target: str, name: str | None = None, value: str | None = None,
-          domain_id: int | None = None, timeout_s: float = 5.0,
-          writable_only: bool = False) -> list[str]:
+def param(verb: str, target: str, args: Sequence[str] = (), domain_id: int | None = None,
+          timeout_s: float = 5.0, writable_only: bool = False) -> list[str]:
     """Run ``verb`` (``list``, ``get``, ``set``) against node ``target``; return the lines.
+
+    ``args``: none (``list``), ``NAME`` (``get``), ``NAME VALUE [NAME VALUE ...]`` (``set``:
+    one request, all or none).
 
     Raises
     ------
     CommandLineError
         One line: the node not found within ``timeout_s``, an unknown or read-only
-        parameter, or the node's reason for refusing the value.
+        parameter, a value no parameter can hold, or the node's reason for refusing.
 
     """
     from rcl_interfaces.msg import Parameter as ParameterMsg
-    from rclpy.parameter import get_parameter_value, parameter_value_to_python
+    from rclpy.parameter import parameter_value_to_python
 
+    pairs = list(zip(args[::2], args[1::2])) if verb == 'set' else []
+    values = [parse_value(name, text) for name, text in pairs]  # before any DDS: bad input
     session = _Session(target, domain_id, timeout_s)
     try:
         client = session.connect()
@@ -150,18 +190,31 @@ def param(verb: str, target: str, name: str | None = None, value: str | None = N
                 descriptors = session.wait(client.describe_parameters(names)).descriptors
                 names = [d.name for d in descriptors if not d.read_only]
             return [f'  {n}' for n in names]
-        descriptor, declared = _describe(session, client, name)
         if verb == 'get':
-            got = session.wait(client.get_parameters([name])).values[0]
+            _describe(session, client, args[0])
+            got = session.wait(client.get_parameters([args[0]])).values[0]
             return [f'{_TYPE_WORDS.get(got.type, "Value")} value is: '
                     f'{parameter_value_to_python(got)}']
-        if descriptor.read_only:
-            raise CommandLineError(f'parameter {name} of node {session.target} is read-only')
-        msg = ParameterMsg(name=name, value=_fit(get_parameter_value(value), declared))
-        result = session.wait(client.set_parameters([msg])).results[0]
+        msgs = []
+        for (name, _), value in zip(pairs, values):
+            descriptor, declared = _describe(session, client, name)
+            if descriptor.read_only:
+                raise CommandLineError(f'parameter {name} of node {session.target} is '
+                                       'read-only')
+            msgs.append(ParameterMsg(name=name, value=_fit(value, declared)))
+        if len(msgs) == 1:
+            result = session.wait(client.set_parameters(msgs)).results[0]
+        else:
+            result = session.wait(client.set_parameters_atomically(msgs)).result
         if not result.successful:
-            reason = result.reason.removeprefix(f'{name}: ')  # ours name it already
-            raise CommandLineError(f'node {session.target} refused {name} = {value}: {reason}')
+            if len(pairs) == 1:
+                name, value = pairs[0]
+                reason = result.reason.removeprefix(f'{name}: ')  # ours name it already
+                raise CommandLineError(f'node {session.target} refused {name} = {value}: '
+                                       f'{reason}')
+            given = ', '.join(f'{n} = {v}' for n, v in pairs)
+            raise CommandLineError(f'node {session.target} refused the set ({given}), none '
+                                   f'taken: {result.reason}')
         return ['Set parameter successful']
     finally:
         session.close()

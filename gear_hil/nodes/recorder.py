@@ -106,7 +106,7 @@ class RecorderNode(Node):
         self.writer.flush()
         ready = self.peers.ready()
         task, text = itf.RECORDER_READY
-        name = itf.status_name(self.get_name(), task)
+        name = itf.status_name(self.get_name(), itf.RECORDING_TASK)
         statuses = []
         counts = self.writer.counts
         if counts.get(itf.CLOCK):  # received against expected, per topic
@@ -119,13 +119,13 @@ class RecorderNode(Node):
             statuses.append((itf.OK, 'recording', {
                 'expected_steps': n, **{t: counts.get(t, 0) for t in self.topics},
                 'topics_short_of_expected': len(short)}))
-        if ready:
-            statuses.append((itf.OK, text, None))
-        elif not statuses:
-            statuses.append((itf.WARN, 'waiting for publishers', None))
-        msg = itf.diagnostics_msg(self.last_stamp_ns, name, *statuses[0])
-        for level, message, values in statuses[1:]:
-            msg.status.append(itf.diagnostics_msg(0, name, level, message, values).status[0])
+        peers = itf.status_name(self.get_name(), task)  # a status of its own, by name
+        statuses = [(name, *s) for s in statuses]
+        statuses.append((peers, itf.OK, text, None) if ready
+                        else (peers, itf.WARN, 'waiting for publishers', None))
+        msg = itf.diagnostics_msg(self.last_stamp_ns, *statuses[0])
+        for status in statuses[1:]:
+            msg.status.append(itf.diagnostics_msg(0, *status).status[0])
         self.pub_diag.publish(msg)
 
     def _on_message(self, topic: str, data: bytes) -> None:

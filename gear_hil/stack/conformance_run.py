@@ -40,8 +40,10 @@ import time
 GRACE_S = 5.0
 #: Wall seconds the kit waits after the plant process ended (to record its last messages).
 AFTER_PLANT_S = 1.0
-#: A kit backlog above this is noted in the report.
+#: A kit backlog above this, while the plant kept time, is noted in the report.
 KIT_BACKLOG_S = 0.1
+#: The note that the kit ran late begins with this.
+KIT_LATE_NOTE = 'the loop ran up to'
 
 
 @dataclass(frozen=True)
@@ -75,8 +77,7 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     from gear_hil.contract.node_params import ConformanceNodeParams
     from gear_hil.contract.topics import valve_topic
     from gear_hil.stack import processes
-    from gear_hil.stack.conformance import (check, Collected, Collector, kit_backlog_s,
-                                            kit_valve_topic)
+    from gear_hil.stack.conformance import check, Collected, Collector, kit_valve_topic
     from gear_hil.stack.fastdds import isolated_env
     from gear_hil.stack.processes import (Child, restore_handlers, signals_blocked,
                                           terminate_as_interrupt)
@@ -178,16 +179,37 @@ def run_kit(plan, argv: list[str], domain_id: int | None, startup_timeout_s: flo
     for name in gone:  # e.g. a law that needs the IMU, on a bridge without one
         notes.append(f'{name} exited by itself with code {codes.get(name)}'
                      f'{_refusal(log_dir / f"{name}.log")} (log: {log_dir}/{name}.log)')
-    backlog = kit_backlog_s(collected)
-    if backlog > KIT_BACKLOG_S:
-        notes.append(f"the loop ran up to {1e3 * backlog:.0f} ms behind the plant's stamps "
-                     '(the plant catching up after a stall, or the kit reading a backlog): '
-                     'the step responses leave out the samples it commanded late, and the '
-                     "timing checks may blame the plant for the kit's own delay (try a lower "
-                     '--rate or a quieter machine)')
+    late = kit_late_note(collected)
+    notes += [late] if late else []
     collected = collected.replace(plant_exit=codes.get('plant'),
                                   notes=collected.notes + tuple(notes))
     return KitOutcome(check(collected), collected, codes, log_dir, tuple(gone))
+
+
+def kit_late_note(collected) -> str | None:
+    """Return the note that the kit itself ran behind the plant, or None.
+
+    Only when both hold: the kit's backlog (:func:`~gear_hil.stack.conformance.kit_backlog_s`,
+    p99 - p1 of receive time minus stamp) is above :data:`KIT_BACKLOG_S`, and the plant
+    kept time: the drift of receive time minus stamp (1 s minima,
+    :func:`~gear_hil.stack.conformance.lag_drift_s`, the measure of the check "stamps track
+    the wall clock") is within the plan's ``wall_spread_s``. A plant whose stamps drift
+    away from the wall clock gets no note: its own lateness is not the kit's.
+    """
+    from gear_hil.contract.topics import strut_topic
+    from gear_hil.stack.conformance import kit_backlog_s, lag_drift_s
+
+    backlog = kit_backlog_s(collected)
+    s = collected.series.get(strut_topic(collected.plan.gear))
+    if backlog <= KIT_BACKLOG_S or s is None or len(s) < 3:
+        return None
+    drift = lag_drift_s(s.stamp_ns, s.wall_ns)
+    if not drift <= collected.plan.limits.wall_spread_s:
+        return None
+    return (f"{KIT_LATE_NOTE} {1e3 * backlog:.0f} ms behind the plant's stamps while the "
+            f'plant kept time (drift {1e3 * drift:.0f} ms): the step responses leave out the '
+            'samples it commanded late, and the rate and response checks may blame the plant '
+            "for the kit's own delay (try a lower --rate or a quieter machine)")
 
 
 def _refusal(log: Path) -> str:

@@ -349,8 +349,9 @@ def node_parameters(config: SimConfig, realtime: bool, out_path: Path,
         params['plant_node'] = params['plant_node'].replace(publish_imu=True)
         params['recorder_node'] = params['recorder_node'].replace(imu=True)
     if live is not None:  # it streams what the recorder records
-        params['live_node'] = LiveParams(host=live[0], port=live[1], realtime=realtime, imu=imu,
-                                        controller_state=controller_state)
+        params['plant_node'] = params['plant_node'].replace(viewers=1)  # its readers count
+        params['live_node'] = LiveParams(host=live[0], port=live[1], realtime=realtime,
+                                         imu=imu, controller_state=controller_state)
     passive = config.mode == 'passive'
     # A law's commands are clipped to the valve's travel, as offline (the PID's to its own
     # output limit).

@@ -115,3 +115,41 @@ def test_passive_commands_neutral_and_the_checks_stay_on():
     got = central.sample(0, _samples(1)[0], 0)
     assert [d.command_m for d in got] == [SAFE_VALVE_M] * 3 and len(GEARS) == 3
     assert isinstance(StrutSample(0, 0.0, 0.0, 0.0), StrutSample)
+
+
+class CountingTerms:
+    """A bank that counts how often it is asked for its terms."""
+
+    needs_imu = False
+
+    def __init__(self):
+        self.asked = 0
+        self.last = np.zeros(3)
+
+    def reset(self):
+        """Nothing to clear."""
+
+    def update(self, sample):
+        """Return the strokes as commands."""
+        self.last = 1e-4 * np.asarray(sample.stroke_m)
+        return self.last
+
+    def terms(self):
+        """Return the last commands, once per gear element."""
+        self.asked += 1
+        return {'demand_m': self.last.copy(), 'gain': 2.0}
+
+
+def test_the_three_gears_states_ask_the_law_for_its_terms_once_per_step():
+    from gear_control.state import ControllerState
+
+    bank = CountingTerms()
+    central = CentralSafety(bank, SafetyParams(), dt_s=DT, limit_m=0.001)
+    states = [ControllerState(g) for g in central.gears]
+    assert bank.asked == 1  # the names: asked once, before the first update
+    for k, values in enumerate(_samples(5)):
+        decisions = central.sample(step_time_ns(k, DT), values, k * MS)
+        rows = [dict(zip(s.names, s.values(d))) for s, d in zip(states, decisions)]
+        assert bank.asked == 2 + k  # once per step, for the three gears
+        assert [r['demand_m'] for r in rows] == [d.command_m for d in decisions]
+        assert [r['gain'] for r in rows] == [2.0] * 3  # a term of the whole law

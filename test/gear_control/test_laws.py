@@ -306,3 +306,35 @@ def test_law_summary_names_a_law_other_than_the_pid():
     setup = LawSetup(spec, spec.params())
     assert law_summary(None) == {}
     assert law_summary(setup) == {'law': 'skyhook', 'law_params': setup.params.to_dict()}
+
+
+class HalfRateTerms(HalfRate):
+    """HalfRate that reports its last command and whether it was positive."""
+
+    last = 0.0
+
+    def update(self, sample):
+        """Return the command; keep it."""
+        self.last = super().update(sample)
+        return self.last
+
+    def terms(self):
+        """Return the last command and a flag."""
+        return {'demand_m': self.last, 'positive': self.last > 0}
+
+
+def test_a_bank_of_laws_without_a_bank_stacks_their_terms():
+    spec = load_law(f'{__name__}:HalfRateTerms')
+    bank = spec.bank(spec.params({'nose': {'gain_m_per_m_per_s': 0.5}}), DT, batch=2)
+    assert set(bank.terms()) == {'demand_m', 'positive'}
+    rate = np.array([[1.0, -2.0, 3.0], [0.0, 4.0, -5.0]])
+    out = bank.update(StrutSample(0, np.zeros((2, 3)), rate, np.zeros((2, 3))))
+    terms = bank.terms()
+    assert terms['demand_m'].shape == (2, 3)
+    np.testing.assert_array_equal(terms['demand_m'], out)
+    np.testing.assert_array_equal(terms['positive'], (out > 0).astype(float))
+    one = spec.bank(spec.params(), DT, None)  # the central node's: shape (3,)
+    one.update(StrutSample(0, np.zeros(3), np.array([1.0, 2.0, 3.0]), np.zeros(3)))
+    np.testing.assert_allclose(one.terms()['demand_m'], [0.01, 0.02, 0.03])
+    assert load_law(f'{__name__}:HalfRate').bank(load_law(f'{__name__}:HalfRate').params(),
+                                                 DT, None).terms() == {}

@@ -265,3 +265,62 @@ def test_a_central_bank_takes_each_gears_section_and_a_law_refusal_is_one_line()
         live.prepare({'law.nose.skyhook_damping_n_s_per_m': 10.0})
     assert info.value.field == 'law.nose.skyhook_damping_n_s_per_m'
     assert 'without the IMU' in str(info.value) and '\n' not in str(info.value)
+
+
+class BuggyRetune(PidLaw):
+    """A user's law whose retune has a bug (not a LawError: a TypeError, a KeyError...)."""
+
+    def __init__(self, params, dt_s, error):
+        super().__init__(params, dt_s)
+        self.error = error
+
+    def retune(self, params):
+        """Fail as a bug would."""
+        raise self.error
+
+
+@pytest.mark.parametrize('error, reason', [
+    (TypeError("unsupported operand type(s) for *: 'NoneType' and 'float'"),
+     "retune raised TypeError: unsupported operand type(s) for *: 'NoneType' and 'float'"),
+    (KeyError('gains'), "retune raised KeyError: 'gains'"),
+    (AttributeError('no kp'), 'retune raised AttributeError: no kp'),
+])
+def test_any_exception_of_a_laws_retune_is_a_one_line_refusal_and_changes_nothing(
+        error, reason):
+    law = BuggyRetune(MAIN, DT, error)
+    live = LiveLaw(law, MAIN, live_fields(PidLaw), 'pid.')
+    with pytest.raises(ParameterError) as info:
+        live.prepare({'pid.gains.kp': 0.3})
+    assert info.value.field == 'pid.gains.kp' and info.value.reason == reason
+    assert live.params == MAIN and law.pid.params == (MAIN,)
+
+
+def test_a_commit_that_raises_leaves_the_old_parameters_named_and_on_commit_uncalled():
+    law = PidLaw(MAIN, DT)
+    calls = []
+    live = LiveLaw(law, MAIN, live_fields(PidLaw), 'pid.', on_commit=calls.append)
+    change = live.prepare({'pid.gains.kp': 0.3})
+
+    def broken() -> None:
+        raise RuntimeError('half done')
+    with pytest.raises(RuntimeError, match='half done'):
+        live.apply(type(change)(change.params, change.values, change.previous, broken))
+    assert live.params == MAIN and calls == []
+
+
+def test_a_new_kp_steps_the_next_command_by_delta_kp_times_the_error_and_kd_by_its_change():
+    small = [1e-5 * math.sin(0.3 * k) for k in range(21)]  # never at the limit
+    a = math.exp(-DT / MAIN.derivative_filter_time_constant_s)
+    for gains in (MAIN.gains.replace(kp=0.9), MAIN.gains.replace(kd_s=1e-4)):
+        tuned, untuned = DiscretePid(MAIN, DT), DiscretePid(MAIN, DT)
+        for s in small[:20]:
+            tuned.update(s)
+            untuned.update(s)
+        e_prev = tuned.error_m
+        tuned.retune(MAIN.replace(gains=gains))()
+        step = tuned.update(small[20]) - untuned.update(small[20])
+        e = tuned.error_m
+        d_kp, d_c = gains.kp - MAIN.gains.kp, (gains.kd_s - MAIN.gains.kd_s) * (1 - a) / DT
+        # kp: on the present error at once; kd (c = kd (1 - a) / h): on its change only.
+        assert step == pytest.approx(d_kp * e + d_c * (e - e_prev), rel=1e-9, abs=1e-18)
+        assert step != 0.0

@@ -17,6 +17,7 @@
 import math
 
 from gear_control.central import CentralSafety
+from gear_control.errors import LawError
 from gear_control.laws import load_law
 from gear_control.params import ControllerParams
 from gear_control.pid import PID_TERMS, PidLaw
@@ -138,3 +139,29 @@ def test_values_are_pure_the_same_decision_gives_the_same_values():
     d = safe.sample(0, 1e-3, 0.0, 0)
     assert state.values(d) == state.values(d)
     assert safe.law.pid.output_m == d.command_m  # asking changed nothing
+
+
+class Named(NoTerms):
+    """A law whose terms are the names given."""
+
+    def __init__(self, terms):
+        self._terms = terms
+
+    def terms(self):
+        """Return the terms given."""
+        return self._terms
+
+
+@pytest.mark.parametrize('terms, needle', [
+    ({'force_n': 1.0, 'command_m': 0.0}, "a term 'command_m', a name the safety layer"),
+    ({'safe_position': 0.0}, "a term 'safe_position', a name the safety layer"),
+    ({1: 0.0, '1': 0.0}, "two terms '1'"),
+])
+def test_a_law_naming_a_term_as_the_safety_layer_or_twice_is_refused_at_start(terms, needle):
+    with pytest.raises(LawError) as info:
+        ControllerState(_safe(Named(terms)))
+    assert needle in str(info.value) and '\n' not in str(info.value)
+    assert info.value.field == 'controller'  # a ParameterError too: a node's one line, exit 2
+    # saturated is the law's to give (the PID's flag replaces the safety layer's)
+    assert ControllerState(_safe(Named({'saturated': True}))).names == (
+        ('saturated',) + SAFETY_TERMS)

@@ -92,6 +92,16 @@ class BridgeCore:
         self.k = k + 1
         return commands
 
+    def resume(self, k: int) -> None:
+        """Go on from step ``k``, never back.
+
+        On re-activation after a pause the steps the pause took are skipped, so that the
+        stamps keep tracking the clock.
+        """
+        with self._lock:
+            self.k = max(self.k, int(k))
+            self.guard.step = max(self.guard.step, self.k - 1)  # the next answers are not future
+
     def status(self, k: int) -> Status:
         """Return the periodic report: an e-stop, else the guard's (gear_hil's plant's)."""
         with self._lock:

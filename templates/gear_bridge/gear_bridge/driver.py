@@ -20,15 +20,18 @@ units and the contract's signs (docs/interfaces.md, "Signs and REP 103"). The br
 - :meth:`Driver.open` on ``configure`` (connect, check the hardware; valves stay safe),
 - :meth:`Driver.enable` on ``activate`` (valve drive on; still at the safe position),
 - :meth:`Driver.read` then :meth:`Driver.write` once per step while active,
-- :meth:`Driver.safe` on ``deactivate``, on an error, on shutdown and at any exit,
-- :meth:`Driver.close` on ``cleanup`` and ``shutdown``.
+- :meth:`Driver.safe`, then :meth:`Driver.disable`, on ``deactivate``, on an error, on
+  ``cleanup`` and ``shutdown`` and at any exit,
+- :meth:`Driver.close` on ``cleanup``, ``shutdown``, an error and at any exit.
 
-``safe`` must be cheap and never raise: it is the last thing the bridge does. The valve
-drive electronics need their own watchdog as well (a crashed process runs no clean-up).
+``safe`` must be cheap and never raise: it is the first thing the bridge does when it
+stops (the valves neutral at once); ``disable`` then switches the valve drive off. The
+valve drive electronics need their own watchdog as well (a crashed process runs no clean-up).
 
 **Your rig's driver**: write a class implementing :class:`Driver` (e.g. in
 ``gear_bridge/rig_driver.py``) and add it to :data:`DRIVERS` below; then start the bridge
-with ``-p driver:=<its name>`` (and add the name to ``BridgeParams.driver``'s choices).
+with ``-p driver:=<its name>`` (the ``driver`` parameter accepts the names of
+:data:`DRIVERS`; it has no default, so a bridge never runs the fake rig by mistake).
 """
 
 from __future__ import annotations
@@ -95,8 +98,12 @@ class Driver(abc.ABC):
         """Put every valve at the safe position (neutral, 0 m) at once; never raise."""
 
     @abc.abstractmethod
+    def disable(self) -> None:
+        """Switch the valve drive off (after :meth:`safe`); :meth:`enable` may follow."""
+
+    @abc.abstractmethod
     def close(self) -> None:
-        """Release the hardware (after :meth:`safe`)."""
+        """Release the hardware (after :meth:`safe` and :meth:`disable`)."""
 
 
 def _fake(dt_s: float) -> Driver:

@@ -18,8 +18,9 @@ It behaves as a rig would, for tests and for trying the bridge out: the strut fo
 follows the valve (Q = -K l|l|, the contract's porting), the airframe moves with it, and
 time passes one step per :meth:`FakeDriver.write` (on a rig, the physics does not wait
 for the bridge). It keeps the driver's rules: nothing moves before :meth:`~FakeDriver.open`,
-the valves stay neutral until :meth:`~FakeDriver.enable`, :meth:`~FakeDriver.safe` puts
-them neutral at once.
+the valves stay neutral until :meth:`~FakeDriver.enable` (the valve drive on),
+:meth:`~FakeDriver.safe` puts them neutral at once and holds them there until enabled
+again, :meth:`~FakeDriver.disable` switches the drive off.
 """
 
 from __future__ import annotations
@@ -40,20 +41,21 @@ class FakeDriver(Driver):
         self.dt_s = dt_s
         self.params = PlantParams() if params is None else params
         self.plant: AirframePlant | None = None
-        self.enabled = False
+        self.enabled = False  # the valve drive is on
+        self.held_safe = True  # the valves held neutral (safe) until enabled again
         self._valve_m = np.zeros(3)
         self._flat = np.zeros(3)
 
     def open(self) -> None:  # noqa: A003 - the driver verb of ros2_control (on_configure)
         """Build the plant at static equilibrium."""
         self.plant = AirframePlant(self.params, self.dt_s)
-        self.enabled = False
+        self.enabled, self.held_safe = False, True
         self._valve_m[:] = 0.0
 
     def enable(self) -> None:
-        """Let the valves follow the commands."""
+        """Switch the valve drive on: the valves follow the commands."""
         self._require_open('enable')
-        self.enabled = True
+        self.enabled, self.held_safe = True, False
 
     def read(self) -> Sample:
         """Return the plant's sample at the current step."""
@@ -75,17 +77,22 @@ class FakeDriver(Driver):
     def write(self, valve_m: Sequence[float]) -> None:
         """Hold ``valve_m`` over the next step (neutral until enabled) and take the step."""
         plant = self._require_open('write')
-        self._valve_m[:] = valve_m if self.enabled else 0.0
+        self._valve_m[:] = valve_m if self.enabled and not self.held_safe else 0.0
         plant.step(self._valve_m, self._flat, self._flat)
 
     def safe(self) -> None:
         """Neutral valves from now on, until enabled again."""
-        self.enabled = False
+        self.held_safe = True
         self._valve_m[:] = 0.0
+
+    def disable(self) -> None:
+        """Switch the valve drive off (the valves neutral)."""
+        self.safe()
+        self.enabled = False
 
     def close(self) -> None:
         """Drop the plant."""
-        self.safe()
+        self.disable()
         self.plant = None
 
     def _require_open(self, what: str) -> AirframePlant:

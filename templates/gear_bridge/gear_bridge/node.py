@@ -17,8 +17,10 @@
 As a ros2_control hardware component, it does nothing until told: ``configure`` opens the
 hardware (``Driver.open``) and creates the contract's publishers and subscriptions,
 ``activate`` enables the valves and starts the real-time steps (absolute deadlines, one
-step per ``dt_s``), ``deactivate`` stops them and puts the valves at the safe position, as
-do ``on_error``, ``shutdown`` and any exit (Ctrl-C, SIGTERM, a driver failure). Drive the
+step per ``dt_s``; after a pause the stamps go on from the clock, not from the last step),
+``deactivate`` stops them, puts the valves at the safe position and switches the valve
+drive off, as do ``on_error``, ``shutdown`` and any exit (Ctrl-C, SIGTERM, a driver
+failure). ``configure`` fails until the ``driver`` parameter names a driver. Drive the
 transitions with ``ros2 lifecycle set /gear_bridge configure`` (then ``activate``), a
 launch file's lifecycle events, or ``gear-hil conformance --lifecycle gear_bridge``.
 The step itself and its safety duties are :class:`gear_bridge.core.BridgeCore`.
@@ -29,7 +31,7 @@ from __future__ import annotations
 import time
 
 from gear_bridge.core import BridgeCore
-from gear_bridge.driver import make_driver
+from gear_bridge.driver import Driver, make_driver
 from gear_bridge.params import BridgeParams
 from gear_hil.base.gears import GEARS
 from gear_hil.contract import messages as itf
@@ -48,17 +50,26 @@ class BridgeNode(LifecycleNode):
     def __init__(self, **kwargs):
         super().__init__(self.NODE_NAME, **lean(kwargs))
         self.cfg = declare_params(self, BridgeParams)
-        self.driver = make_driver(self.cfg.driver, self.cfg.dt_s)
+        self.driver: Driver | None = None  # made on configure, dropped on cleanup
+        self.status_name = itf.status_name(self.get_name(), itf.PLANT_TASK)
+        self.hardware_id = self.cfg.hardware_id or f'{self.cfg.driver} rig'
         self.done, self.exit_code = Future(), 0
         self.core, self.stepper, self.pubs, self.subs = None, None, {}, []
+        self._anchor_s = None  # when step 0 was due (perf_counter, s): stamps follow it
 
     # Lifecycle transitions (rclpy.lifecycle): SUCCESS moves on, FAILURE stays.
     def on_configure(self, state) -> TransitionCallbackReturn:
+        if not self.cfg.driver:  # no silent default: a rig must never run the fake one
+            self.get_logger().error('configure: no driver named: set the driver parameter '
+                                    '(-p driver:=<name>, gear_bridge.driver.DRIVERS)')
+            return TransitionCallbackReturn.FAILURE
         try:
+            self.driver = make_driver(self.cfg.driver, self.cfg.dt_s)
             self.driver.open()
         except Exception as exc:  # noqa: BLE001 - the rig's error, reported, not raised
             self.get_logger().error(f'configure: cannot open the hardware: {exc}')
-            self.driver.safe()
+            self._stop_driver()
+            self.driver = None
             return TransitionCallbackReturn.FAILURE
         self.core = BridgeCore(self.cfg, self.driver, self)
         pub = itf.publisher_factory(self, True)
@@ -79,6 +90,10 @@ class BridgeNode(LifecycleNode):
         self.stepper = SteppingThread(self.cfg.dt_s, self.core.step, self.done.done,
                                       self._failed, clock=time.perf_counter, name='bridge',
                                       on_start=raise_stepping)
+        due_s = self.stepper.deadlines.start_s  # of its first step
+        if self._anchor_s is None:
+            self._anchor_s = due_s - self.core.k * self.cfg.dt_s
+        self.core.resume(round((due_s - self._anchor_s) / self.cfg.dt_s))
         self.stepper.start()
         return TransitionCallbackReturn.SUCCESS
 
@@ -101,15 +116,22 @@ class BridgeNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _safe(self) -> None:
-        """Stop the steps, then the safe position (the order matters: no write after it)."""
+        """Stop the steps, then the safe position, then the drive off (no write after it)."""
         if self.stepper is not None and not self.stepper.stop():
             self.get_logger().error('the stepping thread did not stop')
         self.stepper = None
-        self.driver.safe()
+        self._stop_driver()
+
+    def _stop_driver(self) -> None:
+        if self.driver is not None:
+            self.driver.safe()
+            self.driver.disable()
 
     def _release(self) -> None:
         self._safe()
-        self.driver.close()
+        if self.driver is not None:
+            self.driver.close()
+        self.driver = None
         for p in self.pubs.values():
             self.destroy_publisher(p)
         for s in self.subs:
@@ -117,7 +139,7 @@ class BridgeNode(LifecycleNode):
         self.core, self.pubs, self.subs = None, {}, []
 
     def _failed(self, exc: BaseException) -> None:
-        self.driver.safe()  # first: the stepping thread has ended, nothing writes after
+        self._stop_driver()  # first: the stepping thread has ended, nothing writes after
         if self.context.ok():
             self.get_logger().error(f'stepping failed, valves at the safe position: {exc!r}')
             self.exit_code = 1
@@ -126,7 +148,8 @@ class BridgeNode(LifecycleNode):
     def close(self) -> None:
         """At any exit (run_node calls it): the safe position, then release the hardware."""
         self._safe()
-        self.driver.close()
+        if self.driver is not None:
+            self.driver.close()
 
     def _on_valve(self, i: int, data: bytes) -> None:
         try:
@@ -157,8 +180,8 @@ class BridgeNode(LifecycleNode):
 
     def status(self, k: int, status) -> None:
         self.pubs[itf.DIAGNOSTICS].publish(itf.diagnostics_msg(
-            itf.step_time_ns(k, self.cfg.dt_s), self.get_name(), status.level,
-            status.message, status.values))
+            itf.step_time_ns(k, self.cfg.dt_s), self.status_name, status.level,
+            status.message, status.values, self.hardware_id))
 
 
 def main(args=None):

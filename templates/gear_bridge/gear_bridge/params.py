@@ -23,15 +23,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from gear_bridge.driver import DRIVERS
 from gear_hil.base.params import param, Params
+
+
+def _known_driver(name: str) -> None:
+    if name and name not in DRIVERS:
+        raise ValueError(f'unknown driver {name!r}; known: {", ".join(DRIVERS)}')
 
 
 @dataclass(frozen=True)
 class BridgeParams(Params):
     """gear_bridge node parameters (all read-only)."""
 
-    driver: str = param('fake', 'the rig driver (gear_bridge.driver.DRIVERS); add yours '
-                        'to the choices', choices=('fake',))
+    driver: str = param('', 'the rig driver, a name in gear_bridge.driver.DRIVERS (add '
+                        'yours there); none by default: configure fails until one is named '
+                        '(fake: gear_sim airframe instead of a rig)', check=_known_driver)
+    hardware_id: str = param('', 'diagnostic_updater hardware_id of the /diagnostics '
+                             'status: the rig (e.g. its name and serial number); empty: '
+                             '<driver> rig')
     dt_s: float = param(0.002, 'step period 1/rate; the controllers must run at the same '
                         'dt_s', unit='s', min=0.0001, max=0.1)
     command_timeout_s: float = param(0.02, 'a valve command older than this (its stamp '

@@ -431,3 +431,27 @@ def test_load_with_signals_reads_the_controller_state_only_when_asked(run):
                                         ('gain_n_s_per_m', 'N s/m'), ('accel_m_per_s2', 'm/s^2')])
 def test_term_units_come_from_the_si_suffix(term, unit):
     assert analysis.term_unit(term) == unit
+
+
+def test_a_terms_rms_is_over_its_finite_samples_and_says_how_many_were_left_out(run):
+    import dataclasses
+
+    from gear_hil.cli.analyze import controller_state_doc
+
+    loaded = analysis.load(run['path'])
+    name = analysis.controller_signal('left_main', 'error_m')
+    sig = loaded[name]
+    values = sig.values.copy()
+    after = np.flatnonzero(sig.stamp_ns >= int(round(SETTLE_S * 1e9)))
+    gone = after[::4]  # one sample in four decided by the safety layer: the law's terms NaN
+    values[gone] = np.nan
+    signals = {**loaded.signals, name: dataclasses.replace(sig, values=values)}
+    row = analysis.analyze(dataclasses.replace(loaded, signals=signals)).controller['left_main']
+    kept = np.delete(values, gone)[after[0]:]
+    assert math.isfinite(row['rms.error_m'])
+    assert row['rms.error_m'] == pytest.approx(np.sqrt(np.mean(kept ** 2)), rel=1e-12)
+    assert row['error_m.left_out_share'] == len(gone) / len(after)
+    assert row['samples'] == len(after)
+    assert 'p_term_m.left_out_share' not in row  # every sample of the others is finite
+    doc = controller_state_doc(loaded, 'left_main', row)  # analyze --json
+    assert doc['error_m.left_out_share'] == len(gone) / len(after)

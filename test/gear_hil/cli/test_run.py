@@ -109,6 +109,9 @@ def test_a_live_port_in_use_exits_2_before_anything_starts(one_line_error, tmp_p
      ['--part', 'controllers', '--scenario', 'faults.yaml'],
      '--scenario: not with --part; node faults need every process in one gear-hil run'),
     ({}, ['--part', 'plant'], "--part: invalid choice: 'plant'"),
+    ({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}, ['--part', 'rig', '--live'],
+     '--live: live_node runs on the controllers side, with the recorder; give --live to '
+     '--part controllers'),
 ])
 def test_a_side_of_a_run_across_machines_is_checked_before_anything_starts(
         one_line_error, tmp_path, monkeypatch, env, flags, needle):

@@ -237,7 +237,8 @@ def test_out_dir_writes_a_rosbag2_bag_folder_the_verbs_read(cli, one_line_error,
     assert code == 0 and f'wrote {bag}' in err
     assert sorted(p.name for p in bag.iterdir()) == ['metadata.yaml', 'run1_0.mcap']
     with Reader(bag) as reader:  # rosbags, unmodified, on the folder
-        assert reader.ros_distro == 'jazzy' and reader.message_count == 200 * 10
+        assert reader.ros_distro == 'jazzy'
+        assert reader.message_count == 200 * 13  # 10 step topics, 3 controller states
         assert sum(1 for _ in reader.messages()) == reader.message_count
     code, out, _ = cli('analyze', bag, '--json', '--quiet')
     assert code == 0 and json.loads(out)['analysis']['finished'] is True

@@ -129,8 +129,12 @@ def test_a_law_gets_the_plants_spool_travel_and_no_empty_law_group():
 def test_the_live_view_is_a_node_of_the_run_only_when_asked():
     from gear_hil.contract.node_params import live_url, LiveParams
 
-    assert 'live_node' not in node_parameters(SimConfig(), False, Path('x.mcap'), {})
+    plain = node_parameters(SimConfig(), False, Path('x.mcap'), {})
+    assert 'live_node' not in plain
+    assert plain['plant_node']['ros__parameters']['viewers'] == 0
     files = node_parameters(SimConfig(), True, Path('x.mcap'), {}, live=('0.0.0.0', 9000))
+    # the plant waits for live_node's readers too: they must not stand in for a node's
+    assert files['plant_node']['ros__parameters']['viewers'] == 1
     assert from_mapping(LiveParams, files['live_node']['ros__parameters']) == LiveParams(
         host='0.0.0.0', port=9000, realtime=True)
     assert live_url('0.0.0.0', 9000) == 'ws://127.0.0.1:9000'  # where a client on this host goes

@@ -123,6 +123,65 @@ def test_the_central_node_tunes_each_gears_section_and_the_lqr_its_margin(ros):
     assert lqr.describe_parameter('law.travel_scale_m').read_only
 
 
+class Collect:
+    """Stands in for a node's /diagnostics publisher: keeps each status."""
+
+    def __init__(self):
+        self.statuses = []
+
+    def publish(self, msg):
+        """Keep the message's statuses."""
+        self.statuses.extend(msg.status)
+
+
+class Buggy:
+    """A user law's bugs around the running PID: its retune, or its commit, raises."""
+
+    def __init__(self, law, where):
+        self.law, self.where = law, where
+
+    def retune(self, params):
+        """Raise a KeyError (check) or return a commit that half commits, then raises."""
+        if self.where == 'check':
+            raise KeyError('gains')
+        commit = self.law.retune(params)
+
+        def half() -> None:
+            commit()
+            raise RuntimeError('lost the filter state')
+        return half
+
+
+def test_a_laws_bug_in_a_set_is_a_refusal_or_an_error_status_and_the_node_runs_on(ros):
+    from rclpy.parameter import Parameter
+
+    node = ros.build(PidNode, gear='left_main', dt_s=DT)
+    served = node.live
+    served.pub_diag = diag = Collect()
+    pid = served.live.law
+    served.live.law = Buggy(pid, 'check')
+    refused = node.set_parameters([Parameter('pid.gains.kp', value=0.2)])[0]
+    assert not refused.successful
+    assert refused.reason == "pid.gains.kp: retune raised KeyError: 'gains'"
+    assert node.get_parameter('pid.gains.kp').value == LEFT.gains.kp and diag.statuses == []
+    served.live.law = Buggy(pid, 'commit')
+    assert node.set_parameters([Parameter('pid.gains.kp', value=0.2)])[0].successful
+    (status,) = diag.statuses
+    assert status.level == bytes([itf.ERROR]) and status.hardware_id == 'left_main'
+    assert status.message == (
+        'commit of pid.gains.kp: 0.6 -> 0.2 raised RuntimeError: lost the filter state; the '
+        'law runs on as that commit left it (perhaps part of the change)')
+    assert served.live.params == LEFT  # its commit did not return: the old ones
+    served.live.law = pid
+    assert node.set_parameters([Parameter('pid.gains.kp', value=0.3)])[0].successful
+    last = diag.statuses[-1]
+    assert last.level == bytes([itf.OK]) and last.hardware_id == 'left_main'
+    assert last.message == 'set pid.gains.kp: 0.6 -> 0.3'
+    assert pid.pid.params[0].gains.kp == 0.3
+    assert ros.build(CentralControllerNode, controller='skyhook', dt_s=DT).live.hardware_id \
+        == 'none'
+
+
 # ------------------------------------------------------------ a real-time run over DDS
 
 RATE_HZ = 100
@@ -147,7 +206,7 @@ def test_a_set_during_a_real_time_run_changes_the_commands_from_the_next_samples
     held = []  # the recorder's count of left-main commands, from its statuses
     ros.peer('live_watcher').create_subscription(
         DiagnosticArray, itf.DIAGNOSTICS, lambda m: held.extend(
-            int(kv.value) for s in m.status if s.name == 'recorder_node'
+            int(kv.value) for s in m.status if s.name == 'recorder_node: recording'
             for kv in s.values if kv.key == itf.valve_topic('left_main')),
         QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     domain = os.environ['ROS_DOMAIN_ID']

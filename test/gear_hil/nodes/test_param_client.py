@@ -14,7 +14,8 @@
 
 """Tests of gear_hil.nodes.param_client (its DDS side: test/gear_hil/cli/test_param.py)."""
 
-from gear_hil.nodes.param_client import _fit
+from gear_hil.base.errors import CommandLineError
+from gear_hil.nodes.param_client import _fit, parse_value
 import pytest
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import get_parameter_value
@@ -37,3 +38,27 @@ def test_a_value_is_parsed_as_ros2_param_and_fitted_to_a_double_losslessly(
     assert {DOUBLE: got.double_value, STRING: got.string_value,
             ParameterType.PARAMETER_INTEGER: got.integer_value,
             ParameterType.PARAMETER_BOOL: got.bool_value}[kind] == value
+
+
+@pytest.mark.parametrize('text, kind, value', [
+    ('@1', STRING, '@1'),                    # YAML ScannerError: the text, as rclpy's
+    ('a: b: c', STRING, 'a: b: c'),          # ParserError case does
+    ('!!python/name:os.system', STRING, '!!python/name:os.system'),  # ConstructorError
+    ('{a: 1}', STRING, '{a: 1}'),            # a mapping: no parameter type
+    ('2026-01-01', STRING, '2026-01-01'),    # a date to YAML
+    ('-1e-3', STRING, '-1e-3'),              # YAML 1.1; _fit makes it a double
+    (str(2 ** 63 - 1), ParameterType.PARAMETER_INTEGER, 2 ** 63 - 1),
+])
+def test_any_text_is_a_value_or_the_string_typed(text, kind, value):
+    got = parse_value('x', text)
+    assert got.type == kind
+    assert {DOUBLE: got.double_value, STRING: got.string_value,
+            ParameterType.PARAMETER_INTEGER: got.integer_value}[kind] == value
+
+
+@pytest.mark.parametrize('text', [str(2 ** 63), str(-2 ** 63 - 1), '[1, 99999999999999999999]'])
+def test_an_integer_beyond_int64_is_one_line(text):
+    with pytest.raises(CommandLineError) as info:
+        parse_value('pid.gains.kp', text)
+    assert str(info.value) == (f'pid.gains.kp = {text}: an integer beyond the 64 bits of a '
+                               'ROS parameter')

@@ -170,14 +170,15 @@ def test_it_says_ready_while_recording_so_a_restarted_plant_can_start(ros, tmp_p
 
     def recording_and_ready():
         return any([(st.name, st.message) for st in m.status] == [
-            ('recorder_node: recording', 'recording'), ('recorder_node: recording', 'ready')]
+            ('recorder_node: recording', 'recording'), ('recorder_node: publishers', 'ready')]
             for m in node.diagnostics)
     assert ros.spin_until(recording_and_ready)
     # Once a step topic has no publisher (the plant died), it no longer says ready.
     peer.node.destroy_publisher(peer.pubs[itf.CLOCK])
     count = len(node.diagnostics)
     assert ros.spin_until(lambda: any(
-        [st.message for st in m.status] == ['recording'] for m in node.diagnostics[count:]))
+        [st.message for st in m.status] == ['recording', 'waiting for publishers']
+        for m in node.diagnostics[count:]))
     node.close()
 
 

@@ -437,3 +437,19 @@ def test_the_kit_keeps_the_imu_z_of_each_gear():
     rec.add(imu_topic('nose'), 7, 8, None)  # another frame: counted, not kept
     s = rec.collected().series[imu_topic('nose')]
     assert s.values.tolist() == [[9.9]] and s.malformed == 1
+
+
+def test_the_kits_late_note_needs_a_backlog_and_a_plant_that_kept_time():
+    from gear_hil.contract.topics import strut_topic
+    from gear_hil.stack.conformance_run import KIT_LATE_NOTE, kit_late_note
+
+    c = fake_run()
+    assert kit_late_note(c) is None  # on time
+    s = c.series[strut_topic(c.plan.gear)]
+    wall = s.wall_ns.copy()
+    wall[200:400] += 250_000_000  # the kit read 0.2 s of samples 0.25 s late
+    late = c.replace(series={**c.series, strut_topic(c.plan.gear): type(s)(
+        s.stamp_ns, wall, s.values)})
+    assert kit_late_note(late).startswith(f"{KIT_LATE_NOTE} 250 ms behind the plant's stamps")
+    drifting = fake_run(slow=0.9)  # stamps 10 % ahead of the wall clock: the plant's fault
+    assert kit_late_note(drifting) is None

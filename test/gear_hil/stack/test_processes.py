@@ -125,16 +125,19 @@ def test_children_stopped_together_are_all_asked_before_any_is_waited_for(tmp_pa
     a, b = tmp_path / 'a', tmp_path / 'b'
     pair = [processes.start(n, [PY, '-c', WAITS_FOR, str(m), str(t)], None, pipes=True)
             for n, m, t in (('a', a, b), ('b', b, a))]
-    deaf = processes.start('deaf', [PY, '-c', DEAF], None, pipes=True)
     ended = processes.start('ended', [PY, '-c', 'pass'], None)
-    for child in (*pair, deaf):
+    for child in pair:
         _ready(child)
     ended.wait()
     # One by one, a would wait for b's mark until the grace ran out and be killed.
-    processes.stop_together([*pair, deaf, ended], 60.0)
+    processes.stop_together([*pair, ended], 60.0)
     assert [c.poll() for c in pair] == [0, 0] and ended.poll() == 0
-    assert deaf.poll() == -signal.SIGKILL  # deaf to SIGINT: killed at the shared deadline
-    assert all(_gone(c.pid) for c in (*pair, deaf))
+    deaf = [processes.start(f'deaf{i}', [PY, '-c', DEAF], None, pipes=True) for i in (1, 2)]
+    for child in deaf:
+        _ready(child)
+    processes.stop_together(deaf, 0.2)  # deaf to SIGINT: killed at the shared deadline
+    assert [c.poll() for c in deaf] == [-signal.SIGKILL] * 2
+    assert all(_gone(c.pid) for c in (*pair, *deaf))
 
 
 def test_stop_with_sigterm_and_kill(tmp_path):

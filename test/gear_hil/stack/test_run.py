@@ -143,7 +143,7 @@ def test_rosout_is_recorded_when_on(lockstep_run):
     said = {(m.name, m.msg.split(';')[0]) for m in logs}
     assert ('plant_node', 'peers connected') in said, said  # logged before the step loop
     assert ('plant_node', 'progress 1000/1500') in said, said
-    assert {m.name for m in logs} <= {'plant_node', 'recorder_node', 'runway_node',
+    assert {m.name for m in logs} <= {'plant_node', 'recorder_node', 'runway_node', 'live_node',
                                       *(f'pid_{g}' for g in GEARS)}, said
 
 
@@ -781,7 +781,7 @@ def test_real_time_a_restarted_plant_and_runway_rejoin(ros, tmp_path):
         sent = [int(v['published_up_to_step']) for _, name, _, msg, v in after
                 if name == 'runway_node: excitation' and msg == 'running']
         held = [int(v['/runway/excitation']) for _, name, _, msg, v in after
-                if name == 'recorder_node' and msg == 'recording']
+                if name == 'recorder_node: recording' and msg == 'recording']
         return (len(sent) > 1 and sent[-1] >= sent[0] + REJOINED_STEPS
                 and len(held) > 1 and held[-1] >= held[0] + REJOINED_STEPS)
 
@@ -867,8 +867,8 @@ def test_real_time_kills_and_restarts_a_pid_and_the_recorder(ros, tmp_path):
     # the file reaches depends on the machine's load).
     first = read_run(out)
     assert not first.finished                  # its recorder was SIGKILLed
-    said = [v for t, name, _, msg, v in seen if name == 'recorder_node' and msg == 'recording'
-            and t < recorder_killed]
+    said = [v for t, name, _, msg, v in seen
+            if name == 'recorder_node: recording' and msg == 'recording' and t < recorder_killed]
     for topic in STEP_TOPICS:
         assert first.counts[topic] >= max([int(v[topic]) for v in said] + [0]), topic
     # The cut file is recovered to a complete one; the restarted recorder wrote a new file
@@ -1089,7 +1089,14 @@ def two_hosts():
                             f'ip {" ".join(step)}: {proc.stderr.strip()}')
         yield hosts
     finally:
-        for host in hosts.values():  # deleting a namespace deletes the veth end in it
+        for host in hosts.values():
+            # Anything still running in it (a side's children live in sessions of their own),
+            # by pid; then deleting the namespace deletes the veth end in it.
+            for pid_text in _ip('netns', 'pids', host['ns']).stdout.split():
+                try:
+                    os.kill(int(pid_text), signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
             _ip('netns', 'del', host['ns'])
         _ip('link', 'del', rig['veth'])  # still here if the set-up stopped before moving it
 
@@ -1112,14 +1119,16 @@ def _run_two_hosts(hosts, tmp_path, extra, env_of):
                 ['ip', 'netns', 'exec', hosts[part]['ns'], *cli, '--part', part, *more],
                 cwd=ROOT, stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE, text=True, env={**os.environ, **env_of(other)})
-        done = {part: subprocess.CompletedProcess(p.args, p.wait(timeout=180), *p.communicate())
-                for part, p in procs.items()}
+        done = {}
+        for part, p in procs.items():  # communicate: reads both pipes while it waits
+            stdout, stderr = p.communicate(timeout=180)
+            done[part] = subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr)
     finally:
         for p in procs.values():  # `ip netns exec` execs the command: this is its pid
             if p.poll() is None:
                 p.send_signal(signal.SIGINT)
-                try:
-                    p.communicate(timeout=30)
+                try:  # its own stop takes up to 4 x GRACE_S (plant, others, recorder, supervisor)
+                    p.communicate(timeout=60)
                 except subprocess.TimeoutExpired:
                     p.kill()
                     p.communicate()
@@ -1176,6 +1185,7 @@ def test_two_hosts_lockstep_equals_the_offline_simulator(two_hosts, tmp_path):
     assert json.loads(read_run(out).metadata['gear_hil']['config'])['part'] == 'controllers'
 
 
+@pytest.mark.realtime  # timing matters: make test runs it alone
 def test_two_hosts_real_time_runs(two_hosts, tmp_path):
     # Static peers, on localhost discovery: the tightest setting of docs/security.md.
     rig, ctl, out, got = _run_two_hosts(

@@ -62,7 +62,14 @@ def test_the_fake_rig_follows_the_valve_with_the_contract_sign():
     assert force[2] == 0.0  # Q = -K l|l|: +l gives negative effort
     driver.safe()
     driver.write([0.0005, 0.0005, 0.0005])
+    assert driver.read().force_n == [0.0, 0.0, 0.0] and driver.enabled  # held safe, drive on
+    driver.disable()
+    assert not driver.enabled
+    driver.write([0.0005, 0.0005, 0.0005])
     assert driver.read().force_n == [0.0, 0.0, 0.0]
+    driver.enable()  # re-activated: the valves follow again
+    driver.write([0.0005, 0.0, 0.0])
+    assert driver.read().force_n[0] == pytest.approx(-5000.0, rel=1e-3)
     with pytest.raises(DriverError, match="unknown driver 'rig'"):
         make_driver('rig', DT)
 
@@ -121,5 +128,16 @@ def test_the_periodic_status_and_the_estop():
 def test_parameters_are_checked_when_built():
     with pytest.raises(ParameterError, match='dt_s'):
         BridgeParams(dt_s=0.0)
-    with pytest.raises(ParameterError, match='driver'):
+    with pytest.raises(ParameterError, match="driver: unknown driver 'rig'; known: fake"):
         BridgeParams(driver='rig')
+    assert BridgeParams().driver == ''  # no default: configure fails until one is named
+
+
+def test_a_resumed_core_goes_on_from_the_clock_and_takes_the_new_commands():
+    core, driver, out = _core()
+    core.step()
+    core.resume(500)  # re-activated 1 s later: step 500 is due
+    core.resume(3)  # never back
+    core.command(0, step_time_ns(500, DT), 0.0005)  # the answer to sample 500, before its step
+    assert core.guard.counts['future'][0] == 0
+    assert core.step()[0] == 0.0005 and out.samples[-1][0] == 500 and core.k == 501
