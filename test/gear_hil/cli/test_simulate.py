@@ -246,7 +246,7 @@ def test_out_dir_writes_a_rosbag2_bag_folder_the_verbs_read(cli, one_line_error,
     code, _, err = cli('report', '--passive', tmp_path / 'none', '--active', bag)
     assert code == 2 and '--passive: ' in err  # the folder passes, the missing file not
     schedule, rec = load_schedule(str(bag), None, 1.0)  # gear-hil replay's reading
-    assert sum(rec.counts.values()) == 200 * 10
+    assert sum(rec.counts.values()) == 200 * 13
     one_line_error(['simulate', '--duration', '0.2', '--settle', '0', '--out', bag], 'exists')
     one_line_error(['simulate', '--duration', '0.2', '--settle', '0', '--out', f'{tmp_path}/'],
                    'a bag folder is created new')
