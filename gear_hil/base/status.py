@@ -24,9 +24,9 @@ diagnostic_updater's FrequencyStatus (:func:`frequency_values`).
 
 from __future__ import annotations
 
-__all__ = ['CENTRAL_SAFETY_TASK', 'FAULT_TASK', 'NO_HARDWARE', 'PLANT_HARDWARE', 'PLANT_TASK',
-           'PROCESSES_TASK', 'PUBLISHERS_TASK', 'RECORDING_TASK', 'RUNWAY_TASK', 'SAFETY_TASK',
-           'frequency_values', 'node_of', 'status_name', 'task_of']
+__all__ = ['CENTRAL_SAFETY_TASK', 'FAULT_TASK', 'NO_HARDWARE', 'PARAMETERS_TASK',
+           'PLANT_HARDWARE', 'PLANT_TASK', 'PROCESSES_TASK', 'PUBLISHERS_TASK', 'RECORDING_TASK',
+           'RUNWAY_TASK', 'SAFETY_TASK', 'frequency_values', 'node_of', 'status_name', 'task_of']
 
 #: The plant's periodic status: steps, command guard, real-time timing.
 PLANT_TASK = 'step loop'
@@ -42,6 +42,8 @@ RECORDING_TASK = 'recording'
 PUBLISHERS_TASK = 'publishers'
 #: fault_node: the faults it injects.
 FAULT_TASK = 'fault injection'
+#: A controller's live parameter changes (``ros2 param set``; gear_hil.nodes.live_params).
+PARAMETERS_TASK = 'parameters'
 #: gear-hil run's supervisor: process starts, kills, restarts and exits.
 PROCESSES_TASK = 'processes'
 #: diagnostic_updater's hardware_id for a status about no hardware.

@@ -31,9 +31,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from gear_hil.base.gears import GEARS
 # diagnostic_updater's naming (node: task), re-exported for the shells.
 from gear_hil.base.status import (CENTRAL_SAFETY_TASK, FAULT_TASK, NO_HARDWARE,  # noqa: F401
-                                  PLANT_HARDWARE, PLANT_TASK, PROCESSES_TASK, PUBLISHERS_TASK,
-                                  RECORDING_TASK,
-                                  RUNWAY_TASK, SAFETY_TASK, status_name, task_of)
+                                  PARAMETERS_TASK, PLANT_HARDWARE, PLANT_TASK, PROCESSES_TASK,
+                                  PUBLISHERS_TASK, RECORDING_TASK, RUNWAY_TASK, SAFETY_TASK,
+                                  status_name, task_of)
 from gear_hil.contract import cdr
 from gear_hil.contract.errors import BadSample, LayoutError
 # The contract's names, re-exported: shells need this one module (see the docstring).

@@ -41,9 +41,6 @@ from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParameters
 from rclpy.node import Node
 from rclpy.parameter_service import ParameterService
 
-#: The task of the status a change is reported in (``pid_left_main: parameters``).
-TASK = 'parameters'
-
 
 class LiveParams:
     """The set callbacks of one node's live parameters (see the module docstring)."""
@@ -51,7 +48,8 @@ class LiveParams:
     def __init__(self, node: Node, live: LiveLaw, safes: Sequence, pub_diag,
                  hardware_id: str = itf.NO_HARDWARE):
         self.node, self.live, self.safes, self.pub_diag = node, live, list(safes), pub_diag
-        self.status_name = f'{node.get_name()}: {TASK}'
+        # the status a change is reported in: pid_left_main: parameters
+        self.status_name = itf.status_name(node.get_name(), itf.PARAMETERS_TASK)
         self.hardware_id = hardware_id
         self.changes = 0
         self._pending: tuple[tuple[str, ...], Change] | None = None

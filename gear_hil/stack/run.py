@@ -209,11 +209,8 @@ def stack_nodes(params: dict, remaps: dict[str, list[str]] | None = None,
     ``remaps``: each process's ROS arguments of :func:`gear_hil.stack.faults.remaps_for`
     (``['-r', 'from:=to', ...]``). ``rosout``: every node logs to /rosout.
     """
-    names = [*(['live_node'] if 'live_node' in params else []), 'recorder_node',
-             'runway_node', *controller_names(params),
-             *(['fault_node'] if 'fault_node' in params else []), 'plant_node']
     out = []
-    for name in names:
+    for name in [*(['live_node'] if 'live_node' in params else []), *part_nodes(params, None)]:
         kind = 'pid_node' if name.startswith('pid_') else name
         args = (remaps or {}).get(name, [])
         pairs = tuple(tuple(a.split(':=', 1)) for a in args[1::2])
@@ -303,7 +300,7 @@ def part_nodes(params: dict, part: str | None) -> list[str]:
     """
     rig = ['runway_node', 'plant_node']
     controllers = ['recorder_node', *controller_names(params)]
-    if part is None:
+    if part is None:  # the order of stack_nodes, which adds live_node first
         return [controllers[0], rig[0], *controllers[1:],
                 *(['fault_node'] if 'fault_node' in params else []), rig[1]]
     if part not in PARTS:
