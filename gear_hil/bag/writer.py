@@ -302,8 +302,8 @@ class McapWriter:
             return channel_id
 
     def write(self, topic: str, data: bytes, log_time_ns: int,
-              publish_time_ns: int | None = None) -> None:
-        """Append one CDR-serialized message.
+              publish_time_ns: int | None = None) -> int:
+        """Append one CDR-serialized message; return how many ``topic`` now holds.
 
         Parameters
         ----------
@@ -315,6 +315,11 @@ class McapWriter:
             Log time in nanoseconds, as given (simulation time; no clock is read here).
         publish_time_ns : int, optional
             Publish time in nanoseconds; default ``log_time_ns``.
+
+        Returns
+        -------
+        int
+            The messages written on ``topic`` so far, this one included.
 
         Raises
         ------
@@ -347,6 +352,7 @@ class McapWriter:
                 times[:] = [log_time, log_time]
             else:
                 times[0], times[1] = min(times[0], log_time), max(times[1], log_time)
+            return count
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """Write a metadata record now (between chunks); each name at most once.

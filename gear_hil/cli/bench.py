@@ -55,6 +55,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='instead: what the airframe IMU costs in lockstep: '
                         'compensated-skyhook with and without it, --pairs runs of '
                         '--lockstep-seconds each, alternated')
+    parser.add_argument('--fastdds', action='store_true',
+                        help="instead: what the run's Fast DDS writer times buy in lockstep: "
+                        "Fast DDS's defaults, then each setting added, --pairs rounds of "
+                        '--lockstep-seconds runs, alternated')
     add_controller_options(parser)
 
 
@@ -64,6 +68,8 @@ def main(args: argparse.Namespace) -> int:
         return analysis_bench(args.analysis)
     if args.imu:
         return imu_bench(args)
+    if args.fastdds:
+        return fastdds_bench(args)
     if args.controller is not None:
         return law_bench(args)
     for flag, value in (('--steps', args.steps), ('--batch', args.batch)):
@@ -213,13 +219,18 @@ class ChildCpu:
     A thread lists this process's descendants once a second and reads the ``stat`` of each
     every ``period_s``: a child's last reading before it ends is its total, short by at
     most its CPU use in one period (a bench error of a few microseconds per step over a
-    long run, and the same in the long and the short run it is compared with).
+    long run). Each round of readings is kept with its wall time, so that :meth:`window`
+    gives the CPU spent between two instants (the steady part of a run, start-up and
+    shutdown left out); with ``threads`` also per kind of thread (:func:`thread_kind`).
     """
 
-    def __init__(self, period_s: float = 0.1):
+    def __init__(self, period_s: float = 0.1, threads: bool = False):
         import threading
 
         self.period_s, self.cpu_s, self._stop = period_s, {}, threading.Event()
+        self.threads = threads
+        self.series: list[tuple[float, dict]] = []  # (time.time(), {pid or (pid, kind): s})
+        self._names: dict[int, str] = {}  # pid -> node name, once its command line says
         self._thread = threading.Thread(target=self._sample, daemon=True)
         self._tick = os.sysconf('SC_CLK_TCK')
 
@@ -238,23 +249,90 @@ class ChildCpu:
             if time.monotonic() - listed >= 1.0:
                 known.update(_descendants(os.getpid()))
                 listed = time.monotonic()
+            now, reading = time.time(), {}
             for pid, cmdline in list(known.items()):
+                if pid not in self._names:  # listed between fork and exec: read it again
+                    cmdline = known[pid] = _cmdline(pid) or cmdline
+                    if (name := node_of(cmdline)) is not None:
+                        self._names[pid] = name
                 seconds = _cpu_s(pid, self._tick)
                 if seconds is None:
                     del known[pid]  # ended: its last reading stays
-                else:
-                    self.cpu_s[pid] = (cmdline, seconds)
+                    continue
+                self.cpu_s[pid] = (cmdline, seconds)
+                reading[pid] = seconds
+                if self.threads:
+                    for kind, spent in _threads_cpu_s(pid, self._tick).items():
+                        reading[(pid, kind)] = spent
+            self.series.append((now, reading))
+
+    def _node(self, pid: int) -> str | None:
+        return self._names.get(pid)
 
     def by_node(self) -> dict[str, float]:
         """CPU seconds per node (of :data:`CPU_NODES`; the pid_nodes' mean, as 'pid_node')."""
-        from gear_hil.stack.run import MODULES
-
         out: dict[str, list[float]] = {}
-        for cmdline, seconds in self.cpu_s.values():
-            for name in CPU_NODES:
-                if f'-m {MODULES[name]} ' in cmdline + ' ':
-                    out.setdefault(name, []).append(seconds)
+        for pid, (_, seconds) in self.cpu_s.items():
+            if (name := self._node(pid)) is not None:
+                out.setdefault(name, []).append(seconds)
         return {name: sum(v) / len(v) for name, v in out.items()}
+
+    def window(self, t0: float, t1: float) -> tuple[float, dict] | None:
+        """Return (seconds, CPU seconds per node) between the readings nearest inside [t0, t1].
+
+        The keys are node names (the pid_nodes' mean, as 'pid_node') and, with ``threads``,
+        (node name, thread kind) pairs; None if fewer than two readings fall inside.
+        """
+        inside = [(t, r) for t, r in self.series if t0 <= t <= t1]
+        if len(inside) < 2:
+            return None
+        (ta, first), (tb, last) = inside[0], inside[-1]
+        out: dict = {}
+        for key, end in last.items():
+            pid = key if isinstance(key, int) else key[0]
+            if key in first and (name := self._node(pid)) is not None:
+                label = name if isinstance(key, int) else (name, key[1])
+                out.setdefault(label, []).append(end - first[key])
+        return tb - ta, {label: sum(v) / len(v) for label, v in out.items()}
+
+
+def node_of(cmdline: str) -> str | None:
+    """Return which of :data:`CPU_NODES` a command line runs, or None."""
+    from gear_hil.stack.run import MODULES
+
+    return next((name for name in CPU_NODES if f'-m {MODULES[name]} ' in cmdline + ' '), None)
+
+
+def _cmdline(pid: int) -> str | None:
+    try:
+        with open(f'/proc/{pid}/cmdline', 'rb') as fh:
+            return fh.read().replace(b'\0', b' ').decode(errors='replace')
+    except OSError:
+        return None
+
+
+def thread_kind(comm: str) -> str:
+    """Return a thread's kind from its name: ``dds.ev.12`` -> ``dds.ev``, ``python``."""
+    return re.sub(r'\.\d+$', '', comm)
+
+
+def _threads_cpu_s(pid: int, tick: int) -> dict[str, float]:
+    """CPU seconds of process ``pid``'s threads, summed by :func:`thread_kind`."""
+    out: dict[str, float] = {}
+    try:
+        tids = os.listdir(f'/proc/{pid}/task')
+    except OSError:
+        return out
+    for tid in tids:
+        try:
+            with open(f'/proc/{pid}/task/{tid}/stat') as fh:
+                stat = fh.read()
+        except OSError:
+            continue
+        kind = thread_kind(stat[stat.index('(') + 1:stat.rindex(')')])
+        fields = stat[stat.rindex(')') + 2:].split()
+        out[kind] = out.get(kind, 0.0) + (int(fields[11]) + int(fields[12])) / tick
+    return out
 
 
 def _cpu_s(pid: int, tick: int) -> float | None:
@@ -291,13 +369,22 @@ def _descendants(root: int) -> dict[int, str]:
     return out
 
 
+#: The steady part of a run's stepping, as fractions of its wall time: CPU per step is
+#: measured between these (start-up, discovery, the first steps and the shutdown left out).
+STEADY = (0.2, 0.8)
+
+
 def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
-            cpu_layout: str = 'none', cpu_dma_latency_us: int = -1, law=None) -> dict:
+            cpu_layout: str = 'none', cpu_dma_latency_us: int = -1, law=None,
+            threads: bool = False) -> dict:
     """One ``gear-hil run`` (six processes); lockstep speed or real-time telemetry.
 
     The placement defaults are ``gear-hil run``'s; ``'none', -1`` runs without any.
-    ``cpu_s`` holds each node's CPU seconds over the whole run (:class:`ChildCpu`).
-    ``law``: the controllers' law (a gear_control.laws.LawSetup; None: the PID).
+    ``cpu_s`` holds each node's CPU seconds over the whole run (:class:`ChildCpu`), and
+    ``cpu_per_step_s`` its CPU seconds per step in the steady part (:data:`STEADY` of the
+    plant's stepping, which ends at the time of its "finished" log line), with ``threads``
+    also per (node, thread kind). ``law``: the controllers' law (a gear_control.laws.LawSetup;
+    None: the PID).
     """
     from gear_hil.bag.reader import read_run
     from gear_hil.base.status import PLANT_TASK, task_of
@@ -307,16 +394,21 @@ def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
                                    'settle_s': 0.0})
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / 'bench.mcap'
-        with ChildCpu() as cpu:
+        with ChildCpu(threads=threads) as cpu:
             outcome = run_distributed(cfg, out, realtime=realtime, cpu_layout=cpu_layout,
                                       cpu_dma_latency_us=cpu_dma_latency_us, law=law)
         log = (outcome.log_dir / 'plant_node.log').read_text()
         result = {'ok': outcome.ok, 'steps': cfg.n_steps, 'cpu_s': cpu.by_node()}
-        m = re.search(r'finished (\d+) steps in ([\d.]+) s \((\d+) steps/s; round trip p50 '
-                      r'(\d+) us, p99 (\d+) us\)', log)
-        if m:
-            result.update(wall_s=float(m[2]), steps_per_s=float(m[3]), rt_p50_us=float(m[4]),
-                          rt_p99_us=float(m[5]))
+        finish = plant_finish(log)
+        result.update({k: v for k, v in finish.items() if k != 'end_s'})
+        if 'end_s' in finish and finish['wall_s'] > 0:
+            end, wall = finish['end_s'], finish['wall_s']
+            steady = cpu.window(end - (1.0 - STEADY[0]) * wall, end - (1.0 - STEADY[1]) * wall)
+            if steady is not None:
+                seconds, spent = steady
+                steps_per_s = finish['steps_done'] / wall
+                result['cpu_per_step_s'] = {k: v / (seconds * steps_per_s)
+                                            for k, v in spent.items()}
         if realtime:
             for msg in reversed(read_run(out).decode('/diagnostics')):
                 plant = [s for s in msg.status if task_of(s.name) == PLANT_TASK]
@@ -327,14 +419,36 @@ def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
     return result
 
 
+def plant_finish(log: str) -> dict:
+    """Read the plant's last log line (gear_hil.nodes.telemetry.finish_message) from its log.
+
+    Returns ``end_s`` (the line's wall time, s since the epoch), ``steps_done``, ``wall_s``,
+    and in lockstep ``steps_per_s``, ``rt_p50_us`` and ``rt_p99_us``; empty without the line.
+    """
+    m = re.search(r'\[(\d+\.\d+)\] \[[^]]*\]: finished (\d+) steps in ([\d.]+) s '
+                  r'\((?:(\d+) steps/s; round trip p50 (\d+) us, p99 (\d+) us|real time)\)', log)
+    if not m:
+        return {}
+    out = {'end_s': float(m[1]), 'steps_done': int(m[2]), 'wall_s': float(m[3])}
+    if m[4] is not None:
+        out.update(steps_per_s=float(m[4]), rt_p50_us=float(m[5]), rt_p99_us=float(m[6]))
+    return out
+
+
+def all_processes(per_node: dict) -> float:
+    """Sum a node -> value-per-process mapping over the run's processes (three pid_nodes)."""
+    return sum(v * (len(GEARS) if name == 'pid_node' else 1)
+               for name, v in per_node.items() if isinstance(name, str))
+
+
 def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterator[str]:
     """Yield markdown lines: lockstep speed and CPU, real-time lateness, ping-pong floors.
 
     The runs are ``gear-hil run``'s defaults; lockstep and real time are measured once more
     with idle CPUs held to 0 us (``--cpu-dma-latency-us 0``), and lockstep with the
-    ``split`` CPU layout too. CPU per step is the lockstep run's minus that of one a fifth
-    as long, per process (start-up cancels out). Real time runs at 500 Hz and at 1 kHz,
-    each beside the bare SCHED_FIFO loop on the same deadlines.
+    ``split`` CPU layout too. CPU per step is per process, over the steady part of the
+    lockstep run's stepping (:data:`STEADY`). Real time runs at 500 Hz and at 1 kHz, each
+    beside the bare SCHED_FIFO loop on the same deadlines.
     """
     from gear_hil.nodes.runner import hold_cpu_dma_latency
 
@@ -356,7 +470,6 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
         if fd is not None:
             os.close(fd)
     lock = dds_run(lockstep_s, realtime=False)
-    short = dds_run(lockstep_s / 5, realtime=False)  # CPU per step: long run minus short
     variants = [(dds_run(lockstep_s, realtime=False, cpu_dma_latency_us=0),
                  '--cpu-dma-latency-us 0'),
                 (dds_run(lockstep_s, realtime=False, cpu_layout='split'), '--cpu-layout split')]
@@ -371,14 +484,13 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
                f'{"" if run["ok"] else " (run FAILED: see its logs)"} |')
     yield (f'| lockstep round trip (strut sample out -> all three commands in), p50 / p99 | '
            f'{lock.get("rt_p50_us", nan):,.0f} / {lock.get("rt_p99_us", nan):,.0f} us |')
-    steps = lock['steps'] - short['steps']
-    per_step = {name: (lock['cpu_s'].get(name, nan) - short['cpu_s'].get(name, nan)) / steps
-                for name in CPU_NODES if name in lock['cpu_s']}
-    for name, seconds in per_step.items():
-        yield (f'| lockstep CPU per step, {name}{" (each)" if name == "pid_node" else ""} | '
-               f'{1e3 * seconds:.3f} ms |')
-    total = sum(v * (len(GEARS) if name == 'pid_node' else 1) for name, v in per_step.items())
-    yield f'| lockstep CPU per step, all six processes | {1e3 * total:.3f} ms |'
+    per_step = lock.get('cpu_per_step_s', {})
+    for name in CPU_NODES:
+        if name in per_step:
+            yield (f'| lockstep CPU per step, {name}{" (each)" if name == "pid_node" else ""}'
+                   f' | {1e3 * per_step[name]:.3f} ms |')
+    yield (f'| lockstep CPU per step, all six processes | '
+           f'{1e3 * (all_processes(per_step) if per_step else nan):.3f} ms |')
     yield (f'| bare rclpy ping-pong, EventsExecutor, raw CDR (as the nodes) | '
            f'{raw[0]:,.0f} round trips/s (p50 {raw[1]:.0f} us, p99 {raw[2]:.0f} us) |')
     yield (f'| bare rclpy ping-pong, EventsExecutor, message objects | '
@@ -416,6 +528,10 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
                f'late steps | {base["late_steps"]:.0f} of {base["steps"]:.0f} '
                f'({100 * base["late_fraction"]:.2f} %)'
                f'{" (refused: " + base["refused"] + ")" if base["refused"] else ""} |')
+    for run, how in ((rt, '500 Hz'), (rt_1k, '1 kHz')):
+        spent = run.get('cpu_per_step_s')
+        yield (f'| real time {how}, CPU per step, all six processes (steady part) | '
+               f'{1e3 * (all_processes(spent) if spent else nan):.3f} ms |')
     yield (f'| real time 500 Hz: missed steps / period jitter p99 / command age p99 | '
            f'{rt.get("missed_steps", nan):.0f} / {1e6 * rt.get("jitter_p99_s", nan):.0f} us / '
            f'{rt.get("command_age_p99_steps", nan):.0f} steps |')
@@ -558,13 +674,86 @@ def imu_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def fastdds_bench(args: argparse.Namespace) -> int:
+    """Lockstep steps/s and CPU per step under each Fast DDS writer profile, alternated."""
+    _check_pairs(args.pairs, '--lockstep-seconds', args.lockstep_seconds, '--fastdds')
+    if args.controller is not None or args.imu:
+        raise CommandLineError('--fastdds compares Fast DDS profiles on the PID stack; it '
+                               'takes no --controller or --imu')
+    if os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE'):
+        raise CommandLineError('--fastdds compares the profiles gear-hil run writes, and '
+                               'FASTRTPS_DEFAULT_PROFILES_FILE (set) would replace them: '
+                               'unset it')
+    for line in fastdds_bench_lines(args.pairs, args.lockstep_seconds):
+        print(line, flush=True)
+    return 0
+
+
+def fastdds_variants() -> dict[str, tuple[tuple[str, float], ...]]:
+    """Return the writer times compared: none (Fast DDS's), then each of the run's added."""
+    from gear_hil.stack.fastdds import WRITER_TIMES
+
+    out, times = {"Fast DDS's writer times": ()}, ()
+    for tag, seconds in reversed(WRITER_TIMES):  # the NACK suppression first
+        times = ((tag, seconds),) + times
+        out[f'+ {tag} {1e3 * seconds:g} ms'] = times
+    return out
+
+
+def fastdds_bench_lines(pairs: int, seconds: float) -> Iterator[str]:
+    """Yield the markdown table of lockstep runs under each writer profile, alternated.
+
+    Every variant is the run's profile (the lease) with some of its writer times
+    (:func:`fastdds_variants`), given to the children as ``FASTRTPS_DEFAULT_PROFILES_FILE``.
+    Per run: steps/s, CPU per step of all six processes and of their Fast DDS event threads
+    (``dds.ev``), over the steady part of the run (:data:`STEADY`).
+    """
+    from gear_hil.stack.fastdds import profile_xml
+
+    nan = float('nan')
+    variants = fastdds_variants()
+    yield (f'Lockstep at dt 1 ms, {seconds:g} s PID runs as gear-hil run starts them, under '
+           f'each Fast DDS writer profile in turn ({pairs} rounds, {os.cpu_count()} cores): '
+           'steps/s; CPU per step of all six processes, and of their event threads (dds.ev)')
+    yield ''
+    yield f'| round | {" | ".join(variants)} |'
+    yield f'| --- |{" ---: |" * len(variants)}'
+    rates: dict[str, list[float]] = {name: [] for name in variants}
+    cpus: dict[str, list[float]] = {name: [] for name in variants}
+    with tempfile.TemporaryDirectory(prefix='gear_hil_fastdds_') as tmp:
+        for i in range(pairs):
+            cells = []
+            for j, (name, times) in enumerate(variants.items()):
+                path = Path(tmp) / f'variant{j}.xml'
+                path.write_text(profile_xml(writer_times=times))
+                os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(path)
+                try:
+                    run = dds_run(seconds, realtime=False, threads=True)
+                finally:
+                    del os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']
+                spent = run.get('cpu_per_step_s') or {}
+                events = {node: v for (node, kind), v in
+                          ((k, v) for k, v in spent.items() if isinstance(k, tuple))
+                          if kind == 'dds.ev'}
+                rate, cpu = run.get('steps_per_s', nan), all_processes(spent) if spent else nan
+                rates[name].append(rate)
+                cpus[name].append(cpu)
+                cells.append(f'{rate:,.0f} steps/s, {1e3 * cpu:.2f} ms '
+                             f'(dds.ev {1e6 * all_processes(events):.0f} us)'
+                             f'{"" if run["ok"] else " (run FAILED: see its logs)"}')
+            yield f'| {i + 1} | {" | ".join(cells)} |'
+    means = [f'{sum(rates[n]) / pairs:,.0f} steps/s, {1e3 * sum(cpus[n]) / pairs:.2f} ms'
+             for n in variants]
+    yield f'| mean | {" | ".join(means)} |'
+
+
 def imu_bench_lines(pairs: int, seconds: float) -> Iterator[str]:
     """Yield the markdown table of paired lockstep runs without, then with, the IMU.
 
     The same law both times, compensated-skyhook: without its skyhook term it needs no IMU
     (no IMU topic: the plant publishes three messages fewer per step, the controllers pair
-    nothing); with its defaults it needs it. CPU per step is all six processes' CPU
-    seconds over the run per step (start-up included).
+    nothing); with its defaults it needs it. CPU per step is all six processes', over the
+    steady part of each run (:data:`STEADY`).
     """
     from gear_control.laws import LawSetup, load_law
 
@@ -586,8 +775,8 @@ def imu_bench_lines(pairs: int, seconds: float) -> Iterator[str]:
             run = dds_run(seconds, realtime=False, law=law)
             rate = run.get('steps_per_s', nan)
             rates[name].append(rate)
-            cpu = sum(v * (len(GEARS) if node == 'pid_node' else 1)
-                      for node, v in run['cpu_s'].items()) / run['steps']
+            spent = run.get('cpu_per_step_s')
+            cpu = all_processes(spent) if spent else nan
             cells.append(f'{rate:,.0f} steps/s, {1e3 * cpu:.2f} ms'
                          f'{"" if run["ok"] else " (run FAILED: see its logs)"}')
         yield f'| {i + 1} | {" | ".join(cells)} |'

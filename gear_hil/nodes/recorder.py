@@ -73,6 +73,7 @@ class RecorderNode(Node):
         # The controller state topics (v1.2) likewise.
         self.step_topics = itf.step_topics(self.cfg.imu, self.cfg.controller_state)
         self.topics = itf.recorded_topics(self.cfg.imu, self.cfg.controller_state)
+        self._short = set(self.step_topics)  # lockstep: step topics short of expected_steps
         for topic in self.topics:
             type_name = itf.TOPICS[topic]
             qos = qos_profiles_yaml([itf.topic_qos(topic, self.cfg.realtime)])
@@ -132,13 +133,12 @@ class RecorderNode(Node):
         if self.writer.finished:
             return
         t_ns = cdr_stamp_ns(data)
-        self.writer.write(topic, data, t_ns)
+        count = self.writer.write(topic, data, t_ns)
         if topic == itf.CLOCK:
             self.last_stamp_ns = t_ns
-        n = self.cfg.expected_steps
-        if n and topic != itf.DIAGNOSTICS and not self.done.done():
-            counts = self.writer.counts
-            if all(counts.get(t, 0) >= n for t in self.step_topics):
+        if count == self.cfg.expected_steps and topic in self._short:  # counted up, once
+            self._short.remove(topic)
+            if not self._short and not self.done.done():
                 self.done.set_result(True)
 
     def close(self) -> None:

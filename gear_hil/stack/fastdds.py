@@ -36,20 +36,41 @@ RESTART_PARTICIPANT_IDS = range(20, 32)
 #: holds their writers' history for a reader that will never acknowledge it.
 LEASE_S = 2.0
 LEASE_ANNOUNCEMENT_S = 0.5
+#: Every reliable writer ignores a NACK this soon after it sent the sample (Fast DDS's
+#: ``nackSupressionDuration``, default 0). At 0, each write wakes the writer's event
+#: thread at once to end the suppression: in lockstep, four fifths of the event threads' CPU
+#: and a tenth or more of all the stack's (docs/performance.md, "The Fast DDS profile",
+#: measured). The cost: a sample that a reader lost and asked for within this time is resent
+#: after the next heartbeat.
+NACK_SUPPRESSION_S = 0.010
+#: Every reliable writer's periodic heartbeat (Fast DDS's ``heartbeatPeriod``, default 3 s),
+#: on which readers acknowledge and ask for what they lost: a lost sample is resent within
+#: about this long (plus the readers' 5 ms response delay) instead of 3 s, well inside the
+#: plant's 2 s controller timeout, and a writer learns that its samples were received (the
+#: end-of-run wait for acknowledgements) as soon.
+HEARTBEAT_PERIOD_S = 0.1
+#: The run's writer times: Fast DDS's XML tag (its own spelling) and the value, s.
+WRITER_TIMES = (('heartbeatPeriod', HEARTBEAT_PERIOD_S),
+                ('nackSupressionDuration', NACK_SUPPRESSION_S))
 _PROFILE_XML = """<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <participant profile_name="gear_hil_run" is_default_profile="true">
     <rtps>{participant_id}
       <builtin>
         <discovery_config>
-          <leaseDuration><sec>{lease_s}</sec><nanosec>{lease_ns}</nanosec></leaseDuration>
-          <leaseAnnouncement><sec>{ann_s}</sec><nanosec>{ann_ns}</nanosec></leaseAnnouncement>
+          <leaseDuration>{lease}</leaseDuration>
+          <leaseAnnouncement>{announcement}</leaseAnnouncement>
         </discovery_config>
       </builtin>
     </rtps>
-  </participant>
+  </participant>{writer}
 </profiles>
 """
+_WRITER_XML = """
+  <data_writer profile_name="gear_hil_writer" is_default_profile="true">
+    <times>{times}
+    </times>
+  </data_writer>"""
 
 
 def isolated_env(domain_id: int | None) -> dict[str, str]:
@@ -108,29 +129,43 @@ def restart_participant_id(restarts: int) -> int:
     return RESTART_PARTICIPANT_IDS[(restarts - 1) % len(RESTART_PARTICIPANT_IDS)]
 
 
-def _sec_ns(t_s: float) -> tuple[int, int]:
+def _duration(t_s: float) -> str:
     ns = int(round(t_s * 1e9))
-    return ns // 1_000_000_000, ns % 1_000_000_000
+    return f'<sec>{ns // 1_000_000_000}</sec><nanosec>{ns % 1_000_000_000}</nanosec>'
+
+
+def profile_xml(participant_id: int | None = None,
+                writer_times: tuple[tuple[str, float], ...] = WRITER_TIMES) -> str:
+    """Return the run's Fast DDS profile: the lease, ``writer_times``, and an id if given.
+
+    ``writer_times`` are (Fast DDS tag, seconds) pairs of the default data writer's
+    ``<times>``; none leaves Fast DDS's defaults (``gear-hil bench --fastdds`` compares).
+    """
+    pid = ('' if participant_id is None else
+           f'\n      <participantID>{participant_id}</participantID>')
+    times = ''.join(f'\n      <{tag}>{_duration(t)}</{tag}>' for tag, t in writer_times)
+    return _PROFILE_XML.format(participant_id=pid, lease=_duration(LEASE_S),
+                               announcement=_duration(LEASE_ANNOUNCEMENT_S),
+                               writer=_WRITER_XML.format(times=times) if times else '')
 
 
 def fastdds_env(env: dict[str, str], log_dir: Path,
                 participant_id: int | None = None) -> dict[str, str]:
-    """Return a child's environment with the run's Fast DDS profile (lease, and an id).
+    """Return a child's environment with the run's Fast DDS profile (lease, writers, an id).
 
-    Every process announces a short lease (:data:`LEASE_S`). A restarted process also gets
+    Every process announces a short lease (:data:`LEASE_S`), and its reliable writers suppress
+    early NACKs (:data:`NACK_SUPPRESSION_S`) and send heartbeats every
+    :data:`HEARTBEAT_PERIOD_S`. A restarted process also gets
     a participant id of its own: Fast DDS gives a new participant the lowest free id, which
     after a SIGKILL is the dead process's, and the others match a newcomer at the dead one's
     locators only seconds later (docs/faults.md, "Rejoining after a restart", measured). A
-    profiles file the user set is kept as it is (and with it Fast DDS's 20 s lease).
+    profiles file the user set is kept as it is (and with it Fast DDS's 20 s lease and
+    writer times).
     """
     if env.get('FASTRTPS_DEFAULT_PROFILES_FILE'):  # the variable Fast DDS 2.x reads
         return env
     name = 'fastdds.xml' if participant_id is None else f'fastdds-{participant_id}.xml'
     path = log_dir / name
     if not path.exists():
-        (lease_s, lease_ns), (ann_s, ann_ns) = _sec_ns(LEASE_S), _sec_ns(LEASE_ANNOUNCEMENT_S)
-        pid = ('' if participant_id is None else
-               f'\n      <participantID>{participant_id}</participantID>')
-        path.write_text(_PROFILE_XML.format(participant_id=pid, lease_s=lease_s,
-                                            lease_ns=lease_ns, ann_s=ann_s, ann_ns=ann_ns))
+        path.write_text(profile_xml(participant_id))
     return {**env, 'FASTRTPS_DEFAULT_PROFILES_FILE': str(path)}

@@ -100,6 +100,15 @@ def test_log_time_is_what_was_passed(tmp_path, four):
     np.testing.assert_array_equal(read_run(path)['/clock'].publish_time_ns, times)
 
 
+def test_each_write_says_how_many_its_topic_holds(tmp_path, four):
+    with McapWriter(tmp_path / 'counts.mcap') as w:  # the recorder finishes on these counts
+        for topic in ('/clock', '/other'):
+            w.add_channel(topic, 'rosgraph_msgs/msg/Clock')
+        data = serialize_message(Clock(clock=four.stamp(5)))
+        written = [w.write(t, data, 5) for t in ('/clock', '/clock', '/other', '/clock')]
+        assert written == [1, 2, 1, 3] and w.counts == {'/clock': 3, '/other': 1}
+
+
 @pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none'])
 def test_compressions_and_small_chunks(tmp_path, compression, four):
     path = tmp_path / f'{compression}.mcap'

@@ -74,7 +74,106 @@ def test_child_cpu_reads_each_node_childs_cpu_time():
     assert 0.45 <= spent['pid_node'] <= 0.7
 
 
+def test_child_cpu_measures_a_window_per_node_and_kind_of_thread():
+    import subprocess
+    import sys
+    import time
+
+    # Waits for a line, spends 0.5 s of CPU, says so, waits for another line and ends.
+    busy = ('import sys, time\nsys.stdin.readline()\nt = time.process_time()\n'
+            'while time.process_time() - t < 0.5: pass\nprint("done", flush=True)\n'
+            'sys.stdin.readline()')
+    with bench.ChildCpu(period_s=0.05, threads=True) as cpu:
+        child = subprocess.Popen([sys.executable, '-c', busy, '-m', 'gear_sim.node'],
+                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        try:
+            def read_after(t: float) -> None:  # a reading of the child after time t
+                while not any(ts > t and child.pid in r for ts, r in cpu.series):
+                    time.sleep(0.01)
+            read_after(0.0)
+            t0 = time.time()
+            read_after(t0)  # the window opens on a reading that holds the child
+            child.stdin.write('go\n')
+            child.stdin.flush()
+            assert child.stdout.readline() == 'done\n'
+            t1 = time.time()
+            read_after(t1)
+            t2 = time.time()
+        finally:
+            child.stdin.close()
+            child.wait(10.0)
+    seconds, spent = cpu.window(t0, t2)
+    assert 0.0 < seconds <= t2 - t0
+    assert 0.45 <= spent['plant_node'] <= 0.7 and set(spent) >= {('plant_node', 'python')}
+    assert sum(v for k, v in spent.items() if isinstance(k, tuple)) == pytest.approx(
+        spent['plant_node'], abs=0.03)  # the threads add up to the process
+    assert cpu.window(t2 + 1.0, t2 + 2.0) is None  # no reading inside
+
+
+def test_a_thread_kind_drops_the_number():
+    assert [bench.thread_kind(c) for c in ('dds.ev.17', 'dds.shm.7411', 'dds.shm.wd',
+                                           'python')] == ['dds.ev', 'dds.shm', 'dds.shm.wd',
+                                                          'python']
+
+
+def test_the_plant_finish_line_is_read_in_both_timings():
+    from gear_hil.nodes.telemetry import finish_message
+
+    head = '[INFO] [1798189263.213644722] [plant_node]: '
+    lock = bench.plant_finish('x\n' + head + finish_message(20000, 12.5, [5e-4, 7e-4]) + '\n')
+    assert lock == {'end_s': pytest.approx(1798189263.213644722), 'steps_done': 20000,
+                    'wall_s': 12.5, 'steps_per_s': 1600.0, 'rt_p50_us': 600.0,
+                    'rt_p99_us': 698.0}
+    real = bench.plant_finish(head + finish_message(30000, 60.002))
+    assert real == {'end_s': pytest.approx(1798189263.213644722), 'steps_done': 30000,
+                    'wall_s': 60.002}
+    assert bench.plant_finish('[INFO] [1.0] [plant_node]: stepping') == {}
+
+
+def test_the_fastdds_variants_add_the_runs_writer_times_one_by_one():
+    from gear_hil.stack.fastdds import WRITER_TIMES
+
+    variants = bench.fastdds_variants()
+    assert list(variants) == ["Fast DDS's writer times", '+ nackSupressionDuration 10 ms',
+                              '+ heartbeatPeriod 100 ms']
+    assert list(variants.values())[-1] == WRITER_TIMES  # the last is the run's profile
+
+
+def test_the_fastdds_bench_gives_each_run_its_profile(monkeypatch):
+    import os
+
+    seen = []
+
+    def fake_run(seconds, realtime, threads):
+        with open(os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']) as fh:
+            xml = fh.read()
+        seen.append(('nackSupression' in xml, 'heartbeatPeriod' in xml))
+        n = len(seen)
+        return {'ok': True, 'steps': 1000, 'steps_per_s': 1000.0 * n,
+                'cpu_per_step_s': {'plant_node': 2e-4, 'pid_node': 1e-4, 'runway_node': 1e-4,
+                                   'recorder_node': 1e-4, ('plant_node', 'dds.ev'): 2e-5,
+                                   ('pid_node', 'dds.ev'): 1e-5, ('pid_node', 'python'): 5e-5}}
+    monkeypatch.delenv('FASTRTPS_DEFAULT_PROFILES_FILE', raising=False)
+    monkeypatch.setattr(bench, 'dds_run', fake_run)
+    lines = list(bench.fastdds_bench_lines(2, 1.0))
+    assert seen == [(False, False), (True, False), (True, True)] * 2
+    assert 'FASTRTPS_DEFAULT_PROFILES_FILE' not in os.environ  # put back as it was
+    assert lines[2] == ("| round | Fast DDS's writer times | + nackSupressionDuration 10 ms | "
+                        '+ heartbeatPeriod 100 ms |')
+    # all six: 0.2 + 3 x 0.1 + 0.1 + 0.1 = 0.7 ms; event threads 20 + 3 x 10 = 50 us
+    assert lines[4].startswith('| 1 | 1,000 steps/s, 0.70 ms (dds.ev 50 us) | 2,000 steps/s')
+    assert lines[-1] == ('| mean | 2,500 steps/s, 0.70 ms | 3,500 steps/s, 0.70 ms | '
+                         '4,500 steps/s, 0.70 ms |')
+
+
+def test_the_fastdds_bench_refuses_a_users_profile(one_line_error, monkeypatch):
+    monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', '/etc/my.xml')
+    one_line_error(['bench', '--fastdds'], 'FASTRTPS_DEFAULT_PROFILES_FILE')
+
+
 @pytest.mark.parametrize('argv, needle', [
+    (['bench', '--fastdds', '--pairs', '0'], '--pairs: must be >= 1'),
+    (['bench', '--fastdds', '--controller', 'pid'], '--fastdds compares Fast DDS profiles'),
     (['bench', '--controller', 'skyhook', '--pairs', '0'], '--pairs: must be >= 1'),
     (['bench', '--controller', 'skyhook', '--realtime-seconds', '0'], '--realtime-seconds'),
     (['bench', '--controller', 'nope'], "unknown controller 'nope'"),
@@ -110,8 +209,9 @@ def test_the_imu_bench_alternates_the_law_without_and_with_the_imu(monkeypatch):
         imu = law.spec.needs_imu(law.params, 0.001)
         calls.append((seconds, realtime, law.name, imu))
         return {'ok': True, 'steps': 1000, 'steps_per_s': 800.0 if imu else 1000.0,
-                'cpu_s': {'plant_node': 1.0, 'pid_node': 0.5, 'runway_node': 0.25,
-                          'recorder_node': 0.25 + imu}}
+                'cpu_per_step_s': {'plant_node': 1e-3, 'pid_node': 5e-4, 'runway_node': 2.5e-4,
+                                   'recorder_node': 2.5e-4 + 1e-3 * imu,
+                                   ('plant_node', 'python'): 1.0}}  # kinds are not counted
     monkeypatch.setattr(bench, 'dds_run', fake_run)
     lines = list(bench.imu_bench_lines(2, 1.0))
     assert [c[3] for c in calls] == [False, True, False, True]

@@ -16,8 +16,9 @@
 
 from pathlib import Path
 
-from gear_hil.stack.fastdds import (discovery_problem, fastdds_env, isolated_env, LEASE_S,
-                                    network_env, restart_participant_id,
+from gear_hil.stack.fastdds import (discovery_problem, fastdds_env, HEARTBEAT_PERIOD_S,
+                                    isolated_env, LEASE_S, NACK_SUPPRESSION_S, network_env,
+                                    profile_xml, restart_participant_id,
                                     RESTART_PARTICIPANT_IDS)
 import pytest
 
@@ -60,6 +61,13 @@ def test_children_get_a_short_lease_and_restarts_an_id_of_their_own(tmp_path):
     profile = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text()
     assert f'<leaseDuration><sec>{int(LEASE_S)}</sec>' in profile and LEASE_S < 20.0
     assert 'participantID' not in profile and env['ROS_DOMAIN_ID'] == '7'
+    # Every reliable writer: early NACKs suppressed 10 ms, a heartbeat every 0.1 s.
+    assert NACK_SUPPRESSION_S == 0.010 and HEARTBEAT_PERIOD_S == 0.1
+    writer = profile[profile.index('<data_writer'):profile.index('</data_writer>')]
+    assert 'is_default_profile="true"' in writer
+    assert '<heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec>' in writer
+    assert '<nackSupressionDuration><sec>0</sec><nanosec>10000000</nanosec>' in writer
+    assert 'data_writer' not in profile_xml(writer_times=())  # Fast DDS's defaults
     env = fastdds_env({}, tmp_path, RESTART_PARTICIPANT_IDS[0])
     profile = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text()
     assert '<participantID>20</participantID>' in profile and '<leaseDuration>' in profile
@@ -83,18 +91,28 @@ def test_a_profile_is_written_once_per_id(tmp_path):
     assert path.read_text() == 'kept'
 
 
-@pytest.mark.ros
-def test_fast_dds_parses_the_profile_without_an_error(tmp_path):
-    import os
+def _with_profile(env: dict) -> str:
+    """Start a node with a publisher under ``env``; return its output (it must print ok)."""
     import subprocess
     import sys
 
-    env = fastdds_env(isolated_env(int(os.environ['ROS_DOMAIN_ID'])), tmp_path)
     code = ('import rclpy\nfrom sensor_msgs.msg import JointState\nrclpy.init()\n'
             'n = rclpy.create_node("profile_check")\n'
             'n.create_publisher(JointState, "/profile_check", 10)\n'
             'n.destroy_node()\nrclpy.shutdown()\nprint("ok")')
     proc = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
                           text=True, timeout=60)
-    assert proc.returncode == 0 and proc.stdout.strip() == 'ok', proc.stderr
-    assert 'XMLPARSER' not in proc.stdout + proc.stderr  # a bad tag is logged so
+    assert proc.returncode == 0 and proc.stdout.splitlines()[-1:] == ['ok'], proc.stderr
+    return proc.stdout + proc.stderr
+
+
+@pytest.mark.ros
+def test_fast_dds_parses_the_profile_without_an_error(tmp_path):
+    import os
+
+    env = fastdds_env(isolated_env(int(os.environ['ROS_DOMAIN_ID'])), tmp_path)
+    assert 'XMLPARSER' not in _with_profile(env)  # a bad tag is logged so
+    # ... as a misspelled writer time shows (Fast DDS's own spelling is "Supression").
+    path = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE'])
+    path.write_text(path.read_text().replace('nackSupression', 'nackSuppression'))
+    assert 'XMLPARSER' in _with_profile(env)
