@@ -41,17 +41,12 @@ LEASE_ANNOUNCEMENT_S = 0.5
 #: thread at once to end the suppression: in lockstep, four fifths of the event threads' CPU
 #: and a tenth or more of all the stack's (docs/performance.md, "The Fast DDS profile",
 #: measured). The cost: a sample that a reader lost and asked for within this time is resent
-#: after the next heartbeat.
+#: only after the writer's next heartbeat (Fast DDS's period, 3 s).
 NACK_SUPPRESSION_S = 0.010
-#: Every reliable writer's periodic heartbeat (Fast DDS's ``heartbeatPeriod``, default 3 s),
-#: on which readers acknowledge and ask for what they lost: a lost sample is resent within
-#: about this long (plus the readers' 5 ms response delay) instead of 3 s, well inside the
-#: plant's 2 s controller timeout, and a writer learns that its samples were received (the
-#: end-of-run wait for acknowledgements) as soon.
-HEARTBEAT_PERIOD_S = 0.1
-#: The run's writer times: Fast DDS's XML tag (its own spelling) and the value, s.
-WRITER_TIMES = (('heartbeatPeriod', HEARTBEAT_PERIOD_S),
-                ('nackSupressionDuration', NACK_SUPPRESSION_S))
+#: The run's writer times: Fast DDS's XML tag (its own spelling) and the value, s. Tried and
+#: not kept: ``heartbeatPeriod`` 0.1 s, for quicker repairs (docs/performance.md: a resend
+#: storm at 1 kHz in real time, the heartbeats being what makes readers ask for resends).
+WRITER_TIMES = (('nackSupressionDuration', NACK_SUPPRESSION_S),)
 _PROFILE_XML = """<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <participant profile_name="gear_hil_run" is_default_profile="true">
@@ -154,8 +149,7 @@ def fastdds_env(env: dict[str, str], log_dir: Path,
     """Return a child's environment with the run's Fast DDS profile (lease, writers, an id).
 
     Every process announces a short lease (:data:`LEASE_S`), and its reliable writers suppress
-    early NACKs (:data:`NACK_SUPPRESSION_S`) and send heartbeats every
-    :data:`HEARTBEAT_PERIOD_S`. A restarted process also gets
+    early NACKs (:data:`NACK_SUPPRESSION_S`). A restarted process also gets
     a participant id of its own: Fast DDS gives a new participant the lowest free id, which
     after a SIGKILL is the dead process's, and the others match a newcomer at the dead one's
     locators only seconds later (docs/faults.md, "Rejoining after a restart", measured). A

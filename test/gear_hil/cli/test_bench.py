@@ -134,8 +134,7 @@ def test_the_fastdds_variants_add_the_runs_writer_times_one_by_one():
     from gear_hil.stack.fastdds import WRITER_TIMES
 
     variants = bench.fastdds_variants()
-    assert list(variants) == ["Fast DDS's writer times", '+ nackSupressionDuration 10 ms',
-                              '+ heartbeatPeriod 100 ms']
+    assert list(variants) == ["Fast DDS's writer times", '+ nackSupressionDuration 10 ms']
     assert list(variants.values())[-1] == WRITER_TIMES  # the last is the run's profile
 
 
@@ -147,7 +146,7 @@ def test_the_fastdds_bench_gives_each_run_its_profile(monkeypatch):
     def fake_run(seconds, realtime, threads):
         with open(os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']) as fh:
             xml = fh.read()
-        seen.append(('nackSupression' in xml, 'heartbeatPeriod' in xml))
+        seen.append(('nackSupression' in xml, '<leaseDuration>' in xml))
         n = len(seen)
         return {'ok': True, 'steps': 1000, 'steps_per_s': 1000.0 * n,
                 'cpu_per_step_s': {'plant_node': 2e-4, 'pid_node': 1e-4, 'runway_node': 1e-4,
@@ -156,14 +155,13 @@ def test_the_fastdds_bench_gives_each_run_its_profile(monkeypatch):
     monkeypatch.delenv('FASTRTPS_DEFAULT_PROFILES_FILE', raising=False)
     monkeypatch.setattr(bench, 'dds_run', fake_run)
     lines = list(bench.fastdds_bench_lines(2, 1.0))
-    assert seen == [(False, False), (True, False), (True, True)] * 2
+    assert seen == [(False, True), (True, True)] * 2  # each with the run's lease
     assert 'FASTRTPS_DEFAULT_PROFILES_FILE' not in os.environ  # put back as it was
-    assert lines[2] == ("| round | Fast DDS's writer times | + nackSupressionDuration 10 ms | "
-                        '+ heartbeatPeriod 100 ms |')
+    assert lines[2] == "| round | Fast DDS's writer times | + nackSupressionDuration 10 ms |"
     # all six: 0.2 + 3 x 0.1 + 0.1 + 0.1 = 0.7 ms; event threads 20 + 3 x 10 = 50 us
-    assert lines[4].startswith('| 1 | 1,000 steps/s, 0.70 ms (dds.ev 50 us) | 2,000 steps/s')
-    assert lines[-1] == ('| mean | 2,500 steps/s, 0.70 ms | 3,500 steps/s, 0.70 ms | '
-                         '4,500 steps/s, 0.70 ms |')
+    assert lines[4] == ('| 1 | 1,000 steps/s, 0.70 ms (dds.ev 50 us) | '
+                        '2,000 steps/s, 0.70 ms (dds.ev 50 us) |')
+    assert lines[-1] == '| mean | 2,000 steps/s, 0.70 ms | 3,000 steps/s, 0.70 ms |'
 
 
 def test_the_fastdds_bench_refuses_a_users_profile(one_line_error, monkeypatch):

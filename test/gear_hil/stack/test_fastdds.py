@@ -16,7 +16,7 @@
 
 from pathlib import Path
 
-from gear_hil.stack.fastdds import (discovery_problem, fastdds_env, HEARTBEAT_PERIOD_S,
+from gear_hil.stack.fastdds import (discovery_problem, fastdds_env,
                                     isolated_env, LEASE_S, NACK_SUPPRESSION_S, network_env,
                                     profile_xml, restart_participant_id,
                                     RESTART_PARTICIPANT_IDS)
@@ -61,11 +61,10 @@ def test_children_get_a_short_lease_and_restarts_an_id_of_their_own(tmp_path):
     profile = Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).read_text()
     assert f'<leaseDuration><sec>{int(LEASE_S)}</sec>' in profile and LEASE_S < 20.0
     assert 'participantID' not in profile and env['ROS_DOMAIN_ID'] == '7'
-    # Every reliable writer: early NACKs suppressed 10 ms, a heartbeat every 0.1 s.
-    assert NACK_SUPPRESSION_S == 0.010 and HEARTBEAT_PERIOD_S == 0.1
+    # Every reliable writer: early NACKs suppressed 10 ms; Fast DDS's own heartbeat (3 s).
+    assert NACK_SUPPRESSION_S == 0.010 and 'heartbeatPeriod' not in profile
     writer = profile[profile.index('<data_writer'):profile.index('</data_writer>')]
     assert 'is_default_profile="true"' in writer
-    assert '<heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec>' in writer
     assert '<nackSupressionDuration><sec>0</sec><nanosec>10000000</nanosec>' in writer
     assert 'data_writer' not in profile_xml(writer_times=())  # Fast DDS's defaults
     env = fastdds_env({}, tmp_path, RESTART_PARTICIPANT_IDS[0])
