@@ -50,7 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='instead: time loading and analysing this recording')
     parser.add_argument('--pairs', type=int, default=3,
                         help='with --controller: real-time runs of the PID and of the law, '
-                        'alternated, this many each (default 3); with --imu: lockstep runs')
+                        'alternated, this many each (default 3); with --imu or --fastdds: '
+                        'lockstep runs of each')
     parser.add_argument('--imu', action='store_true',
                         help='instead: what the airframe IMU costs in lockstep: '
                         'compensated-skyhook with and without it, --pairs runs of '
@@ -66,6 +67,8 @@ def main(args: argparse.Namespace) -> int:
     """Measure offline plant steps per second."""
     if args.analysis:
         return analysis_bench(args.analysis)
+    if args.imu and args.fastdds:
+        raise CommandLineError('--imu and --fastdds are two benches: give one')
     if args.imu:
         return imu_bench(args)
     if args.fastdds:
@@ -230,7 +233,8 @@ class ChildCpu:
         self.period_s, self.cpu_s, self._stop = period_s, {}, threading.Event()
         self.threads = threads
         self.series: list[tuple[float, dict]] = []  # (time.time(), {pid or (pid, kind): s})
-        self._names: dict[int, str] = {}  # pid -> node name, once its command line says
+        self._names: dict[int, str | None] = {}  # pid -> node name (None: no node), once exec'd
+        self._own = _cmdline(os.getpid())  # a child's command line until it execs
         self._thread = threading.Thread(target=self._sample, daemon=True)
         self._tick = os.sysconf('SC_CLK_TCK')
 
@@ -253,8 +257,8 @@ class ChildCpu:
             for pid, cmdline in list(known.items()):
                 if pid not in self._names:  # listed between fork and exec: read it again
                     cmdline = known[pid] = _cmdline(pid) or cmdline
-                    if (name := node_of(cmdline)) is not None:
-                        self._names[pid] = name
+                    if cmdline != self._own:  # exec'd: a node or not, for good
+                        self._names[pid] = node_of(cmdline)
                 seconds = _cpu_s(pid, self._tick)
                 if seconds is None:
                     del known[pid]  # ended: its last reading stays
@@ -277,8 +281,8 @@ class ChildCpu:
                 out.setdefault(name, []).append(seconds)
         return {name: sum(v) / len(v) for name, v in out.items()}
 
-    def window(self, t0: float, t1: float) -> tuple[float, dict] | None:
-        """Return (seconds, CPU seconds per node) between the readings nearest inside [t0, t1].
+    def window(self, t0: float, t1: float) -> tuple[float, float, dict] | None:
+        """Return (ta, tb, CPU seconds per node) between the first and last reading in [t0, t1].
 
         The keys are node names (the pid_nodes' mean, as 'pid_node') and, with ``threads``,
         (node name, thread kind) pairs; None if fewer than two readings fall inside.
@@ -293,7 +297,7 @@ class ChildCpu:
             if key in first and (name := self._node(pid)) is not None:
                 label = name if isinstance(key, int) else (name, key[1])
                 out.setdefault(label, []).append(end - first[key])
-        return tb - ta, {label: sum(v) / len(v) for label, v in out.items()}
+        return ta, tb, {label: sum(v) / len(v) for label, v in out.items()}
 
 
 def node_of(cmdline: str) -> str | None:
@@ -405,10 +409,11 @@ def dds_run(duration_s: float, realtime: bool, rate_hz: float = 1000.0,
             end, wall = finish['end_s'], finish['wall_s']
             steady = cpu.window(end - (1.0 - STEADY[0]) * wall, end - (1.0 - STEADY[1]) * wall)
             if steady is not None:
-                seconds, spent = steady
-                steps_per_s = finish['steps_done'] / wall
-                result['cpu_per_step_s'] = {k: v / (seconds * steps_per_s)
-                                            for k, v in spent.items()}
+                ta, tb, spent = steady
+                steps = steps_between(log, ta, tb)
+                if steps is None:  # too few progress lines: the stepping's mean rate
+                    steps = (tb - ta) * finish['steps_done'] / wall
+                result['cpu_per_step_s'] = {k: v / steps for k, v in spent.items()}
         if realtime:
             for msg in reversed(read_run(out).decode('/diagnostics')):
                 plant = [s for s in msg.status if task_of(s.name) == PLANT_TASK]
@@ -433,6 +438,22 @@ def plant_finish(log: str) -> dict:
     if m[4] is not None:
         out.update(steps_per_s=float(m[4]), rt_p50_us=float(m[5]), rt_p99_us=float(m[6]))
     return out
+
+
+def steps_between(log: str, ta: float, tb: float) -> float | None:
+    """Return the steps the plant took between wall times ``ta`` and ``tb`` (its log).
+
+    The plant logs ``progress k/n`` about once a simulated second; the step at ``ta`` and
+    at ``tb`` is interpolated between those lines. None unless both lie between two of them.
+    """
+    import numpy as np
+
+    marks = [(float(m[1]), int(m[2])) for m in re.finditer(
+        r'\[(\d+\.\d+)\] \[[^]]*\]: progress (\d+)/\d+', log)]
+    if len(marks) < 2 or not marks[0][0] <= ta < tb <= marks[-1][0]:
+        return None
+    t, k = np.array(marks).T
+    return float(np.interp(tb, t, k) - np.interp(ta, t, k))
 
 
 def all_processes(per_node: dict) -> float:
@@ -677,9 +698,9 @@ def imu_bench(args: argparse.Namespace) -> int:
 def fastdds_bench(args: argparse.Namespace) -> int:
     """Lockstep steps/s and CPU per step under each Fast DDS writer profile, alternated."""
     _check_pairs(args.pairs, '--lockstep-seconds', args.lockstep_seconds, '--fastdds')
-    if args.controller is not None or args.imu:
+    if args.controller is not None:
         raise CommandLineError('--fastdds compares Fast DDS profiles on the PID stack; it '
-                               'takes no --controller or --imu')
+                               'takes no --controller')
     if os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE'):
         raise CommandLineError('--fastdds compares the profiles gear-hil run writes, and '
                                'FASTRTPS_DEFAULT_PROFILES_FILE (set) would replace them: '
@@ -690,12 +711,12 @@ def fastdds_bench(args: argparse.Namespace) -> int:
 
 
 def fastdds_variants() -> dict[str, tuple[tuple[str, float], ...]]:
-    """Return the writer times compared: none (Fast DDS's), then each of the run's added."""
+    """Return the writer times compared: none (Fast DDS's), then the run's added one by one."""
     from gear_hil.stack.fastdds import WRITER_TIMES
 
     out, times = {"Fast DDS's writer times": ()}, ()
-    for tag, seconds in reversed(WRITER_TIMES):  # the NACK suppression first
-        times = ((tag, seconds),) + times
+    for tag, seconds in WRITER_TIMES:  # cumulative: each adds one to those before
+        times = times + ((tag, seconds),)
         out[f'+ {tag} {1e3 * seconds:g} ms'] = times
     return out
 
@@ -726,11 +747,15 @@ def fastdds_bench_lines(pairs: int, seconds: float) -> Iterator[str]:
             for j, (name, times) in enumerate(variants.items()):
                 path = Path(tmp) / f'variant{j}.xml'
                 path.write_text(profile_xml(writer_times=times))
+                before = os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE')
                 os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(path)
                 try:
                     run = dds_run(seconds, realtime=False, threads=True)
                 finally:
-                    del os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']
+                    if before is None:
+                        del os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']
+                    else:
+                        os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = before
                 spent = run.get('cpu_per_step_s') or {}
                 events = {node: v for (node, kind), v in
                           ((k, v) for k, v in spent.items() if isinstance(k, tuple))
@@ -739,7 +764,7 @@ def fastdds_bench_lines(pairs: int, seconds: float) -> Iterator[str]:
                 rates[name].append(rate)
                 cpus[name].append(cpu)
                 cells.append(f'{rate:,.0f} steps/s, {1e3 * cpu:.2f} ms '
-                             f'(dds.ev {1e6 * all_processes(events):.0f} us)'
+                             f'(dds.ev {1e6 * all_processes(events) if events else nan:.0f} us)'
                              f'{"" if run["ok"] else " (run FAILED: see its logs)"}')
             yield f'| {i + 1} | {" | ".join(cells)} |'
     means = [f'{sum(rates[n]) / pairs:,.0f} steps/s, {1e3 * sum(cpus[n]) / pairs:.2f} ms'

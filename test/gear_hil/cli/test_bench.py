@@ -88,9 +88,13 @@ def test_child_cpu_measures_a_window_per_node_and_kind_of_thread():
                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         try:
             def read_after(t: float) -> None:  # a reading of the child after time t
-                while not any(ts > t and child.pid in r for ts, r in cpu.series):
+                give_up = time.monotonic() + 60.0  # a dead sampler fails, never hangs
+                while not any(ts > t and child.pid in r for ts, r in list(cpu.series)):
+                    assert time.monotonic() < give_up, 'no reading of the child'
                     time.sleep(0.01)
             read_after(0.0)
+            with open(f'/proc/{child.pid}/comm') as fh:
+                kind = bench.thread_kind(fh.read().strip())  # 'python' or 'python3' ...
             t0 = time.time()
             read_after(t0)  # the window opens on a reading that holds the child
             child.stdin.write('go\n')
@@ -102,9 +106,9 @@ def test_child_cpu_measures_a_window_per_node_and_kind_of_thread():
         finally:
             child.stdin.close()
             child.wait(10.0)
-    seconds, spent = cpu.window(t0, t2)
-    assert 0.0 < seconds <= t2 - t0
-    assert 0.45 <= spent['plant_node'] <= 0.7 and set(spent) >= {('plant_node', 'python')}
+    ta, tb, spent = cpu.window(t0, t2)
+    assert t0 <= ta < tb <= t2
+    assert 0.45 <= spent['plant_node'] <= 0.7 and ('plant_node', kind) in spent
     assert sum(v for k, v in spent.items() if isinstance(k, tuple)) == pytest.approx(
         spent['plant_node'], abs=0.03)  # the threads add up to the process
     assert cpu.window(t2 + 1.0, t2 + 2.0) is None  # no reading inside
@@ -114,6 +118,16 @@ def test_a_thread_kind_drops_the_number():
     assert [bench.thread_kind(c) for c in ('dds.ev.17', 'dds.shm.7411', 'dds.shm.wd',
                                            'python')] == ['dds.ev', 'dds.shm', 'dds.shm.wd',
                                                           'python']
+
+
+def test_the_steps_of_a_window_come_from_the_plants_progress_lines():
+    log = ''.join(f'[INFO] [{t:.9f}] [plant_node]: progress {k}/4000\n'
+                  for t, k in ((100.0, 1000), (101.0, 2000), (101.5, 3000), (102.5, 4000)))
+    # 1000 steps/s, then 2000, then 1000: interpolated inside, refused outside.
+    assert bench.steps_between(log, 100.5, 101.25) == pytest.approx(500.0 + 500.0)
+    assert bench.steps_between(log, 100.0, 102.5) == pytest.approx(3000.0)
+    assert bench.steps_between(log, 99.0, 101.0) is None
+    assert bench.steps_between(log.splitlines()[0], 100.0, 100.0) is None
 
 
 def test_the_plant_finish_line_is_read_in_both_timings():
@@ -148,12 +162,16 @@ def test_the_fastdds_bench_gives_each_run_its_profile(monkeypatch):
             xml = fh.read()
         seen.append(('nackSupression' in xml, '<leaseDuration>' in xml))
         n = len(seen)
-        return {'ok': True, 'steps': 1000, 'steps_per_s': 1000.0 * n,
+        return {'ok': True, 'steps': 1000, 'steps_per_s': 1000.0 * n,  # 1000, 2000, ...
                 'cpu_per_step_s': {'plant_node': 2e-4, 'pid_node': 1e-4, 'runway_node': 1e-4,
                                    'recorder_node': 1e-4, ('plant_node', 'dds.ev'): 2e-5,
                                    ('pid_node', 'dds.ev'): 1e-5, ('pid_node', 'python'): 5e-5}}
-    monkeypatch.delenv('FASTRTPS_DEFAULT_PROFILES_FILE', raising=False)
+    monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', '/etc/theirs.xml')  # put back after
     monkeypatch.setattr(bench, 'dds_run', fake_run)
+    list(bench.fastdds_bench_lines(1, 1.0))
+    assert os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] == '/etc/theirs.xml'
+    seen.clear()
+    monkeypatch.delenv('FASTRTPS_DEFAULT_PROFILES_FILE')
     lines = list(bench.fastdds_bench_lines(2, 1.0))
     assert seen == [(False, True), (True, True)] * 2  # each with the run's lease
     assert 'FASTRTPS_DEFAULT_PROFILES_FILE' not in os.environ  # put back as it was
@@ -172,6 +190,7 @@ def test_the_fastdds_bench_refuses_a_users_profile(one_line_error, monkeypatch):
 @pytest.mark.parametrize('argv, needle', [
     (['bench', '--fastdds', '--pairs', '0'], '--pairs: must be >= 1'),
     (['bench', '--fastdds', '--controller', 'pid'], '--fastdds compares Fast DDS profiles'),
+    (['bench', '--fastdds', '--imu'], '--imu and --fastdds are two benches'),
     (['bench', '--controller', 'skyhook', '--pairs', '0'], '--pairs: must be >= 1'),
     (['bench', '--controller', 'skyhook', '--realtime-seconds', '0'], '--realtime-seconds'),
     (['bench', '--controller', 'nope'], "unknown controller 'nope'"),
