@@ -43,9 +43,9 @@ LEASE_ANNOUNCEMENT_S = 0.5
 #: measured). The cost: a sample that a reader lost and asked for within this time is resent
 #: only after the writer's next heartbeat (Fast DDS's period, 3 s).
 NACK_SUPPRESSION_S = 0.010
-#: The run's writer times: Fast DDS's XML tag (its own spelling) and the value, s. Tried and
-#: not kept: ``heartbeatPeriod`` 0.1 s, for quicker repairs (docs/performance.md: a resend
-#: storm at 1 kHz in real time, the heartbeats being what makes readers ask for resends).
+#: The run's writer times: Fast DDS's XML tag (its own spelling) and the value, s. Measured
+#: and not kept: ``heartbeatPeriod`` 0.1 s, for quicker repairs that no run has needed
+#: (docs/performance.md).
 WRITER_TIMES = (('nackSupressionDuration', NACK_SUPPRESSION_S),)
 _PROFILE_XML = """<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
