@@ -270,14 +270,11 @@ class ChildCpu:
                         reading[(pid, kind)] = spent
             self.series.append((now, reading))
 
-    def _node(self, pid: int) -> str | None:
-        return self._names.get(pid)
-
     def by_node(self) -> dict[str, float]:
         """CPU seconds per node (of :data:`CPU_NODES`; the pid_nodes' mean, as 'pid_node')."""
         out: dict[str, list[float]] = {}
         for pid, (_, seconds) in self.cpu_s.items():
-            if (name := self._node(pid)) is not None:
+            if (name := self._names.get(pid)) is not None:
                 out.setdefault(name, []).append(seconds)
         return {name: sum(v) / len(v) for name, v in out.items()}
 
@@ -294,7 +291,7 @@ class ChildCpu:
         out: dict = {}
         for key, end in last.items():
             pid = key if isinstance(key, int) else key[0]
-            if key in first and (name := self._node(pid)) is not None:
+            if key in first and (name := self._names.get(pid)) is not None:
                 label = name if isinstance(key, int) else (name, key[1])
                 out.setdefault(label, []).append(end - first[key])
         return ta, tb, {label: sum(v) / len(v) for label, v in out.items()}
@@ -328,25 +325,26 @@ def _threads_cpu_s(pid: int, tick: int) -> dict[str, float]:
     except OSError:
         return out
     for tid in tids:
-        try:
-            with open(f'/proc/{pid}/task/{tid}/stat') as fh:
-                stat = fh.read()
-        except OSError:
-            continue
-        kind = thread_kind(stat[stat.index('(') + 1:stat.rindex(')')])
-        fields = stat[stat.rindex(')') + 2:].split()
-        out[kind] = out.get(kind, 0.0) + (int(fields[11]) + int(fields[12])) / tick
+        if (got := _stat_cpu_s(f'/proc/{pid}/task/{tid}/stat', tick)) is not None:
+            kind = thread_kind(got[0])
+            out[kind] = out.get(kind, 0.0) + got[1]
     return out
 
 
-def _cpu_s(pid: int, tick: int) -> float | None:
+def _stat_cpu_s(path: str, tick: int) -> tuple[str, float] | None:
+    """Return (comm, utime + stime in s) of a ``/proc/.../stat`` file, or None if gone."""
     try:
-        with open(f'/proc/{pid}/stat') as fh:
+        with open(path) as fh:
             stat = fh.read()
     except OSError:
         return None
-    fields = stat[stat.rindex(')') + 2:].split()  # after "pid (comm) "
-    return (int(fields[11]) + int(fields[12])) / tick  # utime + stime
+    comm, fields = stat[stat.index('(') + 1:stat.rindex(')')], stat[stat.rindex(')') + 2:].split()
+    return comm, (int(fields[11]) + int(fields[12])) / tick  # utime + stime
+
+
+def _cpu_s(pid: int, tick: int) -> float | None:
+    got = _stat_cpu_s(f'/proc/{pid}/stat', tick)
+    return None if got is None else got[1]
 
 
 def _descendants(root: int) -> dict[int, str]:
@@ -358,10 +356,11 @@ def _descendants(root: int) -> dict[int, str]:
         try:
             with open(f'/proc/{entry}/stat') as fh:
                 stat = fh.read()
-            with open(f'/proc/{entry}/cmdline', 'rb') as fh:
-                cmd[int(entry)] = fh.read().replace(b'\0', b' ').decode(errors='replace')
         except OSError:
             continue
+        if (cmdline := _cmdline(int(entry))) is None:
+            continue
+        cmd[int(entry)] = cmdline
         parent[int(entry)] = int(stat[stat.rindex(')') + 2:].split()[1])
     out = {}
     for pid in cmd:
@@ -456,8 +455,13 @@ def steps_between(log: str, ta: float, tb: float) -> float | None:
     return float(np.interp(tb, t, k) - np.interp(ta, t, k))
 
 
-def all_processes(per_node: dict) -> float:
-    """Sum a node -> value-per-process mapping over the run's processes (three pid_nodes)."""
+def all_processes(per_node: dict | None) -> float:
+    """Sum a node -> value-per-process mapping over the run's processes (three pid_nodes).
+
+    NaN when there is nothing to sum (no steady window was measured).
+    """
+    if not per_node:
+        return math.nan
     return sum(v * (len(GEARS) if name == 'pid_node' else 1)
                for name, v in per_node.items() if isinstance(name, str))
 
@@ -511,7 +515,7 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
             yield (f'| lockstep CPU per step, {name}{" (each)" if name == "pid_node" else ""}'
                    f' | {1e3 * per_step[name]:.3f} ms |')
     yield (f'| lockstep CPU per step, all six processes | '
-           f'{1e3 * (all_processes(per_step) if per_step else nan):.3f} ms |')
+           f'{1e3 * all_processes(per_step):.3f} ms |')
     yield (f'| bare rclpy ping-pong, EventsExecutor, raw CDR (as the nodes) | '
            f'{raw[0]:,.0f} round trips/s (p50 {raw[1]:.0f} us, p99 {raw[2]:.0f} us) |')
     yield (f'| bare rclpy ping-pong, EventsExecutor, message objects | '
@@ -552,7 +556,7 @@ def run_dds_bench(lockstep_s: float = 10.0, realtime_s: float = 60.0) -> Iterato
     for run, how in ((rt, '500 Hz'), (rt_1k, '1 kHz')):
         spent = run.get('cpu_per_step_s')
         yield (f'| real time {how}, CPU per step, all six processes (steady part) | '
-               f'{1e3 * (all_processes(spent) if spent else nan):.3f} ms |')
+               f'{1e3 * all_processes(spent):.3f} ms |')
     yield (f'| real time 500 Hz: missed steps / period jitter p99 / command age p99 | '
            f'{rt.get("missed_steps", nan):.0f} / {1e6 * rt.get("jitter_p99_s", nan):.0f} us / '
            f'{rt.get("command_age_p99_steps", nan):.0f} steps |')
@@ -742,11 +746,13 @@ def fastdds_bench_lines(pairs: int, seconds: float) -> Iterator[str]:
     rates: dict[str, list[float]] = {name: [] for name in variants}
     cpus: dict[str, list[float]] = {name: [] for name in variants}
     with tempfile.TemporaryDirectory(prefix='gear_hil_fastdds_') as tmp:
+        paths = {}
+        for j, (name, times) in enumerate(variants.items()):
+            paths[name] = Path(tmp) / f'variant{j}.xml'
+            paths[name].write_text(profile_xml(writer_times=times))
         for i in range(pairs):
             cells = []
-            for j, (name, times) in enumerate(variants.items()):
-                path = Path(tmp) / f'variant{j}.xml'
-                path.write_text(profile_xml(writer_times=times))
+            for name, path in paths.items():
                 before = os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE')
                 os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(path)
                 try:
@@ -757,14 +763,13 @@ def fastdds_bench_lines(pairs: int, seconds: float) -> Iterator[str]:
                     else:
                         os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = before
                 spent = run.get('cpu_per_step_s') or {}
-                events = {node: v for (node, kind), v in
-                          ((k, v) for k, v in spent.items() if isinstance(k, tuple))
-                          if kind == 'dds.ev'}
-                rate, cpu = run.get('steps_per_s', nan), all_processes(spent) if spent else nan
+                events = {k[0]: v for k, v in spent.items()
+                          if isinstance(k, tuple) and k[1] == 'dds.ev'}
+                rate, cpu = run.get('steps_per_s', nan), all_processes(spent)
                 rates[name].append(rate)
                 cpus[name].append(cpu)
                 cells.append(f'{rate:,.0f} steps/s, {1e3 * cpu:.2f} ms '
-                             f'(dds.ev {1e6 * all_processes(events) if events else nan:.0f} us)'
+                             f'(dds.ev {1e6 * all_processes(events):.0f} us)'
                              f'{"" if run["ok"] else " (run FAILED: see its logs)"}')
             yield f'| {i + 1} | {" | ".join(cells)} |'
     means = [f'{sum(rates[n]) / pairs:,.0f} steps/s, {1e3 * sum(cpus[n]) / pairs:.2f} ms'
@@ -800,8 +805,7 @@ def imu_bench_lines(pairs: int, seconds: float) -> Iterator[str]:
             run = dds_run(seconds, realtime=False, law=law)
             rate = run.get('steps_per_s', nan)
             rates[name].append(rate)
-            spent = run.get('cpu_per_step_s')
-            cpu = all_processes(spent) if spent else nan
+            cpu = all_processes(run.get('cpu_per_step_s'))
             cells.append(f'{rate:,.0f} steps/s, {1e3 * cpu:.2f} ms'
                          f'{"" if run["ok"] else " (run FAILED: see its logs)"}')
         yield f'| {i + 1} | {" | ".join(cells)} |'

@@ -39,9 +39,9 @@ LEASE_ANNOUNCEMENT_S = 0.5
 #: Every reliable writer ignores a NACK this soon after it sent the sample (Fast DDS's
 #: ``nackSupressionDuration``, default 0). At 0, each write wakes the writer's event
 #: thread at once to end the suppression: in lockstep, four fifths of the event threads' CPU
-#: and a tenth or more of all the stack's (docs/performance.md, "The Fast DDS profile",
-#: measured). The cost: a sample that a reader lost and asked for within this time is resent
-#: only after the writer's next heartbeat (Fast DDS's period, 3 s).
+#: and a tenth or more of all the stack's (docs/performance.md, "The Fast DDS writer
+#: profile", measured). The cost: a sample that a reader lost and asked for within this
+#: time is resent only after the writer's next heartbeat (Fast DDS's period, 3 s).
 NACK_SUPPRESSION_S = 0.010
 #: The run's writer times: Fast DDS's XML tag (its own spelling) and the value, s. Measured
 #: and not kept: ``heartbeatPeriod`` 0.1 s, for quicker repairs that no run has needed
